@@ -1,0 +1,1 @@
+//! Missions, the active-learning loop, experiment config, outputs, plots and resume

@@ -1,0 +1,2 @@
+//! `ipp`: the command-line edge of the system.
+fn main() {}

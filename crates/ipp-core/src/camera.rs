@@ -1,0 +1,174 @@
+use crate::{CoreError, Pose, Rect, Result};
+use serde::{Deserialize, Serialize};
+
+/// Camera as configured (reference key names: `sensor.resolution`, `sensor.angle`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraConfig {
+    /// Image size `[width, height]` in pixels.
+    pub resolution: [usize; 2],
+    /// Field-of-view HALF angle `[along x, along y]` in degrees, as the reference
+    /// uses it: half footprint = z * tan(angle).
+    pub angle: [f64; 2],
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            resolution: [400, 400],
+            angle: [45.0, 45.0],
+        }
+    }
+}
+
+/// A nadir pinhole camera. Validated at construction so the footprint maths
+/// never sees a degenerate angle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    width: usize,
+    height: usize,
+    tan_half: [f64; 2],
+}
+
+impl Camera {
+    pub fn new(config: &CameraConfig) -> Result<Self> {
+        let [width, height] = config.resolution;
+        if width == 0 || height == 0 {
+            return Err(CoreError::InvalidCamera(format!(
+                "sensor.resolution {width}x{height} must be positive"
+            )));
+        }
+        for a in config.angle {
+            if !(a > 0.0 && a < 90.0) {
+                return Err(CoreError::InvalidCamera(format!(
+                    "sensor.angle {a} deg must lie in (0, 90) (it is the half angle)"
+                )));
+            }
+        }
+        Ok(Self {
+            width,
+            height,
+            tan_half: config.angle.map(|a| a.to_radians().tan()),
+        })
+    }
+
+    #[must_use]
+    pub fn resolution(&self) -> [usize; 2] {
+        [self.width, self.height]
+    }
+
+    /// Half the footprint size `[x, y]` in metres at altitude `z`.
+    #[must_use]
+    pub fn half_extent(&self, z: f64) -> [f64; 2] {
+        [z * self.tan_half[0], z * self.tan_half[1]]
+    }
+
+    /// Ground rectangle seen from `pose`, centred below the UAV.
+    #[must_use]
+    pub fn footprint(&self, pose: &Pose) -> Rect {
+        let [hx, hy] = self.half_extent(pose.z);
+        Rect::new(pose.x - hx, pose.y - hy, pose.x + hx, pose.y + hy)
+    }
+
+    /// Metres per image pixel `[x, y]` at altitude `z`.
+    #[must_use]
+    pub fn gsd(&self, z: f64) -> [f64; 2] {
+        let [hx, hy] = self.half_extent(z);
+        [2.0 * hx / self.width as f64, 2.0 * hy / self.height as f64]
+    }
+
+    /// Footprint of `pose`, or a typed error when it leaves `world` or the pose is not finite.
+    pub fn checked_footprint(&self, pose: &Pose, world: &Rect) -> Result<Rect> {
+        if !pose.is_valid() {
+            return Err(CoreError::InvalidPose { pose: *pose });
+        }
+        let footprint = self.footprint(pose);
+        if world.contains(&footprint) {
+            Ok(footprint)
+        } else {
+            Err(CoreError::FootprintOutOfBounds {
+                pose: *pose,
+                footprint,
+                world: *world,
+            })
+        }
+    }
+
+    /// Horizontal positions at altitude `z` whose footprint stays inside `world`
+    /// shrunk by `margin` metres on each side. The reference plans within a margin of
+    /// `z * tan(angle) + 1` m, i.e. this with `margin = 1`.
+    #[must_use]
+    pub fn valid_positions(&self, world: &Rect, z: f64, margin: f64) -> Rect {
+        let [hx, hy] = self.half_extent(z);
+        Rect::new(
+            world.x0 + hx + margin,
+            world.y0 + hy + margin,
+            world.x1 - hx - margin,
+            world.y1 - hy - margin,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn paper_scale_footprint_is_60_m_and_one_pixel_per_world_pixel() {
+        let cam = Camera::new(&CameraConfig::default()).unwrap();
+        let fp = cam.footprint(&Pose::new(30.0, 30.0, 30.0));
+        assert_relative_eq!(fp.x0, 0.0, epsilon = 1e-9);
+        assert_relative_eq!(fp.x1, 60.0, epsilon = 1e-9);
+        assert_relative_eq!(fp.height(), 60.0, epsilon = 1e-9);
+        let [gx, gy] = cam.gsd(30.0);
+        assert_relative_eq!(gx, 0.15, epsilon = 1e-12);
+        assert_relative_eq!(gy, 0.15, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn footprint_leaving_world_is_an_error() {
+        let cam = Camera::new(&CameraConfig::default()).unwrap();
+        let world = Rect::new(0.0, 0.0, 900.0, 900.0);
+        assert!(
+            cam.checked_footprint(&Pose::new(30.0, 30.0, 30.0), &world)
+                .is_ok()
+        );
+        let err = cam
+            .checked_footprint(&Pose::new(29.0, 30.0, 30.0), &world)
+            .unwrap_err();
+        assert!(matches!(err, CoreError::FootprintOutOfBounds { .. }));
+        assert!(err.to_string().contains("leaves the world"));
+        assert!(matches!(
+            cam.checked_footprint(&Pose::new(f64::NAN, 30.0, 30.0), &world),
+            Err(CoreError::InvalidPose { .. })
+        ));
+    }
+
+    #[test]
+    fn valid_positions_match_reference_margin() {
+        let cam = Camera::new(&CameraConfig::default()).unwrap();
+        let area = cam.valid_positions(&Rect::new(0.0, 0.0, 900.0, 900.0), 30.0, 1.0);
+        assert_relative_eq!(area.x0, 31.0, epsilon = 1e-9);
+        assert_relative_eq!(area.x1, 869.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn bad_camera_config_is_rejected() {
+        let bad = CameraConfig {
+            resolution: [400, 400],
+            angle: [90.0, 45.0],
+        };
+        assert!(
+            Camera::new(&bad)
+                .unwrap_err()
+                .to_string()
+                .contains("half angle")
+        );
+        let bad = CameraConfig {
+            resolution: [0, 400],
+            angle: [45.0, 45.0],
+        };
+        assert!(Camera::new(&bad).is_err());
+    }
+}

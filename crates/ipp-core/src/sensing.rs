@@ -1,0 +1,118 @@
+use crate::{CoreError, Pose, Rect};
+use image::{GrayImage, RgbImage};
+use ndarray::{Array2, Array3, Axis};
+
+type BoxError = Box<dyn std::error::Error + Send + Sync>;
+
+/// An image taken at a pose.
+#[derive(Debug, Clone)]
+pub struct Capture {
+    pub pose: Pose,
+    /// Ground rectangle covered by the image, metres.
+    pub footprint: Rect,
+    pub image: RgbImage,
+    /// Effective metres per image pixel `[x, y]`.
+    pub gsd: [f64; 2],
+}
+
+/// Failure of a sensor: a pose it cannot serve or a device/IO problem.
+#[derive(Debug, thiserror::Error)]
+pub enum SensorError {
+    #[error(transparent)]
+    Geometry(#[from] CoreError),
+    #[error("sensor failure: {0}")]
+    Device(BoxError),
+}
+
+/// A nadir camera over terrain: the simulated one renders from an orthomosaic,
+/// a real UAV would trigger its camera. `label` is the oracle (human annotator
+/// in the real loop); a real UAV without one returns `None`.
+pub trait Sensor {
+    fn capture(&mut self, pose: &Pose) -> Result<Capture, SensorError>;
+
+    /// Ground-truth class indices for the capture at `pose`, at image resolution.
+    fn label(&mut self, pose: &Pose) -> Result<Option<GrayImage>, SensorError>;
+}
+
+/// Failure of a segmenter (framework or shape errors), boxed to keep this trait framework-free.
+#[derive(Debug, thiserror::Error)]
+#[error("segmentation failed: {0}")]
+pub struct SegmentError(#[from] pub BoxError);
+
+/// Per-pixel class probabilities and model uncertainty for one image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// `K x H x W`, each pixel's column sums to 1.
+    pub probabilities: Array3<f32>,
+    /// `H x W`: BALD mutual information (nats) for Bayesian models, predictive
+    /// entropy for a deterministic pass.
+    pub uncertainty: Array2<f32>,
+}
+
+impl Prediction {
+    /// Checks the two arrays agree in `H x W`.
+    pub fn new(probabilities: Array3<f32>, uncertainty: Array2<f32>) -> Result<Self, CoreError> {
+        let (_, h, w) = probabilities.dim();
+        if uncertainty.dim() != (h, w) {
+            return Err(CoreError::Shape(format!(
+                "probabilities are {h}x{w} but uncertainty is {:?}",
+                uncertainty.dim()
+            )));
+        }
+        Ok(Self {
+            probabilities,
+            uncertainty,
+        })
+    }
+
+    #[must_use]
+    pub fn num_classes(&self) -> usize {
+        self.probabilities.dim().0
+    }
+
+    /// `(H, W)`.
+    #[must_use]
+    pub fn dim(&self) -> (usize, usize) {
+        self.uncertainty.dim()
+    }
+
+    /// Most probable class per pixel.
+    #[must_use]
+    pub fn argmax(&self) -> Array2<u8> {
+        self.probabilities.map_axis(Axis(0), |p| {
+            let mut best = 0;
+            for (k, &v) in p.iter().enumerate() {
+                if v > p[best] {
+                    best = k;
+                }
+            }
+            best as u8
+        })
+    }
+}
+
+/// Any network that segments an image and says how unsure it is. The mapper,
+/// planners and missions see the network only through this trait.
+pub trait Segmenter {
+    fn num_classes(&self) -> usize;
+
+    fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn argmax_and_shape_check() {
+        let mut p = Array3::<f32>::zeros((3, 2, 2));
+        p[(2, 0, 0)] = 1.0;
+        p[(1, 0, 1)] = 1.0;
+        p[(0, 1, 0)] = 1.0;
+        p[(1, 1, 1)] = 0.6;
+        p[(2, 1, 1)] = 0.4;
+        let pred = Prediction::new(p.clone(), Array2::zeros((2, 2))).unwrap();
+        assert_eq!(pred.argmax(), ndarray::arr2(&[[2u8, 1], [0, 1]]));
+        assert!(Prediction::new(p, Array2::zeros((2, 3))).is_err());
+    }
+}

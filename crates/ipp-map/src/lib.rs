@@ -1,0 +1,1 @@
+//! Terrain mapping: Kalman-filtered semantic map, running-mean uncertainty map, hit map

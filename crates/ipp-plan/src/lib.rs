@@ -1,0 +1,1 @@
+//! Informative path planners behind one trait, and CMA-ES

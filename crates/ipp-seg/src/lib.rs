@@ -1,0 +1,1 @@
+//! Bayesian ERFNet on libtorch: MC-dropout inference, training, checkpoints
