@@ -97,6 +97,12 @@ pub trait Segmenter {
     fn num_classes(&self) -> usize;
 
     fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError>;
+
+    /// Seeds the randomness of the next `segment` calls (MC-dropout masks).
+    /// Missions call it before every image with a seed derived from the run seed,
+    /// mission and step, so a resumed run repeats exactly the masks it would have
+    /// drawn. Deterministic segmenters ignore it.
+    fn reseed(&mut self, _seed: u64) {}
 }
 
 #[cfg(test)]
