@@ -12,6 +12,7 @@
 mod camera;
 mod error;
 mod flight;
+pub mod fsutil;
 mod geometry;
 mod grid;
 mod palette;
