@@ -1,0 +1,24 @@
+# The two entry points of the README. Both first make sure the CPU libtorch
+# environment (.venv, see scripts/torch-env.sh) exists; cargo finds it through
+# .cargo/config.toml, so plain cargo commands work afterwards too.
+.PHONY: run test setup lint bench
+
+setup:
+	bash scripts/torch-env.sh
+
+# The main job: the embedded demo experiment end to end (world, datasets,
+# pretraining, fixed-horizon active learning), outputs under runs/demo.
+run: setup
+	cargo run --release -p ipp-cli -- run
+
+test: setup
+	cargo fmt --all -- --check
+	cargo nextest run --workspace --no-fail-fast
+	cargo test --workspace --doc
+
+lint: setup
+	cargo clippy --workspace --all-targets -- -D warnings
+
+bench: setup
+	cargo run --release -p ipp-cli -- bench plan --scale demo
+	cargo run --release -p ipp-cli -- bench net
