@@ -1,0 +1,342 @@
+//! Map exports, streamed row by row so a 6000 x 6000 map never needs a full-size
+//! buffer (the `(K, H, W)` f32 mean alone is 1 GB at paper scale). Every file is
+//! written to a hidden temporary beside its target and renamed into place.
+
+use crate::{MapError, TerrainMap};
+use ipp_core::Palette;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Colour of never-observed cells in the PNG maps (a grey no Potsdam class uses).
+pub const UNOBSERVED_COLOUR: [u8; 3] = [128, 128, 128];
+
+/// Paths written by [`TerrainMap::export`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MapFiles {
+    pub semantic_png: PathBuf,
+    pub uncertainty_png: PathBuf,
+    pub hits_png: PathBuf,
+    pub semantic_npy: PathBuf,
+    pub variance_npy: PathBuf,
+    pub uncertainty_npy: PathBuf,
+    pub hits_npy: PathBuf,
+}
+
+/// The viridis colormap as a 256-entry LUT, from the degree-6 polynomial fit of
+/// matplotlib's viridis (max error about 1/255). Perceptually uniform and monotone
+/// in lightness, so uncertainty reads correctly in grey print too.
+#[must_use]
+pub fn viridis() -> [[u8; 3]; 256] {
+    const C: [[f64; 3]; 7] = [
+        [
+            0.277_727_327_223_417_7,
+            0.005_407_344_544_966_578,
+            0.334_099_805_335_306_1,
+        ],
+        [
+            0.105_093_043_108_577_4,
+            1.404_613_529_898_575,
+            1.384_590_162_594_685,
+        ],
+        [
+            -0.330_861_828_725_556_3,
+            0.214_847_559_468_213,
+            0.095_095_163_028_236_59,
+        ],
+        [
+            -4.634_230_498_983_486,
+            -5.799_100_973_351_585,
+            -19.332_440_956_279_87,
+        ],
+        [
+            6.228_269_936_347_081,
+            14.179_933_366_805_09,
+            56.690_552_600_681_05,
+        ],
+        [
+            4.776_384_997_670_288,
+            -13.745_145_377_746_01,
+            -65.353_032_633_372_34,
+        ],
+        [
+            -5.435_455_855_934_631,
+            4.645_852_612_178_535,
+            26.312_435_249_583_2,
+        ],
+    ];
+    let mut lut = [[0u8; 3]; 256];
+    for (i, entry) in lut.iter_mut().enumerate() {
+        let t = i as f64 / 255.0;
+        for (ch, out) in entry.iter_mut().enumerate() {
+            let v = C.iter().rev().fold(0.0, |acc, c| acc * t + c[ch]);
+            *out = (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        }
+    }
+    lut
+}
+
+/// Writes `path` through `.NAME.tmp-PID` in the same directory, renamed on success.
+fn write_atomic(
+    path: &Path,
+    body: impl FnOnce(&File) -> Result<(), MapError>,
+) -> Result<(), MapError> {
+    let io = |source| MapError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let name = path
+        .file_name()
+        .map_or_else(|| "map".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let result = File::create(&tmp).map_err(io).and_then(|file| {
+        body(&file)?;
+        file.sync_all().map_err(io)
+    });
+    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(io)) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// Streams an 8-bit PNG whose rows come from `row(r, out)`.
+fn write_png(
+    path: &Path,
+    (width, height): (usize, usize),
+    colour: png::ColorType,
+    mut row: impl FnMut(usize, &mut [u8]),
+) -> Result<(), MapError> {
+    let png_err = |source| MapError::Png {
+        path: path.to_owned(),
+        source,
+    };
+    let too_big = || MapError::Png {
+        path: path.to_owned(),
+        source: png::EncodingError::LimitsExceeded,
+    };
+    let (w, h) = (
+        u32::try_from(width).map_err(|_| too_big())?,
+        u32::try_from(height).map_err(|_| too_big())?,
+    );
+    write_atomic(path, |file| {
+        let mut enc = png::Encoder::new(BufWriter::new(file), w, h);
+        enc.set_color(colour);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(png_err)?;
+        let mut stream = writer.stream_writer().map_err(png_err)?;
+        let mut line = vec![0u8; width * colour.samples()];
+        for r in 0..height {
+            row(r, &mut line);
+            stream.write_all(&line).map_err(|source| MapError::Io {
+                path: path.to_owned(),
+                source,
+            })?;
+        }
+        stream.finish().map_err(png_err)?;
+        writer.finish().map_err(png_err)
+    })
+}
+
+/// Writes a native-endian `.npy` of `shape` whose data come as rows from `rows`.
+/// The header comes from `ndarray_npy::write_zeroed_npy`, so it is exactly what
+/// `ndarray-npy` (and numpy) read; the data are then streamed after it.
+fn write_npy<A: ndarray_npy::WritableElement>(
+    path: &Path,
+    shape: &[usize],
+    mut rows: impl FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), MapError> {
+    write_atomic(path, |file| {
+        ndarray_npy::write_zeroed_npy::<A, _>(file, ndarray::IxDyn(shape)).map_err(|source| {
+            MapError::Npy {
+                path: path.to_owned(),
+                source,
+            }
+        })?;
+        let mut out = BufWriter::with_capacity(1 << 20, file);
+        rows(&mut out)
+            .and_then(|()| out.flush())
+            .map_err(|source| MapError::Io {
+                path: path.to_owned(),
+                source,
+            })
+    })
+}
+
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_ne_bytes()).collect()
+}
+
+impl TerrainMap {
+    fn dims(&self) -> (usize, usize) {
+        (self.grid().width, self.grid().height)
+    }
+
+    /// Colour semantic map: argmax class of the posterior means through `palette`,
+    /// [`UNOBSERVED_COLOUR`] where the cell was never observed.
+    pub fn write_semantic_png(&self, path: &Path, palette: &Palette) -> Result<(), MapError> {
+        let k = self.num_classes();
+        if palette.len() != k {
+            return Err(MapError::PaletteMismatch {
+                palette: palette.len(),
+                map: k,
+            });
+        }
+        let (w, h) = self.dims();
+        let mut planes = vec![0.0f32; k * w];
+        let mut hits = vec![0u32; w];
+        write_png(path, (w, h), png::ColorType::Rgb, |r, line| {
+            for (c, chunk) in planes.chunks_mut(w).enumerate() {
+                self.plane_row(c, r, chunk);
+            }
+            self.hits_row(r, &mut hits);
+            for (col, px) in line.chunks_mut(3).enumerate() {
+                let colour = if hits[col] == 0 {
+                    UNOBSERVED_COLOUR
+                } else {
+                    let best = (1..k).fold(0, |best, c| {
+                        if planes[c * w + col] > planes[best * w + col] {
+                            c
+                        } else {
+                            best
+                        }
+                    });
+                    palette.colour(best as u8)
+                };
+                px.copy_from_slice(&colour);
+            }
+        })
+    }
+
+    /// Uncertainty heat map through [`viridis`] over `[0, vmax]` (`None`: the largest
+    /// observed value), [`UNOBSERVED_COLOUR`] where never observed.
+    pub fn write_uncertainty_png(&self, path: &Path, vmax: Option<f32>) -> Result<(), MapError> {
+        let (w, h) = self.dims();
+        let unc_plane = self.num_classes() + 1;
+        let mut row = vec![0.0f32; w];
+        let mut hits = vec![0u32; w];
+        let vmax = match vmax {
+            Some(v) => v,
+            None => {
+                let mut max = 0.0f32;
+                for r in 0..h {
+                    self.plane_row(unc_plane, r, &mut row);
+                    max = row.iter().fold(max, |m, &v| m.max(v));
+                }
+                max
+            }
+        };
+        let scale = if vmax > 0.0 { 255.0 / vmax } else { 0.0 };
+        let lut = viridis();
+        write_png(path, (w, h), png::ColorType::Rgb, |r, line| {
+            self.plane_row(unc_plane, r, &mut row);
+            self.hits_row(r, &mut hits);
+            for ((px, &v), &n) in line.chunks_mut(3).zip(&row).zip(&hits) {
+                let colour = if n == 0 {
+                    UNOBSERVED_COLOUR
+                } else {
+                    lut[(v * scale).clamp(0.0, 255.0) as usize]
+                };
+                px.copy_from_slice(&colour);
+            }
+        })
+    }
+
+    /// Hit map as 8-bit grey, linear from 0 (black) to the largest count (white).
+    pub fn write_hits_png(&self, path: &Path) -> Result<(), MapError> {
+        let (w, h) = self.dims();
+        let mut hits = vec![0u32; w];
+        let mut max = 0u32;
+        for r in 0..h {
+            self.hits_row(r, &mut hits);
+            max = hits.iter().fold(max, |m, &v| m.max(v));
+        }
+        write_png(path, (w, h), png::ColorType::Grayscale, |r, line| {
+            self.hits_row(r, &mut hits);
+            for (px, &n) in line.iter_mut().zip(&hits) {
+                *px = (u64::from(n) * 255 / u64::from(max.max(1))) as u8;
+            }
+        })
+    }
+
+    /// Posterior class means as a `(K, H, W)` f32 `.npy`.
+    pub fn write_semantic_npy(&self, path: &Path) -> Result<(), MapError> {
+        let (w, h) = self.dims();
+        let k = self.num_classes();
+        let mut row = vec![0.0f32; w];
+        write_npy::<f32>(path, &[k, h, w], |out| {
+            for c in 0..k {
+                for r in 0..h {
+                    self.plane_row(c, r, &mut row);
+                    out.write_all(&f32_bytes(&row))?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    fn write_plane_npy(&self, path: &Path, plane: usize) -> Result<(), MapError> {
+        let (w, h) = self.dims();
+        let mut row = vec![0.0f32; w];
+        write_npy::<f32>(path, &[h, w], |out| {
+            for r in 0..h {
+                self.plane_row(plane, r, &mut row);
+                out.write_all(&f32_bytes(&row))?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Posterior variance (shared by all classes) as an `(H, W)` f32 `.npy`.
+    pub fn write_variance_npy(&self, path: &Path) -> Result<(), MapError> {
+        self.write_plane_npy(path, self.num_classes())
+    }
+
+    /// Uncertainty map (running mean of MI) as an `(H, W)` f32 `.npy`.
+    pub fn write_uncertainty_npy(&self, path: &Path) -> Result<(), MapError> {
+        self.write_plane_npy(path, self.num_classes() + 1)
+    }
+
+    /// Hit counts as an `(H, W)` u32 `.npy`.
+    pub fn write_hits_npy(&self, path: &Path) -> Result<(), MapError> {
+        let (w, h) = self.dims();
+        let mut row = vec![0u32; w];
+        write_npy::<u32>(path, &[h, w], |out| {
+            for r in 0..h {
+                self.hits_row(r, &mut row);
+                let bytes: Vec<u8> = row.iter().flat_map(|x| x.to_ne_bytes()).collect();
+                out.write_all(&bytes)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Writes all seven exports into `dir` (created if missing) under fixed names:
+    /// `semantic.png`, `uncertainty.png`, `hits.png`, `semantic_mean.npy`,
+    /// `variance.npy`, `uncertainty.npy`, `hits.npy`.
+    pub fn export(&self, dir: &Path, palette: &Palette) -> Result<MapFiles, MapError> {
+        std::fs::create_dir_all(dir).map_err(|source| MapError::Io {
+            path: dir.to_owned(),
+            source,
+        })?;
+        let files = MapFiles {
+            semantic_png: dir.join("semantic.png"),
+            uncertainty_png: dir.join("uncertainty.png"),
+            hits_png: dir.join("hits.png"),
+            semantic_npy: dir.join("semantic_mean.npy"),
+            variance_npy: dir.join("variance.npy"),
+            uncertainty_npy: dir.join("uncertainty.npy"),
+            hits_npy: dir.join("hits.npy"),
+        };
+        self.write_semantic_png(&files.semantic_png, palette)?;
+        self.write_uncertainty_png(&files.uncertainty_png, None)?;
+        self.write_hits_png(&files.hits_png)?;
+        self.write_semantic_npy(&files.semantic_npy)?;
+        self.write_variance_npy(&files.variance_npy)?;
+        self.write_uncertainty_npy(&files.uncertainty_npy)?;
+        self.write_hits_npy(&files.hits_npy)?;
+        Ok(files)
+    }
+}

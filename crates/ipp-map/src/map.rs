@@ -1,0 +1,489 @@
+use crate::projection::{Measurements, Projection};
+use crate::sums::{TILE, TS, TileRect, TiledSums, rebuild_sat};
+use crate::{MapError, MapperConfig};
+use ipp_core::{CellRect, Grid, Prediction, Rect};
+use ndarray::{ArrayBase, Data, Dimension};
+use std::borrow::Cow;
+
+/// Cells per tile.
+const TT: usize = TILE * TILE;
+/// Added to the measurement variance as in the reference, so a zero-uncertainty
+/// measurement on a zero-variance cell gives gain 0 instead of 0/0.
+const GAIN_EPS: f32 = 1e-8;
+/// Local hit tables are u32: a tile holds `TILE^2` cells, so at most
+/// `u32::MAX / TILE^2` updates (about one million images) fit.
+const MAX_UPDATES: u64 = (u32::MAX as u64) / (TT as u64);
+
+/// Sums over one block of cells, the quantities the planners score footprints with.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FootprintStats {
+    /// Cells in the block (after clamping to the map).
+    pub cells: u64,
+    /// Sum of the uncertainty map (running mean of MI) over the block.
+    pub uncertainty: f64,
+    /// Sum of the hit counts over the block.
+    pub hits: u64,
+    /// Cells of the block never observed (hit count 0).
+    pub unknown: u64,
+}
+
+/// Resident memory of a map, in bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MemoryUsage {
+    /// Observed (allocated) tiles.
+    pub tiles: usize,
+    /// Class means, variance and uncertainty of the observed tiles.
+    pub layers: usize,
+    /// Local summed-area tables of the observed tiles.
+    pub tables: usize,
+    /// Dense band and coarse tables (allocated lazily by the OS on first write).
+    pub index: usize,
+}
+
+impl MemoryUsage {
+    #[must_use]
+    pub fn total(&self) -> usize {
+        self.layers + self.tables + self.index
+    }
+}
+
+/// The terrain map of one mission: a Kalman-filtered semantic map (K class means
+/// sharing one variance layer), the running-mean uncertainty map and the hit map,
+/// stored in lazily allocated `TILE x TILE` tiles, with O(1) block sums for planners.
+///
+/// See the crate docs for the update rules, the memory layout and the figures.
+#[derive(Debug, Clone)]
+pub struct TerrainMap {
+    grid: Grid,
+    classes: usize,
+    prior_mean: f32,
+    prior_variance: f32,
+    ntx: usize,
+    /// Per tile `K` mean planes, then the variance plane, then the uncertainty plane.
+    tiles: Vec<Option<Box<[f32]>>>,
+    /// Uncertainty sums (f64: exact enough for any map size).
+    unc: TiledSums<f64>,
+    /// Hit counts live ONLY here; a cell's count is a 4-entry difference.
+    hits: TiledSums<u32>,
+    /// Observed-cell counts (hits > 0).
+    seen: TiledSums<u16>,
+    updates: u64,
+}
+
+/// Row-major contiguous data of an array, borrowed when it already is.
+fn contiguous<S: Data<Elem = f32>, D: Dimension>(a: &ArrayBase<S, D>) -> Cow<'_, [f32]> {
+    match a.as_slice() {
+        Some(s) => Cow::Borrowed(s),
+        None => Cow::Owned(a.iter().copied().collect()),
+    }
+}
+
+/// Hit count of local cell `(a, b)` from a local hit SAT.
+#[inline]
+fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
+    (h[(a + 1) * TS + b + 1].wrapping_sub(h[a * TS + b + 1]))
+        .wrapping_sub(h[(a + 1) * TS + b].wrapping_sub(h[a * TS + b]))
+}
+
+impl TerrainMap {
+    /// A fresh map at the prior. Allocates only the dense band tables (calloc'd,
+    /// `2 * 3 * cells / TILE` f64), so it is fast at any size.
+    pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
+        let grid = config.grid()?;
+        let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));
+        Ok(Self {
+            grid,
+            classes: config.class_number,
+            prior_mean: 1.0 / config.class_number as f32,
+            prior_variance: config.prior_variance,
+            ntx,
+            tiles: vec![None; nty * ntx],
+            unc: TiledSums::new(nty, ntx),
+            hits: TiledSums::new(nty, ntx),
+            seen: TiledSums::new(nty, ntx),
+            updates: 0,
+        })
+    }
+
+    #[must_use]
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    #[must_use]
+    pub fn num_classes(&self) -> usize {
+        self.classes
+    }
+
+    #[must_use]
+    pub fn prior_variance(&self) -> f32 {
+        self.prior_variance
+    }
+
+    /// Images fused so far.
+    #[must_use]
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Map cells a world rectangle covers (cells whose centre lies inside it).
+    #[must_use]
+    pub fn cells_of(&self, rect: &Rect) -> CellRect {
+        self.grid.cells_of(rect)
+    }
+
+    /// Fuses one prediction taken with ground footprint `footprint` (metres).
+    ///
+    /// Every cell of `grid.cells_of(footprint)` receives exactly one Kalman update
+    /// with the mean of its pixels (see [`crate`] docs on the projection), its
+    /// uncertainty running mean and hit count advance by one, and the block-sum
+    /// tables are brought up to date. Returns the updated block.
+    pub fn update(
+        &mut self,
+        prediction: &Prediction,
+        footprint: &Rect,
+    ) -> Result<CellRect, MapError> {
+        let block = self.check(prediction, footprint)?;
+        let (_, height, width) = prediction.probabilities.dim();
+        let probs = contiguous(&prediction.probabilities);
+        let mi = contiguous(&prediction.uncertainty);
+        validate_values(&probs, &mi, height, width)?;
+
+        let proj = Projection::new(&self.grid, footprint, block, height, width);
+        let meas = Measurements::new(&proj, &probs, &mi, self.classes, width);
+        let tiles = TileRect::of(&block);
+        for ti in tiles.ti0..tiles.ti1 {
+            for tj in tiles.tj0..tiles.tj1 {
+                self.allocate(ti * self.ntx + tj);
+            }
+        }
+
+        let n_tj = tiles.tj1 - tiles.tj0;
+        let mut newly_seen = vec![false; (tiles.ti1 - tiles.ti0) * n_tj];
+        let mut buf = Vec::new();
+        for r in block.r0..block.r1 {
+            let view = meas.row(r - block.r0, &mut buf);
+            let (ti, a) = (r / TILE, r % TILE);
+            for tj in tiles.tj0..tiles.tj1 {
+                let (c_lo, c_hi) = (block.c0.max(tj * TILE), block.c1.min((tj + 1) * TILE));
+                let (b0, len, from) = (c_lo - tj * TILE, c_hi - c_lo, c_lo - block.c0);
+                let id = ti * self.ntx + tj;
+                let (Some(data), Some(hits)) = (self.tiles[id].as_deref_mut(), self.hits.local(id))
+                else {
+                    unreachable!("tiles of the block were allocated above")
+                };
+                let (means, rest) = data.split_at_mut(self.classes * TT);
+                let (var, unc) = rest.split_at_mut(TT);
+                let at = a * TILE + b0;
+                let (var, unc) = (&mut var[at..at + len], &mut unc[at..at + len]);
+                let m = view.mi(len, from);
+                let mut gain = [0.0f32; TILE];
+                for ((g, p), &mi) in gain.iter_mut().zip(var.iter_mut()).zip(m) {
+                    *g = *p / (*p + mi + GAIN_EPS);
+                    *p *= 1.0 - *g;
+                }
+                for k in 0..self.classes {
+                    let mu = &mut means[k * TT + at..k * TT + at + len];
+                    for ((mu, &z), &g) in mu.iter_mut().zip(view.prob(k, len, from)).zip(&gain) {
+                        *mu += g * (z - *mu);
+                    }
+                }
+                let mut fresh = false;
+                for (i, (u, &mi)) in unc.iter_mut().zip(m).enumerate() {
+                    let n = hit_at(hits, a, b0 + i);
+                    fresh |= n == 0;
+                    *u += (mi - *u) / (n + 1) as f32;
+                }
+                newly_seen[(ti - tiles.ti0) * n_tj + tj - tiles.tj0] |= fresh;
+            }
+        }
+
+        for ti in tiles.ti0..tiles.ti1 {
+            let (ra, rb) = (
+                block.r0.max(ti * TILE) - ti * TILE,
+                block.r1.min((ti + 1) * TILE) - ti * TILE,
+            );
+            for tj in tiles.tj0..tiles.tj1 {
+                let (ca, cb) = (
+                    block.c0.max(tj * TILE) - tj * TILE,
+                    block.c1.min((tj + 1) * TILE) - tj * TILE,
+                );
+                let id = ti * self.ntx + tj;
+                let h = self.hits.local_mut(id);
+                for a in ra + 1..=TILE {
+                    let da = ((a - ra).min(rb - ra)) as u32;
+                    for b in ca + 1..=TILE {
+                        h[a * TS + b] += da * ((b - ca).min(cb - ca)) as u32;
+                    }
+                }
+                if newly_seen[(ti - tiles.ti0) * n_tj + tj - tiles.tj0] {
+                    let h = self.hits.local(id).unwrap_or_default();
+                    rebuild_sat(self.seen.local_mut(id), ra, ca, |a, b| {
+                        f64::from(u8::from(hit_at(h, a, b) > 0))
+                    });
+                }
+                let unc = self.tiles[id]
+                    .as_deref()
+                    .map_or(&[][..], |t| &t[(self.classes + 1) * TT..]);
+                rebuild_sat(self.unc.local_mut(id), ra, ca, |a, b| {
+                    f64::from(unc[a * TILE + b])
+                });
+            }
+        }
+        self.hits.refresh(tiles);
+        self.seen.refresh(tiles);
+        self.unc.refresh(tiles);
+        self.updates += 1;
+        Ok(block)
+    }
+
+    /// Shape, footprint and capacity checks of [`Self::update`]; returns the target block.
+    fn check(&self, prediction: &Prediction, footprint: &Rect) -> Result<CellRect, MapError> {
+        let (k, height, width) = prediction.probabilities.dim();
+        if k != self.classes {
+            return Err(MapError::ClassMismatch {
+                prediction: k,
+                map: self.classes,
+            });
+        }
+        if height == 0 || width == 0 {
+            return Err(MapError::EmptyPrediction { height, width });
+        }
+        if prediction.uncertainty.dim() != (height, width) {
+            return Err(MapError::PredictionShape {
+                probabilities: [k, height, width],
+                uncertainty: prediction.uncertainty.dim().into(),
+            });
+        }
+        let extent = self.grid.extent();
+        let finite = [footprint.x0, footprint.y0, footprint.x1, footprint.y1]
+            .iter()
+            .all(|v| v.is_finite());
+        if !finite
+            || !extent.contains(footprint)
+            || footprint.width() <= 0.0
+            || footprint.height() <= 0.0
+        {
+            return Err(MapError::FootprintOutside {
+                footprint: *footprint,
+                extent,
+            });
+        }
+        let block = self.grid.cells_of(footprint);
+        if block.is_empty() {
+            return Err(MapError::EmptyFootprint {
+                footprint: *footprint,
+                gsd: self.grid.gsd,
+            });
+        }
+        if self.updates >= MAX_UPDATES {
+            return Err(MapError::TooManyUpdates {
+                updates: self.updates,
+            });
+        }
+        Ok(block)
+    }
+
+    /// Allocates tile `id` at the prior (and its tables as zeros) if it is new.
+    fn allocate(&mut self, id: usize) {
+        if self.tiles[id].is_none() {
+            let mut data = vec![self.prior_mean; (self.classes + 2) * TT];
+            data[self.classes * TT..(self.classes + 1) * TT].fill(self.prior_variance);
+            data[(self.classes + 1) * TT..].fill(0.0);
+            self.tiles[id] = Some(data.into_boxed_slice());
+            self.hits.local_mut(id);
+            self.seen.local_mut(id);
+            self.unc.local_mut(id);
+        }
+    }
+
+    fn clamp(&self, block: &CellRect) -> CellRect {
+        block.intersect(&self.grid.all())
+    }
+
+    /// Sum of the uncertainty map over `block` (clamped to the map), O(1).
+    #[must_use]
+    pub fn uncertainty_sum(&self, block: &CellRect) -> f64 {
+        self.unc.sum(&self.clamp(block))
+    }
+
+    /// Sum of hit counts over `block` (clamped to the map), O(1) and exact.
+    #[must_use]
+    pub fn hits_sum(&self, block: &CellRect) -> u64 {
+        self.hits.sum(&self.clamp(block)) as u64
+    }
+
+    /// Never-observed cells in `block` (clamped to the map), O(1) and exact.
+    #[must_use]
+    pub fn unknown_count(&self, block: &CellRect) -> u64 {
+        let b = self.clamp(block);
+        b.len() as u64 - self.seen.sum(&b) as u64
+    }
+
+    /// All three block sums at once.
+    #[must_use]
+    pub fn footprint_stats(&self, block: &CellRect) -> FootprintStats {
+        let b = self.clamp(block);
+        FootprintStats {
+            cells: b.len() as u64,
+            uncertainty: self.unc.sum(&b),
+            hits: self.hits.sum(&b) as u64,
+            unknown: b.len() as u64 - self.seen.sum(&b) as u64,
+        }
+    }
+
+    /// Cells observed at least once.
+    #[must_use]
+    pub fn observed_cells(&self) -> u64 {
+        self.seen.sum(&self.grid.all()) as u64
+    }
+
+    /// Cell blocks of the allocated tiles (clamped to the map): every observed cell
+    /// lies in one of them, so scans for observed cells (frontiers) can skip the rest.
+    pub fn observed_blocks(&self) -> impl Iterator<Item = CellRect> + '_ {
+        self.tiles
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.is_some())
+            .map(|(id, _)| {
+                let (ti, tj) = (id / self.ntx, id % self.ntx);
+                self.clamp(&CellRect {
+                    r0: ti * TILE,
+                    c0: tj * TILE,
+                    r1: (ti + 1) * TILE,
+                    c1: (tj + 1) * TILE,
+                })
+            })
+    }
+
+    fn locate(&self, row: usize, col: usize) -> Option<(usize, usize)> {
+        (row < self.grid.height && col < self.grid.width).then(|| {
+            (
+                (row / TILE) * self.ntx + col / TILE,
+                (row % TILE) * TILE + col % TILE,
+            )
+        })
+    }
+
+    /// Plane `plane` (`0..K` means, `K` variance, `K+1` uncertainty) at a cell;
+    /// `prior` where the tile was never observed.
+    fn layer_at(&self, plane: usize, row: usize, col: usize, prior: f32) -> Option<f32> {
+        let (id, at) = self.locate(row, col)?;
+        Some(
+            self.tiles[id]
+                .as_deref()
+                .map_or(prior, |t| t[plane * TT + at]),
+        )
+    }
+
+    /// Posterior mean of `class` at a cell; `None` outside the map or class range.
+    #[must_use]
+    pub fn mean(&self, class: usize, row: usize, col: usize) -> Option<f32> {
+        (class < self.classes).then_some(())?;
+        self.layer_at(class, row, col, self.prior_mean)
+    }
+
+    /// Posterior variance (shared by all classes) at a cell.
+    #[must_use]
+    pub fn variance(&self, row: usize, col: usize) -> Option<f32> {
+        self.layer_at(self.classes, row, col, self.prior_variance)
+    }
+
+    /// Running mean of the measured uncertainty at a cell (0 where never observed).
+    #[must_use]
+    pub fn uncertainty(&self, row: usize, col: usize) -> Option<f32> {
+        self.layer_at(self.classes + 1, row, col, 0.0)
+    }
+
+    /// Number of updates a cell has received.
+    #[must_use]
+    pub fn hits(&self, row: usize, col: usize) -> Option<u32> {
+        let (id, _) = self.locate(row, col)?;
+        Some(
+            self.hits
+                .local(id)
+                .map_or(0, |h| hit_at(h, row % TILE, col % TILE)),
+        )
+    }
+
+    /// One map row of plane `plane` into `out` (`grid.width` long), prior where unobserved.
+    pub(crate) fn plane_row(&self, plane: usize, row: usize, out: &mut [f32]) {
+        let prior = match plane {
+            p if p < self.classes => self.prior_mean,
+            p if p == self.classes => self.prior_variance,
+            _ => 0.0,
+        };
+        let (ti, a) = (row / TILE, row % TILE);
+        for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
+            match self.tiles[ti * self.ntx + tj].as_deref() {
+                Some(t) => chunk.copy_from_slice(&t[plane * TT + a * TILE..][..chunk.len()]),
+                None => chunk.fill(prior),
+            }
+        }
+    }
+
+    /// One map row of hit counts into `out` (`grid.width` long).
+    pub(crate) fn hits_row(&self, row: usize, out: &mut [u32]) {
+        let (ti, a) = (row / TILE, row % TILE);
+        for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
+            match self.hits.local(ti * self.ntx + tj) {
+                Some(h) => chunk
+                    .iter_mut()
+                    .enumerate()
+                    .for_each(|(b, v)| *v = hit_at(h, a, b)),
+                None => chunk.fill(0),
+            }
+        }
+    }
+
+    /// Resident bytes by part (the figure behind the crate docs' memory table).
+    #[must_use]
+    pub fn memory(&self) -> MemoryUsage {
+        let tiles = self.tiles.iter().flatten().count();
+        MemoryUsage {
+            tiles,
+            layers: tiles * (self.classes + 2) * TT * size_of::<f32>(),
+            tables: self.unc.local_bytes() + self.hits.local_bytes() + self.seen.local_bytes(),
+            index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
+        }
+    }
+}
+
+/// Probabilities must lie in [0, 1] and uncertainties be finite and >= 0 (NaN fails
+/// both). The check is a branch-free pass; the offending value is searched only on failure.
+fn validate_values(probs: &[f32], mi: &[f32], height: usize, width: usize) -> Result<(), MapError> {
+    let plane = height * width;
+    let ok_p = probs
+        .iter()
+        .fold(true, |ok, &v| ok & (0.0..=1.0).contains(&v));
+    if !ok_p {
+        let (i, &value) = probs
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(0.0..=1.0).contains(*v))
+            .unwrap_or((0, &0.0));
+        return Err(MapError::InvalidPrediction {
+            what: "probability",
+            index: [i / plane, i % plane / width, i % width],
+            value,
+            expected: "a value in [0, 1]",
+        });
+    }
+    let ok_u = mi
+        .iter()
+        .fold(true, |ok, &v| ok & (v >= 0.0 && v.is_finite()));
+    if !ok_u {
+        let (i, &value) = mi
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(**v >= 0.0 && v.is_finite()))
+            .unwrap_or((0, &0.0));
+        return Err(MapError::InvalidPrediction {
+            what: "uncertainty",
+            index: [0, i / width, i % width],
+            value,
+            expected: "a finite value >= 0",
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,314 @@
+//! Tiled summed-area tables: exact O(1) block sums over a huge, mostly unobserved layer.
+//!
+//! The layer is cut into `TILE x TILE` tiles. Only observed tiles own a local SAT
+//! (`(TILE+1)^2` entries, zero first row/column); unobserved tiles sum to zero and
+//! cost nothing. The global prefix sum `S(r, c)` over `[0, r) x [0, c)` splits into
+//! four parts that are each one lookup:
+//!
+//! ```text
+//!   S(r, c) = coarse[ti][tj]              full tiles above-left
+//!           + band_row[ti][a][tj]         rows [ti*T, ti*T+a) of the tiles left of tj
+//!           + band_col[tj][b][ti]         cols [tj*T, tj*T+b) of the tiles above ti
+//!           + local[ti][tj][a][b]         the corner piece inside the tile
+//! ```
+//! with `(ti, a) = divmod(r, T)`, `(tj, b) = divmod(c, T)`. A block sum is four such
+//! prefix sums. After an update only the bands of the touched tile rows/columns and
+//! the small coarse table are refreshed, so the bookkeeping per image is
+//! `O(touched tiles * T^2 + (rows + cols of tiles) * T * tiles)`, not O(map).
+
+use ipp_core::CellRect;
+
+/// Tile side in cells. 64 keeps one tile row in a cache line pair and the band
+/// arrays (`2 * cells / 64` f64) small, while the partial tiles at the edge of the
+/// observed region waste little memory.
+pub const TILE: usize = 64;
+/// Side of a local SAT (zero first row and column).
+pub(crate) const TS: usize = TILE + 1;
+
+/// Block of tiles `ti0..ti1 x tj0..tj1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct TileRect {
+    pub ti0: usize,
+    pub tj0: usize,
+    pub ti1: usize,
+    pub tj1: usize,
+}
+
+impl TileRect {
+    /// Tiles overlapping a non-empty cell block.
+    pub fn of(block: &CellRect) -> Self {
+        Self {
+            ti0: block.r0 / TILE,
+            tj0: block.c0 / TILE,
+            ti1: block.r1.div_ceil(TILE),
+            tj1: block.c1.div_ceil(TILE),
+        }
+    }
+}
+
+/// Element type of a local SAT.
+pub(crate) trait SatValue: Copy + Default + Into<f64> + Send + Sync {}
+impl SatValue for f64 {}
+impl SatValue for u32 {}
+impl SatValue for u16 {}
+
+#[derive(Debug, Clone)]
+pub(crate) struct TiledSums<V> {
+    nty: usize,
+    ntx: usize,
+    local: Vec<Option<Box<[V]>>>,
+    /// `nty * TILE * (ntx + 1)`.
+    band_row: Vec<f64>,
+    /// `ntx * TILE * (nty + 1)`.
+    band_col: Vec<f64>,
+    /// `(nty + 1) * (ntx + 1)`.
+    coarse: Vec<f64>,
+}
+
+impl<V: SatValue> TiledSums<V> {
+    /// All-zero tables; `vec![0.0; n]` is a calloc, so untouched bands cost no resident memory.
+    pub fn new(nty: usize, ntx: usize) -> Self {
+        Self {
+            nty,
+            ntx,
+            local: vec![None; nty * ntx],
+            band_row: vec![0.0; nty * TILE * (ntx + 1)],
+            band_col: vec![0.0; ntx * TILE * (nty + 1)],
+            coarse: vec![0.0; (nty + 1) * (ntx + 1)],
+        }
+    }
+
+    pub fn local(&self, tile: usize) -> Option<&[V]> {
+        self.local[tile].as_deref()
+    }
+
+    /// Local SAT of `tile`, allocated as zeros on first use.
+    pub fn local_mut(&mut self, tile: usize) -> &mut [V] {
+        self.local[tile].get_or_insert_with(|| vec![V::default(); TS * TS].into_boxed_slice())
+    }
+
+    fn local_at(&self, ti: usize, tj: usize, a: usize, b: usize) -> f64 {
+        self.local[ti * self.ntx + tj]
+            .as_deref()
+            .map_or(0.0, |l| l[a * TS + b].into())
+    }
+
+    /// Re-derives bands and the coarse table after the local SATs of `tiles` changed.
+    pub fn refresh(&mut self, tiles: TileRect) {
+        let (nty, ntx) = (self.nty, self.ntx);
+        for ti in tiles.ti0..tiles.ti1 {
+            for a in 1..TILE {
+                let base = (ti * TILE + a) * (ntx + 1);
+                let mut acc = self.band_row[base + tiles.tj0];
+                for tj in tiles.tj0..ntx {
+                    self.band_row[base + tj] = acc;
+                    acc += self.local_at(ti, tj, a, TILE);
+                }
+                self.band_row[base + ntx] = acc;
+            }
+        }
+        for tj in tiles.tj0..tiles.tj1 {
+            for b in 1..TILE {
+                let base = (tj * TILE + b) * (nty + 1);
+                let mut acc = self.band_col[base + tiles.ti0];
+                for ti in tiles.ti0..nty {
+                    self.band_col[base + ti] = acc;
+                    acc += self.local_at(ti, tj, TILE, b);
+                }
+                self.band_col[base + nty] = acc;
+            }
+        }
+        for ti in tiles.ti0..nty {
+            let mut row = 0.0;
+            for tj in 0..ntx {
+                row += self.local_at(ti, tj, TILE, TILE);
+                self.coarse[(ti + 1) * (ntx + 1) + tj + 1] =
+                    self.coarse[ti * (ntx + 1) + tj + 1] + row;
+            }
+        }
+    }
+
+    /// Sum over cells `[0, r) x [0, c)`; `r <= nty * TILE`, `c <= ntx * TILE`.
+    #[inline]
+    pub fn prefix(&self, r: usize, c: usize) -> f64 {
+        let (ti, a) = (r / TILE, r % TILE);
+        let (tj, b) = (c / TILE, c % TILE);
+        let mut s = self.coarse[ti * (self.ntx + 1) + tj];
+        if a > 0 {
+            s += self.band_row[(ti * TILE + a) * (self.ntx + 1) + tj];
+        }
+        if b > 0 {
+            s += self.band_col[(tj * TILE + b) * (self.nty + 1) + ti];
+            if a > 0 {
+                s += self.local_at(ti, tj, a, b);
+            }
+        }
+        s
+    }
+
+    /// Sum over a block already clamped to the layer.
+    #[inline]
+    pub fn sum(&self, b: &CellRect) -> f64 {
+        if b.is_empty() {
+            return 0.0;
+        }
+        (self.prefix(b.r1, b.c1) - self.prefix(b.r0, b.c1))
+            - (self.prefix(b.r1, b.c0) - self.prefix(b.r0, b.c0))
+    }
+
+    /// Resident bytes of the allocated local tables.
+    pub fn local_bytes(&self) -> usize {
+        self.local.iter().flatten().count() * TS * TS * size_of::<V>()
+    }
+
+    /// Bytes of the dense band and coarse tables.
+    pub fn index_bytes(&self) -> usize {
+        (self.band_row.len() + self.band_col.len() + self.coarse.len()) * size_of::<f64>()
+    }
+}
+
+/// Rebuilds the SAT entries of `sat` that depend on cells `[ra, TILE) x [ca, TILE)`
+/// from `value(a, b)`: rows above `ra` and columns left of `ca` are untouched, so the
+/// recurrence restarts from their (unchanged) sums. Accumulates in f64.
+pub(crate) fn rebuild_sat<V, F>(sat: &mut [V], ra: usize, ca: usize, mut value: F)
+where
+    V: SatValue + FromF64,
+    F: FnMut(usize, usize) -> f64,
+{
+    for a in ra..TILE {
+        let (above, here) = sat.split_at_mut((a + 1) * TS);
+        let above = &above[a * TS..];
+        let here = &mut here[..TS];
+        let mut row: f64 = here[ca].into() - above[ca].into();
+        for b in ca..TILE {
+            row += value(a, b);
+            here[b + 1] = V::from_f64(above[b + 1].into() + row);
+        }
+    }
+}
+
+/// Exact conversion back from the f64 accumulator (integers stay integers).
+pub(crate) trait FromF64 {
+    fn from_f64(v: f64) -> Self;
+}
+impl FromF64 for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+}
+impl FromF64 for u16 {
+    fn from_f64(v: f64) -> Self {
+        v as u16
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Fills a `h x w` layer from `f` into tiled sums and checks every block sum by brute force.
+    fn check(h: usize, w: usize, f: impl Fn(usize, usize) -> f64, blocks: &[CellRect]) {
+        let (nty, ntx) = (h.div_ceil(TILE), w.div_ceil(TILE));
+        let mut sums = TiledSums::<f64>::new(nty, ntx);
+        for ti in 0..nty {
+            for tj in 0..ntx {
+                let v = |a: usize, b: usize| {
+                    let (r, c) = (ti * TILE + a, tj * TILE + b);
+                    if r < h && c < w { f(r, c) } else { 0.0 }
+                };
+                if (0..TILE).all(|a| (0..TILE).all(|b| v(a, b) == 0.0)) {
+                    continue; // leave unobserved tiles unallocated
+                }
+                rebuild_sat(sums.local_mut(ti * ntx + tj), 0, 0, v);
+            }
+        }
+        sums.refresh(TileRect {
+            ti0: 0,
+            tj0: 0,
+            ti1: nty,
+            tj1: ntx,
+        });
+        for b in blocks {
+            let mut expected = 0.0;
+            for r in b.r0..b.r1 {
+                for c in b.c0..b.c1 {
+                    expected += f(r, c);
+                }
+            }
+            assert!(
+                (sums.sum(b) - expected).abs() < 1e-6,
+                "{b:?}: {} vs {expected}",
+                sums.sum(b)
+            );
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn block_sums_match_brute_force(
+            h in 1usize..200, w in 1usize..200, seed in 0usize..100,
+            r0 in 0usize..200, c0 in 0usize..200, dr in 0usize..200, dc in 0usize..200,
+        ) {
+            let (r0, c0) = (r0.min(h), c0.min(w));
+            let block = CellRect { r0, c0, r1: (r0 + dr).min(h), c1: (c0 + dc).min(w) };
+            // Sparse values so that some tiles stay unallocated.
+            let f = |r: usize, c: usize| if (r / 50 + c / 70 + seed) % 3 == 0 { ((r * 7 + c * 13 + seed) % 11) as f64 } else { 0.0 };
+            check(h, w, f, &[block, CellRect { r0: 0, c0: 0, r1: h, c1: w }]);
+        }
+    }
+
+    #[test]
+    fn incremental_refresh_equals_full_rebuild() {
+        let (nty, ntx) = (3, 4);
+        let mut inc = TiledSums::<u16>::new(nty, ntx);
+        let mut cells = vec![0u16; nty * TILE * ntx * TILE];
+        let w = ntx * TILE;
+        for (k, (r0, c0)) in [(10, 20), (70, 100), (5, 150), (130, 3)]
+            .into_iter()
+            .enumerate()
+        {
+            let block = CellRect {
+                r0,
+                c0,
+                r1: r0 + 60,
+                c1: c0 + 90,
+            };
+            for r in block.r0..block.r1 {
+                for c in block.c0..block.c1 {
+                    cells[r * w + c] += k as u16 + 1;
+                }
+            }
+            let tiles = TileRect::of(&block);
+            for ti in tiles.ti0..tiles.ti1 {
+                for tj in tiles.tj0..tiles.tj1 {
+                    let v = |a, b| f64::from(cells[(ti * TILE + a) * w + tj * TILE + b]);
+                    rebuild_sat(inc.local_mut(ti * ntx + tj), 0, 0, v);
+                }
+            }
+            inc.refresh(tiles);
+            for probe in [
+                CellRect {
+                    r0: 0,
+                    c0: 0,
+                    r1: 192,
+                    c1: 256,
+                },
+                CellRect {
+                    r0: 33,
+                    c0: 47,
+                    r1: 151,
+                    c1: 199,
+                },
+            ] {
+                let mut expected = 0.0;
+                for r in probe.r0..probe.r1 {
+                    for c in probe.c0..probe.c1 {
+                        expected += f64::from(cells[r * w + c]);
+                    }
+                }
+                assert_eq!(inc.sum(&probe), expected);
+            }
+        }
+    }
+}
