@@ -1,0 +1,474 @@
+//! Configuration of the simulator (`simulator` section) and of dataset generation.
+//! Defaults are the paper-scale reference values.
+
+use crate::{Result, WorldError};
+use ipp_core::{Camera, CameraConfig, Palette, PaletteEntry};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Which world the simulator flies over (`simulator.name`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WorldKind {
+    /// ISPRS Potsdam tiles, `simulator.potsdam`.
+    Potsdam,
+    /// Any RGB + label image pair, `simulator.generic`.
+    Generic,
+    /// The built-in procedural town, `simulator.synthetic`. The default because the
+    /// Potsdam data cannot be shipped.
+    #[default]
+    Synthetic,
+}
+
+/// The `simulator` section (reference keys `name`, `gsd`, `world_range`, `sensor`,
+/// `potsdam.*`). Unlike the reference, `gsd`, `world_range` and `sensor` sit once at
+/// this level instead of inside each world's section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulatorConfig {
+    /// Which world to load.
+    pub name: WorldKind,
+    /// Metres per world pixel.
+    pub gsd: f64,
+    /// World size `[width, height]` in pixels; a loaded world of another size is an error.
+    pub world_range: [usize; 2],
+    /// The simulated camera.
+    pub sensor: CameraConfig,
+    /// ISPRS Potsdam tiles.
+    pub potsdam: PotsdamConfig,
+    /// Generic image + label pair.
+    pub generic: GenericConfig,
+    /// Procedural world.
+    pub synthetic: SyntheticConfig,
+}
+
+impl Default for SimulatorConfig {
+    fn default() -> Self {
+        Self {
+            name: WorldKind::default(),
+            gsd: 0.15,
+            world_range: [6000, 6000],
+            sensor: CameraConfig::default(),
+            potsdam: PotsdamConfig::default(),
+            generic: GenericConfig::default(),
+            synthetic: SyntheticConfig::default(),
+        }
+    }
+}
+
+impl SimulatorConfig {
+    /// Checks values that serde cannot: positive sizes, a valid camera, the selected
+    /// world's own section.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.gsd > 0.0 && self.gsd.is_finite()) {
+            return Err(WorldError::config(
+                "simulator.gsd",
+                format!("{} m/px must be positive and finite", self.gsd),
+            ));
+        }
+        if self.world_range.contains(&0) || self.world_range.iter().any(|&v| v > 1 << 16) {
+            return Err(WorldError::config(
+                "simulator.world_range",
+                format!("{:?} px must lie in 1..=65536", self.world_range),
+            ));
+        }
+        Camera::new(&self.sensor)?;
+        match self.name {
+            WorldKind::Potsdam => self.potsdam.validate(self.world_range),
+            WorldKind::Generic => self.generic.validate(),
+            WorldKind::Synthetic => Ok(()),
+        }
+    }
+
+    /// Reads a YAML file holding just this section (e.g. a `world.yaml`); relative
+    /// paths inside it are resolved against the file's folder.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(WorldError::io(path))?;
+        let mut cfg: Self = serde_yaml_ng::from_str(&text).map_err(|source| WorldError::Yaml {
+            path: path.to_owned(),
+            source,
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        cfg.rebase(base);
+        Ok(cfg)
+    }
+
+    /// Resolves relative data paths against `base`.
+    pub fn rebase(&mut self, base: &Path) {
+        for p in [
+            &mut self.potsdam.path_to_orthomosaic,
+            &mut self.potsdam.path_to_anno,
+            &mut self.generic.path_to_orthomosaic,
+            &mut self.generic.path_to_anno,
+        ] {
+            if p.is_relative() && !p.as_os_str().is_empty() {
+                *p = base.join(&*p);
+            }
+        }
+    }
+}
+
+/// ISPRS Potsdam tiles (`simulator.potsdam`, reference key names).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PotsdamConfig {
+    /// Folder with `top_potsdam_{id}_RGB.tif` (or the reference's `potsdam_{id}_RGB.tif`).
+    pub path_to_orthomosaic: PathBuf,
+    /// Folder with `top_potsdam_{id}_label.tif` (or `potsdam_{id}_label.tif`).
+    pub path_to_anno: PathBuf,
+    /// Tile ids, one list per row of the stitched world, left to right.
+    pub orth_tile_list: Vec<Vec<String>>,
+    /// Resize each tile to `resize` (RGB: area/bilinear, labels: nearest).
+    pub resize_flag: bool,
+    /// Size `[width, height]` of each tile after resizing, pixels.
+    pub resize: [u32; 2],
+}
+
+impl Default for PotsdamConfig {
+    fn default() -> Self {
+        let rows = (2..=4)
+            .map(|r| (10..=12).map(|c| format!("{r}_{c}")).collect())
+            .collect();
+        Self {
+            path_to_orthomosaic: PathBuf::from("data/potsdam/2_Ortho_RGB"),
+            path_to_anno: PathBuf::from("data/potsdam/5_Labels_all"),
+            orth_tile_list: rows,
+            resize_flag: true,
+            resize: [2000, 2000],
+        }
+    }
+}
+
+impl PotsdamConfig {
+    fn validate(&self, world_range: [usize; 2]) -> Result<()> {
+        let key = "simulator.potsdam.orth_tile_list";
+        let cols = self.orth_tile_list.first().map_or(0, Vec::len);
+        if cols == 0 {
+            return Err(WorldError::config(
+                key,
+                "needs at least one row with one tile",
+            ));
+        }
+        if let Some(row) = self.orth_tile_list.iter().find(|r| r.len() != cols) {
+            return Err(WorldError::config(
+                key,
+                format!("row {row:?} has {} tiles, the first row {cols}", row.len()),
+            ));
+        }
+        if let Some(id) = self.orth_tile_list.iter().flatten().find(|id| {
+            id.is_empty()
+                || id.contains(['/', '\\'])
+                || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        }) {
+            return Err(WorldError::config(
+                key,
+                format!("tile id {id:?} must look like `2_10`"),
+            ));
+        }
+        if self.resize_flag {
+            if self.resize.contains(&0) {
+                return Err(WorldError::config(
+                    "simulator.potsdam.resize",
+                    format!("{:?} must be positive", self.resize),
+                ));
+            }
+            let size = [
+                self.resize[0] as usize * cols,
+                self.resize[1] as usize * self.orth_tile_list.len(),
+            ];
+            if size != world_range {
+                return Err(WorldError::config(
+                    "simulator.world_range",
+                    format!(
+                        "{world_range:?} px differs from {} x {} tiles of {:?} px = {size:?}",
+                        cols,
+                        self.orth_tile_list.len(),
+                        self.resize
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How a label image encodes classes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AnnoFormat {
+    /// RGB image, one palette colour per class (as Potsdam).
+    #[default]
+    Colour,
+    /// Single-channel image whose values are class indices.
+    Index,
+}
+
+/// Any RGB orthomosaic with a label image of the same size (`simulator.generic`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GenericConfig {
+    /// RGB image file (PNG or TIFF).
+    pub path_to_orthomosaic: PathBuf,
+    /// Label image file of the same size.
+    pub path_to_anno: PathBuf,
+    /// `colour` (palette colours) or `index` (class indices).
+    pub anno_format: AnnoFormat,
+    /// Classes and label colours, class 0 = ignore; the Potsdam palette when absent.
+    pub palette: Option<Vec<PaletteEntry>>,
+}
+
+impl Default for GenericConfig {
+    fn default() -> Self {
+        Self {
+            path_to_orthomosaic: PathBuf::new(),
+            path_to_anno: PathBuf::new(),
+            anno_format: AnnoFormat::Colour,
+            palette: None,
+        }
+    }
+}
+
+impl GenericConfig {
+    fn validate(&self) -> Result<()> {
+        for (key, p) in [
+            (
+                "simulator.generic.path_to_orthomosaic",
+                &self.path_to_orthomosaic,
+            ),
+            ("simulator.generic.path_to_anno", &self.path_to_anno),
+        ] {
+            if p.as_os_str().is_empty() {
+                return Err(WorldError::config(key, "must name an image file"));
+            }
+        }
+        self.palette().map(|_| ())
+    }
+
+    /// The configured palette, validated.
+    pub fn palette(&self) -> Result<Palette> {
+        match &self.palette {
+            None => Ok(Palette::potsdam()),
+            Some(entries) => Palette::new(entries.clone())
+                .map_err(|m| WorldError::config("simulator.generic.palette", m)),
+        }
+    }
+}
+
+/// Appearance and layout family of a synthetic world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Style {
+    /// Potsdam-like target domain: red tile roofs, axis-aligned streets, lush lawns.
+    #[default]
+    Potsdam,
+    /// Pretraining source domain: other roof and vegetation colours, lighting, sun
+    /// direction, street grid rotation and district mix.
+    Source,
+}
+
+/// The procedural world (`simulator.synthetic`); its size and gsd come from
+/// `simulator.world_range` and `simulator.gsd`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SyntheticConfig {
+    /// Seed of the layout and textures; the same seed gives the same world.
+    pub seed: u64,
+    /// `potsdam` (target domain) or `source` (pretraining domain).
+    pub style: Style,
+}
+
+impl Default for SyntheticConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            style: Style::Potsdam,
+        }
+    }
+}
+
+/// Image counts per split, keyed by the folder names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplitCounts {
+    pub training_set: usize,
+    pub validation_set: usize,
+    pub test_set: usize,
+}
+
+/// Fractions of the world given to each split, keyed by the folder names.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplitFractions {
+    pub training_set: f64,
+    pub validation_set: f64,
+    pub test_set: f64,
+}
+
+/// Axis along which the world is cut into the split bands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SplitAxis {
+    /// Vertical bands, left to right: training, validation, test.
+    #[default]
+    X,
+    /// Horizontal bands, top to bottom.
+    Y,
+}
+
+/// Dataset generation (`dataset` section). The world is cut into three disjoint
+/// bands (training | validation | test) and every footprint lies wholly inside
+/// its band; image size = `simulator.sensor.resolution`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DatasetConfig {
+    /// Survey altitude of every pose, metres.
+    pub altitude: f64,
+    /// Images per split (paper: 4000 / 1000 / 3500).
+    pub counts: SplitCounts,
+    /// Share of the world per split along `split_axis`; must sum to 1. A split with
+    /// 0 images may have fraction 0.
+    pub fractions: SplitFractions,
+    /// Direction of the cut.
+    pub split_axis: SplitAxis,
+    /// Seed of the pose sampling.
+    pub seed: u64,
+}
+
+impl Default for DatasetConfig {
+    fn default() -> Self {
+        Self {
+            altitude: 30.0,
+            counts: SplitCounts {
+                training_set: 4000,
+                validation_set: 1000,
+                test_set: 3500,
+            },
+            fractions: SplitFractions {
+                training_set: 0.5,
+                validation_set: 0.15,
+                test_set: 0.35,
+            },
+            split_axis: SplitAxis::X,
+            seed: 0,
+        }
+    }
+}
+
+impl DatasetConfig {
+    /// Checks altitude, fractions (non-negative, summing to 1, zero only for an
+    /// empty split). Band widths are checked against the footprint at generation.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.altitude > 0.0 && self.altitude.is_finite()) {
+            return Err(WorldError::config(
+                "dataset.altitude",
+                format!("{} m must be positive", self.altitude),
+            ));
+        }
+        let f = &self.fractions;
+        let parts = [
+            ("training_set", f.training_set, self.counts.training_set),
+            (
+                "validation_set",
+                f.validation_set,
+                self.counts.validation_set,
+            ),
+            ("test_set", f.test_set, self.counts.test_set),
+        ];
+        for (name, frac, count) in parts {
+            if !(0.0..=1.0).contains(&frac) || (frac == 0.0 && count > 0) {
+                return Err(WorldError::config(
+                    format!("dataset.fractions.{name}"),
+                    format!("{frac} must lie in [0, 1] and be > 0 when {count} images are asked"),
+                ));
+            }
+        }
+        let sum: f64 = parts.iter().map(|p| p.1).sum();
+        if (sum - 1.0).abs() > 1e-6 {
+            return Err(WorldError::config(
+                "dataset.fractions",
+                format!("fractions sum to {sum}, not 1"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_paper_scale_and_valid() {
+        let c = SimulatorConfig::default();
+        assert_eq!(c.world_range, [6000, 6000]);
+        assert_eq!(c.potsdam.orth_tile_list[2][2], "4_12");
+        c.validate().unwrap();
+        SimulatorConfig {
+            name: WorldKind::Potsdam,
+            ..c
+        }
+        .validate()
+        .unwrap();
+        DatasetConfig::default().validate().unwrap();
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let err = serde_yaml_ng::from_str::<SimulatorConfig>(
+            "name: potsdam\npotsdam:\n  resise: [1, 1]\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("resise"), "{err}");
+        let ok: SimulatorConfig = serde_yaml_ng::from_str(
+            "name: synthetic\ngsd: 0.6\nworld_range: [1500, 1500]\nsensor: {resolution: [100, 100], angle: [45, 45]}\nsynthetic: {seed: 3, style: source}\n",
+        )
+        .unwrap();
+        assert_eq!(ok.synthetic.style, Style::Source);
+        assert_eq!(ok.sensor.resolution, [100, 100]);
+    }
+
+    #[test]
+    fn bad_values_are_rejected_with_their_key() {
+        let mut c = SimulatorConfig {
+            name: WorldKind::Potsdam,
+            ..SimulatorConfig::default()
+        };
+        c.world_range = [5000, 6000];
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("world_range")
+        );
+        c.world_range = [6000, 6000];
+        c.potsdam.orth_tile_list[1].pop();
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("orth_tile_list")
+        );
+        let c = SimulatorConfig {
+            name: WorldKind::Generic,
+            ..SimulatorConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("path_to_orthomosaic")
+        );
+        let mut d = DatasetConfig::default();
+        d.fractions.test_set = 0.5;
+        assert!(d.validate().unwrap_err().to_string().contains("sum to"));
+        d.fractions.test_set = 0.0;
+        d.fractions.training_set = 0.85;
+        assert!(
+            d.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("fractions.test_set")
+        );
+    }
+}

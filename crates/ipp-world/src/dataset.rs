@@ -1,0 +1,395 @@
+//! Train / validation / test datasets sampled from disjoint bands of a world.
+//!
+//! Layout (as the reference): `{training_set,validation_set,test_set}/image/rgb_%05d.png`
+//! and `.../anno/gt_%05d.png`; annotations are COLOUR label PNGs in the world's
+//! palette (what the reference stores for Potsdam), decoded by [`load_split`].
+//! Each split folder also holds `poses.csv` (`index,x,y,z` in metres) and the root a
+//! `split.yaml` naming every band and count.
+
+use crate::config::{DatasetConfig, SplitAxis};
+use crate::world::write_png_rgb;
+use crate::{Result, SimulatedCamera, WorldError};
+use image::{GrayImage, RgbImage};
+use ipp_core::{Palette, Pose, Rect};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Folder names of the three splits, in band order.
+pub const SPLITS: [&str; 3] = ["training_set", "validation_set", "test_set"];
+
+/// One split's band of the world and what was sampled in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplitArea {
+    /// Folder name.
+    pub name: String,
+    /// The band, metres; every footprint lies inside it.
+    pub area: Rect,
+    /// Number of images.
+    pub count: usize,
+}
+
+/// Contents of `split.yaml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplitSummary {
+    /// World size `[width, height]` px and gsd m/px.
+    pub world_range: [usize; 2],
+    pub gsd: f64,
+    pub altitude: f64,
+    /// Image size `[width, height]` px.
+    pub resolution: [usize; 2],
+    pub seed: u64,
+    pub splits: Vec<SplitArea>,
+}
+
+/// The three bands for `cfg` over `world` (training first), each checked to be
+/// wide enough for one footprint at the survey altitude when it is to hold images.
+pub fn split_areas(
+    world: &Rect,
+    camera: &ipp_core::Camera,
+    cfg: &DatasetConfig,
+) -> Result<Vec<SplitArea>> {
+    cfg.validate()?;
+    let f = &cfg.fractions;
+    let counts = [
+        cfg.counts.training_set,
+        cfg.counts.validation_set,
+        cfg.counts.test_set,
+    ];
+    let fractions = [f.training_set, f.validation_set, f.test_set];
+    let [hx, hy] = camera.half_extent(cfg.altitude);
+    let (len, need) = match cfg.split_axis {
+        SplitAxis::X => (world.width(), 2.0 * hx),
+        SplitAxis::Y => (world.height(), 2.0 * hy),
+    };
+    let across_need = match cfg.split_axis {
+        SplitAxis::X => (world.height(), 2.0 * hy),
+        SplitAxis::Y => (world.width(), 2.0 * hx),
+    };
+    if across_need.0 + 1e-9 < across_need.1 {
+        return Err(WorldError::config(
+            "dataset.altitude",
+            format!(
+                "the {:.1} m footprint at {} m does not fit the {:.1} m world",
+                across_need.1, cfg.altitude, across_need.0
+            ),
+        ));
+    }
+    let mut start = 0.0;
+    let mut out = Vec::with_capacity(3);
+    for (i, name) in SPLITS.iter().enumerate() {
+        let end = if i == 2 {
+            len
+        } else {
+            start + fractions[i] * len
+        };
+        let area = match cfg.split_axis {
+            SplitAxis::X => Rect::new(world.x0 + start, world.y0, world.x0 + end, world.y1),
+            SplitAxis::Y => Rect::new(world.x0, world.y0 + start, world.x1, world.y0 + end),
+        };
+        if counts[i] > 0 && end - start + 1e-9 < need {
+            return Err(WorldError::config(
+                format!("dataset.fractions.{name}"),
+                format!(
+                    "band of {:.1} m is narrower than the {need:.1} m footprint at {} m",
+                    end - start,
+                    cfg.altitude
+                ),
+            ));
+        }
+        out.push(SplitArea {
+            name: (*name).to_owned(),
+            area,
+            count: counts[i],
+        });
+        start = end;
+    }
+    Ok(out)
+}
+
+/// Renders the dataset into `out_dir`. Poses are uniform over the positions whose
+/// footprint stays inside the split's band. Refuses a non-empty `out_dir` unless
+/// `force`; everything is written to a sibling temporary folder first and renamed
+/// into place, so an interrupted run leaves no half-written dataset.
+pub fn generate_dataset(
+    camera: &SimulatedCamera,
+    cfg: &DatasetConfig,
+    out_dir: &Path,
+    force: bool,
+) -> Result<SplitSummary> {
+    let world = camera.world();
+    let splits = split_areas(&world.extent(), camera.camera(), cfg)?;
+    let non_empty = out_dir.exists()
+        && std::fs::read_dir(out_dir)
+            .map_err(WorldError::io(out_dir))?
+            .next()
+            .is_some();
+    if non_empty && !force {
+        return Err(WorldError::NotEmpty {
+            path: out_dir.to_owned(),
+        });
+    }
+    let tmp = temp_sibling(out_dir);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(WorldError::io(&tmp))?;
+    }
+    let result = write_all(camera, cfg, &splits, &tmp);
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    if out_dir.exists() {
+        std::fs::remove_dir_all(out_dir).map_err(WorldError::io(out_dir))?;
+    }
+    std::fs::rename(&tmp, out_dir).map_err(WorldError::io(out_dir))?;
+    Ok(SplitSummary {
+        world_range: [world.width(), world.height()],
+        gsd: world.gsd(),
+        altitude: cfg.altitude,
+        resolution: camera.camera().resolution(),
+        seed: cfg.seed,
+        splits,
+    })
+}
+
+fn temp_sibling(out_dir: &Path) -> PathBuf {
+    let name = out_dir
+        .file_name()
+        .map_or_else(|| "dataset".into(), |n| n.to_string_lossy().into_owned());
+    out_dir.with_file_name(format!(".{name}.partial-{}", std::process::id()))
+}
+
+fn write_all(
+    camera: &SimulatedCamera,
+    cfg: &DatasetConfig,
+    splits: &[SplitArea],
+    root: &Path,
+) -> Result<()> {
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let palette = camera.world().palette();
+    for split in splits {
+        let valid = camera
+            .camera()
+            .valid_positions(&split.area, cfg.altitude, 0.0);
+        let poses: Vec<Pose> = (0..split.count)
+            .map(|_| {
+                let x = valid.x0 + rng.random::<f64>() * (valid.x1 - valid.x0).max(0.0);
+                let y = valid.y0 + rng.random::<f64>() * (valid.y1 - valid.y0).max(0.0);
+                Pose::new(x, y, cfg.altitude)
+            })
+            .collect();
+        let dir = root.join(&split.name);
+        for sub in ["image", "anno"] {
+            let d = dir.join(sub);
+            std::fs::create_dir_all(&d).map_err(WorldError::io(&d))?;
+        }
+        poses
+            .par_iter()
+            .enumerate()
+            .try_for_each(|(i, pose)| -> Result<()> {
+                let image = camera.render(pose)?.image;
+                let label = camera.render_label(pose)?;
+                write_png_rgb(&image, &dir.join(format!("image/rgb_{i:05}.png")))?;
+                write_png_rgb(
+                    &palette.encode(&label),
+                    &dir.join(format!("anno/gt_{i:05}.png")),
+                )
+            })?;
+        let csv: String = std::iter::once("index,x,y,z\n".to_owned())
+            .chain(
+                poses
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| format!("{i},{},{},{}\n", p.x, p.y, p.z)),
+            )
+            .collect();
+        let path = dir.join("poses.csv");
+        std::fs::write(&path, csv).map_err(WorldError::io(&path))?;
+    }
+    let summary = SplitSummary {
+        world_range: [camera.world().width(), camera.world().height()],
+        gsd: camera.world().gsd(),
+        altitude: cfg.altitude,
+        resolution: camera.camera().resolution(),
+        seed: cfg.seed,
+        splits: splits.to_vec(),
+    };
+    let path = root.join("split.yaml");
+    let text = serde_yaml_ng::to_string(&summary).map_err(|source| WorldError::Yaml {
+        path: path.clone(),
+        source,
+    })?;
+    std::fs::write(&path, text).map_err(WorldError::io(&path))
+}
+
+/// Loads one split folder (e.g. `dataset/training_set`) as `(image, class-index
+/// label)` pairs in file order; labels are colour PNGs decoded with `palette`.
+pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayImage)>> {
+    let image_dir = dir.join("image");
+    if !image_dir.is_dir() {
+        return Err(WorldError::MissingFile {
+            what: "dataset image folder",
+            path: image_dir,
+        });
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&image_dir)
+        .map_err(WorldError::io(&image_dir))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.starts_with("rgb_") && n.ends_with(".png"))
+        .collect();
+    names.sort();
+    names
+        .par_iter()
+        .map(|name| {
+            let image = crate::world::read_rgb(&image_dir.join(name), "dataset image")?;
+            let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
+            let label = crate::world::read_labels(&gt, crate::config::AnnoFormat::Colour, palette)?;
+            if label.dimensions() != image.dimensions() {
+                return Err(WorldError::SizeMismatch {
+                    path: gt,
+                    found: label.dimensions().into(),
+                    expected: image.dimensions().into(),
+                    expected_from: name.clone(),
+                });
+            }
+            Ok((image, label))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::World;
+    use crate::config::{SplitCounts, SplitFractions};
+    use image::{Luma, Rgb};
+    use ipp_core::CameraConfig;
+    use std::sync::Arc;
+
+    /// 120 m x 30 m world at 0.5 m/px whose red channel encodes the column, so
+    /// each image reveals which band it came from.
+    fn camera() -> SimulatedCamera {
+        let rgb = RgbImage::from_fn(240, 60, |x, _| Rgb([x as u8, 0, 0]));
+        let labels = GrayImage::from_fn(240, 60, |x, _| Luma([1 + (x / 80) as u8]));
+        let world = Arc::new(World::new(rgb, labels, 0.5, Palette::potsdam()).unwrap());
+        let cfg = CameraConfig {
+            resolution: [8, 8],
+            angle: [45.0, 45.0],
+        };
+        SimulatedCamera::new(world, &cfg).unwrap()
+    }
+
+    fn cfg() -> DatasetConfig {
+        DatasetConfig {
+            altitude: 5.0,
+            counts: SplitCounts {
+                training_set: 12,
+                validation_set: 3,
+                test_set: 5,
+            },
+            fractions: SplitFractions {
+                training_set: 0.5,
+                validation_set: 0.25,
+                test_set: 0.25,
+            },
+            split_axis: SplitAxis::X,
+            seed: 7,
+        }
+    }
+
+    #[test]
+    fn splits_are_disjoint_and_footprints_stay_inside() {
+        let cam = camera();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("ds");
+        let summary = generate_dataset(&cam, &cfg(), &out, false).unwrap();
+        let bands: Vec<(f64, f64)> = summary
+            .splits
+            .iter()
+            .map(|s| (s.area.x0, s.area.x1))
+            .collect();
+        assert_eq!(bands, vec![(0.0, 60.0), (60.0, 90.0), (90.0, 120.0)]);
+        for s in &summary.splits {
+            let pairs = load_split(&out.join(&s.name), cam.world().palette()).unwrap();
+            assert_eq!(pairs.len(), s.count);
+            let poses = std::fs::read_to_string(out.join(&s.name).join("poses.csv")).unwrap();
+            for line in poses.lines().skip(1) {
+                let v: Vec<f64> = line.split(',').map(|t| t.parse().unwrap()).collect();
+                let fp = cam.camera().footprint(&Pose::new(v[1], v[2], v[3]));
+                assert!(
+                    s.area.contains(&fp),
+                    "{} footprint {fp} outside {}",
+                    s.name,
+                    s.area
+                );
+            }
+            for (img, lab) in &pairs {
+                // red = world column / 2 (0.5 m px): every pixel's column is in the band.
+                assert!(
+                    img.pixels()
+                        .all(|p| f64::from(p[0]) * 0.5 >= s.area.x0 - 0.5
+                            && f64::from(p[0]) * 0.5 < s.area.x1 + 0.5)
+                );
+                assert_eq!(lab.dimensions(), (8, 8));
+            }
+        }
+        let yaml = std::fs::read_to_string(out.join("split.yaml")).unwrap();
+        let back: SplitSummary = serde_yaml_ng::from_str(&yaml).unwrap();
+        assert_eq!(back, summary);
+        // Same seed, same dataset.
+        let again = tmp.path().join("ds2");
+        generate_dataset(&cam, &cfg(), &again, false).unwrap();
+        let a = std::fs::read(out.join("test_set/image/rgb_00004.png")).unwrap();
+        assert_eq!(
+            a,
+            std::fs::read(again.join("test_set/image/rgb_00004.png")).unwrap()
+        );
+    }
+
+    #[test]
+    fn refuses_non_empty_folder_unless_forced() {
+        let cam = camera();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("ds");
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join("keep.txt"), "x").unwrap();
+        let err = generate_dataset(&cam, &cfg(), &out, false).unwrap_err();
+        assert!(matches!(err, WorldError::NotEmpty { .. }), "{err}");
+        assert!(out.join("keep.txt").exists());
+        generate_dataset(&cam, &cfg(), &out, true).unwrap();
+        assert!(!out.join("keep.txt").exists() && out.join("split.yaml").exists());
+        let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "temporary folder left behind");
+    }
+
+    #[test]
+    fn narrow_bands_and_missing_folders_are_errors() {
+        let cam = camera();
+        let mut c = cfg();
+        c.fractions = SplitFractions {
+            training_set: 0.9,
+            validation_set: 0.05,
+            test_set: 0.05,
+        };
+        let err = split_areas(&cam.world().extent(), cam.camera(), &c)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("fractions.validation_set") && err.contains("narrower"),
+            "{err}"
+        );
+        c.counts.validation_set = 0;
+        c.counts.test_set = 0;
+        c.fractions = SplitFractions {
+            training_set: 1.0,
+            validation_set: 0.0,
+            test_set: 0.0,
+        };
+        assert!(split_areas(&cam.world().extent(), cam.camera(), &c).is_ok());
+        let err =
+            load_split(Path::new("/nonexistent/ds/test_set"), &Palette::potsdam()).unwrap_err();
+        assert!(err.to_string().contains("dataset image folder not found"));
+    }
+}

@@ -1,0 +1,369 @@
+use crate::config::{AnnoFormat, GenericConfig, SimulatorConfig, SyntheticConfig, WorldKind};
+use crate::{Result, WorldError, potsdam, synth};
+use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
+use image::{GrayImage, ImageEncoder, RgbImage};
+use ipp_core::{Grid, Palette, Rect};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// An orthomosaic with its class-index label raster: the terrain the simulated
+/// camera flies over and the oracle's ground truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    rgb: RgbImage,
+    labels: GrayImage,
+    gsd: f64,
+    palette: Palette,
+}
+
+/// File names the writer uses inside a world folder.
+pub const WORLD_RGB: &str = "rgb.png";
+pub const WORLD_LABELS: &str = "labels.png";
+pub const WORLD_YAML: &str = "world.yaml";
+
+impl World {
+    /// Checks that the two rasters agree in size and every label index is a class.
+    pub fn new(rgb: RgbImage, labels: GrayImage, gsd: f64, palette: Palette) -> Result<Self> {
+        if rgb.dimensions() != labels.dimensions() {
+            return Err(WorldError::SizeMismatch {
+                path: PathBuf::from("<label raster>"),
+                found: labels.dimensions().into(),
+                expected: rgb.dimensions().into(),
+                expected_from: "the orthomosaic".into(),
+            });
+        }
+        check_indices(&labels, &palette, Path::new("<label raster>"))?;
+        Grid::new(gsd, rgb.width() as usize, rgb.height() as usize)?;
+        Ok(Self {
+            rgb,
+            labels,
+            gsd,
+            palette,
+        })
+    }
+
+    /// Loads (or generates) the world `cfg.name` selects and checks its size
+    /// against `world_range`.
+    pub fn load(cfg: &SimulatorConfig) -> Result<Self> {
+        cfg.validate()?;
+        let world = match cfg.name {
+            WorldKind::Potsdam => potsdam::load(&cfg.potsdam, cfg.gsd)?,
+            WorldKind::Generic => load_generic(&cfg.generic, cfg.gsd)?,
+            WorldKind::Synthetic => {
+                let grid = Grid::new(cfg.gsd, cfg.world_range[0], cfg.world_range[1])?;
+                synth::generate_world(&cfg.synthetic, grid)
+            }
+        };
+        let size = [world.width(), world.height()];
+        if size != cfg.world_range {
+            return Err(WorldError::config(
+                "simulator.world_range",
+                format!(
+                    "{:?} px, but the loaded world is {size:?} px",
+                    cfg.world_range
+                ),
+            ));
+        }
+        Ok(world)
+    }
+
+    /// Opens a world folder's `world.yaml` (or any YAML `simulator` section);
+    /// relative paths are taken from the YAML's folder.
+    pub fn open(yaml: &Path) -> Result<Self> {
+        let yaml = if yaml.is_dir() {
+            yaml.join(WORLD_YAML)
+        } else {
+            yaml.to_owned()
+        };
+        if !yaml.exists() {
+            return Err(WorldError::MissingFile {
+                what: "world description",
+                path: yaml,
+            });
+        }
+        Self::load(&SimulatorConfig::from_yaml_file(&yaml)?)
+    }
+
+    /// Writes `rgb.png`, a colour `labels.png` and a `world.yaml` that
+    /// [`World::open`] reads back through the generic loader. `provenance` records
+    /// the generator settings of a synthetic world. Returns the YAML's path.
+    pub fn write(&self, dir: &Path, provenance: Option<&SyntheticConfig>) -> Result<PathBuf> {
+        std::fs::create_dir_all(dir).map_err(WorldError::io(dir))?;
+        write_png_rgb(&self.rgb, &dir.join(WORLD_RGB))?;
+        write_png_rgb(&self.palette.encode(&self.labels), &dir.join(WORLD_LABELS))?;
+        #[derive(Serialize)]
+        struct Manifest<'a> {
+            name: WorldKind,
+            gsd: f64,
+            world_range: [usize; 2],
+            generic: GenericConfig,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            synthetic: Option<&'a SyntheticConfig>,
+        }
+        let manifest = Manifest {
+            name: WorldKind::Generic,
+            gsd: self.gsd,
+            world_range: [self.width(), self.height()],
+            generic: GenericConfig {
+                path_to_orthomosaic: WORLD_RGB.into(),
+                path_to_anno: WORLD_LABELS.into(),
+                anno_format: AnnoFormat::Colour,
+                palette: Some(self.palette.entries().to_vec()),
+            },
+            synthetic: provenance,
+        };
+        let yaml = dir.join(WORLD_YAML);
+        let text = serde_yaml_ng::to_string(&manifest).map_err(|source| WorldError::Yaml {
+            path: yaml.clone(),
+            source,
+        })?;
+        std::fs::write(&yaml, text).map_err(WorldError::io(&yaml))?;
+        Ok(yaml)
+    }
+
+    #[must_use]
+    pub fn rgb(&self) -> &RgbImage {
+        &self.rgb
+    }
+
+    /// Class indices into [`World::palette`].
+    #[must_use]
+    pub fn labels(&self) -> &GrayImage {
+        &self.labels
+    }
+
+    /// Metres per world pixel.
+    #[must_use]
+    pub fn gsd(&self) -> f64 {
+        self.gsd
+    }
+
+    #[must_use]
+    pub fn palette(&self) -> &Palette {
+        &self.palette
+    }
+
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.rgb.width() as usize
+    }
+
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.rgb.height() as usize
+    }
+
+    /// The world's own pixel grid.
+    #[must_use]
+    pub fn grid(&self) -> Grid {
+        Grid {
+            gsd: self.gsd,
+            width: self.width(),
+            height: self.height(),
+        }
+    }
+
+    /// The world rectangle in metres, origin top-left.
+    #[must_use]
+    pub fn extent(&self) -> Rect {
+        self.grid().extent()
+    }
+
+    /// Share of pixels per class, indexed like the palette.
+    #[must_use]
+    pub fn class_fractions(&self) -> Vec<f64> {
+        let mut counts = vec![0u64; self.palette.len()];
+        for p in self.labels.as_raw() {
+            counts[usize::from(*p)] += 1;
+        }
+        let total = self.labels.len() as f64;
+        counts.into_iter().map(|c| c as f64 / total).collect()
+    }
+}
+
+/// Reads an RGB image + label image pair (`simulator.generic`).
+pub fn load_generic(cfg: &GenericConfig, gsd: f64) -> Result<World> {
+    let palette = cfg.palette()?;
+    let rgb = read_rgb(&cfg.path_to_orthomosaic, "orthomosaic")?;
+    let labels = read_labels(&cfg.path_to_anno, cfg.anno_format, &palette)?;
+    if labels.dimensions() != rgb.dimensions() {
+        return Err(WorldError::SizeMismatch {
+            path: cfg.path_to_anno.clone(),
+            found: labels.dimensions().into(),
+            expected: rgb.dimensions().into(),
+            expected_from: cfg.path_to_orthomosaic.display().to_string(),
+        });
+    }
+    World::new(rgb, labels, gsd, palette)
+}
+
+pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::DynamicImage> {
+    if !path.is_file() {
+        return Err(WorldError::MissingFile {
+            what,
+            path: path.to_owned(),
+        });
+    }
+    image::ImageReader::open(path)
+        .map_err(WorldError::io(path))?
+        .with_guessed_format()
+        .map_err(WorldError::io(path))?
+        .decode()
+        .map_err(WorldError::image(path))
+}
+
+pub(crate) fn read_rgb(path: &Path, what: &'static str) -> Result<RgbImage> {
+    Ok(open_image(path, what)?.into_rgb8())
+}
+
+/// A label image as class indices: colours decoded through the palette (unknown
+/// colours are an error with counts), or indices checked against it.
+pub(crate) fn read_labels(path: &Path, format: AnnoFormat, palette: &Palette) -> Result<GrayImage> {
+    let img = open_image(path, "label image")?;
+    match format {
+        AnnoFormat::Colour => {
+            palette
+                .decode(&img.into_rgb8())
+                .map_err(|source| WorldError::LabelColours {
+                    path: path.to_owned(),
+                    source,
+                })
+        }
+        AnnoFormat::Index => {
+            let labels = img.into_luma8();
+            check_indices(&labels, palette, path)?;
+            Ok(labels)
+        }
+    }
+}
+
+fn check_indices(labels: &GrayImage, palette: &Palette, path: &Path) -> Result<()> {
+    let classes = palette.len();
+    let bad: Vec<u8> = labels
+        .as_raw()
+        .iter()
+        .copied()
+        .filter(|&v| usize::from(v) >= classes)
+        .collect();
+    match bad.iter().max() {
+        None => Ok(()),
+        Some(&index) => Err(WorldError::LabelIndex {
+            path: path.to_owned(),
+            index,
+            count: bad.len() as u64,
+            classes,
+        }),
+    }
+}
+
+/// PNG with fast compression: worlds are large and written often.
+pub(crate) fn write_png_rgb(img: &RgbImage, path: &Path) -> Result<()> {
+    let file = std::fs::File::create(path).map_err(WorldError::io(path))?;
+    let encoder = PngEncoder::new_with_quality(
+        std::io::BufWriter::new(file),
+        CompressionType::Fast,
+        PngFilter::Adaptive,
+    );
+    encoder
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(WorldError::image(path))
+}
+
+/// Nearest-neighbour resize that samples the source pixel under each target
+/// pixel's centre: labels must never be blended.
+#[must_use]
+pub(crate) fn resize_nearest(src: &GrayImage, width: u32, height: u32) -> GrayImage {
+    let pick = |i: u32, dst: u32, src_len: u32| {
+        (((f64::from(i) + 0.5) * f64::from(src_len) / f64::from(dst)) as u32).min(src_len - 1)
+    };
+    GrayImage::from_fn(width, height, |x, y| {
+        *src.get_pixel(pick(x, width, src.width()), pick(y, height, src.height()))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::{Luma, Rgb};
+
+    fn tiny_world() -> World {
+        let rgb = RgbImage::from_fn(6, 4, |x, y| Rgb([x as u8 * 40, y as u8 * 60, 7]));
+        let labels = GrayImage::from_fn(6, 4, |x, y| Luma([((x + 2 * y) % 7) as u8]));
+        World::new(rgb, labels, 0.5, Palette::potsdam()).unwrap()
+    }
+
+    #[test]
+    fn geometry_follows_gsd() {
+        let w = tiny_world();
+        assert_eq!(w.extent(), Rect::new(0.0, 0.0, 3.0, 2.0));
+        assert_eq!(w.grid().width, 6);
+        let f = w.class_fractions();
+        assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn write_then_open_round_trips_through_the_generic_loader() {
+        let w = tiny_world();
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = SyntheticConfig::default();
+        let yaml = w.write(dir.path(), Some(&cfg)).unwrap();
+        let text = std::fs::read_to_string(&yaml).unwrap();
+        assert!(
+            text.contains("name: generic") && text.contains("seed: 1"),
+            "{text}"
+        );
+        assert_eq!(World::open(dir.path()).unwrap(), w);
+        assert_eq!(World::open(&yaml).unwrap(), w);
+    }
+
+    #[test]
+    fn index_labels_and_their_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let rgb_path = dir.path().join("a.png");
+        let anno = dir.path().join("l.png");
+        tiny_world().rgb().save(&rgb_path).unwrap();
+        let mut labels = GrayImage::from_pixel(6, 4, Luma([2]));
+        labels.save(&anno).unwrap();
+        let cfg = GenericConfig {
+            path_to_orthomosaic: rgb_path.clone(),
+            path_to_anno: anno.clone(),
+            anno_format: AnnoFormat::Index,
+            palette: None,
+        };
+        assert_eq!(load_generic(&cfg, 1.0).unwrap().class_fractions()[2], 1.0);
+        labels.put_pixel(0, 0, Luma([9]));
+        labels.put_pixel(1, 0, Luma([8]));
+        labels.save(&anno).unwrap();
+        let err = load_generic(&cfg, 1.0).unwrap_err().to_string();
+        assert!(
+            err.contains("2 pixels have class index 9") && err.contains("l.png"),
+            "{err}"
+        );
+        GrayImage::new(5, 4).save(&anno).unwrap();
+        let err = load_generic(&cfg, 1.0).unwrap_err().to_string();
+        assert!(err.contains("5x4") && err.contains("6x4"), "{err}");
+        let missing = GenericConfig {
+            path_to_orthomosaic: dir.path().join("nope.png"),
+            ..cfg
+        };
+        let err = load_generic(&missing, 1.0).unwrap_err().to_string();
+        assert!(
+            err.contains("orthomosaic not found") && err.contains("nope.png"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn nearest_resize_never_invents_values() {
+        let src = GrayImage::from_fn(6, 6, |x, _| Luma([(x / 3) as u8 * 5]));
+        let small = resize_nearest(&src, 2, 3);
+        assert_eq!(small.as_raw(), &vec![0, 5, 0, 5, 0, 5]);
+        let big = resize_nearest(&src, 12, 1);
+        assert!(big.as_raw().iter().all(|v| *v == 0 || *v == 5));
+    }
+}
