@@ -1,0 +1,455 @@
+use crate::PlanError;
+use ipp_core::{Camera, Pose, Rect, UavSpec};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The planners, by configuration name. Reference names are accepted as aliases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum PlannerKind {
+    /// Boustrophedon coverage (`lawnmower`, alias `coverage`).
+    Lawnmower,
+    /// Uniform random poses (`random`, alias `global_random`).
+    Random,
+    /// Towards the most uncertain image edge (`image`, aliases `local_image`, `epistemic_image`).
+    Image,
+    /// Same on the Sobel gradient magnitude of the uncertainty (`image-gradient`).
+    ImageGradient,
+    /// Most uncertain point of the observed region's boundary (`frontier`).
+    Frontier,
+    /// Greedy lattice seed refined by CMA-ES (`fixed-horizon`, aliases `receding_horizon`, `cmaes`).
+    FixedHorizon,
+    /// Discrete Monte-Carlo tree search, T-RO design (`mcts`, alias `discrete_mcts`).
+    Mcts,
+}
+
+/// `(name, kind)`, canonical names first; the order is the one error messages list.
+const NAMES: &[(&str, PlannerKind)] = &[
+    ("lawnmower", PlannerKind::Lawnmower),
+    ("random", PlannerKind::Random),
+    ("image", PlannerKind::Image),
+    ("image-gradient", PlannerKind::ImageGradient),
+    ("frontier", PlannerKind::Frontier),
+    ("fixed-horizon", PlannerKind::FixedHorizon),
+    ("mcts", PlannerKind::Mcts),
+    ("coverage", PlannerKind::Lawnmower),
+    ("global_random", PlannerKind::Random),
+    ("local_image", PlannerKind::Image),
+    ("epistemic_image", PlannerKind::Image),
+    ("epistemic_image_gradient", PlannerKind::ImageGradient),
+    ("receding_horizon", PlannerKind::FixedHorizon),
+    ("cmaes", PlannerKind::FixedHorizon),
+    ("discrete_mcts", PlannerKind::Mcts),
+];
+
+impl PlannerKind {
+    /// Every planner, in canonical order.
+    pub const ALL: [PlannerKind; 7] = [
+        Self::Lawnmower,
+        Self::Random,
+        Self::Image,
+        Self::ImageGradient,
+        Self::Frontier,
+        Self::FixedHorizon,
+        Self::Mcts,
+    ];
+
+    /// The canonical configuration name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        NAMES
+            .iter()
+            .find(|(_, k)| *k == self)
+            .map(|(n, _)| *n)
+            .unwrap_or_default()
+    }
+
+    /// Parses a name or alias (case-insensitive, `_` and `-` interchangeable for canonical names).
+    pub fn parse(name: &str) -> Result<Self, PlanError> {
+        let wanted = name.trim().to_ascii_lowercase();
+        NAMES
+            .iter()
+            .find(|(n, _)| *n == wanted || n.replace('-', "_") == wanted)
+            .map(|(_, k)| *k)
+            .ok_or_else(|| PlanError::UnknownPlanner {
+                name: name.to_owned(),
+                valid: NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+            })
+    }
+}
+
+impl fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PlannerKind {
+    type Err = PlanError;
+    fn from_str(s: &str) -> Result<Self, PlanError> {
+        Self::parse(s)
+    }
+}
+
+impl TryFrom<String> for PlannerKind {
+    type Error = PlanError;
+    fn try_from(s: String) -> Result<Self, PlanError> {
+        Self::parse(&s)
+    }
+}
+
+impl From<PlannerKind> for String {
+    fn from(k: PlannerKind) -> String {
+        k.name().to_owned()
+    }
+}
+
+/// A world corner (T-RO `starting_position` options): the start pose puts the footprint into it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Corner {
+    TopLeft,
+    TopRight,
+    BottomLeft,
+    BottomRight,
+}
+
+/// Where each mission starts: an explicit `[x, y, z]` or a corner name.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StartPosition {
+    Position([f64; 3]),
+    Corner(Corner),
+}
+
+/// Discrete MCTS (T-RO `discrete_mcts` keys). The horizon is the shared `horizon_length`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MctsConfig {
+    /// Tree simulations per replan.
+    pub num_simulations: usize,
+    /// Discount of later rewards along a simulated path.
+    pub discount_factor: f64,
+    /// UCT exploration constant (applied to sibling-normalised values in [0, 1]).
+    pub exploration_constant: f64,
+    /// Probability that a rollout step is greedy instead of uniformly random.
+    pub eps_greedy_prob: f64,
+    /// Step lengths (m) of the 4 axis-aligned directions.
+    pub step_sizes: Vec<f64>,
+}
+
+impl Default for MctsConfig {
+    fn default() -> Self {
+        Self {
+            num_simulations: 1000,
+            discount_factor: 0.99,
+            exploration_constant: 4.0,
+            eps_greedy_prob: 0.0,
+            step_sizes: vec![30.0, 70.0, 120.0, 180.0, 250.0],
+        }
+    }
+}
+
+/// The `planner` section (reference key names; defaults = the paper-scale reference config).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Which planner (see [`PlannerKind`] for names and aliases).
+    #[serde(rename = "type")]
+    pub kind: PlannerKind,
+    /// Missions per experiment.
+    pub num_missions: usize,
+    /// Flight-time budget per mission, s.
+    pub budget: f64,
+    /// Planning altitude, m.
+    pub altitude: f64,
+    /// Step of the image-based planners, m.
+    pub step_size: f64,
+    /// Lawnmower row spacing by mission: `step_sizes[mission % len]`, m.
+    pub step_sizes: Vec<f64>,
+    /// Fixed-horizon lattice spacing and minimum hop, m.
+    pub lattice_step_size: f64,
+    /// Lookahead steps of fixed-horizon and MCTS.
+    pub horizon_length: usize,
+    /// CMA-ES generations (0: keep the greedy seed).
+    pub max_iter: usize,
+    /// CMA-ES population size.
+    pub population_size: usize,
+    /// CMA-ES initial standard deviation of each waypoint's `[x, y, z]` (sigma0 = 1 multiplies it).
+    pub sigma0: [f64; 3],
+    /// Width of the image-edge strips, pixels.
+    pub edge_width: usize,
+    /// Spacing of frontier candidates along the observed region's boundary, m (the paper's 15 m;
+    /// the reference code's `100` counts contour points instead).
+    pub frontier_step_size: f64,
+    /// Uncertainty assumed for cells seen neither in reality nor in the simulated future.
+    pub unknown_uncertainty: f64,
+    /// Kinematic limits of the UAV.
+    pub uav_specifications: UavSpec,
+    /// Start of every mission.
+    pub starting_position: StartPosition,
+    /// Seed of the planners' random streams (each mission draws from its own stream).
+    pub seed: u64,
+    /// Discrete MCTS parameters.
+    pub mcts: MctsConfig,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            kind: PlannerKind::FixedHorizon,
+            num_missions: 10,
+            budget: 1800.0,
+            altitude: 30.0,
+            step_size: 50.0,
+            step_sizes: vec![30.0, 50.0, 70.0],
+            lattice_step_size: 40.0,
+            horizon_length: 5,
+            max_iter: 45,
+            population_size: 12,
+            sigma0: [30.0, 30.0, 0.01],
+            edge_width: 10,
+            frontier_step_size: 15.0,
+            unknown_uncertainty: 0.15,
+            uav_specifications: UavSpec::default(),
+            starting_position: StartPosition::Position([30.0, 30.0, 30.0]),
+            seed: 0,
+            mcts: MctsConfig::default(),
+        }
+    }
+}
+
+fn positive(key: &'static str, v: f64) -> Result<(), PlanError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(PlanError::config(key, v, "must be positive and finite"))
+    }
+}
+
+fn positive_list(key: &'static str, v: &[f64]) -> Result<(), PlanError> {
+    if !v.is_empty() && v.iter().all(|s| *s > 0.0 && s.is_finite()) {
+        Ok(())
+    } else {
+        Err(PlanError::config(
+            key,
+            v,
+            "must be a non-empty list of positive lengths",
+        ))
+    }
+}
+
+impl PlannerConfig {
+    /// Checks every value; the error names the key.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if self.num_missions == 0 {
+            return Err(PlanError::config("num_missions", 0, "must be at least 1"));
+        }
+        positive("budget", self.budget)?;
+        positive("altitude", self.altitude)?;
+        positive("step_size", self.step_size)?;
+        positive_list("step_sizes", &self.step_sizes)?;
+        positive("lattice_step_size", self.lattice_step_size)?;
+        if self.horizon_length == 0 {
+            return Err(PlanError::config("horizon_length", 0, "must be at least 1"));
+        }
+        if self.population_size < 2 {
+            return Err(PlanError::config(
+                "population_size",
+                self.population_size,
+                "must be at least 2",
+            ));
+        }
+        positive_list("sigma0", &self.sigma0)?;
+        if self.edge_width == 0 {
+            return Err(PlanError::config(
+                "edge_width",
+                0,
+                "must be at least 1 pixel",
+            ));
+        }
+        positive("frontier_step_size", self.frontier_step_size)?;
+        if !(self.unknown_uncertainty >= 0.0 && self.unknown_uncertainty.is_finite()) {
+            return Err(PlanError::config(
+                "unknown_uncertainty",
+                self.unknown_uncertainty,
+                "must be non-negative and finite",
+            ));
+        }
+        self.uav_specifications.validate()?;
+        if let StartPosition::Position(p) = self.starting_position
+            && !Pose::from(p).is_valid()
+        {
+            return Err(PlanError::config(
+                "starting_position",
+                p,
+                "must be finite with a positive altitude",
+            ));
+        }
+        let m = &self.mcts;
+        if m.num_simulations == 0 {
+            return Err(PlanError::config(
+                "mcts.num_simulations",
+                0,
+                "must be at least 1",
+            ));
+        }
+        if !(m.discount_factor > 0.0 && m.discount_factor <= 1.0) {
+            return Err(PlanError::config(
+                "mcts.discount_factor",
+                m.discount_factor,
+                "must lie in (0, 1]",
+            ));
+        }
+        if !(m.exploration_constant >= 0.0 && m.exploration_constant.is_finite()) {
+            return Err(PlanError::config(
+                "mcts.exploration_constant",
+                m.exploration_constant,
+                "must be non-negative and finite",
+            ));
+        }
+        if !(0.0..=1.0).contains(&m.eps_greedy_prob) {
+            return Err(PlanError::config(
+                "mcts.eps_greedy_prob",
+                m.eps_greedy_prob,
+                "must lie in [0, 1]",
+            ));
+        }
+        positive_list("mcts.step_sizes", &m.step_sizes)
+    }
+
+    /// The first pose of every mission; a corner puts the footprint (at `altitude`) into that
+    /// corner of `world`, so `top_left` is the reference's `(30, 30, 30)` at paper scale.
+    pub fn start_pose(&self, camera: &Camera, world: &Rect) -> Result<Pose, PlanError> {
+        let pose = match self.starting_position {
+            StartPosition::Position(p) => Pose::from(p),
+            StartPosition::Corner(corner) => {
+                let area = camera.valid_positions(world, self.altitude, 0.0);
+                let (x, y) = match corner {
+                    Corner::TopLeft => (area.x0, area.y0),
+                    Corner::TopRight => (area.x1, area.y0),
+                    Corner::BottomLeft => (area.x0, area.y1),
+                    Corner::BottomRight => (area.x1, area.y1),
+                };
+                Pose::new(x, y, self.altitude)
+            }
+        };
+        camera.checked_footprint(&pose, world)?;
+        Ok(pose)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ipp_core::CameraConfig;
+
+    #[test]
+    fn defaults_are_the_reference_values_and_valid() {
+        let c = PlannerConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.kind, PlannerKind::FixedHorizon);
+        assert_eq!(
+            (c.max_iter, c.population_size, c.horizon_length),
+            (45, 12, 5)
+        );
+    }
+
+    #[test]
+    fn yaml_with_reference_keys_and_aliases() {
+        let c: PlannerConfig = serde_yaml_ng::from_str(
+            "type: receding_horizon\nbudget: 900\nstarting_position: bottom_right\nmcts:\n  num_simulations: 10\n",
+        )
+        .unwrap();
+        assert_eq!(c.kind, PlannerKind::FixedHorizon);
+        assert_eq!(c.budget, 900.0);
+        assert_eq!(
+            c.starting_position,
+            StartPosition::Corner(Corner::BottomRight)
+        );
+        assert_eq!(c.mcts.num_simulations, 10);
+        assert_eq!(c.mcts.discount_factor, 0.99);
+        let c: PlannerConfig =
+            serde_yaml_ng::from_str("type: coverage\nstarting_position: [1, 2, 3]").unwrap();
+        assert_eq!(c.kind, PlannerKind::Lawnmower);
+        assert_eq!(
+            c.starting_position,
+            StartPosition::Position([1.0, 2.0, 3.0])
+        );
+    }
+
+    #[test]
+    fn unknown_keys_and_planners_are_named() {
+        let err = serde_yaml_ng::from_str::<PlannerConfig>("budgett: 3").unwrap_err();
+        assert!(err.to_string().contains("budgett"), "{err}");
+        let err = serde_yaml_ng::from_str::<PlannerConfig>("type: astar").unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("astar") && msg.contains("fixed-horizon") && msg.contains("mcts"),
+            "{msg}"
+        );
+        assert_eq!(
+            PlannerKind::parse("Image_Gradient").unwrap(),
+            PlannerKind::ImageGradient
+        );
+        for k in PlannerKind::ALL {
+            assert_eq!(PlannerKind::parse(k.name()).unwrap(), k);
+        }
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let c = PlannerConfig {
+            sigma0: [30.0, 0.0, 0.01],
+            ..PlannerConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("planner.sigma0")
+        );
+        let mut c = PlannerConfig::default();
+        c.mcts.discount_factor = 1.5;
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("mcts.discount_factor")
+        );
+        let c = PlannerConfig {
+            population_size: 1,
+            ..PlannerConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("population_size")
+        );
+    }
+
+    #[test]
+    fn start_corners() {
+        let cam = Camera::new(&CameraConfig::default()).unwrap();
+        let world = Rect::new(0.0, 0.0, 900.0, 900.0);
+        let mut c = PlannerConfig::default();
+        assert_eq!(
+            c.start_pose(&cam, &world).unwrap(),
+            Pose::new(30.0, 30.0, 30.0)
+        );
+        let near = |a: Pose, b: Pose| a.distance(&b) < 1e-9;
+        c.starting_position = StartPosition::Corner(Corner::TopLeft);
+        assert!(near(
+            c.start_pose(&cam, &world).unwrap(),
+            Pose::new(30.0, 30.0, 30.0)
+        ));
+        c.starting_position = StartPosition::Corner(Corner::BottomRight);
+        assert!(near(
+            c.start_pose(&cam, &world).unwrap(),
+            Pose::new(870.0, 870.0, 30.0)
+        ));
+        c.starting_position = StartPosition::Position([10.0, 30.0, 30.0]);
+        assert!(c.start_pose(&cam, &world).is_err());
+    }
+}

@@ -1,0 +1,42 @@
+use ipp_core::{CoreError, Rect};
+
+/// Errors of planner configuration and planning; every message names the offending key or value.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlanError {
+    #[error("unknown planner type `{name}`; valid names: {valid}")]
+    UnknownPlanner { name: String, valid: String },
+    #[error("planner.{key} = {value}: {reason}")]
+    InvalidConfig {
+        key: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    #[error(
+        "the world {world} is too small for altitude {altitude} m: no pose keeps the footprint 1 m inside it"
+    )]
+    WorldTooSmall { world: Rect, altitude: f64 },
+    #[error("planner `{planner}` needs the latest prediction, but the context has none")]
+    MissingPrediction { planner: &'static str },
+    #[error("planner.edge_width = {edge_width} px exceeds half the {width}x{height} prediction")]
+    EdgeWidth {
+        edge_width: usize,
+        width: usize,
+        height: usize,
+    },
+    #[error(transparent)]
+    Core(#[from] CoreError),
+}
+
+impl PlanError {
+    pub(crate) fn config(
+        key: &'static str,
+        value: impl std::fmt::Debug,
+        reason: &'static str,
+    ) -> Self {
+        Self::InvalidConfig {
+            key,
+            value: format!("{value:?}"),
+            reason,
+        }
+    }
+}

@@ -1,0 +1,139 @@
+use crate::{
+    FixedHorizonPlanner, FrontierPlanner, ImagePlanner, LawnmowerPlanner, MctsPlanner, PlanError,
+    PlannerConfig, PlannerKind, RandomPlanner,
+};
+use ipp_core::{Camera, CellRect, Grid, Pose, Prediction, Rect, UavSpec};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// What planners read from the terrain map: O(1) block sums (summed-area tables in the map).
+/// Cells never hit must hold uncertainty 0, as a running mean over no updates does.
+pub trait FootprintSums {
+    /// The map raster.
+    fn grid(&self) -> Grid;
+    /// Sum of the per-cell mean uncertainty (MI) over `cells`.
+    fn uncertainty_sum(&self, cells: &CellRect) -> f64;
+    /// Sum of hit counts over `cells`.
+    fn hit_sum(&self, cells: &CellRect) -> f64;
+    /// Number of cells in `cells` never hit.
+    fn unknown_count(&self, cells: &CellRect) -> f64;
+}
+
+/// Everything a planner may look at when it replans.
+#[derive(Clone, Copy)]
+pub struct PlanContext<'a> {
+    pub map: &'a dyn FootprintSums,
+    /// Where the UAV is (the image of this pose is already in the map).
+    pub pose: Pose,
+    /// Flight time left in this mission, s.
+    pub remaining_budget: f64,
+    /// Index of the mission (0-based): selects the lawnmower pattern and the random stream.
+    pub mission: usize,
+    /// The prediction of the image taken at `pose` (the image-based planners need it).
+    pub prediction: Option<&'a Prediction>,
+    pub uav: &'a UavSpec,
+    pub camera: &'a Camera,
+    /// The world rectangle, m.
+    pub world: Rect,
+}
+
+impl PlanContext<'_> {
+    /// Positions at altitude `z` whose footprint stays 1 m inside the world (reference margin).
+    pub fn valid_area(&self, z: f64) -> Result<Rect, PlanError> {
+        let area = self.camera.valid_positions(&self.world, z, 1.0);
+        if area.x1 >= area.x0 && area.y1 >= area.y0 {
+            Ok(area)
+        } else {
+            Err(PlanError::WorldTooSmall {
+                world: self.world,
+                altitude: z,
+            })
+        }
+    }
+
+    #[must_use]
+    pub fn flight_time(&self, to: &Pose) -> f64 {
+        self.uav.flight_time(&self.pose, to)
+    }
+
+    /// True when `pose` lies in the valid area of its altitude and can be reached in budget:
+    /// the contract every planner's answer satisfies.
+    #[must_use]
+    pub fn admissible(&self, pose: &Pose) -> bool {
+        const EPS: f64 = 1e-9;
+        let area = self.camera.valid_positions(&self.world, pose.z, 1.0);
+        pose.is_valid()
+            && pose.x >= area.x0 - EPS
+            && pose.x <= area.x1 + EPS
+            && pose.y >= area.y0 - EPS
+            && pose.y <= area.y1 + EPS
+            && self.flight_time(pose) <= self.remaining_budget
+    }
+
+    /// Map cells under the footprint of `pose`.
+    #[must_use]
+    pub fn cells(&self, pose: &Pose) -> CellRect {
+        self.map.grid().cells_of(&self.camera.footprint(pose))
+    }
+}
+
+/// An informative path planner: given the context, the next measurement pose, or `None`
+/// when the mission is over (budget or waypoints exhausted). Every returned pose satisfies
+/// [`PlanContext::admissible`].
+///
+/// Planner state (the lawnmower pattern, random streams) is per mission: a planner starts
+/// mission `m` afresh the first time it sees `ctx.mission == m`, drawing randomness from the
+/// stream `(seed, m)`, so a mission replays identically whatever ran before it.
+pub trait Planner: Send {
+    fn kind(&self) -> PlannerKind;
+
+    fn replan(&mut self, ctx: &PlanContext<'_>) -> Result<Option<Pose>, PlanError>;
+}
+
+/// Builds the configured planner after validating the configuration.
+pub fn build_planner(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, PlanError> {
+    cfg.validate()?;
+    Ok(match cfg.kind {
+        PlannerKind::Lawnmower => Box::new(LawnmowerPlanner::new(cfg)),
+        PlannerKind::Random => Box::new(RandomPlanner::new(cfg)),
+        PlannerKind::Image => Box::new(ImagePlanner::new(cfg, false)),
+        PlannerKind::ImageGradient => Box::new(ImagePlanner::new(cfg, true)),
+        PlannerKind::Frontier => Box::new(FrontierPlanner::new(cfg)),
+        PlannerKind::FixedHorizon => Box::new(FixedHorizonPlanner::new(cfg)),
+        PlannerKind::Mcts => Box::new(MctsPlanner::new(cfg)),
+    })
+}
+
+/// A ChaCha stream per mission: stream `m` of the generator seeded by `seed`.
+#[derive(Debug, Clone)]
+pub(crate) struct MissionRng {
+    seed: u64,
+    mission: Option<usize>,
+    rng: ChaCha8Rng,
+}
+
+impl MissionRng {
+    pub(crate) fn new(seed: u64) -> Self {
+        Self {
+            seed,
+            mission: None,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// The stream of `mission`, restarted when the mission changes.
+    pub(crate) fn for_mission(&mut self, mission: usize) -> &mut ChaCha8Rng {
+        if self.mission != Some(mission) {
+            self.rng = ChaCha8Rng::seed_from_u64(self.seed);
+            self.rng.set_stream(mission as u64);
+            self.mission = Some(mission);
+        }
+        &mut self.rng
+    }
+}
+
+/// Clamps `(x, y)` into `area`.
+#[must_use]
+pub(crate) fn clamp_to(area: &Rect, x: f64, y: f64, z: f64) -> Pose {
+    Pose::new(x.clamp(area.x0, area.x1), y.clamp(area.y0, area.y1), z)
+}

@@ -1,0 +1,210 @@
+//! The forward-simulated reward model shared by the fixed-horizon and MCTS planners.
+//!
+//! A simulated path `F_0, ..., F_{n-1}` (footprint cell blocks) is scored step by step against
+//! the real map (uncertainty `u`, hits `h`) and the hits the earlier simulated steps would add,
+//! exactly as the reference's full-map simulated hit map does, but without one:
+//!
+//! - simulated hits in `F_n`: each earlier footprint adds one hit per cell, so
+//!   `s_n = sum_{j<n} |F_j ∩ F_n|`;
+//! - cells seen neither in reality nor in the simulated future count `unknown_uncertainty`
+//!   (0.15) instead of their map value 0: their number is
+//!   `N_n = U(F_n) - U(F_n ∩ (F_0 ∪ ... ∪ F_{n-1}))`, with `U(R)` the O(1) count of never-hit
+//!   cells in block `R` and the union term expanded by inclusion–exclusion over intersections
+//!   of blocks (blocks again): `U(F_n ∩ ∪_j F_j) = sum_{S ≠ ∅} (-1)^{|S|+1} U(F_n ∩ ∩_{j∈S} F_j)`,
+//!   enumerated depth-first so an empty intersection prunes all its supersets;
+//! - step terms: `MI_n = u(F_n) + 0.15 N_n`, `H_n = h(F_n) + s_n`.
+//!
+//! A step's value is `MI / (H + 1) / ((t + 1) / B)` with `t` its flight time and `B` the mission
+//! budget (the greedy criterion); a path's value is the same ratio of the sums over its steps,
+//! with `t` the flight time of the whole path from the current pose (the paper's Eq. for CMA-ES).
+use crate::{FootprintSums, PlanContext};
+use ipp_core::{CellRect, Pose};
+use std::ops::AddAssign;
+
+/// The real-map sums of one footprint (three O(1) queries), reusable across simulated futures.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Observed {
+    pub uncertainty: f64,
+    pub hits: f64,
+    pub unknown: f64,
+}
+
+impl Observed {
+    #[must_use]
+    pub fn of(map: &dyn FootprintSums, cells: &CellRect) -> Self {
+        Self {
+            uncertainty: map.uncertainty_sum(cells),
+            hits: map.hit_sum(cells),
+            unknown: map.unknown_count(cells),
+        }
+    }
+}
+
+/// Numerator and denominator terms of one step (or, summed, of a path).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTerms {
+    /// Uncertainty with unknown cells at the prior value.
+    pub uncertainty: f64,
+    /// Real plus simulated hits.
+    pub hits: f64,
+}
+
+impl AddAssign for StepTerms {
+    fn add_assign(&mut self, o: Self) {
+        self.uncertainty += o.uncertainty;
+        self.hits += o.hits;
+    }
+}
+
+/// Never-hit cells of `base` that lie under at least one of `others` (inclusion–exclusion).
+#[must_use]
+pub fn covered_unknown(map: &dyn FootprintSums, base: &CellRect, others: &[CellRect]) -> f64 {
+    fn walk(map: &dyn FootprintSums, current: &CellRect, others: &[CellRect], sign: f64) -> f64 {
+        let mut acc = 0.0;
+        for (i, other) in others.iter().enumerate() {
+            let next = current.intersect(other);
+            if !next.is_empty() {
+                acc += sign * map.unknown_count(&next) + walk(map, &next, &others[i + 1..], -sign);
+            }
+        }
+        acc
+    }
+    walk(map, base, others, 1.0)
+}
+
+/// Reward parameters: the prior of unknown cells and the mission budget that normalises time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardModel {
+    pub unknown_uncertainty: f64,
+    pub budget: f64,
+}
+
+impl RewardModel {
+    /// Terms of observing `cells` (real sums `observed`) after the simulated footprints `earlier`.
+    #[must_use]
+    pub fn terms(
+        &self,
+        map: &dyn FootprintSums,
+        cells: &CellRect,
+        observed: &Observed,
+        earlier: &[CellRect],
+    ) -> StepTerms {
+        let simulated_hits: f64 = earlier
+            .iter()
+            .map(|e| e.intersect(cells).len() as f64)
+            .sum();
+        let still_unknown = observed.unknown - covered_unknown(map, cells, earlier);
+        StepTerms {
+            uncertainty: observed.uncertainty + self.unknown_uncertainty * still_unknown,
+            hits: observed.hits + simulated_hits,
+        }
+    }
+
+    /// `MI / (H + 1) / ((t + 1) / B)`.
+    #[must_use]
+    pub fn value(&self, terms: StepTerms, flight_time: f64) -> f64 {
+        terms.uncertainty / (terms.hits + 1.0) / ((flight_time + 1.0) / self.budget)
+    }
+
+    /// Value of flying `path` from `ctx.pose`; 0 when the path exceeds the remaining budget.
+    /// `scratch` holds the simulated footprints (kept to avoid an allocation per call).
+    #[must_use]
+    pub fn path_value(
+        &self,
+        ctx: &PlanContext<'_>,
+        path: &[Pose],
+        scratch: &mut Vec<CellRect>,
+    ) -> f64 {
+        scratch.clear();
+        let mut total = StepTerms::default();
+        let mut flight = 0.0;
+        let mut previous = ctx.pose;
+        for pose in path {
+            flight += ctx.uav.flight_time(&previous, pose);
+            let cells = ctx.cells(pose);
+            total += self.terms(ctx.map, &cells, &Observed::of(ctx.map, &cells), scratch);
+            scratch.push(cells);
+            previous = *pose;
+        }
+        if flight > ctx.remaining_budget {
+            0.0
+        } else {
+            self.value(total, flight)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::DenseMap;
+    use ndarray::Array2;
+    use proptest::prelude::*;
+
+    fn block() -> impl Strategy<Value = CellRect> {
+        (0usize..20, 0usize..20, 1usize..12, 1usize..12).prop_map(|(r0, c0, h, w)| CellRect {
+            r0,
+            c0,
+            r1: (r0 + h).min(24),
+            c1: (c0 + w).min(24),
+        })
+    }
+
+    proptest! {
+        /// The inclusion–exclusion terms equal the reference's full-map simulated hit map.
+        #[test]
+        fn terms_match_a_full_simulated_hit_map(
+            seed in 0u64..10_000,
+            path in proptest::collection::vec(block(), 1..6),
+        ) {
+            let map = DenseMap::random(24, 24, 1.0, seed);
+            let model = RewardModel { unknown_uncertainty: 0.15, budget: 100.0 };
+            let mut simulated = Array2::<f64>::zeros((24, 24));
+            for (n, cells) in path.iter().enumerate() {
+                let fast = model.terms(&map, cells, &Observed::of(&map, cells), &path[..n]);
+                let (mut mi, mut hits) = (0.0, 0.0);
+                for r in cells.r0..cells.r1 {
+                    for c in cells.c0..cells.c1 {
+                        let real = map.hits[(r, c)];
+                        mi += if real == 0.0 && simulated[(r, c)] == 0.0 { 0.15 } else { map.mi[(r, c)] };
+                        hits += real + simulated[(r, c)];
+                    }
+                }
+                prop_assert!((fast.uncertainty - mi).abs() < 1e-9, "step {n}: {} vs {mi}", fast.uncertainty);
+                prop_assert!((fast.hits - hits).abs() < 1e-9);
+                for r in cells.r0..cells.r1 {
+                    for c in cells.c0..cells.c1 {
+                        simulated[(r, c)] += 1.0;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hand_computed_step_value() {
+        // 4x4 map, all unknown; the earlier footprint covers the left half of the new one.
+        let map = DenseMap::from_layers(Array2::zeros((4, 4)), Array2::zeros((4, 4)), 1.0);
+        let model = RewardModel {
+            unknown_uncertainty: 0.15,
+            budget: 10.0,
+        };
+        let cells = CellRect {
+            r0: 0,
+            c0: 0,
+            r1: 2,
+            c1: 2,
+        };
+        let earlier = [CellRect {
+            r0: 0,
+            c0: 0,
+            r1: 2,
+            c1: 1,
+        }];
+        let t = model.terms(&map, &cells, &Observed::of(&map, &cells), &earlier);
+        // 2 of 4 cells still unknown -> 0.3; 2 simulated hits.
+        assert!((t.uncertainty - 0.3).abs() < 1e-12 && t.hits == 2.0);
+        // 0.3 / 3 / ((4 + 1) / 10) = 0.2
+        assert!((model.value(t, 4.0) - 0.2).abs() < 1e-12);
+    }
+}

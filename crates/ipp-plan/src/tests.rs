@@ -1,0 +1,247 @@
+//! Properties every planner must satisfy, on small random maps.
+use crate::testutil::DenseMap;
+use crate::*;
+use ipp_core::{Camera, CameraConfig, CellRect, Pose, Prediction, Rect, UavSpec};
+use ndarray::{Array2, Array3};
+use proptest::prelude::*;
+
+/// A 300 m world on a 1.5 m grid (200 x 200 cells), 60 m footprints at 30 m, 40 x 40 px images.
+struct Scene {
+    camera: Camera,
+    uav: UavSpec,
+    world: Rect,
+    map: DenseMap,
+    prediction: Prediction,
+}
+
+fn scene(seed: u64, observed: &[(f64, f64)]) -> Scene {
+    let camera = Camera::new(&CameraConfig {
+        resolution: [40, 40],
+        angle: [45.0, 45.0],
+    })
+    .unwrap();
+    let world = Rect::new(0.0, 0.0, 300.0, 300.0);
+    let blocks: Vec<CellRect> = observed
+        .iter()
+        .map(|&(x, y)| {
+            ipp_core::Grid::new(1.5, 200, 200)
+                .unwrap()
+                .cells_of(&camera.footprint(&Pose::new(x, y, 30.0)))
+        })
+        .collect();
+    let map = DenseMap::observed(200, 200, 1.5, &blocks, |r, c| {
+        ((r * 7 + c * 13 + seed as usize) % 17) as f64 / 17.0
+    });
+    let u = Array2::from_shape_fn((40, 40), |(r, c)| {
+        ((r * 3 + c * 5 + seed as usize) % 11) as f32 / 11.0
+    });
+    let p = Array3::from_elem((2, 40, 40), 0.5f32);
+    Scene {
+        camera,
+        uav: UavSpec::default(),
+        world,
+        map,
+        prediction: Prediction::new(p, u).unwrap(),
+    }
+}
+
+impl Scene {
+    fn ctx(&self, pose: Pose, budget: f64, mission: usize) -> PlanContext<'_> {
+        PlanContext {
+            map: &self.map,
+            pose,
+            remaining_budget: budget,
+            mission,
+            prediction: Some(&self.prediction),
+            uav: &self.uav,
+            camera: &self.camera,
+            world: self.world,
+        }
+    }
+}
+
+fn near(a: Pose, b: Pose) -> bool {
+    a.distance(&b) < 1e-9
+}
+
+fn small_config(kind: PlannerKind, seed: u64) -> PlannerConfig {
+    PlannerConfig {
+        kind,
+        seed,
+        max_iter: 8,
+        mcts: MctsConfig {
+            num_simulations: 60,
+            ..MctsConfig::default()
+        },
+        ..PlannerConfig::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Whatever the map, pose and budget, an answer is in the valid area and affordable.
+    #[test]
+    fn every_planner_stays_in_bounds_and_budget(
+        seed in 0u64..1000,
+        x in 31.0f64..269.0, y in 31.0f64..269.0,
+        budget in 0.0f64..400.0,
+        mission in 0usize..4,
+        others in proptest::collection::vec((31.0f64..269.0, 31.0f64..269.0), 0..6),
+    ) {
+        let mut observed = others.clone();
+        observed.push((x, y));
+        let s = scene(seed, &observed);
+        let pose = Pose::new(x, y, 30.0);
+        for kind in PlannerKind::ALL {
+            let mut planner = build_planner(&small_config(kind, seed)).unwrap();
+            let mut ctx = s.ctx(pose, budget, mission);
+            for step in 0..3 {
+                let Some(next) = planner.replan(&ctx).unwrap() else { break };
+                prop_assert!(ctx.admissible(&next), "{kind} step {step}: {next} from {} with {} s", ctx.pose, ctx.remaining_budget);
+                ctx.remaining_budget -= ctx.flight_time(&next);
+                ctx.pose = next;
+            }
+        }
+    }
+
+    /// The executed path is never worse than the greedy seed.
+    #[test]
+    fn fixed_horizon_beats_its_seed(seed in 0u64..1000, x in 31.0f64..269.0, y in 31.0f64..269.0, budget in 20.0f64..1800.0) {
+        let s = scene(seed, &[(x, y), (150.0, 150.0)]);
+        let ctx = s.ctx(Pose::new(x, y, 30.0), budget, 0);
+        let mut planner = FixedHorizonPlanner::new(&small_config(PlannerKind::FixedHorizon, seed));
+        if let Some(plan) = planner.plan(&ctx).unwrap() {
+            let mut scratch = Vec::new();
+            let value = planner.model().path_value(&ctx, &plan.chosen, &mut scratch);
+            prop_assert!((value - plan.chosen_value).abs() <= 1e-9 * value.abs().max(1.0));
+            prop_assert!(value >= plan.greedy_value);
+        }
+    }
+}
+
+#[test]
+fn lawnmower_flies_the_closed_form_and_stops() {
+    let s = scene(0, &[(30.0, 30.0)]);
+    let mut planner = build_planner(&small_config(PlannerKind::Lawnmower, 0)).unwrap();
+    let mut ctx = s.ctx(Pose::new(30.0, 30.0, 30.0), 1e6, 0);
+    let mut flown = Vec::new();
+    while let Some(p) = planner.replan(&ctx).unwrap() {
+        ctx.pose = p;
+        flown.push(p);
+    }
+    // Area 31..269: int(238 / 30) + 1 = 8 positions per axis, 64 waypoints.
+    let expected = lawnmower_waypoints(&Rect::new(31.0, 31.0, 269.0, 269.0), 30.0, 30.0, false);
+    assert_eq!(flown.len(), 64);
+    assert!(flown.iter().zip(&expected).all(|(a, b)| near(*a, *b)));
+    assert!(near(flown[0], Pose::new(31.0, 31.0, 30.0)));
+    assert!(
+        near(flown[8], Pose::new(269.0, 65.0, 30.0))
+            && near(flown[15], Pose::new(31.0, 65.0, 30.0))
+    );
+    // Mission 1: 50 m rows along y; a small budget ends the mission early.
+    let ctx = s.ctx(Pose::new(30.0, 30.0, 30.0), 2.0, 1);
+    assert!(near(
+        planner.replan(&ctx).unwrap().unwrap(),
+        Pose::new(31.0, 31.0, 30.0)
+    ));
+    let ctx = s.ctx(Pose::new(31.0, 31.0, 30.0), 1.0, 1);
+    assert_eq!(planner.replan(&ctx).unwrap(), None);
+}
+
+#[test]
+fn image_planner_moves_towards_the_uncertain_edge() {
+    let mut s = scene(0, &[(150.0, 150.0)]);
+    let mut u = Array2::<f32>::zeros((40, 40));
+    u.column_mut(39).fill(1.0); // right edge uncertain
+    s.prediction = Prediction::new(Array3::from_elem((2, 40, 40), 0.5), u).unwrap();
+    let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 100.0, 0);
+    let mut p = build_planner(&small_config(PlannerKind::Image, 0)).unwrap();
+    assert_eq!(p.replan(&ctx).unwrap(), Some(Pose::new(200.0, 150.0, 30.0)));
+    // Against the right border the step is clipped; at the border the next edge is taken.
+    let ctx = s.ctx(Pose::new(269.0, 150.0, 30.0), 100.0, 0);
+    assert_ne!(p.replan(&ctx).unwrap().map(|q| q.x), Some(269.0 + 50.0));
+    // The gradient variant prefers the step between columns 38 and 39 as well.
+    let mut g = build_planner(&small_config(PlannerKind::ImageGradient, 0)).unwrap();
+    let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 100.0, 0);
+    assert_eq!(g.replan(&ctx).unwrap(), Some(Pose::new(200.0, 150.0, 30.0)));
+    let mut ctx = ctx;
+    ctx.prediction = None;
+    assert!(matches!(
+        p.replan(&ctx),
+        Err(PlanError::MissingPrediction { .. })
+    ));
+}
+
+#[test]
+fn frontier_goes_to_the_uncertain_side_of_the_boundary() {
+    // Two observed footprints; the right one far more uncertain.
+    let camera = Camera::new(&CameraConfig {
+        resolution: [40, 40],
+        angle: [45.0, 45.0],
+    })
+    .unwrap();
+    let grid = ipp_core::Grid::new(1.5, 200, 200).unwrap();
+    let left = grid.cells_of(&camera.footprint(&Pose::new(60.0, 150.0, 30.0)));
+    let right = grid.cells_of(&camera.footprint(&Pose::new(240.0, 150.0, 30.0)));
+    let mut s = scene(0, &[]);
+    s.map = DenseMap::observed(200, 200, 1.5, &[left, right], |_, c| {
+        if c > 100 { 0.9 } else { 0.1 }
+    });
+    let ctx = s.ctx(Pose::new(60.0, 150.0, 30.0), 1000.0, 0);
+    let next = build_planner(&small_config(PlannerKind::Frontier, 0))
+        .unwrap()
+        .replan(&ctx)
+        .unwrap()
+        .unwrap();
+    assert!(next.x > 150.0, "{next}");
+    // Everything observed: no frontier, mission over.
+    s.map = DenseMap::observed(200, 200, 1.5, &[grid.all()], |_, _| 0.5);
+    let ctx = s.ctx(Pose::new(60.0, 150.0, 30.0), 1000.0, 0);
+    assert_eq!(
+        build_planner(&small_config(PlannerKind::Frontier, 0))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap(),
+        None
+    );
+}
+
+#[test]
+fn planners_explore_unknown_terrain_and_are_reproducible() {
+    let s = scene(3, &[(40.0, 40.0)]);
+    let ctx = s.ctx(Pose::new(40.0, 40.0, 30.0), 1800.0, 0);
+    for kind in [
+        PlannerKind::FixedHorizon,
+        PlannerKind::Mcts,
+        PlannerKind::Random,
+    ] {
+        let a = build_planner(&small_config(kind, 7))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap()
+            .unwrap();
+        let b = build_planner(&small_config(kind, 7))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap()
+            .unwrap();
+        assert_eq!(a, b, "{kind}");
+        if kind != PlannerKind::Random {
+            // Leaving the observed corner is the informative move.
+            assert!(a.distance(&ctx.pose) >= 29.0, "{kind}: {a}");
+        }
+    }
+}
+
+#[test]
+fn tiny_world_is_a_typed_error() {
+    let mut s = scene(0, &[]);
+    s.world = Rect::new(0.0, 0.0, 61.0, 61.0);
+    let ctx = s.ctx(Pose::new(30.5, 30.5, 30.0), 100.0, 0);
+    let err = build_planner(&small_config(PlannerKind::Random, 0))
+        .unwrap()
+        .replan(&ctx)
+        .unwrap_err();
+    assert!(matches!(err, PlanError::WorldTooSmall { .. }), "{err}");
+}
