@@ -1,1 +1,42 @@
-//! Segmentation metrics: confusion matrix, accuracy, mIoU, per-class IoU, precision/recall/F1, ECE
+//! Segmentation metrics exactly as the reference computes them (REFERENCE.md §4):
+//! confusion matrix, accuracy, mIoU, per-class IoU, precision/recall/F1, ECE, a
+//! JSON report, and the confusion matrix as a PNG heat map.
+//!
+//! Feed every test image to an [`Evaluator`] (or to [`ConfusionMatrix`] and
+//! [`CalibrationBins`] separately), merge per-thread accumulators with `merge`,
+//! then build a [`SegmentationReport`]:
+//!
+//! ```
+//! use ndarray::{Array3, arr2};
+//! # fn main() -> Result<(), ipp_metrics::MetricsError> {
+//! let mut eval = ipp_metrics::Evaluator::new(3)?; // ignore class 0
+//! let mut probs = Array3::<f32>::zeros((3, 1, 2));
+//! probs[(1, 0, 0)] = 0.9;
+//! probs[(2, 0, 0)] = 0.1;
+//! probs[(2, 0, 1)] = 1.0;
+//! let truth = arr2(&[[1u8, 1]]);
+//! eval.add(probs.view(), truth.view())?;
+//! let report = eval.report(None)?;
+//! assert_eq!(report.accuracy, 0.5);
+//! # Ok(()) }
+//! ```
+//!
+//! Ignore class: ground-truth pixels of the ignore class (default 0, Potsdam's
+//! "boundary") are dropped from IoU, precision, recall, F1 and the ECE; accuracy
+//! also drops pixels *predicted* as the ignore class (the reference's
+//! "row and column removed"); macro means (mIoU, macro P/R/F1) run over all other
+//! classes, classes absent from the test set counting as 0. Deliberate difference:
+//! the reference counts ignore pixels in the ECE, we do not.
+//!
+//! Plots: see [`plot`] for the embedded font that other crates reuse.
+
+mod calibration;
+mod confusion;
+mod error;
+pub mod plot;
+mod report;
+
+pub use calibration::{CalibrationBins, DEFAULT_NUM_BINS, ReliabilityBin};
+pub use confusion::ConfusionMatrix;
+pub use error::{MetricsError, Result};
+pub use report::{Evaluator, SegmentationReport};
