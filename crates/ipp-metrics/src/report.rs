@@ -195,3 +195,250 @@ impl Evaluator {
         SegmentationReport::new(&self.confusion, &self.calibration, class_names)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use ndarray::{Array3, arr2};
+    use proptest::prelude::*;
+
+    /// K = 3, ignore 0, one row of 4 pixels:
+    /// ```text
+    /// probabilities (p0 p1 p2)  truth  argmax  conf  bin
+    /// .25 .75  0                1      1 ok    .75   14
+    /// 0   .5   .5               2      1 no    .5    9   (tie: first class)
+    /// 0   .125 .875             2      2 ok    .875  17
+    /// 1   0    0                0      0       1     19  <- ignore pixel
+    /// ```
+    /// Confusion matrix (rows truth): g0 [1 0 0], g1 [0 1 0], g2 [0 1 1].
+    /// accuracy 2/3; IoU1 = 1/(1+1+0) = 1/2, IoU2 = 1/(1+0+1) = 1/2, mIoU 1/2;
+    /// ECE = (|1-.75| + |0-.5| + |1-.875|) / 3 = .875 / 3.
+    fn hand_image() -> Image {
+        let rows = [
+            [0.25, 0.75, 0.0],
+            [0.0, 0.5, 0.5],
+            [0.0, 0.125, 0.875],
+            [1.0, 0.0, 0.0],
+        ];
+        let probs = Array3::from_shape_fn((3, 1, 4), |(k, _, x)| rows[x][k]);
+        (probs, arr2(&[[1u8, 2, 2, 0]]))
+    }
+
+    fn names() -> Vec<String> {
+        vec!["ignore".into(), "road".into(), "roof".into()]
+    }
+
+    #[test]
+    fn evaluator_report_by_hand() {
+        let (probs, gt) = hand_image();
+        let mut eval = Evaluator::new(3).unwrap();
+        eval.add(probs.view(), gt.view()).unwrap();
+        assert_eq!(
+            eval.confusion().counts(),
+            arr2(&[[1, 0, 0], [0, 1, 0], [0, 1, 1]])
+        );
+        let r = eval.report(Some(names())).unwrap();
+        assert_eq!(r.evaluated_pixels, 3);
+        assert_relative_eq!(r.accuracy, 2.0 / 3.0);
+        assert_relative_eq!(r.miou, 0.5);
+        assert_eq!(r.per_class_iou, vec![0.0, 0.5, 0.5]);
+        assert_eq!(r.precision, vec![0.0, 0.5, 1.0]);
+        assert_eq!(r.recall, vec![0.0, 1.0, 0.5]);
+        assert_relative_eq!(r.f1[1], 2.0 / 3.0);
+        assert_relative_eq!(r.macro_f1, 2.0 / 3.0);
+        assert_relative_eq!(r.ece, 0.875 / 3.0, epsilon = 1e-9);
+        assert_eq!(r.reliability.len(), 20);
+        assert_eq!(
+            r.confusion_matrix,
+            vec![vec![1, 0, 0], vec![0, 1, 0], vec![0, 1, 1]]
+        );
+    }
+
+    #[test]
+    fn report_json_round_trip_and_strict_keys() {
+        let (probs, gt) = hand_image();
+        let mut eval = Evaluator::new(3).unwrap();
+        eval.add(probs.view(), gt.view()).unwrap();
+        let report = eval.report(Some(names())).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("metrics.json");
+        report.write_json(&path).unwrap();
+        let back = SegmentationReport::read_json(&path).unwrap();
+        assert_eq!(back, report);
+        assert_eq!(&back.confusion().unwrap(), eval.confusion());
+
+        let mut value = serde_json::to_value(&report).unwrap();
+        value["surprise"] = serde_json::json!(1);
+        let err = serde_json::from_value::<SegmentationReport>(value).unwrap_err();
+        assert!(err.to_string().contains("surprise"), "{err}");
+        let missing = SegmentationReport::read_json(&dir.path().join("missing.json")).unwrap_err();
+        assert!(missing.to_string().contains("missing.json"), "{missing}");
+    }
+
+    #[test]
+    fn mismatches_are_rejected() {
+        let (probs, gt) = hand_image();
+        let mut eval = Evaluator::new(3).unwrap();
+        assert!(matches!(
+            eval.report(Some(names()[..2].to_vec())),
+            Err(MetricsError::ClassNames {
+                expected: 3,
+                got: 2
+            })
+        ));
+        let bad_truth = arr2(&[[1u8, 2, 9, 0]]);
+        assert!(matches!(
+            eval.add(probs.view(), bad_truth.view()),
+            Err(MetricsError::LabelOutOfRange {
+                label: 9,
+                col: 2,
+                ..
+            })
+        ));
+        assert_eq!(
+            eval,
+            Evaluator::new(3).unwrap(),
+            "a failed add changes nothing"
+        );
+        let cm = ConfusionMatrix::new(3).unwrap();
+        let cal = CalibrationBins::with_options(3, 20, None).unwrap();
+        assert!(matches!(
+            SegmentationReport::new(&cm, &cal, None),
+            Err(MetricsError::Incompatible { .. })
+        ));
+        let mut other = Evaluator::with_ignore_index(3, None).unwrap();
+        other.add(probs.view(), gt.view()).unwrap();
+        assert!(eval.merge(&other).is_err());
+        let mut report = eval.report(None).unwrap();
+        report.confusion_matrix[1].pop();
+        assert!(matches!(
+            report.confusion(),
+            Err(MetricsError::NotSquare { rows: 3, cols: 2 })
+        ));
+    }
+
+    /// One test image: `K x H x W` probabilities and `H x W` truth.
+    type Image = (Array3<f32>, ndarray::Array2<u8>);
+
+    /// Small random images: `(K, ignore, images)` with softmax-like probabilities.
+    fn images() -> impl Strategy<Value = (usize, Option<u8>, Vec<Image>)> {
+        (2usize..5, any::<bool>()).prop_flat_map(|(k, ignore)| {
+            let image = (1usize..5, 1usize..5).prop_flat_map(move |(h, w)| {
+                (
+                    proptest::collection::vec(0.0f32..1.0, k * h * w),
+                    proptest::collection::vec(0..k as u8, h * w),
+                )
+                    .prop_map(move |(raw, labels)| {
+                        let mut p = Array3::from_shape_vec((k, h, w), raw).unwrap();
+                        // Normalise each pixel's column; quantised values make ties likely.
+                        p.mapv_inplace(|v| (v * 4.0).round() + 0.5);
+                        for mut column in p.lanes_mut(ndarray::Axis(0)) {
+                            let s = column.sum();
+                            column /= s;
+                        }
+                        (p, ndarray::Array2::from_shape_vec((h, w), labels).unwrap())
+                    })
+            });
+            (
+                Just(k),
+                Just(ignore.then_some(0u8)),
+                proptest::collection::vec(image, 1..6),
+            )
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn merging_equals_accumulating_at_once((k, ignore, imgs) in images(), split in 0usize..6) {
+            let split = split.min(imgs.len());
+            let mut all = Evaluator::with_ignore_index(k, ignore).unwrap();
+            let mut first = all.clone();
+            let mut second = all.clone();
+            for (i, (p, g)) in imgs.iter().enumerate() {
+                all.add(p.view(), g.view()).unwrap();
+                let part = if i < split { &mut first } else { &mut second };
+                part.add(p.view(), g.view()).unwrap();
+            }
+            // Merge in the other order too: integer sums make it exact.
+            second.merge(&first).unwrap();
+            prop_assert_eq!(&second, &all);
+            prop_assert_eq!(second.report(None).unwrap(), all.report(None).unwrap());
+        }
+
+        #[test]
+        fn ece_matches_a_direct_per_pixel_computation((k, ignore, imgs) in images()) {
+            let mut eval = Evaluator::with_ignore_index(k, ignore).unwrap();
+            // The reference's loop: for each bin, the pixels with lo < conf <= hi.
+            let mut pixels = Vec::new(); // (confidence, correct)
+            for (p, g) in &imgs {
+                eval.add(p.view(), g.view()).unwrap();
+                for ((y, x), &truth) in g.indexed_iter() {
+                    if Some(truth) == ignore {
+                        continue;
+                    }
+                    let column = p.slice(ndarray::s![.., y, x]);
+                    let best = (0..k).fold(0, |b, c| if column[c] > column[b] { c } else { b });
+                    pixels.push((f64::from(column[best]), best == usize::from(truth)));
+                }
+            }
+            let mut ece = 0.0;
+            for b in 0..20 {
+                let (lo, hi) = (b as f64 / 20.0, (b + 1) as f64 / 20.0);
+                let inside: Vec<_> = pixels.iter().filter(|(c, _)| *c > lo && *c <= hi).collect();
+                if !inside.is_empty() {
+                    let n = inside.len() as f64;
+                    let acc = inside.iter().filter(|(_, ok)| *ok).count() as f64 / n;
+                    let conf = inside.iter().map(|(c, _)| c).sum::<f64>() / n;
+                    ece += (acc - conf).abs() * n / pixels.len() as f64;
+                }
+            }
+            prop_assert!((eval.calibration().ece() - ece).abs() < 1e-9, "{} vs {}", eval.calibration().ece(), ece);
+        }
+
+        #[test]
+        fn metrics_are_bounded_and_consistent((k, ignore, imgs) in images()) {
+            let mut eval = Evaluator::with_ignore_index(k, ignore).unwrap();
+            for (p, g) in &imgs {
+                eval.add(p.view(), g.view()).unwrap();
+            }
+            let r = eval.report(None).unwrap();
+            let pixels: usize = imgs.iter().map(|(_, g)| g.len()).sum();
+            prop_assert_eq!(eval.confusion().total(), pixels as u64);
+            let ignored: usize = imgs
+                .iter()
+                .map(|(_, g)| g.iter().filter(|&&l| Some(l) == ignore).count())
+                .sum();
+            prop_assert_eq!(r.evaluated_pixels, (pixels - ignored) as u64);
+            for v in [r.accuracy, r.miou, r.ece, r.macro_precision, r.macro_recall, r.macro_f1] {
+                prop_assert!((0.0..=1.0).contains(&v), "{}", v);
+            }
+            for c in 0..k {
+                let (p, rc, f, iou) = (r.precision[c], r.recall[c], r.f1[c], r.per_class_iou[c]);
+                let harmonic = if p + rc > 0.0 { 2.0 * p * rc / (p + rc) } else { 0.0 };
+                prop_assert!((f - harmonic).abs() < 1e-12);
+                // IoU = F1 / (2 - F1) for every class.
+                prop_assert!((iou - f / (2.0 - f)).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "timing: cargo test -p ipp-metrics --release -- --ignored --nocapture evaluator_throughput"]
+    fn evaluator_throughput() {
+        let (k, h, w) = (7, 400, 400);
+        let probs = Array3::from_shape_fn((k, h, w), |(c, y, x)| {
+            ((c * 31 + y * 7 + x) % 11) as f32 + 1.0
+        });
+        let gt = ndarray::Array2::from_shape_fn((h, w), |(y, x)| ((y + x) % k) as u8);
+        let mut eval = Evaluator::new(k).unwrap();
+        let start = std::time::Instant::now();
+        let n = 50;
+        for _ in 0..n {
+            eval.add(probs.view(), gt.view()).unwrap();
+        }
+        let per_image = start.elapsed().as_secs_f64() / f64::from(n) * 1e3;
+        println!("Evaluator::add, K = {k}, {h}x{w}: {per_image:.2} ms per image");
+        assert_eq!(eval.confusion().total(), (n as usize * h * w) as u64);
+    }
+}
