@@ -16,6 +16,7 @@
 //!
 //! Heavy checks are `#[ignore]`d: `cargo test -p ipp-plan --release -- --ignored`.
 
+pub mod bench;
 pub mod cmaes;
 mod config;
 mod error;

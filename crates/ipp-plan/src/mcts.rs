@@ -1,6 +1,6 @@
 //! Discrete Monte-Carlo tree search (the T-RO framework's design): actions are the 4 axis
-//! directions times `mcts.step_sizes`, valid when the pose stays in the valid area and the hop
-//! fits the budget left; rewards are the fixed-horizon step values ([`RewardModel`]) with the
+//! directions times `mcts.step_sizes`, clamped into the valid area, valid when they move and
+//! the hop fits the budget left; rewards are the fixed-horizon step values ([`RewardModel`]) with the
 //! footprints of the earlier steps of the simulated path as simulated hits; returns are
 //! discounted by `discount_factor` over `horizon_length` steps.
 //!
@@ -12,7 +12,7 @@
 //! uniformly random (or, with probability `eps_greedy_prob`, greedy) valid actions to the
 //! horizon; backpropagation of the discounted return through every node of the path. The
 //! answer is the root child visited most (ties: higher mean return).
-use crate::planner::MissionRng;
+use crate::planner::{MissionRng, clamp_to};
 use crate::reward::{Observed, RewardModel};
 use crate::{MctsConfig, PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
 use ipp_core::{CellRect, Pose, Rect};
@@ -64,21 +64,23 @@ struct Search<'c, 'a> {
 }
 
 impl Search<'_, '_> {
+    /// Poses one action away: each step and direction, clamped into the valid area (so a start
+    /// on the margin, like the reference's `(30, 30, 30)`, still has moves), distinct, affordable.
     fn actions(&self, pose: &Pose, budget: f64) -> Vec<Pose> {
-        const EPS: f64 = 1e-9;
         let z = self.planner.altitude;
-        self.planner
-            .params
-            .step_sizes
-            .iter()
-            .flat_map(|s| [(*s, 0.0), (-*s, 0.0), (0.0, *s), (0.0, -*s)])
-            .map(|(dx, dy)| Pose::new(pose.x + dx, pose.y + dy, z))
-            .filter(|p| {
-                let a = &self.area;
-                p.x >= a.x0 - EPS && p.x <= a.x1 + EPS && p.y >= a.y0 - EPS && p.y <= a.y1 + EPS
-            })
-            .filter(|p| self.ctx.uav.flight_time(pose, p) <= budget)
-            .collect()
+        let mut out: Vec<Pose> = Vec::new();
+        for s in &self.planner.params.step_sizes {
+            for (dx, dy) in [(*s, 0.0), (-*s, 0.0), (0.0, *s), (0.0, -*s)] {
+                let p = clamp_to(&self.area, pose.x + dx, pose.y + dy, z);
+                if p.distance(pose) > 1e-9
+                    && !out.iter().any(|q| q.distance(&p) < 1e-9)
+                    && self.ctx.uav.flight_time(pose, &p) <= budget
+                {
+                    out.push(p);
+                }
+            }
+        }
+        out
     }
 
     /// Reward and footprint of flying `from -> to` after the current simulated path.

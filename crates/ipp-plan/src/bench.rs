@@ -1,0 +1,245 @@
+//! Network-free mission benchmark of every planner (behind `ipp bench plan`).
+//!
+//! Each planner flies one whole mission on a fresh [`TerrainMap`] from the configured start:
+//! per step a seeded synthetic prediction ([`synthetic_prediction`]: uncertainty uniform in
+//! `[0, 1)`, class probabilities uniform draws normalised to sum to 1; seed = `seed + step`) is
+//! fused at the current pose (timed: map update), then the planner replans (timed: replan)
+//! and the flight time is charged, until the planner answers `None`.
+//!
+//! Peak RSS: before each mission `5` is written to `/proc/self/clear_refs`, which resets the
+//! process's `VmHWM` to its current RSS (Linux >= 4.0), so each planner's figure is the process
+//! peak during its own mission: the process baseline (binary, allocator, the previous
+//! planners' freed-but-retained heap) plus what the mission needs. Where the reset is refused,
+//! `rss_reset` is false and the figures are the process peak so far (monotone over planners).
+use crate::{PlanContext, PlanError, PlannerConfig, PlannerKind, build_planner};
+use ipp_core::{Camera, CameraConfig, CoreError};
+use ipp_map::bench::{Timing, peak_rss_bytes, synthetic_prediction};
+use ipp_map::{MapError, MapperConfig, TerrainMap};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Failures of a benchmark run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Map(#[from] MapError),
+    #[error(transparent)]
+    Core(#[from] CoreError),
+}
+
+/// The two preset sizes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BenchScale {
+    /// 900 m world at 0.15 m/cell (6000^2 cells), 7 classes, 400^2 images, 1800 s missions.
+    Paper,
+    /// 300 m world at 0.75 m/cell (400^2 cells), 7 classes, 80^2 images, 600 s missions.
+    Demo,
+}
+
+/// What to run: map, camera and planner settings, and which planners.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchConfig {
+    pub scale: BenchScale,
+    pub mapper: MapperConfig,
+    pub sensor: CameraConfig,
+    /// Shared planner settings; `type` is overridden by each entry of `planners`.
+    pub planner: PlannerConfig,
+    pub planners: Vec<PlannerKind>,
+    /// Seed of the synthetic predictions (the planners use `planner.seed`).
+    pub seed: u64,
+    /// Safety stop for a planner that never ends its mission.
+    pub max_steps: usize,
+}
+
+impl BenchConfig {
+    /// The preset of `scale` with every planner.
+    #[must_use]
+    pub fn preset(scale: BenchScale) -> Self {
+        let (cells, gsd, pixels, budget) = match scale {
+            BenchScale::Paper => (6000, 0.15, 400, 1800.0),
+            BenchScale::Demo => (400, 0.75, 80, 600.0),
+        };
+        Self {
+            scale,
+            mapper: MapperConfig {
+                map_boundary: [cells, cells],
+                ground_resolution: [gsd, gsd],
+                ..MapperConfig::default()
+            },
+            sensor: CameraConfig {
+                resolution: [pixels, pixels],
+                angle: [45.0, 45.0],
+            },
+            planner: PlannerConfig {
+                budget,
+                ..PlannerConfig::default()
+            },
+            planners: PlannerKind::ALL.to_vec(),
+            seed: 0,
+            max_steps: 10_000,
+        }
+    }
+}
+
+/// One planner's mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerBench {
+    pub planner: PlannerKind,
+    /// Images taken (map updates), the start image included.
+    pub images: usize,
+    pub replan_ms_median: f64,
+    pub replan_ms_max: f64,
+    pub map_update_ms_median: f64,
+    pub map_init_ms: f64,
+    /// Flight time spent, s.
+    pub budget_used_s: f64,
+    /// Process peak RSS during this mission (see the module docs), MiB.
+    pub peak_rss_mib: Option<f64>,
+    /// Resident bytes of the map at the end of the mission, MiB.
+    pub map_memory_mib: f64,
+    /// True when `max_steps` stopped the mission.
+    pub truncated: bool,
+}
+
+/// All planners' missions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    pub scale: BenchScale,
+    pub map_cells: [usize; 2],
+    pub image_pixels: [usize; 2],
+    pub classes: usize,
+    /// Whether the per-planner `VmHWM` reset worked.
+    pub rss_reset: bool,
+    pub planners: Vec<PlannerBench>,
+}
+
+const MIB: f64 = 1024.0 * 1024.0;
+
+/// Resets `VmHWM` to the current RSS; false where not permitted.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Runs one mission per planner of `cfg`.
+pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
+    cfg.mapper.validate()?;
+    let camera = Camera::new(&cfg.sensor)?;
+    let mut rss_reset = true;
+    let mut planners = Vec::with_capacity(cfg.planners.len());
+    for &kind in &cfg.planners {
+        rss_reset &= reset_peak_rss();
+        let planner_cfg = PlannerConfig {
+            kind,
+            ..cfg.planner.clone()
+        };
+        let mut planner = build_planner(&planner_cfg)?;
+        let t = Instant::now();
+        let mut map = TerrainMap::new(&cfg.mapper)?;
+        let map_init_ms = ms(t);
+        let world = map.grid().extent();
+        let mut pose = planner_cfg.start_pose(&camera, &world)?;
+        let mut remaining = planner_cfg.budget;
+        let (mut replans, mut updates) = (Vec::new(), Vec::new());
+        let [w, h] = cfg.sensor.resolution;
+        let mut truncated = true;
+        for step in 0..cfg.max_steps {
+            let prediction = synthetic_prediction(
+                cfg.mapper.class_number,
+                h,
+                w,
+                cfg.seed.wrapping_add(step as u64),
+            );
+            let t = Instant::now();
+            map.update(&prediction, &camera.footprint(&pose))?;
+            updates.push(ms(t));
+            let ctx = PlanContext {
+                map: &map,
+                pose,
+                remaining_budget: remaining,
+                mission: 0,
+                prediction: Some(&prediction),
+                uav: &planner_cfg.uav_specifications,
+                camera: &camera,
+                world,
+            };
+            let t = Instant::now();
+            let next = planner.replan(&ctx)?;
+            replans.push(ms(t));
+            let Some(next) = next else {
+                truncated = false;
+                break;
+            };
+            remaining -= ctx.flight_time(&next);
+            pose = next;
+        }
+        let (replan, update) = (Timing::of(&replans), Timing::of(&updates));
+        planners.push(PlannerBench {
+            planner: kind,
+            images: updates.len(),
+            replan_ms_median: replan.median_ms,
+            replan_ms_max: replan.max_ms,
+            map_update_ms_median: update.median_ms,
+            map_init_ms,
+            budget_used_s: planner_cfg.budget - remaining,
+            peak_rss_mib: peak_rss_bytes().map(|b| b as f64 / MIB),
+            map_memory_mib: map.memory().total() as f64 / MIB,
+            truncated,
+        });
+    }
+    Ok(BenchReport {
+        scale: cfg.scale,
+        map_cells: cfg.mapper.map_boundary,
+        image_pixels: cfg.sensor.resolution,
+        classes: cfg.mapper.class_number,
+        rss_reset,
+        planners,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A shrunken demo mission per planner finishes within budget.
+    #[test]
+    fn small_missions_finish_within_budget() {
+        let mut cfg = BenchConfig::preset(BenchScale::Demo);
+        cfg.planner.budget = 120.0;
+        cfg.planner.max_iter = 5;
+        cfg.planner.mcts.num_simulations = 50;
+        let report = bench_plan(&cfg).unwrap();
+        assert_eq!(report.planners.len(), PlannerKind::ALL.len());
+        for p in &report.planners {
+            assert!(!p.truncated, "{:?}", p.planner);
+            assert!(p.images >= 2, "{:?}: {} images", p.planner, p.images);
+            assert!(p.budget_used_s <= 120.0 + 1e-9, "{:?}", p.planner);
+        }
+    }
+
+    /// Paper scale, release build: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "paper-scale missions; run in --release"]
+    fn paper_scale_bench() {
+        let report = bench_plan(&BenchConfig::preset(BenchScale::Paper)).unwrap();
+        for p in &report.planners {
+            eprintln!(
+                "{:<15} images {:>4}  replan median {:>9.3} ms  max {:>9.3} ms  update median {:>7.3} ms  init {:>7.3} ms  peak RSS {:>7.1} MiB  map {:>6.1} MiB",
+                p.planner.name(),
+                p.images,
+                p.replan_ms_median,
+                p.replan_ms_max,
+                p.map_update_ms_median,
+                p.map_init_ms,
+                p.peak_rss_mib.unwrap_or(f64::NAN),
+                p.map_memory_mib
+            );
+        }
+    }
+}
