@@ -1,0 +1,51 @@
+use std::path::{Path, PathBuf};
+
+/// Errors of missions and experiments; each names the file or value at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum AlError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("run folder {0} is not empty: pass --resume to continue it or --force to start over")]
+    RunExists(PathBuf),
+    #[error("{0} holds no state.json: nothing to resume")]
+    NothingToResume(PathBuf),
+    #[error("journal {path}: {reason}")]
+    Journal { path: PathBuf, reason: String },
+    #[error("config {path}: {reason}")]
+    Config { path: PathBuf, reason: String },
+    #[error("resume: {0}")]
+    ResumeMismatch(String),
+    #[error(transparent)]
+    Core(#[from] ipp_core::CoreError),
+    #[error(transparent)]
+    Sensor(#[from] ipp_core::SensorError),
+    #[error(transparent)]
+    Segment(#[from] ipp_core::SegmentError),
+    #[error(transparent)]
+    Map(#[from] ipp_map::MapError),
+    #[error(transparent)]
+    Plan(#[from] ipp_plan::PlanError),
+    #[error(transparent)]
+    Metrics(#[from] ipp_metrics::MetricsError),
+    #[error("image {path}: {source}")]
+    Image {
+        path: PathBuf,
+        source: image::ImageError,
+    },
+    #[error("world: {0}")]
+    World(Box<ipp_world::WorldError>),
+    #[error("learner: {0}")]
+    Learner(Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl AlError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! The active-learning loop (REFERENCE.md §7): N missions, each on a fresh map;
+//! after each, retrain from the pretrained checkpoint on everything collected so
+//! far and evaluate on the test set. Every step and every training is journaled
+//! (see `state`), so [`run`] continues an interrupted run where it stopped and
+//! ends with the same result as an uninterrupted one.
+
+use crate::mission::{MissionSpec, MissionStore, fly, write_poses};
+use crate::outputs::{write_path_png, write_run_outputs};
+use crate::progress::Progress;
+use crate::seeds::{Stream, derive};
+use crate::{
+    AlError, EvalRecord, ExperimentConfig, Learner, MissionLog, OpenMode, RunDir, RunState,
+};
+use image::{GrayImage, RgbImage};
+use ipp_core::fsutil::write_atomic;
+use ipp_core::{Camera, Palette, Sensor};
+use ipp_map::TerrainMap;
+use ipp_plan::build_planner;
+use std::io::Cursor;
+
+/// Journals the mission into the run folder.
+struct RunStore<'a> {
+    dir: &'a RunDir,
+    state: &'a mut RunState,
+    progress: &'a Progress,
+}
+
+impl RunStore<'_> {
+    fn write_png(
+        path: &std::path::Path,
+        encode: impl Fn(&mut Cursor<Vec<u8>>) -> image::ImageResult<()>,
+    ) -> Result<(), AlError> {
+        let mut buf = Cursor::new(Vec::new());
+        encode(&mut buf).map_err(|source| AlError::Image {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        write_atomic(path, |w| w.write_all(buf.get_ref())).map_err(|e| AlError::io(path, e))
+    }
+}
+
+impl MissionStore for RunStore<'_> {
+    fn store_pair(
+        &mut self,
+        index: usize,
+        image: &RgbImage,
+        label: &GrayImage,
+    ) -> Result<(), AlError> {
+        let (image_path, label_path) = self.dir.pair(index);
+        Self::write_png(&image_path, |b| image.write_to(b, image::ImageFormat::Png))?;
+        Self::write_png(&label_path, |b| label.write_to(b, image::ImageFormat::Png))
+    }
+
+    fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
+        let path = self.dir.pair(index).0;
+        Ok(image::open(&path)
+            .map_err(|source| AlError::Image { path, source })?
+            .to_rgb8())
+    }
+
+    fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
+        let missions = &mut self.state.missions;
+        missions.truncate(log.mission);
+        missions.push(log.clone());
+        self.state.commit(&self.dir.state())
+    }
+
+    fn on_step(&mut self, log: &MissionLog) {
+        self.progress.step(log);
+    }
+}
+
+/// Loads the stored pairs `0..n`.
+fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
+    (0..n)
+        .map(|i| {
+            let (ip, lp) = dir.pair(i);
+            let image = image::open(&ip)
+                .map_err(|source| AlError::Image { path: ip, source })?
+                .to_rgb8();
+            let label = image::open(&lp)
+                .map_err(|source| AlError::Image { path: lp, source })?
+                .to_luma8();
+            Ok((image, label))
+        })
+        .collect()
+}
+
+/// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`.
+pub fn run(
+    cfg: &ExperimentConfig,
+    dir: &RunDir,
+    mode: OpenMode,
+    sensor: &mut dyn Sensor,
+    palette: &Palette,
+    learner: &mut dyn Learner,
+    progress: &Progress,
+) -> Result<RunState, AlError> {
+    let yaml = cfg.to_yaml();
+    let mut state = if mode == OpenMode::Resume {
+        let state = RunState::load(&dir.state())?;
+        if state.config_yaml != yaml {
+            return Err(AlError::ResumeMismatch(format!(
+                "{} was started with another configuration than {}",
+                dir.state().display(),
+                dir.config().display()
+            )));
+        }
+        state
+    } else {
+        write_atomic(&dir.config(), |w| w.write_all(yaml.as_bytes()))
+            .map_err(|e| AlError::io(&dir.config(), e))?;
+        let state = RunState::new(yaml);
+        state.commit(&dir.state())?;
+        state
+    };
+
+    if state.pretrained.is_none() {
+        progress.message("evaluating the pretrained network");
+        let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, 0, 0))?;
+        state.pretrained = Some(EvalRecord {
+            labelled_images: 0,
+            best_epoch: 0,
+            report,
+        });
+        state.commit(&dir.state())?;
+        write_run_outputs(dir, &state, cfg)?;
+    }
+    if let Some(last) = state.missions.iter().rev().find(|m| m.result.is_some()) {
+        learner.load(&dir.model(last.mission))?;
+    }
+
+    let camera = Camera::new(&cfg.simulator.sensor)?;
+    let world = cfg_world_extent(cfg);
+    let mut planner_cfg = cfg.planner.clone();
+    planner_cfg.seed = derive(cfg.seed, Stream::Planner, 0, 0);
+    let start = planner_cfg.start_pose(&camera, &world)?;
+    progress.missions(
+        cfg.planner.num_missions,
+        state.missions.iter().filter(|m| m.result.is_some()).count(),
+    );
+
+    for mission in 0..cfg.planner.num_missions {
+        if state
+            .missions
+            .get(mission)
+            .is_some_and(|m| m.result.is_some())
+        {
+            continue;
+        }
+        let first_pair = state.missions[..mission]
+            .iter()
+            .map(|m| m.steps.len())
+            .sum();
+        let mut log = state.missions.get(mission).cloned().unwrap_or(MissionLog {
+            mission,
+            steps: Vec::new(),
+            flown: false,
+            result: None,
+        });
+        if !log.flown {
+            progress.start_mission(mission, cfg.planner.budget);
+            let mut map = TerrainMap::new(&cfg.mapper)?;
+            let mut planner = build_planner(&planner_cfg)?;
+            let spec = MissionSpec {
+                mission,
+                start,
+                budget: cfg.planner.budget,
+                camera: &camera,
+                uav: &cfg.planner.uav_specifications,
+                world,
+                run_seed: cfg.seed,
+            };
+            let mut store = RunStore {
+                dir,
+                state: &mut state,
+                progress,
+            };
+            fly(
+                &spec,
+                sensor,
+                learner.segmenter(),
+                planner.as_mut(),
+                &mut map,
+                &mut log,
+                first_pair,
+                &mut store,
+            )?;
+            let out = dir.mission(mission);
+            let files = map.export(&out, palette)?;
+            write_poses(&out, &log)?;
+            write_path_png(&files.semantic_png, &log, map.grid(), &camera)?;
+            log.flown = true;
+            store.commit(&log)?;
+        }
+
+        let labelled = first_pair + log.steps.len();
+        progress.message(&format!(
+            "mission {mission}: retraining on {labelled} labelled images"
+        ));
+        let pairs = load_pairs(dir, labelled)?;
+        let best_epoch = learner.retrain(&pairs, derive(cfg.seed, Stream::Training, mission, 0))?;
+        learner.save(&dir.model(mission))?;
+        let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, mission + 1, 0))?;
+        progress.finish_mission(mission, labelled, &report);
+        log.result = Some(EvalRecord {
+            labelled_images: labelled,
+            best_epoch,
+            report,
+        });
+        state.missions.truncate(mission);
+        state.missions.push(log);
+        state.commit(&dir.state())?;
+        write_run_outputs(dir, &state, cfg)?;
+    }
+    progress.done();
+    Ok(state)
+}
+
+fn cfg_world_extent(cfg: &ExperimentConfig) -> ipp_core::Rect {
+    let [w, h] = cfg.simulator.world_range;
+    ipp_core::Rect::new(
+        0.0,
+        0.0,
+        w as f64 * cfg.simulator.gsd,
+        h as f64 * cfg.simulator.gsd,
+    )
+}

@@ -1,0 +1,123 @@
+//! The learning side of the loop: retrain from the pretrained checkpoint on all
+//! labelled pairs, evaluate on the test set, persist weights. The missions see
+//! the network only as a [`Segmenter`]; this trait is what the experiment needs
+//! on top, so tests can drive the loop with a cheap stand-in.
+
+use crate::AlError;
+use image::{GrayImage, RgbImage};
+use ipp_core::Segmenter;
+use ipp_metrics::SegmentationReport;
+use ipp_seg::{
+    McDropoutSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune, load_checkpoint,
+    save_checkpoint,
+};
+use std::path::{Path, PathBuf};
+
+/// An `(image, class-index label)` pair.
+pub type Pair = (RgbImage, GrayImage);
+
+pub trait Learner {
+    /// The current network, as missions use it.
+    fn segmenter(&mut self) -> &mut dyn Segmenter;
+
+    /// Retrains from the pretrained weights on `pairs` (everything labelled so far);
+    /// afterwards [`Learner::segmenter`] uses the new weights. Returns the kept epoch.
+    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<usize, AlError>;
+
+    /// Scores the current network on the held-out test set.
+    fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError>;
+
+    fn save(&self, path: &Path) -> Result<(), AlError>;
+
+    fn load(&mut self, path: &Path) -> Result<(), AlError>;
+}
+
+/// The Bayesian ERFNet of ipp-seg as a [`Learner`].
+pub struct ErfnetLearner {
+    network: NetworkConfig,
+    training: TrainingConfig,
+    pretrained: PathBuf,
+    segmenter: McDropoutSegmenter,
+    validation: Vec<Pair>,
+    test: Vec<Pair>,
+}
+
+impl ErfnetLearner {
+    /// Starts from the checkpoint at `pretrained`; `validation` picks the best
+    /// epoch of each retraining, `test` scores it.
+    pub fn new(
+        network: &NetworkConfig,
+        training: &TrainingConfig,
+        pretrained: &Path,
+        validation: Vec<Pair>,
+        test: Vec<Pair>,
+    ) -> Result<Self, AlError> {
+        let segmenter = Self::segmenter_from(network, pretrained)?;
+        Ok(Self {
+            network: network.clone(),
+            training: training.clone(),
+            pretrained: pretrained.to_path_buf(),
+            segmenter,
+            validation,
+            test,
+        })
+    }
+
+    fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
+        let net = load_checkpoint(path, tch::Device::Cpu, network.channels_last).map_err(boxed)?;
+        Ok(McDropoutSegmenter::new(
+            net,
+            network.num_mc_epistemic,
+            network.mc_batch_size,
+        ))
+    }
+}
+
+fn boxed(e: ipp_seg::SegError) -> AlError {
+    AlError::Learner(Box::new(e))
+}
+
+impl Learner for ErfnetLearner {
+    fn segmenter(&mut self) -> &mut dyn Segmenter {
+        &mut self.segmenter
+    }
+
+    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<usize, AlError> {
+        let mut cfg = self.training.clone();
+        cfg.seed = seed;
+        cfg.weight_decay =
+            TrainingConfig::active_learning_weight_decay(self.network.dropout_prob, pairs.len());
+        let (net, report) = finetune(
+            &self.pretrained,
+            self.network.architecture(),
+            self.network.channels_last,
+            pairs,
+            &self.validation,
+            &cfg,
+        )
+        .map_err(boxed)?;
+        self.segmenter = McDropoutSegmenter::new(
+            net,
+            self.network.num_mc_epistemic,
+            self.network.mc_batch_size,
+        );
+        Ok(report.best_epoch)
+    }
+
+    fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError> {
+        self.segmenter.reseed(seed);
+        let ignore = Some(self.training.ignore_index);
+        Ok(evaluate(&mut self.segmenter, &self.test, ignore)
+            .map_err(boxed)?
+            .report)
+    }
+
+    fn save(&self, path: &Path) -> Result<(), AlError> {
+        save_checkpoint(self.segmenter.net(), path).map_err(boxed)
+    }
+
+    fn load(&mut self, path: &Path) -> Result<(), AlError> {
+        self.segmenter = Self::segmenter_from(&self.network, path)?;
+        Ok(())
+    }
+}

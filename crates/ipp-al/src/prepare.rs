@@ -1,0 +1,151 @@
+//! Everything an experiment needs before the first mission, generated on first
+//! use and cached under `cache_dir`, keyed by a digest of the configuration
+//! that makes it: the mission world, the evaluation world's validation/test
+//! sets, and the pretrained network (source world -> dataset -> training).
+//! Each artefact is built in a temporary folder and renamed into place, so an
+//! interrupted preparation never leaves a half-written cache entry.
+
+use crate::{AlError, ExperimentConfig, Pair, Progress};
+use ipp_seg::save_checkpoint;
+use ipp_world::{SimulatedCamera, SimulatorConfig, World, WorldKind, generate_dataset, load_split};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What [`prepare`] hands to the experiment.
+pub struct Prepared {
+    pub world: Arc<World>,
+    pub validation: Vec<Pair>,
+    pub test: Vec<Pair>,
+    /// The checkpoint every retraining starts from.
+    pub pretrained: PathBuf,
+}
+
+/// Short digest of any serialisable configuration piece.
+fn digest<T: Serialize>(what: &T) -> String {
+    let yaml = serde_yaml_ng::to_string(what).unwrap_or_default();
+    let hash = Sha256::digest(yaml.as_bytes());
+    hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
+}
+
+/// Builds `dir` with `build` into a sibling temporary folder, then renames it.
+fn build_once(
+    dir: &Path,
+    marker: &str,
+    build: impl FnOnce(&Path) -> Result<(), AlError>,
+) -> Result<(), AlError> {
+    if dir.join(marker).exists() {
+        return Ok(());
+    }
+    let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))?;
+    build(&tmp)?;
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| AlError::io(dir, e))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| AlError::io(dir, e))
+}
+
+fn world_error(e: ipp_world::WorldError) -> AlError {
+    AlError::World(Box::new(e))
+}
+
+/// Loads a world; a synthetic one is generated once and cached as files.
+pub fn obtain_world(cfg: &SimulatorConfig, cache: &Path) -> Result<World, AlError> {
+    if cfg.name != WorldKind::Synthetic {
+        return World::load(cfg).map_err(world_error);
+    }
+    let dir = cache.join(format!(
+        "world-{}",
+        digest(&(cfg.gsd, cfg.world_range, cfg.synthetic))
+    ));
+    build_once(&dir, ipp_world::WORLD_YAML, |tmp| {
+        let world = World::load(cfg).map_err(world_error)?;
+        world
+            .write(tmp, Some(&cfg.synthetic))
+            .map_err(world_error)?;
+        Ok(())
+    })?;
+    World::open(&dir.join(ipp_world::WORLD_YAML)).map_err(world_error)
+}
+
+/// Generates (once) the dataset of `dataset` over `world_cfg` and returns its folder.
+fn obtain_dataset(
+    world_cfg: &SimulatorConfig,
+    dataset: &ipp_world::DatasetConfig,
+    cache: &Path,
+) -> Result<PathBuf, AlError> {
+    let dir = cache.join(format!("dataset-{}", digest(&(world_cfg, dataset))));
+    build_once(&dir, "split.yaml", |tmp| {
+        let world = Arc::new(obtain_world(world_cfg, cache)?);
+        let camera = SimulatedCamera::new(world, &world_cfg.sensor)?;
+        // The temporary folder is ours and empty: `force` lets the generator use it.
+        generate_dataset(&camera, dataset, tmp, true).map_err(world_error)?;
+        Ok(())
+    })?;
+    Ok(dir)
+}
+
+fn load(
+    dir: &Path,
+    split: &str,
+    world_cfg: &SimulatorConfig,
+    cache: &Path,
+) -> Result<Vec<Pair>, AlError> {
+    let palette = obtain_world(world_cfg, cache)?.palette().clone();
+    load_split(&dir.join(split), &palette).map_err(world_error)
+}
+
+/// Prepares the experiment described by `cfg`.
+pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, AlError> {
+    let cache = &cfg.cache_dir;
+    progress.message("mission world");
+    let world = Arc::new(obtain_world(&cfg.simulator, cache)?);
+
+    progress.message("validation and test sets");
+    let eval = &cfg.evaluation;
+    let eval_dir = obtain_dataset(&eval.simulator, &eval.dataset, cache)?;
+    let validation = load(&eval_dir, "validation_set", &eval.simulator, cache)?;
+    let test = load(&eval_dir, "test_set", &eval.simulator, cache)?;
+
+    let pretrained = match &cfg.network.path_to_checkpoint {
+        Some(path) => path.clone(),
+        None => {
+            let pre = &cfg.pretraining;
+            let arch = cfg.network.architecture();
+            let dir = cache.join(format!("pretrained-{}", digest(&(pre, &arch))));
+            build_once(&dir, "model.safetensors", |tmp| {
+                progress.message("pretraining dataset (source world)");
+                let data = obtain_dataset(&pre.simulator, &pre.dataset, cache)?;
+                let train = load(&data, "training_set", &pre.simulator, cache)?;
+                let val = load(&data, "validation_set", &pre.simulator, cache)?;
+                progress.message(&format!("pretraining on {} source images", train.len()));
+                let (net, report) = ipp_seg::pretrain(
+                    arch.clone(),
+                    cfg.network.channels_last,
+                    &train,
+                    &val,
+                    &pre.training,
+                )
+                .map_err(|e| AlError::Learner(Box::new(e)))?;
+                save_checkpoint(&net, &tmp.join("model.safetensors"))
+                    .map_err(|e| AlError::Learner(Box::new(e)))?;
+                let json = serde_json::to_vec_pretty(&report)
+                    .map_err(|e| AlError::Learner(Box::new(e)))?;
+                let path = tmp.join("pretraining.json");
+                std::fs::write(&path, json).map_err(|e| AlError::io(&path, e))
+            })?;
+            dir.join("model.safetensors")
+        }
+    };
+    Ok(Prepared {
+        world,
+        validation,
+        test,
+        pretrained,
+    })
+}

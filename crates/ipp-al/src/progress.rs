@@ -1,0 +1,90 @@
+//! What a long run prints: a bar over missions, a spinner over the steps of the
+//! current mission, messages, and one line per evaluated mission. Hidden when
+//! stderr is no terminal (indicatif's default), so logs stay clean.
+
+use crate::MissionLog;
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use ipp_metrics::SegmentationReport;
+
+pub struct Progress {
+    multi: MultiProgress,
+    missions: ProgressBar,
+    steps: ProgressBar,
+    quiet: bool,
+}
+
+impl Progress {
+    /// `quiet` silences everything (tests, `ipp compare` workers).
+    #[must_use]
+    pub fn new(quiet: bool) -> Self {
+        let multi = MultiProgress::new();
+        if quiet {
+            multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        let missions = multi.add(ProgressBar::new(0));
+        missions.set_style(
+            ProgressStyle::with_template("missions {bar:30.cyan/blue} {pos}/{len} {msg}")
+                .expect("static template"),
+        );
+        let steps = multi.add(ProgressBar::new_spinner());
+        steps.set_style(
+            ProgressStyle::with_template("  {spinner} {msg} [{elapsed}]").expect("static template"),
+        );
+        Self {
+            multi,
+            missions,
+            steps,
+            quiet,
+        }
+    }
+
+    pub fn missions(&self, total: usize, done: usize) {
+        self.missions.set_length(total as u64);
+        self.missions.set_position(done as u64);
+    }
+
+    pub fn start_mission(&self, mission: usize, budget: f64) {
+        self.steps.reset_elapsed();
+        self.steps.set_message(format!(
+            "mission {mission}: taking off, budget {budget:.0} s"
+        ));
+    }
+
+    pub fn step(&self, log: &MissionLog) {
+        if let Some(s) = log.steps.last() {
+            self.steps.set_message(format!(
+                "mission {}: image {} at ({:.0}, {:.0}, {:.0}) m, {:.0} s left",
+                log.mission,
+                log.steps.len(),
+                s.pose.x,
+                s.pose.y,
+                s.pose.z,
+                s.budget_left
+            ));
+            self.steps.tick();
+        }
+    }
+
+    pub fn message(&self, text: &str) {
+        self.steps.set_message(text.to_owned());
+        self.steps.tick();
+    }
+
+    pub fn finish_mission(&self, mission: usize, labelled: usize, report: &SegmentationReport) {
+        self.missions.inc(1);
+        let line = format!(
+            "mission {mission}: {labelled} labelled images -> mIoU {:.2} %, accuracy {:.2} %, ECE {:.2} %",
+            100.0 * report.miou,
+            100.0 * report.accuracy,
+            100.0 * report.ece
+        );
+        if !self.quiet {
+            let _ = self.multi.println(line);
+        }
+    }
+
+    pub fn done(&self) {
+        self.steps.finish_and_clear();
+        self.missions.finish();
+    }
+}

@@ -1,0 +1,134 @@
+//! One folder per run. Layout (all paths relative to the run folder):
+//!
+//! ```text
+//! config.yaml                      the configuration used (resolved, every key)
+//! state.json                       progress journal, rewritten atomically after every step
+//! training_set/image/rgb_%05d.png  collected images, in the dataset layout
+//! training_set/anno/gt_%05d.png    their oracle labels (class-index PNG)
+//! missions/mission_%02d/           per mission: semantic.png/.npy, uncertainty.png/.npy,
+//!                                  hits.npy, path.png, poses.npy, poses.csv
+//! models/mission_%02d.safetensors  network retrained after each mission
+//! metrics.json, metrics.csv        metrics keyed by number of labelled images
+//! learning_curve.png, summary.md
+//! ```
+
+use crate::AlError;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// How to treat an existing run folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenMode {
+    /// The folder must be absent or empty: never clobber earlier results.
+    New,
+    /// Delete whatever is there and start over.
+    Force,
+    /// Continue the run recorded in the folder's `state.json`.
+    Resume,
+}
+
+/// Paths of a run folder.
+#[derive(Debug, Clone)]
+pub struct RunDir {
+    root: PathBuf,
+}
+
+impl RunDir {
+    /// Opens `root` according to `mode`; see [`OpenMode`].
+    pub fn open(root: &Path, mode: OpenMode) -> Result<Self, AlError> {
+        let non_empty = root.is_dir()
+            && fs::read_dir(root)
+                .map_err(|e| AlError::io(root, e))?
+                .next()
+                .is_some();
+        match mode {
+            OpenMode::New if non_empty => return Err(AlError::RunExists(root.to_path_buf())),
+            OpenMode::Force if root.exists() => {
+                fs::remove_dir_all(root).map_err(|e| AlError::io(root, e))?;
+            }
+            OpenMode::Resume if !root.join("state.json").is_file() => {
+                return Err(AlError::NothingToResume(root.to_path_buf()));
+            }
+            _ => {}
+        }
+        fs::create_dir_all(root).map_err(|e| AlError::io(root, e))?;
+        Ok(Self {
+            root: root.to_path_buf(),
+        })
+    }
+
+    #[must_use]
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    #[must_use]
+    pub fn config(&self) -> PathBuf {
+        self.root.join("config.yaml")
+    }
+
+    #[must_use]
+    pub fn state(&self) -> PathBuf {
+        self.root.join("state.json")
+    }
+
+    #[must_use]
+    pub fn training_set(&self) -> PathBuf {
+        self.root.join("training_set")
+    }
+
+    /// Image and label paths of the `index`-th collected pair.
+    #[must_use]
+    pub fn pair(&self, index: usize) -> (PathBuf, PathBuf) {
+        let set = self.training_set();
+        (
+            set.join("image").join(format!("rgb_{index:05}.png")),
+            set.join("anno").join(format!("gt_{index:05}.png")),
+        )
+    }
+
+    #[must_use]
+    pub fn mission(&self, mission: usize) -> PathBuf {
+        self.root
+            .join("missions")
+            .join(format!("mission_{mission:02}"))
+    }
+
+    #[must_use]
+    pub fn model(&self, mission: usize) -> PathBuf {
+        self.root
+            .join("models")
+            .join(format!("mission_{mission:02}.safetensors"))
+    }
+
+    #[must_use]
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.root.join(name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refuses_to_clobber_and_resumes_only_with_state() {
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path().join("run");
+        let dir = RunDir::open(&root, OpenMode::New).unwrap();
+        fs::write(dir.config(), "x").unwrap();
+        assert!(matches!(
+            RunDir::open(&root, OpenMode::New),
+            Err(AlError::RunExists(_))
+        ));
+        assert!(matches!(
+            RunDir::open(&root, OpenMode::Resume),
+            Err(AlError::NothingToResume(_))
+        ));
+        fs::write(dir.state(), "{}").unwrap();
+        assert!(RunDir::open(&root, OpenMode::Resume).is_ok());
+        let dir = RunDir::open(&root, OpenMode::Force).unwrap();
+        assert!(!dir.config().exists());
+        assert_eq!(dir.pair(7).0.file_name().unwrap(), "rgb_00007.png");
+    }
+}

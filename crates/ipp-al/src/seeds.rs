@@ -1,0 +1,48 @@
+//! One run seed drives everything: each consumer draws from its own stream,
+//! derived from (run seed, stream, mission, step) by SplitMix64 mixing, so adding
+//! a consumer or resuming a run never shifts another consumer's numbers.
+
+/// Who consumes the seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    World = 1,
+    Dataset = 2,
+    Pretrain = 3,
+    Planner = 4,
+    Inference = 5,
+    Training = 6,
+    Evaluation = 7,
+}
+
+/// SplitMix64 finaliser: a bijective, well-mixing 64-bit hash.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of `stream` for `mission` and `step` of the run seeded with `run_seed`.
+#[must_use]
+pub fn derive(run_seed: u64, stream: Stream, mission: usize, step: usize) -> u64 {
+    let mut h = mix(run_seed);
+    for v in [stream as u64, mission as u64, step as u64] {
+        h = mix(h ^ v);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_differ_and_repeat() {
+        let a = derive(7, Stream::Inference, 0, 0);
+        assert_eq!(a, derive(7, Stream::Inference, 0, 0));
+        assert_ne!(a, derive(7, Stream::Inference, 0, 1));
+        assert_ne!(a, derive(7, Stream::Inference, 1, 0));
+        assert_ne!(a, derive(7, Stream::Training, 0, 0));
+        assert_ne!(a, derive(8, Stream::Inference, 0, 0));
+    }
+}

@@ -1,0 +1,112 @@
+//! The run journal (`state.json`): everything needed to continue a run after a
+//! crash. It is rewritten atomically after every mission step and after every
+//! training, so a kill at any moment loses at most the step in flight, which the
+//! resumed run repeats identically (all randomness is derived from the run seed,
+//! the mission and the step).
+
+use crate::AlError;
+use ipp_core::Pose;
+use ipp_core::fsutil::write_atomic_bytes;
+use ipp_metrics::SegmentationReport;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Journal format version, bumped on incompatible changes.
+pub const STATE_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunState {
+    pub version: u32,
+    /// The resolved configuration the run started with; a resume must match it.
+    pub config_yaml: String,
+    /// Test metrics of the pretrained network, before any labelled image.
+    pub pretrained: Option<EvalRecord>,
+    pub missions: Vec<MissionLog>,
+}
+
+/// One mission: the poses flown so far and, once trained, the evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionLog {
+    pub mission: usize,
+    pub steps: Vec<StepRecord>,
+    /// The planner said done or the budget ran out.
+    pub flown: bool,
+    /// Set after retraining on everything collected up to this mission.
+    pub result: Option<EvalRecord>,
+}
+
+/// One image taken: where, which stored pair it is, and the budget left after it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepRecord {
+    pub pose: Pose,
+    /// Index of the pair in `training_set/{image,anno}`.
+    pub pair: usize,
+    pub budget_left: f64,
+}
+
+/// Test-set evaluation after a training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalRecord {
+    pub labelled_images: usize,
+    /// Epoch whose checkpoint was kept (best validation mIoU); 0 for the pretrained net.
+    pub best_epoch: usize,
+    pub report: SegmentationReport,
+}
+
+impl RunState {
+    #[must_use]
+    pub fn new(config_yaml: String) -> Self {
+        Self {
+            version: STATE_VERSION,
+            config_yaml,
+            pretrained: None,
+            missions: Vec::new(),
+        }
+    }
+
+    /// Number of labelled pairs collected over all missions.
+    #[must_use]
+    pub fn labelled(&self) -> usize {
+        self.missions.iter().map(|m| m.steps.len()).sum()
+    }
+
+    /// Evaluations in order: the pretrained one, then one per trained mission.
+    pub fn evaluations(&self) -> impl Iterator<Item = (Option<usize>, &EvalRecord)> {
+        self.pretrained.iter().map(|r| (None, r)).chain(
+            self.missions
+                .iter()
+                .filter_map(|m| m.result.as_ref().map(|r| (Some(m.mission), r))),
+        )
+    }
+
+    pub fn load(path: &Path) -> Result<Self, AlError> {
+        let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
+        let state: Self = serde_json::from_str(&text).map_err(|e| AlError::Journal {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        if state.version != STATE_VERSION {
+            return Err(AlError::Journal {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "journal version {} is not the supported version {STATE_VERSION}",
+                    state.version
+                ),
+            });
+        }
+        Ok(state)
+    }
+
+    /// Atomically replaces the journal at `path`.
+    pub fn commit(&self, path: &Path) -> Result<(), AlError> {
+        let json = serde_json::to_vec_pretty(self).map_err(|e| AlError::Journal {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        write_atomic_bytes(path, &json).map_err(|e| AlError::io(path, e))
+    }
+}
