@@ -1,0 +1,306 @@
+//! Checkpoints: safetensors files whose tensor names and dtypes are the PyTorch `state_dict`
+//! of the reference ERFNet (float32 parameters and BN statistics, int64
+//! `num_batches_tracked`), so `model.load_state_dict(safetensors.torch.load_file(path))`
+//! works in PyTorch; the architecture travels in the header metadata as JSON.
+
+use crate::net::OUTPUT_LAYER;
+use crate::{Architecture, ErfNet, Result, SegError};
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use std::collections::HashMap;
+use std::path::Path;
+use tch::{Device, Kind, Tensor};
+
+/// Metadata key holding the [`Architecture`] as JSON.
+pub const ARCHITECTURE_KEY: &str = "ipp_seg.architecture";
+
+const BATCH_COUNTER: &str = "num_batches_tracked";
+
+/// Writes `net` to `path` atomically (temp file + rename).
+pub fn save_checkpoint(net: &ErfNet, path: &Path) -> Result<()> {
+    let mut blobs: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+    for (name, t) in net.var_store().variables() {
+        let t = t.f_to_device(Device::Cpu)?.f_contiguous()?;
+        let shape = t.size().iter().map(|&d| d as usize).collect();
+        let flat = t.f_flatten(0, -1)?;
+        let (dtype, bytes) = if name.ends_with(BATCH_COUNTER) {
+            let v = Vec::<i64>::try_from(flat.f_to_kind(Kind::Int64)?)?;
+            (Dtype::I64, v.iter().flat_map(|x| x.to_le_bytes()).collect())
+        } else {
+            let v = Vec::<f32>::try_from(flat.f_to_kind(Kind::Float)?)?;
+            (Dtype::F32, v.iter().flat_map(|x| x.to_le_bytes()).collect())
+        };
+        blobs.push((name, dtype, shape, bytes));
+    }
+    let views = blobs
+        .iter()
+        .map(|(name, dtype, shape, bytes)| {
+            TensorView::new(*dtype, shape.clone(), bytes).map(|v| (name.as_str(), v))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| SegError::checkpoint(path, e))?;
+    let arch =
+        serde_json::to_string(net.architecture()).map_err(|e| SegError::checkpoint(path, e))?;
+    let metadata = HashMap::from([
+        ("format".to_owned(), "pt".to_owned()),
+        (ARCHITECTURE_KEY.to_owned(), arch),
+    ]);
+    let bytes =
+        safetensors::serialize(views, Some(metadata)).map_err(|e| SegError::checkpoint(path, e))?;
+    ipp_core::fsutil::write_atomic_bytes(path, &bytes).map_err(|e| SegError::io(path, e))
+}
+
+/// A checkpoint file read into memory.
+struct CheckpointFile {
+    bytes: Vec<u8>,
+}
+
+impl CheckpointFile {
+    fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| SegError::io(path, e))?;
+        Ok(Self { bytes })
+    }
+
+    fn tensors(&self, path: &Path) -> Result<SafeTensors<'_>> {
+        SafeTensors::deserialize(&self.bytes).map_err(|e| SegError::checkpoint(path, e))
+    }
+
+    fn architecture(&self, path: &Path) -> Result<Architecture> {
+        let (_, meta) =
+            SafeTensors::read_metadata(&self.bytes).map_err(|e| SegError::checkpoint(path, e))?;
+        let json = meta
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get(ARCHITECTURE_KEY))
+            .ok_or_else(|| {
+                SegError::checkpoint(
+                    path,
+                    format!("no '{ARCHITECTURE_KEY}' entry in the metadata"),
+                )
+            })?;
+        let arch: Architecture = serde_json::from_str(json)
+            .map_err(|e| SegError::checkpoint(path, format!("bad '{ARCHITECTURE_KEY}': {e}")))?;
+        arch.validate()?;
+        Ok(arch)
+    }
+}
+
+/// The architecture recorded in a checkpoint.
+pub fn read_architecture(path: &Path) -> Result<Architecture> {
+    CheckpointFile::read(path)?.architecture(path)
+}
+
+/// Loads a checkpoint as written by [`save_checkpoint`].
+pub fn load_checkpoint(path: &Path, device: Device, channels_last: bool) -> Result<ErfNet> {
+    let file = CheckpointFile::read(path)?;
+    let arch = file.architecture(path)?;
+    let mut net = ErfNet::new(arch, device, channels_last)?;
+    copy_into(&mut net, &file, path, false)?;
+    Ok(net)
+}
+
+/// Starts fine-tuning from a (pre-trained) checkpoint with the architecture `target`: the
+/// dropout settings come from `target`; when `target.num_classes` differs from the
+/// checkpoint's, the output layer stays freshly initialised (REFERENCE.md §3). The width must
+/// match the checkpoint's.
+pub fn load_for_finetuning(
+    path: &Path,
+    target: Architecture,
+    device: Device,
+    channels_last: bool,
+) -> Result<ErfNet> {
+    let file = CheckpointFile::read(path)?;
+    let source = file.architecture(path)?;
+    if source.width_multiplier != target.width_multiplier {
+        return Err(SegError::checkpoint(
+            path,
+            format!(
+                "width_multiplier {} does not match the configured {}",
+                source.width_multiplier, target.width_multiplier
+            ),
+        ));
+    }
+    let mut net = ErfNet::new(target, device, channels_last)?;
+    copy_into(
+        &mut net,
+        &file,
+        path,
+        source.num_classes != target.num_classes,
+    )?;
+    Ok(net)
+}
+
+/// Copies every tensor of `file` into `net` by name, checking shapes; `skip_output` leaves the
+/// output layer as initialised.
+fn copy_into(
+    net: &mut ErfNet,
+    file: &CheckpointFile,
+    path: &Path,
+    skip_output: bool,
+) -> Result<()> {
+    let st = file.tensors(path)?;
+    let mut vars = net.var_store().variables();
+    for name in st.names() {
+        if !vars.contains_key(name) {
+            return Err(SegError::checkpoint(
+                path,
+                format!("unexpected tensor '{name}' (not in the ERFNet state_dict)"),
+            ));
+        }
+    }
+    tch::no_grad(|| {
+        for (name, var) in &mut vars {
+            if skip_output && name.starts_with(OUTPUT_LAYER) {
+                continue;
+            }
+            let view = st.tensor(name).map_err(|_| SegError::MissingTensor {
+                path: path.to_owned(),
+                name: name.clone(),
+            })?;
+            let src = to_tensor(&view, path, name)?;
+            if src.size() != var.size() {
+                return Err(SegError::Shape {
+                    what: format!("tensor '{name}' in {}", path.display()),
+                    expected: var.size(),
+                    actual: src.size(),
+                });
+            }
+            // copy_ keeps the variable's (possibly channels-last) strides.
+            var.f_copy_(&src.f_to_device(var.device())?)?;
+        }
+        Ok(())
+    })
+}
+
+fn to_tensor(view: &TensorView<'_>, path: &Path, name: &str) -> Result<Tensor> {
+    let shape: Vec<i64> = view.shape().iter().map(|&d| d as i64).collect();
+    let data = view.data();
+    let t = match view.dtype() {
+        Dtype::F32 => Tensor::f_from_slice(
+            &data
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect::<Vec<_>>(),
+        )?,
+        Dtype::I64 => Tensor::f_from_slice(
+            &data
+                .chunks_exact(8)
+                .map(|b| i64::from_le_bytes(b.try_into().expect("chunks of 8")))
+                .collect::<Vec<_>>(),
+        )?
+        .f_to_kind(Kind::Float)?,
+        other => {
+            return Err(SegError::checkpoint(
+                path,
+                format!(
+                    "tensor '{name}' has dtype {other:?}; expected F32 (or I64 for {BATCH_COUNTER})"
+                ),
+            ));
+        }
+    };
+    Ok(t.f_reshape(shape)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::{FLOAT, Mode};
+
+    fn tiny(k: usize) -> Architecture {
+        Architecture {
+            num_classes: k,
+            width_multiplier: 0.25,
+            ..Architecture::default()
+        }
+    }
+
+    #[test]
+    fn round_trip_keeps_outputs_and_buffers() {
+        let _rng = crate::rng_lock();
+        tch::manual_seed(7);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("net.safetensors");
+        let net = ErfNet::new(tiny(4), Device::Cpu, true).unwrap();
+        let x = Tensor::rand([2, 3, 16, 16], (FLOAT, Device::Cpu));
+        let _ = net.forward(&x, Mode::Train).unwrap(); // move BN statistics off their init
+        save_checkpoint(&net, &path).unwrap();
+        assert_eq!(read_architecture(&path).unwrap(), tiny(4));
+        let back = load_checkpoint(&path, Device::Cpu, false).unwrap();
+        let (a, b) = tch::no_grad(|| {
+            (
+                net.forward(&x, Mode::Eval).unwrap(),
+                back.forward(&x, Mode::Eval).unwrap(),
+            )
+        });
+        assert!(a.allclose(&b, 1e-5, 1e-6, false));
+        let counter = "encoder.layers.3.bn1.num_batches_tracked";
+        assert_eq!(back.var_store().variables()[counter].double_value(&[]), 1.0);
+        let st_bytes = std::fs::read(&path).unwrap();
+        let st = SafeTensors::deserialize(&st_bytes).unwrap();
+        assert_eq!(st.tensor(counter).unwrap().dtype(), Dtype::I64);
+    }
+
+    #[test]
+    fn finetuning_replaces_only_the_output_layer_when_classes_differ() {
+        let _rng = crate::rng_lock();
+        tch::manual_seed(8);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("pre.safetensors");
+        let pre = ErfNet::new(tiny(5), Device::Cpu, false).unwrap();
+        save_checkpoint(&pre, &path).unwrap();
+        let fine = load_for_finetuning(&path, tiny(3), Device::Cpu, false).unwrap();
+        let (p, f) = (pre.var_store().variables(), fine.var_store().variables());
+        let w = "decoder.layers.5.conv1x3_2.weight";
+        assert!(p[w].allclose(&f[w], 0.0, 0.0, false));
+        assert_eq!(f["decoder.output_conv.weight"].size(), [4, 3, 2, 2]);
+        // Same class count: everything is copied.
+        let same = load_for_finetuning(&path, tiny(5), Device::Cpu, false).unwrap();
+        let b = "decoder.output_conv.bias";
+        assert!(p[b].allclose(&same.var_store().variables()[b], 0.0, 0.0, false));
+        let wide = Architecture {
+            width_multiplier: 0.5,
+            ..tiny(5)
+        };
+        assert!(load_for_finetuning(&path, wide, Device::Cpu, false).is_err());
+    }
+
+    #[test]
+    fn bad_files_are_typed_errors() {
+        let _rng = crate::rng_lock();
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nope.safetensors");
+        assert!(matches!(
+            load_checkpoint(&missing, Device::Cpu, false),
+            Err(SegError::Io { .. })
+        ));
+        let garbage = dir.path().join("garbage.safetensors");
+        std::fs::write(&garbage, b"not a safetensors file").unwrap();
+        assert!(matches!(
+            load_checkpoint(&garbage, Device::Cpu, false),
+            Err(SegError::Checkpoint { .. })
+        ));
+        // A file lacking one tensor names it.
+        let net = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
+        let full = dir.path().join("full.safetensors");
+        save_checkpoint(&net, &full).unwrap();
+        let bytes = std::fs::read(&full).unwrap();
+        let st = SafeTensors::deserialize(&bytes).unwrap();
+        let (_, meta) = SafeTensors::read_metadata(&bytes).unwrap();
+        let kept: Vec<_> = st
+            .tensors()
+            .into_iter()
+            .filter(|(n, _)| n != "decoder.output_conv.bias")
+            .collect();
+        let partial = dir.path().join("partial.safetensors");
+        std::fs::write(
+            &partial,
+            safetensors::serialize(kept, meta.metadata().clone()).unwrap(),
+        )
+        .unwrap();
+        match load_checkpoint(&partial, Device::Cpu, false) {
+            Err(SegError::MissingTensor { name, .. }) => {
+                assert_eq!(name, "decoder.output_conv.bias")
+            }
+            other => panic!("expected MissingTensor, got {other:?}"),
+        }
+    }
+}

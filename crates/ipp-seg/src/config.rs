@@ -1,0 +1,331 @@
+use crate::{Result, SegError};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Where the dropout layers sit (REFERENCE.md §1; the reference's `epistemic_version`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DropoutVariant {
+    /// Encoder: p/10 in the 64-channel blocks, p in both 128-channel groups; decoder none.
+    Standard,
+    /// Second 128-channel encoder group and the 64-channel decoder blocks.
+    Center,
+    /// Only the last 16-channel decoder block, right before the classifier.
+    Classifier,
+    /// Every non-bottleneck block (the paper's choice with p = 0.5).
+    #[default]
+    All,
+}
+
+impl DropoutVariant {
+    /// Dropout probabilities `[enc64, enc128 group 1, group 2, dec64, dec16 #1, dec16 #2]`.
+    #[must_use]
+    pub fn probabilities(self, p: f64) -> [f64; 6] {
+        match self {
+            Self::Standard => [p / 10.0, p, p, 0.0, 0.0, 0.0],
+            Self::Center => [0.0, 0.0, p, p, 0.0, 0.0],
+            Self::Classifier => [0.0, 0.0, 0.0, 0.0, 0.0, p],
+            Self::All => [p; 6],
+        }
+    }
+}
+
+/// What fixes the network's tensors: stored in every checkpoint's metadata.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Architecture {
+    /// Output classes K, the ignore class included (7 for Potsdam).
+    pub num_classes: usize,
+    /// Dropout placement.
+    pub epistemic_version: DropoutVariant,
+    /// Dropout probability p.
+    pub dropout_prob: f64,
+    /// Channel multiplier on ERFNet's 16/64/128 channels (1.0 = the paper's network).
+    pub width_multiplier: f64,
+}
+
+impl Default for Architecture {
+    fn default() -> Self {
+        Self {
+            num_classes: 7,
+            epistemic_version: DropoutVariant::All,
+            dropout_prob: 0.5,
+            width_multiplier: 1.0,
+        }
+    }
+}
+
+impl Architecture {
+    /// Channels of the three ERFNet stages `[16, 64, 128] * width`, rounded, at least 4.
+    #[must_use]
+    pub fn channels(&self) -> [i64; 3] {
+        [16.0, 64.0, 128.0].map(|c: f64| ((c * self.width_multiplier).round() as i64).max(4))
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        if !(2..=255).contains(&self.num_classes) {
+            return Err(config_error(
+                "num_classes",
+                self.num_classes,
+                "must be in 2..=255 (labels are u8)",
+            ));
+        }
+        if !(0.0..1.0).contains(&self.dropout_prob) {
+            return Err(config_error(
+                "dropout_prob",
+                self.dropout_prob,
+                "must be in [0, 1)",
+            ));
+        }
+        if !(self.width_multiplier > 0.0 && self.width_multiplier <= 4.0) {
+            return Err(config_error(
+                "width_multiplier",
+                self.width_multiplier,
+                "must be in (0, 4]",
+            ));
+        }
+        let [c1, c2, c3] = self.channels();
+        // Each downsampler concatenates a conv branch of out-in channels with the pooled input.
+        if !(3 < c1 && c1 < c2 && c2 < c3) {
+            return Err(config_error(
+                "width_multiplier",
+                self.width_multiplier,
+                "gives stage channels that do not grow",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The network as the system uses it (YAML section `network`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkConfig {
+    /// Output classes K including the ignore class 0.
+    pub num_classes: usize,
+    /// Dropout placement: standard, center, classifier or all (alias `dropout_variant`).
+    #[serde(alias = "dropout_variant")]
+    pub epistemic_version: DropoutVariant,
+    /// Dropout probability p.
+    pub dropout_prob: f64,
+    /// Channel multiplier (1.0 = paper; the demo scale uses a narrower net).
+    pub width_multiplier: f64,
+    /// MC-dropout samples T per image; 1 = a deterministic pass with entropy as uncertainty.
+    pub num_mc_epistemic: usize,
+    /// MC samples per forward pass: T samples run as ceil(T / this) batches to bound memory.
+    pub mc_batch_size: usize,
+    /// Checkpoint to start from (safetensors written by this crate or converted from PyTorch).
+    pub path_to_checkpoint: Option<PathBuf>,
+    /// libtorch intra-op threads; unset = libtorch's default (all cores).
+    pub num_threads: Option<usize>,
+    /// Run convolutions in channels-last (NHWC) memory layout: faster on x86 CPUs.
+    pub channels_last: bool,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        let arch = Architecture::default();
+        Self {
+            num_classes: arch.num_classes,
+            epistemic_version: arch.epistemic_version,
+            dropout_prob: arch.dropout_prob,
+            width_multiplier: arch.width_multiplier,
+            num_mc_epistemic: 50,
+            mc_batch_size: 10,
+            path_to_checkpoint: None,
+            num_threads: None,
+            channels_last: true,
+        }
+    }
+}
+
+impl NetworkConfig {
+    #[must_use]
+    pub fn architecture(&self) -> Architecture {
+        Architecture {
+            num_classes: self.num_classes,
+            epistemic_version: self.epistemic_version,
+            dropout_prob: self.dropout_prob,
+            width_multiplier: self.width_multiplier,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.architecture().validate()?;
+        if self.num_mc_epistemic == 0 {
+            return Err(config_error("num_mc_epistemic", 0, "must be at least 1"));
+        }
+        if self.mc_batch_size == 0 {
+            return Err(config_error("mc_batch_size", 0, "must be at least 1"));
+        }
+        if self.num_threads == Some(0) {
+            return Err(config_error(
+                "num_threads",
+                0,
+                "must be at least 1 or unset",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Training hyper-parameters (YAML section `train`; reference key names).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingConfig {
+    /// AdamW learning rate (no schedule).
+    pub lr: f64,
+    /// AdamW decoupled weight decay; active learning uses `(1 - p) / (2 N)`, see
+    /// [`TrainingConfig::active_learning_weight_decay`].
+    pub weight_decay: f64,
+    /// Images per optimiser step.
+    pub batch_size: usize,
+    /// Upper bound on epochs (the reference trains 500 and keeps the best).
+    pub max_epoch: usize,
+    /// Stop after this many epochs without a better validation mIoU (reference: 500 = never
+    /// before `max_epoch`; 20 is plenty for CPU demo runs).
+    pub patience: usize,
+    /// Shuffle the training set every epoch.
+    pub train_shuffle: bool,
+    /// Label ignored by the loss and the validation mIoU (Potsdam's boundary class).
+    pub ignore_index: u8,
+    /// Seeds weight init, shuffling and dropout masks.
+    pub seed: u64,
+    /// Draw a progress bar with loss and mIoU on a terminal.
+    pub progress: bool,
+}
+
+impl Default for TrainingConfig {
+    fn default() -> Self {
+        Self {
+            lr: 1e-4,
+            weight_decay: 1e-3,
+            batch_size: 8,
+            max_epoch: 500,
+            patience: 500,
+            train_shuffle: true,
+            ignore_index: 0,
+            seed: 0,
+            progress: true,
+        }
+    }
+}
+
+impl TrainingConfig {
+    /// Weight decay of the reference's active-learning retraining: `(1 - p) / (2 N)` for
+    /// dropout probability `p` and `N` labelled images.
+    #[must_use]
+    pub fn active_learning_weight_decay(dropout_prob: f64, num_labelled: usize) -> f64 {
+        (1.0 - dropout_prob) / (2.0 * num_labelled.max(1) as f64)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        if !(self.lr > 0.0 && self.lr.is_finite()) {
+            return Err(config_error("lr", self.lr, "must be positive"));
+        }
+        if !(self.weight_decay >= 0.0 && self.weight_decay.is_finite()) {
+            return Err(config_error(
+                "weight_decay",
+                self.weight_decay,
+                "must be >= 0",
+            ));
+        }
+        if self.batch_size == 0 {
+            return Err(config_error("batch_size", 0, "must be at least 1"));
+        }
+        if self.max_epoch == 0 {
+            return Err(config_error("max_epoch", 0, "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+fn config_error(key: &'static str, value: impl ToString, reason: &'static str) -> SegError {
+    SegError::Config {
+        key,
+        value: value.to_string(),
+        reason,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_place_dropout_as_the_reference() {
+        assert_eq!(
+            DropoutVariant::Standard.probabilities(0.5),
+            [0.05, 0.5, 0.5, 0.0, 0.0, 0.0]
+        );
+        assert_eq!(
+            DropoutVariant::Center.probabilities(0.5),
+            [0.0, 0.0, 0.5, 0.5, 0.0, 0.0]
+        );
+        assert_eq!(
+            DropoutVariant::Classifier.probabilities(0.5),
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.5]
+        );
+        assert_eq!(DropoutVariant::All.probabilities(0.2), [0.2; 6]);
+    }
+
+    #[test]
+    fn yaml_keys_defaults_and_unknown_keys() {
+        let cfg: NetworkConfig =
+            serde_yaml_ng::from_str("dropout_variant: standard\nnum_mc_epistemic: 20\n").unwrap();
+        assert_eq!(cfg.epistemic_version, DropoutVariant::Standard);
+        assert_eq!(cfg.num_mc_epistemic, 20);
+        assert_eq!(cfg.dropout_prob, 0.5);
+        let err = serde_yaml_ng::from_str::<NetworkConfig>("num_mc_epistemc: 20\n").unwrap_err();
+        assert!(err.to_string().contains("num_mc_epistemc"), "{err}");
+        let err = serde_yaml_ng::from_str::<TrainingConfig>("lr: 1\nepochs: 3\n").unwrap_err();
+        assert!(err.to_string().contains("epochs"), "{err}");
+    }
+
+    #[test]
+    fn validation_names_the_bad_key() {
+        let cfg = NetworkConfig {
+            dropout_prob: 1.0,
+            ..NetworkConfig::default()
+        };
+        assert!(
+            cfg.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("dropout_prob")
+        );
+        let cfg = NetworkConfig {
+            width_multiplier: 0.05,
+            ..NetworkConfig::default()
+        };
+        assert!(
+            cfg.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("width_multiplier")
+        );
+        let cfg = TrainingConfig {
+            batch_size: 0,
+            ..TrainingConfig::default()
+        };
+        assert!(
+            cfg.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("batch_size")
+        );
+        NetworkConfig::default().validate().unwrap();
+        TrainingConfig::default().validate().unwrap();
+    }
+
+    #[test]
+    fn widths_and_active_learning_decay() {
+        let arch = Architecture {
+            width_multiplier: 0.25,
+            ..Architecture::default()
+        };
+        assert_eq!(arch.channels(), [4, 16, 32]);
+        assert_eq!(Architecture::default().channels(), [16, 64, 128]);
+        assert_eq!(TrainingConfig::active_learning_weight_decay(0.5, 10), 0.025);
+    }
+}

@@ -1,0 +1,68 @@
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the network crate; every message names the offending value.
+#[derive(Debug, thiserror::Error)]
+pub enum SegError {
+    #[error("invalid network config: {key} = {value}: {reason}")]
+    Config {
+        key: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    #[error("input is {height}x{width} px, but ERFNet needs height and width divisible by 8")]
+    InputSize { height: usize, width: usize },
+    #[error("shape mismatch for {what}: expected {expected:?}, got {actual:?}")]
+    Shape {
+        what: String,
+        expected: Vec<i64>,
+        actual: Vec<i64>,
+    },
+    #[error("label value {value} at pixel ({x}, {y}) is not a class index below {num_classes}")]
+    Label {
+        value: u8,
+        x: u32,
+        y: u32,
+        num_classes: usize,
+    },
+    #[error("empty {0}: at least one image is needed")]
+    EmptyDataset(&'static str),
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    #[error("checkpoint {path} has no tensor named {name}")]
+    MissingTensor { path: PathBuf, name: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Metrics(#[from] ipp_metrics::MetricsError),
+    #[error("libtorch: {0}")]
+    Torch(#[from] tch::TchError),
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = SegError> = std::result::Result<T, E>;
+
+impl SegError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    pub(crate) fn checkpoint(path: impl Into<PathBuf>, reason: impl std::fmt::Display) -> Self {
+        Self::Checkpoint {
+            path: path.into(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+impl From<SegError> for ipp_core::SegmentError {
+    fn from(e: SegError) -> Self {
+        Self(Box::new(e))
+    }
+}

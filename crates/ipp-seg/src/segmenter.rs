@@ -1,0 +1,268 @@
+//! MC-dropout inference behind [`ipp_core::Segmenter`].
+
+use crate::data::{check_pairs, image_u8, to_unit_float};
+use crate::net::Mode;
+use crate::uncertainty::{McAccumulator, McStatistics};
+use crate::{ErfNet, NetworkConfig, Result, SegError, checkpoint};
+use image::{GrayImage, RgbImage};
+use ipp_core::{Prediction, SegmentError, Segmenter};
+use ipp_metrics::{Evaluator, SegmentationReport};
+use ndarray::{Array2, Array3, Zip};
+use tch::{Device, Kind, Tensor};
+
+/// Bayesian ERFNet with T dropout samples per image, run as batches of `mc_batch_size`
+/// copies of the image (BatchNorm in eval, dropout sampling). With T = 1, or a network
+/// without dropout, it is a single deterministic pass whose uncertainty is the entropy.
+#[derive(Debug)]
+pub struct McDropoutSegmenter {
+    net: ErfNet,
+    samples: usize,
+    batch: usize,
+    pending_seed: Option<u64>,
+}
+
+impl McDropoutSegmenter {
+    #[must_use]
+    pub fn new(net: ErfNet, samples: usize, mc_batch_size: usize) -> Self {
+        Self {
+            net,
+            samples: samples.max(1),
+            batch: mc_batch_size.max(1),
+            pending_seed: None,
+        }
+    }
+
+    /// Builds the network of `cfg` (loading `path_to_checkpoint` when set; the checkpoint's
+    /// architecture then wins) on the CPU and applies `num_threads`.
+    pub fn from_config(cfg: &NetworkConfig) -> Result<Self> {
+        cfg.validate()?;
+        if let Some(n) = cfg.num_threads {
+            tch::set_num_threads(n as i32);
+        }
+        let net = match &cfg.path_to_checkpoint {
+            Some(path) => checkpoint::load_checkpoint(path, Device::Cpu, cfg.channels_last)?,
+            None => ErfNet::new(cfg.architecture(), Device::Cpu, cfg.channels_last)?,
+        };
+        Ok(Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size))
+    }
+
+    #[must_use]
+    pub fn net(&self) -> &ErfNet {
+        &self.net
+    }
+
+    #[must_use]
+    pub fn into_net(self) -> ErfNet {
+        self.net
+    }
+
+    /// True when the uncertainty is BALD mutual information (T > 1 and some dropout).
+    #[must_use]
+    pub fn is_bayesian(&self) -> bool {
+        self.samples > 1 && self.net.architecture().dropout_prob > 0.0
+    }
+
+    /// Mean probabilities `K x H x W` and uncertainty `H x W` of one image.
+    pub fn predict(&mut self, image: &RgbImage) -> Result<Prediction> {
+        if let Some(seed) = self.pending_seed.take() {
+            tch::manual_seed(seed as i64);
+        }
+        let x = to_unit_float(&image_u8(image)?.f_unsqueeze(0)?)?.f_to_device(self.net.device())?;
+        self.net.check_input(&x)?;
+        let stats = tch::no_grad(|| self.statistics(&x))?;
+        let uncertainty = if self.is_bayesian() {
+            &stats.mutual_information
+        } else {
+            &stats.entropy
+        };
+        let probabilities: Array3<f32> = to_array(&stats.mean)?
+            .into_dimensionality()
+            .map_err(|e| shape_error("mean probabilities", &stats.mean, e))?;
+        let uncertainty: Array2<f32> = to_array(uncertainty)?
+            .into_dimensionality()
+            .map_err(|e| shape_error("uncertainty", uncertainty, e))?;
+        Prediction::new(probabilities, uncertainty).map_err(|e| SegError::Shape {
+            what: e.to_string(),
+            expected: vec![],
+            actual: vec![],
+        })
+    }
+
+    fn statistics(&self, x: &Tensor) -> Result<McStatistics> {
+        let mut acc = McAccumulator::new();
+        if self.is_bayesian() {
+            while (acc.samples() as usize) < self.samples {
+                let n = self.batch.min(self.samples - acc.samples() as usize) as i64;
+                let batch = x.f_expand([n, -1, -1, -1], false)?;
+                let logits = self.net.forward(&batch, Mode::McDropout)?;
+                acc.add(&logits.f_softmax(1, Kind::Float)?)?;
+            }
+        } else {
+            let logits = self.net.forward(x, Mode::Eval)?;
+            acc.add(&logits.f_softmax(1, Kind::Float)?)?;
+        }
+        Ok(acc.finish()?.expect("at least one sample was added"))
+    }
+}
+
+impl Segmenter for McDropoutSegmenter {
+    fn num_classes(&self) -> usize {
+        self.net.num_classes()
+    }
+
+    fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError> {
+        Ok(self.predict(image)?)
+    }
+
+    fn reseed(&mut self, seed: u64) {
+        self.pending_seed = Some(seed);
+    }
+}
+
+/// Metrics of a test set plus the uncertainty split the paper's claim needs.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Accuracy, mIoU, per-class IoU, P/R/F1, ECE, confusion matrix (ipp-metrics).
+    pub report: SegmentationReport,
+    /// Mean uncertainty over non-ignored pixels whose argmax is right / wrong (`NaN` if none).
+    pub mean_uncertainty_correct: f64,
+    pub mean_uncertainty_wrong: f64,
+}
+
+/// Runs `segmenter` over `(image, class-index label)` pairs and scores the T-sample mean.
+pub fn evaluate(
+    segmenter: &mut McDropoutSegmenter,
+    pairs: &[(RgbImage, GrayImage)],
+    ignore_index: Option<u8>,
+) -> Result<Evaluation> {
+    check_pairs(pairs, "evaluation set")?;
+    let mut evaluator = Evaluator::with_ignore_index(segmenter.num_classes(), ignore_index)?;
+    let mut sums = [(0.0f64, 0u64); 2]; // [correct, wrong]
+    for (image, label) in pairs {
+        let pred = segmenter.predict(image)?;
+        let truth = Array2::from_shape_vec(
+            (label.height() as usize, label.width() as usize),
+            label.as_raw().clone(),
+        )
+        .expect("GrayImage buffers are height x width");
+        evaluator.add(pred.probabilities.view(), truth.view())?;
+        Zip::from(&truth)
+            .and(&pred.argmax())
+            .and(&pred.uncertainty)
+            .for_each(|&t, &p, &u| {
+                if Some(t) != ignore_index {
+                    let s = &mut sums[usize::from(t != p)];
+                    s.0 += f64::from(u);
+                    s.1 += 1;
+                }
+            });
+    }
+    let mean = |(sum, n): (f64, u64)| if n == 0 { f64::NAN } else { sum / n as f64 };
+    Ok(Evaluation {
+        report: evaluator.report(None)?,
+        mean_uncertainty_correct: mean(sums[0]),
+        mean_uncertainty_wrong: mean(sums[1]),
+    })
+}
+
+fn to_array(t: &Tensor) -> Result<ndarray::ArrayD<f32>> {
+    let t = t.f_to_device(Device::Cpu)?.f_contiguous()?;
+    let shape: Vec<usize> = t.size().iter().map(|&d| d as usize).collect();
+    let data = Vec::<f32>::try_from(t.f_flatten(0, -1)?)?;
+    Ok(ndarray::ArrayD::from_shape_vec(shape, data).expect("size matches the tensor's numel"))
+}
+
+fn shape_error(what: &str, t: &Tensor, e: ndarray::ShapeError) -> SegError {
+    SegError::Shape {
+        what: format!("{what} ({e})"),
+        expected: vec![],
+        actual: t.size(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Architecture, DropoutVariant};
+
+    fn segmenter(samples: usize, dropout_prob: f64) -> McDropoutSegmenter {
+        tch::manual_seed(11);
+        let arch = Architecture {
+            num_classes: 3,
+            width_multiplier: 0.25,
+            dropout_prob,
+            epistemic_version: DropoutVariant::All,
+        };
+        McDropoutSegmenter::new(ErfNet::new(arch, Device::Cpu, true).unwrap(), samples, 3)
+    }
+
+    fn image() -> RgbImage {
+        RgbImage::from_fn(16, 24, |x, y| {
+            image::Rgb([(x * 15) as u8, (y * 10) as u8, 128])
+        })
+    }
+
+    #[test]
+    fn mc_prediction_is_seeded_normalised_and_bounded() {
+        let _rng = crate::rng_lock();
+        let mut seg = segmenter(7, 0.5);
+        assert!(seg.is_bayesian());
+        seg.reseed(5);
+        let a = seg.segment(&image()).unwrap();
+        assert_eq!(a.probabilities.dim(), (3, 24, 16));
+        for s in a.probabilities.sum_axis(ndarray::Axis(0)) {
+            assert!((s - 1.0).abs() < 1e-5);
+        }
+        assert!(
+            a.uncertainty
+                .iter()
+                .all(|&u| (0.0..=3f32.ln() + 1e-5).contains(&u))
+        );
+        assert!(a.uncertainty.iter().any(|&u| u > 0.0));
+        seg.reseed(5);
+        assert_eq!(seg.segment(&image()).unwrap(), a, "same seed, same masks");
+        seg.reseed(6);
+        assert_ne!(seg.segment(&image()).unwrap(), a);
+    }
+
+    #[test]
+    fn single_sample_is_a_deterministic_entropy_pass() {
+        let _rng = crate::rng_lock();
+        let mut seg = segmenter(1, 0.5);
+        assert!(!seg.is_bayesian());
+        let a = seg.predict(&image()).unwrap();
+        let b = seg.predict(&image()).unwrap();
+        assert_eq!(a, b);
+        // Uncertainty = entropy of the (single) distribution.
+        let p = a
+            .probabilities
+            .index_axis(ndarray::Axis(2), 0)
+            .index_axis(ndarray::Axis(1), 0)
+            .to_owned();
+        let h: f32 = p.iter().map(|&q| -q * (q + 1e-8).ln()).sum();
+        assert!((a.uncertainty[(0, 0)] - h).abs() < 1e-5);
+    }
+
+    #[test]
+    fn wrong_size_image_is_a_typed_error() {
+        let _rng = crate::rng_lock();
+        let mut seg = segmenter(2, 0.5);
+        let err = seg.segment(&RgbImage::new(20, 16)).unwrap_err();
+        assert!(err.to_string().contains("20"), "{err}");
+    }
+
+    #[test]
+    fn evaluation_splits_uncertainty_by_correctness() {
+        let _rng = crate::rng_lock();
+        let mut seg = segmenter(4, 0.5);
+        let pairs = vec![(
+            image(),
+            GrayImage::from_fn(16, 24, |x, _| image::Luma([(x % 3) as u8])),
+        )];
+        let eval = evaluate(&mut seg, &pairs, Some(0)).unwrap();
+        assert!((0.0..=1.0).contains(&eval.report.miou));
+        assert!(
+            eval.mean_uncertainty_correct.is_finite() || eval.mean_uncertainty_wrong.is_finite()
+        );
+    }
+}

@@ -1,0 +1,397 @@
+//! Supervised training (REFERENCE.md §3): cross-entropy ignoring the boundary class, AdamW,
+//! shuffled mini-batches, best weights by validation mIoU, patience-based early stopping.
+
+use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
+use crate::net::Mode;
+use crate::{Architecture, ErfNet, Result, SegError, TrainingConfig, checkpoint};
+use image::{GrayImage, RgbImage};
+use indicatif::{ProgressBar, ProgressStyle};
+use ipp_metrics::ConfusionMatrix;
+use ndarray::Array2;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::Path;
+use tch::nn::OptimizerConfig;
+use tch::{Device, Kind, Reduction, Tensor};
+
+/// One epoch's figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochStats {
+    /// 1-based.
+    pub epoch: usize,
+    /// Mean cross-entropy over the epoch's batches.
+    pub train_loss: f64,
+    /// mIoU of a deterministic pass over the validation set (`NaN` without one).
+    pub val_miou: f64,
+}
+
+/// What a training run did; the network ends with the weights of `best_epoch`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainReport {
+    pub epochs: Vec<EpochStats>,
+    /// Epoch whose weights were kept (the last one without a validation set).
+    pub best_epoch: usize,
+    pub best_val_miou: f64,
+    /// True when `patience` ran out before `max_epoch`.
+    pub stopped_early: bool,
+}
+
+/// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`.
+struct Stacked {
+    images: Tensor,
+    labels: Tensor,
+}
+
+impl Stacked {
+    fn new(pairs: &[(RgbImage, GrayImage)], num_classes: usize) -> Result<Self> {
+        let images = pairs
+            .iter()
+            .map(|(i, _)| image_u8(i))
+            .collect::<Result<Vec<_>>>()?;
+        let labels = pairs
+            .iter()
+            .map(|(_, l)| {
+                label_tensor(l, num_classes)?
+                    .f_to_kind(Kind::Uint8)
+                    .map_err(Into::into)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self {
+            images: Tensor::f_stack(&images, 0)?,
+            labels: Tensor::f_stack(&labels, 0)?,
+        })
+    }
+
+    fn len(&self) -> i64 {
+        self.images.size()[0]
+    }
+
+    /// Float images and int64 labels of the rows `idx`, on `device`.
+    fn batch(&self, idx: &Tensor, device: Device) -> Result<(Tensor, Tensor)> {
+        let x = to_unit_float(&self.images.f_index_select(0, idx)?)?.f_to_device(device)?;
+        let y = self
+            .labels
+            .f_index_select(0, idx)?
+            .f_to_kind(Kind::Int64)?
+            .f_to_device(device)?;
+        Ok((x, y))
+    }
+}
+
+/// Trains `net` in place on `train` pairs, validating on `val` after every epoch, and leaves
+/// it with the best weights by validation mIoU (ignore class excluded).
+pub fn train(
+    net: &mut ErfNet,
+    train: &[(RgbImage, GrayImage)],
+    val: &[(RgbImage, GrayImage)],
+    cfg: &TrainingConfig,
+) -> Result<TrainReport> {
+    cfg.validate()?;
+    check_pairs(train, "training set")?;
+    if !val.is_empty() {
+        check_pairs(val, "validation set")?;
+    }
+    let k = net.num_classes();
+    if usize::from(cfg.ignore_index) >= k {
+        return Err(SegError::Config {
+            key: "ignore_index",
+            value: cfg.ignore_index.to_string(),
+            reason: "must be a class index of the network",
+        });
+    }
+    tch::manual_seed(cfg.seed as i64);
+    let train_set = Stacked::new(train, k)?;
+    let val_set = if val.is_empty() {
+        None
+    } else {
+        Some(Stacked::new(val, k)?)
+    };
+    let device = net.device();
+    let mut opt = tch::nn::AdamW {
+        wd: cfg.weight_decay,
+        ..tch::nn::AdamW::default()
+    }
+    .build(net.var_store(), cfg.lr)?;
+
+    let n = train_set.len();
+    let bs = cfg.batch_size as i64;
+    let batches = (n + bs - 1) / bs;
+    let bar = progress_bar(cfg, batches as u64);
+    let mut report = TrainReport {
+        epochs: Vec::new(),
+        best_epoch: 0,
+        best_val_miou: f64::NEG_INFINITY,
+        stopped_early: false,
+    };
+    let mut best: Option<HashMap<String, Tensor>> = None;
+    for epoch in 1..=cfg.max_epoch {
+        bar.reset();
+        let order = if cfg.train_shuffle {
+            Tensor::f_randperm(n, (Kind::Int64, Device::Cpu))?
+        } else {
+            Tensor::f_arange(n, (Kind::Int64, Device::Cpu))?
+        };
+        let (mut loss_sum, mut loss_batches) = (0.0, 0);
+        for b in 0..batches {
+            let idx = order.f_narrow(0, b * bs, bs.min(n - b * bs))?;
+            let (x, y) = train_set.batch(&idx, device)?;
+            bar.inc(1);
+            if !bool::try_from(y.f_ne(i64::from(cfg.ignore_index))?.f_any()?)? {
+                continue; // every pixel ignored: no gradient, and the mean would be NaN
+            }
+            let logits = net.forward(&x, Mode::Train)?;
+            let loss = logits.f_cross_entropy_loss::<Tensor>(
+                &y,
+                None,
+                Reduction::Mean,
+                i64::from(cfg.ignore_index),
+                0.0,
+            )?;
+            opt.zero_grad();
+            loss.f_backward()?;
+            opt.step();
+            loss_sum += loss.f_double_value(&[])?;
+            loss_batches += 1;
+            bar.set_message(format!(
+                "epoch {epoch}/{} loss {:.4} best val mIoU {:.3}",
+                cfg.max_epoch,
+                loss_sum / f64::from(loss_batches),
+                report.best_val_miou.max(0.0)
+            ));
+        }
+        let val_miou = match &val_set {
+            Some(v) => validation_miou(net, v, cfg)?,
+            None => f64::NAN,
+        };
+        report.epochs.push(EpochStats {
+            epoch,
+            train_loss: if loss_batches == 0 {
+                f64::NAN
+            } else {
+                loss_sum / f64::from(loss_batches)
+            },
+            val_miou,
+        });
+        if val_set.is_none() || val_miou > report.best_val_miou {
+            report.best_epoch = epoch;
+            report.best_val_miou = val_miou;
+            if val_set.is_some() {
+                best = Some(snapshot(net)?);
+            }
+        } else if epoch - report.best_epoch >= cfg.patience {
+            report.stopped_early = epoch < cfg.max_epoch;
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(best) = best {
+        restore(net, &best)?;
+    }
+    Ok(report)
+}
+
+/// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`).
+pub fn pretrain(
+    arch: Architecture,
+    channels_last: bool,
+    train_pairs: &[(RgbImage, GrayImage)],
+    val: &[(RgbImage, GrayImage)],
+    cfg: &TrainingConfig,
+) -> Result<(ErfNet, TrainReport)> {
+    tch::manual_seed(cfg.seed as i64);
+    let mut net = ErfNet::new(arch, Device::Cpu, channels_last)?;
+    let report = train(&mut net, train_pairs, val, cfg)?;
+    Ok((net, report))
+}
+
+/// Fine-tuning from a checkpoint (a fresh output layer when the class count differs).
+pub fn finetune(
+    checkpoint_path: &Path,
+    arch: Architecture,
+    channels_last: bool,
+    train_pairs: &[(RgbImage, GrayImage)],
+    val: &[(RgbImage, GrayImage)],
+    cfg: &TrainingConfig,
+) -> Result<(ErfNet, TrainReport)> {
+    tch::manual_seed(cfg.seed as i64);
+    let mut net =
+        checkpoint::load_for_finetuning(checkpoint_path, arch, Device::Cpu, channels_last)?;
+    let report = train(&mut net, train_pairs, val, cfg)?;
+    Ok((net, report))
+}
+
+/// mIoU of the deterministic (eval-mode) pass, through ipp-metrics' confusion matrix.
+fn validation_miou(net: &ErfNet, val: &Stacked, cfg: &TrainingConfig) -> Result<f64> {
+    let mut cm = ConfusionMatrix::with_ignore_index(net.num_classes(), Some(cfg.ignore_index))?;
+    let n = val.len();
+    let bs = cfg.batch_size as i64;
+    tch::no_grad(|| -> Result<()> {
+        for start in (0..n).step_by(bs as usize) {
+            let idx =
+                Tensor::f_arange_start(start, (start + bs).min(n), (Kind::Int64, Device::Cpu))?;
+            let (x, y) = val.batch(&idx, net.device())?;
+            let pred = net.forward(&x, Mode::Eval)?.f_argmax(1, false)?;
+            for (p, t) in to_u8_maps(&pred)?.iter().zip(&to_u8_maps(&y)?) {
+                cm.add(t.view(), p.view())?;
+            }
+        }
+        Ok(())
+    })?;
+    Ok(cm.mean_iou())
+}
+
+/// `B x H x W` int64 tensor -> B label maps.
+fn to_u8_maps(t: &Tensor) -> Result<Vec<Array2<u8>>> {
+    let size = t.size();
+    let (h, w) = (size[1] as usize, size[2] as usize);
+    let data = Vec::<u8>::try_from(
+        t.f_to_kind(Kind::Uint8)?
+            .f_to_device(Device::Cpu)?
+            .f_flatten(0, -1)?,
+    )?;
+    Ok(data
+        .chunks_exact(h * w)
+        .map(|c| Array2::from_shape_vec((h, w), c.to_vec()).expect("chunk of h*w"))
+        .collect())
+}
+
+fn snapshot(net: &ErfNet) -> Result<HashMap<String, Tensor>> {
+    net.var_store()
+        .variables()
+        .into_iter()
+        .map(|(k, v)| Ok((k, v.f_detach()?.copy())))
+        .collect()
+}
+
+fn restore(net: &mut ErfNet, saved: &HashMap<String, Tensor>) -> Result<()> {
+    tch::no_grad(|| {
+        for (name, mut var) in net.var_store().variables() {
+            var.f_copy_(&saved[&name])?;
+        }
+        Ok(())
+    })
+}
+
+fn progress_bar(cfg: &TrainingConfig, len: u64) -> ProgressBar {
+    if !cfg.progress {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} batches {msg} [{elapsed}]")
+            .expect("static template"),
+    );
+    bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::DropoutVariant;
+
+    /// Left half class 1 (dark), right half class 2 (bright), top row ignored.
+    fn toy_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
+        (0..n)
+            .map(|i| {
+                let split = 4 + (i as u32 % 3) * 4;
+                let img = RgbImage::from_fn(16, 16, |x, _| {
+                    if x < split {
+                        image::Rgb([20, 30, 40])
+                    } else {
+                        image::Rgb([230, 220, 210])
+                    }
+                });
+                let label = GrayImage::from_fn(16, 16, |x, y| {
+                    image::Luma([if y == 0 {
+                        0
+                    } else if x < split {
+                        1
+                    } else {
+                        2
+                    }])
+                });
+                (img, label)
+            })
+            .collect()
+    }
+
+    fn arch() -> Architecture {
+        Architecture {
+            num_classes: 3,
+            width_multiplier: 0.25,
+            dropout_prob: 0.1,
+            epistemic_version: DropoutVariant::All,
+        }
+    }
+
+    #[test]
+    fn training_learns_a_toy_task_and_keeps_the_best_epoch() {
+        let _rng = crate::rng_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-2,
+            batch_size: 2,
+            max_epoch: 25,
+            patience: 25,
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let pairs = toy_pairs(6);
+        let (net, report) = pretrain(arch(), true, &pairs, &pairs[..3], &cfg).unwrap();
+        assert_eq!(report.epochs.len(), 25);
+        let best = report.epochs[report.best_epoch - 1].val_miou;
+        assert_eq!(best, report.best_val_miou);
+        assert!(report.epochs.iter().all(|e| e.val_miou <= best));
+        assert!(best > 0.9, "toy task should be learnt: {report:?}");
+        assert!(report.epochs.last().unwrap().train_loss < report.epochs[0].train_loss);
+        // The network really holds the best epoch's weights.
+        let val = Stacked::new(&pairs[..3], 3).unwrap();
+        assert_eq!(validation_miou(&net, &val, &cfg).unwrap(), best);
+    }
+
+    #[test]
+    fn same_seed_same_run_and_patience_stops() {
+        let _rng = crate::rng_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-3,
+            batch_size: 2,
+            max_epoch: 3,
+            progress: false,
+            seed: 4,
+            ..TrainingConfig::default()
+        };
+        let pairs = toy_pairs(4);
+        let (_, a) = pretrain(arch(), false, &pairs, &pairs, &cfg).unwrap();
+        let (_, b) = pretrain(arch(), false, &pairs, &pairs, &cfg).unwrap();
+        assert_eq!(a, b);
+        let stop = TrainingConfig {
+            lr: 1e-12, // nothing changes, so nothing improves after epoch 1
+            max_epoch: 10,
+            patience: 2,
+            ..cfg
+        };
+        let (_, r) = pretrain(arch(), false, &pairs, &pairs, &stop).unwrap();
+        assert!(r.stopped_early);
+        assert_eq!(r.epochs.len(), 3);
+        assert_eq!(r.best_epoch, 1);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let _rng = crate::rng_lock();
+        let cfg = TrainingConfig {
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let mut net = ErfNet::new(arch(), Device::Cpu, false).unwrap();
+        assert!(matches!(
+            train(&mut net, &[], &[], &cfg),
+            Err(SegError::EmptyDataset(_))
+        ));
+        let mut pairs = toy_pairs(1);
+        pairs[0].1.put_pixel(3, 3, image::Luma([9]));
+        assert!(matches!(
+            train(&mut net, &pairs, &[], &cfg),
+            Err(SegError::Label { value: 9, .. })
+        ));
+    }
+}
