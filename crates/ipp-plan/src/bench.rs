@@ -223,23 +223,25 @@ mod tests {
         }
     }
 
-    /// Paper scale, release build: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+    /// Both presets, release build: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
     #[test]
     #[ignore = "paper-scale missions; run in --release"]
-    fn paper_scale_bench() {
-        let report = bench_plan(&BenchConfig::preset(BenchScale::Paper)).unwrap();
-        for p in &report.planners {
-            eprintln!(
-                "{:<15} images {:>4}  replan median {:>9.3} ms  max {:>9.3} ms  update median {:>7.3} ms  init {:>7.3} ms  peak RSS {:>7.1} MiB  map {:>6.1} MiB",
-                p.planner.name(),
-                p.images,
-                p.replan_ms_median,
-                p.replan_ms_max,
-                p.map_update_ms_median,
-                p.map_init_ms,
-                p.peak_rss_mib.unwrap_or(f64::NAN),
-                p.map_memory_mib
-            );
+    fn paper_and_demo_bench() {
+        for scale in [BenchScale::Paper, BenchScale::Demo] {
+            let report = bench_plan(&BenchConfig::preset(scale)).unwrap();
+            eprintln!("{scale:?} (VmHWM reset: {})", report.rss_reset);
+            for p in &report.planners {
+                eprintln!(
+                    "{:<15} images {:>4}  replan median {:>8.3} ms  max {:>8.3} ms  update median {:>6.3} ms  init {:>6.3} ms  peak RSS {:>6.1} MiB",
+                    p.planner.name(),
+                    p.images,
+                    p.replan_ms_median,
+                    p.replan_ms_max,
+                    p.map_update_ms_median,
+                    p.map_init_ms,
+                    p.peak_rss_mib.unwrap_or(f64::NAN),
+                );
+            }
         }
     }
 }

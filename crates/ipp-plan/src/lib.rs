@@ -14,7 +14,25 @@
 //! Randomness (random planner, CMA-ES, MCTS) comes from ChaCha8 stream `mission` of the
 //! generator seeded with `seed`: the same config replays the same missions.
 //!
-//! Heavy checks are `#[ignore]`d: `cargo test -p ipp-plan --release -- --ignored`.
+//! [`bench::bench_plan`] flies one network-free mission per planner (paper or demo preset);
+//! the paper-scale run is `#[ignore]`d: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+//!
+//! # Differences from the reference
+//! - Fixed-horizon: the path's flight time includes the hop from the current pose (paper's
+//!   equation; the reference omits it) and simulated hits count per footprint (`H_{t+n}(x_n)`,
+//!   paper) instead of the whole simulated hit map; simulated hits are exact but need no
+//!   map-sized temporary ([`reward`]). Bounds also keep `z + 1` footprints inside the world.
+//! - CMA-ES is our own ([`cmaes`]): the `cmaes` crate lacks per-coordinate stds and bounds.
+//! - Frontier: boundary found at the 15 m candidate spacing from O(1) block counts (every
+//!   boundary, not only OpenCV's first contour; candidates every 15 m as in the paper instead
+//!   of every 100th contour point); `frontier_step_size` is in metres.
+//! - Image planners: far strips are the last `edge_width` pixels (the reference's `[-1-w:-1]`
+//!   skips the last); a blocked best direction falls back to the next best.
+//! - Lawnmower with flipped orientation sweeps columns of the real (possibly non-square) area.
+//! - MCTS is standard UCT (the reference's is broken, see [`MctsPlanner`]); moves are clamped
+//!   into the valid area; the answer is the most visited root child.
+//! - The valid area is the reference margin `z tan(angle) + 1` for every planner (the
+//!   reference's random and frontier planners use `z tan(angle)`).
 
 pub mod bench;
 pub mod cmaes;
