@@ -1,4 +1,115 @@
-//! Worlds (ISPRS Potsdam tiles, generic image + label pairs, the synthetic generator), the simulated camera and oracle, dataset generation
+//! Worlds, the simulated camera and oracle, and dataset generation.
+//!
+//! A [`World`] is an RGB orthomosaic, a class-index label raster of the same size,
+//! a gsd (metres per pixel) and a [`Palette`](ipp_core::Palette). Load one with
+//! [`World::load`] from the `simulator` config section ([`SimulatorConfig`]):
+//!
+//! | `simulator.name` | source |
+//! |---|---|
+//! | `synthetic` (default) | [`generate_world`]: procedural town, `simulator.synthetic.{seed, style}` |
+//! | `potsdam` | ISPRS Potsdam tiles, `simulator.potsdam.{path_to_orthomosaic, path_to_anno, orth_tile_list, resize_flag, resize}` |
+//! | `generic` | [`load_generic`]: any RGB + label image, `simulator.generic.{path_to_orthomosaic, path_to_anno, anno_format, palette}` |
+//!
+//! Shared keys: `simulator.gsd` (0.15), `simulator.world_range` (`[6000, 6000]` px;
+//! a loaded world of another size is an error), `simulator.sensor.{resolution, angle}`
+//! (`[400, 400]`, `[45, 45]` half angles). Unknown keys are rejected with their name.
+//!
+//! # Classes
+//! Potsdam's: 0 boundary/ignore (black), 1 impervious surfaces (255,255,255),
+//! 2 building (0,0,255), 3 low vegetation (0,255,255), 4 tree (0,255,0), 5 car
+//! (255,255,0), 6 clutter (255,0,0). Colour labels are matched exactly; any other
+//! colour is an error that counts the offending pixels and names the most frequent.
+//!
+//! # ISPRS Potsdam
+//! `orth_tile_list` is a list of rows of tile ids (default `2_10..4_12`, 3 x 3).
+//! Each id is looked up as `top_potsdam_{id}_RGB.tif` / `top_potsdam_{id}_label.tif`
+//! (public release) or `potsdam_{id}_RGB.tif` / `potsdam_{id}_label.tif` (reference).
+//! With `resize_flag`, every tile is resized to `resize` (`[2000, 2000]`: 6000 px
+//! tiles at 5 cm become 15 cm): RGB with a triangle filter widened to the scale
+//! (area-like), labels decoded at full resolution and resized by NEAREST neighbour.
+//! Missing tiles, tiles of different sizes and RGB/label size mismatches are typed
+//! [`WorldError`]s naming the file.
+//!
+//! # World folders
+//! [`World::write`] writes `rgb.png`, a colour `labels.png` and `world.yaml`, which is
+//! a `simulator` section with `name: generic` (plus the generator's `synthetic`
+//! settings as provenance); [`World::open`] reads it back through the generic
+//! loader, paths relative to the YAML.
+//!
+//! # The synthetic world
+//! A main road grid (spacing 170-290 m, 10-14 m asphalt with dashed centre lines,
+//! sidewalks, street trees) cuts the world into districts; every district kind
+//! appears once near the centre, the rest are drawn by weight:
+//! - old town: perimeter blocks of terraced houses (red/brown tile roofs with
+//!   ridges, hips, chimneys, skylights), paved or green courtyards with sheds, bins,
+//!   a few trees, dense kerbside parking;
+//! - suburb: detached houses on 16-26 m lots with lawns, driveways (often with a
+//!   car), garages, terraces, garden trees, hedges, pools, sheds, trampolines;
+//! - industrial: flat-roofed halls (grey roofs that look like asphalt and concrete,
+//!   rooftop units, skylight rows), concrete or asphalt yards, parking lots with
+//!   painted bays 50-90 % full of cars, storage yards of containers and stacks;
+//! - park: mown lawns, groves and solitary trees, paths, a pond, a playground.
+//!
+//! 5 % of non-park blocks are building sites (bare soil, heaps, containers, a
+//! concrete shell): clutter comes in dense patches, cars concentrate in parking lots
+//! and old-town streets. Cars are 1.75-1.95 m x 4.2-4.9 m (about 13 x 30 px at
+//! 0.15 m). Trees cast shadows from a lifted canopy, buildings from their full
+//! height; shadows darken the image only. Trees overhanging roads or roofs are
+//! labelled tree, as in Potsdam. Labels have NO boundary (ignore) lines: class 0
+//! never occurs (Potsdam's full-reference `_label.tif` has none either; the eroded
+//! variant is a separate product). Layout and textures are in metres, so one seed
+//! gives the same town at any gsd: a demo world is the paper world, coarser.
+//!
+//! Styles ([`Style`]): `potsdam` (target domain) and `source` (pretraining domain:
+//! grey slate roofs, drier vegetation, warmer camera tint, darker asphalt, the sun
+//! from the other side and lower, a street grid rotated 15-35 degrees, more old town
+//! and industry, fewer parks and trees, narrower blocks, more cars). Both use the
+//! Potsdam class set.
+//!
+//! Class shares of seed 1 at 6000 x 6000 px, 0.15 m/px (in %, classes 0..6):
+//! potsdam `[0, 30.8, 14.5, 36.8, 13.4, 1.9, 2.6]`, source `[0, 48.3, 20.1, 18.0,
+//! 5.1, 4.0, 4.5]` (printed by the heavy bench below).
+//!
+//! Scales: paper = 6000 x 6000 px at 0.15 m/px (900 m), 400 px images at 30 m
+//! (1 image px = 1 world px). A sensible demo: 1440 x 1440 px at 0.625 m/px (the
+//! same 900 m), 96 x 96 px images at 30 m (again 1:1, divisible by 8 for ERFNet);
+//! generation takes about 0.3 s.
+//!
+//! # Simulated camera and oracle
+//! [`SimulatedCamera`] implements [`Sensor`](ipp_core::Sensor): `capture` renders
+//! the footprint at sensor resolution by area averaging (an image pixel covering
+//! at least one world pixel) or bilinear interpolation (zoomed in); `label` takes
+//! the world label under each image pixel centre (nearest). A footprint leaving the
+//! world is `CoreError::FootprintOutOfBounds`. At paper scale a capture equals the
+//! world crop exactly.
+//!
+//! # Datasets
+//! [`generate_dataset`] cuts the world into three disjoint bands along
+//! `dataset.split_axis` (default x: training | validation | test, fractions
+//! 0.5 / 0.15 / 0.35), samples uniform poses at `dataset.altitude` (30 m) whose
+//! footprint lies wholly inside the band, and writes
+//! `{training_set,validation_set,test_set}/{image/rgb_%05d.png, anno/gt_%05d.png,
+//! poses.csv}` plus `split.yaml` (bands in metres, counts, seed, image size). Image
+//! size = `simulator.sensor.resolution`. Annotations are COLOUR label PNGs in the
+//! world palette (what the reference stores for Potsdam), decoded by [`load_split`].
+//! A non-empty output folder is refused unless `force`; the dataset is written to a
+//! sibling temporary folder and renamed into place. For the paper's setup (missions
+//! over a whole 900 m training area), generate validation/test from a second world
+//! (another seed) with `fractions.training_set: 0` and `counts.training_set: 0`.
+//!
+//! # Differences from the reference
+//! - Labels are resized by nearest neighbour (the reference resizes them bilinearly,
+//!   inventing colours at class borders).
+//! - Images are RGB (the reference's Potsdam world stays in OpenCV's BGR order).
+//! - RGB tiles are shrunk with an area-like filter (reference: bilinear `cv2.resize`).
+//! - `gsd`, `world_range` and `sensor` sit once under `simulator`, not per world.
+//! - Train/val/test come from disjoint areas (as the paper, unlike the T-RO code).
+//! - The default world is synthetic because the Potsdam data cannot be shipped.
+//!
+//! # Heavy tests
+//! `RAYON_NUM_THREADS=2 cargo test --release -p ipp-world --test heavy -- --ignored --nocapture --test-threads 1`
+//! times 6000 x 6000 generation (both styles, with peak RSS) and rewrites
+//! `docs/world_preview.png` / `docs/world_preview_source.png`.
 
 mod camera;
 pub mod config;

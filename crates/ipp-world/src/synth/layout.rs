@@ -52,6 +52,17 @@ impl R {
     }
 }
 
+/// Centre line of an axis-parallel road: at `c` across, from `a` to `b` along it.
+#[derive(Debug, Clone, Copy)]
+struct Road {
+    vertical: bool,
+    c: f32,
+    a: f32,
+    b: f32,
+    /// Asphalt width, metres.
+    width: f32,
+}
+
 struct Builder {
     rng: ChaCha8Rng,
     look: Look,
@@ -260,16 +271,14 @@ impl Builder {
     /// Street with sidewalks along an axis: `c` is the centre line coordinate, the
     /// street runs from `a` to `b`. The asphalt reaches `ext` beyond both ends to
     /// join the crossing street through its sidewalk.
-    fn street(
-        &mut self,
-        vertical: bool,
-        c: f32,
-        a: f32,
-        b: f32,
-        width: f32,
-        walk: f32,
-        parked: f32,
-    ) {
+    fn street(&mut self, road: Road, walk: f32, parked: f32) {
+        let Road {
+            vertical,
+            c,
+            a,
+            b,
+            width,
+        } = road;
         let half = 0.5 * width + walk;
         let r = if vertical {
             R {
@@ -288,20 +297,26 @@ impl Builder {
         };
         self.pavement(r, 0.5);
         let (ua, ub) = (a - walk - 0.5, b + walk + 0.5);
-        self.road_surface(vertical, c, ua, ub, width, false, parked);
+        self.road_surface(
+            Road {
+                a: ua,
+                b: ub,
+                ..road
+            },
+            false,
+            parked,
+        );
     }
 
     /// Asphalt plus its traffic: parked cars along both kerbs, a few driving.
-    fn road_surface(
-        &mut self,
-        vertical: bool,
-        c: f32,
-        a: f32,
-        b: f32,
-        width: f32,
-        line: bool,
-        parked: f32,
-    ) {
+    fn road_surface(&mut self, road: Road, line: bool, parked: f32) {
+        let Road {
+            vertical,
+            c,
+            a,
+            b,
+            width,
+        } = road;
         let (mid, half_len) = (0.5 * (a + b), 0.5 * (b - a));
         let (ux, uy) = if vertical { (0.0, 1.0) } else { (1.0, 0.0) };
         let pos = |t: f32, off: f32| if vertical { (c + off, t) } else { (t, c + off) };
@@ -383,10 +398,24 @@ impl Builder {
             );
         }
         for (x, (w, _)) in xs.iter().zip(&xw) {
-            self.road_surface(true, *x, frame.y0, frame.y1, *w, true, 0.25);
+            let road = Road {
+                vertical: true,
+                c: *x,
+                a: frame.y0,
+                b: frame.y1,
+                width: *w,
+            };
+            self.road_surface(road, true, 0.2);
         }
         for (y, (w, _)) in ys.iter().zip(&yw) {
-            self.road_surface(false, *y, frame.x0, frame.x1, *w, true, 0.25);
+            let road = Road {
+                vertical: false,
+                c: *y,
+                a: frame.x0,
+                b: frame.x1,
+                width: *w,
+            };
+            self.road_surface(road, true, 0.2);
         }
         // Districts between the main roads.
         let bounds = |cuts: &[f32], widths: &[(f32, f32)], lo: f32, hi: f32| -> Vec<(f32, f32)> {
@@ -446,10 +475,10 @@ impl Builder {
     /// Rows of street trees on the sidewalks bordering a district.
     fn main_road_trees(&mut self, r: &R, kind: District) {
         let p = match kind {
-            District::OldTown => 0.5,
-            District::Suburb => 0.6,
-            District::Industrial => 0.15,
-            District::Park => 0.8,
+            District::OldTown => 0.6,
+            District::Suburb => 0.8,
+            District::Industrial => 0.2,
+            District::Park => 0.9,
         } * self.lay.tree_density;
         let edges = [
             (r.x0, r.y0, r.x1, r.y0 - 1.5),
@@ -482,6 +511,10 @@ impl Builder {
         let max = self.lay.block_max[idx];
         let long = r.w().max(r.h());
         if long <= max || depth > 8 || long < 50.0 {
+            if kind != District::Park && self.chance(0.05) {
+                self.construction(r);
+                return;
+            }
             match kind {
                 District::OldTown => self.old_town(r),
                 District::Suburb => self.suburb(r),
@@ -502,12 +535,32 @@ impl Builder {
         };
         if r.w() >= r.h() {
             let x = r.x0 + t * r.w();
-            self.street(true, x, r.y0, r.y1, width, walk, parked);
+            self.street(
+                Road {
+                    vertical: true,
+                    c: x,
+                    a: r.y0,
+                    b: r.y1,
+                    width,
+                },
+                walk,
+                parked,
+            );
             self.blocks(R { x1: x - half, ..r }, kind, depth + 1);
             self.blocks(R { x0: x + half, ..r }, kind, depth + 1);
         } else {
             let y = r.y0 + t * r.h();
-            self.street(false, y, r.x0, r.x1, width, walk, parked);
+            self.street(
+                Road {
+                    vertical: false,
+                    c: y,
+                    a: r.x0,
+                    b: r.x1,
+                    width,
+                },
+                walk,
+                parked,
+            );
             self.blocks(R { y1: y - half, ..r }, kind, depth + 1);
             self.blocks(R { y0: y + half, ..r }, kind, depth + 1);
         }
@@ -621,10 +674,10 @@ impl Builder {
             };
             self.lawn(lawn, false, Layer::Low);
         }
-        let trees = (self.count(0, 3) as f32 * self.lay.tree_density).round() as u32;
+        let trees = (self.count(0, 5) as f32 * self.lay.tree_density).round() as u32;
         for _ in 0..trees {
             let (x, y) = (self.u(inner.x0, inner.x1), self.u(inner.y0, inner.y1));
-            let (rad, h) = (self.u(2.5, 5.0), self.u(8.0, 15.0));
+            let (rad, h) = (self.u(2.5, 5.5), self.u(8.0, 15.0));
             self.tree(x, y, rad, h);
         }
         for _ in 0..self.count(0, 2) {
@@ -655,7 +708,7 @@ impl Builder {
                 );
             }
         }
-        for _ in 0..self.count(0, 4) {
+        for _ in 0..self.count(1, 6) {
             let (x, y) = (
                 self.u(inner.x0 + 1.0, inner.x1 - 1.0),
                 self.u(inner.y0 + 1.0, inner.y1 - 1.0),
@@ -834,7 +887,7 @@ impl Builder {
             );
         }
         let back0 = setback + hd + 2.0;
-        let trees = (self.count(0, 3) as f32 * self.lay.tree_density).round() as u32;
+        let trees = (self.count(1, 4) as f32 * self.lay.tree_density).round() as u32;
         for _ in 0..trees {
             if back0 >= depth - 1.0 {
                 break;
@@ -869,7 +922,7 @@ impl Builder {
                 Material::Hedge { base: hedge },
             );
         }
-        if self.chance(0.35) && back0 + 4.0 < depth {
+        if self.chance(0.5) && back0 + 4.0 < depth {
             let (x, y) = point(self.u(2.0, len - 2.0), self.u(back0, depth - 2.0));
             match self.count(0, 3) {
                 0 => {
@@ -1046,7 +1099,7 @@ impl Builder {
                 self.parking(park.shrink(1.0));
             }
             if store.w().min(store.h()) >= 8.0 {
-                if self.chance(0.65) {
+                if self.chance(0.8) {
                     self.storage(store.shrink(1.0));
                 } else {
                     self.lawn(store.shrink(0.5), false, Layer::Low);
@@ -1058,6 +1111,65 @@ impl Builder {
                     }
                 }
             }
+        }
+    }
+
+    /// Building site: bare soil with heaps, containers, material stacks and a
+    /// half-built concrete shell. A dense patch of clutter.
+    fn construction(&mut self, r: R) {
+        let site = r.shrink(1.0);
+        let soil = self.look.soil;
+        self.push(
+            Shape::Box(site.obb_long()),
+            class::CLUTTER,
+            0.0,
+            Layer::Paved,
+            Material::Soil { base: soil },
+        );
+        if site.w() > 30.0 && site.h() > 30.0 && self.chance(0.6) {
+            let shell = R {
+                x0: site.x0 + 0.25 * site.w(),
+                y0: site.y0 + 0.25 * site.h(),
+                x1: site.x1 - 0.3 * site.w(),
+                y1: site.y1 - 0.3 * site.h(),
+            };
+            let base = [150.0, 150.0, 148.0];
+            self.push(
+                Shape::Box(shell.obb_long()),
+                class::BUILDING,
+                6.0,
+                Layer::Building,
+                Material::Flat { base },
+            );
+        }
+        for _ in 0..self.count(1, 3) {
+            let (x, y) = (
+                self.u(site.x0 + 4.0, site.x1 - 4.0),
+                self.u(site.y0 + 4.0, site.y1 - 4.0),
+            );
+            let rad = self.u(2.0, 5.0);
+            let base = self.look.sand;
+            self.push(
+                Shape::Blob {
+                    cx: x,
+                    cy: y,
+                    r: rad,
+                    wobble: 0.35,
+                },
+                class::CLUTTER,
+                1.2,
+                Layer::Object,
+                Material::Soil { base },
+            );
+        }
+        let n = ((site.w() * site.h() / 150.0) as u32).clamp(3, 40);
+        for _ in 0..n {
+            let (x, y) = (
+                self.u(site.x0 + 2.0, site.x1 - 2.0),
+                self.u(site.y0 + 2.0, site.y1 - 2.0),
+            );
+            let along_x = self.chance(0.5);
+            self.clutter_item(x, y, along_x);
         }
     }
 
@@ -1090,7 +1202,7 @@ impl Builder {
             Layer::Paved,
             Material::Parking { base },
         );
-        let occupancy = (self.u(0.55, 0.95) * self.lay.car_density).min(0.97);
+        let occupancy = (self.u(0.5, 0.9) * self.lay.car_density).min(0.97);
         let (ux, uy) = (lot.ux, lot.uy);
         let (vx, vy) = (-uy, ux);
         let bays = (2.0 * lot.hx / 2.6).floor() as i32;
@@ -1245,7 +1357,7 @@ impl Builder {
             keep.iter()
                 .all(|(kx, ky, kr)| (x - kx).powi(2) + (y - ky).powi(2) > kr * kr)
         };
-        let groves = ((area / 4500.0) * self.lay.tree_density).round().max(1.0) as u32;
+        let groves = ((area / 3000.0) * self.lay.tree_density).round().max(1.0) as u32;
         for _ in 0..groves {
             let (gx, gy) = (self.u(r.x0, r.x1), self.u(r.y0, r.y1));
             let spread = self.u(8.0, 24.0);

@@ -107,20 +107,28 @@ pub fn render(prims: &[Prim], look: &Look, grid: Grid, seed: u32) -> (RgbImage, 
                 let Some([c0, c1, r0, r1]) = shadow_ranges[i as usize] else {
                     continue;
                 };
-                let len = p.height * look.shadow_len;
+                // Tree canopies float above their trunk: their shadow starts further out.
+                let bottom = if p.class == class::TREE {
+                    0.4 * p.height
+                } else {
+                    0.0
+                };
+                let k = look.shadow_len;
                 for row in r0.max(row0)..r1.min(row0 + rows) {
                     let y = centre(row);
                     let base = (row - row0) * w;
                     for col in c0..c1 {
-                        let k = base + col;
-                        if shade[k] || height[k] >= p.height {
+                        let i = base + col;
+                        let hp = height[i];
+                        if shade[i] || hp >= p.height {
                             continue;
                         }
-                        if let Some(s) = p.shape.shadow_entry(centre(col), y, sx, sy, len) {
-                            // Height of the sun ray at distance s from the caster.
-                            if height[k] < p.height - s / look.shadow_len - 0.05 {
-                                shade[k] = true;
-                            }
+                        // The sun ray from this pixel is at height hp + s/k after s metres;
+                        // it is blocked where that lies within the caster's height range.
+                        if let Some((lo, hi)) = p.shape.shadow_interval(centre(col), y, sx, sy) {
+                            let lo = lo.max((bottom - hp) * k);
+                            let hi = hi.min((p.height - hp - 0.05) * k);
+                            shade[i] = lo <= hi;
                         }
                     }
                 }

@@ -161,12 +161,12 @@ impl Shape {
         }
     }
 
-    /// Smallest `s` in `[0, len]` such that `p - s d` lies in the shape's outline
-    /// (blob taken as its mean disk), i.e. how far back towards the sun the
-    /// ray from `p` meets the caster. `d` is the unit shadow direction.
+    /// Interval of `s >= 0` such that `p - s d` lies in the shape's outline (blob
+    /// taken as its mean disk): how far back towards the sun the ray from `p`
+    /// crosses the caster. `d` is the unit shadow direction.
     #[inline]
     #[must_use]
-    pub fn shadow_entry(&self, x: f32, y: f32, dx: f32, dy: f32, len: f32) -> Option<f32> {
+    pub fn shadow_interval(&self, x: f32, y: f32, dx: f32, dy: f32) -> Option<(f32, f32)> {
         let (lo, hi) = match *self {
             Shape::Box(b) => {
                 let (qa, qb) = b.local(x, y);
@@ -179,7 +179,7 @@ impl Shape {
             Shape::Capsule { .. } => return None,
         };
         let lo = lo.max(0.0);
-        (lo <= hi.min(len)).then_some(lo)
+        (lo <= hi).then_some((lo, hi))
     }
 }
 
@@ -237,22 +237,21 @@ mod tests {
     }
 
     #[test]
-    fn shadow_entry_by_hand() {
+    fn shadow_interval_by_hand() {
         // Unit box [0,1]^2, shadow towards +x: a point at x = 3 meets the box 2 m back.
         let b = Shape::Box(Obb::rect(0.0, 0.0, 1.0, 1.0));
-        assert_eq!(b.shadow_entry(3.0, 0.5, 1.0, 0.0, 10.0), Some(2.0));
-        assert_eq!(b.shadow_entry(3.0, 0.5, 1.0, 0.0, 1.5), None);
-        assert_eq!(b.shadow_entry(3.0, 1.5, 1.0, 0.0, 10.0), None);
-        assert_eq!(b.shadow_entry(-1.0, 0.5, 1.0, 0.0, 10.0), None);
-        assert_eq!(b.shadow_entry(0.5, 0.5, 1.0, 0.0, 10.0), Some(0.0));
+        assert_eq!(b.shadow_interval(3.0, 0.5, 1.0, 0.0), Some((2.0, 3.0)));
+        assert_eq!(b.shadow_interval(3.0, 1.5, 1.0, 0.0), None);
+        assert_eq!(b.shadow_interval(-1.0, 0.5, 1.0, 0.0), None);
+        assert_eq!(b.shadow_interval(0.5, 0.5, 1.0, 0.0), Some((0.0, 0.5)));
         let disk = Shape::Blob {
             cx: 0.0,
             cy: 0.0,
             r: 1.0,
             wobble: 0.0,
         };
-        let s = disk.shadow_entry(3.0, 0.0, 1.0, 0.0, 10.0).unwrap();
-        assert!((s - 2.0).abs() < 1e-6);
+        let (lo, hi) = disk.shadow_interval(3.0, 0.0, 1.0, 0.0).unwrap();
+        assert!((lo - 2.0).abs() < 1e-6 && (hi - 4.0).abs() < 1e-6);
         let cap = Shape::Capsule {
             ax: 0.0,
             ay: 0.0,

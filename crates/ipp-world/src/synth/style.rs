@@ -192,7 +192,7 @@ pub fn layout(style: Style) -> LayoutParams {
             street_width: (8.0, 10.0),
             block_max: [70.0, 90.0, 140.0, 1.0e9],
             rotation: (15.0, 35.0),
-            car_density: 1.4,
+            car_density: 1.2,
             tree_density: 0.6,
         },
     }
