@@ -10,6 +10,7 @@
 //! is committed atomically after every step and training, so `ipp run --resume`
 //! after a crash or `kill -9` continues with nothing lost or duplicated.
 
+pub mod compare;
 mod config;
 mod error;
 pub mod experiment;

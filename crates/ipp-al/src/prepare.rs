@@ -74,7 +74,7 @@ pub fn obtain_world(cfg: &SimulatorConfig, cache: &Path) -> Result<World, AlErro
 }
 
 /// Generates (once) the dataset of `dataset` over `world_cfg` and returns its folder.
-fn obtain_dataset(
+pub fn obtain_dataset(
     world_cfg: &SimulatorConfig,
     dataset: &ipp_world::DatasetConfig,
     cache: &Path,

@@ -1,0 +1,88 @@
+# The embedded demo (`ipp run` with no --config): the paper's system at a size a
+# 2-core CPU runs end to end in minutes. Same code paths as configs/paper.yaml;
+# the differences are sizes (world gsd 0.625 m instead of 0.15 m, 96 px images,
+# a quarter-width ERFNet, T = 10 MC samples, 600 s missions) and the CPU training
+# schedule (few epochs, lr 1e-3). Every key is documented in README.md.
+seed: 0
+cache_dir: cache
+
+# The mission world: a 900 m x 900 m synthetic Potsdam-like town.
+simulator:
+  name: synthetic
+  gsd: 0.625
+  world_range: [1440, 1440]
+  sensor:
+    resolution: [96, 96]   # 60 m footprint at 30 m -> 0.625 m/px, image = world pixels 1:1
+    angle: [45, 45]        # half angle, as the reference
+  synthetic:
+    seed: 1
+    style: potsdam
+
+mapper:
+  map_boundary: [1440, 1440]
+  ground_resolution: [0.625, 0.625]
+  class_number: 7
+  prior_variance: 0.1
+
+planner:
+  type: fixed-horizon
+  num_missions: 10
+  budget: 600.0
+  altitude: 30.0
+  starting_position: [30.0, 30.0, 30.0]
+  uav_specifications:
+    max_v: 2.0
+    max_a: 2.0
+
+network:
+  num_classes: 7
+  epistemic_version: all
+  dropout_prob: 0.5
+  width_multiplier: 0.25
+  num_mc_epistemic: 10
+  mc_batch_size: 10
+  channels_last: true
+
+# Retraining after every mission, from the pretrained checkpoint.
+training:
+  lr: 0.001
+  batch_size: 8
+  max_epoch: 12
+  patience: 4
+  progress: true
+
+# Validation and test images: another town of the same style (disjoint from the
+# mission area, as the paper's Potsdam val/test areas).
+evaluation:
+  simulator:
+    name: synthetic
+    gsd: 0.625
+    world_range: [1440, 1440]
+    sensor: { resolution: [96, 96], angle: [45, 45] }
+    synthetic: { seed: 101, style: potsdam }
+  dataset:
+    altitude: 30.0
+    counts: { training_set: 0, validation_set: 48, test_set: 120 }
+    fractions: { training_set: 0.0, validation_set: 0.3, test_set: 0.7 }
+    seed: 11
+
+# The starting network: trained from scratch on a differently styled source town
+# (the paper pretrains on Cityscapes).
+pretraining:
+  simulator:
+    name: synthetic
+    gsd: 0.625
+    world_range: [1440, 1440]
+    sensor: { resolution: [96, 96], angle: [45, 45] }
+    synthetic: { seed: 7, style: source }
+  dataset:
+    altitude: 30.0
+    counts: { training_set: 320, validation_set: 48, test_set: 0 }
+    fractions: { training_set: 0.8, validation_set: 0.2, test_set: 0.0 }
+    seed: 12
+  training:
+    lr: 0.001
+    batch_size: 8
+    max_epoch: 25
+    patience: 6
+    progress: true

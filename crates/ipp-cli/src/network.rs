@@ -1,0 +1,203 @@
+//! `ipp pretrain`, `ipp train`, `ipp eval`, `ipp predict`.
+
+use crate::ConfigArg;
+use anyhow::{Context, Result};
+use image::{GrayImage, Rgb, RgbImage};
+use ipp_core::{Palette, Segmenter};
+use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
+use ipp_world::load_split;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct PretrainArgs {
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Where to write the checkpoint (safetensors).
+    #[arg(long, short)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Dataset folder with training_set/ and validation_set/.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Checkpoint to fine-tune (its output layer is replaced if the class count differs).
+    #[arg(long)]
+    from: PathBuf,
+    /// Where to write the fine-tuned checkpoint.
+    #[arg(long, short)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// Checkpoint (safetensors).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Dataset folder.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Split to score.
+    #[arg(long, default_value = "test_set")]
+    split: String,
+    /// MC-dropout samples T (1 = deterministic pass).
+    #[arg(long, default_value_t = 50)]
+    samples: usize,
+    /// Folder for metrics.json and confusion.png.
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PredictArgs {
+    /// Checkpoint (safetensors).
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// RGB image; its sides must be divisible by 8.
+    #[arg(long)]
+    image: PathBuf,
+    /// MC-dropout samples T (1 = deterministic pass).
+    #[arg(long, default_value_t = 50)]
+    samples: usize,
+    /// Output folder: segmentation.png, uncertainty.png, uncertainty.npy.
+    #[arg(long, short)]
+    out: PathBuf,
+}
+
+fn split(dataset: &Path, name: &str) -> Result<Vec<(RgbImage, GrayImage)>> {
+    load_split(&dataset.join(name), &Palette::potsdam())
+        .with_context(|| format!("loading {}", dataset.join(name).display()))
+}
+
+pub fn pretrain(args: &PretrainArgs) -> Result<()> {
+    let cfg = args.config.load()?;
+    let pre = &cfg.pretraining;
+    let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
+    let (train, val) = (
+        split(&data, "training_set")?,
+        split(&data, "validation_set")?,
+    );
+    let t = Instant::now();
+    let (net, report) = ipp_seg::pretrain(
+        cfg.network.architecture(),
+        cfg.network.channels_last,
+        &train,
+        &val,
+        &pre.training,
+    )?;
+    save_checkpoint(&net, &args.out)?;
+    println!(
+        "pretrained on {} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
+        train.len(),
+        t.elapsed().as_secs_f64(),
+        report.best_epoch,
+        100.0 * report.best_val_miou,
+        args.out.display()
+    );
+    Ok(())
+}
+
+pub fn train(args: &TrainArgs) -> Result<()> {
+    let cfg = args.config.load()?;
+    let (train, val) = (
+        split(&args.dataset, "training_set")?,
+        split(&args.dataset, "validation_set")?,
+    );
+    let t = Instant::now();
+    let (net, report) = finetune(
+        &args.from,
+        cfg.network.architecture(),
+        cfg.network.channels_last,
+        &train,
+        &val,
+        &cfg.training,
+    )?;
+    save_checkpoint(&net, &args.out)?;
+    println!(
+        "trained on {} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
+        train.len(),
+        t.elapsed().as_secs_f64(),
+        report.best_epoch,
+        100.0 * report.best_val_miou,
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
+    let net = load_checkpoint(checkpoint, tch::Device::Cpu, true)?;
+    Ok(McDropoutSegmenter::new(net, samples.max(1), 10))
+}
+
+pub fn eval(args: &EvalArgs) -> Result<()> {
+    let pairs = split(&args.dataset, &args.split)?;
+    let mut seg = segmenter(&args.checkpoint, args.samples)?;
+    seg.reseed(0);
+    let t = Instant::now();
+    let e = evaluate(&mut seg, &pairs, Some(0))?;
+    let r = &e.report;
+    println!(
+        "{} images, T = {}: accuracy {:.2} %, mIoU {:.2} %, ECE {:.2} %, macro F1 {:.2} % ({:.1} s)",
+        pairs.len(),
+        args.samples,
+        100.0 * r.accuracy,
+        100.0 * r.miou,
+        100.0 * r.ece,
+        100.0 * r.macro_f1,
+        t.elapsed().as_secs_f64()
+    );
+    println!(
+        "mean uncertainty on correct pixels {:.4}, on misclassified pixels {:.4}",
+        e.mean_uncertainty_correct, e.mean_uncertainty_wrong
+    );
+    if let Some(out) = &args.out {
+        std::fs::create_dir_all(out)?;
+        r.write_json(&out.join("metrics.json"))?;
+        let names: Vec<String> = Palette::potsdam()
+            .entries()
+            .iter()
+            .map(|e| e.name.clone())
+            .collect();
+        ipp_metrics::plot::write_confusion_png(
+            &r.confusion()?,
+            Some(&names),
+            &out.join("confusion.png"),
+        )?;
+        println!("wrote {}/metrics.json and confusion.png", out.display());
+    }
+    Ok(())
+}
+
+pub fn predict(args: &PredictArgs) -> Result<()> {
+    let image = image::open(&args.image)
+        .with_context(|| format!("reading {}", args.image.display()))?
+        .to_rgb8();
+    let mut seg = segmenter(&args.checkpoint, args.samples)?;
+    seg.reseed(0);
+    let pred = seg.segment(&image)?;
+    std::fs::create_dir_all(&args.out)?;
+    let palette = Palette::potsdam();
+    let classes = pred.argmax();
+    let (h, w) = pred.dim();
+    let seg_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        Rgb(palette.colour(classes[(y as usize, x as usize)]))
+    });
+    seg_png.save(args.out.join("segmentation.png"))?;
+    let lut = ipp_map::viridis();
+    let max = pred.uncertainty.iter().copied().fold(1e-12f32, f32::max);
+    let unc_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        let v = pred.uncertainty[(y as usize, x as usize)] / max;
+        Rgb(lut[(v.clamp(0.0, 1.0) * 255.0) as usize])
+    });
+    unc_png.save(args.out.join("uncertainty.png"))?;
+    ndarray_npy::write_npy(args.out.join("uncertainty.npy"), &pred.uncertainty)?;
+    println!(
+        "wrote segmentation.png, uncertainty.png (scaled to max {max:.3} nats), uncertainty.npy to {}",
+        args.out.display()
+    );
+    Ok(())
+}
