@@ -36,6 +36,8 @@ pub enum SegError {
         #[source]
         source: std::io::Error,
     },
+    #[error("python script {script}: {reason}")]
+    Python { script: PathBuf, reason: String },
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
     #[error("libtorch: {0}")]

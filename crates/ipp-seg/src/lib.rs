@@ -14,21 +14,28 @@
 //!
 //! Heavy checks behind `#[ignore]`: `cargo test -p ipp-seg --release -- --ignored`.
 
+mod bench;
 mod checkpoint;
 mod config;
 mod data;
 mod error;
 mod net;
+mod pytorch;
 mod segmenter;
 mod train;
 mod uncertainty;
 
+pub use bench::{
+    BenchCase, BenchComparison, BenchOptions, BenchReport, CASES, bench_net, bench_pytorch,
+    compare_with_pytorch,
+};
 pub use checkpoint::{
     ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
 };
 pub use config::{Architecture, DropoutVariant, NetworkConfig, TrainingConfig};
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
+pub use pytorch::{TORCH_VERSION, check_torch, tools_dir, venv_python};
 pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
 pub use train::{EpochStats, TrainReport, finetune, pretrain, train};
 pub use uncertainty::{LOG_EPS, McAccumulator, McStatistics};

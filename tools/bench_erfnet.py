@@ -1,0 +1,93 @@
+"""PyTorch twin of ipp-seg's bench_net: the same ERFNet, shapes and cases, printed as the same
+JSON (BenchReport) so `ipp bench net` can time both engines in one run and print the ratio.
+
+Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400x400
+(eval, no_grad), train_step_8x3x128x128 (train mode, cross-entropy ignoring class 0,
+AdamW lr 1e-4 wd 1e-3).
+
+Usage: python tools/bench_erfnet.py [--reps 7] [--warmup 2] [--threads N] [--channels-last]
+                                    [--classes 7] [--width 1.0]"""
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from erfnet_torch import ERFNet  # noqa: E402
+
+CASES = ["fwd_mc_8x3x128x128", "fwd_eval_1x3x400x400", "train_step_8x3x128x128"]
+
+
+def timed(fn, reps, warmup):
+    for _ in range(warmup):
+        fn()
+    ms = []
+    for _ in range(max(1, reps)):
+        start = time.perf_counter()
+        fn()
+        ms.append((time.perf_counter() - start) * 1e3)
+    ms.sort()
+    return {"median_ms": ms[len(ms) // 2], "min_ms": ms[0], "max_ms": ms[-1]}
+
+
+def mc_mode(net):
+    """BatchNorm in eval, dropout sampling."""
+    net.eval()
+    for m in net.modules():
+        if isinstance(m, torch.nn.Dropout2d):
+            m.train()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--reps", type=int, default=7)
+    ap.add_argument("--warmup", type=int, default=2)
+    ap.add_argument("--threads", type=int)
+    ap.add_argument("--channels-last", action="store_true")
+    ap.add_argument("--classes", type=int, default=7)
+    ap.add_argument("--width", type=float, default=1.0)
+    args = ap.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    fmt = torch.channels_last if args.channels_last else torch.contiguous_format
+    net = ERFNet(num_classes=args.classes, width_multiplier=args.width).to(memory_format=fmt)
+    small = torch.rand(8, 3, 128, 128).contiguous(memory_format=fmt)
+    large = torch.rand(1, 3, 400, 400).contiguous(memory_format=fmt)
+    labels = torch.randint(0, args.classes, (8, 128, 128))
+    opt = torch.optim.AdamW(net.parameters(), lr=1e-4, weight_decay=1e-3)
+
+    def fwd_mc():
+        mc_mode(net)
+        with torch.no_grad():
+            net(small)
+
+    def fwd_eval():
+        net.eval()
+        with torch.no_grad():
+            net(large)
+
+    def train_step():
+        net.train()
+        loss = F.cross_entropy(net(small), labels, ignore_index=0)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+
+    cases = [dict(name=n, **timed(f, args.reps, args.warmup)) for n, f in zip(CASES, [fwd_mc, fwd_eval, train_step])]
+    print(json.dumps({
+        "engine": "pytorch",
+        "torch_version": torch.__version__.split("+")[0],
+        "num_threads": torch.get_num_threads(),
+        "channels_last": args.channels_last,
+        "cases": cases,
+    }))
+
+
+if __name__ == "__main__":
+    main()
