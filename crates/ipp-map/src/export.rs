@@ -2,6 +2,7 @@
 //! buffer (the `(K, H, W)` f32 mean alone is 1 GB at paper scale). Every file is
 //! written to a hidden temporary beside its target and renamed into place.
 
+use crate::map::Layer;
 use crate::{MapError, TerrainMap};
 use ipp_core::Palette;
 use std::fs::File;
@@ -189,7 +190,7 @@ impl TerrainMap {
         let mut hits = vec![0u32; w];
         write_png(path, (w, h), png::ColorType::Rgb, |r, line| {
             for (c, chunk) in planes.chunks_mut(w).enumerate() {
-                self.plane_row(c, r, chunk);
+                self.layer_row(Layer::Mean(c), r, chunk);
             }
             self.hits_row(r, &mut hits);
             for (col, px) in line.chunks_mut(3).enumerate() {
@@ -214,7 +215,6 @@ impl TerrainMap {
     /// observed value), [`UNOBSERVED_COLOUR`] where never observed.
     pub fn write_uncertainty_png(&self, path: &Path, vmax: Option<f32>) -> Result<(), MapError> {
         let (w, h) = self.dims();
-        let unc_plane = self.num_classes() + 1;
         let mut row = vec![0.0f32; w];
         let mut hits = vec![0u32; w];
         let vmax = match vmax {
@@ -222,7 +222,7 @@ impl TerrainMap {
             None => {
                 let mut max = 0.0f32;
                 for r in 0..h {
-                    self.plane_row(unc_plane, r, &mut row);
+                    self.layer_row(Layer::Uncertainty, r, &mut row);
                     max = row.iter().fold(max, |m, &v| m.max(v));
                 }
                 max
@@ -231,7 +231,7 @@ impl TerrainMap {
         let scale = if vmax > 0.0 { 255.0 / vmax } else { 0.0 };
         let lut = viridis();
         write_png(path, (w, h), png::ColorType::Rgb, |r, line| {
-            self.plane_row(unc_plane, r, &mut row);
+            self.layer_row(Layer::Uncertainty, r, &mut row);
             self.hits_row(r, &mut hits);
             for ((px, &v), &n) in line.chunks_mut(3).zip(&row).zip(&hits) {
                 let colour = if n == 0 {
@@ -269,7 +269,7 @@ impl TerrainMap {
         write_npy::<f32>(path, &[k, h, w], |out| {
             for c in 0..k {
                 for r in 0..h {
-                    self.plane_row(c, r, &mut row);
+                    self.layer_row(Layer::Mean(c), r, &mut row);
                     out.write_all(&f32_bytes(&row))?;
                 }
             }
@@ -277,12 +277,12 @@ impl TerrainMap {
         })
     }
 
-    fn write_plane_npy(&self, path: &Path, plane: usize) -> Result<(), MapError> {
+    fn write_layer_npy(&self, path: &Path, layer: Layer) -> Result<(), MapError> {
         let (w, h) = self.dims();
         let mut row = vec![0.0f32; w];
         write_npy::<f32>(path, &[h, w], |out| {
             for r in 0..h {
-                self.plane_row(plane, r, &mut row);
+                self.layer_row(layer, r, &mut row);
                 out.write_all(&f32_bytes(&row))?;
             }
             Ok(())
@@ -291,12 +291,12 @@ impl TerrainMap {
 
     /// Posterior variance (shared by all classes) as an `(H, W)` f32 `.npy`.
     pub fn write_variance_npy(&self, path: &Path) -> Result<(), MapError> {
-        self.write_plane_npy(path, self.num_classes())
+        self.write_layer_npy(path, Layer::Variance)
     }
 
     /// Uncertainty map (running mean of MI) as an `(H, W)` f32 `.npy`.
     pub fn write_uncertainty_npy(&self, path: &Path) -> Result<(), MapError> {
-        self.write_plane_npy(path, self.num_classes() + 1)
+        self.write_layer_npy(path, Layer::Uncertainty)
     }
 
     /// Hit counts as an `(H, W)` u32 `.npy`.

@@ -2,11 +2,13 @@
 //!
 //! (Full design notes follow below.)
 
+pub mod bench;
 mod config;
 mod error;
 mod export;
 mod map;
 mod projection;
+mod slab;
 mod sums;
 
 pub use config::MapperConfig;

@@ -1,4 +1,5 @@
 use crate::projection::{Measurements, Projection};
+use crate::slab::{NO_SLOT, Slab};
 use crate::sums::{TILE, TS, TileRect, TiledSums, rebuild_sat};
 use crate::{MapError, MapperConfig};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
@@ -13,6 +14,14 @@ const GAIN_EPS: f32 = 1e-8;
 /// Local hit tables are u32: a tile holds `TILE^2` cells, so at most
 /// `u32::MAX / TILE^2` updates (about one million images) fit.
 const MAX_UPDATES: u64 = (u32::MAX as u64) / (TT as u64);
+
+/// A per-cell layer, for row-wise export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Layer {
+    Mean(usize),
+    Variance,
+    Uncertainty,
+}
 
 /// Sums over one block of cells, the quantities the planners score footprints with.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -58,9 +67,13 @@ pub struct TerrainMap {
     classes: usize,
     prior_mean: f32,
     prior_variance: f32,
+    prior_precision: f32,
     ntx: usize,
-    /// Per tile `K` mean planes, then the variance plane, then the uncertainty plane.
-    tiles: Vec<Option<Box<[f32]>>>,
+    /// Per tile, all zero at the prior: `K` planes of `mean - 1/K`, one plane of
+    /// accumulated precision `1/P - 1/P0`, one plane of the uncertainty running mean.
+    layers: Slab<f32>,
+    /// Slot of each tile in `layers`, [`NO_SLOT`] while unobserved.
+    slots: Vec<u32>,
     /// Uncertainty sums (f64: exact enough for any map size).
     unc: TiledSums<f64>,
     /// Hit counts live ONLY here; a cell's count is a 4-entry difference.
@@ -86,8 +99,8 @@ fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
 }
 
 impl TerrainMap {
-    /// A fresh map at the prior. Allocates only the dense band tables (calloc'd,
-    /// `2 * 3 * cells / TILE` f64), so it is fast at any size.
+    /// A fresh map at the prior. Allocates only the dense band tables (zeroed by
+    /// the OS on first write, `2 * 3 * cells / TILE` f64), so it is fast at any size.
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
         let grid = config.grid()?;
         let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));
@@ -96,8 +109,10 @@ impl TerrainMap {
             classes: config.class_number,
             prior_mean: 1.0 / config.class_number as f32,
             prior_variance: config.prior_variance,
+            prior_precision: 1.0 / config.prior_variance,
             ntx,
-            tiles: vec![None; nty * ntx],
+            layers: Slab::new((config.class_number + 2) * TT),
+            slots: vec![NO_SLOT; nty * ntx],
             unc: TiledSums::new(nty, ntx),
             hits: TiledSums::new(nty, ntx),
             seen: TiledSums::new(nty, ntx),
@@ -147,7 +162,7 @@ impl TerrainMap {
         let (_, height, width) = prediction.probabilities.dim();
         let probs = contiguous(&prediction.probabilities);
         let mi = contiguous(&prediction.uncertainty);
-        validate_values(&probs, &mi, height, width)?;
+        validate_uncertainty(&mi, width)?;
 
         let proj = Projection::new(&self.grid, footprint, block, height, width);
         let meas = Measurements::new(&proj, &probs, &mi, self.classes, width);
@@ -168,24 +183,37 @@ impl TerrainMap {
                 let (c_lo, c_hi) = (block.c0.max(tj * TILE), block.c1.min((tj + 1) * TILE));
                 let (b0, len, from) = (c_lo - tj * TILE, c_hi - c_lo, c_lo - block.c0);
                 let id = ti * self.ntx + tj;
-                let (Some(data), Some(hits)) = (self.tiles[id].as_deref_mut(), self.hits.local(id))
-                else {
+                let Some(hits) = self.hits.local(id) else {
                     unreachable!("tiles of the block were allocated above")
                 };
+                let data = self.layers.get_mut(self.slots[id]);
                 let (means, rest) = data.split_at_mut(self.classes * TT);
-                let (var, unc) = rest.split_at_mut(TT);
+                let (info, unc) = rest.split_at_mut(TT);
                 let at = a * TILE + b0;
-                let (var, unc) = (&mut var[at..at + len], &mut unc[at..at + len]);
+                let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
                 let m = view.mi(len, from);
+                // Kalman gain in information form: with P = 1/(1/P0 + info) and
+                // s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and P' = (1 - g) P
+                // is 1/P' = 1/P + 1/s.
                 let mut gain = [0.0f32; TILE];
-                for ((g, p), &mi) in gain.iter_mut().zip(var.iter_mut()).zip(m) {
-                    *g = *p / (*p + mi + GAIN_EPS);
-                    *p *= 1.0 - *g;
+                for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(m) {
+                    let s = mi + GAIN_EPS;
+                    *g = 1.0 / (1.0 + s * (self.prior_precision + *l));
+                    *l += 1.0 / s;
                 }
                 for k in 0..self.classes {
                     let mu = &mut means[k * TT + at..k * TT + at + len];
-                    for ((mu, &z), &g) in mu.iter_mut().zip(view.prob(k, len, from)).zip(&gain) {
-                        *mu += g * (z - *mu);
+                    let z = view.prob(k, len, from);
+                    for ((d, &z), &g) in mu.iter_mut().zip(z).zip(&gain) {
+                        // Clamp to [0, 1]; this form maps NaN to 0 and vectorises.
+                        let z = if z > 1.0 {
+                            1.0
+                        } else if z >= 0.0 {
+                            z
+                        } else {
+                            0.0
+                        };
+                        *d += g * ((z - self.prior_mean) - *d);
                     }
                 }
                 let mut fresh = false;
@@ -198,6 +226,12 @@ impl TerrainMap {
             }
         }
 
+        let any_new = newly_seen.contains(&true);
+        let before = (
+            self.hits.snapshot(tiles),
+            any_new.then(|| self.seen.snapshot(tiles)),
+            self.unc.snapshot(tiles),
+        );
         for ti in tiles.ti0..tiles.ti1 {
             let (ra, rb) = (
                 block.r0.max(ti * TILE) - ti * TILE,
@@ -212,8 +246,8 @@ impl TerrainMap {
                 let h = self.hits.local_mut(id);
                 for a in ra + 1..=TILE {
                     let da = ((a - ra).min(rb - ra)) as u32;
-                    for b in ca + 1..=TILE {
-                        h[a * TS + b] += da * ((b - ca).min(cb - ca)) as u32;
+                    for (b, v) in h[a * TS..(a + 1) * TS].iter_mut().enumerate().skip(ca + 1) {
+                        *v += da * ((b - ca).min(cb - ca)) as u32;
                     }
                 }
                 if newly_seen[(ti - tiles.ti0) * n_tj + tj - tiles.tj0] {
@@ -222,17 +256,17 @@ impl TerrainMap {
                         f64::from(u8::from(hit_at(h, a, b) > 0))
                     });
                 }
-                let unc = self.tiles[id]
-                    .as_deref()
-                    .map_or(&[][..], |t| &t[(self.classes + 1) * TT..]);
+                let unc = &self.layers.get(self.slots[id])[(self.classes + 1) * TT..];
                 rebuild_sat(self.unc.local_mut(id), ra, ca, |a, b| {
                     f64::from(unc[a * TILE + b])
                 });
             }
         }
-        self.hits.refresh(tiles);
-        self.seen.refresh(tiles);
-        self.unc.refresh(tiles);
+        self.hits.commit(before.0);
+        if let Some(seen) = before.1 {
+            self.seen.commit(seen);
+        }
+        self.unc.commit(before.2);
         self.updates += 1;
         Ok(block)
     }
@@ -284,13 +318,12 @@ impl TerrainMap {
         Ok(block)
     }
 
-    /// Allocates tile `id` at the prior (and its tables as zeros) if it is new.
+    /// Allocates tile `id` (and its tables) if it is new. Zero is the prior, so the
+    /// memory comes zeroed from the allocator and pages the update never writes
+    /// (the parts of edge tiles outside every footprint) never become resident.
     fn allocate(&mut self, id: usize) {
-        if self.tiles[id].is_none() {
-            let mut data = vec![self.prior_mean; (self.classes + 2) * TT];
-            data[self.classes * TT..(self.classes + 1) * TT].fill(self.prior_variance);
-            data[(self.classes + 1) * TT..].fill(0.0);
-            self.tiles[id] = Some(data.into_boxed_slice());
+        if self.slots[id] == NO_SLOT {
+            self.slots[id] = self.layers.push();
             self.hits.local_mut(id);
             self.seen.local_mut(id);
             self.unc.local_mut(id);
@@ -341,10 +374,10 @@ impl TerrainMap {
     /// Cell blocks of the allocated tiles (clamped to the map): every observed cell
     /// lies in one of them, so scans for observed cells (frontiers) can skip the rest.
     pub fn observed_blocks(&self) -> impl Iterator<Item = CellRect> + '_ {
-        self.tiles
+        self.slots
             .iter()
             .enumerate()
-            .filter(|(_, t)| t.is_some())
+            .filter(|&(_, &slot)| slot != NO_SLOT)
             .map(|(id, _)| {
                 let (ti, tj) = (id / self.ntx, id % self.ntx);
                 self.clamp(&CellRect {
@@ -356,6 +389,11 @@ impl TerrainMap {
             })
     }
 
+    fn tile(&self, id: usize) -> Option<&[f32]> {
+        let slot = self.slots[id];
+        (slot != NO_SLOT).then(|| self.layers.get(slot))
+    }
+
     fn locate(&self, row: usize, col: usize) -> Option<(usize, usize)> {
         (row < self.grid.height && col < self.grid.width).then(|| {
             (
@@ -365,34 +403,29 @@ impl TerrainMap {
         })
     }
 
-    /// Plane `plane` (`0..K` means, `K` variance, `K+1` uncertainty) at a cell;
-    /// `prior` where the tile was never observed.
-    fn layer_at(&self, plane: usize, row: usize, col: usize, prior: f32) -> Option<f32> {
+    /// Stored plane `plane` at a cell (0 = prior where the tile was never observed).
+    fn stored(&self, plane: usize, row: usize, col: usize) -> Option<f32> {
         let (id, at) = self.locate(row, col)?;
-        Some(
-            self.tiles[id]
-                .as_deref()
-                .map_or(prior, |t| t[plane * TT + at]),
-        )
+        Some(self.tile(id).map_or(0.0, |t| t[plane * TT + at]))
     }
 
     /// Posterior mean of `class` at a cell; `None` outside the map or class range.
     #[must_use]
     pub fn mean(&self, class: usize, row: usize, col: usize) -> Option<f32> {
         (class < self.classes).then_some(())?;
-        self.layer_at(class, row, col, self.prior_mean)
+        Some(self.prior_mean + self.stored(class, row, col)?)
     }
 
     /// Posterior variance (shared by all classes) at a cell.
     #[must_use]
     pub fn variance(&self, row: usize, col: usize) -> Option<f32> {
-        self.layer_at(self.classes, row, col, self.prior_variance)
+        Some(1.0 / (self.prior_precision + self.stored(self.classes, row, col)?))
     }
 
     /// Running mean of the measured uncertainty at a cell (0 where never observed).
     #[must_use]
     pub fn uncertainty(&self, row: usize, col: usize) -> Option<f32> {
-        self.layer_at(self.classes + 1, row, col, 0.0)
+        self.stored(self.classes + 1, row, col)
     }
 
     /// Number of updates a cell has received.
@@ -406,19 +439,26 @@ impl TerrainMap {
         )
     }
 
-    /// One map row of plane `plane` into `out` (`grid.width` long), prior where unobserved.
-    pub(crate) fn plane_row(&self, plane: usize, row: usize, out: &mut [f32]) {
-        let prior = match plane {
-            p if p < self.classes => self.prior_mean,
-            p if p == self.classes => self.prior_variance,
-            _ => 0.0,
+    /// One map row of `layer` values into `out` (`grid.width` long).
+    pub(crate) fn layer_row(&self, layer: Layer, row: usize, out: &mut [f32]) {
+        let plane = match layer {
+            Layer::Mean(k) => k,
+            Layer::Variance => self.classes,
+            Layer::Uncertainty => self.classes + 1,
         };
         let (ti, a) = (row / TILE, row % TILE);
         for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
-            match self.tiles[ti * self.ntx + tj].as_deref() {
+            match self.tile(ti * self.ntx + tj) {
                 Some(t) => chunk.copy_from_slice(&t[plane * TT + a * TILE..][..chunk.len()]),
-                None => chunk.fill(prior),
+                None => chunk.fill(0.0),
             }
+        }
+        match layer {
+            Layer::Mean(_) => out.iter_mut().for_each(|v| *v += self.prior_mean),
+            Layer::Variance => out
+                .iter_mut()
+                .for_each(|v| *v = 1.0 / (self.prior_precision + *v)),
+            Layer::Uncertainty => {}
         }
     }
 
@@ -439,51 +479,34 @@ impl TerrainMap {
     /// Resident bytes by part (the figure behind the crate docs' memory table).
     #[must_use]
     pub fn memory(&self) -> MemoryUsage {
-        let tiles = self.tiles.iter().flatten().count();
         MemoryUsage {
-            tiles,
-            layers: tiles * (self.classes + 2) * TT * size_of::<f32>(),
+            tiles: self.layers.len(),
+            layers: self.layers.bytes(),
             tables: self.unc.local_bytes() + self.hits.local_bytes() + self.seen.local_bytes(),
             index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
         }
     }
 }
 
-/// Probabilities must lie in [0, 1] and uncertainties be finite and >= 0 (NaN fails
-/// both). The check is a branch-free pass; the offending value is searched only on failure.
-fn validate_values(probs: &[f32], mi: &[f32], height: usize, width: usize) -> Result<(), MapError> {
-    let plane = height * width;
-    let ok_p = probs
-        .iter()
-        .fold(true, |ok, &v| ok & (0.0..=1.0).contains(&v));
-    if !ok_p {
-        let (i, &value) = probs
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !(0.0..=1.0).contains(*v))
-            .unwrap_or((0, &0.0));
-        return Err(MapError::InvalidPrediction {
-            what: "probability",
-            index: [i / plane, i % plane / width, i % width],
-            value,
-            expected: "a value in [0, 1]",
-        });
+/// Uncertainties must be finite and >= 0 (a negative or NaN value would break the
+/// gain). Branch-free pass; the offending value is searched only on failure.
+/// (Probabilities are clamped into [0, 1] in the update instead: a second full
+/// pass over the K planes would cost about 0.3 ms per 400x400 image.)
+fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
+    let valid = |v: f32| v >= 0.0 && v.is_finite();
+    if mi.iter().fold(true, |ok, &v| ok & valid(v)) {
+        return Ok(());
     }
-    let ok_u = mi
+    let (i, value) = mi
         .iter()
-        .fold(true, |ok, &v| ok & (v >= 0.0 && v.is_finite()));
-    if !ok_u {
-        let (i, &value) = mi
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !(**v >= 0.0 && v.is_finite()))
-            .unwrap_or((0, &0.0));
-        return Err(MapError::InvalidPrediction {
-            what: "uncertainty",
-            index: [0, i / width, i % width],
-            value,
-            expected: "a finite value >= 0",
-        });
-    }
-    Ok(())
+        .copied()
+        .enumerate()
+        .find(|&(_, v)| !valid(v))
+        .unwrap_or((0, 0.0));
+    Err(MapError::InvalidPrediction {
+        what: "uncertainty",
+        index: [0, i / width, i % width],
+        value,
+        expected: "a finite value >= 0",
+    })
 }

@@ -12,10 +12,12 @@
 //!           + local[ti][tj][a][b]         the corner piece inside the tile
 //! ```
 //! with `(ti, a) = divmod(r, T)`, `(tj, b) = divmod(c, T)`. A block sum is four such
-//! prefix sums. After an update only the bands of the touched tile rows/columns and
-//! the small coarse table are refreshed, so the bookkeeping per image is
-//! `O(touched tiles * T^2 + (rows + cols of tiles) * T * tiles)`, not O(map).
+//! prefix sums. After an update the bands of the touched tile rows/columns and the
+//! coarse table are shifted by the change of the touched tiles' edge sums
+//! ([`TiledSums::snapshot`] / [`TiledSums::commit`]): contiguous additions over
+//! `O(touched tile rows and columns * T * tiles per side)` entries, never a pass over the map.
 
+use crate::slab::{NO_SLOT, Slab};
 use ipp_core::CellRect;
 
 /// Tile side in cells. 64 keeps one tile row in a cache line pair and the band
@@ -52,11 +54,20 @@ impl SatValue for f64 {}
 impl SatValue for u32 {}
 impl SatValue for u16 {}
 
+/// Edge sums of some tiles' local SATs at one moment (see [`TiledSums::snapshot`]).
+#[derive(Debug)]
+pub(crate) struct Edges {
+    tiles: TileRect,
+    values: Vec<f64>,
+}
+
 #[derive(Debug, Clone)]
 pub(crate) struct TiledSums<V> {
     nty: usize,
     ntx: usize,
-    local: Vec<Option<Box<[V]>>>,
+    /// Slot of each tile's local SAT in `slab`, [`NO_SLOT`] while unobserved.
+    slots: Vec<u32>,
+    slab: Slab<V>,
     /// `nty * TILE * (ntx + 1)`.
     band_row: Vec<f64>,
     /// `ntx * TILE * (nty + 1)`.
@@ -71,59 +82,113 @@ impl<V: SatValue> TiledSums<V> {
         Self {
             nty,
             ntx,
-            local: vec![None; nty * ntx],
+            slots: vec![NO_SLOT; nty * ntx],
+            slab: Slab::new(TS * TS),
             band_row: vec![0.0; nty * TILE * (ntx + 1)],
             band_col: vec![0.0; ntx * TILE * (nty + 1)],
             coarse: vec![0.0; (nty + 1) * (ntx + 1)],
         }
     }
 
+    #[inline]
     pub fn local(&self, tile: usize) -> Option<&[V]> {
-        self.local[tile].as_deref()
+        let slot = self.slots[tile];
+        (slot != NO_SLOT).then(|| self.slab.get(slot))
     }
 
     /// Local SAT of `tile`, allocated as zeros on first use.
     pub fn local_mut(&mut self, tile: usize) -> &mut [V] {
-        self.local[tile].get_or_insert_with(|| vec![V::default(); TS * TS].into_boxed_slice())
+        if self.slots[tile] == NO_SLOT {
+            self.slots[tile] = self.slab.push();
+        }
+        self.slab.get_mut(self.slots[tile])
     }
 
+    #[inline]
     fn local_at(&self, ti: usize, tj: usize, a: usize, b: usize) -> f64 {
-        self.local[ti * self.ntx + tj]
-            .as_deref()
+        self.local(ti * self.ntx + tj)
             .map_or(0.0, |l| l[a * TS + b].into())
     }
 
-    /// Re-derives bands and the coarse table after the local SATs of `tiles` changed.
-    pub fn refresh(&mut self, tiles: TileRect) {
-        let (nty, ntx) = (self.nty, self.ntx);
+    /// Edge sums (last column, last row) of the local SATs of `tiles`, taken before
+    /// they change so that [`Self::commit`] can shift the bands by the difference.
+    pub fn snapshot(&self, tiles: TileRect) -> Edges {
+        let mut edges = Edges {
+            tiles,
+            values: Vec::with_capacity((tiles.ti1 - tiles.ti0) * (tiles.tj1 - tiles.tj0) * 2 * TS),
+        };
         for ti in tiles.ti0..tiles.ti1 {
+            for tj in tiles.tj0..tiles.tj1 {
+                match self.local(ti * self.ntx + tj) {
+                    Some(l) => {
+                        edges
+                            .values
+                            .extend((0..TS).map(|a| l[a * TS + TILE].into()));
+                        edges
+                            .values
+                            .extend(l[TILE * TS..].iter().map(|&v| v.into()));
+                    }
+                    None => edges.values.extend([0.0; 2 * TS]),
+                }
+            }
+        }
+        edges
+    }
+
+    /// Brings bands and the coarse table up to date after the local SATs of the
+    /// snapshot's tiles changed. Only additions over contiguous runs: the band of a
+    /// tile row shifts by the change of its touched tiles' row sums, and so on.
+    pub fn commit(&mut self, old: Edges) {
+        let t = old.tiles;
+        let (nty, ntx) = (self.nty, self.ntx);
+        let (nti, ntj) = (t.ti1 - t.ti0, t.tj1 - t.tj0);
+        let now = self.snapshot(t);
+        // delta[(i * ntj + j) * 2 * TS ..]: change of column TILE (row sums), then row TILE.
+        let delta: Vec<f64> = now
+            .values
+            .iter()
+            .zip(&old.values)
+            .map(|(n, o)| n - o)
+            .collect();
+        let d = |i: usize, j: usize, k: usize| delta[(i * ntj + j) * 2 * TS + k];
+        for i in 0..nti {
             for a in 1..TILE {
-                let base = (ti * TILE + a) * (ntx + 1);
-                let mut acc = self.band_row[base + tiles.tj0];
-                for tj in tiles.tj0..ntx {
-                    self.band_row[base + tj] = acc;
-                    acc += self.local_at(ti, tj, a, TILE);
+                let band = &mut self.band_row[((t.ti0 + i) * TILE + a) * (ntx + 1)..][..ntx + 1];
+                let mut acc = 0.0;
+                for (j, v) in band[t.tj0 + 1..].iter_mut().enumerate() {
+                    if j < ntj {
+                        acc += d(i, j, a);
+                    }
+                    *v += acc;
                 }
-                self.band_row[base + ntx] = acc;
             }
         }
-        for tj in tiles.tj0..tiles.tj1 {
+        for j in 0..ntj {
             for b in 1..TILE {
-                let base = (tj * TILE + b) * (nty + 1);
-                let mut acc = self.band_col[base + tiles.ti0];
-                for ti in tiles.ti0..nty {
-                    self.band_col[base + ti] = acc;
-                    acc += self.local_at(ti, tj, TILE, b);
+                let band = &mut self.band_col[((t.tj0 + j) * TILE + b) * (nty + 1)..][..nty + 1];
+                let mut acc = 0.0;
+                for (i, v) in band[t.ti0 + 1..].iter_mut().enumerate() {
+                    if i < nti {
+                        acc += d(i, j, TS + b);
+                    }
+                    *v += acc;
                 }
-                self.band_col[base + nty] = acc;
             }
         }
-        for ti in tiles.ti0..nty {
+        // 2D prefix of the tile-total changes, then the quadrant below-right shifts.
+        let mut prefix = vec![0.0; (nti + 1) * (ntj + 1)];
+        for i in 0..nti {
             let mut row = 0.0;
-            for tj in 0..ntx {
-                row += self.local_at(ti, tj, TILE, TILE);
-                self.coarse[(ti + 1) * (ntx + 1) + tj + 1] =
-                    self.coarse[ti * (ntx + 1) + tj + 1] + row;
+            for j in 0..ntj {
+                row += d(i, j, TILE);
+                prefix[(i + 1) * (ntj + 1) + j + 1] = prefix[i * (ntj + 1) + j + 1] + row;
+            }
+        }
+        for ti in t.ti0 + 1..=nty {
+            let pi = (ti - t.ti0).min(nti);
+            let coarse = &mut self.coarse[ti * (ntx + 1)..][..ntx + 1];
+            for (tj, v) in coarse.iter_mut().enumerate().skip(t.tj0 + 1) {
+                *v += prefix[pi * (ntj + 1) + (tj - t.tj0).min(ntj)];
             }
         }
     }
@@ -158,7 +223,7 @@ impl<V: SatValue> TiledSums<V> {
 
     /// Resident bytes of the allocated local tables.
     pub fn local_bytes(&self) -> usize {
-        self.local.iter().flatten().count() * TS * TS * size_of::<V>()
+        self.slab.bytes()
     }
 
     /// Bytes of the dense band and coarse tables.
@@ -211,6 +276,13 @@ mod tests {
     fn check(h: usize, w: usize, f: impl Fn(usize, usize) -> f64, blocks: &[CellRect]) {
         let (nty, ntx) = (h.div_ceil(TILE), w.div_ceil(TILE));
         let mut sums = TiledSums::<f64>::new(nty, ntx);
+        let all = TileRect {
+            ti0: 0,
+            tj0: 0,
+            ti1: nty,
+            tj1: ntx,
+        };
+        let before = sums.snapshot(all);
         for ti in 0..nty {
             for tj in 0..ntx {
                 let v = |a: usize, b: usize| {
@@ -223,12 +295,7 @@ mod tests {
                 rebuild_sat(sums.local_mut(ti * ntx + tj), 0, 0, v);
             }
         }
-        sums.refresh(TileRect {
-            ti0: 0,
-            tj0: 0,
-            ti1: nty,
-            tj1: ntx,
-        });
+        sums.commit(before);
         for b in blocks {
             let mut expected = 0.0;
             for r in b.r0..b.r1 {
@@ -253,13 +320,13 @@ mod tests {
             let (r0, c0) = (r0.min(h), c0.min(w));
             let block = CellRect { r0, c0, r1: (r0 + dr).min(h), c1: (c0 + dc).min(w) };
             // Sparse values so that some tiles stay unallocated.
-            let f = |r: usize, c: usize| if (r / 50 + c / 70 + seed) % 3 == 0 { ((r * 7 + c * 13 + seed) % 11) as f64 } else { 0.0 };
+            let f = |r: usize, c: usize| if (r / 50 + c / 70 + seed).is_multiple_of(3) { ((r * 7 + c * 13 + seed) % 11) as f64 } else { 0.0 };
             check(h, w, f, &[block, CellRect { r0: 0, c0: 0, r1: h, c1: w }]);
         }
     }
 
     #[test]
-    fn incremental_refresh_equals_full_rebuild() {
+    fn incremental_commits_match_brute_force() {
         let (nty, ntx) = (3, 4);
         let mut inc = TiledSums::<u16>::new(nty, ntx);
         let mut cells = vec![0u16; nty * TILE * ntx * TILE];
@@ -280,13 +347,14 @@ mod tests {
                 }
             }
             let tiles = TileRect::of(&block);
+            let before = inc.snapshot(tiles);
             for ti in tiles.ti0..tiles.ti1 {
                 for tj in tiles.tj0..tiles.tj1 {
                     let v = |a, b| f64::from(cells[(ti * TILE + a) * w + tj * TILE + b]);
                     rebuild_sat(inc.local_mut(ti * ntx + tj), 0, 0, v);
                 }
             }
-            inc.refresh(tiles);
+            inc.commit(before);
             for probe in [
                 CellRect {
                     r0: 0,

@@ -100,3 +100,342 @@ fn errors_name_the_problem() {
     );
     assert_eq!(m.updates(), 0);
 }
+
+/// Two classes; class 0 has probability `p(i, j)`, uncertainty `u(i, j)`.
+fn varying(
+    h: usize,
+    w: usize,
+    p: impl Fn(usize, usize) -> f32,
+    u: impl Fn(usize, usize) -> f32,
+) -> Prediction {
+    let probs = Array3::from_shape_fn(
+        (2, h, w),
+        |(k, i, j)| if k == 0 { p(i, j) } else { 1.0 - p(i, j) },
+    );
+    Prediction::new(probs, Array2::from_shape_fn((h, w), |(i, j)| u(i, j))).unwrap()
+}
+
+/// Posterior of one Kalman update from the prior (P0 = 0.1, K = 2) with measurement `z`, `u`.
+fn one_update(z: f32, u: f32) -> (f32, f32) {
+    let g = 0.1 / (0.1 + u + 1e-8);
+    (0.5 + g * (z - 0.5), (1.0 - g) * 0.1)
+}
+
+fn assert_cell(m: &TerrainMap, r: usize, c: usize, z: f32, u: f32) {
+    let (mean, var) = one_update(z, u);
+    assert_relative_eq!(m.mean(0, r, c).unwrap(), mean, epsilon = 1e-5);
+    assert_relative_eq!(m.variance(r, c).unwrap(), var, epsilon = 1e-6);
+    assert_relative_eq!(m.uncertainty(r, c).unwrap(), u, epsilon = 1e-6);
+    assert_eq!(m.hits(r, c), Some(1), "cell ({r}, {c})");
+}
+
+/// Every cell of `block` hit exactly once, nothing else hit.
+fn assert_hit_once(m: &TerrainMap, block: CellRect) {
+    let g = *m.grid();
+    for r in 0..g.height {
+        for c in 0..g.width {
+            let inside = (block.r0..block.r1).contains(&r) && (block.c0..block.c1).contains(&c);
+            assert_eq!(m.hits(r, c), Some(u32::from(inside)), "cell ({r}, {c})");
+        }
+    }
+    assert_eq!(m.hits_sum(&g.all()), block.len() as u64);
+}
+
+#[test]
+fn projection_map_coarser_than_image_averages_into_one_update() {
+    // 8 x 8 pixels of 0.5 m onto 1 m cells: 2 x 2 pixels per cell.
+    let mut m = map(6, 6, 1.0, 2);
+    let p = |i: usize, j: usize| (i * 8 + j) as f32 / 63.0;
+    let u = |i: usize, j: usize| 0.05 * (i + j) as f32;
+    let block = m
+        .update(&varying(8, 8, p, u), &Rect::new(1.0, 2.0, 5.0, 6.0))
+        .unwrap();
+    assert_eq!(
+        block,
+        CellRect {
+            r0: 2,
+            c0: 1,
+            r1: 6,
+            c1: 5
+        }
+    );
+    assert_hit_once(&m, block);
+    for br in 0..4 {
+        for bc in 0..4 {
+            let px = [(0, 0), (0, 1), (1, 0), (1, 1)].map(|(di, dj)| (2 * br + di, 2 * bc + dj));
+            let z = px.iter().map(|&(i, j)| p(i, j)).sum::<f32>() / 4.0;
+            let mu = px.iter().map(|&(i, j)| u(i, j)).sum::<f32>() / 4.0;
+            assert_cell(&m, 2 + br, 1 + bc, z, mu);
+        }
+    }
+}
+
+#[test]
+fn projection_uneven_coarse_ratio_uses_every_pixel_once() {
+    // 5 pixels of 0.4 m across 2 cells of 1 m: centres 0.2 0.6 | 1.0 1.4 1.8.
+    let mut m = map(2, 1, 1.0, 2);
+    let p = |_: usize, j: usize| [0.1, 0.3, 0.5, 0.7, 0.9][j];
+    m.update(
+        &varying(1, 5, p, |_, _| 0.2),
+        &Rect::new(0.0, 0.0, 2.0, 0.4),
+    )
+    .unwrap_err();
+    // A 0.4 m tall footprint covers no 1 m cell centre; use the full cell height.
+    m.update(
+        &varying(1, 5, p, |_, _| 0.2),
+        &Rect::new(0.0, 0.0, 2.0, 1.0),
+    )
+    .unwrap();
+    assert_cell(&m, 0, 0, 0.2, 0.2);
+    assert_cell(&m, 0, 1, 0.7, 0.2);
+}
+
+#[test]
+fn projection_one_to_one_is_exact() {
+    let mut m = map(9, 7, 1.0, 2);
+    let p = |i: usize, j: usize| (i * 4 + j) as f32 / 15.0;
+    let u = |i: usize, j: usize| 0.1 + 0.01 * (i * 4 + j) as f32;
+    // Offset by 0.3 m: cell centres still fall one per pixel.
+    let block = m
+        .update(&varying(4, 4, p, u), &Rect::new(2.3, 1.3, 6.3, 5.3))
+        .unwrap();
+    assert_eq!(
+        block,
+        CellRect {
+            r0: 1,
+            c0: 2,
+            r1: 5,
+            c1: 6
+        }
+    );
+    assert_hit_once(&m, block);
+    for i in 0..4 {
+        for j in 0..4 {
+            assert_cell(&m, 1 + i, 2 + j, p(i, j), u(i, j));
+        }
+    }
+}
+
+#[test]
+fn projection_map_finer_than_image_loses_no_duplicate_hit() {
+    // 2 x 2 pixels of 1 m onto 0.25 m cells: every pixel feeds 4 x 4 cells, each once.
+    let mut m = map(10, 10, 0.25, 2);
+    let p = |i: usize, j: usize| [[0.2, 0.4], [0.6, 0.8]][i][j];
+    let u = |i: usize, j: usize| [[0.1, 0.2], [0.3, 0.4]][i][j];
+    let block = m
+        .update(&varying(2, 2, p, u), &Rect::new(0.25, 0.5, 2.25, 2.5))
+        .unwrap();
+    assert_eq!(
+        block,
+        CellRect {
+            r0: 2,
+            c0: 1,
+            r1: 10,
+            c1: 9
+        }
+    );
+    assert_hit_once(&m, block);
+    for br in 0..8 {
+        for bc in 0..8 {
+            assert_cell(&m, 2 + br, 1 + bc, p(br / 4, bc / 4), u(br / 4, bc / 4));
+        }
+    }
+    // Uneven: 3 pixels of 4/3 m over 4 cells; centres land in cells 0, 2, 3 and
+    // cell 1 takes the pixel nearest its centre (pixel 1).
+    let mut m = map(4, 4, 1.0, 2);
+    let p = |_: usize, j: usize| [0.1, 0.5, 0.9][j];
+    let block = m
+        .update(
+            &varying(3, 3, p, |_, _| 0.3),
+            &Rect::new(0.0, 0.0, 4.0, 4.0),
+        )
+        .unwrap();
+    assert_hit_once(&m, block);
+    for (c, z) in [0.1, 0.5, 0.5, 0.9].into_iter().enumerate() {
+        assert_cell(&m, 0, c, z, 0.3);
+    }
+}
+
+#[test]
+fn export_round_trips_through_npy_and_png() {
+    use ndarray_npy::read_npy;
+    let mut m = map(70, 130, 1.0, 3);
+    let probs = Array3::from_shape_fn((3, 20, 30), |(k, i, j)| {
+        [0.2, 0.5, 0.3][(k + i / 10 + j / 15) % 3]
+    });
+    let pred = Prediction::new(
+        probs,
+        Array2::from_shape_fn((20, 30), |(i, j)| 0.01 * (i + j) as f32),
+    )
+    .unwrap();
+    m.update(&pred, &Rect::new(50.0, 100.0, 75.0, 130.0))
+        .unwrap_err();
+    m.update(&pred, &Rect::new(40.0, 100.0, 70.0, 120.0))
+        .unwrap();
+    m.update(&pred, &Rect::new(30.0, 60.0, 60.0, 80.0)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let palette = ipp_core::Palette::new(
+        ["a", "b", "c"]
+            .iter()
+            .zip([[10, 0, 0], [0, 20, 0], [0, 0, 30]])
+            .map(|(n, colour)| ipp_core::PaletteEntry {
+                name: n.to_string(),
+                colour,
+            })
+            .collect(),
+    )
+    .unwrap();
+    let files = m.export(dir.path(), &palette).unwrap();
+    let semantic: Array3<f32> = read_npy(&files.semantic_npy).unwrap();
+    let variance: Array2<f32> = read_npy(&files.variance_npy).unwrap();
+    let uncertainty: Array2<f32> = read_npy(&files.uncertainty_npy).unwrap();
+    let hits: Array2<u32> = read_npy(&files.hits_npy).unwrap();
+    assert_eq!(semantic.dim(), (3, 130, 70));
+    let png = image::open(&files.semantic_png).unwrap().to_rgb8();
+    let heat = image::open(&files.uncertainty_png).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (70, 130));
+    for r in 0..130 {
+        for c in 0..70 {
+            for k in 0..3 {
+                assert_eq!(semantic[(k, r, c)], m.mean(k, r, c).unwrap());
+            }
+            assert_eq!(variance[(r, c)], m.variance(r, c).unwrap());
+            assert_eq!(uncertainty[(r, c)], m.uncertainty(r, c).unwrap());
+            assert_eq!(hits[(r, c)], m.hits(r, c).unwrap());
+            let best = (0..3)
+                .max_by(|&a, &b| semantic[(a, r, c)].total_cmp(&semantic[(b, r, c)]))
+                .unwrap();
+            let expected = if hits[(r, c)] == 0 {
+                crate::UNOBSERVED_COLOUR
+            } else {
+                palette.colour(best as u8)
+            };
+            assert_eq!(png.get_pixel(c as u32, r as u32).0, expected, "({r}, {c})");
+            if hits[(r, c)] == 0 {
+                assert_eq!(
+                    heat.get_pixel(c as u32, r as u32).0,
+                    crate::UNOBSERVED_COLOUR
+                );
+            }
+        }
+    }
+    assert_eq!(hits[(110, 45)], 1);
+    assert_eq!(hits[(70, 45)], 1);
+    assert_eq!(hits[(0, 0)], 0);
+    // No temporary files are left behind.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 7);
+    let err = m
+        .write_hits_npy(&dir.path().join("missing/hits.npy"))
+        .unwrap_err();
+    assert!(err.to_string().contains("missing"), "{err}");
+}
+
+#[test]
+fn viridis_matches_reference_endpoints_and_is_monotone_in_lightness() {
+    let lut = crate::viridis();
+    // matplotlib viridis: first (68, 1, 84), middle (33, 145, 140), last (253, 231, 37).
+    for (got, want) in [
+        (lut[0], [68, 1, 84]),
+        (lut[128], [33, 145, 140]),
+        (lut[255], [253, 231, 37]),
+    ] {
+        for ch in 0..3 {
+            assert!(
+                (i32::from(got[ch]) - want[ch]).abs() <= 4,
+                "{got:?} vs {want:?}"
+            );
+        }
+    }
+    let luma =
+        |c: [u8; 3]| 0.2126 * f64::from(c[0]) + 0.7152 * f64::from(c[1]) + 0.0722 * f64::from(c[2]);
+    assert!(lut.windows(2).all(|w| luma(w[1]) >= luma(w[0]) - 0.5));
+}
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One 1:1 update: footprint cell origin, size, per-pixel class-0 weights and uncertainty.
+    fn update_strategy() -> impl Strategy<Value = (usize, usize, usize, usize, Vec<f32>, Vec<f32>)>
+    {
+        (0usize..100, 0usize..80, 1usize..40, 1usize..40).prop_flat_map(|(c0, r0, w, h)| {
+            let n = w * h;
+            (
+                Just(c0),
+                Just(r0),
+                Just(w),
+                Just(h),
+                proptest::collection::vec(0.0f32..=1.0, n),
+                proptest::collection::vec(0.0f32..2.0, n),
+            )
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Against a dense brute-force model: means stay in [0, 1], the variance never
+        /// grows, hits and the uncertainty running mean match, and every block sum
+        /// (uncertainty, hits, unknown) equals its brute-force value.
+        #[test]
+        fn map_matches_dense_model(updates in proptest::collection::vec(update_strategy(), 1..6),
+                                   probe in (0usize..140, 0usize..140, 0usize..140, 0usize..140)) {
+            let (w, h) = (130, 110);
+            let mut m = map(w, h, 1.0, 2);
+            let mut hits = vec![0u32; w * h];
+            let mut unc = vec![0.0f64; w * h];
+            let mut prev_var = vec![0.1f32; w * h];
+            for (c0, r0, bw, bh, p, u) in updates {
+                let (bw, bh) = (bw.min(w - c0.min(w - 1)), bh.min(h - r0.min(h - 1)));
+                let (c0, r0) = (c0.min(w - 1), r0.min(h - 1));
+                let probs = Array3::from_shape_fn((2, bh, bw), |(k, i, j)| {
+                    let v = p[i * bw + j];
+                    if k == 0 { v } else { 1.0 - v }
+                });
+                let mi = Array2::from_shape_fn((bh, bw), |(i, j)| u[i * bw + j]);
+                let fp = Rect::new(c0 as f64, r0 as f64, (c0 + bw) as f64, (r0 + bh) as f64);
+                m.update(&Prediction::new(probs, mi).unwrap(), &fp).unwrap();
+                for i in 0..bh {
+                    for j in 0..bw {
+                        let cell = (r0 + i) * w + c0 + j;
+                        hits[cell] += 1;
+                        unc[cell] += (f64::from(u[i * bw + j]) - unc[cell]) / f64::from(hits[cell]);
+                    }
+                }
+                for r in 0..h {
+                    for c in 0..w {
+                        let var = m.variance(r, c).unwrap();
+                        prop_assert!(var <= prev_var[r * w + c]);
+                        prev_var[r * w + c] = var;
+                        for k in 0..2 {
+                            let mean = m.mean(k, r, c).unwrap();
+                            prop_assert!((-1e-6..=1.0 + 1e-6).contains(&mean), "mean {mean}");
+                        }
+                    }
+                }
+            }
+            for r in 0..h {
+                for c in 0..w {
+                    prop_assert_eq!(m.hits(r, c).unwrap(), hits[r * w + c]);
+                    prop_assert!((f64::from(m.uncertainty(r, c).unwrap()) - unc[r * w + c]).abs() < 1e-5);
+                }
+            }
+            let (a, b, cc, d) = probe;
+            let block = CellRect { r0: a.min(b), r1: a.max(b), c0: cc.min(d), c1: cc.max(d) };
+            let clamped = block.intersect(&m.grid().all());
+            let (mut su, mut sh, mut sk) = (0.0f64, 0u64, 0u64);
+            for r in clamped.r0..clamped.r1 {
+                for c in clamped.c0..clamped.c1 {
+                    su += f64::from(m.uncertainty(r, c).unwrap());
+                    sh += u64::from(hits[r * w + c]);
+                    sk += u64::from(hits[r * w + c] == 0);
+                }
+            }
+            let stats = m.footprint_stats(&block);
+            prop_assert!((stats.uncertainty - su).abs() < 1e-6 * (1.0 + su), "{} vs {su}", stats.uncertainty);
+            prop_assert_eq!(stats.hits, sh);
+            prop_assert_eq!(stats.unknown, sk);
+            prop_assert_eq!(stats.cells, clamped.len() as u64);
+            prop_assert_eq!(m.observed_cells(), hits.iter().filter(|&&n| n > 0).count() as u64);
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! Benchmark harness of the mapper: init and per-image update times on a synthetic
+//! mission. Used by `cargo run --release -p ipp-map --example map_bench` and open to
+//! mission-level benches (`ipp bench plan`) that time the update inside missions.
+
+use crate::{MapError, MapperConfig, MemoryUsage, TerrainMap};
+use ipp_core::{Prediction, Rect};
+use ndarray::{Array2, Array3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// A seeded synthetic prediction: uncertainty uniform in `[0, 1)`, probabilities
+/// uniform draws normalised to sum to 1 per pixel.
+#[must_use]
+pub fn synthetic_prediction(classes: usize, height: usize, width: usize, seed: u64) -> Prediction {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut probs = Array3::<f32>::zeros((classes, height, width));
+    let mut column = vec![0.0f32; classes];
+    for i in 0..height {
+        for j in 0..width {
+            column
+                .iter_mut()
+                .for_each(|p| *p = rng.random::<f32>() + 1e-3);
+            let total: f32 = column.iter().sum();
+            for (k, p) in column.iter().enumerate() {
+                probs[(k, i, j)] = p / total;
+            }
+        }
+    }
+    let uncertainty = Array2::from_shape_fn((height, width), |_| rng.random::<f32>());
+    Prediction {
+        probabilities: probs,
+        uncertainty,
+    }
+}
+
+/// Footprints of a boustrophedon sweep with `step` metres between images, rows
+/// `step` apart, squares of side `side` metres kept inside `extent`.
+#[must_use]
+pub fn sweep_footprints(extent: &Rect, side: f64, step: f64, count: usize) -> Vec<Rect> {
+    let cols = ((extent.width() - side) / step).floor() as usize + 1;
+    let rows = ((extent.height() - side) / step).floor() as usize + 1;
+    (0..count.min(rows * cols))
+        .map(|i| {
+            let (row, k) = (i / cols, i % cols);
+            let col = if row % 2 == 0 { k } else { cols - 1 - k };
+            let (x0, y0) = (extent.x0 + col as f64 * step, extent.y0 + row as f64 * step);
+            Rect::new(x0, y0, x0 + side, y0 + side)
+        })
+        .collect()
+}
+
+/// Medians and extremes of a series of timings in milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    pub median_ms: f64,
+    pub max_ms: f64,
+    pub runs: usize,
+}
+
+impl Timing {
+    /// Summary of `samples` (empty: all zeros).
+    #[must_use]
+    pub fn of(samples: &[f64]) -> Self {
+        let mut s = samples.to_vec();
+        s.sort_by(f64::total_cmp);
+        let median_ms = match s.len() {
+            0 => 0.0,
+            n if n % 2 == 1 => s[n / 2],
+            n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+        };
+        Self {
+            median_ms,
+            max_ms: s.last().copied().unwrap_or(0.0),
+            runs: s.len(),
+        }
+    }
+}
+
+/// What [`bench_mapper`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapBench {
+    pub init: Timing,
+    pub update: Timing,
+    pub observed_cells: u64,
+    pub memory: MemoryUsage,
+    /// Median time of one [`TerrainMap::footprint_stats`] query, nanoseconds.
+    pub query_ns: f64,
+}
+
+/// Times `inits` fresh maps, then one mission of `images` updates along
+/// [`sweep_footprints`] with image footprint `side` m and spacing `step` m, and
+/// footprint-sum queries over the final map.
+pub fn bench_mapper(
+    config: &MapperConfig,
+    image: [usize; 2],
+    side: f64,
+    step: f64,
+    images: usize,
+    inits: usize,
+) -> Result<MapBench, MapError> {
+    let mut init_ms = Vec::with_capacity(inits);
+    for _ in 0..inits {
+        let t = Instant::now();
+        let map = TerrainMap::new(config)?;
+        init_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        drop(map);
+    }
+    let pool: Vec<Prediction> = (0..4)
+        .map(|s| synthetic_prediction(config.class_number, image[1], image[0], s))
+        .collect();
+    let mut map = TerrainMap::new(config)?;
+    let footprints = sweep_footprints(&map.grid().extent(), side, step, images);
+    let mut update_ms = Vec::with_capacity(footprints.len());
+    for (i, fp) in footprints.iter().enumerate() {
+        let t = Instant::now();
+        map.update(&pool[i % pool.len()], fp)?;
+        update_ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let blocks: Vec<_> = (0..10_000)
+        .map(|i| {
+            let fp = footprints[i % footprints.len()];
+            let shift = (i % 97) as f64 * 0.37;
+            map.cells_of(&Rect::new(fp.x0 + shift, fp.y0, fp.x1 + shift, fp.y1))
+        })
+        .collect();
+    let t = Instant::now();
+    let mut acc = 0.0;
+    for b in &blocks {
+        let s = map.footprint_stats(b);
+        acc += s.uncertainty + s.hits as f64 + s.unknown as f64;
+    }
+    let query_ns = t.elapsed().as_secs_f64() * 1e9 / blocks.len() as f64;
+    std::hint::black_box(acc);
+    Ok(MapBench {
+        init: Timing::of(&init_ms),
+        update: Timing::of(&update_ms),
+        observed_cells: map.observed_cells(),
+        memory: map.memory(),
+        query_ns,
+    })
+}
+
+/// Peak resident set size of this process (`VmHWM`), where the OS reports it.
+#[must_use]
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_is_boustrophedon_inside_extent() {
+        let fps = sweep_footprints(&Rect::new(0.0, 0.0, 100.0, 100.0), 40.0, 30.0, 100);
+        assert_eq!(fps.len(), 9);
+        assert_eq!(fps[0], Rect::new(0.0, 0.0, 40.0, 40.0));
+        assert_eq!(fps[2], Rect::new(60.0, 0.0, 100.0, 40.0));
+        assert_eq!(fps[3], Rect::new(60.0, 30.0, 100.0, 70.0));
+    }
+
+    #[test]
+    fn synthetic_prediction_is_normalised_and_seeded() {
+        let p = synthetic_prediction(4, 3, 5, 7);
+        for i in 0..3 {
+            for j in 0..5 {
+                let s: f32 = (0..4).map(|k| p.probabilities[(k, i, j)]).sum();
+                assert!((s - 1.0).abs() < 1e-5);
+            }
+        }
+        assert_eq!(p, synthetic_prediction(4, 3, 5, 7));
+        assert!(p.uncertainty.iter().all(|&u| (0.0..1.0).contains(&u)));
+    }
+
+    #[test]
+    fn small_bench_runs() {
+        let config = MapperConfig {
+            map_boundary: [300, 200],
+            ground_resolution: [0.5, 0.5],
+            class_number: 3,
+            prior_variance: 0.1,
+        };
+        let b = bench_mapper(&config, [40, 40], 20.0, 15.0, 12, 2).unwrap();
+        assert_eq!(b.update.runs, 12);
+        assert!(b.observed_cells > 40 * 40);
+        assert!(b.memory.tiles > 0);
+    }
+}
