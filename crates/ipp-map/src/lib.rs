@@ -1,6 +1,78 @@
 //! Terrain mapping: Kalman-filtered semantic map, running-mean uncertainty map, hit map.
 //!
-//! (Full design notes follow below.)
+//! One [`TerrainMap`] per mission, built from a [`MapperConfig`] (reference keys
+//! `map_boundary: [w, h]` cells, `ground_resolution: [gx, gy]` m/cell, `class_number`,
+//! plus `prior_variance`, default 0.1).
+//!
+//! # Update rules
+//! Each cell of `grid.cells_of(footprint)` gets exactly one update per image, with
+//! measurement `z_k` = mean probability of class `k` over the cell's pixels and
+//! measurement variance `MI` = their mean uncertainty:
+//! `g = P/(P + MI + 1e-8)`, `mu_k += g (z_k - mu_k)`, `P = (1 - g) P`.
+//! Every class has the same prior variance and measurement variance, so `P` is the
+//! same for all classes: ONE variance layer serves them all. It is stored in
+//! information form, `1/P - 1/P0` (the same recursion: `1/P' = 1/P + 1/(MI + 1e-8)`),
+//! which makes zero the prior. The uncertainty map is the true running mean of MI
+//! (`u += (MI - u)/n`), the hit map counts updates.
+//!
+//! # Projection
+//! See the `projection` module: pixels go to the cell containing their centre
+//! (clamped into the block); several pixels per cell are averaged into one
+//! update; a cell without a pixel centre (map finer than the image) takes the
+//! nearest pixel. 1:1 is exact and uses the image rows in place.
+//!
+//! # Storage (why it fits in memory)
+//! Dense layers would be 7 x 36 M f32 = 1 GB at paper scale. Instead the map is cut
+//! into [`TILE`] x [`TILE`] tiles allocated on first observation, from zeroed
+//! 32-tile chunks in observation order; zero is the prior (means are stored as
+//! `mu - 1/K`), so unobserved tiles cost nothing and untouched pages never become
+//! resident. Per observed cell: K + 2 f32 planes (means, precision, uncertainty) and
+//! three local summed-area tables (uncertainty f64, hits u32, observed u16): 50 B
+//! for K = 7. Hit counts exist only as their SAT (a cell is a 4-entry difference).
+//!
+//! # Block sums for planners
+//! [`TerrainMap::footprint_stats`] / `uncertainty_sum` / `hits_sum` /
+//! `unknown_count` are O(1) (four prefix lookups of four terms each; see the `sums`
+//! module) and exact (integers exactly, uncertainty in f64). Each update refreshes
+//! the touched tiles' SATs and shifts the band tables by the change of their edge
+//! sums, so the tables are always current: no rebuild, no full-map temporary.
+//!
+//! # Exports
+//! [`TerrainMap::export`] writes `semantic.png` (argmax through a palette,
+//! [`UNOBSERVED_COLOUR`] where never observed), `uncertainty.png` ([`viridis`]),
+//! `hits.png` (grey), and `semantic_mean.npy` (K, H, W) f32, `variance.npy`,
+//! `uncertainty.npy` (H, W) f32, `hits.npy` (H, W) u32. Rows are streamed (header
+//! by `ndarray_npy::write_zeroed_npy`), so no full-size buffer is built; each file
+//! is written to a temporary and renamed.
+//!
+//! # Figures (2-core shared VM, `--release`, medians)
+//! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M`: a
+//! boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
+//! 6000 x 6000 x 7 map, synthetic predictions.
+//!
+//! | sweep (85 images)        | update median | init    | observed cells | peak RSS |
+//! |--------------------------|---------------|---------|----------------|----------|
+//! | 1 m steps (no new cells) | 2.0-2.4 ms    | 0.18 ms | 0.38 M         | 45 MiB   |
+//! | 30 m (half new)          | 4.6 ms        | 0.18 ms | 4.7 M          | 271 MiB  |
+//! | 40 m (2/3 new)           | 5.1-5.5 ms    | 0.17 ms | 7.0 M          | 380 MiB  |
+//! | 70 m (all new)           | 8.8 ms        | 0.19 ms | 13.6 M         | 847 MiB  |
+//!
+//! Block query (`footprint_stats`, three sums): 60-340 ns. Fresh map memory is the
+//! cost floor: first-touch page faults measure 1.3-2.3 us per 4 KiB page on this
+//! machine, and a fully new 1:1 image writes about 8 MB (2000 pages, 3-4 ms).
+//! `demo` scale (600 x 600 cells, 64 x 64 images): update 0.08 ms.
+//!
+//! # Differences from the reference
+//! - Uncertainty is a true running mean (the reference computes `(old + new)/n`).
+//! - Every cell of the footprint gets exactly one update per image; the reference's
+//!   fancy-index assignment keeps only one of duplicate cells' pixels.
+//! - f32 storage, one shared variance layer, lazily allocated tiles (the reference
+//!   holds dense float64 layers, 288 MB each).
+//! - Probabilities are clamped into [0, 1] (NaN as 0) in the update; the
+//!   uncertainty is validated (finite, >= 0) and rejected with its pixel index.
+//!
+//! Tests: `cargo test -p ipp-map` (all fast; the proptest checks the map against a
+//! dense brute-force model).
 
 pub mod bench;
 mod config;
