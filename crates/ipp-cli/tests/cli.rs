@@ -1,0 +1,280 @@
+//! End-to-end tests of the `ipp` binary at tiny scale (seconds): a whole
+//! experiment, its reproducibility, a real `kill -9` followed by `--resume`, and
+//! the one-line errors for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+const TINY: &str = include_str!("tiny.yaml");
+
+/// The tiny config with its cache inside `dir` (tests must not share caches).
+fn tiny_config(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let cache = dir.join("cache");
+    let text = TINY.replace(
+        "cache_dir: cache",
+        &format!("cache_dir: {}", cache.display()),
+    );
+    let path = dir.join("tiny.yaml");
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+fn ipp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ipp"))
+        .args(args)
+        .output()
+        .expect("ipp runs")
+}
+
+fn run_ok(args: &[&str]) {
+    let out = ipp(args);
+    assert!(
+        out.status.success(),
+        "ipp {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn metrics_without_timing(run: &Path) -> String {
+    read(&run.join("metrics.json"))
+}
+
+#[test]
+fn tiny_experiment_writes_every_output_and_repeats_exactly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let cfg = cfg.to_str().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        a.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        b.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+
+    for f in [
+        "config.yaml",
+        "state.json",
+        "metrics.json",
+        "metrics.csv",
+        "learning_curve.png",
+        "summary.md",
+        "models/mission_01.safetensors",
+        "training_set/image/rgb_00000.png",
+        "training_set/anno/gt_00000.png",
+    ] {
+        assert!(a.join(f).is_file(), "missing {f}");
+    }
+    for f in [
+        "semantic.png",
+        "uncertainty.png",
+        "semantic_mean.npy",
+        "uncertainty.npy",
+        "hits.npy",
+        "path.png",
+        "poses.npy",
+        "poses.csv",
+    ] {
+        assert!(
+            a.join("missions/mission_00").join(f).is_file(),
+            "missing mission file {f}"
+        );
+    }
+    let csv = read(&a.join("metrics.csv"));
+    assert_eq!(
+        csv.lines().count(),
+        1 + 1 + 2,
+        "header, pretrained, two missions:\n{csv}"
+    );
+    let state: serde_json::Value = serde_json::from_str(&read(&a.join("state.json"))).unwrap();
+    let steps = state["missions"][0]["steps"].as_array().unwrap().len();
+    assert!(steps >= 2, "a mission takes several images");
+    let images = std::fs::read_dir(a.join("training_set/image"))
+        .unwrap()
+        .count();
+    let logged: usize = (0..2)
+        .map(|m| state["missions"][m]["steps"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(images, logged, "every logged step has its image, no more");
+
+    assert_eq!(
+        metrics_without_timing(&a),
+        metrics_without_timing(&b),
+        "same seed, same result"
+    );
+    assert_eq!(
+        read(&a.join("missions/mission_01/poses.csv")),
+        read(&b.join("missions/mission_01/poses.csv"))
+    );
+}
+
+#[test]
+fn kill_9_then_resume_loses_and_duplicates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Longer missions than the default tiny run so the kill lands mid-flight.
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace("num_missions: 2", "num_missions: 3")
+            .replace("budget: 40.0", "budget: 120.0")
+    });
+    let cfg = cfg.to_str().unwrap();
+    let (whole, killed) = (tmp.path().join("whole"), tmp.path().join("killed"));
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        whole.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ipp"))
+        .args([
+            "run",
+            "-q",
+            "--config",
+            cfg,
+            "--out",
+            killed.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .spawn()
+        .unwrap();
+    let state = killed.join("state.json");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed"
+        );
+        assert!(Instant::now() < deadline, "no progress within 120 s");
+        let steps = std::fs::read_to_string(&state)
+            .ok()
+            .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+            .map_or(0, |v| {
+                v["missions"].as_array().map_or(0, |m| {
+                    m.iter()
+                        .map(|m| m["steps"].as_array().map_or(0, Vec::len))
+                        .sum()
+                })
+            });
+        if steps >= 4 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(
+        !killed.join("metrics.csv").is_file()
+            || read(&killed.join("metrics.csv")).lines().count() < 5
+    );
+
+    run_ok(&[
+        "run",
+        "-q",
+        "--resume",
+        killed.to_str().unwrap(),
+        "--threads",
+        "1",
+    ]);
+    assert_eq!(
+        metrics_without_timing(&whole),
+        metrics_without_timing(&killed)
+    );
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(count(&whole), count(&killed), "no image lost or duplicated");
+    for m in 0..3 {
+        let poses = format!("missions/mission_{m:02}/poses.csv");
+        assert_eq!(read(&whole.join(&poses)), read(&killed.join(&poses)));
+    }
+}
+
+#[test]
+fn bad_input_fails_with_one_clear_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let check = |args: &[&str], needle: &str| {
+        let out = ipp(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "ipp {args:?} should fail");
+        assert!(
+            err.contains(needle),
+            "ipp {args:?}: '{needle}' not in: {err}"
+        );
+        assert!(!err.contains("panicked"), "ipp {args:?} panicked: {err}");
+    };
+    let unknown = tiny_config(tmp.path(), |t| t.replace("seed: 3\n", "seed: 3\nsede: 4\n"));
+    check(&["run", "--config", unknown.to_str().unwrap()], "sede");
+    let bad_value = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: -5.0"));
+    check(&["run", "--config", bad_value.to_str().unwrap()], "budget");
+    let mismatch = tiny_config(tmp.path(), |t| {
+        t.replace("map_boundary: [192, 192]", "map_boundary: [100, 192]")
+    });
+    check(
+        &["run", "--config", mismatch.to_str().unwrap()],
+        "map_boundary",
+    );
+    check(
+        &["run", "--config", "/nonexistent/x.yaml"],
+        "/nonexistent/x.yaml",
+    );
+    check(
+        &[
+            "run",
+            "--resume",
+            tmp.path().join("nothing").to_str().unwrap(),
+        ],
+        "nothing",
+    );
+    check(
+        &[
+            "run",
+            "--planner",
+            "teleport",
+            "--out",
+            tmp.path().join("p").to_str().unwrap(),
+        ],
+        "teleport",
+    );
+
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let out = tmp.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("precious.txt"), "collected data").unwrap();
+    check(
+        &[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "--resume",
+    );
+    assert!(out.join("precious.txt").is_file(), "nothing clobbered");
+}
