@@ -19,6 +19,9 @@ pub struct BenchOptions {
     pub reps: usize,
     /// Untimed repetitions first (allocator and oneDNN warm-up).
     pub warmup: usize,
+    /// Comparison rounds, each timing ours then PyTorch; per case the best round's median
+    /// counts, so a burst of load from other processes hits one round, not the result.
+    pub rounds: usize,
     /// Intra-op threads for both engines; unset = libtorch's default.
     pub num_threads: Option<usize>,
     /// Channels-last layout for both engines.
@@ -32,6 +35,7 @@ impl Default for BenchOptions {
         Self {
             reps: 7,
             warmup: 2,
+            rounds: 3,
             num_threads: None,
             channels_last: true,
             num_classes: 7,
@@ -60,13 +64,16 @@ pub struct BenchReport {
     pub cases: Vec<BenchCase>,
 }
 
-/// Both engines and ours / PyTorch per case (median over median).
+/// Both engines and ours / PyTorch per case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchComparison {
+    /// Per case the round with the lowest median.
     pub ours: BenchReport,
     pub pytorch: BenchReport,
-    /// `(case, ours / pytorch)`.
+    /// `(case, ours / pytorch)` of those best medians.
     pub ratios: Vec<(String, f64)>,
+    /// Every round's medians `[ours, pytorch]` per case, in [`CASES`] order: the noise.
+    pub round_medians_ms: Vec<[Vec<f64>; 2]>,
 }
 
 /// The case names, in order, shared with `tools/bench_erfnet.py`.
@@ -164,10 +171,21 @@ pub fn bench_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchReport> 
     })
 }
 
-/// Ours, then PyTorch, in this process's run, with the ratio per case.
+/// `opts.rounds` rounds of ours then PyTorch in one run, with the ratio per case.
 pub fn compare_with_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchComparison> {
-    let ours = bench_net(opts)?;
-    let pytorch = bench_pytorch(python, opts)?;
+    let mut best: Option<(BenchReport, BenchReport)> = None;
+    let mut round_medians_ms = Vec::new();
+    for _ in 0..opts.rounds.max(1) {
+        let ours = bench_net(opts)?;
+        let theirs = bench_pytorch(python, opts)?;
+        let medians = |r: &BenchReport| r.cases.iter().map(|c| c.median_ms).collect::<Vec<_>>();
+        round_medians_ms.push([medians(&ours), medians(&theirs)]);
+        best = Some(match best {
+            None => (ours, theirs),
+            Some((a, b)) => (keep_faster(a, ours), keep_faster(b, theirs)),
+        });
+    }
+    let (ours, pytorch) = best.expect("at least one round");
     let ratios = ours
         .cases
         .iter()
@@ -180,7 +198,18 @@ pub fn compare_with_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchC
         ours,
         pytorch,
         ratios,
+        round_medians_ms,
     })
+}
+
+/// Per case, the timing with the lower median.
+fn keep_faster(mut best: BenchReport, new: BenchReport) -> BenchReport {
+    for (b, n) in best.cases.iter_mut().zip(new.cases) {
+        if n.median_ms < b.median_ms {
+            *b = n;
+        }
+    }
+    best
 }
 
 struct Timing(Vec<f64>);
