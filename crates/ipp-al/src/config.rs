@@ -206,3 +206,42 @@ impl ExperimentConfig {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_configs_are_valid() {
+        let demo = ExperimentConfig::demo().unwrap();
+        assert_eq!(demo.planner.num_missions, 10);
+        let paper = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.yaml"),
+        )
+        .unwrap();
+        assert_eq!(paper.simulator.world_range, [6000, 6000]);
+        assert_eq!(paper.network.num_mc_epistemic, 50);
+        // The YAML written to a run folder reads back to the same configuration.
+        let again = ExperimentConfig::from_yaml(&demo.to_yaml(), Path::new("again")).unwrap();
+        assert_eq!(again, demo);
+    }
+
+    #[test]
+    fn inconsistent_sections_are_named() {
+        let text = DEMO_YAML.replace("class_number: 7", "class_number: 5");
+        let err = ExperimentConfig::from_yaml(&text, Path::new("x.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("class_number"), "{err}");
+        let text = DEMO_YAML.replace("resolution: [96, 96]   #", "resolution: [90, 96]   #");
+        let err = ExperimentConfig::from_yaml(&text, Path::new("x.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("divisible by 8"), "{err}");
+        let text = DEMO_YAML.replace("seed: 0\n", "seed: 0\nplanet: mars\n");
+        let err = ExperimentConfig::from_yaml(&text, Path::new("x.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("planet"), "{err}");
+    }
+}

@@ -110,3 +110,44 @@ impl RunState {
         write_atomic_bytes(path, &json).map_err(|e| AlError::io(path, e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn journal_round_trips_and_rejects_other_versions() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("state.json");
+        let mut state = RunState::new("seed: 1\n".into());
+        state.missions.push(MissionLog {
+            mission: 0,
+            steps: vec![StepRecord {
+                pose: Pose::new(30.0, 30.0, 30.0),
+                pair: 0,
+                budget_left: 600.0,
+            }],
+            flown: false,
+            result: None,
+        });
+        state.commit(&path).unwrap();
+        let back = RunState::load(&path).unwrap();
+        assert_eq!(back, state);
+        assert_eq!(back.labelled(), 1);
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("\"version\": 1", "\"version\": 99");
+        std::fs::write(&path, text).unwrap();
+        assert!(
+            RunState::load(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("version 99")
+        );
+        std::fs::write(&path, "{ not json").unwrap();
+        assert!(matches!(
+            RunState::load(&path),
+            Err(AlError::Journal { .. })
+        ));
+    }
+}
