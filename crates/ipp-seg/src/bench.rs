@@ -246,7 +246,7 @@ mod tests {
 
     #[test]
     fn tiny_bench_reports_the_three_cases() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let opts = BenchOptions {
             reps: 1,
             warmup: 0,

@@ -215,7 +215,7 @@ mod tests {
 
     #[test]
     fn round_trip_keeps_outputs_and_buffers() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         tch::manual_seed(7);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("net.safetensors");
@@ -241,7 +241,7 @@ mod tests {
 
     #[test]
     fn finetuning_replaces_only_the_output_layer_when_classes_differ() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         tch::manual_seed(8);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("pre.safetensors");
@@ -265,7 +265,7 @@ mod tests {
 
     #[test]
     fn bad_files_are_typed_errors() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let dir = tempfile::tempdir().unwrap();
         let missing = dir.path().join("nope.safetensors");
         assert!(matches!(

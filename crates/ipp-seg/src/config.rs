@@ -150,6 +150,13 @@ impl NetworkConfig {
         }
     }
 
+    /// Sets libtorch's intra-op thread count when `num_threads` is given (process-wide).
+    pub fn apply_num_threads(&self) {
+        if let Some(n) = self.num_threads {
+            tch::set_num_threads(i32::try_from(n).unwrap_or(i32::MAX));
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         self.architecture().validate()?;
         if self.num_mc_epistemic == 0 {

@@ -65,6 +65,7 @@ mod tests {
 
     #[test]
     fn layouts_and_label_checks() {
+        let _torch = crate::torch_test_lock();
         let mut img = RgbImage::new(2, 1);
         img.put_pixel(1, 0, image::Rgb([255, 0, 51]));
         let t = to_unit_float(&image_u8(&img).unwrap().unsqueeze(0)).unwrap();

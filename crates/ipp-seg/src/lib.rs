@@ -37,14 +37,20 @@ pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
 pub use pytorch::{TORCH_VERSION, check_torch, tools_dir, venv_python};
 pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
+/// libtorch's device type, re-exported so callers need no `tch` dependency.
+pub use tch::Device;
 pub use train::{EpochStats, TrainReport, finetune, pretrain, train};
 pub use uncertainty::{LOG_EPS, McAccumulator, McStatistics};
 
-/// libtorch's generator is global: tests that seed it hold this lock so that parallel test
-/// threads do not draw from it in between.
+/// Taken by every libtorch test: the generator is global, so parallel test threads must not
+/// draw from it in between; and one intra-op thread per test, because tests already run in
+/// parallel and oversubscribed OpenMP threads spin-wait for each other.
 #[cfg(test)]
-pub(crate) fn rng_lock() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn torch_test_lock() -> std::sync::MutexGuard<'static, ()> {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    LOCK.lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
+    let guard = LOCK
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    tch::set_num_threads(1);
+    guard
 }

@@ -475,7 +475,7 @@ mod tests {
 
     #[test]
     fn paper_parameter_count_and_names() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let net = ErfNet::new(Architecture::default(), Device::Cpu, false).unwrap();
         assert_eq!(net.num_parameters(), 2_063_411);
         let names = net.var_store().variables();
@@ -498,7 +498,7 @@ mod tests {
 
     #[test]
     fn output_shape_and_modes() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         tch::manual_seed(1);
         let net = ErfNet::new(tiny(5), Device::Cpu, true).unwrap();
         let x = Tensor::rand([2, 3, 16, 24], (FLOAT, Device::Cpu));
@@ -535,7 +535,7 @@ mod tests {
 
     #[test]
     fn channels_last_matches_nchw() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         tch::manual_seed(3);
         let a = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
         let mut b = ErfNet::new(tiny(3), Device::Cpu, true).unwrap();
@@ -548,7 +548,7 @@ mod tests {
 
     #[test]
     fn bad_input_sizes_are_typed_errors() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let net = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
         let x = Tensor::zeros([1, 3, 12, 16], (FLOAT, Device::Cpu));
         assert!(matches!(
@@ -567,7 +567,7 @@ mod tests {
 
     #[test]
     fn classifier_variant_has_dropout_only_in_the_last_block() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let arch = Architecture {
             epistemic_version: DropoutVariant::Classifier,
             ..tiny(3)

@@ -57,7 +57,7 @@ mod tests {
             eprintln!("skipping the PyTorch round trip: {reason}");
             return;
         }
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         tch::manual_seed(21);
         let arch = Architecture {
             num_classes: 5,

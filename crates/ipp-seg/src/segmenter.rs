@@ -36,9 +36,7 @@ impl McDropoutSegmenter {
     /// architecture then wins) on the CPU and applies `num_threads`.
     pub fn from_config(cfg: &NetworkConfig) -> Result<Self> {
         cfg.validate()?;
-        if let Some(n) = cfg.num_threads {
-            tch::set_num_threads(n as i32);
-        }
+        cfg.apply_num_threads();
         let net = match &cfg.path_to_checkpoint {
             Some(path) => checkpoint::load_checkpoint(path, Device::Cpu, cfg.channels_last)?,
             None => ErfNet::new(cfg.architecture(), Device::Cpu, cfg.channels_last)?,
@@ -204,7 +202,7 @@ mod tests {
 
     #[test]
     fn mc_prediction_is_seeded_normalised_and_bounded() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let mut seg = segmenter(7, 0.5);
         assert!(seg.is_bayesian());
         seg.reseed(5);
@@ -227,7 +225,7 @@ mod tests {
 
     #[test]
     fn single_sample_is_a_deterministic_entropy_pass() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let mut seg = segmenter(1, 0.5);
         assert!(!seg.is_bayesian());
         let a = seg.predict(&image()).unwrap();
@@ -245,7 +243,7 @@ mod tests {
 
     #[test]
     fn wrong_size_image_is_a_typed_error() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let mut seg = segmenter(2, 0.5);
         let err = seg.segment(&RgbImage::new(20, 16)).unwrap_err();
         assert!(err.to_string().contains("20"), "{err}");
@@ -253,7 +251,7 @@ mod tests {
 
     #[test]
     fn evaluation_splits_uncertainty_by_correctness() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let mut seg = segmenter(4, 0.5);
         let pairs = vec![(
             image(),

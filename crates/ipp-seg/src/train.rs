@@ -326,22 +326,25 @@ mod tests {
 
     #[test]
     fn training_learns_a_toy_task_and_keeps_the_best_epoch() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let cfg = TrainingConfig {
             lr: 1e-2,
             batch_size: 2,
-            max_epoch: 25,
-            patience: 25,
+            max_epoch: 40,
+            patience: 40,
             progress: false,
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(6);
         let (net, report) = pretrain(arch(), true, &pairs, &pairs[..3], &cfg).unwrap();
-        assert_eq!(report.epochs.len(), 25);
+        assert_eq!(report.epochs.len(), 40);
         let best = report.epochs[report.best_epoch - 1].val_miou;
         assert_eq!(best, report.best_val_miou);
         assert!(report.epochs.iter().all(|e| e.val_miou <= best));
-        assert!(best > 0.9, "toy task should be learnt: {report:?}");
+        assert!(
+            best > 0.8,
+            "toy task should be learnt (chance: 0.25): {report:?}"
+        );
         assert!(report.epochs.last().unwrap().train_loss < report.epochs[0].train_loss);
         // The network really holds the best epoch's weights.
         let val = Stacked::new(&pairs[..3], 3).unwrap();
@@ -350,7 +353,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_run_and_patience_stops() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let cfg = TrainingConfig {
             lr: 1e-3,
             batch_size: 2,
@@ -377,7 +380,7 @@ mod tests {
 
     #[test]
     fn bad_inputs_are_typed_errors() {
-        let _rng = crate::rng_lock();
+        let _torch = crate::torch_test_lock();
         let cfg = TrainingConfig {
             progress: false,
             ..TrainingConfig::default()

@@ -118,6 +118,7 @@ mod tests {
 
     #[test]
     fn hand_computed_cases() {
+        let _torch = crate::torch_test_lock();
         // Two confident samples that disagree: mean uniform, H = ln 2, each sample H = 0.
         let (mean, h, mi) = stats(&[&[1.0, 0.0], &[0.0, 1.0]]);
         assert_eq!(mean, [0.5, 0.5]);
@@ -137,6 +138,7 @@ mod tests {
 
     #[test]
     fn empty_accumulator_has_no_statistics() {
+        let _torch = crate::torch_test_lock();
         assert!(McAccumulator::new().finish().unwrap().is_none());
     }
 
@@ -146,6 +148,7 @@ mod tests {
             logits in proptest::collection::vec(-4.0f32..4.0, 7 * 3 * 4),
             split in 1usize..7,
         ) {
+            let _torch = crate::torch_test_lock();
             let all = Tensor::from_slice(&logits).reshape([7, 3, 2, 2]).softmax(1, Kind::Float);
             let mut one = McAccumulator::new();
             one.add(&all).unwrap();
