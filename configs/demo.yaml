@@ -47,8 +47,8 @@ network:
 training:
   lr: 0.001
   batch_size: 8
-  max_epoch: 12
-  patience: 4
+  max_epoch: 15
+  patience: 5
   progress: true
 
 # Validation and test images: another town of the same style (disjoint from the
@@ -62,7 +62,7 @@ evaluation:
     synthetic: { seed: 101, style: potsdam }
   dataset:
     altitude: 30.0
-    counts: { training_set: 0, validation_set: 48, test_set: 120 }
+    counts: { training_set: 0, validation_set: 48, test_set: 100 }
     fractions: { training_set: 0.0, validation_set: 0.3, test_set: 0.7 }
     seed: 11
 
@@ -81,8 +81,8 @@ pretraining:
     fractions: { training_set: 0.8, validation_set: 0.2, test_set: 0.0 }
     seed: 12
   training:
-    lr: 0.001
+    lr: 0.002
     batch_size: 8
-    max_epoch: 25
-    patience: 6
+    max_epoch: 40
+    patience: 10
     progress: true
