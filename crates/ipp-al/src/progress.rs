@@ -1,6 +1,7 @@
 //! What a long run prints: a bar over missions, a spinner over the steps of the
-//! current mission, messages, and one line per evaluated mission. Hidden when
-//! stderr is no terminal (indicatif's default), so logs stay clean.
+//! current mission, messages, and one line per evaluated mission. Without a
+//! terminal the bars are hidden (indicatif's default) and only the messages and
+//! mission results are printed, as plain lines.
 
 use crate::MissionLog;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -44,6 +45,7 @@ impl Progress {
     }
 
     pub fn start_mission(&self, mission: usize, budget: f64) {
+        self.log(&format!("mission {mission}: flying, budget {budget:.0} s"));
         self.steps.reset_elapsed();
         self.steps.set_message(format!(
             "mission {mission}: taking off, budget {budget:.0} s"
@@ -68,6 +70,14 @@ impl Progress {
     pub fn message(&self, text: &str) {
         self.steps.set_message(text.to_owned());
         self.steps.tick();
+        self.log(text);
+    }
+
+    /// Without a terminal the bars are hidden: coarse events still go to stderr as lines.
+    fn log(&self, line: &str) {
+        if !self.quiet && self.missions.is_hidden() {
+            eprintln!("{line}");
+        }
     }
 
     pub fn finish_mission(&self, mission: usize, labelled: usize, report: &SegmentationReport) {
@@ -78,7 +88,9 @@ impl Progress {
             100.0 * report.accuracy,
             100.0 * report.ece
         );
-        if !self.quiet {
+        if self.missions.is_hidden() {
+            self.log(&line);
+        } else {
             let _ = self.multi.println(line);
         }
     }

@@ -89,16 +89,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
         &val,
         &pre.training,
     )?;
-    save_checkpoint(&net, &args.out)?;
-    println!(
-        "pretrained on {} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
-        train.len(),
-        t.elapsed().as_secs_f64(),
-        report.best_epoch,
-        100.0 * report.best_val_miou,
-        args.out.display()
-    );
-    Ok(())
+    finish_training("pretrained", &net, &report, train.len(), t, &args.out)
 }
 
 pub fn train(args: &TrainArgs) -> Result<()> {
@@ -116,14 +107,25 @@ pub fn train(args: &TrainArgs) -> Result<()> {
         &val,
         &cfg.training,
     )?;
-    save_checkpoint(&net, &args.out)?;
+    finish_training("trained", &net, &report, train.len(), t, &args.out)
+}
+
+/// Saves the trained network and prints one line about the training.
+fn finish_training(
+    what: &str,
+    net: &ipp_seg::ErfNet,
+    report: &ipp_seg::TrainReport,
+    images: usize,
+    started: Instant,
+    out: &Path,
+) -> Result<()> {
+    save_checkpoint(net, out)?;
     println!(
-        "trained on {} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
-        train.len(),
-        t.elapsed().as_secs_f64(),
+        "{what} on {images} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
+        started.elapsed().as_secs_f64(),
         report.best_epoch,
         100.0 * report.best_val_miou,
-        args.out.display()
+        out.display()
     );
     Ok(())
 }
