@@ -75,6 +75,7 @@
 //! dense brute-force model).
 
 pub mod bench;
+mod codec;
 mod config;
 mod error;
 mod export;

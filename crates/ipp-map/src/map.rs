@@ -1,3 +1,4 @@
+use crate::codec;
 use crate::projection::{Measurements, Projection};
 use crate::slab::{NO_SLOT, Slab};
 use crate::sums::{TILE, TS, TileRect, TiledSums, rebuild_sat};
@@ -69,10 +70,15 @@ pub struct TerrainMap {
     prior_variance: f32,
     prior_precision: f32,
     ntx: usize,
-    /// Per tile, all zero at the prior: `K` planes of `mean - 1/K`, one plane of
-    /// accumulated precision `1/P - 1/P0`, one plane of the uncertainty running mean.
-    layers: Slab<f32>,
-    /// Slot of each tile in `layers`, [`NO_SLOT`] while unobserved.
+    /// Per tile, all zero at the prior: `K` planes of the high 16 bits of the 24-bit
+    /// fixed-point offsets `mean - 1/K` (see the `codec` module) ...
+    mean_hi: Slab<u16>,
+    /// ... and `K` planes of their low 8 bits (same slot).
+    mean_lo: Slab<u8>,
+    /// Per tile (same slot): one plane of accumulated precision `1/P - 1/P0`, one
+    /// plane of the uncertainty running mean.
+    planes: Slab<f32>,
+    /// Slot of each tile in the layer slabs, [`NO_SLOT`] while unobserved.
     slots: Vec<u32>,
     /// Uncertainty sums (f64: exact enough for any map size).
     unc: TiledSums<f64>,
@@ -111,7 +117,9 @@ impl TerrainMap {
             prior_variance: config.prior_variance,
             prior_precision: 1.0 / config.prior_variance,
             ntx,
-            layers: Slab::new((config.class_number + 2) * TT),
+            mean_hi: Slab::new(config.class_number * TT),
+            mean_lo: Slab::new(config.class_number * TT),
+            planes: Slab::new(2 * TT),
             slots: vec![NO_SLOT; nty * ntx],
             unc: TiledSums::new(nty, ntx),
             hits: TiledSums::new(nty, ntx),
@@ -186,9 +194,9 @@ impl TerrainMap {
                 let Some(hits) = self.hits.local(id) else {
                     unreachable!("tiles of the block were allocated above")
                 };
-                let data = self.layers.get_mut(self.slots[id]);
-                let (means, rest) = data.split_at_mut(self.classes * TT);
-                let (info, unc) = rest.split_at_mut(TT);
+                let slot = self.slots[id];
+                let (hi, lo) = (self.mean_hi.get_mut(slot), self.mean_lo.get_mut(slot));
+                let (info, unc) = self.planes.get_mut(slot).split_at_mut(TT);
                 let at = a * TILE + b0;
                 let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
                 let m = view.mi(len, from);
@@ -202,19 +210,9 @@ impl TerrainMap {
                     *l += 1.0 / s;
                 }
                 for k in 0..self.classes {
-                    let mu = &mut means[k * TT + at..k * TT + at + len];
-                    let z = view.prob(k, len, from);
-                    for ((d, &z), &g) in mu.iter_mut().zip(z).zip(&gain) {
-                        // Clamp to [0, 1]; this form maps NaN to 0 and vectorises.
-                        let z = if z > 1.0 {
-                            1.0
-                        } else if z >= 0.0 {
-                            z
-                        } else {
-                            0.0
-                        };
-                        *d += g * ((z - self.prior_mean) - *d);
-                    }
+                    let span = k * TT + at..k * TT + at + len;
+                    let (hi, lo) = (&mut hi[span.clone()], &mut lo[span]);
+                    codec::kalman_run(hi, lo, view.prob(k, len, from), &gain, self.prior_mean);
                 }
                 let mut fresh = false;
                 for (i, (u, &mi)) in unc.iter_mut().zip(m).enumerate() {
@@ -256,7 +254,7 @@ impl TerrainMap {
                         f64::from(u8::from(hit_at(h, a, b) > 0))
                     });
                 }
-                let unc = &self.layers.get(self.slots[id])[(self.classes + 1) * TT..];
+                let unc = &self.planes.get(self.slots[id])[TT..];
                 rebuild_sat(self.unc.local_mut(id), ra, ca, |a, b| {
                     f64::from(unc[a * TILE + b])
                 });
@@ -323,7 +321,9 @@ impl TerrainMap {
     /// (the parts of edge tiles outside every footprint) never become resident.
     fn allocate(&mut self, id: usize) {
         if self.slots[id] == NO_SLOT {
-            self.slots[id] = self.layers.push();
+            self.slots[id] = self.planes.push();
+            self.mean_hi.push();
+            self.mean_lo.push();
             self.hits.local_mut(id);
             self.seen.local_mut(id);
             self.unc.local_mut(id);
@@ -389,9 +389,9 @@ impl TerrainMap {
             })
     }
 
-    fn tile(&self, id: usize) -> Option<&[f32]> {
+    fn slot(&self, id: usize) -> Option<u32> {
         let slot = self.slots[id];
-        (slot != NO_SLOT).then(|| self.layers.get(slot))
+        (slot != NO_SLOT).then_some(slot)
     }
 
     fn locate(&self, row: usize, col: usize) -> Option<(usize, usize)> {
@@ -403,29 +403,43 @@ impl TerrainMap {
         })
     }
 
-    /// Stored plane `plane` at a cell (0 = prior where the tile was never observed).
+    /// Stored f32 plane `plane` at a cell (0 = prior where the tile was never observed).
     fn stored(&self, plane: usize, row: usize, col: usize) -> Option<f32> {
         let (id, at) = self.locate(row, col)?;
-        Some(self.tile(id).map_or(0.0, |t| t[plane * TT + at]))
+        Some(
+            self.slot(id)
+                .map_or(0.0, |s| self.planes.get(s)[plane * TT + at]),
+        )
+    }
+
+    /// Stored offset of class `k`'s mean from the prior at `at` of a tile, in probability.
+    #[inline]
+    fn mean_offset(&self, slot: u32, k: usize, at: usize) -> f32 {
+        let i = k * TT + at;
+        codec::decode(self.mean_hi.get(slot)[i], self.mean_lo.get(slot)[i]) as f32 * codec::STEP
     }
 
     /// Posterior mean of `class` at a cell; `None` outside the map or class range.
     #[must_use]
     pub fn mean(&self, class: usize, row: usize, col: usize) -> Option<f32> {
         (class < self.classes).then_some(())?;
-        Some(self.prior_mean + self.stored(class, row, col)?)
+        let (id, at) = self.locate(row, col)?;
+        let offset = self
+            .slot(id)
+            .map_or(0.0, |s| self.mean_offset(s, class, at));
+        Some(self.prior_mean + offset)
     }
 
     /// Posterior variance (shared by all classes) at a cell.
     #[must_use]
     pub fn variance(&self, row: usize, col: usize) -> Option<f32> {
-        Some(1.0 / (self.prior_precision + self.stored(self.classes, row, col)?))
+        Some(1.0 / (self.prior_precision + self.stored(0, row, col)?))
     }
 
     /// Running mean of the measured uncertainty at a cell (0 where never observed).
     #[must_use]
     pub fn uncertainty(&self, row: usize, col: usize) -> Option<f32> {
-        self.stored(self.classes + 1, row, col)
+        self.stored(1, row, col)
     }
 
     /// Number of updates a cell has received.
@@ -441,16 +455,27 @@ impl TerrainMap {
 
     /// One map row of `layer` values into `out` (`grid.width` long).
     pub(crate) fn layer_row(&self, layer: Layer, row: usize, out: &mut [f32]) {
-        let plane = match layer {
-            Layer::Mean(k) => k,
-            Layer::Variance => self.classes,
-            Layer::Uncertainty => self.classes + 1,
-        };
         let (ti, a) = (row / TILE, row % TILE);
         for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
-            match self.tile(ti * self.ntx + tj) {
-                Some(t) => chunk.copy_from_slice(&t[plane * TT + a * TILE..][..chunk.len()]),
-                None => chunk.fill(0.0),
+            let Some(slot) = self.slot(ti * self.ntx + tj) else {
+                chunk.fill(0.0);
+                continue;
+            };
+            match layer {
+                Layer::Mean(k) => {
+                    let at = k * TT + a * TILE;
+                    let hi = &self.mean_hi.get(slot)[at..at + chunk.len()];
+                    let lo = &self.mean_lo.get(slot)[at..at + chunk.len()];
+                    for ((v, &h), &l) in chunk.iter_mut().zip(hi).zip(lo) {
+                        *v = codec::decode(h, l) as f32 * codec::STEP;
+                    }
+                }
+                Layer::Variance | Layer::Uncertainty => {
+                    let plane = usize::from(layer == Layer::Uncertainty);
+                    chunk.copy_from_slice(
+                        &self.planes.get(slot)[plane * TT + a * TILE..][..chunk.len()],
+                    );
+                }
             }
         }
         match layer {
@@ -480,8 +505,8 @@ impl TerrainMap {
     #[must_use]
     pub fn memory(&self) -> MemoryUsage {
         MemoryUsage {
-            tiles: self.layers.len(),
-            layers: self.layers.bytes(),
+            tiles: self.planes.len(),
+            layers: self.planes.bytes() + self.mean_hi.bytes() + self.mean_lo.bytes(),
             tables: self.unc.local_bytes() + self.hits.local_bytes() + self.seen.local_bytes(),
             index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
         }
