@@ -3,16 +3,30 @@
 //! [`ipp_core::Segmenter`], training (pretraining and fine-tuning), safetensors checkpoints
 //! with PyTorch `state_dict` names, and a speed benchmark against PyTorch.
 //!
-//! libtorch comes from `.venv` (see `scripts/torch-env.sh`); `.cargo/config.toml` points
-//! the build at it and sets an rpath, so plain `cargo test -p ipp-seg` works after the script.
+//! # libtorch
+//! `scripts/torch-env.sh` makes `.venv` with PyPI's `torch==2.13.0` (the version `tch`
+//! 0.26 is built for). Its default CPU mode skips the ~3.5 GB of nvidia-* wheels: libtorch's
+//! CPU library needs only libcudart and libcupti, Rust links libtorch_cpu alone, and the
+//! other CUDA libraries that Python's `import torch` opens are tiny stubs
+//! (`tools/cuda_stubs.py`). `TORCH_ENV_MODE=full` installs the complete CUDA build.
+//! `.cargo/config.toml` sets `LIBTORCH` and an rpath, so plain `cargo build/test/run` work
+//! without `LD_LIBRARY_PATH` (a `RUSTFLAGS` variable replaces that rpath: extend it instead).
+//! This crate runs on the CPU: a CUDA binary would also have to load libtorch_cuda.so,
+//! which rustc's `--as-needed` linking drops (not done here).
 //!
-//! Differences from the reference:
+//! # Speed
+//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw]` times the
+//! three cases of issue 3 here and in PyTorch (`tools/bench_erfnet.py`, same net and shapes),
+//! alternating rounds in one run, and prints JSON with ours / PyTorch per case. Both engines
+//! use channels-last f32 (no bf16). Tests pin libtorch to one thread per test process.
+//!
+//! # Differences from the reference
 //! - MC dropout keeps every BatchNorm layer in eval mode (the reference's name matching
 //!   flips some into train mode).
 //! - MI is clamped at 0 (rounding can make it slightly negative); it is not normalised.
 //! - Validation mIoU during training uses one deterministic pass (dropout off), not T samples.
-//!
-//! Heavy checks behind `#[ignore]`: `cargo test -p ipp-seg --release -- --ignored`.
+//! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored
+//!   as float inside the network and as int64 in checkpoints.
 
 mod bench;
 mod checkpoint;

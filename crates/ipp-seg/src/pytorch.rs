@@ -96,6 +96,7 @@ mod tests {
             "{stdout}{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        eprintln!("erfnet_roundtrip.py: {}", stdout.trim());
         let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
         assert_eq!(report["parameters"], net.num_parameters());
     }
