@@ -7,7 +7,7 @@ use ipp_core::{Prediction, Rect};
 use ndarray::{Array2, Array3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// A seeded synthetic prediction: uncertainty uniform in `[0, 1)`, probabilities
 /// uniform draws normalised to sum to 1 per pixel.
@@ -90,7 +90,7 @@ pub struct MapBench {
 
 /// Times `inits` fresh maps, then one mission of `images` updates along
 /// [`sweep_footprints`] with image footprint `side` m and spacing `step` m, and
-/// footprint-sum queries over the final map.
+/// footprint-sum queries over the final map. Updates run back to back.
 pub fn bench_mapper(
     config: &MapperConfig,
     image: [usize; 2],
@@ -98,6 +98,21 @@ pub fn bench_mapper(
     step: f64,
     images: usize,
     inits: usize,
+) -> Result<MapBench, MapError> {
+    bench_mapper_paced(config, image, side, step, images, inits, Duration::ZERO)
+}
+
+/// [`bench_mapper`] with `pause` between updates, standing in for the rest of a
+/// mission step (segmentation, planning, flight), during which the map's background
+/// threads make the next chunks resident (see the `slab` module).
+pub fn bench_mapper_paced(
+    config: &MapperConfig,
+    image: [usize; 2],
+    side: f64,
+    step: f64,
+    images: usize,
+    inits: usize,
+    pause: Duration,
 ) -> Result<MapBench, MapError> {
     let mut init_ms = Vec::with_capacity(inits);
     for _ in 0..inits {
@@ -116,6 +131,7 @@ pub fn bench_mapper(
         let t = Instant::now();
         map.update(&pool[i % pool.len()], fp)?;
         update_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        std::thread::sleep(pause);
     }
     let blocks: Vec<_> = (0..10_000)
         .map(|i| {

@@ -1,33 +1,95 @@
 //! Tile storage handed out in order of first observation from large zeroed chunks:
 //! one allocation per `CHUNK` tiles instead of one per tile, and the records of
 //! consecutively observed tiles sit side by side, so resident memory is dense.
+//!
+//! Fresh memory is the cost floor of an update over new ground: the first write to
+//! each 4 KiB page faults, 1.3-2.3 us per page on the 2-core VM, and a 1:1 400 x 400
+//! image over new ground touches about 1500-2000 new pages (2-4 ms, more than the
+//! update's arithmetic). So the next [`SPARES`] chunks are allocated and their pages
+//! touched on background threads while the mission goes on (segmentation, planning,
+//! flight): an update that opens a chunk takes a resident one. No unsafe code is
+//! needed (a calloc'd vector written once per page). The spares cost their size in
+//! resident memory ahead of use (about 10 MB at paper scale, all slabs together).
+
+use std::collections::VecDeque;
+use std::thread::JoinHandle;
 
 /// Tiles per chunk.
 const CHUNK: usize = 32;
+/// Chunks prepared ahead: a 1:1 400 x 400 image opens at most 8 x 8 = 64 new tiles.
+const SPARES: usize = 2;
+/// Bytes per page written to make a spare chunk resident.
+const PAGE: usize = 4096;
 
 /// Fixed-size zero-initialised records of `T`, addressed by slot number.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Slab<T> {
     record: usize,
     len: usize,
     chunks: Vec<Box<[T]>>,
+    /// Chunks being made resident on background threads, oldest first.
+    spares: VecDeque<JoinHandle<Box<[T]>>>,
 }
 
-impl<T: Copy + Default> Slab<T> {
+impl<T: Clone> Clone for Slab<T> {
+    /// Clones the records; the clone prepares its own spares when it grows.
+    fn clone(&self) -> Self {
+        Self {
+            record: self.record,
+            len: self.len,
+            chunks: self.chunks.clone(),
+            spares: VecDeque::new(),
+        }
+    }
+}
+
+impl<T: Copy + Default + Send + 'static> Slab<T> {
     pub fn new(record: usize) -> Self {
         Self {
             record,
             len: 0,
             chunks: Vec::new(),
+            spares: VecDeque::new(),
         }
     }
 
-    /// A new all-zero record. Chunks come from `vec![0; n]` (calloc): their pages are
-    /// only made resident when written.
+    /// A zeroed chunk from `vec![0; n]` (calloc): pages become resident when written.
+    fn fresh(n: usize) -> Box<[T]> {
+        vec![T::default(); n].into_boxed_slice()
+    }
+
+    /// A zeroed chunk with every page resident. `black_box` hides that the memory is
+    /// already zero, so the stores are not optimised away.
+    fn resident(n: usize) -> Box<[T]> {
+        let mut chunk = std::hint::black_box(Self::fresh(n));
+        let step = (PAGE / size_of::<T>().max(1)).max(1);
+        for i in (0..n).step_by(step) {
+            chunk[i] = T::default();
+        }
+        chunk
+    }
+
+    /// A new all-zero record. Opening a chunk takes the oldest spare (waiting for it
+    /// if its thread is still writing) and starts the next ones.
     pub fn push(&mut self) -> u32 {
         if self.len == self.chunks.len() * CHUNK {
-            self.chunks
-                .push(vec![T::default(); CHUNK * self.record].into_boxed_slice());
+            let n = CHUNK * self.record;
+            let chunk = self
+                .spares
+                .pop_front()
+                .and_then(|spare| spare.join().ok())
+                .unwrap_or_else(|| Self::fresh(n));
+            self.chunks.push(chunk);
+            while self.spares.len() < SPARES {
+                // Without a thread the chunk is simply made resident by the update.
+                match std::thread::Builder::new()
+                    .name("ipp-map-prefault".into())
+                    .spawn(move || Self::resident(n))
+                {
+                    Ok(handle) => self.spares.push_back(handle),
+                    Err(_) => break,
+                }
+            }
         }
         self.len += 1;
         (self.len - 1) as u32
@@ -75,5 +137,17 @@ mod tests {
         }
         assert_eq!(s.len(), CHUNK + 5);
         assert_eq!(s.bytes(), (CHUNK + 5) * 12);
+        // The second chunk came from a spare; the clone has none and keeps the data.
+        let mut c = s.clone();
+        assert_eq!(c.get(CHUNK as u32 + 1), &[CHUNK as u32 + 1; 3]);
+        let slot = (0..2 * CHUNK).map(|_| c.push()).last().unwrap();
+        assert_eq!(c.get(slot), &[0, 0, 0]);
+    }
+
+    #[test]
+    fn resident_chunks_are_zero() {
+        let chunk = Slab::<f64>::resident(3 * PAGE + 7);
+        assert_eq!(chunk.len(), 3 * PAGE + 7);
+        assert!(chunk.iter().all(|&v| v == 0.0));
     }
 }

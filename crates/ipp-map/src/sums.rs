@@ -49,7 +49,7 @@ impl TileRect {
 }
 
 /// Element type of a local SAT.
-pub(crate) trait SatValue: Copy + Default + Into<f64> + Send + Sync {}
+pub(crate) trait SatValue: Copy + Default + Into<f64> + Send + Sync + 'static {}
 impl SatValue for f64 {}
 impl SatValue for u32 {}
 impl SatValue for u16 {}
