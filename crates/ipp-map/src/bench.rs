@@ -131,7 +131,10 @@ pub fn bench_mapper_paced(
         let t = Instant::now();
         map.update(&pool[i % pool.len()], fp)?;
         update_ms.push(t.elapsed().as_secs_f64() * 1e3);
-        std::thread::sleep(pause);
+        // No call at all for a zero pause: `sleep(0)` still yields the core.
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
+        }
     }
     let blocks: Vec<_> = (0..10_000)
         .map(|i| {

@@ -25,10 +25,17 @@
 //! Dense layers would be 7 x 36 M f32 = 1 GB at paper scale. Instead the map is cut
 //! into [`TILE`] x [`TILE`] tiles allocated on first observation, from zeroed
 //! 32-tile chunks in observation order; zero is the prior (means are stored as
-//! `mu - 1/K`), so unobserved tiles cost nothing and untouched pages never become
-//! resident. Per observed cell: K + 2 f32 planes (means, precision, uncertainty) and
-//! three local summed-area tables (uncertainty f64, hits u32, observed u16): 50 B
-//! for K = 7. Hit counts exist only as their SAT (a cell is a 4-entry difference).
+//! `mu - 1/K`), so unobserved tiles cost nothing. Per tile cell: the K class means in
+//! 24-bit fixed point (`codec` module: 3 B each, rounding 1.2e-7 per update), two f32
+//! planes (precision, uncertainty) and three local summed-area tables (uncertainty
+//! f64, hits u32, observed u16): 43 B for K = 7 (was 50 B with f32 means). Hit counts
+//! exist only as their SAT (a cell is a 4-entry difference). Pages of allocated tiles
+//! end up resident almost entirely (row pages span the tile width, SAT rows below a
+//! footprint change too), so memory is tiles x 43 B, not observed cells x 43 B.
+//!
+//! Fresh pages cost 1.3-2.3 us each to fault in on this VM (about 4 ms per image over
+//! new ground); the `slab` module makes the next chunks resident on background
+//! threads so that cost leaves the update's thread.
 //!
 //! # Block sums for planners
 //! [`TerrainMap::footprint_stats`] / `uncertainty_sum` / `hits_sum` /
@@ -46,20 +53,24 @@
 //! is written to a temporary and renamed.
 //!
 //! # Figures (2-core shared VM, `--release`, medians)
-//! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M`: a
-//! boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
-//! 6000 x 6000 x 7 map, synthetic predictions.
+//! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
+//! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
+//! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
+//! Medians of 3 runs each, taken alternately with the previous build while other
+//! engineers' jobs kept the load average at 3-4 on the 2 cores (so +-30 % noise):
 //!
-//! | sweep (85 images)        | update median | init    | observed cells | peak RSS |
-//! |--------------------------|---------------|---------|----------------|----------|
-//! | 1 m steps (no new cells) | 2.0-2.4 ms    | 0.18 ms | 0.38 M         | 45 MiB   |
-//! | 30 m (half new)          | 4.6 ms        | 0.18 ms | 4.7 M          | 271 MiB  |
-//! | 40 m (2/3 new)           | 5.1-5.5 ms    | 0.17 ms | 7.0 M          | 380 MiB  |
-//! | 70 m (all new)           | 8.8 ms        | 0.19 ms | 13.6 M         | 847 MiB  |
+//! | sweep (85 images)        | update before | update now | peak RSS before | now     |
+//! |--------------------------|---------------|------------|-----------------|---------|
+//! | 1 m steps (no new cells) | 2.6 ms        | 2.8-3.9 ms | 45 MiB          | 59 MiB  |
+//! | 30 m (half new)          | 4.6 ms        | 6.1 ms*    | 271 MiB         | 255 MiB |
+//! | 70 m (all new)           | 8.8 ms        | 7.9 ms     | 847 MiB         | 792 MiB |
 //!
-//! Block query (`footprint_stats`, three sums): 60-340 ns. Fresh map memory is the
-//! cost floor: first-touch page faults measure 1.3-2.3 us per 4 KiB page on this
-//! machine, and a fully new 1:1 image writes about 8 MB (2000 pages, 3-4 ms).
+//! (*: with `PAUSE_MS` 20.) Init 0.17-0.18 ms. Block query (`footprint_stats`, three
+//! sums): 60-340 ns. The RSS now includes the spare chunks (about 13 MiB); 24-bit
+//! means alone gave 758 MiB at 70 m. Whole missions, `ipp bench plan --scale paper`
+//! (medians of 3, same load): map memory of the largest missions 515 -> 447 MiB
+//! (image) and 521 -> 452 MiB (mcts), peak RSS 625 -> 579-585 and 607 -> 588 MiB, of
+//! which about 118 MiB is the `ipp` process before any mission (libtorch loaded).
 //! `demo` scale (600 x 600 cells, 64 x 64 images): update 0.08 ms.
 //!
 //! # Differences from the reference
