@@ -278,3 +278,37 @@ fn bad_input_fails_with_one_clear_line() {
     );
     assert!(out.join("precious.txt").is_file(), "nothing clobbered");
 }
+
+#[test]
+fn compare_runs_planners_by_seeds_and_plots_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let out = tmp.path().join("cmp");
+    let args = [
+        "compare",
+        "-q",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--planners",
+        "lawnmower,fixed-horizon",
+        "--seeds",
+        "0,1",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+    ];
+    run_ok(&args);
+    for f in ["compare.png", "compare.md", "compare.json"] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    for run in ["lawnmower/seed_0", "lawnmower/seed_1", "fixed-horizon/seed_0", "fixed-horizon/seed_1"] {
+        assert!(out.join(run).join("metrics.csv").is_file(), "missing run {run}");
+    }
+    let md = read(&out.join("compare.md"));
+    assert!(md.contains("| lawnmower | 2 |") && md.contains("| fixed-horizon | 2 |"), "{md}");
+    // A second call continues (here: finds everything done) instead of refusing.
+    run_ok(&args);
+}
