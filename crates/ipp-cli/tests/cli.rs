@@ -304,11 +304,22 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
     for f in ["compare.png", "compare.md", "compare.json"] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
-    for run in ["lawnmower/seed_0", "lawnmower/seed_1", "fixed-horizon/seed_0", "fixed-horizon/seed_1"] {
-        assert!(out.join(run).join("metrics.csv").is_file(), "missing run {run}");
+    for run in [
+        "lawnmower/seed_0",
+        "lawnmower/seed_1",
+        "fixed-horizon/seed_0",
+        "fixed-horizon/seed_1",
+    ] {
+        assert!(
+            out.join(run).join("metrics.csv").is_file(),
+            "missing run {run}"
+        );
     }
     let md = read(&out.join("compare.md"));
-    assert!(md.contains("| lawnmower | 2 |") && md.contains("| fixed-horizon | 2 |"), "{md}");
+    assert!(
+        md.contains("| lawnmower | 2 |") && md.contains("| fixed-horizon | 2 |"),
+        "{md}"
+    );
     // A second call continues (here: finds everything done) instead of refusing.
     run_ok(&args);
 }
