@@ -20,6 +20,15 @@
 //! alternating rounds in one run, and prints JSON with ours / PyTorch per case. Both engines
 //! use channels-last f32 (no bf16). Tests pin libtorch to one thread per test process.
 //!
+//! Measured on the 2-core dev machine (AVX-512), best round's median of 7 (ms), shared with
+//! other builds (a loaded round shows up 3-20x slower; the table keeps the best round):
+//!
+//! | threads, layout | fwd 8x3x128² MC | fwd 1x3x400² | train step bs8 128² |
+//! |---|---|---|---|
+//! | 2, channels-last: ours / PyTorch | 79.1 / 97.1 (0.82) | 94.2 / 95.4 (0.99) | 313 / 314 (1.00) |
+//! | 1, channels-last: ours / PyTorch | 135 / 174 (0.78) | 167 / 180 (0.93) | 521 / 546 (0.95) |
+//! | 1, NCHW: ours / PyTorch | 158 / 253 (0.62) | 213 / 315 (0.68) | 832 / 854 (0.97) |
+//!
 //! # Differences from the reference
 //! - MC dropout keeps every BatchNorm layer in eval mode (the reference's name matching
 //!   flips some into train mode).
