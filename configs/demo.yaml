@@ -1,8 +1,9 @@
 # The embedded demo (`ipp run` with no --config): the paper's system at a size a
 # 2-core CPU runs end to end in minutes. Same code paths as configs/paper.yaml;
 # the differences are sizes (world gsd 0.625 m instead of 0.15 m, 96 px images,
-# a quarter-width ERFNet, T = 10 MC samples, 600 s missions) and the CPU training
-# schedule (few epochs, lr 1e-3). Every key is documented in README.md.
+# a quarter-width ERFNet with dropout p = 0.2, T = 10 MC samples, 600 s missions)
+# and the CPU training schedule (few epochs, lr 1e-3 / 2e-3). Every key is
+# documented in README.md.
 seed: 0
 cache_dir: cache
 
@@ -37,7 +38,7 @@ planner:
 network:
   num_classes: 7
   epistemic_version: all
-  dropout_prob: 0.5
+  dropout_prob: 0.2        # p = 0.5 in every layer starves a quarter-width net (it learns 2 classes)
   width_multiplier: 0.25
   num_mc_epistemic: 10
   mc_batch_size: 10
