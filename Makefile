@@ -11,10 +11,11 @@ setup:
 run: setup
 	cargo run --release -p ipp-cli -- run
 
+# Doc tests first so that the run closes with nextest's summary of all tests.
 test: setup
 	cargo fmt --all -- --check
-	cargo nextest run --workspace --no-fail-fast
 	cargo test --workspace --doc
+	cargo nextest run --workspace --no-fail-fast
 
 lint: setup
 	cargo clippy --workspace --all-targets -- -D warnings
