@@ -82,10 +82,10 @@ impl ExperimentConfig {
             cfg.simulator.rebase(base);
             cfg.evaluation.simulator.rebase(base);
             cfg.pretraining.simulator.rebase(base);
-            if let Some(ckpt) = &mut cfg.network.path_to_checkpoint {
-                if ckpt.is_relative() {
-                    *ckpt = base.join(&*ckpt);
-                }
+            if let Some(ckpt) = &mut cfg.network.path_to_checkpoint
+                && ckpt.is_relative()
+            {
+                *ckpt = base.join(&*ckpt);
             }
         }
         Ok(cfg)
