@@ -96,10 +96,12 @@ pub fn write_comparison(
         &format!("planners, mean ± std over {seeds} seed(s)"),
         &[
             Panel {
+                x_label: "labelled images".into(),
                 y_label: "mIoU [%]".into(),
                 series: series(|p| p.miou),
             },
             Panel {
+                x_label: "labelled images".into(),
                 y_label: "accuracy [%]".into(),
                 series: series(|p| p.accuracy),
             },

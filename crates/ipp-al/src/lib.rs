@@ -24,6 +24,7 @@ mod records;
 mod run_dir;
 pub mod seeds;
 mod state;
+pub mod studies;
 
 pub use config::{DEMO_YAML, EvaluationConfig, ExperimentConfig, PretrainingConfig};
 pub use error::AlError;

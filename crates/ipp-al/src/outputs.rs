@@ -92,10 +92,12 @@ pub fn write_run_outputs(
     };
     let panels = [
         Panel {
+            x_label: "labelled images".into(),
             y_label: "mIoU [%]".into(),
             series: vec![series(|p| p.miou)],
         },
         Panel {
+            x_label: "labelled images".into(),
             y_label: "accuracy [%]".into(),
             series: vec![series(|p| p.accuracy)],
         },

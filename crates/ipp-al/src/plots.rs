@@ -14,9 +14,10 @@ pub struct Series {
     pub points: Vec<(f64, f64, f64)>,
 }
 
-/// One chart: a metric (in percent) against the number of labelled images.
+/// One chart: a metric (in percent) against `x_label` (labelled images, MC samples, ...).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
+    pub x_label: String,
     pub y_label: String,
     pub series: Vec<Series>,
 }
@@ -61,7 +62,7 @@ pub fn plot_curves(path: &Path, title: &str, panels: &[Panel]) -> Result<(), AlE
                 )?;
             chart
                 .configure_mesh()
-                .x_desc("labelled images")
+                .x_desc(panel.x_label.as_str())
                 .y_desc(panel.y_label.as_str())
                 .label_style((FONT_FAMILY, 14))
                 .axis_desc_style((FONT_FAMILY, 15))
@@ -133,10 +134,12 @@ mod tests {
         };
         let panels = [
             Panel {
+                x_label: "labelled images".into(),
                 y_label: "mIoU [%]".into(),
                 series: vec![series("a", 0.0, 2.0), series("b", 5.0, 0.0)],
             },
             Panel {
+                x_label: "labelled images".into(),
                 y_label: "accuracy [%]".into(),
                 series: vec![series("a", 20.0, 1.0)],
             },

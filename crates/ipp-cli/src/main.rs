@@ -6,6 +6,7 @@ mod bench;
 mod data;
 mod experiment;
 mod network;
+mod studies;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -46,6 +47,9 @@ enum Command {
     /// Speed benchmarks.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// The paper's network studies: dropout ablation, MC samples.
+    #[command(subcommand)]
+    Experiment(studies::StudyCommand),
 }
 
 /// `--config FILE` or the embedded demo.
@@ -82,6 +86,7 @@ fn main() {
         Command::Eval(a) => network::eval(&a),
         Command::Predict(a) => network::predict(&a),
         Command::Bench(c) => bench::bench(&c),
+        Command::Experiment(c) => studies::study(&c),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -323,3 +323,73 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
     // A second call continues (here: finds everything done) instead of refusing.
     run_ok(&args);
 }
+
+#[test]
+fn network_studies_write_their_tables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let cfg = cfg.to_str().unwrap();
+    let out = tmp.path().join("ablation");
+    let o = out.to_str().unwrap();
+    run_ok(&[
+        "experiment",
+        "ablation",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        o,
+        "--images",
+        "8,4,6",
+        "--variants",
+        "standard,all",
+        "--probs",
+        "0.5",
+        "--samples",
+        "2",
+        "--threads",
+        "1",
+    ]);
+    let md = read(&out.join("ablation.md"));
+    assert!(md.contains("| standard (non-Bayesian) | 0.5 | 1 |"), "{md}");
+    assert!(md.contains("| all | 0.5 | 2 |"), "{md}");
+    assert_eq!(read(&out.join("ablation.csv")).lines().count(), 1 + 3);
+
+    let out = tmp.path().join("samples");
+    let o = out.to_str().unwrap();
+    run_ok(&[
+        "experiment",
+        "mc-samples",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        o,
+        "--images",
+        "8,4,6",
+        "--seeds",
+        "0,1",
+        "--samples",
+        "1,2",
+        "--threads",
+        "1",
+    ]);
+    assert!(out.join("mc_samples.png").is_file());
+    assert_eq!(
+        read(&out.join("mc_samples.csv")).lines().count(),
+        1 + 2 * 2 * 2
+    );
+
+    let bad = ipp(&[
+        "experiment",
+        "ablation",
+        "--config",
+        cfg,
+        "--out",
+        o,
+        "--probs",
+        "1.5",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--probs"));
+}

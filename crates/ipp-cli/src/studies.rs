@@ -1,0 +1,143 @@
+//! `ipp experiment ablation` and `ipp experiment mc-samples`: the paper's network
+//! studies (Table I, Fig. 5) on a dataset of the configured mission world.
+
+use crate::ConfigArg;
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use ipp_al::Progress;
+use ipp_al::studies::{ablation, mc_samples, study_data, write_ablation, write_mc_samples};
+use ipp_seg::DropoutVariant;
+use ipp_world::SplitCounts;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Output folder.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Training / validation / test images rendered from the mission world's disjoint bands.
+    #[arg(long, value_delimiter = ',', default_value = "400,60,150")]
+    images: Vec<usize>,
+    /// CPU threads for the network.
+    #[arg(long)]
+    threads: Option<usize>,
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum StudyCommand {
+    /// Table I: dropout variants x p (trained from scratch), evaluated with T samples,
+    /// plus the standard variant's non-Bayesian (T = 1) evaluation.
+    Ablation {
+        #[command(flatten)]
+        args: StudyArgs,
+        /// Dropout placements.
+        #[arg(long, value_delimiter = ',', default_value = "standard,center,classifier,all", value_parser = parse_variant)]
+        variants: Vec<DropoutVariant>,
+        /// Dropout probabilities.
+        #[arg(long, value_delimiter = ',', default_value = "0.1,0.3,0.5")]
+        probs: Vec<f64>,
+        /// MC samples at evaluation.
+        #[arg(long, default_value_t = 50)]
+        samples: usize,
+    },
+    /// Fig. 5: mIoU, ECE and time per image against T for Bayesian-all vs non-Bayesian.
+    McSamples {
+        #[command(flatten)]
+        args: StudyArgs,
+        /// Training seeds.
+        #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+        seeds: Vec<u64>,
+        /// MC sample counts T.
+        #[arg(long, value_delimiter = ',', default_value = "2,5,10,15,20,30,50")]
+        samples: Vec<usize>,
+    },
+}
+
+fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
+    match s {
+        "standard" => Ok(DropoutVariant::Standard),
+        "center" => Ok(DropoutVariant::Center),
+        "classifier" => Ok(DropoutVariant::Classifier),
+        "all" => Ok(DropoutVariant::All),
+        other => Err(format!(
+            "unknown dropout variant '{other}' (standard, center, classifier, all)"
+        )),
+    }
+}
+
+fn setup(
+    args: &StudyArgs,
+) -> Result<(
+    ipp_al::ExperimentConfig,
+    ipp_al::studies::StudyData,
+    Progress,
+)> {
+    let [train, val, test] = args.images[..] else {
+        bail!(
+            "--images takes three counts: training,validation,test (got {:?})",
+            args.images
+        );
+    };
+    if train == 0 || val == 0 || test == 0 {
+        bail!("--images counts must all be positive (got {train},{val},{test})");
+    }
+    let mut cfg = args.config.load()?;
+    if args.threads.is_some() {
+        cfg.network.num_threads = args.threads;
+    }
+    if let Some(n) = cfg.network.num_threads {
+        tch::set_num_threads(n as i32);
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let progress = Progress::new(args.quiet);
+    let counts = SplitCounts {
+        training_set: train,
+        validation_set: val,
+        test_set: test,
+    };
+    let data = study_data(&cfg, counts)?;
+    Ok((cfg, data, progress))
+}
+
+pub fn study(cmd: &StudyCommand) -> Result<()> {
+    let started = Instant::now();
+    let (md, out) = match cmd {
+        StudyCommand::Ablation {
+            args,
+            variants,
+            probs,
+            samples,
+        } => {
+            if probs.iter().any(|p| !(0.0..1.0).contains(p)) {
+                bail!("--probs must lie in [0, 1) (got {probs:?})");
+            }
+            let (cfg, data, progress) = setup(args)?;
+            let rows = ablation(&cfg, &data, variants, probs, *samples, &progress)?;
+            (write_ablation(&args.out, &rows)?, &args.out)
+        }
+        StudyCommand::McSamples {
+            args,
+            seeds,
+            samples,
+        } => {
+            if samples.contains(&0) {
+                bail!("--samples must be positive (got {samples:?})");
+            }
+            let (cfg, data, progress) = setup(args)?;
+            let rows = mc_samples(&cfg, &data, seeds, samples, &progress)?;
+            (write_mc_samples(&args.out, &rows)?, &args.out)
+        }
+    };
+    println!("{md}");
+    println!(
+        "written to {} in {:.0} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
