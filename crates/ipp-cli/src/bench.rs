@@ -146,30 +146,7 @@ pub fn bench(cmd: &BenchCommand) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&report)?);
                 return Ok(());
             }
-            println!(
-                "map {}x{} cells, {} classes, {}x{} px images",
-                report.map_cells[0],
-                report.map_cells[1],
-                report.classes,
-                report.image_pixels[0],
-                report.image_pixels[1]
-            );
-            println!(
-                "| planner | images | replan median [ms] | replan max [ms] | map update median [ms] | map init [ms] | peak RSS [MiB] |"
-            );
-            println!("|---|---|---|---|---|---|---|");
-            for p in &report.planners {
-                println!(
-                    "| {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {} |",
-                    p.planner.name(),
-                    p.images,
-                    p.replan_ms_median,
-                    p.replan_ms_max,
-                    p.map_update_ms_median,
-                    p.map_init_ms,
-                    p.peak_rss_mib.map_or("n/a".into(), |m| format!("{m:.0}"))
-                );
-            }
+            print!("{}", report.to_markdown());
             Ok(())
         }
     }

@@ -116,6 +116,34 @@ pub struct BenchReport {
     pub planners: Vec<PlannerBench>,
 }
 
+impl BenchReport {
+    /// The report as a Markdown table (what `ipp bench plan` prints).
+    #[must_use]
+    pub fn to_markdown(&self) -> String {
+        let mut t = format!(
+            "map {}x{} cells, {} classes, {}x{} px images\n\n| planner | images | replan median [ms] | replan max [ms] | map update median [ms] | map init [ms] | peak RSS [MiB] |\n|---|---|---|---|---|---|---|\n",
+            self.map_cells[0],
+            self.map_cells[1],
+            self.classes,
+            self.image_pixels[0],
+            self.image_pixels[1]
+        );
+        for p in &self.planners {
+            t.push_str(&format!(
+                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {} |\n",
+                p.planner.name(),
+                p.images,
+                p.replan_ms_median,
+                p.replan_ms_max,
+                p.map_update_ms_median,
+                p.map_init_ms,
+                p.peak_rss_mib.map_or("n/a".into(), |m| format!("{m:.0}"))
+            ));
+        }
+        t
+    }
+}
+
 const MIB: f64 = 1024.0 * 1024.0;
 
 /// Resets `VmHWM` to the current RSS; false where not permitted.
@@ -229,19 +257,11 @@ mod tests {
     fn paper_and_demo_bench() {
         for scale in [BenchScale::Paper, BenchScale::Demo] {
             let report = bench_plan(&BenchConfig::preset(scale)).unwrap();
-            eprintln!("{scale:?} (VmHWM reset: {})", report.rss_reset);
-            for p in &report.planners {
-                eprintln!(
-                    "{:<15} images {:>4}  replan median {:>8.3} ms  max {:>8.3} ms  update median {:>6.3} ms  init {:>6.3} ms  peak RSS {:>6.1} MiB",
-                    p.planner.name(),
-                    p.images,
-                    p.replan_ms_median,
-                    p.replan_ms_max,
-                    p.map_update_ms_median,
-                    p.map_init_ms,
-                    p.peak_rss_mib.unwrap_or(f64::NAN),
-                );
-            }
+            eprintln!(
+                "{scale:?} (VmHWM reset: {})\n{}",
+                report.rss_reset,
+                report.to_markdown()
+            );
         }
     }
 }
