@@ -88,9 +88,7 @@ fn set_threads(cfg: &mut ExperimentConfig, threads: Option<usize>) {
     if threads.is_some() {
         cfg.network.num_threads = threads;
     }
-    if let Some(n) = cfg.network.num_threads {
-        tch::set_num_threads(n as i32);
-    }
+    cfg.network.apply_num_threads();
 }
 
 fn set_planner(cfg: &mut ExperimentConfig, name: &str) -> Result<()> {

@@ -75,6 +75,7 @@ fn split(dataset: &Path, name: &str) -> Result<Vec<(RgbImage, GrayImage)>> {
 
 pub fn pretrain(args: &PretrainArgs) -> Result<()> {
     let cfg = args.config.load()?;
+    cfg.network.apply_num_threads();
     let pre = &cfg.pretraining;
     let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
     let (train, val) = (

@@ -90,9 +90,7 @@ fn setup(
     if args.threads.is_some() {
         cfg.network.num_threads = args.threads;
     }
-    if let Some(n) = cfg.network.num_threads {
-        tch::set_num_threads(n as i32);
-    }
+    cfg.network.apply_num_threads();
     std::fs::create_dir_all(&args.out)?;
     let progress = Progress::new(args.quiet);
     let counts = SplitCounts {
