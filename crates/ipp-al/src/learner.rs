@@ -64,7 +64,8 @@ impl ErfnetLearner {
     }
 
     fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
-        let net = load_checkpoint(path, tch::Device::Cpu, network.channels_last).map_err(boxed)?;
+        let net =
+            load_checkpoint(path, ipp_seg::Device::Cpu, network.channels_last).map_err(boxed)?;
         Ok(McDropoutSegmenter::new(
             net,
             network.num_mc_epistemic,

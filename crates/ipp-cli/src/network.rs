@@ -95,6 +95,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
 
 pub fn train(args: &TrainArgs) -> Result<()> {
     let cfg = args.config.load()?;
+    cfg.network.apply_num_threads();
     let (train, val) = (
         split(&args.dataset, "training_set")?,
         split(&args.dataset, "validation_set")?,
@@ -132,7 +133,7 @@ fn finish_training(
 }
 
 fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
-    let net = load_checkpoint(checkpoint, tch::Device::Cpu, true)?;
+    let net = load_checkpoint(checkpoint, ipp_seg::Device::Cpu, true)?;
     Ok(McDropoutSegmenter::new(net, samples.max(1), 10))
 }
 
