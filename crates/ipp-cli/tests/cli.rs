@@ -393,3 +393,119 @@ fn network_studies_write_their_tables() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--probs"));
 }
+
+#[test]
+fn world_dataset_pretrain_train_eval_predict_commands() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let cfg = cfg.to_str().unwrap();
+    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_owned();
+
+    run_ok(&[
+        "world",
+        "generate",
+        "--config",
+        cfg,
+        "--out",
+        &p("world"),
+        "--style",
+        "source",
+        "--preview",
+        &p("preview.png"),
+    ]);
+    for f in [
+        "world/rgb.png",
+        "world/labels.png",
+        "world/world.yaml",
+        "preview.png",
+    ] {
+        assert!(tmp.path().join(f).is_file(), "missing {f}");
+    }
+    run_ok(&[
+        "dataset",
+        "generate",
+        "--config",
+        cfg,
+        "--out",
+        &p("data"),
+        "--which",
+        "pretraining",
+    ]);
+    assert!(tmp.path().join("data/split.yaml").is_file());
+    assert!(
+        tmp.path()
+            .join("data/training_set/image/rgb_00000.png")
+            .is_file()
+    );
+    let again = ipp(&[
+        "dataset",
+        "generate",
+        "--config",
+        cfg,
+        "--out",
+        &p("data"),
+        "--which",
+        "pretraining",
+    ]);
+    assert!(
+        !again.status.success(),
+        "a non-empty dataset folder is refused without --force"
+    );
+
+    run_ok(&["pretrain", "--config", cfg, "--out", &p("pre.safetensors")]);
+    run_ok(&[
+        "train",
+        "--config",
+        cfg,
+        "--dataset",
+        &p("data"),
+        "--from",
+        &p("pre.safetensors"),
+        "--out",
+        &p("ft.safetensors"),
+    ]);
+    run_ok(&[
+        "eval",
+        "--checkpoint",
+        &p("ft.safetensors"),
+        "--dataset",
+        &p("data"),
+        "--split",
+        "validation_set",
+        "--samples",
+        "2",
+        "--out",
+        &p("eval"),
+    ]);
+    let metrics: serde_json::Value =
+        serde_json::from_str(&read(&tmp.path().join("eval/metrics.json"))).unwrap();
+    assert!(
+        metrics["miou"]
+            .as_f64()
+            .is_some_and(|m| (0.0..=1.0).contains(&m))
+    );
+    assert!(tmp.path().join("eval/confusion.png").is_file());
+    run_ok(&[
+        "predict",
+        "--checkpoint",
+        &p("ft.safetensors"),
+        "--image",
+        &p("data/validation_set/image/rgb_00000.png"),
+        "--samples",
+        "2",
+        "--out",
+        &p("pred"),
+    ]);
+    for f in ["segmentation.png", "uncertainty.png", "uncertainty.npy"] {
+        assert!(tmp.path().join("pred").join(f).is_file(), "missing {f}");
+    }
+    let missing = ipp(&[
+        "eval",
+        "--checkpoint",
+        &p("nope.safetensors"),
+        "--dataset",
+        &p("data"),
+    ]);
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.safetensors"));
+}
