@@ -64,8 +64,12 @@ impl ErfnetLearner {
     }
 
     fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
-        let net =
-            load_checkpoint(path, ipp_seg::Device::Cpu, network.channels_last).map_err(boxed)?;
+        let net = load_checkpoint(
+            path,
+            network.device().map_err(boxed)?,
+            network.channels_last,
+        )
+        .map_err(boxed)?;
         Ok(McDropoutSegmenter::new(
             net,
             network.num_mc_epistemic,
@@ -91,6 +95,7 @@ impl Learner for ErfnetLearner {
         let (net, report) = finetune(
             &self.pretrained,
             self.network.architecture(),
+            self.network.device().map_err(boxed)?,
             self.network.channels_last,
             pairs,
             &self.validation,

@@ -124,9 +124,17 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
                 let train = load(&data, "training_set", &pre.simulator, cache)?;
                 let val = load(&data, "validation_set", &pre.simulator, cache)?;
                 progress.message(&format!("pretraining on {} source images", train.len()));
-                let (net, report) =
-                    ipp_seg::pretrain(arch, cfg.network.channels_last, &train, &val, &pre.training)
-                        .map_err(|e| AlError::Learner(Box::new(e)))?;
+                let (net, report) = ipp_seg::pretrain(
+                    arch,
+                    cfg.network
+                        .device()
+                        .map_err(|e| AlError::Learner(Box::new(e)))?,
+                    cfg.network.channels_last,
+                    &train,
+                    &val,
+                    &pre.training,
+                )
+                .map_err(|e| AlError::Learner(Box::new(e)))?;
                 save_checkpoint(&net, &tmp.join("model.safetensors"))
                     .map_err(|e| AlError::Learner(Box::new(e)))?;
                 let json = serde_json::to_vec_pretty(&report)

@@ -66,6 +66,7 @@ fn train_variant(
     training.seed = seed;
     let (net, report) = pretrain(
         arch,
+        cfg.network.device().map_err(seg_error)?,
         cfg.network.channels_last,
         &data.train,
         &data.val,

@@ -85,6 +85,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
     let t = Instant::now();
     let (net, report) = ipp_seg::pretrain(
         cfg.network.architecture(),
+        cfg.network.device()?,
         cfg.network.channels_last,
         &train,
         &val,
@@ -104,6 +105,7 @@ pub fn train(args: &TrainArgs) -> Result<()> {
     let (net, report) = finetune(
         &args.from,
         cfg.network.architecture(),
+        cfg.network.device()?,
         cfg.network.channels_last,
         &train,
         &val,
@@ -133,7 +135,7 @@ fn finish_training(
 }
 
 fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
-    let net = load_checkpoint(checkpoint, ipp_seg::Device::Cpu, true)?;
+    let net = load_checkpoint(checkpoint, ipp_seg::Device::cuda_if_available(), true)?;
     Ok(McDropoutSegmenter::new(net, samples.max(1), 10))
 }
 

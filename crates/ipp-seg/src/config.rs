@@ -120,6 +120,18 @@ pub struct NetworkConfig {
     pub num_threads: Option<usize>,
     /// Run convolutions in channels-last (NHWC) memory layout: faster on x86 CPUs.
     pub channels_last: bool,
+    /// Where the network runs: `auto` (CUDA when libtorch sees a GPU, else CPU), `cpu` or `cuda`.
+    pub device: DeviceChoice,
+}
+
+/// `network.device`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceChoice {
+    #[default]
+    Auto,
+    Cpu,
+    Cuda,
 }
 
 impl Default for NetworkConfig {
@@ -135,6 +147,7 @@ impl Default for NetworkConfig {
             path_to_checkpoint: None,
             num_threads: None,
             channels_last: true,
+            device: DeviceChoice::Auto,
         }
     }
 }
@@ -151,6 +164,22 @@ impl NetworkConfig {
     }
 
     /// Sets libtorch's intra-op thread count when `num_threads` is given (process-wide).
+    /// The libtorch device of `device`; `cuda` without a visible GPU is an error.
+    /// A GPU is only visible with the full CUDA install (`TORCH_ENV_MODE=full
+    /// scripts/torch-env.sh`); the CPU install always answers CPU.
+    pub fn device(&self) -> Result<tch::Device> {
+        match self.device {
+            DeviceChoice::Cpu => Ok(tch::Device::Cpu),
+            DeviceChoice::Auto => Ok(tch::Device::cuda_if_available()),
+            DeviceChoice::Cuda if tch::Cuda::is_available() => Ok(tch::Device::Cuda(0)),
+            DeviceChoice::Cuda => Err(config_error(
+                "device",
+                "cuda",
+                "libtorch sees no CUDA device (CPU install, or no GPU): use auto or cpu",
+            )),
+        }
+    }
+
     pub fn apply_num_threads(&self) {
         if let Some(n) = self.num_threads {
             tch::set_num_threads(i32::try_from(n).unwrap_or(i32::MAX));
@@ -334,5 +363,32 @@ mod tests {
         assert_eq!(arch.channels(), [4, 16, 32]);
         assert_eq!(Architecture::default().channels(), [16, 64, 128]);
         assert_eq!(TrainingConfig::active_learning_weight_decay(0.5, 10), 0.025);
+    }
+}
+
+#[cfg(test)]
+mod device_tests {
+    use super::*;
+
+    #[test]
+    fn device_choice_follows_what_libtorch_sees() {
+        let mut cfg = NetworkConfig {
+            device: DeviceChoice::Cpu,
+            ..NetworkConfig::default()
+        };
+        assert_eq!(cfg.device().unwrap(), tch::Device::Cpu);
+        cfg.device = DeviceChoice::Auto;
+        assert_eq!(cfg.device().unwrap(), tch::Device::cuda_if_available());
+        cfg.device = DeviceChoice::Cuda;
+        match cfg.device() {
+            Ok(d) => assert!(tch::Cuda::is_available() && d == tch::Device::Cuda(0)),
+            Err(e) => {
+                assert!(!tch::Cuda::is_available());
+                assert!(e.to_string().contains("device"), "{e}");
+            }
+        }
+        let yaml: NetworkConfig = serde_yaml_ng::from_str("device: cuda").unwrap();
+        assert_eq!(yaml.device, DeviceChoice::Cuda);
+        assert!(serde_yaml_ng::from_str::<NetworkConfig>("device: tpu").is_err());
     }
 }

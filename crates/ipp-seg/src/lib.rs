@@ -55,7 +55,7 @@ pub use bench::{
 pub use checkpoint::{
     ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
 };
-pub use config::{Architecture, DropoutVariant, NetworkConfig, TrainingConfig};
+pub use config::{Architecture, DeviceChoice, DropoutVariant, NetworkConfig, TrainingConfig};
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
 pub use pytorch::{TORCH_VERSION, check_torch, tools_dir, venv_python};

@@ -33,13 +33,13 @@ impl McDropoutSegmenter {
     }
 
     /// Builds the network of `cfg` (loading `path_to_checkpoint` when set; the checkpoint's
-    /// architecture then wins) on the CPU and applies `num_threads`.
+    /// architecture then wins) on `cfg.device()` and applies `num_threads`.
     pub fn from_config(cfg: &NetworkConfig) -> Result<Self> {
         cfg.validate()?;
         cfg.apply_num_threads();
         let net = match &cfg.path_to_checkpoint {
-            Some(path) => checkpoint::load_checkpoint(path, Device::Cpu, cfg.channels_last)?,
-            None => ErfNet::new(cfg.architecture(), Device::Cpu, cfg.channels_last)?,
+            Some(path) => checkpoint::load_checkpoint(path, cfg.device()?, cfg.channels_last)?,
+            None => ErfNet::new(cfg.architecture(), cfg.device()?, cfg.channels_last)?,
         };
         Ok(Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size))
     }

@@ -190,16 +190,17 @@ pub fn train(
     Ok(report)
 }
 
-/// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`).
+/// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on `device`.
 pub fn pretrain(
     arch: Architecture,
+    device: Device,
     channels_last: bool,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
-    let mut net = ErfNet::new(arch, Device::Cpu, channels_last)?;
+    let mut net = ErfNet::new(arch, device, channels_last)?;
     let report = train(&mut net, train_pairs, val, cfg)?;
     Ok((net, report))
 }
@@ -208,14 +209,14 @@ pub fn pretrain(
 pub fn finetune(
     checkpoint_path: &Path,
     arch: Architecture,
+    device: Device,
     channels_last: bool,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
-    let mut net =
-        checkpoint::load_for_finetuning(checkpoint_path, arch, Device::Cpu, channels_last)?;
+    let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, device, channels_last)?;
     let report = train(&mut net, train_pairs, val, cfg)?;
     Ok((net, report))
 }
@@ -336,7 +337,7 @@ mod tests {
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(6);
-        let (net, report) = pretrain(arch(), true, &pairs, &pairs[..3], &cfg).unwrap();
+        let (net, report) = pretrain(arch(), Device::Cpu, true, &pairs, &pairs[..3], &cfg).unwrap();
         assert_eq!(report.epochs.len(), 40);
         let best = report.epochs[report.best_epoch - 1].val_miou;
         assert_eq!(best, report.best_val_miou);
@@ -363,8 +364,8 @@ mod tests {
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(4);
-        let (_, a) = pretrain(arch(), false, &pairs, &pairs, &cfg).unwrap();
-        let (_, b) = pretrain(arch(), false, &pairs, &pairs, &cfg).unwrap();
+        let (_, a) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
+        let (_, b) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
         assert_eq!(a, b);
         let stop = TrainingConfig {
             lr: 1e-12, // nothing changes, so nothing improves after epoch 1
@@ -372,7 +373,7 @@ mod tests {
             patience: 2,
             ..cfg
         };
-        let (_, r) = pretrain(arch(), false, &pairs, &pairs, &stop).unwrap();
+        let (_, r) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &stop).unwrap();
         assert!(r.stopped_early);
         assert_eq!(r.epochs.len(), 3);
         assert_eq!(r.best_epoch, 1);
