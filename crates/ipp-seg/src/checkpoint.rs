@@ -203,15 +203,7 @@ fn to_tensor(view: &TensorView<'_>, path: &Path, name: &str) -> Result<Tensor> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::net::{FLOAT, Mode};
-
-    fn tiny(k: usize) -> Architecture {
-        Architecture {
-            num_classes: k,
-            width_multiplier: 0.25,
-            ..Architecture::default()
-        }
-    }
+    use crate::net::{FLOAT, Mode, tiny};
 
     #[test]
     fn round_trip_keeps_outputs_and_buffers() {

@@ -460,18 +460,20 @@ fn nhwc(x: &Tensor) -> Result<Tensor> {
 #[cfg(test)]
 pub(crate) const FLOAT: tch::Kind = tch::Kind::Float;
 
+/// A quarter-width architecture with `k` classes, for fast tests.
+#[cfg(test)]
+pub(crate) fn tiny(k: usize) -> Architecture {
+    Architecture {
+        num_classes: k,
+        width_multiplier: 0.25,
+        ..Architecture::default()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::DropoutVariant;
-
-    fn tiny(k: usize) -> Architecture {
-        Architecture {
-            num_classes: k,
-            width_multiplier: 0.25,
-            ..Architecture::default()
-        }
-    }
 
     #[test]
     fn paper_parameter_count_and_names() {
