@@ -12,31 +12,16 @@ use crate::{
     AlError, EvalRecord, ExperimentConfig, Learner, MissionLog, OpenMode, RunDir, RunState,
 };
 use image::{GrayImage, RgbImage};
-use ipp_core::fsutil::write_atomic;
+use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, Palette, Sensor};
 use ipp_map::TerrainMap;
 use ipp_plan::build_planner;
-use std::io::Cursor;
 
 /// Journals the mission into the run folder.
 struct RunStore<'a> {
     dir: &'a RunDir,
     state: &'a mut RunState,
     progress: &'a Progress,
-}
-
-impl RunStore<'_> {
-    fn write_png(
-        path: &std::path::Path,
-        encode: impl Fn(&mut Cursor<Vec<u8>>) -> image::ImageResult<()>,
-    ) -> Result<(), AlError> {
-        let mut buf = Cursor::new(Vec::new());
-        encode(&mut buf).map_err(|source| AlError::Image {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        write_atomic(path, |w| w.write_all(buf.get_ref())).map_err(|e| AlError::io(path, e))
-    }
 }
 
 impl MissionStore for RunStore<'_> {
@@ -47,8 +32,8 @@ impl MissionStore for RunStore<'_> {
         label: &GrayImage,
     ) -> Result<(), AlError> {
         let (image_path, label_path) = self.dir.pair(index);
-        Self::write_png(&image_path, |b| image.write_to(b, image::ImageFormat::Png))?;
-        Self::write_png(&label_path, |b| label.write_to(b, image::ImageFormat::Png))
+        write_png(&image_path, image).map_err(|e| AlError::io(&image_path, e))?;
+        write_png(&label_path, label).map_err(|e| AlError::io(&label_path, e))
     }
 
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {

@@ -7,7 +7,7 @@ use crate::{AlError, ExperimentConfig, MissionLog, RunDir, RunState};
 use image::{Rgb, RgbImage, imageops};
 use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect as PixelRect;
-use ipp_core::fsutil::write_atomic;
+use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, Grid};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -62,17 +62,7 @@ pub fn write_path_png(
         );
     }
     let path = semantic_png.with_file_name("path.png");
-    save_png(&path, &img)
-}
-
-fn save_png(path: &Path, img: &RgbImage) -> Result<(), AlError> {
-    let mut buf = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut buf, image::ImageFormat::Png)
-        .map_err(|source| AlError::Image {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    write_atomic(path, |w| w.write_all(buf.get_ref())).map_err(|e| AlError::io(path, e))
+    write_png(&path, &img).map_err(|e| AlError::io(&path, e))
 }
 
 /// Rewrites the run-level outputs from the journal: metrics, learning curve, summary.

@@ -3,6 +3,7 @@
 use crate::ConfigArg;
 use anyhow::{Context, Result};
 use image::{GrayImage, Rgb, RgbImage};
+use ipp_core::fsutil::write_png;
 use ipp_core::{Palette, Segmenter};
 use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
 use ipp_world::load_split;
@@ -192,14 +193,14 @@ pub fn predict(args: &PredictArgs) -> Result<()> {
     let seg_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {
         Rgb(palette.colour(classes[(y as usize, x as usize)]))
     });
-    seg_png.save(args.out.join("segmentation.png"))?;
+    write_png(&args.out.join("segmentation.png"), &seg_png)?;
     let lut = ipp_map::viridis();
     let max = pred.uncertainty.iter().copied().fold(1e-12f32, f32::max);
     let unc_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {
         let v = pred.uncertainty[(y as usize, x as usize)] / max;
         Rgb(lut[(v.clamp(0.0, 1.0) * 255.0) as usize])
     });
-    unc_png.save(args.out.join("uncertainty.png"))?;
+    write_png(&args.out.join("uncertainty.png"), &unc_png)?;
     ndarray_npy::write_npy(args.out.join("uncertainty.npy"), &pred.uncertainty)?;
     println!(
         "wrote segmentation.png, uncertainty.png (scaled to max {max:.3} nats), uncertainty.npy to {}",

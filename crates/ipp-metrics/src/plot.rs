@@ -83,7 +83,8 @@ where
     }
     let image = image::RgbImage::from_raw(width, height, buffer)
         .ok_or_else(|| plot_error(format!("buffer does not hold {width}x{height} RGB pixels")))?;
-    image.save(path).map_err(|e| plot_error(e.to_string()))
+    // Atomic, like every result file: a kill never leaves half a PNG.
+    ipp_core::fsutil::write_png(path, &image).map_err(|e| plot_error(e.to_string()))
 }
 
 /// White (0) to dark blue (1), like matplotlib's "Blues".
