@@ -6,11 +6,10 @@
 //! checks every section and the consistency between them before any long work starts.
 
 use crate::AlError;
-use ipp_core::Palette;
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
-use ipp_world::{DatasetConfig, SimulatorConfig, WorldKind};
+use ipp_world::{DatasetConfig, SimulatorConfig};
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -200,10 +199,7 @@ impl ExperimentConfig {
 
     /// Number of classes of the mission world's palette.
     fn simulator_classes(&self) -> usize {
-        match self.simulator.name {
-            WorldKind::Generic => self.simulator.generic.palette().map_or(0, |p| p.len()),
-            WorldKind::Potsdam | WorldKind::Synthetic => Palette::potsdam().len(),
-        }
+        self.simulator.palette().map_or(0, |p| p.len())
     }
 }
 

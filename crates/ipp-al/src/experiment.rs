@@ -44,9 +44,7 @@ impl MissionStore for RunStore<'_> {
     }
 
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
-        let missions = &mut self.state.missions;
-        missions.truncate(log.mission);
-        missions.push(log.clone());
+        self.state.set_mission(log.clone());
         self.state.commit(&self.dir.state())
     }
 
@@ -193,8 +191,7 @@ pub fn run(
             best_epoch,
             report,
         });
-        state.missions.truncate(mission);
-        state.missions.push(log);
+        state.set_mission(log);
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg)?;
     }

@@ -90,13 +90,9 @@ pub fn obtain_dataset(
     Ok(dir)
 }
 
-fn load(
-    dir: &Path,
-    split: &str,
-    world_cfg: &SimulatorConfig,
-    cache: &Path,
-) -> Result<Vec<Pair>, AlError> {
-    let palette = obtain_world(world_cfg, cache)?.palette().clone();
+/// Loads a split of a dataset made from the world of `world_cfg`.
+pub fn load(dir: &Path, split: &str, world_cfg: &SimulatorConfig) -> Result<Vec<Pair>, AlError> {
+    let palette = world_cfg.palette().map_err(world_error)?;
     load_split(&dir.join(split), &palette).map_err(world_error)
 }
 
@@ -109,8 +105,8 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
     progress.message("validation and test sets");
     let eval = &cfg.evaluation;
     let eval_dir = obtain_dataset(&eval.simulator, &eval.dataset, cache)?;
-    let validation = load(&eval_dir, "validation_set", &eval.simulator, cache)?;
-    let test = load(&eval_dir, "test_set", &eval.simulator, cache)?;
+    let validation = load(&eval_dir, "validation_set", &eval.simulator)?;
+    let test = load(&eval_dir, "test_set", &eval.simulator)?;
 
     let pretrained = match &cfg.network.path_to_checkpoint {
         Some(path) => path.clone(),
@@ -121,8 +117,8 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
             build_once(&dir, "model.safetensors", |tmp| {
                 progress.message("pretraining dataset (source world)");
                 let data = obtain_dataset(&pre.simulator, &pre.dataset, cache)?;
-                let train = load(&data, "training_set", &pre.simulator, cache)?;
-                let val = load(&data, "validation_set", &pre.simulator, cache)?;
+                let train = load(&data, "training_set", &pre.simulator)?;
+                let val = load(&data, "validation_set", &pre.simulator)?;
                 progress.message(&format!("pretraining on {} source images", train.len()));
                 let (net, report) = ipp_seg::pretrain(
                     arch,

@@ -68,6 +68,12 @@ impl RunState {
         }
     }
 
+    /// Puts `log` in its mission's place; later missions' logs cannot exist yet.
+    pub fn set_mission(&mut self, log: MissionLog) {
+        self.missions.truncate(log.mission);
+        self.missions.push(log);
+    }
+
     /// Number of labelled pairs collected over all missions.
     #[must_use]
     pub fn labelled(&self) -> usize {

@@ -5,7 +5,7 @@
 //! schedule; results go to Markdown, CSV and (for T) a plot.
 
 use crate::plots::{Panel, Series, mean_std, plot_curves};
-use crate::prepare::obtain_dataset;
+use crate::prepare::{load, obtain_dataset};
 use crate::seeds::{Stream, derive};
 use crate::{AlError, ExperimentConfig, Pair, Progress};
 use ipp_core::fsutil::write_atomic;
@@ -34,12 +34,7 @@ pub fn study_data(cfg: &ExperimentConfig, counts: SplitCounts) -> Result<StudyDa
         test_set: 0.3,
     };
     let dir = obtain_dataset(&cfg.simulator, &dataset, &cfg.cache_dir)?;
-    let palette = crate::prepare::obtain_world(&cfg.simulator, &cfg.cache_dir)?
-        .palette()
-        .clone();
-    let load = |split: &str| {
-        ipp_world::load_split(&dir.join(split), &palette).map_err(|e| AlError::World(Box::new(e)))
-    };
+    let load = |split: &str| load(&dir, split, &cfg.simulator);
     Ok(StudyData {
         train: load("training_set")?,
         val: load("validation_set")?,

@@ -6,7 +6,7 @@ use image::{GrayImage, Rgb, RgbImage};
 use ipp_core::fsutil::write_png;
 use ipp_core::{Palette, Segmenter};
 use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
-use ipp_world::load_split;
+use ipp_world::SimulatorConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -69,8 +69,13 @@ pub struct PredictArgs {
     out: PathBuf,
 }
 
-fn split(dataset: &Path, name: &str) -> Result<Vec<(RgbImage, GrayImage)>> {
-    load_split(&dataset.join(name), &Palette::potsdam())
+/// A split of `dataset`, its label colours read with the palette of `world`.
+fn split(
+    dataset: &Path,
+    name: &str,
+    world: &SimulatorConfig,
+) -> Result<Vec<(RgbImage, GrayImage)>> {
+    ipp_al::prepare::load(dataset, name, world)
         .with_context(|| format!("loading {}", dataset.join(name).display()))
 }
 
@@ -80,8 +85,8 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
     let pre = &cfg.pretraining;
     let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
     let (train, val) = (
-        split(&data, "training_set")?,
-        split(&data, "validation_set")?,
+        split(&data, "training_set", &pre.simulator)?,
+        split(&data, "validation_set", &pre.simulator)?,
     );
     let t = Instant::now();
     let (net, report) = ipp_seg::pretrain(
@@ -99,8 +104,8 @@ pub fn train(args: &TrainArgs) -> Result<()> {
     let cfg = args.config.load()?;
     cfg.network.apply_num_threads();
     let (train, val) = (
-        split(&args.dataset, "training_set")?,
-        split(&args.dataset, "validation_set")?,
+        split(&args.dataset, "training_set", &cfg.simulator)?,
+        split(&args.dataset, "validation_set", &cfg.simulator)?,
     );
     let t = Instant::now();
     let (net, report) = finetune(
@@ -141,7 +146,8 @@ fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
 }
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
-    let pairs = split(&args.dataset, &args.split)?;
+    // No config here: the Potsdam classes, which every built-in world uses.
+    let pairs = split(&args.dataset, &args.split, &SimulatorConfig::default())?;
     let mut seg = segmenter(&args.checkpoint, args.samples)?;
     seg.reseed(0);
     let t = Instant::now();

@@ -57,6 +57,15 @@ impl Default for SimulatorConfig {
 }
 
 impl SimulatorConfig {
+    /// The selected world's class palette, known without loading the world
+    /// (Potsdam and synthetic worlds use the Potsdam classes).
+    pub fn palette(&self) -> Result<Palette> {
+        match self.name {
+            WorldKind::Generic => self.generic.palette(),
+            WorldKind::Potsdam | WorldKind::Synthetic => Ok(Palette::potsdam()),
+        }
+    }
+
     /// Checks values that serde cannot: positive sizes, a valid camera, the selected
     /// world's own section.
     pub fn validate(&self) -> Result<()> {
