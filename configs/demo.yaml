@@ -50,6 +50,7 @@ training:
   batch_size: 8
   max_epoch: 15
   patience: 5
+  min_epoch_images: 200    # >= 25 steps per epoch however few images are labelled
   progress: true
 
 # Validation and test images: another town of the same style (disjoint from the

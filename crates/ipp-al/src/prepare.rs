@@ -23,7 +23,7 @@ pub struct Prepared {
 }
 
 /// Short digest of any serialisable configuration piece.
-fn digest<T: Serialize>(what: &T) -> String {
+pub(crate) fn digest<T: Serialize>(what: &T) -> String {
     let yaml = serde_yaml_ng::to_string(what).unwrap_or_default();
     let hash = Sha256::digest(yaml.as_bytes());
     hash.iter().take(6).map(|b| format!("{b:02x}")).collect()

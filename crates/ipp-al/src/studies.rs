@@ -2,22 +2,26 @@
 //! the dropout ablation (Table I: variant x p, plus the non-Bayesian evaluation)
 //! and the number of MC samples (Fig. 5: mIoU, ECE and inference time vs T).
 //! Each network is trained from scratch with the `pretraining.training`
-//! schedule; results go to Markdown, CSV and (for T) a plot.
+//! schedule; results go to Markdown, CSV and (for T) a plot. Every trained
+//! network's rows are kept as soon as they exist, so an interrupted study
+//! resumes where it stopped.
 
 use crate::plots::{Panel, Series, mean_std, plot_curves};
-use crate::prepare::{load, obtain_dataset};
+use crate::prepare::{digest, load, obtain_dataset};
 use crate::seeds::{Stream, derive};
 use crate::{AlError, ExperimentConfig, Pair, Progress};
 use ipp_core::fsutil::write_atomic;
 use ipp_seg::{DropoutVariant, ErfNet, McDropoutSegmenter, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
-use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
 /// Training, validation and test pairs from disjoint bands of the mission world.
 pub struct StudyData {
+    pub counts: SplitCounts,
     pub train: Vec<Pair>,
     pub val: Vec<Pair>,
     pub test: Vec<Pair>,
@@ -36,6 +40,7 @@ pub fn study_data(cfg: &ExperimentConfig, counts: SplitCounts) -> Result<StudyDa
     let dir = obtain_dataset(&cfg.simulator, &dataset, &cfg.cache_dir)?;
     let load = |split: &str| load(&dir, split, &cfg.simulator);
     Ok(StudyData {
+        counts,
         train: load("training_set")?,
         val: load("validation_set")?,
         test: load("test_set")?,
@@ -44,6 +49,38 @@ pub fn study_data(cfg: &ExperimentConfig, counts: SplitCounts) -> Result<StudyDa
 
 fn seg_error(e: ipp_seg::SegError) -> AlError {
     AlError::Learner(Box::new(e))
+}
+
+/// The rows of one trained network, computed once: they are kept in
+/// `<dir>/partial/<name>-<digest>.json`, the digest covering everything that
+/// determines them (configuration, dataset sizes, `settings`), so a rerun after
+/// an interruption skips finished networks and never reuses another setting's.
+fn once<T: Serialize + DeserializeOwned>(
+    dir: &Path,
+    name: &str,
+    cfg: &ExperimentConfig,
+    data: &StudyData,
+    settings: &impl Serialize,
+    compute: impl FnOnce() -> Result<Vec<T>, AlError>,
+) -> Result<Vec<T>, AlError> {
+    let mut key_cfg = cfg.clone();
+    key_cfg.network.num_threads = None;
+    key_cfg.pretraining.training.progress = false;
+    let path = dir.join("partial").join(format!(
+        "{name}-{}.json",
+        digest(&(key_cfg, data.counts, settings))
+    ));
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        return serde_json::from_str(&text).map_err(|e| AlError::io(&path, e.into()));
+    }
+    let rows = compute()?;
+    let parent = path.parent().unwrap_or(dir);
+    std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+    write_atomic(&path, |w| {
+        serde_json::to_writer_pretty(w, &rows).map_err(Into::into)
+    })
+    .map_err(|e| AlError::io(&path, e))?;
+    Ok(rows)
 }
 
 /// Trains one network of the study from scratch.
@@ -88,7 +125,7 @@ fn score(
 }
 
 /// One row of the ablation table.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct AblationRow {
     pub variant: String,
     pub dropout_prob: f64,
@@ -104,49 +141,65 @@ pub struct AblationRow {
 
 /// Table I: every variant x p, evaluated with `samples` MC samples; the standard
 /// variant is also evaluated with one deterministic pass ("non-Bayesian").
+/// Finished networks' rows are kept under `dir` (see [`once`]).
 pub fn ablation(
     cfg: &ExperimentConfig,
     data: &StudyData,
     variants: &[DropoutVariant],
     probs: &[f64],
     samples: usize,
+    dir: &Path,
     progress: &Progress,
 ) -> Result<Vec<AblationRow>, AlError> {
     let mut rows = Vec::new();
-    for &variant in variants {
-        for &p in probs {
-            progress.message(&format!("ablation: training {variant:?} p = {p}"));
-            let seed = derive(cfg.seed, Stream::Training, rows.len(), 0);
-            let (net, best_epoch) = train_variant(cfg, data, variant, p, seed)?;
-            let eval_seed = derive(cfg.seed, Stream::Evaluation, rows.len(), 0);
-            let mut net = Some(net);
-            let passes: &[usize] = if variant == DropoutVariant::Standard {
-                &[samples, 1]
-            } else {
-                &[samples]
-            };
-            for &t in passes {
-                let (back, e, _) = score(
-                    net.take().expect("net returned"),
-                    t,
-                    cfg.network.mc_batch_size,
-                    &data.test,
-                    eval_seed,
-                )?;
-                net = Some(back);
-                rows.push(AblationRow {
-                    variant: format!("{variant:?}").to_lowercase(),
-                    dropout_prob: p,
-                    samples: t,
-                    accuracy: e.report.accuracy,
-                    miou: e.report.miou,
-                    ece: e.report.ece,
-                    mean_mi_correct: e.mean_uncertainty_correct,
-                    mean_mi_wrong: e.mean_uncertainty_wrong,
-                    best_epoch,
-                });
-            }
-        }
+    let cases = variants
+        .iter()
+        .flat_map(|&v| probs.iter().map(move |&p| (v, p)));
+    for (case, (variant, p)) in cases.enumerate() {
+        let name = format!("{variant:?}").to_lowercase();
+        let settings = (&name, p, samples, case);
+        rows.extend(once(
+            dir,
+            &format!("ablation-{name}-p{p}"),
+            cfg,
+            data,
+            &settings,
+            || {
+                progress.message(&format!("ablation: training {name} p = {p}"));
+                let seed = derive(cfg.seed, Stream::Training, case, 0);
+                let (net, best_epoch) = train_variant(cfg, data, variant, p, seed)?;
+                let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
+                let passes: &[usize] = if variant == DropoutVariant::Standard {
+                    &[samples, 1]
+                } else {
+                    &[samples]
+                };
+                let mut net = Some(net);
+                let mut out = Vec::new();
+                for &t in passes {
+                    let (back, e, _) = score(
+                        net.take().expect("net returned"),
+                        t,
+                        cfg.network.mc_batch_size,
+                        &data.test,
+                        eval_seed,
+                    )?;
+                    net = Some(back);
+                    out.push(AblationRow {
+                        variant: name.clone(),
+                        dropout_prob: p,
+                        samples: t,
+                        accuracy: e.report.accuracy,
+                        miou: e.report.miou,
+                        ece: e.report.ece,
+                        mean_mi_correct: e.mean_uncertainty_correct,
+                        mean_mi_wrong: e.mean_uncertainty_wrong,
+                        best_epoch,
+                    });
+                }
+                Ok(out)
+            },
+        )?);
     }
     Ok(rows)
 }
@@ -193,7 +246,7 @@ fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), AlError> {
 }
 
 /// One evaluation of the MC-samples study.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SamplesRow {
     /// `bayesian-all` or `non-bayesian`.
     pub model: String,
@@ -206,61 +259,72 @@ pub struct SamplesRow {
 
 /// Fig. 5: per seed, trains the Bayesian "all" network (p = `network.dropout_prob`)
 /// and the standard one (same p) and evaluates the first for every T, the second
-/// with one deterministic pass.
+/// with one deterministic pass. Finished seeds' rows are kept under `dir`.
 pub fn mc_samples(
     cfg: &ExperimentConfig,
     data: &StudyData,
     seeds: &[u64],
     samples: &[usize],
+    dir: &Path,
     progress: &Progress,
 ) -> Result<Vec<SamplesRow>, AlError> {
     let p = cfg.network.dropout_prob;
     let mut rows = Vec::new();
     for &seed in seeds {
-        progress.message(&format!("MC samples: training seed {seed}"));
-        let (mut net, _) = train_variant(
+        let settings = (seed, samples);
+        rows.extend(once(
+            dir,
+            &format!("mc-samples-seed{seed}"),
             cfg,
             data,
-            DropoutVariant::All,
-            p,
-            derive(seed, Stream::Training, 0, 0),
-        )?;
-        for &t in samples {
-            let (back, e, ms) = score(
-                net,
-                t,
-                cfg.network.mc_batch_size,
-                &data.test,
-                derive(seed, Stream::Evaluation, t, 0),
-            )?;
-            net = back;
-            rows.push(SamplesRow {
-                model: "bayesian-all".into(),
-                seed,
-                samples: t,
-                miou: e.report.miou,
-                ece: e.report.ece,
-                ms_per_image: ms,
-            });
-        }
-        let (standard, _) = train_variant(
-            cfg,
-            data,
-            DropoutVariant::Standard,
-            p,
-            derive(seed, Stream::Training, 1, 0),
-        )?;
-        let (_, e, ms) = score(standard, 1, 1, &data.test, 0)?;
-        for &t in samples {
-            rows.push(SamplesRow {
-                model: "non-bayesian".into(),
-                seed,
-                samples: t,
-                miou: e.report.miou,
-                ece: e.report.ece,
-                ms_per_image: ms,
-            });
-        }
+            &settings,
+            || {
+                progress.message(&format!("MC samples: training seed {seed}"));
+                let (mut net, _) = train_variant(
+                    cfg,
+                    data,
+                    DropoutVariant::All,
+                    p,
+                    derive(seed, Stream::Training, 0, 0),
+                )?;
+                let mut out = Vec::new();
+                for &t in samples {
+                    let (back, e, ms) = score(
+                        net,
+                        t,
+                        cfg.network.mc_batch_size,
+                        &data.test,
+                        derive(seed, Stream::Evaluation, t, 0),
+                    )?;
+                    net = back;
+                    out.push(SamplesRow {
+                        model: "bayesian-all".into(),
+                        seed,
+                        samples: t,
+                        miou: e.report.miou,
+                        ece: e.report.ece,
+                        ms_per_image: ms,
+                    });
+                }
+                let (standard, _) = train_variant(
+                    cfg,
+                    data,
+                    DropoutVariant::Standard,
+                    p,
+                    derive(seed, Stream::Training, 1, 0),
+                )?;
+                let (_, e, ms) = score(standard, 1, 1, &data.test, 0)?;
+                out.extend(samples.iter().map(|&t| SamplesRow {
+                    model: "non-bayesian".into(),
+                    seed,
+                    samples: t,
+                    miou: e.report.miou,
+                    ece: e.report.ece,
+                    ms_per_image: ms,
+                }));
+                Ok(out)
+            },
+        )?);
     }
     Ok(rows)
 }

@@ -115,7 +115,7 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
                 bail!("--probs must lie in [0, 1) (got {probs:?})");
             }
             let (cfg, data, progress) = setup(args)?;
-            let rows = ablation(&cfg, &data, variants, probs, *samples, &progress)?;
+            let rows = ablation(&cfg, &data, variants, probs, *samples, &args.out, &progress)?;
             (write_ablation(&args.out, &rows)?, &args.out)
         }
         StudyCommand::McSamples {
@@ -127,7 +127,7 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
                 bail!("--samples must be positive (got {samples:?})");
             }
             let (cfg, data, progress) = setup(args)?;
-            let rows = mc_samples(&cfg, &data, seeds, samples, &progress)?;
+            let rows = mc_samples(&cfg, &data, seeds, samples, &args.out, &progress)?;
             (write_mc_samples(&args.out, &rows)?, &args.out)
         }
     };

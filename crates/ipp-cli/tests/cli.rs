@@ -331,7 +331,7 @@ fn network_studies_write_their_tables() {
     let cfg = cfg.to_str().unwrap();
     let out = tmp.path().join("ablation");
     let o = out.to_str().unwrap();
-    run_ok(&[
+    let ablation_args = [
         "experiment",
         "ablation",
         "-q",
@@ -349,11 +349,39 @@ fn network_studies_write_their_tables() {
         "2",
         "--threads",
         "1",
-    ]);
+    ];
+    run_ok(&ablation_args);
     let md = read(&out.join("ablation.md"));
     assert!(md.contains("| standard (non-Bayesian) | 0.5 | 1 |"), "{md}");
     assert!(md.contains("| all | 0.5 | 2 |"), "{md}");
     assert_eq!(read(&out.join("ablation.csv")).lines().count(), 1 + 3);
+
+    // Every trained network's rows are kept: a rerun reuses them (shown by a
+    // planted mIoU) instead of training again.
+    let partial: Vec<_> = std::fs::read_dir(out.join("partial"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(partial.len(), 2, "{partial:?}");
+    let all = partial
+        .iter()
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("ablation-all-p0.5-")
+        })
+        .unwrap();
+    let mut rows: serde_json::Value = serde_json::from_str(&read(all)).unwrap();
+    rows[0]["miou"] = serde_json::json!(0.123456);
+    std::fs::write(all, rows.to_string()).unwrap();
+    run_ok(&ablation_args);
+    let md = read(&out.join("ablation.md"));
+    assert!(
+        md.contains("| all | 0.5 | 2 |") && md.contains("| 12.35 |"),
+        "{md}"
+    );
 
     let out = tmp.path().join("samples");
     let o = out.to_str().unwrap();

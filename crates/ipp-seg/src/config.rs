@@ -221,6 +221,11 @@ pub struct TrainingConfig {
     /// Stop after this many epochs without a better validation mIoU (reference: 500 = never
     /// before `max_epoch`; 20 is plenty for CPU demo runs).
     pub patience: usize,
+    /// An epoch draws at least this many images (the shuffled set repeated), so a small
+    /// labelled set gets as many optimiser steps per epoch as a set of this size. 0 = one
+    /// pass, as the reference; its 500 epochs train any set to convergence, a short CPU
+    /// schedule does not (without it, a 17-image mission gets 45 steps in 15 epochs).
+    pub min_epoch_images: usize,
     /// Shuffle the training set every epoch.
     pub train_shuffle: bool,
     /// Label ignored by the loss and the validation mIoU (Potsdam's boundary class).
@@ -239,6 +244,7 @@ impl Default for TrainingConfig {
             batch_size: 8,
             max_epoch: 500,
             patience: 500,
+            min_epoch_images: 0,
             train_shuffle: true,
             ignore_index: 0,
             seed: 0,

@@ -34,6 +34,9 @@ pub struct TrainReport {
     pub best_val_miou: f64,
     /// True when `patience` ran out before `max_epoch`.
     pub stopped_early: bool,
+    /// Optimiser steps taken.
+    #[serde(default)]
+    pub steps: usize,
 }
 
 /// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`.
@@ -114,26 +117,24 @@ pub fn train(
     .build(net.var_store(), cfg.lr)?;
 
     let n = train_set.len();
+    let epoch_len = n.max(cfg.min_epoch_images as i64);
     let bs = cfg.batch_size as i64;
-    let batches = (n + bs - 1) / bs;
+    let batches = (epoch_len + bs - 1) / bs;
     let bar = progress_bar(cfg, batches as u64);
     let mut report = TrainReport {
         epochs: Vec::new(),
         best_epoch: 0,
         best_val_miou: f64::NEG_INFINITY,
         stopped_early: false,
+        steps: 0,
     };
     let mut best: Option<HashMap<String, Tensor>> = None;
     for epoch in 1..=cfg.max_epoch {
         bar.reset();
-        let order = if cfg.train_shuffle {
-            Tensor::f_randperm(n, (Kind::Int64, Device::Cpu))?
-        } else {
-            Tensor::f_arange(n, (Kind::Int64, Device::Cpu))?
-        };
+        let order = epoch_order(n, epoch_len, cfg.train_shuffle)?;
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
         for b in 0..batches {
-            let idx = order.f_narrow(0, b * bs, bs.min(n - b * bs))?;
+            let idx = order.f_narrow(0, b * bs, bs.min(epoch_len - b * bs))?;
             let (x, y) = train_set.batch(&idx, device)?;
             bar.inc(1);
             if !bool::try_from(y.f_ne(i64::from(cfg.ignore_index))?.f_any()?)? {
@@ -150,6 +151,7 @@ pub fn train(
             opt.zero_grad();
             loss.f_backward()?;
             opt.step();
+            report.steps += 1;
             loss_sum += loss.f_double_value(&[])?;
             loss_batches += 1;
             bar.set_message(format!(
@@ -188,6 +190,23 @@ pub fn train(
         restore(net, &best)?;
     }
     Ok(report)
+}
+
+/// The `len` row indices of one epoch over `n` rows: whole passes (each its own
+/// permutation when shuffling) concatenated and cut to `len`.
+fn epoch_order(n: i64, len: i64, shuffle: bool) -> Result<Tensor> {
+    let passes = (len + n - 1) / n;
+    let pass = || {
+        if shuffle {
+            Tensor::f_randperm(n, (Kind::Int64, Device::Cpu))
+        } else {
+            Tensor::f_arange(n, (Kind::Int64, Device::Cpu))
+        }
+    };
+    let order = (0..passes)
+        .map(|_| pass())
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    Ok(Tensor::f_cat(&order, 0)?.f_narrow(0, 0, len)?)
 }
 
 /// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on `device`.
@@ -377,6 +396,36 @@ mod tests {
         assert!(r.stopped_early);
         assert_eq!(r.epochs.len(), 3);
         assert_eq!(r.best_epoch, 1);
+        assert_eq!(r.steps, 3 * 2, "4 images in batches of 2, 3 epochs");
+    }
+
+    #[test]
+    fn small_sets_repeat_to_the_minimum_epoch_size() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-3,
+            batch_size: 2,
+            max_epoch: 2,
+            patience: 2,
+            min_epoch_images: 7,
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let pairs = toy_pairs(3);
+        let (_, r) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
+        assert_eq!(r.steps, 2 * 4, "7 draws per epoch in batches of 2");
+        // Every image appears in every pass: the 7 draws hold each index at least twice.
+        let order = epoch_order(3, 7, true).unwrap();
+        let counts = order.bincount::<Tensor>(None, 3);
+        assert_eq!(Vec::<i64>::try_from(&order).unwrap().len(), 7);
+        assert!(
+            Vec::<i64>::try_from(&counts)
+                .unwrap()
+                .iter()
+                .all(|&c| c >= 2)
+        );
+        let plain = Vec::<i64>::try_from(&epoch_order(3, 7, false).unwrap()).unwrap();
+        assert_eq!(plain, [0, 1, 2, 0, 1, 2, 0]);
     }
 
     #[test]
