@@ -52,25 +52,32 @@
 //! by `ndarray_npy::write_zeroed_npy`), so no full-size buffer is built; each file
 //! is written to a temporary and renamed.
 //!
+//! # Parallel update
+//! Tiles are independent, so both passes of an update run on the rayon pool: the
+//! Kalman / running-mean pass by tile rows (each computes its block rows in order),
+//! the SAT refresh by tiles. Each tile is computed exactly as alone, so results do not
+//! depend on the thread count. Only the band/coarse shift (`commit`) stays serial.
+//!
 //! # Figures (2-core shared VM, `--release`, medians)
 //! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
 //! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
 //! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
-//! Medians of 3 runs each, taken alternately with the previous build while other
-//! engineers' jobs kept the load average at 3-4 on the 2 cores (so +-30 % noise):
+//! Serial (before) and parallel update, same session, other jobs stopped, 85 images:
 //!
-//! | sweep (85 images)        | update before | update now | peak RSS before | now     |
-//! |--------------------------|---------------|------------|-----------------|---------|
-//! | 1 m steps (no new cells) | 2.6 ms        | 2.8-3.9 ms | 45 MiB          | 59 MiB  |
-//! | 30 m (half new)          | 4.6 ms        | 6.1 ms*    | 271 MiB         | 255 MiB |
-//! | 70 m (all new)           | 8.8 ms        | 7.9 ms     | 847 MiB         | 792 MiB |
+//! | sweep                    | serial, no pause | parallel, no pause | parallel, 20 ms pause | peak RSS |
+//! |--------------------------|------------------|--------------------|-----------------------|----------|
+//! | 1 m steps (no new cells) | 3.3-4.0 ms       | 2.4-2.6 ms         | 3.8-4.5 ms            | 59 MiB   |
+//! | 30 m (half new)          | 3.7-4.3 ms       | 3.2-3.5 ms         | 4.7-4.9 ms            | 255 MiB  |
+//! | 70 m (all new)           | 5.0-9.3 ms       | 5.1-5.7 ms         | 5.5-6.5 ms            | 792 MiB  |
 //!
-//! (*: with `PAUSE_MS` 20.) Init 0.17-0.18 ms. Block query (`footprint_stats`, three
-//! sums): 60-340 ns. The RSS now includes the spare chunks (about 13 MiB); 24-bit
-//! means alone gave 758 MiB at 70 m. Whole missions, `ipp bench plan --scale paper`
-//! (medians of 3, same load): map memory of the largest missions 515 -> 447 MiB
-//! (image) and 521 -> 452 MiB (mcts), peak RSS 625 -> 579-585 and 607 -> 588 MiB, of
-//! which about 118 MiB is the `ipp` process before any mission (libtorch loaded).
+//! A pause slows the next update even over old ground: on this VM an idle vCPU is
+//! descheduled and the caches go cold (in a mission, the network runs in between and
+//! has the same effect). Over new ground more spare chunks did not help (12 instead of
+//! 2: same times, +55 MiB), so the extra cost there is cold memory and the new tiles'
+//! observed-count tables rather than page faults; transparent huge pages
+//! (`MADV_HUGEPAGE`, THP in `madvise` mode here) made it slower (compaction at fault
+//! time) and were dropped. Init 0.17-0.18 ms. Block query (`footprint_stats`, three
+//! sums): 60-340 ns. Whole missions: see `ipp bench plan` in the README.
 //! `demo` scale (600 x 600 cells, 64 x 64 images): update 0.08 ms.
 //!
 //! # Differences from the reference

@@ -5,6 +5,7 @@ use crate::sums::{TILE, TS, TileRect, TiledSums, rebuild_sat};
 use crate::{MapError, MapperConfig};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
 use ndarray::{ArrayBase, Data, Dimension};
+use rayon::prelude::*;
 use std::borrow::Cow;
 
 /// Cells per tile.
@@ -87,6 +88,14 @@ pub struct TerrainMap {
     /// Observed-cell counts (hits > 0).
     seen: TiledSums<u16>,
     updates: u64,
+}
+
+/// The records of one tile that the Kalman pass writes, and its hit SAT it reads.
+struct TileCells<'a> {
+    hi: &'a mut [u16],
+    lo: &'a mut [u8],
+    planes: &'a mut [f32],
+    hits: &'a [u32],
 }
 
 /// Row-major contiguous data of an array, borrowed when it already is.
@@ -181,48 +190,80 @@ impl TerrainMap {
             }
         }
 
-        let n_tj = tiles.tj1 - tiles.tj0;
-        let mut newly_seen = vec![false; (tiles.ti1 - tiles.ti0) * n_tj];
-        let mut buf = Vec::new();
-        for r in block.r0..block.r1 {
-            let view = meas.row(r - block.r0, &mut buf);
-            let (ti, a) = (r / TILE, r % TILE);
-            for tj in tiles.tj0..tiles.tj1 {
-                let (c_lo, c_hi) = (block.c0.max(tj * TILE), block.c1.min((tj + 1) * TILE));
-                let (b0, len, from) = (c_lo - tj * TILE, c_hi - c_lo, c_lo - block.c0);
-                let id = ti * self.ntx + tj;
-                let Some(hits) = self.hits.local(id) else {
-                    unreachable!("tiles of the block were allocated above")
-                };
-                let slot = self.slots[id];
-                let (hi, lo) = (self.mean_hi.get_mut(slot), self.mean_lo.get_mut(slot));
-                let (info, unc) = self.planes.get_mut(slot).split_at_mut(TT);
-                let at = a * TILE + b0;
-                let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
-                let m = view.mi(len, from);
-                // Kalman gain in information form: with P = 1/(1/P0 + info) and
-                // s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and P' = (1 - g) P
-                // is 1/P' = 1/P + 1/s.
-                let mut gain = [0.0f32; TILE];
-                for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(m) {
-                    let s = mi + GAIN_EPS;
-                    *g = 1.0 / (1.0 + s * (self.prior_precision + *l));
-                    *l += 1.0 / s;
-                }
-                for k in 0..self.classes {
-                    let span = k * TT + at..k * TT + at + len;
-                    let (hi, lo) = (&mut hi[span.clone()], &mut lo[span]);
-                    codec::kalman_run(hi, lo, view.prob(k, len, from), &gain, self.prior_mean);
-                }
-                let mut fresh = false;
-                for (i, (u, &mi)) in unc.iter_mut().zip(m).enumerate() {
-                    let n = hit_at(hits, a, b0 + i);
-                    fresh |= n == 0;
-                    *u += (mi - *u) / (n + 1) as f32;
-                }
-                newly_seen[(ti - tiles.ti0) * n_tj + tj - tiles.tj0] |= fresh;
-            }
-        }
+        // Tiles in row-major order; bands (tile rows) and tiles are independent, so
+        // both passes run on the rayon pool, each tile computed exactly as alone.
+        let (n_tj, ntx) = (tiles.tj1 - tiles.tj0, self.ntx);
+        let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
+            .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
+            .collect();
+        let slots: Vec<u32> = ids.iter().map(|&id| self.slots[id]).collect();
+        let newly_seen = {
+            let (classes, prior_mean, prior_precision) =
+                (self.classes, self.prior_mean, self.prior_precision);
+            let mut cells: Vec<TileCells<'_>> = self
+                .mean_hi
+                .records_mut(&slots)
+                .into_iter()
+                .zip(self.mean_lo.records_mut(&slots))
+                .zip(self.planes.records_mut(&slots))
+                .zip(&ids)
+                .map(|(((hi, lo), planes), &id)| TileCells {
+                    hi,
+                    lo,
+                    planes,
+                    hits: self.hits.local(id).unwrap_or_default(),
+                })
+                .collect();
+            let meas = &meas;
+            cells
+                .par_chunks_mut(n_tj)
+                .enumerate()
+                .flat_map_iter(|(i, band)| {
+                    let ti = tiles.ti0 + i;
+                    let mut fresh = vec![false; n_tj];
+                    let mut buf = Vec::new();
+                    for r in block.r0.max(ti * TILE)..block.r1.min((ti + 1) * TILE) {
+                        let view = meas.row(r - block.r0, &mut buf);
+                        let a = r % TILE;
+                        for (j, tile) in band.iter_mut().enumerate() {
+                            let tj = tiles.tj0 + j;
+                            let (c_lo, c_hi) =
+                                (block.c0.max(tj * TILE), block.c1.min((tj + 1) * TILE));
+                            let (b0, len, from) = (c_lo - tj * TILE, c_hi - c_lo, c_lo - block.c0);
+                            let at = a * TILE + b0;
+                            let (info, unc) = tile.planes.split_at_mut(TT);
+                            let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
+                            let m = view.mi(len, from);
+                            // Kalman gain in information form: with P = 1/(1/P0 + info)
+                            // and s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and
+                            // P' = (1 - g) P is 1/P' = 1/P + 1/s.
+                            let mut gain = [0.0f32; TILE];
+                            for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(m) {
+                                let s = mi + GAIN_EPS;
+                                *g = 1.0 / (1.0 + s * (prior_precision + *l));
+                                *l += 1.0 / s;
+                            }
+                            for k in 0..classes {
+                                let span = k * TT + at..k * TT + at + len;
+                                codec::kalman_run(
+                                    &mut tile.hi[span.clone()],
+                                    &mut tile.lo[span],
+                                    view.prob(k, len, from),
+                                    &gain,
+                                    prior_mean,
+                                );
+                            }
+                            for (i, (u, &mi)) in unc.iter_mut().zip(m).enumerate() {
+                                let n = hit_at(tile.hits, a, b0 + i);
+                                fresh[j] |= n == 0;
+                                *u += (mi - *u) / (n + 1) as f32;
+                            }
+                        }
+                    }
+                    fresh
+                })
+                .collect::<Vec<bool>>()
+        };
 
         let any_new = newly_seen.contains(&true);
         let before = (
@@ -230,36 +271,48 @@ impl TerrainMap {
             any_new.then(|| self.seen.snapshot(tiles)),
             self.unc.snapshot(tiles),
         );
-        for ti in tiles.ti0..tiles.ti1 {
-            let (ra, rb) = (
-                block.r0.max(ti * TILE) - ti * TILE,
-                block.r1.min((ti + 1) * TILE) - ti * TILE,
-            );
-            for tj in tiles.tj0..tiles.tj1 {
+        let new_ids: Vec<usize> = ids
+            .iter()
+            .zip(&newly_seen)
+            .filter_map(|(&id, &new)| new.then_some(id))
+            .collect();
+        let mut seen_sats = self.seen.locals_mut(&new_ids).into_iter();
+        let planes = &self.planes;
+        self.hits
+            .locals_mut(&ids)
+            .into_iter()
+            .zip(self.unc.locals_mut(&ids))
+            .zip(ids.iter().zip(&slots).zip(&newly_seen))
+            .map(|((h, u), ((&id, &slot), &new))| {
+                let seen = if new { seen_sats.next() } else { None };
+                (h, u, seen, id, slot)
+            })
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .for_each(|(h, unc_sat, seen, id, slot)| {
+                let (ti, tj) = (id / ntx, id % ntx);
+                let (ra, rb) = (
+                    block.r0.max(ti * TILE) - ti * TILE,
+                    block.r1.min((ti + 1) * TILE) - ti * TILE,
+                );
                 let (ca, cb) = (
                     block.c0.max(tj * TILE) - tj * TILE,
                     block.c1.min((tj + 1) * TILE) - tj * TILE,
                 );
-                let id = ti * self.ntx + tj;
-                let h = self.hits.local_mut(id);
                 for a in ra + 1..=TILE {
                     let da = ((a - ra).min(rb - ra)) as u32;
                     for (b, v) in h[a * TS..(a + 1) * TS].iter_mut().enumerate().skip(ca + 1) {
                         *v += da * ((b - ca).min(cb - ca)) as u32;
                     }
                 }
-                if newly_seen[(ti - tiles.ti0) * n_tj + tj - tiles.tj0] {
-                    let h = self.hits.local(id).unwrap_or_default();
-                    rebuild_sat(self.seen.local_mut(id), ra, ca, |a, b| {
+                if let Some(seen) = seen {
+                    rebuild_sat(seen, ra, ca, |a, b| {
                         f64::from(u8::from(hit_at(h, a, b) > 0))
                     });
                 }
-                let unc = &self.planes.get(self.slots[id])[TT..];
-                rebuild_sat(self.unc.local_mut(id), ra, ca, |a, b| {
-                    f64::from(unc[a * TILE + b])
-                });
-            }
-        }
+                let unc = &planes.get(slot)[TT..];
+                rebuild_sat(unc_sat, ra, ca, |a, b| f64::from(unc[a * TILE + b]));
+            });
         self.hits.commit(before.0);
         if let Some(seen) = before.1 {
             self.seen.commit(seen);

@@ -107,6 +107,35 @@ impl<T: Copy + Default + Send + 'static> Slab<T> {
         &mut self.chunks[c][i * self.record..(i + 1) * self.record]
     }
 
+    /// Mutable records of distinct `slots`, in their order, so that disjoint tiles can be
+    /// updated on several threads. Panics on a repeated or unassigned slot (a bug).
+    pub fn records_mut(&mut self, slots: &[u32]) -> Vec<&mut [T]> {
+        let mut order: Vec<usize> = (0..slots.len()).collect();
+        order.sort_unstable_by_key(|&i| slots[i]);
+        let mut out: Vec<Option<&mut [T]>> = slots.iter().map(|_| None).collect();
+        let mut wanted = order.iter().peekable();
+        for (c, chunk) in self.chunks.iter_mut().enumerate() {
+            let first = (c * CHUNK) as u32;
+            if wanted
+                .peek()
+                .is_none_or(|&&i| slots[i] >= first + CHUNK as u32)
+            {
+                continue;
+            }
+            for (i, record) in chunk.chunks_mut(self.record).enumerate() {
+                if let Some(&&w) = wanted.peek()
+                    && slots[w] == first + i as u32
+                {
+                    out[w] = Some(record);
+                    wanted.next();
+                }
+            }
+        }
+        out.into_iter()
+            .map(|r| r.expect("distinct slots handed out by push"))
+            .collect()
+    }
+
     pub fn len(&self) -> usize {
         self.len
     }
@@ -142,6 +171,21 @@ mod tests {
         assert_eq!(c.get(CHUNK as u32 + 1), &[CHUNK as u32 + 1; 3]);
         let slot = (0..2 * CHUNK).map(|_| c.push()).last().unwrap();
         assert_eq!(c.get(slot), &[0, 0, 0]);
+    }
+
+    #[test]
+    fn records_mut_hands_out_the_asked_slots_in_order() {
+        let mut s = Slab::<u32>::new(2);
+        for i in 0..CHUNK as u32 * 2 + 3 {
+            let slot = s.push();
+            s.get_mut(slot).fill(i);
+        }
+        let asked = [CHUNK as u32 + 2, 1, 2 * CHUNK as u32 + 1, 0];
+        let records = s.records_mut(&asked);
+        for (r, &slot) in records.iter().zip(&asked) {
+            assert_eq!(**r, [slot, slot]);
+        }
+        assert!(s.records_mut(&[]).is_empty());
     }
 
     #[test]

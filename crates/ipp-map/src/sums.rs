@@ -104,6 +104,13 @@ impl<V: SatValue> TiledSums<V> {
         self.slab.get_mut(self.slots[tile])
     }
 
+    /// Mutable local SATs of distinct allocated `tiles`, in their order (for updating
+    /// disjoint tiles on several threads).
+    pub fn locals_mut(&mut self, tiles: &[usize]) -> Vec<&mut [V]> {
+        let slots: Vec<u32> = tiles.iter().map(|&t| self.slots[t]).collect();
+        self.slab.records_mut(&slots)
+    }
+
     #[inline]
     fn local_at(&self, ti: usize, tj: usize, a: usize, b: usize) -> f64 {
         self.local(ti * self.ntx + tj)

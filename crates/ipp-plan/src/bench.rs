@@ -11,9 +11,12 @@
 //! peak during its own mission: the process baseline (binary, allocator, the previous
 //! planners' freed-but-retained heap) plus what the mission needs. Where the reset is refused,
 //! `rss_reset` is false and the figures are the process peak so far (monotone over planners).
+//! The report also gives the RSS before the first mission (`baseline_rss_mib`): in the `ipp`
+//! binary about 115 MiB of it is libtorch's libraries, loaded at start; the torch-free
+//! `cargo run --release -p ipp-plan --example plan_bench` measures the same missions without.
 use crate::{PlanContext, PlanError, PlannerConfig, PlannerKind, build_planner};
 use ipp_core::{Camera, CameraConfig, CoreError};
-use ipp_map::bench::{Timing, peak_rss_bytes, synthetic_prediction};
+use ipp_map::bench::{Timing, peak_rss_bytes, rss_bytes, synthetic_prediction};
 use ipp_map::{MapError, MapperConfig, TerrainMap};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -113,6 +116,8 @@ pub struct BenchReport {
     pub classes: usize,
     /// Whether the per-planner `VmHWM` reset worked.
     pub rss_reset: bool,
+    /// Process RSS before the first mission (binary and libraries), MiB.
+    pub baseline_rss_mib: Option<f64>,
     pub planners: Vec<PlannerBench>,
 }
 
@@ -120,24 +125,30 @@ impl BenchReport {
     /// The report as a Markdown table (what `ipp bench plan` prints).
     #[must_use]
     pub fn to_markdown(&self) -> String {
+        let mib = |m: Option<f64>| m.map_or("n/a".into(), |m| format!("{m:.0}"));
         let mut t = format!(
-            "map {}x{} cells, {} classes, {}x{} px images\n\n| planner | images | replan median [ms] | replan max [ms] | map update median [ms] | map init [ms] | peak RSS [MiB] |\n|---|---|---|---|---|---|---|\n",
+            "map {}x{} cells, {} classes, {}x{} px images; process RSS before the missions {} MiB\n\n| planner | images | replan median [ms] | replan max [ms] | map update median [ms] | map init [ms] | peak RSS [MiB] | peak RSS above baseline [MiB] |\n|---|---|---|---|---|---|---|---|\n",
             self.map_cells[0],
             self.map_cells[1],
             self.classes,
             self.image_pixels[0],
-            self.image_pixels[1]
+            self.image_pixels[1],
+            mib(self.baseline_rss_mib)
         );
         for p in &self.planners {
             t.push_str(&format!(
-                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {} |\n",
+                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {} | {} |\n",
                 p.planner.name(),
                 p.images,
                 p.replan_ms_median,
                 p.replan_ms_max,
                 p.map_update_ms_median,
                 p.map_init_ms,
-                p.peak_rss_mib.map_or("n/a".into(), |m| format!("{m:.0}"))
+                mib(p.peak_rss_mib),
+                mib(p
+                    .peak_rss_mib
+                    .zip(self.baseline_rss_mib)
+                    .map(|(peak, base)| peak - base))
             ));
         }
         t
@@ -159,6 +170,7 @@ fn ms(t: Instant) -> f64 {
 pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
     cfg.mapper.validate()?;
     let camera = Camera::new(&cfg.sensor)?;
+    let baseline_rss_mib = rss_bytes().map(|b| b as f64 / MIB);
     let mut rss_reset = true;
     let mut planners = Vec::with_capacity(cfg.planners.len());
     for &kind in &cfg.planners {
@@ -227,6 +239,7 @@ pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
         image_pixels: cfg.sensor.resolution,
         classes: cfg.mapper.class_number,
         rss_reset,
+        baseline_rss_mib,
         planners,
     })
 }
