@@ -44,10 +44,21 @@ fn build_once(
     }
     std::fs::create_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))?;
     build(&tmp)?;
+    // Another process (a parallel `ipp compare` or study) may have finished first:
+    // keep its entry, which a reader may be using, and drop ours.
+    let finished_elsewhere = || dir.join(marker).exists();
+    if finished_elsewhere() {
+        return std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e));
+    }
     if dir.exists() {
         std::fs::remove_dir_all(dir).map_err(|e| AlError::io(dir, e))?;
     }
-    std::fs::rename(&tmp, dir).map_err(|e| AlError::io(dir, e))
+    match std::fs::rename(&tmp, dir) {
+        Err(_) if finished_elsewhere() => {
+            std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))
+        }
+        other => other.map_err(|e| AlError::io(dir, e)),
+    }
 }
 
 fn world_error(e: ipp_world::WorldError) -> AlError {
@@ -147,4 +158,30 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
         test,
         pretrained,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn build_once_builds_once_and_keeps_an_entry_finished_elsewhere() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("entry");
+        let write = |d: &Path, text: &str| std::fs::write(d.join("done"), text).unwrap();
+        build_once(&dir, "done", |t| Ok(write(t, "first"))).unwrap();
+        build_once(&dir, "done", |_| panic!("cached: not rebuilt")).unwrap();
+        let other = tmp.path().join("other");
+        // Another process completes the entry while this one builds: its files stay.
+        build_once(&other, "done", |t| {
+            std::fs::create_dir_all(&other).unwrap();
+            write(&other, "theirs");
+            Ok(write(t, "ours"))
+        })
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(other.join("done")).unwrap(), "theirs");
+        assert_eq!(std::fs::read_to_string(dir.join("done")).unwrap(), "first");
+        let leftovers = std::fs::read_dir(tmp.path()).unwrap().count();
+        assert_eq!(leftovers, 2, "temporary folders are removed");
+    }
 }
