@@ -168,18 +168,23 @@ mod tests {
     fn build_once_builds_once_and_keeps_an_entry_finished_elsewhere() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("entry");
-        let write = |d: &Path, text: &str| std::fs::write(d.join("done"), text).unwrap();
-        build_once(&dir, "done", |t| Ok(write(t, "first"))).unwrap();
+        let write = |d: &Path, text: &str| {
+            std::fs::write(d.join("done"), text).map_err(|e| AlError::io(d, e))
+        };
+        build_once(&dir, "done", |t| write(t, "first")).unwrap();
         build_once(&dir, "done", |_| panic!("cached: not rebuilt")).unwrap();
         let other = tmp.path().join("other");
         // Another process completes the entry while this one builds: its files stay.
         build_once(&other, "done", |t| {
             std::fs::create_dir_all(&other).unwrap();
-            write(&other, "theirs");
-            Ok(write(t, "ours"))
+            write(&other, "theirs")?;
+            write(t, "ours")
         })
         .unwrap();
-        assert_eq!(std::fs::read_to_string(other.join("done")).unwrap(), "theirs");
+        assert_eq!(
+            std::fs::read_to_string(other.join("done")).unwrap(),
+            "theirs"
+        );
         assert_eq!(std::fs::read_to_string(dir.join("done")).unwrap(), "first");
         let leftovers = std::fs::read_dir(tmp.path()).unwrap().count();
         assert_eq!(leftovers, 2, "temporary folders are removed");
