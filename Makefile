@@ -1,7 +1,7 @@
 # The two entry points of the README. Both first make sure the CPU libtorch
 # environment (.venv, see scripts/torch-env.sh) exists; cargo finds it through
 # .cargo/config.toml, so plain cargo commands work afterwards too.
-.PHONY: run test setup lint bench
+.PHONY: run test setup lint bench results
 
 setup:
 	bash scripts/torch-env.sh
@@ -23,3 +23,8 @@ lint: setup
 bench: setup
 	cargo run --release -p ipp-cli -- bench plan --scale demo
 	cargo run --release -p ipp-cli -- bench net
+
+# docs/RESULTS.md: planner comparison (6 planners x 3 seeds), dropout ablation and
+# MC-samples study on the demo world; resumable, hours on a 2-core CPU.
+results: setup
+	bash scripts/results.sh

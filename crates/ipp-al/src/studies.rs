@@ -331,8 +331,13 @@ pub fn mc_samples(
 
 /// Writes `mc_samples.csv`, `mc_samples.md` and `mc_samples.png` (mean ± std over seeds).
 pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlError> {
-    let mut models: Vec<&str> = rows.iter().map(|r| r.model.as_str()).collect();
-    models.dedup();
+    // Each model once, in order of appearance (rows come seed by seed).
+    let mut models: Vec<&str> = Vec::new();
+    for r in rows {
+        if !models.contains(&r.model.as_str()) {
+            models.push(&r.model);
+        }
+    }
     let mut ts: Vec<usize> = rows.iter().map(|r| r.samples).collect();
     ts.sort_unstable();
     ts.dedup();

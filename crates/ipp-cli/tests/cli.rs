@@ -403,6 +403,10 @@ fn network_studies_write_their_tables() {
         "1",
     ]);
     assert!(out.join("mc_samples.png").is_file());
+    let md = read(&out.join("mc_samples.md"));
+    for row in ["| bayesian-all | 1 |", "| non-bayesian | 2 |"] {
+        assert_eq!(md.matches(row).count(), 1, "one row per model and T: {md}");
+    }
     assert_eq!(
         read(&out.join("mc_samples.csv")).lines().count(),
         1 + 2 * 2 * 2
