@@ -225,7 +225,8 @@ fn write_all(
 }
 
 /// Loads one split folder (e.g. `dataset/training_set`) as `(image, class-index
-/// label)` pairs in file order; labels are colour PNGs decoded with `palette`.
+/// label)` pairs in file order; labels are colour PNGs decoded with `palette`, or
+/// single-channel PNGs of class indices (what a run's `training_set/` holds).
 pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayImage)>> {
     let image_dir = dir.join("image");
     if !image_dir.is_dir() {
@@ -245,7 +246,7 @@ pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayIm
         .map(|name| {
             let image = crate::world::read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let label = crate::world::read_labels(&gt, crate::config::AnnoFormat::Colour, palette)?;
+            let label = crate::world::read_labels_any(&gt, palette)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,
@@ -297,6 +298,25 @@ mod tests {
             split_axis: SplitAxis::X,
             seed: 7,
         }
+    }
+
+    #[test]
+    fn index_labels_load_like_colour_labels() {
+        let cam = camera();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("ds");
+        generate_dataset(&cam, &cfg(), &out, false).unwrap();
+        let split = out.join("test_set");
+        let palette = cam.world().palette();
+        let colour = load_split(&split, palette).unwrap();
+        // Rewrite the labels as single-channel class indices, as a run stores them.
+        for entry in std::fs::read_dir(split.join("anno")).unwrap() {
+            let path = entry.unwrap().path();
+            let labels = crate::world::read_labels_any(&path, palette).unwrap();
+            labels.save(&path).unwrap();
+            assert_eq!(image::open(&path).unwrap().color(), image::ColorType::L8);
+        }
+        assert_eq!(load_split(&split, palette).unwrap(), colour);
     }
 
     #[test]

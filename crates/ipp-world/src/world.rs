@@ -219,7 +219,27 @@ pub(crate) fn read_rgb(path: &Path, what: &'static str) -> Result<RgbImage> {
 /// A label image as class indices: colours decoded through the palette (unknown
 /// colours are an error with counts), or indices checked against it.
 pub(crate) fn read_labels(path: &Path, format: AnnoFormat, palette: &Palette) -> Result<GrayImage> {
+    decode_labels(open_image(path, "label image")?, format, palette, path)
+}
+
+/// A label image whose encoding follows from its channels: single-channel images
+/// hold class indices (as the collected pairs of a run), others palette colours.
+pub(crate) fn read_labels_any(path: &Path, palette: &Palette) -> Result<GrayImage> {
     let img = open_image(path, "label image")?;
+    let format = if img.color().channel_count() == 1 {
+        AnnoFormat::Index
+    } else {
+        AnnoFormat::Colour
+    };
+    decode_labels(img, format, palette, path)
+}
+
+fn decode_labels(
+    img: image::DynamicImage,
+    format: AnnoFormat,
+    palette: &Palette,
+    path: &Path,
+) -> Result<GrayImage> {
     match format {
         AnnoFormat::Colour => {
             palette
