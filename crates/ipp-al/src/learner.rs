@@ -88,10 +88,10 @@ impl Learner for ErfnetLearner {
     }
 
     fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<usize, AlError> {
-        let mut cfg = self.training.clone();
+        let mut cfg = self
+            .training
+            .for_active_learning(self.network.dropout_prob, pairs.len());
         cfg.seed = seed;
-        cfg.weight_decay =
-            TrainingConfig::active_learning_weight_decay(self.network.dropout_prob, pairs.len());
         let (net, report) = finetune(
             &self.pretrained,
             self.network.architecture(),

@@ -115,7 +115,9 @@ pub fn train(args: &TrainArgs) -> Result<()> {
         cfg.network.channels_last,
         &train,
         &val,
-        &cfg.training,
+        // `training` is the retraining of active learning, weight decay included.
+        &cfg.training
+            .for_active_learning(cfg.network.dropout_prob, train.len()),
     )?;
     finish_training("trained", &net, &report, train.len(), t, &args.out)
 }

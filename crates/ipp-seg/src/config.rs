@@ -261,6 +261,16 @@ impl TrainingConfig {
         (1.0 - dropout_prob) / (2.0 * num_labelled.max(1) as f64)
     }
 
+    /// This schedule as the reference's active-learning retraining runs it: the weight
+    /// decay replaced by [`Self::active_learning_weight_decay`].
+    #[must_use]
+    pub fn for_active_learning(&self, dropout_prob: f64, num_labelled: usize) -> Self {
+        Self {
+            weight_decay: Self::active_learning_weight_decay(dropout_prob, num_labelled),
+            ..self.clone()
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         if !(self.lr > 0.0 && self.lr.is_finite()) {
             return Err(config_error("lr", self.lr, "must be positive"));
@@ -369,6 +379,11 @@ mod tests {
         assert_eq!(arch.channels(), [4, 16, 32]);
         assert_eq!(Architecture::default().channels(), [16, 64, 128]);
         assert_eq!(TrainingConfig::active_learning_weight_decay(0.5, 10), 0.025);
+        let al = TrainingConfig::default().for_active_learning(0.5, 10);
+        assert_eq!(
+            (al.weight_decay, al.lr),
+            (0.025, TrainingConfig::default().lr)
+        );
     }
 }
 
