@@ -106,6 +106,15 @@ fn contiguous<S: Data<Elem = f32>, D: Dimension>(a: &ArrayBase<S, D>) -> Cow<'_,
     }
 }
 
+/// The part of the block range `lo..hi` (cells) inside tile `t`, in tile-local cells.
+#[inline]
+fn tile_span(lo: usize, hi: usize, t: usize) -> (usize, usize) {
+    (
+        lo.max(t * TILE) - t * TILE,
+        hi.min((t + 1) * TILE) - t * TILE,
+    )
+}
+
 /// Hit count of local cell `(a, b)` from a local hit SAT.
 #[inline]
 fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
@@ -211,7 +220,10 @@ impl TerrainMap {
                     hi,
                     lo,
                     planes,
-                    hits: self.hits.local(id).unwrap_or_default(),
+                    hits: self
+                        .hits
+                        .local(id)
+                        .expect("tiles of the block were allocated above"),
                 })
                 .collect();
             let meas = &meas;
@@ -222,14 +234,13 @@ impl TerrainMap {
                     let ti = tiles.ti0 + i;
                     let mut fresh = vec![false; n_tj];
                     let mut buf = Vec::new();
-                    for r in block.r0.max(ti * TILE)..block.r1.min((ti + 1) * TILE) {
-                        let view = meas.row(r - block.r0, &mut buf);
-                        let a = r % TILE;
+                    let (ra, rb) = tile_span(block.r0, block.r1, ti);
+                    for a in ra..rb {
+                        let view = meas.row(ti * TILE + a - block.r0, &mut buf);
                         for (j, tile) in band.iter_mut().enumerate() {
                             let tj = tiles.tj0 + j;
-                            let (c_lo, c_hi) =
-                                (block.c0.max(tj * TILE), block.c1.min((tj + 1) * TILE));
-                            let (b0, len, from) = (c_lo - tj * TILE, c_hi - c_lo, c_lo - block.c0);
+                            let (b0, b1) = tile_span(block.c0, block.c1, tj);
+                            let (len, from) = (b1 - b0, tj * TILE + b0 - block.c0);
                             let at = a * TILE + b0;
                             let (info, unc) = tile.planes.split_at_mut(TT);
                             let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
@@ -290,15 +301,8 @@ impl TerrainMap {
             .collect::<Vec<_>>()
             .into_par_iter()
             .for_each(|(h, unc_sat, seen, id, slot)| {
-                let (ti, tj) = (id / ntx, id % ntx);
-                let (ra, rb) = (
-                    block.r0.max(ti * TILE) - ti * TILE,
-                    block.r1.min((ti + 1) * TILE) - ti * TILE,
-                );
-                let (ca, cb) = (
-                    block.c0.max(tj * TILE) - tj * TILE,
-                    block.c1.min((tj + 1) * TILE) - tj * TILE,
-                );
+                let (ra, rb) = tile_span(block.r0, block.r1, id / ntx);
+                let (ca, cb) = tile_span(block.c0, block.c1, id % ntx);
                 for a in ra + 1..=TILE {
                     let da = ((a - ra).min(rb - ra)) as u32;
                     for (b, v) in h[a * TS..(a + 1) * TS].iter_mut().enumerate().skip(ca + 1) {
