@@ -453,32 +453,25 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     ] {
         assert!(tmp.path().join(f).is_file(), "missing {f}");
     }
-    run_ok(&[
+    let data = p("data");
+    let generate = [
         "dataset",
         "generate",
         "--config",
         cfg,
         "--out",
-        &p("data"),
+        &data,
         "--which",
         "pretraining",
-    ]);
+    ];
+    run_ok(&generate);
     assert!(tmp.path().join("data/split.yaml").is_file());
     assert!(
         tmp.path()
             .join("data/training_set/image/rgb_00000.png")
             .is_file()
     );
-    let again = ipp(&[
-        "dataset",
-        "generate",
-        "--config",
-        cfg,
-        "--out",
-        &p("data"),
-        "--which",
-        "pretraining",
-    ]);
+    let again = ipp(&generate);
     assert!(
         !again.status.success(),
         "a non-empty dataset folder is refused without --force"
