@@ -62,14 +62,16 @@
 //! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
 //! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
 //! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
-//! Serial (before) and parallel update, same session, other jobs stopped, 85 images:
+//! Serial (before) and parallel update, same session, other jobs stopped, 85 images,
+//! ranges over the runs (serial without pause: one run):
 //!
-//! | sweep                    | serial, no pause | parallel, no pause | parallel, 20 ms pause | peak RSS |
-//! |--------------------------|------------------|--------------------|-----------------------|----------|
-//! | 1 m steps (no new cells) | 3.3-4.0 ms       | 2.4-2.6 ms         | 3.8-4.5 ms            | 59 MiB   |
-//! | 30 m (half new)          | 3.7-4.3 ms       | 3.2-3.5 ms         | 4.7-4.9 ms            | 255 MiB  |
-//! | 70 m (all new)           | 5.0-9.3 ms       | 5.1-5.7 ms         | 5.5-6.5 ms            | 792 MiB  |
+//! | sweep                    | serial, no pause | parallel, no pause | serial, 20 ms pause | parallel, 20 ms pause | peak RSS |
+//! |--------------------------|------------------|--------------------|---------------------|-----------------------|----------|
+//! | 1 m steps (no new cells) | 3.7 ms           | 2.4-2.6 ms         | 3.3-4.0 ms          | 3.3-4.9 ms            | 59 MiB   |
+//! | 30 m (half new)          | 4.2 ms           | 3.2-3.5 ms         | 3.7-4.3 ms          | 4.1-4.9 ms            | 255 MiB  |
+//! | 70 m (all new)           | 5.0 ms           | 5.1-5.5 ms         | 5.3-9.3 ms          | 5.5-6.5 ms            | 792 MiB  |
 //!
+//! So the parallel passes pay off only back to back over ground already seen.
 //! A pause slows the next update even over old ground: on this VM an idle vCPU is
 //! descheduled and the caches go cold (in a mission, the network runs in between and
 //! has the same effect). Over new ground more spare chunks did not help (12 instead of
