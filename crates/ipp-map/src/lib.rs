@@ -53,10 +53,15 @@
 //! is written to a temporary and renamed.
 //!
 //! # Parallel update
-//! Tiles are independent, so both passes of an update run on the rayon pool: the
-//! Kalman / running-mean pass by tile rows (each computes its block rows in order),
-//! the SAT refresh by tiles. Each tile is computed exactly as alone, so results do not
-//! depend on the thread count. Only the band/coarse shift (`commit`) stays serial.
+//! Tiles are independent, so an update is one task per tile on the rayon pool, each
+//! done start to finish while the tile's records are in cache: the Kalman and
+//! running-mean pass over the block's rows in the tile (prefetching a few rows ahead,
+//! see the `prefetch` module), then the tile's hit, observed-count and uncertainty
+//! tables, recording how their edges change. Only the band/coarse shift by those
+//! changes (`TiledSums::shift`) stays serial. Each tile is computed exactly as alone,
+//! so results do not depend on the thread count. The kernel is compiled twice (baseline
+//! x86-64 and AVX2 + FMA, picked at run time by `multiversion`) with bit-identical
+//! results.
 //!
 //! # Figures (2-core shared VM, `--release`, medians)
 //! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
@@ -100,6 +105,7 @@ mod config;
 mod error;
 mod export;
 mod map;
+mod prefetch;
 mod projection;
 mod slab;
 mod sums;

@@ -1,15 +1,19 @@
 use crate::codec;
+use crate::prefetch::prefetch;
 use crate::projection::{Measurements, Projection};
 use crate::slab::{NO_SLOT, Slab};
-use crate::sums::{TILE, TS, TileRect, TiledSums, rebuild_sat};
+use crate::sums::{EDGE, TILE, TS, TileRect, TiledSums, rebuild_sat};
 use crate::{MapError, MapperConfig};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
+use multiversion::multiversion;
 use ndarray::{ArrayBase, Data, Dimension};
 use rayon::prelude::*;
 use std::borrow::Cow;
 
 /// Cells per tile.
 const TT: usize = TILE * TILE;
+/// How many rows ahead the update kernel prefetches (see the `prefetch` module).
+const PREFETCH_ROWS: usize = 2;
 /// Added to the measurement variance as in the reference, so a zero-uncertainty
 /// measurement on a zero-variance cell gives gain 0 instead of 0/0.
 const GAIN_EPS: f32 = 1e-8;
@@ -90,12 +94,30 @@ pub struct TerrainMap {
     updates: u64,
 }
 
-/// The records of one tile that the Kalman pass writes, and its hit SAT it reads.
-struct TileCells<'a> {
+/// Everything one tile of an update writes: its layer records, its local summed-area
+/// tables and the record of how their edges change (for the band shifts).
+struct TileUpdate<'a> {
+    id: usize,
     hi: &'a mut [u16],
     lo: &'a mut [u8],
     planes: &'a mut [f32],
-    hits: &'a [u32],
+    hits: &'a mut [u32],
+    unc: &'a mut [f64],
+    seen: &'a mut [u16],
+    /// Where the kernel records the tables' edge changes ([`EDGE`] values each, zeroed).
+    hits_delta: &'a mut [f64],
+    seen_delta: &'a mut [f64],
+    unc_delta: &'a mut [f64],
+}
+
+/// The per-image constants of the update kernel.
+struct Fusion<'a> {
+    meas: &'a Measurements<'a>,
+    block: CellRect,
+    classes: usize,
+    prior_mean: f32,
+    prior_precision: f32,
+    ntx: usize,
 }
 
 /// Row-major contiguous data of an array, borrowed when it already is.
@@ -199,130 +221,71 @@ impl TerrainMap {
             }
         }
 
-        // Tiles in row-major order; bands (tile rows) and tiles are independent, so
-        // both passes run on the rayon pool, each tile computed exactly as alone.
-        let (n_tj, ntx) = (tiles.tj1 - tiles.tj0, self.ntx);
+        // Tiles are independent: each is updated by one task, start to finish (Kalman
+        // pass, then its tables), so its records stay in cache between the passes and
+        // results do not depend on the thread count.
+        let ntx = self.ntx;
         let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
             .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
             .collect();
         let slots: Vec<u32> = ids.iter().map(|&id| self.slots[id]).collect();
-        let newly_seen = {
-            let (classes, prior_mean, prior_precision) =
-                (self.classes, self.prior_mean, self.prior_precision);
-            let mut cells: Vec<TileCells<'_>> = self
-                .mean_hi
-                .records_mut(&slots)
-                .into_iter()
-                .zip(self.mean_lo.records_mut(&slots))
-                .zip(self.planes.records_mut(&slots))
-                .zip(&ids)
-                .map(|(((hi, lo), planes), &id)| TileCells {
+        let mut deltas = vec![0.0; 3 * ids.len() * EDGE];
+        let (hits_delta, rest) = deltas.split_at_mut(ids.len() * EDGE);
+        let (seen_delta, unc_delta) = rest.split_at_mut(ids.len() * EDGE);
+        let jobs: Vec<TileUpdate<'_>> = self
+            .mean_hi
+            .records_mut(&slots)
+            .into_iter()
+            .zip(self.mean_lo.records_mut(&slots))
+            .zip(self.planes.records_mut(&slots))
+            .zip(self.hits.locals_mut(&ids))
+            .zip(self.unc.locals_mut(&ids))
+            .zip(self.seen.locals_mut(&ids))
+            .zip(hits_delta.chunks_mut(EDGE))
+            .zip(seen_delta.chunks_mut(EDGE))
+            .zip(unc_delta.chunks_mut(EDGE))
+            .zip(&ids)
+            .map(
+                |(((((((((hi, lo), planes), hits), unc), seen), hd), sd), ud), &id)| TileUpdate {
+                    id,
                     hi,
                     lo,
                     planes,
-                    hits: self
-                        .hits
-                        .local(id)
-                        .expect("tiles of the block were allocated above"),
-                })
-                .collect();
-            let meas = &meas;
-            cells
-                .par_chunks_mut(n_tj)
-                .enumerate()
-                .flat_map_iter(|(i, band)| {
-                    let ti = tiles.ti0 + i;
-                    let mut fresh = vec![false; n_tj];
-                    let mut buf = Vec::new();
-                    let (ra, rb) = tile_span(block.r0, block.r1, ti);
-                    for a in ra..rb {
-                        let view = meas.row(ti * TILE + a - block.r0, &mut buf);
-                        for (j, tile) in band.iter_mut().enumerate() {
-                            let tj = tiles.tj0 + j;
-                            let (b0, b1) = tile_span(block.c0, block.c1, tj);
-                            let (len, from) = (b1 - b0, tj * TILE + b0 - block.c0);
-                            let at = a * TILE + b0;
-                            let (info, unc) = tile.planes.split_at_mut(TT);
-                            let (info, unc) = (&mut info[at..at + len], &mut unc[at..at + len]);
-                            let m = view.mi(len, from);
-                            // Kalman gain in information form: with P = 1/(1/P0 + info)
-                            // and s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and
-                            // P' = (1 - g) P is 1/P' = 1/P + 1/s.
-                            let mut gain = [0.0f32; TILE];
-                            for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(m) {
-                                let s = mi + GAIN_EPS;
-                                *g = 1.0 / (1.0 + s * (prior_precision + *l));
-                                *l += 1.0 / s;
-                            }
-                            for k in 0..classes {
-                                let span = k * TT + at..k * TT + at + len;
-                                codec::kalman_run(
-                                    &mut tile.hi[span.clone()],
-                                    &mut tile.lo[span],
-                                    view.prob(k, len, from),
-                                    &gain,
-                                    prior_mean,
-                                );
-                            }
-                            for (i, (u, &mi)) in unc.iter_mut().zip(m).enumerate() {
-                                let n = hit_at(tile.hits, a, b0 + i);
-                                fresh[j] |= n == 0;
-                                *u += (mi - *u) / (n + 1) as f32;
-                            }
-                        }
-                    }
-                    fresh
-                })
-                .collect::<Vec<bool>>()
-        };
-
-        let any_new = newly_seen.contains(&true);
-        let before = (
-            self.hits.snapshot(tiles),
-            any_new.then(|| self.seen.snapshot(tiles)),
-            self.unc.snapshot(tiles),
-        );
-        let new_ids: Vec<usize> = ids
-            .iter()
-            .zip(&newly_seen)
-            .filter_map(|(&id, &new)| new.then_some(id))
+                    hits,
+                    unc,
+                    seen,
+                    hits_delta: hd,
+                    seen_delta: sd,
+                    unc_delta: ud,
+                },
+            )
             .collect();
-        let mut seen_sats = self.seen.locals_mut(&new_ids).into_iter();
-        let planes = &self.planes;
-        self.hits
-            .locals_mut(&ids)
-            .into_iter()
-            .zip(self.unc.locals_mut(&ids))
-            .zip(ids.iter().zip(&slots).zip(&newly_seen))
-            .map(|((h, u), ((&id, &slot), &new))| {
-                let seen = if new { seen_sats.next() } else { None };
-                (h, u, seen, id, slot)
-            })
-            .collect::<Vec<_>>()
+        let fusion = Fusion {
+            meas: &meas,
+            block,
+            classes: self.classes,
+            prior_mean: self.prior_mean,
+            prior_precision: self.prior_precision,
+            ntx,
+        };
+        let any_new = jobs
             .into_par_iter()
-            .for_each(|(h, unc_sat, seen, id, slot)| {
-                let (ra, rb) = tile_span(block.r0, block.r1, id / ntx);
-                let (ca, cb) = tile_span(block.c0, block.c1, id % ntx);
-                for a in ra + 1..=TILE {
-                    let da = ((a - ra).min(rb - ra)) as u32;
-                    for (b, v) in h[a * TS..(a + 1) * TS].iter_mut().enumerate().skip(ca + 1) {
-                        *v += da * ((b - ca).min(cb - ca)) as u32;
-                    }
-                }
-                if let Some(seen) = seen {
-                    rebuild_sat(seen, ra, ca, |a, b| {
-                        f64::from(u8::from(hit_at(h, a, b) > 0))
-                    });
-                }
-                let unc = &planes.get(slot)[TT..];
-                rebuild_sat(unc_sat, ra, ca, |a, b| f64::from(unc[a * TILE + b]));
-            });
-        self.hits.commit(before.0);
-        if let Some(seen) = before.1 {
-            self.seen.commit(seen);
+            .map(|job| fuse_tile(job, &fusion))
+            .reduce(|| false, |a, b| a | b);
+        // Serial: the three tables' band shifts on two threads (rayon::join) took
+        // 0.30-0.72 instead of 0.25-0.58 ms (map_bench, both builds in one session).
+        self.hits.shift(tiles, hits_delta);
+        if any_new {
+            self.seen.shift(tiles, seen_delta);
         }
-        self.unc.commit(before.2);
+        self.unc.shift(tiles, unc_delta);
         self.updates += 1;
+        self.mean_hi.replenish();
+        self.mean_lo.replenish();
+        self.planes.replenish();
+        self.hits.replenish();
+        self.seen.replenish();
+        self.unc.replenish();
         Ok(block)
     }
 
@@ -435,15 +398,18 @@ impl TerrainMap {
             .iter()
             .enumerate()
             .filter(|&(_, &slot)| slot != NO_SLOT)
-            .map(|(id, _)| {
-                let (ti, tj) = (id / self.ntx, id % self.ntx);
-                self.clamp(&CellRect {
-                    r0: ti * TILE,
-                    c0: tj * TILE,
-                    r1: (ti + 1) * TILE,
-                    c1: (tj + 1) * TILE,
-                })
-            })
+            .map(|(id, _)| self.tile_cells(id))
+    }
+
+    /// The cells of tile `id`, clamped to the map.
+    fn tile_cells(&self, id: usize) -> CellRect {
+        let (ti, tj) = (id / self.ntx, id % self.ntx);
+        self.clamp(&CellRect {
+            r0: ti * TILE,
+            c0: tj * TILE,
+            r1: (ti + 1) * TILE,
+            c1: (tj + 1) * TILE,
+        })
     }
 
     fn slot(&self, id: usize) -> Option<u32> {
@@ -568,6 +534,110 @@ impl TerrainMap {
             index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
         }
     }
+}
+
+/// Fuses the image into one tile: Kalman and running-mean pass over the block's rows
+/// in the tile, then its hit, observed-count and uncertainty tables, recording their
+/// edge changes. Returns whether the block held cells of the tile never observed
+/// before (only then does the observed-count table change).
+///
+/// Compiled twice and picked at run time: with AVX2 + FMA the whole update took
+/// 1.07 instead of 1.54 ms per 400 x 400 image (medians, `map_bench paper 85 1`, same
+/// session). Results are bit-identical (no fused multiply-add is formed: Rust does
+/// not contract `a * b + c`, and every operation is element-wise or in order).
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
+    let (ti, tj) = (t.id / f.ntx, t.id % f.ntx);
+    let (ra, rb) = tile_span(f.block.r0, f.block.r1, ti);
+    let (ca, cb) = tile_span(f.block.c0, f.block.c1, tj);
+    let len = cb - ca;
+    let from = tj * TILE + ca - f.block.c0;
+    let (info_plane, unc_plane) = t.planes.split_at_mut(TT);
+    let mut buf = Vec::new();
+    let mut fresh = false;
+    for a in ra..rb {
+        let ahead = a + PREFETCH_ROWS;
+        if ahead < rb {
+            f.meas
+                .prefetch_row(ti * TILE + ahead - f.block.r0, from..from + len);
+            let at = ahead * TILE + ca;
+            for k in 0..f.classes {
+                prefetch(t.hi, k * TT + at, len);
+                prefetch(t.lo, k * TT + at, len);
+            }
+            prefetch(info_plane, at, len);
+            prefetch(unc_plane, at, len);
+            prefetch(t.hits, (ahead + 1) * TS + ca, len + 1);
+        }
+        let view = f
+            .meas
+            .row(ti * TILE + a - f.block.r0, from..from + len, &mut buf);
+        let at = a * TILE + ca;
+        let info = &mut info_plane[at..at + len];
+        let unc = &mut unc_plane[at..at + len];
+        let mi = view.mi();
+        // Kalman gain in information form: with P = 1/(1/P0 + info) and
+        // s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and P' = (1 - g) P is
+        // 1/P' = 1/P + 1/s.
+        let mut gain = [0.0f32; TILE];
+        for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(mi) {
+            let s = mi + GAIN_EPS;
+            *g = 1.0 / (1.0 + s * (f.prior_precision + *l));
+            *l += 1.0 / s;
+        }
+        for k in 0..f.classes {
+            let span = k * TT + at..k * TT + at + len;
+            codec::kalman_run(
+                &mut t.hi[span.clone()],
+                &mut t.lo[span],
+                view.prob(k),
+                &gain,
+                f.prior_mean,
+            );
+        }
+        // Hit counts before this image, from the hit table's rows a and a + 1.
+        let above = &t.hits[a * TS + ca..a * TS + cb + 1];
+        let below = &t.hits[(a + 1) * TS + ca..(a + 1) * TS + cb + 1];
+        for (i, (u, &mi)) in unc.iter_mut().zip(mi).enumerate() {
+            let n = (below[i + 1].wrapping_sub(above[i + 1]))
+                .wrapping_sub(below[i].wrapping_sub(above[i]));
+            fresh |= n == 0;
+            // n <= MAX_UPDATES fits i32 (a faster conversion than from u32).
+            *u += (mi - *u) / (n as i32 + 1) as f32;
+        }
+    }
+    // Each row below ra gains min(a - ra, rb - ra) * min(b - ca, len): the
+    // increment row grows by `widths` per block row, then stays (adds only: SSE2
+    // has no 32-bit lane multiply).
+    let mut widths = [0u32; TS];
+    for (b, w) in widths.iter_mut().enumerate().skip(ca + 1) {
+        *w = (b - ca).min(len) as u32;
+    }
+    let mut increment = [0u32; TS];
+    for a in ra + 1..=TILE {
+        if a <= rb {
+            increment
+                .iter_mut()
+                .zip(&widths)
+                .for_each(|(i, &w)| *i += w);
+        }
+        t.hits[a * TS..(a + 1) * TS]
+            .iter_mut()
+            .zip(&increment)
+            .for_each(|(v, &i)| *v += i);
+        t.hits_delta[a] = f64::from(increment[TILE]);
+    }
+    for (d, &i) in t.hits_delta[TS..].iter_mut().zip(&increment) {
+        *d = f64::from(i);
+    }
+    if fresh {
+        let hits = &*t.hits;
+        let observed = |a, b| f64::from(u8::from(hit_at(hits, a, b) > 0));
+        rebuild_sat(t.seen, ra, ca, observed, t.seen_delta);
+    }
+    let unc = |a, b| f64::from(unc_plane[a * TILE + b]);
+    rebuild_sat(t.unc, ra, ca, unc, t.unc_delta);
+    fresh
 }
 
 /// Uncertainties must be finite and >= 0 (a negative or NaN value would break the

@@ -13,7 +13,9 @@
 //! block cell gets exactly ONE update per image whatever the ratio (the reference
 //! writes pixels through fancy indexing, where duplicate cells keep only the last).
 
+use crate::prefetch::prefetch;
 use ipp_core::{CellRect, Grid, Rect};
+use std::ops::Range;
 
 /// Offsets below this many cells are treated as floating-point noise when a pixel
 /// centre lands exactly on a cell boundary (half-cell-offset footprints).
@@ -101,25 +103,25 @@ impl Projection {
     }
 }
 
-/// The `K + 1` measurement channels (K class probabilities, then uncertainty) of one
-/// block row: channel `ch` is `data[ch][offset..offset + block cols]`.
+/// The `K + 1` measurement channels (K class probabilities, then uncertainty) of a
+/// run of `len` cells of one block row: channel `ch` is `data[ch][offset..offset + len]`.
 pub(crate) struct RowView<'a> {
-    pub probs: &'a [f32],
-    pub probs_stride: usize,
-    pub mi: &'a [f32],
-    pub offset: usize,
+    probs: &'a [f32],
+    probs_stride: usize,
+    mi: &'a [f32],
+    offset: usize,
+    len: usize,
 }
 
 impl RowView<'_> {
     #[inline]
-    pub fn prob(&self, k: usize, len: usize, from: usize) -> &[f32] {
-        let s = k * self.probs_stride + self.offset + from;
-        &self.probs[s..s + len]
+    pub fn prob(&self, k: usize) -> &[f32] {
+        &self.probs[k * self.probs_stride + self.offset..][..self.len]
     }
 
     #[inline]
-    pub fn mi(&self, len: usize, from: usize) -> &[f32] {
-        &self.mi[self.offset + from..self.offset + from + len]
+    pub fn mi(&self) -> &[f32] {
+        &self.mi[self.offset..][..self.len]
     }
 }
 
@@ -152,33 +154,56 @@ impl<'a> Measurements<'a> {
         }
     }
 
-    /// Row `br` of the block. Borrowed straight from the image when the column map is
-    /// the identity and the row has one pixel (the 1:1 case); otherwise averaged into `buf`.
-    pub fn row<'s>(&'s self, br: usize, buf: &'s mut Vec<f32>) -> RowView<'s> {
-        let (i0, i1) = (
-            self.proj.rows.start[br] as usize,
-            self.proj.rows.end[br] as usize,
-        );
-        let cols = &self.proj.cols;
-        if i1 == i0 + 1 && self.proj.identity_cols {
+    /// Where `row(br, cols)` starts in each image plane when it is borrowed straight
+    /// from the image: the column map is the identity and the row has one pixel (1:1).
+    fn borrowed_offset(&self, br: usize, first_col: usize) -> Option<usize> {
+        let i0 = self.proj.rows.start[br] as usize;
+        (self.proj.rows.end[br] as usize == i0 + 1 && self.proj.identity_cols)
+            .then(|| i0 * self.width + self.proj.cols.start[first_col] as usize)
+    }
+
+    /// Prefetches the pixels of `row(br, cols)` when it is borrowed (averaged rows read
+    /// long contiguous pixel runs that the hardware prefetcher follows).
+    pub fn prefetch_row(&self, br: usize, cols: Range<usize>) {
+        if let Some(offset) = self.borrowed_offset(br, cols.start) {
+            for k in 0..self.classes {
+                prefetch(self.probs, k * self.plane + offset, cols.len());
+            }
+            prefetch(self.mi, offset, cols.len());
+        }
+    }
+
+    /// Block cells `cols` of block row `br`: borrowed straight from the image in the
+    /// 1:1 case, otherwise averaged into `buf`.
+    pub fn row<'s>(&'s self, br: usize, cols: Range<usize>, buf: &'s mut Vec<f32>) -> RowView<'s> {
+        let len = cols.len();
+        if let Some(offset) = self.borrowed_offset(br, cols.start) {
             return RowView {
                 probs: self.probs,
                 probs_stride: self.plane,
                 mi: self.mi,
-                offset: i0 * self.width + cols.start[0] as usize,
+                offset,
+                len,
             };
         }
-        let n = cols.start.len();
+        let (i0, i1) = (
+            self.proj.rows.start[br] as usize,
+            self.proj.rows.end[br] as usize,
+        );
+        let (starts, ends) = (
+            &self.proj.cols.start[cols.clone()],
+            &self.proj.cols.end[cols],
+        );
         buf.clear();
-        buf.resize((self.classes + 1) * n, 0.0);
+        buf.resize((self.classes + 1) * len, 0.0);
         for ch in 0..=self.classes {
             let plane = if ch < self.classes {
                 &self.probs[ch * self.plane..(ch + 1) * self.plane]
             } else {
                 self.mi
             };
-            let out = &mut buf[ch * n..(ch + 1) * n];
-            for (o, (&j0, &j1)) in out.iter_mut().zip(cols.start.iter().zip(&cols.end)) {
+            let out = &mut buf[ch * len..(ch + 1) * len];
+            for (o, (&j0, &j1)) in out.iter_mut().zip(starts.iter().zip(ends)) {
                 let (j0, j1) = (j0 as usize, j1 as usize);
                 let mut s = 0.0f32;
                 for i in i0..i1 {
@@ -189,12 +214,13 @@ impl<'a> Measurements<'a> {
                 *o = s / ((i1 - i0) * (j1 - j0)) as f32;
             }
         }
-        let (probs, mi) = buf.split_at(self.classes * n);
+        let (probs, mi) = buf.split_at(self.classes * len);
         RowView {
             probs,
-            probs_stride: n,
+            probs_stride: len,
             mi,
             offset: 0,
+            len,
         }
     }
 }

@@ -6,13 +6,15 @@
 //! each 4 KiB page faults, 1.3-2.3 us per page on the 2-core VM, and a 1:1 400 x 400
 //! image over new ground touches about 1500-2000 new pages (2-4 ms, more than the
 //! update's arithmetic). So the next [`SPARES`] chunks are allocated and their pages
-//! touched on background threads while the mission goes on (segmentation, planning,
-//! flight): an update that opens a chunk takes a resident one. No unsafe code is
-//! needed (a calloc'd vector written once per page). The spares cost their size in
-//! resident memory ahead of use (about 10 MB at paper scale, all slabs together).
+//! touched on one background thread (shared by all maps of the process) while the
+//! mission goes on (segmentation, planning, flight): an update that opens a chunk
+//! takes a resident one. No unsafe code is needed (a calloc'd vector written once
+//! per page). The spares cost their size in resident memory ahead of use (about
+//! 10 MB at paper scale, all slabs together).
 
 use std::collections::VecDeque;
-use std::thread::JoinHandle;
+use std::sync::OnceLock;
+use std::sync::mpsc::{Receiver, sync_channel};
 
 /// Tiles per chunk.
 const CHUNK: usize = 32;
@@ -21,14 +23,30 @@ const SPARES: usize = 2;
 /// Bytes per page written to make a spare chunk resident.
 const PAGE: usize = 4096;
 
+/// The one thread that makes spare chunks resident, in order. One thread, not one
+/// per chunk: an update over new ground asks for 12 chunks, and 12 thread spawns
+/// cost about 0.2 ms; the faults are no faster on 12 threads of a 2-core machine.
+/// `None` if the thread could not be started (spares are then simply not prepared).
+fn prefault_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "ipp-map-prefault".into())
+            .build()
+            .ok()
+    })
+    .as_ref()
+}
+
 /// Fixed-size zero-initialised records of `T`, addressed by slot number.
 #[derive(Debug)]
 pub(crate) struct Slab<T> {
     record: usize,
     len: usize,
     chunks: Vec<Box<[T]>>,
-    /// Chunks being made resident on background threads, oldest first.
-    spares: VecDeque<JoinHandle<Box<[T]>>>,
+    /// Chunks being made resident on the prefault thread, oldest first.
+    spares: VecDeque<Receiver<Box<[T]>>>,
 }
 
 impl<T: Clone> Clone for Slab<T> {
@@ -69,30 +87,40 @@ impl<T: Copy + Default + Send + 'static> Slab<T> {
         chunk
     }
 
-    /// A new all-zero record. Opening a chunk takes the oldest spare (waiting for it
-    /// if its thread is still writing) and starts the next ones.
+    /// A new all-zero record. Opening a chunk takes the oldest spare, waiting for it
+    /// if the prefault thread is still writing it (faulting the pages in the update
+    /// instead, beside that thread, made back-to-back updates over new ground slower:
+    /// 9.5 instead of 6.2 ms), or a fresh chunk if none was prepared.
     pub fn push(&mut self) -> u32 {
         if self.len == self.chunks.len() * CHUNK {
-            let n = CHUNK * self.record;
             let chunk = self
                 .spares
                 .pop_front()
-                .and_then(|spare| spare.join().ok())
-                .unwrap_or_else(|| Self::fresh(n));
+                .and_then(|spare| spare.recv().ok())
+                .unwrap_or_else(|| Self::fresh(CHUNK * self.record));
             self.chunks.push(chunk);
-            while self.spares.len() < SPARES {
-                // Without a thread the chunk is simply made resident by the update.
-                match std::thread::Builder::new()
-                    .name("ipp-map-prefault".into())
-                    .spawn(move || Self::resident(n))
-                {
-                    Ok(handle) => self.spares.push_back(handle),
-                    Err(_) => break,
-                }
-            }
         }
         self.len += 1;
         (self.len - 1) as u32
+    }
+
+    /// Starts preparing spare chunks until [`SPARES`] are on their way. Called after
+    /// an update has done its work, so that the page faults run beside the rest of
+    /// the mission step instead of competing with the update for the cores (during
+    /// the update they made it 2-3 ms slower over new ground).
+    pub fn replenish(&mut self) {
+        if self.chunks.is_empty() {
+            return; // a map that was never observed needs no spares
+        }
+        // Without the thread, chunks are simply made resident by the update.
+        let Some(pool) = prefault_pool() else { return };
+        let n = CHUNK * self.record;
+        while self.spares.len() < SPARES {
+            let (tx, rx) = sync_channel(1);
+            // A dropped slab drops the receiver; the chunk is then freed.
+            pool.spawn(move || drop(tx.send(Self::resident(n))));
+            self.spares.push_back(rx);
+        }
     }
 
     #[inline]
@@ -156,7 +184,13 @@ mod tests {
     #[test]
     fn records_are_zero_disjoint_and_span_chunks() {
         let mut s = Slab::<u32>::new(3);
-        let slots: Vec<u32> = (0..CHUNK as u32 + 5).map(|_| s.push()).collect();
+        s.replenish();
+        assert!(s.spares.is_empty(), "no spares before the first chunk");
+        let mut slots: Vec<u32> = (0..CHUNK as u32).map(|_| s.push()).collect();
+        s.replenish();
+        assert_eq!(s.spares.len(), SPARES);
+        slots.extend((0..5).map(|_| s.push()));
+        assert_eq!(s.spares.len(), SPARES - 1, "the second chunk is a spare");
         for &i in &slots {
             assert_eq!(s.get(i), &[0, 0, 0]);
             s.get_mut(i).fill(i);
@@ -166,7 +200,7 @@ mod tests {
         }
         assert_eq!(s.len(), CHUNK + 5);
         assert_eq!(s.bytes(), (CHUNK + 5) * 12);
-        // The second chunk came from a spare; the clone has none and keeps the data.
+        // The clone has no spares and keeps the data.
         let mut c = s.clone();
         assert_eq!(c.get(CHUNK as u32 + 1), &[CHUNK as u32 + 1; 3]);
         let slot = (0..2 * CHUNK).map(|_| c.push()).last().unwrap();

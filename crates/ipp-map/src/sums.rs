@@ -14,8 +14,9 @@
 //! with `(ti, a) = divmod(r, T)`, `(tj, b) = divmod(c, T)`. A block sum is four such
 //! prefix sums. After an update the bands of the touched tile rows/columns and the
 //! coarse table are shifted by the change of the touched tiles' edge sums
-//! ([`TiledSums::snapshot`] / [`TiledSums::commit`]): contiguous additions over
-//! `O(touched tile rows and columns * T * tiles per side)` entries, never a pass over the map.
+//! ([`TiledSums::shift`], with the changes that [`rebuild_sat`] records): contiguous
+//! additions over `O(touched tile rows and columns * T * tiles per side)` entries,
+//! never a pass over the map.
 
 use crate::slab::{NO_SLOT, Slab};
 use ipp_core::CellRect;
@@ -54,12 +55,10 @@ impl SatValue for f64 {}
 impl SatValue for u32 {}
 impl SatValue for u16 {}
 
-/// Edge sums of some tiles' local SATs at one moment (see [`TiledSums::snapshot`]).
-#[derive(Debug)]
-pub(crate) struct Edges {
-    tiles: TileRect,
-    values: Vec<f64>,
-}
+/// Values per tile in an edge-change record: `[..TS]` the change of the local SAT's
+/// last column (row `a`: the sum of the tile's rows `< a`), `[TS..]` that of its last
+/// row (column sums).
+pub(crate) const EDGE: usize = 2 * TS;
 
 #[derive(Debug, Clone)]
 pub(crate) struct TiledSums<V> {
@@ -104,6 +103,11 @@ impl<V: SatValue> TiledSums<V> {
         self.slab.get_mut(self.slots[tile])
     }
 
+    /// See [`Slab::replenish`].
+    pub fn replenish(&mut self) {
+        self.slab.replenish();
+    }
+
     /// Mutable local SATs of distinct allocated `tiles`, in their order (for updating
     /// disjoint tiles on several threads).
     pub fn locals_mut(&mut self, tiles: &[usize]) -> Vec<&mut [V]> {
@@ -117,47 +121,15 @@ impl<V: SatValue> TiledSums<V> {
             .map_or(0.0, |l| l[a * TS + b].into())
     }
 
-    /// Edge sums (last column, last row) of the local SATs of `tiles`, taken before
-    /// they change so that [`Self::commit`] can shift the bands by the difference.
-    pub fn snapshot(&self, tiles: TileRect) -> Edges {
-        let mut edges = Edges {
-            tiles,
-            values: Vec::with_capacity((tiles.ti1 - tiles.ti0) * (tiles.tj1 - tiles.tj0) * 2 * TS),
-        };
-        for ti in tiles.ti0..tiles.ti1 {
-            for tj in tiles.tj0..tiles.tj1 {
-                match self.local(ti * self.ntx + tj) {
-                    Some(l) => {
-                        edges
-                            .values
-                            .extend((0..TS).map(|a| l[a * TS + TILE].into()));
-                        edges
-                            .values
-                            .extend(l[TILE * TS..].iter().map(|&v| v.into()));
-                    }
-                    None => edges.values.extend([0.0; 2 * TS]),
-                }
-            }
-        }
-        edges
-    }
-
-    /// Brings bands and the coarse table up to date after the local SATs of the
-    /// snapshot's tiles changed. Only additions over contiguous runs: the band of a
-    /// tile row shifts by the change of its touched tiles' row sums, and so on.
-    pub fn commit(&mut self, old: Edges) {
-        let t = old.tiles;
+    /// Brings bands and the coarse table up to date after the local SATs of `tiles`
+    /// changed by `delta` (their edge changes, [`EDGE`] values per tile, row-major).
+    /// Only additions over contiguous runs: the band of a tile row shifts by the
+    /// change of its touched tiles' row sums, and so on.
+    pub fn shift(&mut self, t: TileRect, delta: &[f64]) {
         let (nty, ntx) = (self.nty, self.ntx);
         let (nti, ntj) = (t.ti1 - t.ti0, t.tj1 - t.tj0);
-        let now = self.snapshot(t);
-        // delta[(i * ntj + j) * 2 * TS ..]: change of column TILE (row sums), then row TILE.
-        let delta: Vec<f64> = now
-            .values
-            .iter()
-            .zip(&old.values)
-            .map(|(n, o)| n - o)
-            .collect();
-        let d = |i: usize, j: usize, k: usize| delta[(i * ntj + j) * 2 * TS + k];
+        debug_assert_eq!(delta.len(), nti * ntj * EDGE);
+        let d = |i: usize, j: usize, k: usize| delta[(i * ntj + j) * EDGE + k];
         for i in 0..nti {
             for a in 1..TILE {
                 let band = &mut self.band_row[((t.ti0 + i) * TILE + a) * (ntx + 1)..][..ntx + 1];
@@ -241,21 +213,37 @@ impl<V: SatValue> TiledSums<V> {
 
 /// Rebuilds the SAT entries of `sat` that depend on cells `[ra, TILE) x [ca, TILE)`
 /// from `value(a, b)`: rows above `ra` and columns left of `ca` are untouched, so the
-/// recurrence restarts from their (unchanged) sums. Accumulates in f64.
-pub(crate) fn rebuild_sat<V, F>(sat: &mut [V], ra: usize, ca: usize, mut value: F)
-where
+/// recurrence restarts from their (unchanged) sums. Accumulates in f64. Adds the
+/// changes of the table's edges to `delta` ([`EDGE`] values, see there).
+#[inline(always)] // so that it is compiled into the AVX2 clone of the update kernel
+pub(crate) fn rebuild_sat<V, F>(
+    sat: &mut [V],
+    ra: usize,
+    ca: usize,
+    mut value: F,
+    delta: &mut [f64],
+) where
     V: SatValue + FromF64,
     F: FnMut(usize, usize) -> f64,
 {
+    let (col, row) = delta.split_at_mut(TS);
+    for (d, &v) in row.iter_mut().zip(&sat[TILE * TS..]) {
+        *d -= v.into();
+    }
     for a in ra..TILE {
         let (above, here) = sat.split_at_mut((a + 1) * TS);
         let above = &above[a * TS..];
         let here = &mut here[..TS];
-        let mut row: f64 = here[ca].into() - above[ca].into();
+        let old_sum: f64 = here[TILE].into();
+        let mut run: f64 = here[ca].into() - above[ca].into();
         for b in ca..TILE {
-            row += value(a, b);
-            here[b + 1] = V::from_f64(above[b + 1].into() + row);
+            run += value(a, b);
+            here[b + 1] = V::from_f64(above[b + 1].into() + run);
         }
+        col[a + 1] += here[TILE].into() - old_sum;
+    }
+    for (d, &v) in row.iter_mut().zip(&sat[TILE * TS..]) {
+        *d += v.into();
     }
 }
 
@@ -289,7 +277,7 @@ mod tests {
             ti1: nty,
             tj1: ntx,
         };
-        let before = sums.snapshot(all);
+        let mut delta = vec![0.0; nty * ntx * EDGE];
         for ti in 0..nty {
             for tj in 0..ntx {
                 let v = |a: usize, b: usize| {
@@ -299,10 +287,11 @@ mod tests {
                 if (0..TILE).all(|a| (0..TILE).all(|b| v(a, b) == 0.0)) {
                     continue; // leave unobserved tiles unallocated
                 }
-                rebuild_sat(sums.local_mut(ti * ntx + tj), 0, 0, v);
+                let d = &mut delta[(ti * ntx + tj) * EDGE..][..EDGE];
+                rebuild_sat(sums.local_mut(ti * ntx + tj), 0, 0, v, d);
             }
         }
-        sums.commit(before);
+        sums.shift(all, &delta);
         for b in blocks {
             let mut expected = 0.0;
             for r in b.r0..b.r1 {
@@ -333,7 +322,9 @@ mod tests {
     }
 
     #[test]
-    fn incremental_commits_match_brute_force() {
+    /// Updates that rebuild only the part of each tile at and after the block's first
+    /// row and column, as the map does, keep every block sum exact.
+    fn incremental_shifts_match_brute_force() {
         let (nty, ntx) = (3, 4);
         let mut inc = TiledSums::<u16>::new(nty, ntx);
         let mut cells = vec![0u16; nty * TILE * ntx * TILE];
@@ -354,14 +345,20 @@ mod tests {
                 }
             }
             let tiles = TileRect::of(&block);
-            let before = inc.snapshot(tiles);
+            let ntj = tiles.tj1 - tiles.tj0;
+            let mut delta = vec![0.0; (tiles.ti1 - tiles.ti0) * ntj * EDGE];
             for ti in tiles.ti0..tiles.ti1 {
                 for tj in tiles.tj0..tiles.tj1 {
                     let v = |a, b| f64::from(cells[(ti * TILE + a) * w + tj * TILE + b]);
-                    rebuild_sat(inc.local_mut(ti * ntx + tj), 0, 0, v);
+                    let (ra, ca) = (
+                        block.r0.max(ti * TILE) - ti * TILE,
+                        block.c0.max(tj * TILE) - tj * TILE,
+                    );
+                    let d = &mut delta[((ti - tiles.ti0) * ntj + tj - tiles.tj0) * EDGE..][..EDGE];
+                    rebuild_sat(inc.local_mut(ti * ntx + tj), ra, ca, v, d);
                 }
             }
-            inc.commit(before);
+            inc.shift(tiles, &delta);
             for probe in [
                 CellRect {
                     r0: 0,
