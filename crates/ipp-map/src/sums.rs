@@ -133,25 +133,25 @@ impl<V: SatValue> TiledSums<V> {
         for i in 0..nti {
             for a in 1..TILE {
                 let band = &mut self.band_row[((t.ti0 + i) * TILE + a) * (ntx + 1)..][..ntx + 1];
+                let (inside, right) = band[t.tj0 + 1..].split_at_mut(ntj);
                 let mut acc = 0.0;
-                for (j, v) in band[t.tj0 + 1..].iter_mut().enumerate() {
-                    if j < ntj {
-                        acc += d(i, j, a);
-                    }
+                for (j, v) in inside.iter_mut().enumerate() {
+                    acc += d(i, j, a);
                     *v += acc;
                 }
+                right.iter_mut().for_each(|v| *v += acc);
             }
         }
         for j in 0..ntj {
             for b in 1..TILE {
                 let band = &mut self.band_col[((t.tj0 + j) * TILE + b) * (nty + 1)..][..nty + 1];
+                let (inside, below) = band[t.ti0 + 1..].split_at_mut(nti);
                 let mut acc = 0.0;
-                for (i, v) in band[t.ti0 + 1..].iter_mut().enumerate() {
-                    if i < nti {
-                        acc += d(i, j, TS + b);
-                    }
+                for (i, v) in inside.iter_mut().enumerate() {
+                    acc += d(i, j, TS + b);
                     *v += acc;
                 }
+                below.iter_mut().for_each(|v| *v += acc);
             }
         }
         // 2D prefix of the tile-total changes, then the quadrant below-right shifts.
