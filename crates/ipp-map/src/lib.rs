@@ -34,8 +34,8 @@
 //! footprint change too), so memory is tiles x 43 B, not observed cells x 43 B.
 //!
 //! Fresh pages cost 1.3-2.3 us each to fault in on this VM (about 4 ms per image over
-//! new ground); the `slab` module makes the next chunks resident on background
-//! threads so that cost leaves the update's thread.
+//! new ground); the `slab` module makes the next chunks resident on a background
+//! thread after each update, so that cost leaves the update.
 //!
 //! # Block sums for planners
 //! [`TerrainMap::footprint_stats`] / `uncertainty_sum` / `hits_sum` /
@@ -67,25 +67,33 @@
 //! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
 //! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
 //! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
-//! Serial (before) and parallel update, same session, other jobs stopped, 85 images,
-//! ranges over the runs (serial without pause: one run):
+//! Before (commit ac8e8ce: a Kalman pass by tile rows, then a table pass by tiles) and
+//! now, 85 images, three runs each, interleaved in one session, ranges of the medians:
 //!
-//! | sweep                    | serial, no pause | parallel, no pause | serial, 20 ms pause | parallel, 20 ms pause | peak RSS |
-//! |--------------------------|------------------|--------------------|---------------------|-----------------------|----------|
-//! | 1 m steps (no new cells) | 3.7 ms           | 2.4-2.6 ms         | 3.3-4.0 ms          | 3.3-4.9 ms            | 59 MiB   |
-//! | 30 m (half new)          | 4.2 ms           | 3.2-3.5 ms         | 3.7-4.3 ms          | 4.1-4.9 ms            | 255 MiB  |
-//! | 70 m (all new)           | 5.0 ms           | 5.1-5.5 ms         | 5.3-9.3 ms          | 5.5-6.5 ms            | 792 MiB  |
+//! | sweep                    | before, no pause | now, no pause | before, 20 ms pause | now, 20 ms pause | peak RSS |
+//! |--------------------------|------------------|---------------|---------------------|------------------|----------|
+//! | 1 m steps (no new cells) | 1.78-2.56 ms     | 0.89-0.93 ms  | 3.32-4.02 ms        | 1.44-2.15 ms     | 59 MiB   |
+//! | 30 m (half new)          | 3.35-3.59 ms     | 1.74-2.02 ms  | 4.21-5.41 ms        | 1.74-1.92 ms     | 255 MiB  |
+//! | 70 m (all new)           | 5.06-5.54 ms     | 5.00-5.24 ms  | 5.54-6.03 ms        | 1.59-2.16 ms     | 792 MiB  |
 //!
-//! So the parallel passes pay off only back to back over ground already seen.
-//! A pause slows the next update even over old ground: on this VM an idle vCPU is
-//! descheduled and the caches go cold (in a mission, the network runs in between and
-//! has the same effect). Over new ground more spare chunks did not help (12 instead of
-//! 2: same times, +55 MiB), so the extra cost there is cold memory and the new tiles'
-//! observed-count tables rather than page faults; transparent huge pages
-//! (`MADV_HUGEPAGE`, THP in `madvise` mode here) made it slower (compaction at fault
-//! time) and were dropped. Init 0.17-0.18 ms. Block query (`footprint_stats`, three
-//! sums): 60-340 ns. Whole missions: see `ipp bench plan` in the README.
-//! `demo` scale (600 x 600 cells, 64 x 64 images): update 0.08 ms.
+//! What made the difference, each measured on its own: one task per tile instead of two
+//! passes (records reused from cache), the AVX2 clone (1.54 -> 1.07 ms for the tile
+//! tasks back to back), prefetching two rows ahead (3.6-3.8 -> 2.5-2.7 ms after a
+//! pause), waking a pool worker at the start of the update (after idle time a vCPU of
+//! this VM takes about 2 ms to resume a woken thread: 2.5-2.6 -> 1.65-1.74 ms), and
+//! preparing spare chunks after the update on one thread instead of on 12 threads
+//! spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks).
+//! Back to back over all-new ground stays at 5 ms: each image needs about 10 MB of
+//! fresh pages, which the prefault thread cannot fault in between updates that follow
+//! each other at once, so the update waits for it (faulting them in the update itself,
+//! beside that thread, was slower: 9.5 instead of 6.2 ms). In a mission the network
+//! and the planner run in between. Tried and dropped: 12 instead of 2 spare chunks
+//! (no gain, +55 MiB); transparent huge pages (`MADV_HUGEPAGE`; faults 3x cheaper
+//! once free huge pages exist, but the first compaction took 190 ms per 64 MB);
+//! `rayon::join` of the three band shifts (slower: the worker has gone back to sleep);
+//! prefetching the uncertainty table's rows (no gain). Init 0.17-0.25 ms. Block query
+//! (`footprint_stats`, three sums): 200-270 ns. Whole missions: see `ipp bench plan`
+//! in the README. `demo` scale (600 x 600 cells, 64 x 64 images): update 0.15-0.18 ms.
 //!
 //! # Differences from the reference
 //! - Uncertainty is a true running mean (the reference computes `(old + new)/n`).

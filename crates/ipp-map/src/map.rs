@@ -547,10 +547,11 @@ impl TerrainMap {
 /// edge changes. Returns whether the block held cells of the tile never observed
 /// before (only then does the observed-count table change).
 ///
-/// Compiled twice and picked at run time: with AVX2 + FMA the whole update took
-/// 1.07 instead of 1.54 ms per 400 x 400 image (medians, `map_bench paper 85 1`, same
-/// session). Results are bit-identical (no fused multiply-add is formed: Rust does
-/// not contract `a * b + c`, and every operation is element-wise or in order).
+/// Compiled twice and picked at run time: built for AVX2 + FMA, the tile tasks took
+/// 1.07 instead of 1.54 ms per 400 x 400 image back to back (`map_bench paper 85 1`,
+/// whole crate for x86-64-v3 against baseline, one run each). Results are
+/// bit-identical (no fused multiply-add is formed: Rust does not contract
+/// `a * b + c`, and every operation is element-wise or in order).
 #[multiversion(targets("x86_64+avx2+fma"))]
 fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
     let (ti, tj) = (t.id / f.ntx, t.id % f.ntx);

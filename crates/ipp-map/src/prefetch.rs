@@ -4,8 +4,9 @@
 //! no longer in any cache, and an update reads them tile row by tile row: short
 //! runs (64 to 256 bytes per class plane) spread over many 4 KiB pages, which the
 //! hardware prefetcher does not follow across page boundaries. Asking for the runs of
-//! a row a few rows ahead took the update with a 20 ms pause between images from
-//! 3.6-4.6 to 3.2-3.3 ms (`map_bench paper 85 1 20`, three runs each, one session).
+//! a row two rows ahead took the update with a 20 ms pause between images from
+//! 3.6-3.8 to 2.5-2.7 ms (`map_bench paper 85 1 20`, three runs each, one session;
+//! four and eight rows ahead were no better).
 
 /// Hints the CPU to start loading `data[start..start + len]` (clamped to `data`)
 /// into the caches. Never changes results.
