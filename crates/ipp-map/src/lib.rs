@@ -91,7 +91,9 @@
 //! (no gain, +55 MiB); transparent huge pages (`MADV_HUGEPAGE`; faults 3x cheaper
 //! once free huge pages exist, but the first compaction took 190 ms per 64 MB);
 //! `rayon::join` of the three band shifts (slower: the worker has gone back to sleep);
-//! prefetching the uncertainty table's rows (no gain). Init 0.17-0.25 ms. Block query
+//! prefetching the uncertainty table's rows or the band rows of the shifts (no gain);
+//! waking every worker instead of one (`rayon::spawn_broadcast`: 1 m steps after a
+//! pause 2.6-2.8 instead of 1.8-2.3 ms). Init 0.17-0.25 ms. Block query
 //! (`footprint_stats`, three sums): 200-270 ns. Whole missions: see `ipp bench plan`
 //! in the README. `demo` scale (600 x 600 cells, 64 x 64 images): update 0.15-0.18 ms.
 //!
