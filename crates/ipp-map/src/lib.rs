@@ -87,7 +87,10 @@
 //! fresh pages, which the prefault thread cannot fault in between updates that follow
 //! each other at once, so the update waits for it (faulting them in the update itself,
 //! beside that thread, was slower: 9.5 instead of 6.2 ms). In a mission the network
-//! and the planner run in between. Tried and dropped: 12 instead of 2 spare chunks
+//! and the planner run in between, and the second vCPU is often not back in time: in
+//! a `plan_bench` fixed-horizon mission one thread did every tile in 26 of 48 updates
+//! (counted per thread index), so the update there is close to the one-core cost of
+//! moving its ~20 MB (7 MB of records read and written, 5 MB of prediction read). Tried and dropped: 12 instead of 2 spare chunks
 //! (no gain, +55 MiB); transparent huge pages (`MADV_HUGEPAGE`; faults 3x cheaper
 //! once free huge pages exist, but the first compaction took 190 ms per 64 MB);
 //! `rayon::join` of the three band shifts (slower: the worker has gone back to sleep);
