@@ -53,8 +53,10 @@
 //! is written to a temporary and renamed.
 //!
 //! # Parallel update
-//! Tiles are independent, so an update is one task per tile on the rayon pool, each
-//! done start to finish while the tile's records are in cache: the Kalman and
+//! Tiles are independent, so an update is one task per tile, taken from a shared queue
+//! by the calling thread and the other rayon pool threads at once (the caller is awake
+//! at once, pool workers may resume late on this VM), each done start to finish while
+//! the tile's records are in cache: the Kalman and
 //! running-mean pass over the block's rows in the tile (prefetching a few rows ahead,
 //! see the `prefetch` module), then the tile's hit, observed-count and uncertainty
 //! tables, recording how their edges change. Only the band/coarse shift by those

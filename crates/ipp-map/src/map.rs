@@ -7,8 +7,9 @@ use crate::{MapError, MapperConfig};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
 use multiversion::multiversion;
 use ndarray::{ArrayBase, Data, Dimension};
-use rayon::prelude::*;
 use std::borrow::Cow;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Cells per tile.
 const TT: usize = TILE * TILE;
@@ -274,10 +275,7 @@ impl TerrainMap {
             prior_precision: self.prior_precision,
             ntx,
         };
-        let any_new = jobs
-            .into_par_iter()
-            .map(|job| fuse_tile(job, &fusion))
-            .reduce(|| false, |a, b| a | b);
+        let any_new = run_here_and_on_pool(jobs, |job| fuse_tile(job, &fusion));
         // Serial: the three tables' band shifts on two threads (rayon::join) took
         // 0.30-0.72 instead of 0.25-0.58 ms (map_bench, both builds in one session).
         self.hits.shift(tiles, hits_delta);
@@ -645,6 +643,37 @@ fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
     let unc = |a, b| f64::from(unc_plane[a * TILE + b]);
     rebuild_sat(t.unc, ra, ca, unc, t.unc_delta);
     fresh
+}
+
+/// Runs `work` on every item, on the calling thread and on the other threads of the
+/// rayon pool at once, items taken in order from a shared queue; returns whether any
+/// call returned `true`.
+///
+/// Why not `par_iter`: called from outside the pool, it parks the calling thread and
+/// waits for pool workers, and after idle time a vCPU of this VM takes about 2 ms to
+/// resume a woken worker, so in missions one thread often did every tile. The calling
+/// thread is awake: it starts at once and the workers join when they resume. Mission
+/// map-update medians (`plan_bench paper`, three interleaved runs each): fixed-horizon
+/// 2.25-2.49 -> 1.72-1.98 ms, lawnmower 1.99-2.25 -> 1.40-1.48 ms; after a sleep
+/// (`map_bench paper 85 1 20`) it is about the same (1.81-1.83 -> 1.72-1.95 ms).
+fn run_here_and_on_pool<T: Send>(items: Vec<T>, work: impl Fn(T) -> bool + Sync) -> bool {
+    let queue = Mutex::new(items.into_iter());
+    let any = AtomicBool::new(false);
+    let drain = || {
+        // The lock is held only to take the next item (about 64 per image).
+        while let Some(item) = queue.lock().map_or(None, |mut q| q.next()) {
+            if work(item) {
+                any.store(true, Ordering::Relaxed);
+            }
+        }
+    };
+    rayon::in_place_scope(|scope| {
+        for _ in 1..rayon::current_num_threads() {
+            scope.spawn(|_| drain());
+        }
+        drain();
+    });
+    any.into_inner()
 }
 
 /// Uncertainties must be finite and >= 0 (a negative or NaN value would break the
