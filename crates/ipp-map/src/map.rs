@@ -654,8 +654,8 @@ fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
 /// resume a woken worker, so in missions one thread often did every tile. The calling
 /// thread is awake: it starts at once and the workers join when they resume. Mission
 /// map-update medians (`plan_bench paper`, three interleaved runs each): fixed-horizon
-/// 2.25-2.49 -> 1.72-1.98 ms, lawnmower 1.99-2.25 -> 1.40-1.48 ms; after a sleep
-/// (`map_bench paper 85 1 20`) it is about the same (1.81-1.83 -> 1.72-1.95 ms).
+/// 2.22-2.29 -> 1.62-1.67 ms, lawnmower 1.92-2.08 -> 1.34-1.55 ms; after a 20 ms sleep
+/// (`map_bench paper 85 1 20`) about the same (1.64-2.03 -> 1.80-2.06 ms).
 fn run_here_and_on_pool<T: Send>(items: Vec<T>, work: impl Fn(T) -> bool + Sync) -> bool {
     let queue = Mutex::new(items.into_iter());
     let any = AtomicBool::new(false);
