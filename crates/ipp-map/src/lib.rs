@@ -74,33 +74,41 @@
 //!
 //! | sweep                    | before, no pause | now, no pause | before, 20 ms pause | now, 20 ms pause | peak RSS |
 //! |--------------------------|------------------|---------------|---------------------|------------------|----------|
-//! | 1 m steps (no new cells) | 1.78-2.56 ms     | 0.89-0.93 ms  | 3.32-4.02 ms        | 1.44-2.15 ms     | 59 MiB   |
-//! | 30 m (half new)          | 3.35-3.59 ms     | 1.74-2.02 ms  | 4.21-5.41 ms        | 1.74-1.92 ms     | 255 MiB  |
-//! | 70 m (all new)           | 5.06-5.54 ms     | 5.00-5.24 ms  | 5.54-6.03 ms        | 1.59-2.16 ms     | 792 MiB  |
+//! | 1 m steps (no new cells) | 2.53-2.67 ms     | 1.02-1.05 ms  | 4.13-4.49 ms        | 1.85-2.24 ms     | 59 MiB   |
+//! | 30 m (half new)          | 3.12-3.82 ms     | 1.77-1.86 ms  | 4.76-5.70 ms        | 1.86-2.17 ms     | 255 MiB  |
+//! | 70 m (all new)           | 5.36-5.85 ms     | 5.44-6.20 ms  | 6.33-6.61 ms        | 1.94-2.47 ms     | 792 MiB  |
 //!
-//! What made the difference, each measured on its own: one task per tile instead of two
-//! passes (records reused from cache), the AVX2 clone (1.54 -> 1.07 ms for the tile
-//! tasks back to back), prefetching two rows ahead (3.6-3.8 -> 2.5-2.7 ms after a
-//! pause), waking a pool worker at the start of the update (after idle time a vCPU of
-//! this VM takes about 2 ms to resume a woken thread: 2.5-2.6 -> 1.65-1.74 ms), and
-//! preparing spare chunks after the update on one thread instead of on 12 threads
-//! spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks).
-//! Back to back over all-new ground stays at 5 ms: each image needs about 10 MB of
-//! fresh pages, which the prefault thread cannot fault in between updates that follow
-//! each other at once, so the update waits for it (faulting them in the update itself,
-//! beside that thread, was slower: 9.5 instead of 6.2 ms). In a mission the network
-//! and the planner run in between, and the second vCPU is often not back in time: in
-//! a `plan_bench` fixed-horizon mission one thread did every tile in 26 of 48 updates
-//! (counted per thread index), so the update there is close to the one-core cost of
-//! moving its ~20 MB (7 MB of records read and written, 5 MB of prediction read). Tried and dropped: 12 instead of 2 spare chunks
-//! (no gain, +55 MiB); transparent huge pages (`MADV_HUGEPAGE`; faults 3x cheaper
-//! once free huge pages exist, but the first compaction took 190 ms per 64 MB);
-//! `rayon::join` of the three band shifts (slower: the worker has gone back to sleep);
-//! prefetching the uncertainty table's rows or the band rows of the shifts (no gain);
-//! waking every worker instead of one (`rayon::spawn_broadcast`: 1 m steps after a
-//! pause 2.6-2.8 instead of 1.8-2.3 ms). Init 0.17-0.25 ms. Block query
-//! (`footprint_stats`, three sums): 200-270 ns. Whole missions: see `ipp bench plan`
-//! in the README. `demo` scale (600 x 600 cells, 64 x 64 images): update 0.15-0.18 ms.
+//! What made the difference, each measured on its own (figures in the code where it
+//! is done):
+//! - one task per tile instead of two passes, so the tile's records are reused from cache;
+//! - the AVX2 clone of the kernel (1.54 -> 1.07 ms for the tile tasks back to back);
+//! - prefetching two rows ahead (3.6-3.8 -> 2.5-2.7 ms after a pause);
+//! - waking a pool worker at the start of the update: after idle time a vCPU of this
+//!   VM takes about 2 ms to resume a woken thread (2.5-2.6 -> 1.65-1.74 ms);
+//! - the calling thread working the tile queue instead of parking in `par_iter`: in a
+//!   `plan_bench` fixed-horizon mission one thread had done every tile in 26 of 48
+//!   updates (missions 2.2-2.3 -> 1.6-1.7 ms, see `run_here_and_on_pool`);
+//! - preparing spare chunks after the update on one thread instead of on 12 threads
+//!   spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks).
+//!
+//! Each update moves about 20 MB (7 MB of records read and written, 5 MB of
+//! prediction read). Back to back over all-new ground stays at 5-6 ms: each image needs
+//! about 10 MB of fresh pages at 1.0-1.3 us per 4 KiB page, which the prefault thread
+//! cannot fault in between updates that follow each other at once, so the update
+//! waits for it (faulting them in the update itself, beside that thread, was slower:
+//! 9.5 instead of 6.2 ms). In a mission the network and the planner run in between.
+//!
+//! Tried and dropped: 12 instead of 2 spare chunks (no gain, +55 MiB); transparent huge
+//! pages (`MADV_HUGEPAGE`: faults 3x cheaper once free huge pages exist, but the first
+//! compaction took 190 ms per 64 MB); `MADV_POPULATE_WRITE` (pages 20 % cheaper, not
+//! worth an unsafe call); `rayon::join` of the three band shifts (slower: the worker has
+//! gone back to sleep); prefetching the uncertainty table's rows or the band rows of the
+//! shifts (no gain); waking every worker instead of one (`rayon::spawn_broadcast`: 1 m
+//! steps after a pause 2.6-2.8 instead of 1.8-2.3 ms).
+//!
+//! Init 0.17-0.25 ms. Block query (`footprint_stats`, three sums): 200-270 ns. Whole
+//! missions: see `ipp bench plan` in the README. `demo` scale (600 x 600 cells,
+//! 64 x 64 images): update 0.15-0.18 ms.
 //!
 //! # Differences from the reference
 //! - Uncertainty is a true running mean (the reference computes `(old + new)/n`).
