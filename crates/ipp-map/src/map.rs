@@ -698,3 +698,25 @@ fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
         expected: "a finite value >= 0",
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::run_here_and_on_pool;
+    use std::sync::Mutex;
+
+    #[test]
+    fn pool_queue_runs_every_item_once_and_ors_the_results() {
+        for flagged in [Some(57), None] {
+            let seen = Mutex::new(Vec::new());
+            let any = run_here_and_on_pool((0..200).collect(), |i: usize| {
+                seen.lock().unwrap().push(i);
+                Some(i) == flagged
+            });
+            let mut seen = seen.into_inner().unwrap();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..200).collect::<Vec<_>>());
+            assert_eq!(any, flagged.is_some());
+        }
+        assert!(!run_here_and_on_pool(Vec::<usize>::new(), |_| true));
+    }
+}
