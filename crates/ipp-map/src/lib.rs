@@ -33,7 +33,7 @@
 //! end up resident almost entirely (row pages span the tile width, SAT rows below a
 //! footprint change too), so memory is tiles x 43 B, not observed cells x 43 B.
 //!
-//! Fresh pages cost 1.3-2.3 us each to fault in on this VM (about 4 ms per image over
+//! Fresh pages cost 1.0-2.3 us each to fault in on this VM (about 3-5 ms per image over
 //! new ground); the `slab` module makes the next chunks resident on a background
 //! thread after each update, so that cost leaves the update.
 //!

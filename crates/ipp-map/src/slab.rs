@@ -3,7 +3,7 @@
 //! consecutively observed tiles sit side by side, so resident memory is dense.
 //!
 //! Fresh memory is the cost floor of an update over new ground: the first write to
-//! each 4 KiB page faults, 1.3-2.3 us per page on the 2-core VM, and a 1:1 400 x 400
+//! each 4 KiB page faults, 1.0-2.3 us per page on the 2-core VM, and a 1:1 400 x 400
 //! image over all-new ground needs about 2300 new pages (9.3 MB: the 70 m sweep of
 //! `map_bench` peaks at 792 MiB after 85 images), 3-5 ms of faults, more than the
 //! update's arithmetic. So the next [`SPARES`] chunks are allocated and their pages
