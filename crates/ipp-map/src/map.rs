@@ -222,19 +222,17 @@ impl TerrainMap {
         let proj = Projection::new(&self.grid, footprint, block, height, width);
         let meas = Measurements::new(&proj, &probs, &mi, self.classes, width);
         let tiles = TileRect::of(&block);
-        for ti in tiles.ti0..tiles.ti1 {
-            for tj in tiles.tj0..tiles.tj1 {
-                self.allocate(ti * self.ntx + tj);
-            }
+        let ntx = self.ntx;
+        let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
+            .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
+            .collect();
+        for &id in &ids {
+            self.allocate(id);
         }
 
         // Tiles are independent: each is updated by one task, start to finish (Kalman
         // pass, then its tables), so its records stay in cache between the passes and
         // results do not depend on the thread count.
-        let ntx = self.ntx;
-        let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
-            .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
-            .collect();
         let slots: Vec<u32> = ids.iter().map(|&id| self.slots[id]).collect();
         let mut deltas = vec![0.0; 3 * ids.len() * EDGE];
         let (hits_delta, rest) = deltas.split_at_mut(ids.len() * EDGE);
@@ -284,12 +282,7 @@ impl TerrainMap {
         }
         self.unc.shift(tiles, unc_delta);
         self.updates += 1;
-        self.mean_hi.replenish();
-        self.mean_lo.replenish();
-        self.planes.replenish();
-        self.hits.replenish();
-        self.seen.replenish();
-        self.unc.replenish();
+        self.replenish_spares();
         Ok(block)
     }
 
@@ -352,6 +345,17 @@ impl TerrainMap {
             self.seen.local_mut(id);
             self.unc.local_mut(id);
         }
+    }
+
+    /// Has the next spare chunks of every slab prepared in the background (see the
+    /// `slab` module), now that the update's own work is done.
+    fn replenish_spares(&mut self) {
+        self.mean_hi.replenish();
+        self.mean_lo.replenish();
+        self.planes.replenish();
+        self.hits.replenish();
+        self.seen.replenish();
+        self.unc.replenish();
     }
 
     fn clamp(&self, block: &CellRect) -> CellRect {

@@ -51,7 +51,8 @@ pub(crate) struct Slab<T> {
 }
 
 impl<T: Clone> Clone for Slab<T> {
-    /// Clones the records; the clone prepares its own spares when it grows.
+    /// Clones the records, not the spares: the clone prepares its own on its next
+    /// [`Slab::replenish`].
     fn clone(&self) -> Self {
         Self {
             record: self.record,
