@@ -58,21 +58,26 @@ pub struct Timing {
     pub runs: usize,
 }
 
+/// Median of `samples` (0 when empty).
+#[must_use]
+pub fn median(samples: &[f64]) -> f64 {
+    let mut s = samples.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => s[n / 2],
+        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+    }
+}
+
 impl Timing {
     /// Summary of `samples` (empty: all zeros).
     #[must_use]
     pub fn of(samples: &[f64]) -> Self {
-        let mut s = samples.to_vec();
-        s.sort_by(f64::total_cmp);
-        let median_ms = match s.len() {
-            0 => 0.0,
-            n if n % 2 == 1 => s[n / 2],
-            n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
-        };
         Self {
-            median_ms,
-            max_ms: s.last().copied().unwrap_or(0.0),
-            runs: s.len(),
+            median_ms: median(samples),
+            max_ms: samples.iter().copied().fold(0.0, f64::max),
+            runs: samples.len(),
         }
     }
 }
@@ -84,9 +89,13 @@ pub struct MapBench {
     pub update: Timing,
     pub observed_cells: u64,
     pub memory: MemoryUsage,
-    /// Median time of one [`TerrainMap::footprint_stats`] query, nanoseconds.
+    /// Time of one [`TerrainMap::footprint_stats`] query, nanoseconds: the median over
+    /// batches of 10 000 footprints of the mission shifted by up to 36 m.
     pub query_ns: f64,
 }
+
+/// Batches of footprint queries timed after the mission.
+const QUERY_BATCHES: usize = 15;
 
 /// Times `inits` fresh maps, then one mission of `images` updates along
 /// [`sweep_footprints`] with image footprint `side` m and spacing `step` m, and
@@ -143,13 +152,20 @@ pub fn bench_mapper_paced(
             map.cells_of(&Rect::new(fp.x0 + shift, fp.y0, fp.x1 + shift, fp.y1))
         })
         .collect();
-    let t = Instant::now();
+    // Median of batches: one batch of 10 000 queries varied by 30-50 % between runs
+    // on the shared machine.
     let mut acc = 0.0;
-    for b in &blocks {
-        let s = map.footprint_stats(b);
-        acc += s.uncertainty + s.hits as f64 + s.unknown as f64;
-    }
-    let query_ns = t.elapsed().as_secs_f64() * 1e9 / blocks.len() as f64;
+    let batches: Vec<f64> = (0..QUERY_BATCHES)
+        .map(|_| {
+            let t = Instant::now();
+            for b in &blocks {
+                let s = map.footprint_stats(b);
+                acc += s.uncertainty + s.hits as f64 + s.unknown as f64;
+            }
+            t.elapsed().as_secs_f64() * 1e9 / blocks.len() as f64
+        })
+        .collect();
+    let query_ns = median(&batches);
     std::hint::black_box(acc);
     Ok(MapBench {
         init: Timing::of(&init_ms),

@@ -37,6 +37,12 @@ pub enum MapError {
     EmptyFootprint { footprint: Rect, gsd: f64 },
     #[error("the map has taken {updates} updates, the most its 32-bit hit tables can count")]
     TooManyUpdates { updates: u64 },
+    #[error("cannot get {values} x {value_bytes} B of memory for the map: {source}")]
+    OutOfMemory {
+        values: usize,
+        value_bytes: usize,
+        source: std::io::Error,
+    },
     #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,

@@ -128,6 +128,7 @@ mod config;
 mod error;
 mod export;
 mod map;
+mod memory;
 mod prefetch;
 mod projection;
 mod slab;

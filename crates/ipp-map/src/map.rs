@@ -146,8 +146,10 @@ fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
 }
 
 impl TerrainMap {
-    /// A fresh map at the prior. Allocates only the dense band tables (zeroed by
-    /// the OS on first write, `2 * 3 * cells / TILE` f64), so it is fast at any size.
+    /// A fresh map at the prior. Allocates only the dense band tables, `2 * 3 * cells /
+    /// TILE` f64 made resident at once (27 MB in 6-9 ms at paper scale, see
+    /// `TiledSums::new`); tiles come with their first observation. Fails on a bad config
+    /// or when the OS refuses the memory.
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
         let grid = config.grid()?;
         let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));
@@ -162,9 +164,9 @@ impl TerrainMap {
             mean_lo: Slab::new(config.class_number * TT),
             planes: Slab::new(2 * TT),
             slots: vec![NO_SLOT; nty * ntx],
-            unc: TiledSums::new(nty, ntx),
-            hits: TiledSums::new(nty, ntx),
-            seen: TiledSums::new(nty, ntx),
+            unc: TiledSums::new(nty, ntx)?,
+            hits: TiledSums::new(nty, ntx)?,
+            seen: TiledSums::new(nty, ntx)?,
             updates: 0,
         })
     }
@@ -202,6 +204,10 @@ impl TerrainMap {
     /// with the mean of its pixels (see [`crate`] docs on the projection), its
     /// uncertainty running mean and hit count advance by one, and the block-sum
     /// tables are brought up to date. Returns the updated block.
+    ///
+    /// Fails, leaving the map unchanged, on a prediction of the wrong shape or with an
+    /// invalid uncertainty, a footprint outside the map or covering no cell centre, when
+    /// the hit tables are full, or when the OS refuses memory for new tiles.
     pub fn update(
         &mut self,
         prediction: &Prediction,
@@ -226,9 +232,7 @@ impl TerrainMap {
         let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
             .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
             .collect();
-        for &id in &ids {
-            self.allocate(id);
-        }
+        self.allocate(&ids)?;
 
         // Tiles are independent: each is updated by one task, start to finish (Kalman
         // pass, then its tables), so its records stay in cache between the passes and
@@ -333,18 +337,27 @@ impl TerrainMap {
         Ok(block)
     }
 
-    /// Allocates tile `id` (and its tables) if it is new. Zero is the prior, so the
-    /// memory comes zeroed from the allocator and pages the update never writes
-    /// (the parts of edge tiles outside every footprint) never become resident.
-    fn allocate(&mut self, id: usize) {
-        if self.slots[id] == NO_SLOT {
-            self.slots[id] = self.planes.push();
-            self.mean_hi.push();
-            self.mean_lo.push();
-            self.hits.local_mut(id);
-            self.seen.local_mut(id);
-            self.unc.local_mut(id);
+    /// Allocates the new tiles among `ids` (and their tables) as zeros, the prior. Fails
+    /// only when the OS refuses the memory, before any tile is assigned.
+    fn allocate(&mut self, ids: &[usize]) -> Result<(), MapError> {
+        let new = ids.iter().filter(|&&id| self.slots[id] == NO_SLOT).count();
+        self.planes.reserve(new)?;
+        self.mean_hi.reserve(new)?;
+        self.mean_lo.reserve(new)?;
+        self.hits.reserve(new)?;
+        self.seen.reserve(new)?;
+        self.unc.reserve(new)?;
+        for &id in ids {
+            if self.slots[id] == NO_SLOT {
+                self.slots[id] = self.planes.push();
+                self.mean_hi.push();
+                self.mean_lo.push();
+                self.hits.local_mut(id);
+                self.seen.local_mut(id);
+                self.unc.local_mut(id);
+            }
         }
+        Ok(())
     }
 
     /// Has the next spare chunks of every slab prepared in the background (see the

@@ -2,17 +2,19 @@
 //! one allocation per `CHUNK` tiles instead of one per tile, and the records of
 //! consecutively observed tiles sit side by side, so resident memory is dense.
 //!
-//! Fresh memory is the cost floor of an update over new ground: the first write to
-//! each 4 KiB page faults, 1.0-2.3 us per page on the 2-core VM, and a 1:1 400 x 400
-//! image over all-new ground needs about 2300 new pages (9.3 MB: the 70 m sweep of
-//! `map_bench` peaks at 792 MiB after 85 images), 3-5 ms of faults, more than the
-//! update's arithmetic. So the next [`SPARES`] chunks are allocated and their pages
-//! touched on one background thread (shared by all maps of the process) while the
-//! mission goes on (segmentation, planning, flight): an update that opens a chunk
-//! takes a resident one. No unsafe code is needed (a calloc'd vector written once
-//! per page). The spares cost their size in resident memory ahead of use (about
-//! 10 MB at paper scale, all slabs together).
+//! Fresh memory is the cost floor of an update over new ground: a 1:1 400 x 400 image
+//! over all-new ground needs about 2700 new pages (11 MB of chunks), 3-5 ms of page
+//! faults on the 2-core VM, more than the update's arithmetic. So the next [`SPARES`]
+//! chunks are made resident (see the `memory` module) on one background thread, shared
+//! by all maps of the process, while the mission goes on (segmentation, planning,
+//! flight): an update that opens a chunk takes a resident one. The spares cost their
+//! size in resident memory ahead of use (about 11 MB at paper scale, all slabs
+//! together), and every page of a chunk is resident, also those of the parts of edge
+//! tiles that no footprint covers.
 
+use crate::MapError;
+use crate::memory::Resident;
+use bytemuck::Pod;
 use std::collections::VecDeque;
 use std::sync::OnceLock;
 use std::sync::mpsc::{Receiver, sync_channel};
@@ -21,8 +23,6 @@ use std::sync::mpsc::{Receiver, sync_channel};
 const CHUNK: usize = 32;
 /// Chunks prepared ahead: a 1:1 400 x 400 image opens at most 8 x 8 = 64 new tiles.
 const SPARES: usize = 2;
-/// Bytes per page written to make a spare chunk resident.
-const PAGE: usize = 4096;
 
 /// The one thread that makes spare chunks resident, in order. One thread, not one
 /// per chunk: an update over new ground asks for 12 chunks, and 12 thread spawns
@@ -45,12 +45,12 @@ fn prefault_pool() -> Option<&'static rayon::ThreadPool> {
 pub(crate) struct Slab<T> {
     record: usize,
     len: usize,
-    chunks: Vec<Box<[T]>>,
+    chunks: Vec<Resident<T>>,
     /// Chunks being made resident on the prefault thread, oldest first.
-    spares: VecDeque<Receiver<Box<[T]>>>,
+    spares: VecDeque<Receiver<Resident<T>>>,
 }
 
-impl<T: Clone> Clone for Slab<T> {
+impl<T: Pod> Clone for Slab<T> {
     /// Clones the records, not the spares: the clone prepares its own on its next
     /// [`Slab::replenish`].
     fn clone(&self) -> Self {
@@ -63,7 +63,7 @@ impl<T: Clone> Clone for Slab<T> {
     }
 }
 
-impl<T: Copy + Default + Send + 'static> Slab<T> {
+impl<T: Pod + Send> Slab<T> {
     pub fn new(record: usize) -> Self {
         Self {
             record,
@@ -73,35 +73,28 @@ impl<T: Copy + Default + Send + 'static> Slab<T> {
         }
     }
 
-    /// A zeroed chunk from `vec![0; n]` (calloc): pages become resident when written.
-    fn fresh(n: usize) -> Box<[T]> {
-        vec![T::default(); n].into_boxed_slice()
-    }
-
-    /// A zeroed chunk with every page resident. `black_box` hides that the memory is
-    /// already zero, so the stores are not optimised away.
-    fn resident(n: usize) -> Box<[T]> {
-        let mut chunk = std::hint::black_box(Self::fresh(n));
-        let step = (PAGE / size_of::<T>().max(1)).max(1);
-        for i in (0..n).step_by(step) {
-            chunk[i] = T::default();
-        }
-        chunk
-    }
-
-    /// A new all-zero record. Opening a chunk takes the oldest spare, waiting for it
-    /// if the prefault thread is still writing it (faulting the pages in the update
-    /// instead, beside that thread, made back-to-back updates over new ground slower:
-    /// 9.5 instead of 6.2 ms), or a fresh chunk if none was prepared.
-    pub fn push(&mut self) -> u32 {
-        if self.len == self.chunks.len() * CHUNK {
-            let chunk = self
-                .spares
-                .pop_front()
-                .and_then(|spare| spare.recv().ok())
-                .unwrap_or_else(|| Self::fresh(CHUNK * self.record));
+    /// Makes room for `additional` more records: opens chunks, each the oldest spare,
+    /// waited for if the prefault thread is still mapping it (faulting fresh pages in
+    /// the update instead, beside that thread, made back-to-back updates over new ground
+    /// slower: 9.5 instead of 6.2 ms), or mapped here if none was prepared. Fails only
+    /// when the OS refuses the memory; the records are then unchanged.
+    pub fn reserve(&mut self, additional: usize) -> Result<(), MapError> {
+        while self.chunks.len() * CHUNK < self.len + additional {
+            let chunk = match self.spares.pop_front().and_then(|spare| spare.recv().ok()) {
+                Some(chunk) => chunk,
+                None => Resident::zeroed(CHUNK * self.record)?,
+            };
             self.chunks.push(chunk);
         }
+        Ok(())
+    }
+
+    /// A new all-zero record, in room made by [`Slab::reserve`] (panics without: a bug).
+    pub fn push(&mut self) -> u32 {
+        assert!(
+            self.len < self.chunks.len() * CHUNK,
+            "Slab::push without reserved room"
+        );
         self.len += 1;
         (self.len - 1) as u32
     }
@@ -119,8 +112,13 @@ impl<T: Copy + Default + Send + 'static> Slab<T> {
         let n = CHUNK * self.record;
         while self.spares.len() < SPARES {
             let (tx, rx) = sync_channel(1);
-            // A dropped slab drops the receiver; the chunk is then freed.
-            pool.spawn(move || drop(tx.send(Self::resident(n))));
+            // A dropped slab drops the receiver; the chunk is then freed. A chunk the
+            // OS refuses here is asked for again by `push`, which reports the error.
+            pool.spawn(move || {
+                if let Ok(chunk) = Resident::zeroed(n) {
+                    drop(tx.send(chunk));
+                }
+            });
             self.spares.push_back(rx);
         }
     }
@@ -188,9 +186,11 @@ mod tests {
         let mut s = Slab::<u32>::new(3);
         s.replenish();
         assert!(s.spares.is_empty(), "no spares before the first chunk");
+        s.reserve(CHUNK).unwrap();
         let mut slots: Vec<u32> = (0..CHUNK as u32).map(|_| s.push()).collect();
         s.replenish();
         assert_eq!(s.spares.len(), SPARES);
+        s.reserve(5).unwrap();
         slots.extend((0..5).map(|_| s.push()));
         assert_eq!(s.spares.len(), SPARES - 1, "the second chunk is a spare");
         for &i in &slots {
@@ -205,6 +205,7 @@ mod tests {
         // The clone has no spares and keeps the data.
         let mut c = s.clone();
         assert_eq!(c.get(CHUNK as u32 + 1), &[CHUNK as u32 + 1; 3]);
+        c.reserve(2 * CHUNK).unwrap();
         let slot = (0..2 * CHUNK).map(|_| c.push()).last().unwrap();
         assert_eq!(c.get(slot), &[0, 0, 0]);
     }
@@ -212,6 +213,7 @@ mod tests {
     #[test]
     fn records_mut_hands_out_the_asked_slots_in_order() {
         let mut s = Slab::<u32>::new(2);
+        s.reserve(CHUNK * 2 + 3).unwrap();
         for i in 0..CHUNK as u32 * 2 + 3 {
             let slot = s.push();
             s.get_mut(slot).fill(i);
@@ -222,12 +224,5 @@ mod tests {
             assert_eq!(**r, [slot, slot]);
         }
         assert!(s.records_mut(&[]).is_empty());
-    }
-
-    #[test]
-    fn resident_chunks_are_zero() {
-        let chunk = Slab::<f64>::resident(3 * PAGE + 7);
-        assert_eq!(chunk.len(), 3 * PAGE + 7);
-        assert!(chunk.iter().all(|&v| v == 0.0));
     }
 }

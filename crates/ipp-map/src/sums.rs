@@ -18,6 +18,8 @@
 //! additions over `O(touched tile rows and columns * T * tiles per side)` entries,
 //! never a pass over the map.
 
+use crate::MapError;
+use crate::memory::resident_vec;
 use crate::slab::{NO_SLOT, Slab};
 use ipp_core::CellRect;
 
@@ -50,7 +52,7 @@ impl TileRect {
 }
 
 /// Element type of a local SAT.
-pub(crate) trait SatValue: Copy + Default + Into<f64> + Send + Sync + 'static {}
+pub(crate) trait SatValue: bytemuck::Pod + Into<f64> + Send + Sync {}
 impl SatValue for f64 {}
 impl SatValue for u32 {}
 impl SatValue for u16 {}
@@ -61,7 +63,7 @@ impl SatValue for u16 {}
 pub(crate) const EDGE: usize = 2 * TS;
 
 #[derive(Debug, Clone)]
-pub(crate) struct TiledSums<V> {
+pub(crate) struct TiledSums<V: SatValue> {
     nty: usize,
     ntx: usize,
     /// Slot of each tile's local SAT in `slab`, [`NO_SLOT`] while unobserved.
@@ -76,17 +78,21 @@ pub(crate) struct TiledSums<V> {
 }
 
 impl<V: SatValue> TiledSums<V> {
-    /// All-zero tables; `vec![0.0; n]` is a calloc, so untouched bands cost no resident memory.
-    pub fn new(nty: usize, ntx: usize) -> Self {
-        Self {
+    /// All-zero tables, resident from the start: 0.75 B per map cell for the three
+    /// tables of a map (27 MB at paper scale, faulted in at init in about 8 ms). Left to
+    /// fault in on first write, an update over new ground faulted about 600 band pages
+    /// in its serial band shift: 0.7-1.5 instead of 0.25-0.45 ms (`plan_bench paper`,
+    /// random planner, one run each).
+    pub fn new(nty: usize, ntx: usize) -> Result<Self, MapError> {
+        Ok(Self {
             nty,
             ntx,
             slots: vec![NO_SLOT; nty * ntx],
             slab: Slab::new(TS * TS),
-            band_row: vec![0.0; nty * TILE * (ntx + 1)],
-            band_col: vec![0.0; ntx * TILE * (nty + 1)],
-            coarse: vec![0.0; (nty + 1) * (ntx + 1)],
-        }
+            band_row: resident_vec(nty * TILE * (ntx + 1)),
+            band_col: resident_vec(ntx * TILE * (nty + 1)),
+            coarse: resident_vec((nty + 1) * (ntx + 1)),
+        })
     }
 
     #[inline]
@@ -95,7 +101,12 @@ impl<V: SatValue> TiledSums<V> {
         (slot != NO_SLOT).then(|| self.slab.get(slot))
     }
 
-    /// Local SAT of `tile`, allocated as zeros on first use.
+    /// Makes room for `additional` more local SATs (see [`Slab::reserve`]).
+    pub fn reserve(&mut self, additional: usize) -> Result<(), MapError> {
+        self.slab.reserve(additional)
+    }
+
+    /// Local SAT of `tile`, allocated as zeros (in reserved room) on first use.
     pub fn local_mut(&mut self, tile: usize) -> &mut [V] {
         if self.slots[tile] == NO_SLOT {
             self.slots[tile] = self.slab.push();
@@ -270,7 +281,7 @@ mod tests {
     /// Fills a `h x w` layer from `f` into tiled sums and checks every block sum by brute force.
     fn check(h: usize, w: usize, f: impl Fn(usize, usize) -> f64, blocks: &[CellRect]) {
         let (nty, ntx) = (h.div_ceil(TILE), w.div_ceil(TILE));
-        let mut sums = TiledSums::<f64>::new(nty, ntx);
+        let mut sums = TiledSums::<f64>::new(nty, ntx).unwrap();
         let all = TileRect {
             ti0: 0,
             tj0: 0,
@@ -288,6 +299,7 @@ mod tests {
                     continue; // leave unobserved tiles unallocated
                 }
                 let d = &mut delta[(ti * ntx + tj) * EDGE..][..EDGE];
+                sums.reserve(1).unwrap();
                 rebuild_sat(sums.local_mut(ti * ntx + tj), 0, 0, v, d);
             }
         }
@@ -326,7 +338,7 @@ mod tests {
     /// row and column, as the map does, keep every block sum exact.
     fn incremental_shifts_match_brute_force() {
         let (nty, ntx) = (3, 4);
-        let mut inc = TiledSums::<u16>::new(nty, ntx);
+        let mut inc = TiledSums::<u16>::new(nty, ntx).unwrap();
         let mut cells = vec![0u16; nty * TILE * ntx * TILE];
         let w = ntx * TILE;
         for (k, (r0, c0)) in [(10, 20), (70, 100), (5, 150), (130, 3)]
@@ -355,6 +367,7 @@ mod tests {
                         block.c0.max(tj * TILE) - tj * TILE,
                     );
                     let d = &mut delta[((ti - tiles.ti0) * ntj + tj - tiles.tj0) * EDGE..][..EDGE];
+                    inc.reserve(1).unwrap();
                     rebuild_sat(inc.local_mut(ti * ntx + tj), ra, ca, v, d);
                 }
             }
