@@ -29,13 +29,17 @@
 //! 24-bit fixed point (`codec` module: 3 B each, rounding 1.2e-7 per update), two f32
 //! planes (precision, uncertainty) and three local summed-area tables (uncertainty
 //! f64, hits u32, observed u16): 43 B for K = 7 (was 50 B with f32 means). Hit counts
-//! exist only as their SAT (a cell is a 4-entry difference). Pages of allocated tiles
-//! end up resident almost entirely (row pages span the tile width, SAT rows below a
-//! footprint change too), so memory is tiles x 43 B, not observed cells x 43 B.
+//! exist only as their SAT (a cell is a 4-entry difference). Chunks are resident as a
+//! whole (see below), so memory is allocated tiles x 43 B plus the chunk being filled
+//! and two spares, not observed cells x 43 B. The dense band tables of the block sums
+//! add 0.75 B per map cell (27 MB at paper scale), resident from init.
 //!
-//! Fresh pages cost 1.0-2.3 us each to fault in on this VM (about 3-5 ms per image over
-//! new ground); the `slab` module makes the next chunks resident on a background
-//! thread after each update, so that cost leaves the update.
+//! Fresh pages cost 1-2 us each to fault in on this VM, and an image over all-new ground
+//! needs about 2700 of them (11 MB of chunks) plus about 600 band-table pages. So the
+//! map faults them in where it chooses: the band tables at init (6-11 ms at paper
+//! scale), the chunks on a background thread after each update, which maps the next
+//! spare chunks with `MAP_POPULATE` (`slab` and `memory` modules); an update that opens
+//! a chunk takes a resident one.
 //!
 //! # Block sums for planners
 //! [`TerrainMap::footprint_stats`] / `uncertainty_sum` / `hits_sum` /
@@ -69,14 +73,19 @@
 //! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
 //! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
 //! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
-//! Before (commit ac8e8ce: a Kalman pass by tile rows, then a table pass by tiles) and
-//! now, 85 images, three runs each, interleaved in one session, ranges of the medians:
+//! Three builds: ac8e8ce (a Kalman pass by tile rows, then a table pass by tiles),
+//! fb70af1 (one fused task per tile) and now (resident memory, below). 85 images; each
+//! pair of builds was run three times, interleaved, in one session (the two sessions'
+//! fb70af1 figures show how much this machine drifts); ranges of the medians:
 //!
-//! | sweep                    | before, no pause | now, no pause | before, 20 ms pause | now, 20 ms pause | peak RSS |
-//! |--------------------------|------------------|---------------|---------------------|------------------|----------|
-//! | 1 m steps (no new cells) | 2.53-2.67 ms     | 1.02-1.05 ms  | 4.13-4.49 ms        | 1.85-2.24 ms     | 59 MiB   |
-//! | 30 m (half new)          | 3.12-3.82 ms     | 1.77-1.86 ms  | 4.76-5.70 ms        | 1.86-2.17 ms     | 255 MiB  |
-//! | 70 m (all new)           | 5.36-5.85 ms     | 5.44-6.20 ms  | 6.33-6.61 ms        | 1.94-2.47 ms     | 792 MiB  |
+//! | sweep                    | pause | ac8e8ce      | fb70af1, session 9 | fb70af1, session 10 | now          | peak RSS now |
+//! |--------------------------|-------|--------------|--------------------|---------------------|--------------|--------------|
+//! | 1 m steps (no new cells) | 0     | 2.53-2.67 ms | 1.02-1.05 ms       | 1.08-1.44 ms        | 1.16-1.40 ms | 82 MiB       |
+//! | 30 m (half new)          | 0     | 3.12-3.82 ms | 1.77-1.86 ms       | 2.06-2.65 ms        | 1.56-1.97 ms | 267 MiB      |
+//! | 70 m (all new)           | 0     | 5.36-5.85 ms | 5.44-6.20 ms       | 5.53-6.90 ms        | 4.82-5.16 ms | 800 MiB      |
+//! | 1 m steps                | 20 ms | 4.13-4.49 ms | 1.85-2.24 ms       | 2.05-2.31 ms        | 2.17-2.38 ms |              |
+//! | 30 m                     | 20 ms | 4.76-5.70 ms | 1.86-2.17 ms       | 2.29-2.41 ms        | 2.06-2.34 ms |              |
+//! | 70 m                     | 20 ms | 6.33-6.61 ms | 1.94-2.47 ms       | 2.46-2.49 ms        | 2.13-2.60 ms |              |
 //!
 //! What made the difference, each measured on its own (figures in the code where it
 //! is done):
@@ -89,26 +98,37 @@
 //!   `plan_bench` fixed-horizon mission one thread had done every tile in 26 of 48
 //!   updates (missions 2.2-2.3 -> 1.6-1.7 ms, see `run_here_and_on_pool`);
 //! - preparing spare chunks after the update on one thread instead of on 12 threads
-//!   spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks).
+//!   spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks);
+//! - spare chunks mapped with `MAP_POPULATE` and band tables resident from init: the
+//!   random planner's jumps to all-new ground in `plan_bench` had waited 2-3 ms per
+//!   image for the prefault thread (which touched pages at 1.6-2.2 us each) and faulted
+//!   band pages in the band shift (0.7-1.5 ms, now 0.25-0.45 ms); its mission median
+//!   went 3.0-3.7 -> 1.5-2.0 ms, and the first update of a mission about 20-30 -> 5 ms
+//!   (timers in the update, one run each).
 //!
 //! Each update moves about 20 MB (7 MB of records read and written, 5 MB of
-//! prediction read). Back to back over all-new ground stays at 5-6 ms: each image needs
-//! about 10 MB of fresh pages at 1.0-1.3 us per 4 KiB page, which the prefault thread
-//! cannot fault in between updates that follow each other at once, so the update
-//! waits for it (faulting them in the update itself, beside that thread, was slower:
-//! 9.5 instead of 6.2 ms). In a mission the network and the planner run in between.
+//! prediction read). Back to back over all-new ground with nothing in between, as in
+//! the 70 m sweep, stays at about 5 ms: each image needs about 11 MB of fresh chunks,
+//! more than the prefault thread maps while the update runs, so the update waits for it
+//! (faulting pages in the update itself, beside that thread, was slower: 9.5 instead of
+//! 6.2 ms, measured before `MAP_POPULATE`). In a mission the network and the planner run
+//! in between. After a 20 ms pause, the idle vCPUs resume late and the update runs on
+//! one core for its first milliseconds.
 //!
 //! Tried and dropped: 12 instead of 2 spare chunks (no gain, +55 MiB); transparent huge
-//! pages (`MADV_HUGEPAGE`: faults 3x cheaper once free huge pages exist, but the first
-//! compaction took 190 ms per 64 MB); `MADV_POPULATE_WRITE` (pages 20 % cheaper, not
-//! worth an unsafe call); `rayon::join` of the three band shifts (slower: the worker has
-//! gone back to sleep); prefetching the uncertainty table's rows or the band rows of the
-//! shifts (no gain); waking every worker instead of one (`rayon::spawn_broadcast`: 1 m
-//! steps after a pause 2.6-2.8 instead of 1.8-2.3 ms).
+//! pages (`MADV_HUGEPAGE`: faults 3-4x cheaper on memory the VM has used before, but the
+//! first 64 MB took 190-230 ms, 14 us per 4 KiB); `rayon::join` of the three band shifts
+//! (slower: the worker has gone back to sleep); prefetching the uncertainty table's rows
+//! or the band rows of the shifts (no gain); waking every worker instead of one
+//! (`rayon::spawn_broadcast`: 1 m steps after a pause 2.6-2.8 instead of 1.8-2.3 ms);
+//! reading the band tables through the `memory` module's mapping type (queries about
+//! 20 % slower: they stay plain vectors, written once per page at init).
 //!
-//! Init 0.17-0.25 ms. Block query (`footprint_stats`, three sums): 200-270 ns. Whole
-//! missions: see `ipp bench plan` in the README. `demo` scale (600 x 600 cells,
-//! 64 x 64 images): update 0.15-0.18 ms.
+//! Init 8-11 ms (was 0.17-0.25 ms before the band tables were made resident). Block
+//! query (`footprint_stats`, three sums; median of 15 batches of 10 000): 45-290 ns
+//! depending on the run and the sweep, the same for both builds within that noise.
+//! Whole missions: see `ipp bench plan` in the README. `demo` scale (600 x 600 cells,
+//! 64 x 64 images): update 0.10-0.14 ms (fb70af1 0.13-0.14 ms, same session).
 //!
 //! # Differences from the reference
 //! - Uncertainty is a true running mean (the reference computes `(old + new)/n`).

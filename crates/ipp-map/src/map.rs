@@ -52,7 +52,7 @@ pub struct MemoryUsage {
     pub layers: usize,
     /// Local summed-area tables of the observed tiles.
     pub tables: usize,
-    /// Dense band and coarse tables (allocated lazily by the OS on first write).
+    /// Dense band and coarse tables (resident from init).
     pub index: usize,
 }
 
@@ -147,7 +147,7 @@ fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
 
 impl TerrainMap {
     /// A fresh map at the prior. Allocates only the dense band tables, `2 * 3 * cells /
-    /// TILE` f64 made resident at once (27 MB in 6-9 ms at paper scale, see
+    /// TILE` f64 made resident at once (27 MB in 8-11 ms at paper scale, see
     /// `TiledSums::new`); tiles come with their first observation. Fails on a bad config
     /// or when the OS refuses the memory.
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {

@@ -2,13 +2,15 @@
 //!
 //! The first write to a fresh 4 KiB page faults, 1-2 us per page on the 2-core VM, and an
 //! update over all-new ground needs about 2700 fresh pages: more time than its arithmetic.
-//! So the map decides when pages are faulted in (at init for the dense band tables, on the
-//! prefault thread for spare chunks, see the `slab` module) and has the kernel do it in one
-//! call: each block is its own anonymous mapping created with `MAP_POPULATE` (memmap2, no
-//! unsafe code). That was about 30 % cheaper per page than one write per page (C loop over
+//! So the map decides when pages are faulted in: spare chunks on the prefault thread (see
+//! the `slab` module), the dense band tables at init. A chunk is its own anonymous mapping
+//! created with `MAP_POPULATE` ([`Resident`], memmap2, no unsafe code): the kernel faults
+//! its pages in one call, about 30 % cheaper per page than one write per page (C loop over
 //! 12 MB mappings, six interleaved runs each: 0.62-0.92 against 1.08-1.50 us per page), and
-//! the memory goes back to the OS when the map is dropped instead of staying in the heap.
-//! Where `MAP_POPULATE` does not exist (not Linux), pages fault on first write as usual.
+//! its memory goes back to the OS when the map is dropped instead of staying in the heap.
+//! Where `MAP_POPULATE` does not exist (not Linux), its pages fault on first write as usual.
+//! The band tables are plain vectors written once per page ([`resident_vec`]), because
+//! queries read them through plain slices faster.
 
 use crate::MapError;
 use bytemuck::Pod;

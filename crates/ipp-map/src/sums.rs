@@ -79,7 +79,7 @@ pub(crate) struct TiledSums<V: SatValue> {
 
 impl<V: SatValue> TiledSums<V> {
     /// All-zero tables, resident from the start: 0.75 B per map cell for the three
-    /// tables of a map (27 MB at paper scale, faulted in at init in about 8 ms). Left to
+    /// tables of a map (27 MB at paper scale, faulted in at init in 8-11 ms). Left to
     /// fault in on first write, an update over new ground faulted about 600 band pages
     /// in its serial band shift: 0.7-1.5 instead of 0.25-0.45 ms (`plan_bench paper`,
     /// random planner, one run each).
