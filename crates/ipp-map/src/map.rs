@@ -148,8 +148,7 @@ fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
 impl TerrainMap {
     /// A fresh map at the prior. Allocates only the dense band tables, `2 * 3 * cells /
     /// TILE` f64 made resident at once (27 MB in 8-11 ms at paper scale, see
-    /// `TiledSums::new`); tiles come with their first observation. Fails on a bad config
-    /// or when the OS refuses the memory.
+    /// `TiledSums::new`); tiles come with their first observation. Fails on a bad config.
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
         let grid = config.grid()?;
         let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));
@@ -164,9 +163,9 @@ impl TerrainMap {
             mean_lo: Slab::new(config.class_number * TT),
             planes: Slab::new(2 * TT),
             slots: vec![NO_SLOT; nty * ntx],
-            unc: TiledSums::new(nty, ntx)?,
-            hits: TiledSums::new(nty, ntx)?,
-            seen: TiledSums::new(nty, ntx)?,
+            unc: TiledSums::new(nty, ntx),
+            hits: TiledSums::new(nty, ntx),
+            seen: TiledSums::new(nty, ntx),
             updates: 0,
         })
     }

@@ -113,7 +113,7 @@ impl<T: Pod + Send> Slab<T> {
         while self.spares.len() < SPARES {
             let (tx, rx) = sync_channel(1);
             // A dropped slab drops the receiver; the chunk is then freed. A chunk the
-            // OS refuses here is asked for again by `push`, which reports the error.
+            // OS refuses here is asked for again by `reserve`, which reports the error.
             pool.spawn(move || {
                 if let Ok(chunk) = Resident::zeroed(n) {
                     drop(tx.send(chunk));

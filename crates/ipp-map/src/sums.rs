@@ -83,8 +83,8 @@ impl<V: SatValue> TiledSums<V> {
     /// fault in on first write, an update over new ground faulted about 600 band pages
     /// in its serial band shift: 0.7-1.5 instead of 0.25-0.45 ms (`plan_bench paper`,
     /// random planner, one run each).
-    pub fn new(nty: usize, ntx: usize) -> Result<Self, MapError> {
-        Ok(Self {
+    pub fn new(nty: usize, ntx: usize) -> Self {
+        Self {
             nty,
             ntx,
             slots: vec![NO_SLOT; nty * ntx],
@@ -92,7 +92,7 @@ impl<V: SatValue> TiledSums<V> {
             band_row: resident_vec(nty * TILE * (ntx + 1)),
             band_col: resident_vec(ntx * TILE * (nty + 1)),
             coarse: resident_vec((nty + 1) * (ntx + 1)),
-        })
+        }
     }
 
     #[inline]
@@ -281,7 +281,7 @@ mod tests {
     /// Fills a `h x w` layer from `f` into tiled sums and checks every block sum by brute force.
     fn check(h: usize, w: usize, f: impl Fn(usize, usize) -> f64, blocks: &[CellRect]) {
         let (nty, ntx) = (h.div_ceil(TILE), w.div_ceil(TILE));
-        let mut sums = TiledSums::<f64>::new(nty, ntx).unwrap();
+        let mut sums = TiledSums::<f64>::new(nty, ntx);
         let all = TileRect {
             ti0: 0,
             tj0: 0,
@@ -338,7 +338,7 @@ mod tests {
     /// row and column, as the map does, keep every block sum exact.
     fn incremental_shifts_match_brute_force() {
         let (nty, ntx) = (3, 4);
-        let mut inc = TiledSums::<u16>::new(nty, ntx).unwrap();
+        let mut inc = TiledSums::<u16>::new(nty, ntx);
         let mut cells = vec![0u16; nty * TILE * ntx * TILE];
         let w = ntx * TILE;
         for (k, (r0, c0)) in [(10, 20), (70, 100), (5, 150), (130, 3)]
