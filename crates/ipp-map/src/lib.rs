@@ -32,7 +32,8 @@
 //! exist only as their SAT (a cell is a 4-entry difference). Chunks are resident as a
 //! whole (see below), so memory is allocated tiles x 43 B plus the chunk being filled
 //! and two spares, not observed cells x 43 B. The dense band tables of the block sums
-//! add 0.75 B per map cell (27 MB at paper scale), resident from init.
+//! add 0.75 B per map cell (27 MB at paper scale), resident from init up to maps of
+//! about 11 500 x 11 500 cells (larger maps fault them in when written).
 //!
 //! Fresh pages cost 1-2 us each to fault in on this VM, and an image over all-new ground
 //! needs about 2700 of them (11 MB of chunks) plus about 600 band-table pages. So the

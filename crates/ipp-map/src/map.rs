@@ -147,8 +147,9 @@ fn hit_at(h: &[u32], a: usize, b: usize) -> u32 {
 
 impl TerrainMap {
     /// A fresh map at the prior. Allocates only the dense band tables, `2 * 3 * cells /
-    /// TILE` f64 made resident at once (27 MB in 8-11 ms at paper scale, see
-    /// `TiledSums::new`); tiles come with their first observation. Fails on a bad config.
+    /// TILE` f64, made resident at once for maps up to about 11 500 x 11 500 cells (27 MB
+    /// in 8-11 ms at paper scale, see `TiledSums::new`); tiles come with their first
+    /// observation. Fails on a bad config.
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
         let grid = config.grid()?;
         let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));

@@ -77,21 +77,39 @@ pub(crate) struct TiledSums<V: SatValue> {
     coarse: Vec<f64>,
 }
 
+/// Dense tables of one [`TiledSums`] up to this size are resident from init (9.1 MB at
+/// paper scale). Larger ones, of maps beyond about 11 500 x 11 500 cells, fault in on
+/// first write, so that a huge, sparsely observed map costs only the pages it touches.
+const RESIDENT_TABLE_BYTES: usize = 32 << 20;
+
 impl<V: SatValue> TiledSums<V> {
-    /// All-zero tables, resident from the start: 0.75 B per map cell for the three
-    /// tables of a map (27 MB at paper scale, faulted in at init in 8-11 ms). Left to
-    /// fault in on first write, an update over new ground faulted about 600 band pages
-    /// in its serial band shift: 0.7-1.5 instead of 0.25-0.45 ms (`plan_bench paper`,
-    /// random planner, one run each).
+    /// All-zero tables, resident from the start up to [`RESIDENT_TABLE_BYTES`]: 0.75 B
+    /// per map cell for the three tables of a map (27 MB at paper scale, faulted in at
+    /// init in 8-11 ms). Left to fault in on first write, an update over new ground
+    /// faulted about 600 band pages in its serial band shift: 0.7-1.5 instead of
+    /// 0.25-0.45 ms (`plan_bench paper`, random planner, one run each).
     pub fn new(nty: usize, ntx: usize) -> Self {
+        let lens = [
+            nty * TILE * (ntx + 1),
+            ntx * TILE * (nty + 1),
+            (nty + 1) * (ntx + 1),
+        ];
+        let resident = lens.iter().sum::<usize>() * size_of::<f64>() <= RESIDENT_TABLE_BYTES;
+        let [band_row, band_col, coarse] = lens.map(|n| {
+            if resident {
+                resident_vec(n)
+            } else {
+                vec![0.0; n]
+            }
+        });
         Self {
             nty,
             ntx,
             slots: vec![NO_SLOT; nty * ntx],
             slab: Slab::new(TS * TS),
-            band_row: resident_vec(nty * TILE * (ntx + 1)),
-            band_col: resident_vec(ntx * TILE * (nty + 1)),
-            coarse: resident_vec((nty + 1) * (ntx + 1)),
+            band_row,
+            band_col,
+            coarse,
         }
     }
 

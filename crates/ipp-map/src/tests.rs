@@ -439,3 +439,24 @@ mod properties {
         }
     }
 }
+
+/// Band tables are resident from init only for maps of moderate size: a huge map's
+/// (2.7 GB for 60 000 x 60 000 cells) fault in when written, so a small observed
+/// part of it costs little.
+#[test]
+fn huge_map_tables_stay_lazy() {
+    let before = crate::bench::rss_bytes();
+    let mut m = map(60_000, 60_000, 0.15, 7);
+    let p = uniform(&[0.4, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1], 0.3, 40, 40);
+    m.update(&p, &Rect::new(30.0, 30.0, 36.0, 36.0)).unwrap();
+    assert_eq!(m.hits(210, 210), Some(1));
+    assert!(
+        m.memory().index > 2 << 30,
+        "the tables are {} B",
+        m.memory().index
+    );
+    if let (Some(before), Some(after)) = (before, crate::bench::rss_bytes()) {
+        let grown = after.saturating_sub(before);
+        assert!(grown < 512 << 20, "RSS grew by {grown} B");
+    }
+}
