@@ -52,7 +52,7 @@ pub struct MemoryUsage {
     pub layers: usize,
     /// Local summed-area tables of the observed tiles.
     pub tables: usize,
-    /// Dense band and coarse tables (resident from init).
+    /// Dense band and coarse tables (resident from init up to about 11 500^2 cells).
     pub index: usize,
 }
 
