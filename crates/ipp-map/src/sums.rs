@@ -162,25 +162,13 @@ impl<V: SatValue> TiledSums<V> {
         for i in 0..nti {
             for a in 1..TILE {
                 let band = &mut self.band_row[((t.ti0 + i) * TILE + a) * (ntx + 1)..][..ntx + 1];
-                let (inside, right) = band[t.tj0 + 1..].split_at_mut(ntj);
-                let mut acc = 0.0;
-                for (j, v) in inside.iter_mut().enumerate() {
-                    acc += d(i, j, a);
-                    *v += acc;
-                }
-                right.iter_mut().for_each(|v| *v += acc);
+                add_running_sum(&mut band[t.tj0 + 1..], (0..ntj).map(|j| d(i, j, a)));
             }
         }
         for j in 0..ntj {
             for b in 1..TILE {
                 let band = &mut self.band_col[((t.tj0 + j) * TILE + b) * (nty + 1)..][..nty + 1];
-                let (inside, below) = band[t.ti0 + 1..].split_at_mut(nti);
-                let mut acc = 0.0;
-                for (i, v) in inside.iter_mut().enumerate() {
-                    acc += d(i, j, TS + b);
-                    *v += acc;
-                }
-                below.iter_mut().for_each(|v| *v += acc);
+                add_running_sum(&mut band[t.ti0 + 1..], (0..nti).map(|i| d(i, j, TS + b)));
             }
         }
         // 2D prefix of the tile-total changes, then the quadrant below-right shifts.
@@ -238,6 +226,20 @@ impl<V: SatValue> TiledSums<V> {
     pub fn index_bytes(&self) -> usize {
         (self.band_row.len() + self.band_col.len() + self.coarse.len()) * size_of::<f64>()
     }
+}
+
+/// Adds the running sum of `deltas` to the first entries of `run` (the band entries
+/// of the touched tiles), then their total to every entry after them. The two parts
+/// are separate loops so that the constant add vectorises.
+#[inline]
+fn add_running_sum(run: &mut [f64], deltas: impl ExactSizeIterator<Item = f64>) {
+    let (inside, after) = run.split_at_mut(deltas.len());
+    let mut acc = 0.0;
+    for (v, d) in inside.iter_mut().zip(deltas) {
+        acc += d;
+        *v += acc;
+    }
+    after.iter_mut().for_each(|v| *v += acc);
 }
 
 /// Rebuilds the SAT entries of `sat` that depend on cells `[ra, TILE) x [ca, TILE)`
