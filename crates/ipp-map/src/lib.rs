@@ -102,8 +102,8 @@
 //!   spawned during it (new ground after a pause: 5.6 -> 2.9 ms for the tile tasks);
 //! - spare chunks mapped with `MAP_POPULATE` and band tables resident from init: the
 //!   random planner's jumps to all-new ground in `plan_bench` had waited 2-3 ms per
-//!   image for the prefault thread (which touched pages at 1.6-2.2 us each) and faulted
-//!   band pages in the band shift (0.7-1.5 ms, now 0.25-0.45 ms); its mission median
+//!   image for the prefault thread (which touched pages at 1.6-6 us each) and faulted
+//!   band pages in the band shift (0.7-1.5 ms, now 0.22-0.47 ms); its mission median
 //!   went 3.0-3.7 -> 1.5-2.0 ms, and the first update of a mission about 20-30 -> 5 ms
 //!   (timers in the update, one run each).
 //!
@@ -117,8 +117,8 @@
 //! one core for its first milliseconds.
 //!
 //! Tried and dropped: 12 instead of 2 spare chunks (no gain, +55 MiB); transparent huge
-//! pages (`MADV_HUGEPAGE`: faults 3-4x cheaper on memory the VM has used before, but the
-//! first 64 MB took 190-230 ms, 14 us per 4 KiB); `rayon::join` of the three band shifts
+//! pages (`MADV_HUGEPAGE`: faults 3-6x cheaper on memory the VM has used before, but the
+//! first 64 MB took 230 ms, 14 us per 4 KiB, and 190 ms in the session before); `rayon::join` of the three band shifts
 //! (slower: the worker has gone back to sleep); prefetching the uncertainty table's rows
 //! or the band rows of the shifts (no gain); waking every worker instead of one
 //! (`rayon::spawn_broadcast`: 1 m steps after a pause 2.6-2.8 instead of 1.8-2.3 ms);
@@ -126,8 +126,9 @@
 //! 20 % slower: they stay plain vectors, written once per page at init).
 //!
 //! Init 8-11 ms (was 0.17-0.25 ms before the band tables were made resident). Block
-//! query (`footprint_stats`, three sums; median of 15 batches of 10 000): 45-290 ns
-//! depending on the run and the sweep, the same for both builds within that noise.
+//! query (`footprint_stats`, three sums; median of 15 batches of 10 000) varies with
+//! the run and the sweep: fb70af1 43-284 ns, now 45-353 ns over the runs of the table
+//! above, no difference beyond that noise (replans in the README agree).
 //! Whole missions: see `ipp bench plan` in the README. `demo` scale (600 x 600 cells,
 //! 64 x 64 images): update 0.10-0.14 ms (fb70af1 0.13-0.14 ms, same session).
 //!

@@ -87,7 +87,7 @@ impl<V: SatValue> TiledSums<V> {
     /// per map cell for the three tables of a map (27 MB at paper scale, faulted in at
     /// init in 8-11 ms). Left to fault in on first write, an update over new ground
     /// faulted about 600 band pages in its serial band shift: 0.7-1.5 instead of
-    /// 0.25-0.45 ms (`plan_bench paper`, random planner, one run each).
+    /// 0.22-0.47 ms (`plan_bench paper`, random planner, one run each).
     pub fn new(nty: usize, ntx: usize) -> Self {
         let lens = [
             nty * TILE * (ntx + 1),
