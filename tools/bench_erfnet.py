@@ -5,8 +5,11 @@ Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400
 (eval, no_grad), train_step_8x3x128x128 (train mode, cross-entropy ignoring class 0,
 AdamW lr 1e-4 wd 1e-3).
 
+--bf16 runs every forward under torch.autocast(device, torch.bfloat16) (the loss on the
+f32-cast logits), as ipp-seg's `network.precision: bf16`.
+
 Usage: python tools/bench_erfnet.py [--reps 7] [--warmup 2] [--threads N] [--channels-last]
-                                    [--classes 7] [--width 1.0]"""
+                                    [--bf16] [--classes 7] [--width 1.0]"""
 
 import argparse
 import json
@@ -49,6 +52,7 @@ def main():
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--threads", type=int)
     ap.add_argument("--channels-last", action="store_true")
+    ap.add_argument("--bf16", action="store_true")
     ap.add_argument("--classes", type=int, default=7)
     ap.add_argument("--width", type=float, default=1.0)
     args = ap.parse_args()
@@ -62,19 +66,24 @@ def main():
     labels = torch.randint(0, args.classes, (8, 128, 128))
     opt = torch.optim.AdamW(net.parameters(), lr=1e-4, weight_decay=1e-3)
 
+    def autocast():
+        return torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.bf16)
+
     def fwd_mc():
         mc_mode(net)
-        with torch.no_grad():
-            net(small)
+        with torch.no_grad(), autocast():
+            net(small).float()
 
     def fwd_eval():
         net.eval()
-        with torch.no_grad():
-            net(large)
+        with torch.no_grad(), autocast():
+            net(large).float()
 
     def train_step():
         net.train()
-        loss = F.cross_entropy(net(small), labels, ignore_index=0)
+        with autocast():
+            logits = net(small).float()
+        loss = F.cross_entropy(logits, labels, ignore_index=0)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -85,6 +94,7 @@ def main():
         "torch_version": torch.__version__.split("+")[0],
         "num_threads": torch.get_num_threads(),
         "channels_last": args.channels_last,
+        "bf16": args.bf16,
         "cases": cases,
     }))
 

@@ -64,12 +64,7 @@ impl ErfnetLearner {
     }
 
     fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
-        let net = load_checkpoint(
-            path,
-            network.device().map_err(boxed)?,
-            network.channels_last,
-        )
-        .map_err(boxed)?;
+        let net = load_checkpoint(path, &network.backend().map_err(boxed)?).map_err(boxed)?;
         Ok(McDropoutSegmenter::new(
             net,
             network.num_mc_epistemic,
@@ -95,8 +90,7 @@ impl Learner for ErfnetLearner {
         let (net, report) = finetune(
             &self.pretrained,
             self.network.architecture(),
-            self.network.device().map_err(boxed)?,
-            self.network.channels_last,
+            &self.network.backend().map_err(boxed)?,
             pairs,
             &self.validation,
             &cfg,

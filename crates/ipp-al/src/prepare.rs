@@ -124,24 +124,25 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
         None => {
             let pre = &cfg.pretraining;
             let arch = cfg.network.architecture();
-            let dir = cache.join(format!("pretrained-{}", digest(&(pre, &arch))));
+            let backend = cfg
+                .network
+                .backend()
+                .map_err(|e| AlError::Learner(Box::new(e)))?;
+            // bf16 pretraining gives other weights; f32 keys stay as they always were.
+            let key = if backend.bf16 {
+                digest(&(pre, &arch, ipp_seg::Precision::Bf16))
+            } else {
+                digest(&(pre, &arch))
+            };
+            let dir = cache.join(format!("pretrained-{key}"));
             build_once(&dir, "model.safetensors", |tmp| {
                 progress.message("pretraining dataset (source world)");
                 let data = obtain_dataset(&pre.simulator, &pre.dataset, cache)?;
                 let train = load(&data, "training_set", &pre.simulator)?;
                 let val = load(&data, "validation_set", &pre.simulator)?;
                 progress.message(&format!("pretraining on {} source images", train.len()));
-                let (net, report) = ipp_seg::pretrain(
-                    arch,
-                    cfg.network
-                        .device()
-                        .map_err(|e| AlError::Learner(Box::new(e)))?,
-                    cfg.network.channels_last,
-                    &train,
-                    &val,
-                    &pre.training,
-                )
-                .map_err(|e| AlError::Learner(Box::new(e)))?;
+                let (net, report) = ipp_seg::pretrain(arch, &backend, &train, &val, &pre.training)
+                    .map_err(|e| AlError::Learner(Box::new(e)))?;
                 save_checkpoint(&net, &tmp.join("model.safetensors"))
                     .map_err(|e| AlError::Learner(Box::new(e)))?;
                 let json = serde_json::to_vec_pretty(&report)

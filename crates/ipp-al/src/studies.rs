@@ -98,8 +98,7 @@ fn train_variant(
     training.seed = seed;
     let (net, report) = pretrain(
         arch,
-        cfg.network.device().map_err(seg_error)?,
-        cfg.network.channels_last,
+        &cfg.network.backend().map_err(seg_error)?,
         &data.train,
         &data.val,
         &training,

@@ -19,28 +19,43 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// ERFNet speed (MC forward 8x3x128^2, forward 1x3x400^2, train step 8x3x128^2),
-    /// side by side with the same net in PyTorch when the venv's torch is importable.
-    Net {
-        /// Intra-op threads for both engines [default: libtorch's].
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Timed repetitions per case and round.
-        #[arg(long, default_value_t = 7)]
-        reps: usize,
-        /// Comparison rounds (the best round's median counts per case).
-        #[arg(long, default_value_t = 3)]
-        rounds: usize,
-        /// NCHW instead of channels-last, for both engines.
-        #[arg(long)]
-        nchw: bool,
-        /// Time only our network.
-        #[arg(long)]
-        no_pytorch: bool,
-        /// Print JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    /// ERFNet speed (MC forward 8x3x128^2, forward 1x3x400^2, train step 8x3x128^2) in f32
+    /// and bf16, side by side with the same net in PyTorch when the venv's torch is importable.
+    Net(NetArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct NetArgs {
+    /// Intra-op threads for both engines [default: libtorch's].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Timed repetitions per case and round.
+    #[arg(long, default_value_t = 7)]
+    reps: usize,
+    /// Comparison rounds (the best round's median counts per case).
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
+    /// NCHW instead of channels-last, for both engines.
+    #[arg(long)]
+    nchw: bool,
+    /// Precisions to time (comma-separated: f32, bf16).
+    #[arg(long, value_delimiter = ',', default_value = "f32,bf16")]
+    precision: Vec<BenchPrecision>,
+    /// Channel multiplier of the network (1 = the paper's ERFNet, the demo uses 0.25).
+    #[arg(long, default_value_t = 1.0)]
+    width: f64,
+    /// Time only our network.
+    #[arg(long)]
+    no_pytorch: bool,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum BenchPrecision {
+    F32,
+    Bf16,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -49,68 +64,114 @@ pub enum Scale {
     Demo,
 }
 
-fn bench_net(
-    threads: Option<usize>,
-    reps: usize,
-    rounds: usize,
-    nchw: bool,
-    no_pytorch: bool,
-    json: bool,
-) -> Result<()> {
-    let opts = ipp_seg::BenchOptions {
-        num_threads: threads,
-        reps,
-        rounds,
-        channels_last: !nchw,
-        ..ipp_seg::BenchOptions::default()
-    };
+/// One precision's timings: ours, and PyTorch's when it ran.
+#[derive(serde::Serialize)]
+struct PrecisionRun {
+    bf16: bool,
+    ours: ipp_seg::BenchReport,
+    pytorch: Option<ipp_seg::BenchComparison>,
+}
+
+impl PrecisionRun {
+    fn label(&self) -> &'static str {
+        if self.bf16 { "bf16" } else { "f32" }
+    }
+}
+
+fn bench_net(args: &NetArgs) -> Result<()> {
     let python = ipp_seg::venv_python();
-    let pytorch = if no_pytorch {
+    let pytorch = if args.no_pytorch {
         Err("--no-pytorch".to_owned())
     } else {
         ipp_seg::check_torch(&python)
     };
-    match pytorch {
-        Ok(()) => {
-            let c = ipp_seg::compare_with_pytorch(&python, &opts)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&c)?);
-                return Ok(());
-            }
-            println!(
-                "torch {}, {} threads, {}; best-round medians over {rounds} rounds of {reps}",
-                c.ours.torch_version,
-                c.ours.num_threads,
-                if c.ours.channels_last {
-                    "channels-last"
-                } else {
-                    "NCHW"
+    if let Err(reason) = &pytorch {
+        eprintln!("PyTorch not timed ({reason})");
+    }
+    let mut runs = Vec::new();
+    for &precision in &args.precision {
+        let opts = ipp_seg::BenchOptions {
+            num_threads: args.threads,
+            reps: args.reps,
+            rounds: args.rounds,
+            channels_last: !args.nchw,
+            bf16: precision == BenchPrecision::Bf16,
+            width_multiplier: args.width,
+            ..ipp_seg::BenchOptions::default()
+        };
+        runs.push(match pytorch {
+            Ok(()) => {
+                let c = ipp_seg::compare_with_pytorch(&python, &opts)?;
+                PrecisionRun {
+                    bf16: opts.bf16,
+                    ours: c.ours.clone(),
+                    pytorch: Some(c),
                 }
+            }
+            Err(_) => PrecisionRun {
+                bf16: opts.bf16,
+                ours: ipp_seg::bench_net(&opts)?,
+                pytorch: None,
+            },
+        });
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&runs)?);
+        return Ok(());
+    }
+    let Some(first) = runs.first() else {
+        anyhow::bail!("--precision names no precision");
+    };
+    println!(
+        "torch {}, {} threads, {}, width {}; best-round medians over {} rounds of {}",
+        first.ours.torch_version,
+        first.ours.num_threads,
+        if first.ours.channels_last {
+            "channels-last"
+        } else {
+            "NCHW"
+        },
+        args.width,
+        args.rounds,
+        args.reps
+    );
+    println!(
+        "| case | precision | ours [ms] | PyTorch [ms] | ours / PyTorch |\n|---|---|---|---|---|"
+    );
+    for run in &runs {
+        for (i, ours) in run.ours.cases.iter().enumerate() {
+            let (theirs, ratio) = match &run.pytorch {
+                Some(c) => (
+                    format!("{:.1}", c.pytorch.cases[i].median_ms),
+                    format!("{:.2}", c.ratios[i].1),
+                ),
+                None => ("-".into(), "-".into()),
+            };
+            println!(
+                "| {} | {} | {:.1} | {theirs} | {ratio} |",
+                ours.name,
+                run.label(),
+                ours.median_ms
             );
-            println!("| case | ours [ms] | PyTorch [ms] | ours / PyTorch |\n|---|---|---|---|");
-            for ((ours, theirs), (_, ratio)) in
-                c.ours.cases.iter().zip(&c.pytorch.cases).zip(&c.ratios)
-            {
-                println!(
-                    "| {} | {:.1} | {:.1} | {ratio:.2} |",
-                    ours.name, ours.median_ms, theirs.median_ms
-                );
-            }
         }
-        Err(reason) => {
-            let r = ipp_seg::bench_net(&opts)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-                return Ok(());
-            }
-            eprintln!("PyTorch not timed ({reason})");
-            println!("| case | median [ms] | min [ms] | max [ms] |\n|---|---|---|---|");
-            for case in &r.cases {
-                println!(
-                    "| {} | {:.1} | {:.1} | {:.1} |",
-                    case.name, case.median_ms, case.min_ms, case.max_ms
-                );
-            }
+    }
+    if let (Some(f32_run), Some(bf16_run)) =
+        (runs.iter().find(|r| !r.bf16), runs.iter().find(|r| r.bf16))
+    {
+        println!("\n| case | ours bf16 / f32 | PyTorch bf16 / f32 |\n|---|---|---|");
+        for (i, case) in f32_run.ours.cases.iter().enumerate() {
+            let theirs = match (&f32_run.pytorch, &bf16_run.pytorch) {
+                (Some(a), Some(b)) => format!(
+                    "{:.2}",
+                    b.pytorch.cases[i].median_ms / a.pytorch.cases[i].median_ms
+                ),
+                _ => "-".into(),
+            };
+            println!(
+                "| {} | {:.2} | {theirs} |",
+                case.name,
+                bf16_run.ours.cases[i].median_ms / case.median_ms
+            );
         }
     }
     Ok(())
@@ -118,14 +179,7 @@ fn bench_net(
 
 pub fn bench(cmd: &BenchCommand) -> Result<()> {
     match cmd {
-        BenchCommand::Net {
-            threads,
-            reps,
-            rounds,
-            nchw,
-            no_pytorch,
-            json,
-        } => bench_net(*threads, *reps, *rounds, *nchw, *no_pytorch, *json),
+        BenchCommand::Net(args) => bench_net(args),
         BenchCommand::Plan {
             scale,
             planners,

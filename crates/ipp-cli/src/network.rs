@@ -91,8 +91,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
     let t = Instant::now();
     let (net, report) = ipp_seg::pretrain(
         cfg.network.architecture(),
-        cfg.network.device()?,
-        cfg.network.channels_last,
+        &cfg.network.backend()?,
         &train,
         &val,
         &pre.training,
@@ -111,8 +110,7 @@ pub fn train(args: &TrainArgs) -> Result<()> {
     let (net, report) = finetune(
         &args.from,
         cfg.network.architecture(),
-        cfg.network.device()?,
-        cfg.network.channels_last,
+        &cfg.network.backend()?,
         &train,
         &val,
         // `training` is the retraining of active learning, weight decay included.
@@ -143,7 +141,13 @@ fn finish_training(
 }
 
 fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
-    let net = load_checkpoint(checkpoint, ipp_seg::Device::cuda_if_available(), true)?;
+    let net = load_checkpoint(
+        checkpoint,
+        &ipp_seg::Backend {
+            device: ipp_seg::Device::cuda_if_available(),
+            ..ipp_seg::Backend::cpu()
+        },
+    )?;
     Ok(McDropoutSegmenter::new(net, samples.max(1), 10))
 }
 

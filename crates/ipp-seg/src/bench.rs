@@ -4,7 +4,7 @@
 //! same JSON, so one command can time both and report the ratio.
 
 use crate::net::Mode;
-use crate::{Architecture, ErfNet, Result, SegError, pytorch};
+use crate::{Architecture, Backend, ErfNet, Result, SegError, pytorch};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -26,6 +26,8 @@ pub struct BenchOptions {
     pub num_threads: Option<usize>,
     /// Channels-last layout for both engines.
     pub channels_last: bool,
+    /// bf16 autocast for both engines (`torch.autocast("cpu", torch.bfloat16)` in PyTorch).
+    pub bf16: bool,
     pub num_classes: usize,
     pub width_multiplier: f64,
 }
@@ -38,6 +40,7 @@ impl Default for BenchOptions {
             rounds: 3,
             num_threads: None,
             channels_last: true,
+            bf16: false,
             num_classes: 7,
             width_multiplier: 1.0,
         }
@@ -61,6 +64,8 @@ pub struct BenchReport {
     pub torch_version: String,
     pub num_threads: usize,
     pub channels_last: bool,
+    #[serde(default)]
+    pub bf16: bool,
     pub cases: Vec<BenchCase>,
 }
 
@@ -94,7 +99,12 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
         width_multiplier: opts.width_multiplier,
         ..Architecture::default()
     };
-    let net = ErfNet::new(arch, Device::Cpu, opts.channels_last)?;
+    let backend = Backend {
+        channels_last: opts.channels_last,
+        bf16: opts.bf16,
+        ..Backend::cpu()
+    };
+    let net = ErfNet::new(arch, &backend)?;
     let opt_cpu = (Kind::Float, Device::Cpu);
     let small = Tensor::f_rand([8, 3, 128, 128], opt_cpu)?;
     let large = Tensor::f_rand([1, 3, 400, 400], opt_cpu)?;
@@ -128,6 +138,7 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
         torch_version: pytorch::TORCH_VERSION.into(),
         num_threads: tch::get_num_threads() as usize,
         channels_last: opts.channels_last,
+        bf16: opts.bf16,
         cases: [fwd_mc, fwd_eval, step]
             .into_iter()
             .zip(CASES)
@@ -154,6 +165,9 @@ pub fn bench_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchReport> 
     }
     if opts.channels_last {
         cmd.arg("--channels-last");
+    }
+    if opts.bf16 {
+        cmd.arg("--bf16");
     }
     let out = cmd.output().map_err(|e| SegError::io(python, e))?;
     if !out.status.success() {
@@ -253,14 +267,21 @@ mod tests {
             width_multiplier: 0.25,
             ..BenchOptions::default()
         };
-        let report = bench_net(&opts).unwrap();
-        let names: Vec<_> = report.cases.iter().map(|c| c.name.as_str()).collect();
-        assert_eq!(names, CASES);
-        assert!(
-            report
-                .cases
-                .iter()
-                .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms)
-        );
+        for bf16 in [false, true] {
+            let report = bench_net(&BenchOptions {
+                bf16,
+                ..opts.clone()
+            })
+            .unwrap();
+            assert_eq!(report.bf16, bf16);
+            let names: Vec<_> = report.cases.iter().map(|c| c.name.as_str()).collect();
+            assert_eq!(names, CASES);
+            assert!(
+                report
+                    .cases
+                    .iter()
+                    .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms)
+            );
+        }
     }
 }

@@ -4,7 +4,7 @@
 //! works in PyTorch; the architecture travels in the header metadata as JSON.
 
 use crate::net::OUTPUT_LAYER;
-use crate::{Architecture, ErfNet, Result, SegError};
+use crate::{Architecture, Backend, ErfNet, Result, SegError};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use std::collections::HashMap;
 use std::path::Path;
@@ -90,10 +90,10 @@ pub fn read_architecture(path: &Path) -> Result<Architecture> {
 }
 
 /// Loads a checkpoint as written by [`save_checkpoint`].
-pub fn load_checkpoint(path: &Path, device: Device, channels_last: bool) -> Result<ErfNet> {
+pub fn load_checkpoint(path: &Path, backend: &Backend) -> Result<ErfNet> {
     let file = CheckpointFile::read(path)?;
     let arch = file.architecture(path)?;
-    let mut net = ErfNet::new(arch, device, channels_last)?;
+    let mut net = ErfNet::new(arch, backend)?;
     copy_into(&mut net, &file, path, false)?;
     Ok(net)
 }
@@ -102,12 +102,7 @@ pub fn load_checkpoint(path: &Path, device: Device, channels_last: bool) -> Resu
 /// dropout settings come from `target`; when `target.num_classes` differs from the
 /// checkpoint's, the output layer stays freshly initialised (REFERENCE.md §3). The width must
 /// match the checkpoint's.
-pub fn load_for_finetuning(
-    path: &Path,
-    target: Architecture,
-    device: Device,
-    channels_last: bool,
-) -> Result<ErfNet> {
+pub fn load_for_finetuning(path: &Path, target: Architecture, backend: &Backend) -> Result<ErfNet> {
     let file = CheckpointFile::read(path)?;
     let source = file.architecture(path)?;
     if source.width_multiplier != target.width_multiplier {
@@ -119,7 +114,7 @@ pub fn load_for_finetuning(
             ),
         ));
     }
-    let mut net = ErfNet::new(target, device, channels_last)?;
+    let mut net = ErfNet::new(target, backend)?;
     copy_into(
         &mut net,
         &file,
@@ -211,12 +206,12 @@ mod tests {
         tch::manual_seed(7);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("net.safetensors");
-        let net = ErfNet::new(tiny(4), Device::Cpu, true).unwrap();
+        let net = ErfNet::new(tiny(4), &Backend::cpu()).unwrap();
         let x = Tensor::rand([2, 3, 16, 16], (FLOAT, Device::Cpu));
         let _ = net.forward(&x, Mode::Train).unwrap(); // move BN statistics off their init
         save_checkpoint(&net, &path).unwrap();
         assert_eq!(read_architecture(&path).unwrap(), tiny(4));
-        let back = load_checkpoint(&path, Device::Cpu, false).unwrap();
+        let back = load_checkpoint(&path, &Backend::nchw_cpu()).unwrap();
         let (a, b) = tch::no_grad(|| {
             (
                 net.forward(&x, Mode::Eval).unwrap(),
@@ -237,22 +232,22 @@ mod tests {
         tch::manual_seed(8);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("pre.safetensors");
-        let pre = ErfNet::new(tiny(5), Device::Cpu, false).unwrap();
+        let pre = ErfNet::new(tiny(5), &Backend::nchw_cpu()).unwrap();
         save_checkpoint(&pre, &path).unwrap();
-        let fine = load_for_finetuning(&path, tiny(3), Device::Cpu, false).unwrap();
+        let fine = load_for_finetuning(&path, tiny(3), &Backend::nchw_cpu()).unwrap();
         let (p, f) = (pre.var_store().variables(), fine.var_store().variables());
         let w = "decoder.layers.5.conv1x3_2.weight";
         assert!(p[w].allclose(&f[w], 0.0, 0.0, false));
         assert_eq!(f["decoder.output_conv.weight"].size(), [4, 3, 2, 2]);
         // Same class count: everything is copied.
-        let same = load_for_finetuning(&path, tiny(5), Device::Cpu, false).unwrap();
+        let same = load_for_finetuning(&path, tiny(5), &Backend::nchw_cpu()).unwrap();
         let b = "decoder.output_conv.bias";
         assert!(p[b].allclose(&same.var_store().variables()[b], 0.0, 0.0, false));
         let wide = Architecture {
             width_multiplier: 0.5,
             ..tiny(5)
         };
-        assert!(load_for_finetuning(&path, wide, Device::Cpu, false).is_err());
+        assert!(load_for_finetuning(&path, wide, &Backend::nchw_cpu()).is_err());
     }
 
     #[test]
@@ -261,17 +256,17 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let missing = dir.path().join("nope.safetensors");
         assert!(matches!(
-            load_checkpoint(&missing, Device::Cpu, false),
+            load_checkpoint(&missing, &Backend::nchw_cpu()),
             Err(SegError::Io { .. })
         ));
         let garbage = dir.path().join("garbage.safetensors");
         std::fs::write(&garbage, b"not a safetensors file").unwrap();
         assert!(matches!(
-            load_checkpoint(&garbage, Device::Cpu, false),
+            load_checkpoint(&garbage, &Backend::nchw_cpu()),
             Err(SegError::Checkpoint { .. })
         ));
         // A file lacking one tensor names it.
-        let net = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
+        let net = ErfNet::new(tiny(3), &Backend::nchw_cpu()).unwrap();
         let full = dir.path().join("full.safetensors");
         save_checkpoint(&net, &full).unwrap();
         let bytes = std::fs::read(&full).unwrap();
@@ -288,7 +283,7 @@ mod tests {
             safetensors::serialize(kept, meta.metadata().clone()).unwrap(),
         )
         .unwrap();
-        match load_checkpoint(&partial, Device::Cpu, false) {
+        match load_checkpoint(&partial, &Backend::nchw_cpu()) {
             Err(SegError::MissingTensor { name, .. }) => {
                 assert_eq!(name, "decoder.output_conv.bias")
             }

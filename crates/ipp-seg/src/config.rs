@@ -1,4 +1,5 @@
-use crate::{Result, SegError};
+use crate::{Precision, Result, SegError};
+
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -122,6 +123,39 @@ pub struct NetworkConfig {
     pub channels_last: bool,
     /// Where the network runs: `auto` (CUDA when libtorch sees a GPU, else CPU), `cpu` or `cuda`.
     pub device: DeviceChoice,
+    /// Arithmetic of the forward passes: `f32`, `bf16` (autocast) or `auto`.
+    pub precision: Precision,
+}
+
+/// Where and how a network computes: fixed when it is built or loaded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Backend {
+    pub device: tch::Device,
+    /// NHWC convolutions (faster on x86 CPUs).
+    pub channels_last: bool,
+    /// Forward passes under bf16 autocast.
+    pub bf16: bool,
+}
+
+impl Backend {
+    /// CPU, channels-last, f32.
+    #[must_use]
+    pub fn cpu() -> Self {
+        Self {
+            device: tch::Device::Cpu,
+            channels_last: true,
+            bf16: false,
+        }
+    }
+
+    /// CPU, NCHW, f32.
+    #[must_use]
+    pub fn nchw_cpu() -> Self {
+        Self {
+            channels_last: false,
+            ..Self::cpu()
+        }
+    }
 }
 
 /// `network.device`.
@@ -148,6 +182,7 @@ impl Default for NetworkConfig {
             num_threads: None,
             channels_last: true,
             device: DeviceChoice::Auto,
+            precision: Precision::F32,
         }
     }
 }
@@ -180,6 +215,16 @@ impl NetworkConfig {
         }
     }
 
+    /// The resolved device, layout and precision.
+    pub fn backend(&self) -> Result<Backend> {
+        let device = self.device()?;
+        Ok(Backend {
+            device,
+            channels_last: self.channels_last,
+            bf16: self.precision.uses_bf16(device),
+        })
+    }
+
     pub fn apply_num_threads(&self) {
         if let Some(n) = self.num_threads {
             tch::set_num_threads(i32::try_from(n).unwrap_or(i32::MAX));
@@ -209,7 +254,8 @@ impl NetworkConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrainingConfig {
-    /// AdamW learning rate (no schedule).
+    /// AdamW peak learning rate (the reference: constant 1e-4; see `warmup_steps` and
+    /// `plateau_lr_factor` for the optional schedule).
     pub lr: f64,
     /// AdamW decoupled weight decay; active learning uses `(1 - p) / (2 N)`, see
     /// [`TrainingConfig::active_learning_weight_decay`].
@@ -219,8 +265,26 @@ pub struct TrainingConfig {
     /// Upper bound on epochs (the reference trains 500 and keeps the best).
     pub max_epoch: usize,
     /// Stop after this many epochs without a better validation mIoU (reference: 500 = never
-    /// before `max_epoch`; 20 is plenty for CPU demo runs).
+    /// before `max_epoch`). Ignored when `patience_steps` is set.
     pub patience: usize,
+    /// Stop once this many optimiser steps have passed since the best validation mIoU: a
+    /// plateau rule that means the same for 17 and for 170 labelled images, unlike epochs.
+    /// Checked after every epoch. Unset = epoch `patience`.
+    pub patience_steps: Option<usize>,
+    /// Linear learning-rate warm-up from `lr / warmup_steps` to `lr` over the first steps
+    /// (0 = none, as the reference). Fine-tuning a pretrained net with a large `lr` is less
+    /// likely to wreck its features in the first steps.
+    pub warmup_steps: usize,
+    /// Multiply the learning rate by this factor whenever `plateau_lr_patience_steps` steps
+    /// pass without a better validation mIoU (1 = constant, as the reference).
+    pub plateau_lr_factor: f64,
+    /// Steps without improvement before each learning-rate cut.
+    pub plateau_lr_patience_steps: usize,
+    /// Random transforms of each training image and its label (identically): `none` (the
+    /// reference), `flips` (horizontal and vertical) or `dihedral` (flips and 90-degree
+    /// rotations, the eight symmetries of a square; square images only). An aerial image
+    /// has no preferred orientation, so every transform is another valid sample.
+    pub augmentation: Augmentation,
     /// An epoch draws at least this many images (the shuffled set repeated), so a small
     /// labelled set gets as many optimiser steps per epoch as a set of this size. 0 = one
     /// pass, as the reference; its 500 epochs train any set to convergence, a short CPU
@@ -244,6 +308,11 @@ impl Default for TrainingConfig {
             batch_size: 8,
             max_epoch: 500,
             patience: 500,
+            patience_steps: None,
+            warmup_steps: 0,
+            plateau_lr_factor: 1.0,
+            plateau_lr_patience_steps: 0,
+            augmentation: Augmentation::None,
             min_epoch_images: 0,
             train_shuffle: true,
             ignore_index: 0,
@@ -288,8 +357,41 @@ impl TrainingConfig {
         if self.max_epoch == 0 {
             return Err(config_error("max_epoch", 0, "must be at least 1"));
         }
+        if self.patience_steps == Some(0) {
+            return Err(config_error(
+                "patience_steps",
+                0,
+                "must be at least 1 or unset",
+            ));
+        }
+        if !(self.plateau_lr_factor > 0.0 && self.plateau_lr_factor <= 1.0) {
+            return Err(config_error(
+                "plateau_lr_factor",
+                self.plateau_lr_factor,
+                "must be in (0, 1] (1 = constant learning rate)",
+            ));
+        }
+        if self.plateau_lr_factor < 1.0 && self.plateau_lr_patience_steps == 0 {
+            return Err(config_error(
+                "plateau_lr_patience_steps",
+                0,
+                "must be at least 1 when plateau_lr_factor < 1",
+            ));
+        }
         Ok(())
     }
+}
+
+/// `training.augmentation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Augmentation {
+    #[default]
+    None,
+    /// Horizontal and vertical flips (4 transforms, any image shape).
+    Flips,
+    /// Flips and 90-degree rotations (8 transforms; needs square images).
+    Dihedral,
 }
 
 fn config_error(key: &'static str, value: impl ToString, reason: &'static str) -> SegError {

@@ -40,6 +40,8 @@ pub enum SegError {
     Python { script: PathBuf, reason: String },
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
+    #[error("autocast: {0}")]
+    Autocast(String),
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
 }

@@ -43,6 +43,7 @@ mod config;
 mod data;
 mod error;
 mod net;
+mod precision;
 mod pytorch;
 mod segmenter;
 mod train;
@@ -55,9 +56,13 @@ pub use bench::{
 pub use checkpoint::{
     ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
 };
-pub use config::{Architecture, DeviceChoice, DropoutVariant, NetworkConfig, TrainingConfig};
+pub use config::{
+    Architecture, Augmentation, Backend, DeviceChoice, DropoutVariant, NetworkConfig,
+    TrainingConfig,
+};
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
+pub use precision::{Autocast, Precision, cpu_has_native_bf16};
 pub use pytorch::{TORCH_VERSION, check_torch, tools_dir, venv_python};
 pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.

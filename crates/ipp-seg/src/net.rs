@@ -1,9 +1,10 @@
 //! Bayesian ERFNet (REFERENCE.md §1) with the reference's PyTorch module tree, so the
 //! variable names of the [`VarStore`] are the PyTorch `state_dict` keys.
 
-use crate::{Architecture, Result, SegError};
+use crate::precision::maybe_bf16;
+use crate::{Architecture, Backend, Result, SegError};
 use tch::nn::{Init, Path, VarStore};
-use tch::{Device, Tensor};
+use tch::{Device, Kind, Tensor};
 
 /// How a forward pass treats BatchNorm and dropout.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -286,17 +287,17 @@ pub struct ErfNet {
     decoder: Vec<Layer>,
     output_conv: Conv,
     channels_last: bool,
+    bf16: bool,
 }
 
 /// Prefix of the output layer's tensors: the part fine-tuning replaces when K changes.
 pub(crate) const OUTPUT_LAYER: &str = "decoder.output_conv.";
 
 impl ErfNet {
-    /// A freshly initialised network (PyTorch's default init) on `device`; `channels_last`
-    /// stores 4-d weights in NHWC layout, which libtorch's CPU convolutions run faster.
-    pub fn new(arch: Architecture, device: Device, channels_last: bool) -> Result<Self> {
+    /// A freshly initialised network (PyTorch's default init) on `backend`'s device.
+    pub fn new(arch: Architecture, backend: &Backend) -> Result<Self> {
         arch.validate()?;
-        let vs = VarStore::new(device);
+        let vs = VarStore::new(backend.device);
         let [c1, c2, c3] = arch.channels();
         let [p1, p2, p3, q1, q2, q3] = arch.epistemic_version.probabilities(arch.dropout_prob);
         let root = vs.root();
@@ -350,9 +351,10 @@ impl ErfNet {
             encoder,
             decoder,
             output_conv,
-            channels_last,
+            channels_last: backend.channels_last,
+            bf16: backend.bf16,
         };
-        if channels_last {
+        if net.channels_last {
             net.to_channels_last()?;
         }
         Ok(net)
@@ -389,6 +391,16 @@ impl ErfNet {
     #[must_use]
     pub fn channels_last(&self) -> bool {
         self.channels_last
+    }
+
+    /// Device, layout and precision, as the network was built.
+    #[must_use]
+    pub fn backend(&self) -> Backend {
+        Backend {
+            device: self.device(),
+            channels_last: self.channels_last,
+            bf16: self.bf16,
+        }
     }
 
     /// Parameters and buffers by `state_dict` name.
@@ -432,7 +444,9 @@ impl ErfNet {
         Ok(())
     }
 
-    /// Logits `N x K x H x W` for images `N x 3 x H x W` scaled to [0, 1].
+    /// f32 logits `N x K x H x W` for images `N x 3 x H x W` scaled to [0, 1]; with bf16 the
+    /// layers run under autocast and only the logits are cast back, so softmax and the loss
+    /// are f32.
     pub fn forward(&self, x: &Tensor, mode: Mode) -> Result<Tensor> {
         self.check_input(x)?;
         let x = if self.channels_last {
@@ -440,11 +454,14 @@ impl ErfNet {
         } else {
             x.shallow_clone()
         };
-        let mut y = self.initial_block.forward(&x, mode)?;
-        for layer in self.encoder.iter().chain(&self.decoder) {
-            y = layer.forward(&y, mode)?;
-        }
-        self.output_conv.forward(&y)
+        let logits = maybe_bf16(self.bf16, self.device(), || {
+            let mut y = self.initial_block.forward(&x, mode)?;
+            for layer in self.encoder.iter().chain(&self.decoder) {
+                y = layer.forward(&y, mode)?;
+            }
+            self.output_conv.forward(&y)
+        })?;
+        Ok(logits.f_to_kind(Kind::Float)?)
     }
 }
 
@@ -478,7 +495,7 @@ mod tests {
     #[test]
     fn paper_parameter_count_and_names() {
         let _torch = crate::torch_test_lock();
-        let net = ErfNet::new(Architecture::default(), Device::Cpu, false).unwrap();
+        let net = ErfNet::new(Architecture::default(), &Backend::nchw_cpu()).unwrap();
         assert_eq!(net.num_parameters(), 2_063_411);
         let names = net.var_store().variables();
         for name in [
@@ -502,7 +519,7 @@ mod tests {
     fn output_shape_and_modes() {
         let _torch = crate::torch_test_lock();
         tch::manual_seed(1);
-        let net = ErfNet::new(tiny(5), Device::Cpu, true).unwrap();
+        let net = ErfNet::new(tiny(5), &Backend::cpu()).unwrap();
         let x = Tensor::rand([2, 3, 16, 24], (FLOAT, Device::Cpu));
         let eval = tch::no_grad(|| net.forward(&x, Mode::Eval)).unwrap();
         assert_eq!(eval.size(), [2, 5, 16, 24]);
@@ -539,8 +556,8 @@ mod tests {
     fn channels_last_matches_nchw() {
         let _torch = crate::torch_test_lock();
         tch::manual_seed(3);
-        let a = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
-        let mut b = ErfNet::new(tiny(3), Device::Cpu, true).unwrap();
+        let a = ErfNet::new(tiny(3), &Backend::nchw_cpu()).unwrap();
+        let mut b = ErfNet::new(tiny(3), &Backend::cpu()).unwrap();
         b.var_store_mut().copy(a.var_store()).unwrap();
         let x = Tensor::rand([1, 3, 16, 16], (FLOAT, Device::Cpu));
         let ya = tch::no_grad(|| a.forward(&x, Mode::Eval)).unwrap();
@@ -549,9 +566,45 @@ mod tests {
     }
 
     #[test]
+    fn bf16_forward_is_close_to_f32_and_trains_f32_weights() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(5);
+        let a = ErfNet::new(tiny(5), &Backend::cpu()).unwrap();
+        let bf16 = Backend {
+            bf16: true,
+            ..Backend::cpu()
+        };
+        let mut b = ErfNet::new(tiny(5), &bf16).unwrap();
+        b.var_store_mut().copy(a.var_store()).unwrap();
+        let x = Tensor::rand([2, 3, 32, 32], (FLOAT, Device::Cpu));
+        let ya = tch::no_grad(|| a.forward(&x, Mode::Eval)).unwrap();
+        let yb = tch::no_grad(|| b.forward(&x, Mode::Eval)).unwrap();
+        assert_eq!(yb.kind(), FLOAT, "logits come back as f32");
+        // bf16 keeps 8 significant bits (0.4 % per rounding); through 23 layers the logits
+        // stay within 5 % of their range.
+        let range = ya.abs().max().double_value(&[]);
+        let err = (&ya - &yb).abs().max().double_value(&[]);
+        assert!(
+            err <= 0.05 * range,
+            "bf16 error {err} vs logit range {range}"
+        );
+        assert!(err > 0.0, "the bf16 pass must really run in bf16");
+        assert!(
+            !crate::Autocast::is_enabled(Device::Cpu),
+            "autocast ends with the pass"
+        );
+        // A training pass: gradients reach the f32 master weights.
+        b.forward(&x, Mode::Train).unwrap().mean(FLOAT).backward();
+        for v in b.var_store().trainable_variables() {
+            assert_eq!(v.kind(), FLOAT);
+            assert_eq!(v.grad().kind(), FLOAT);
+        }
+    }
+
+    #[test]
     fn bad_input_sizes_are_typed_errors() {
         let _torch = crate::torch_test_lock();
-        let net = ErfNet::new(tiny(3), Device::Cpu, false).unwrap();
+        let net = ErfNet::new(tiny(3), &Backend::nchw_cpu()).unwrap();
         let x = Tensor::zeros([1, 3, 12, 16], (FLOAT, Device::Cpu));
         assert!(matches!(
             net.forward(&x, Mode::Eval),
@@ -574,7 +627,7 @@ mod tests {
             epistemic_version: DropoutVariant::Classifier,
             ..tiny(3)
         };
-        let net = ErfNet::new(arch, Device::Cpu, false).unwrap();
+        let net = ErfNet::new(arch, &Backend::nchw_cpu()).unwrap();
         let probs: Vec<f64> = net
             .encoder
             .iter()

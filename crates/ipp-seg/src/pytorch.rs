@@ -65,7 +65,7 @@ mod tests {
             epistemic_version: DropoutVariant::Standard,
             dropout_prob: 0.3,
         };
-        let net = ErfNet::new(arch, Device::Cpu, true).unwrap();
+        let net = ErfNet::new(arch, &crate::Backend::cpu()).unwrap();
         let x = Tensor::rand([2, 3, 16, 24], (FLOAT, Device::Cpu));
         for _ in 0..3 {
             let _ = net.forward(&x, Mode::Train).unwrap(); // non-trivial BN statistics

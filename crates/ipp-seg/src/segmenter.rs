@@ -38,8 +38,8 @@ impl McDropoutSegmenter {
         cfg.validate()?;
         cfg.apply_num_threads();
         let net = match &cfg.path_to_checkpoint {
-            Some(path) => checkpoint::load_checkpoint(path, cfg.device()?, cfg.channels_last)?,
-            None => ErfNet::new(cfg.architecture(), cfg.device()?, cfg.channels_last)?,
+            Some(path) => checkpoint::load_checkpoint(path, &cfg.backend()?)?,
+            None => ErfNet::new(cfg.architecture(), &cfg.backend()?)?,
         };
         Ok(Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size))
     }
@@ -191,7 +191,11 @@ mod tests {
             dropout_prob,
             epistemic_version: DropoutVariant::All,
         };
-        McDropoutSegmenter::new(ErfNet::new(arch, Device::Cpu, true).unwrap(), samples, 3)
+        McDropoutSegmenter::new(
+            ErfNet::new(arch, &crate::Backend::cpu()).unwrap(),
+            samples,
+            3,
+        )
     }
 
     fn image() -> RgbImage {

@@ -1,9 +1,13 @@
-//! Supervised training (REFERENCE.md §3): cross-entropy ignoring the boundary class, AdamW,
-//! shuffled mini-batches, best weights by validation mIoU, patience-based early stopping.
+//! Supervised training: cross-entropy ignoring the boundary class, AdamW, shuffled
+//! mini-batches, best weights by validation mIoU (the reference's recipe), plus what a short
+//! CPU schedule needs to converge: early stopping on a validation plateau counted in optimiser
+//! steps, learning-rate warm-up and cuts on a plateau, and flip/rotation augmentation.
 
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
-use crate::{Architecture, ErfNet, Result, SegError, TrainingConfig, checkpoint};
+use crate::{
+    Architecture, Augmentation, Backend, ErfNet, Result, SegError, TrainingConfig, checkpoint,
+};
 use image::{GrayImage, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ipp_metrics::ConfusionMatrix;
@@ -23,6 +27,9 @@ pub struct EpochStats {
     pub train_loss: f64,
     /// mIoU of a deterministic pass over the validation set (`NaN` without one).
     pub val_miou: f64,
+    /// Learning rate of the epoch's last step.
+    #[serde(default)]
+    pub lr: f64,
 }
 
 /// What a training run did; the network ends with the weights of `best_epoch`.
@@ -32,11 +39,15 @@ pub struct TrainReport {
     /// Epoch whose weights were kept (the last one without a validation set).
     pub best_epoch: usize,
     pub best_val_miou: f64,
-    /// True when `patience` ran out before `max_epoch`.
+    /// True when the plateau rule (`patience` or `patience_steps`) stopped the run before
+    /// `max_epoch`: the run converged rather than hit the cap.
     pub stopped_early: bool,
     /// Optimiser steps taken.
     #[serde(default)]
     pub steps: usize,
+    /// Optimiser steps taken when the kept weights were validated.
+    #[serde(default)]
+    pub best_step: usize,
 }
 
 /// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`.
@@ -91,6 +102,7 @@ pub fn train(
 ) -> Result<TrainReport> {
     cfg.validate()?;
     check_pairs(train, "training set")?;
+    check_augmentation(cfg.augmentation, train)?;
     if !val.is_empty() {
         check_pairs(val, "validation set")?;
     }
@@ -127,7 +139,9 @@ pub fn train(
         best_val_miou: f64::NEG_INFINITY,
         stopped_early: false,
         steps: 0,
+        best_step: 0,
     };
+    let mut lr = LrSchedule::new(cfg);
     let mut best: Option<HashMap<String, Tensor>> = None;
     for epoch in 1..=cfg.max_epoch {
         bar.reset();
@@ -136,6 +150,7 @@ pub fn train(
         for b in 0..batches {
             let idx = order.f_narrow(0, b * bs, bs.min(epoch_len - b * bs))?;
             let (x, y) = train_set.batch(&idx, device)?;
+            let (x, y) = augment(&x, &y, cfg.augmentation)?;
             bar.inc(1);
             if !bool::try_from(y.f_ne(i64::from(cfg.ignore_index))?.f_any()?)? {
                 continue; // every pixel ignored: no gradient, and the mean would be NaN
@@ -148,6 +163,7 @@ pub fn train(
                 i64::from(cfg.ignore_index),
                 0.0,
             )?;
+            opt.set_lr(lr.at(report.steps));
             opt.zero_grad();
             loss.f_backward()?;
             opt.step();
@@ -155,10 +171,12 @@ pub fn train(
             loss_sum += loss.f_double_value(&[])?;
             loss_batches += 1;
             bar.set_message(format!(
-                "epoch {epoch}/{} loss {:.4} best val mIoU {:.3}",
+                "epoch {epoch}/{} loss {:.4} best val mIoU {:.3} (epoch {}, {} steps ago)",
                 cfg.max_epoch,
                 loss_sum / f64::from(loss_batches),
-                report.best_val_miou.max(0.0)
+                report.best_val_miou.max(0.0),
+                report.best_epoch,
+                report.steps - report.best_step,
             ));
         }
         let val_miou = match &val_set {
@@ -173,16 +191,21 @@ pub fn train(
                 loss_sum / f64::from(loss_batches)
             },
             val_miou,
+            lr: lr.at(report.steps.saturating_sub(1)),
         });
         if val_set.is_none() || val_miou > report.best_val_miou {
             report.best_epoch = epoch;
+            report.best_step = report.steps;
             report.best_val_miou = val_miou;
+            lr.improved(report.steps);
             if val_set.is_some() {
                 best = Some(snapshot(net)?);
             }
-        } else if epoch - report.best_epoch >= cfg.patience {
+        } else if on_plateau(cfg, &report, epoch) {
             report.stopped_early = epoch < cfg.max_epoch;
             break;
+        } else {
+            lr.no_improvement(report.steps);
         }
     }
     bar.finish_and_clear();
@@ -190,6 +213,109 @@ pub fn train(
         restore(net, &best)?;
     }
     Ok(report)
+}
+
+/// The stopping rule after an epoch without a better validation mIoU.
+fn on_plateau(cfg: &TrainingConfig, report: &TrainReport, epoch: usize) -> bool {
+    match cfg.patience_steps {
+        Some(patience) => report.steps - report.best_step >= patience,
+        None => epoch - report.best_epoch >= cfg.patience,
+    }
+}
+
+/// Learning rate per optimiser step: linear warm-up, then `lr` times `plateau_lr_factor`
+/// for every `plateau_lr_patience_steps` steps spent without a better validation mIoU.
+#[derive(Debug, Clone)]
+struct LrSchedule {
+    peak: f64,
+    warmup_steps: usize,
+    factor: f64,
+    patience_steps: usize,
+    scale: f64,
+    /// Step of the last improvement or the last cut.
+    since: usize,
+}
+
+impl LrSchedule {
+    fn new(cfg: &TrainingConfig) -> Self {
+        Self {
+            peak: cfg.lr,
+            warmup_steps: cfg.warmup_steps,
+            factor: cfg.plateau_lr_factor,
+            patience_steps: cfg.plateau_lr_patience_steps,
+            scale: 1.0,
+            since: 0,
+        }
+    }
+
+    /// The rate of 0-based step `step`.
+    fn at(&self, step: usize) -> f64 {
+        let warmup = if step < self.warmup_steps {
+            (step + 1) as f64 / self.warmup_steps as f64
+        } else {
+            1.0
+        };
+        self.peak * self.scale * warmup
+    }
+
+    fn improved(&mut self, steps: usize) {
+        self.since = steps;
+    }
+
+    fn no_improvement(&mut self, steps: usize) {
+        if self.factor < 1.0 && steps - self.since >= self.patience_steps {
+            self.scale *= self.factor;
+            self.since = steps;
+        }
+    }
+}
+
+/// Dihedral augmentation rotates by 90 degrees, which only a square image survives.
+fn check_augmentation(kind: Augmentation, train: &[(RgbImage, GrayImage)]) -> Result<()> {
+    match train
+        .iter()
+        .find(|(image, _)| image.width() != image.height())
+    {
+        Some((image, _)) if kind == Augmentation::Dihedral => Err(SegError::Config {
+            key: "augmentation",
+            value: format!("dihedral on {}x{} px images", image.width(), image.height()),
+            reason: "90-degree rotations need square images: use flips",
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// One random symmetry per image, applied to the image `B x 3 x H x W` and its label
+/// `B x H x W` alike: bit 0 flips the columns, bit 1 the rows, bit 2 transposes (the three
+/// generate the eight symmetries of a square; `Flips` draws from the first four).
+fn augment(x: &Tensor, y: &Tensor, kind: Augmentation) -> Result<(Tensor, Tensor)> {
+    let choices = match kind {
+        Augmentation::None => return Ok((x.shallow_clone(), y.shallow_clone())),
+        Augmentation::Flips => 4,
+        Augmentation::Dihedral => 8,
+    };
+    let size = x.size();
+    let codes = Vec::<i64>::try_from(Tensor::f_randint(
+        choices,
+        [size[0]],
+        (Kind::Int64, Device::Cpu),
+    )?)?;
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for (i, code) in codes.into_iter().enumerate() {
+        let (mut xi, mut yi) = (x.f_select(0, i as i64)?, y.f_select(0, i as i64)?);
+        if code & 1 != 0 {
+            (xi, yi) = (xi.f_flip([-1])?, yi.f_flip([-1])?);
+        }
+        if code & 2 != 0 {
+            (xi, yi) = (xi.f_flip([-2])?, yi.f_flip([-2])?);
+        }
+        if code & 4 != 0 {
+            (xi, yi) = (xi.f_transpose(-1, -2)?, yi.f_transpose(-1, -2)?);
+        }
+        xs.push(xi);
+        ys.push(yi);
+    }
+    Ok((Tensor::f_stack(&xs, 0)?, Tensor::f_stack(&ys, 0)?))
 }
 
 /// The `len` row indices of one epoch over `n` rows: whole passes (each its own
@@ -212,14 +338,13 @@ fn epoch_order(n: i64, len: i64, shuffle: bool) -> Result<Tensor> {
 /// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on `device`.
 pub fn pretrain(
     arch: Architecture,
-    device: Device,
-    channels_last: bool,
+    backend: &Backend,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
-    let mut net = ErfNet::new(arch, device, channels_last)?;
+    let mut net = ErfNet::new(arch, backend)?;
     let report = train(&mut net, train_pairs, val, cfg)?;
     Ok((net, report))
 }
@@ -228,14 +353,13 @@ pub fn pretrain(
 pub fn finetune(
     checkpoint_path: &Path,
     arch: Architecture,
-    device: Device,
-    channels_last: bool,
+    backend: &Backend,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
-    let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, device, channels_last)?;
+    let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, backend)?;
     let report = train(&mut net, train_pairs, val, cfg)?;
     Ok((net, report))
 }
@@ -356,7 +480,7 @@ mod tests {
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(6);
-        let (net, report) = pretrain(arch(), Device::Cpu, true, &pairs, &pairs[..3], &cfg).unwrap();
+        let (net, report) = pretrain(arch(), &Backend::cpu(), &pairs, &pairs[..3], &cfg).unwrap();
         assert_eq!(report.epochs.len(), 40);
         let best = report.epochs[report.best_epoch - 1].val_miou;
         assert_eq!(best, report.best_val_miou);
@@ -383,8 +507,8 @@ mod tests {
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(4);
-        let (_, a) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
-        let (_, b) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
+        let (_, a) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
+        let (_, b) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
         assert_eq!(a, b);
         let stop = TrainingConfig {
             lr: 1e-12, // nothing changes, so nothing improves after epoch 1
@@ -392,7 +516,7 @@ mod tests {
             patience: 2,
             ..cfg
         };
-        let (_, r) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &stop).unwrap();
+        let (_, r) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &stop).unwrap();
         assert!(r.stopped_early);
         assert_eq!(r.epochs.len(), 3);
         assert_eq!(r.best_epoch, 1);
@@ -412,7 +536,7 @@ mod tests {
             ..TrainingConfig::default()
         };
         let pairs = toy_pairs(3);
-        let (_, r) = pretrain(arch(), Device::Cpu, false, &pairs, &pairs, &cfg).unwrap();
+        let (_, r) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
         assert_eq!(r.steps, 2 * 4, "7 draws per epoch in batches of 2");
         // Every image appears in every pass: the 7 draws hold each index at least twice.
         let order = epoch_order(3, 7, true).unwrap();
@@ -429,13 +553,99 @@ mod tests {
     }
 
     #[test]
+    fn plateau_in_steps_stops_training() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-12, // only BatchNorm statistics move: improvements soon stop
+            batch_size: 2,
+            max_epoch: 50,
+            patience: 1, // ignored: the step rule is set
+            patience_steps: Some(5),
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let pairs = toy_pairs(4);
+        let (_, r) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
+        // 2 steps per epoch: the first epoch end at least 5 steps after the best is 6 after.
+        assert!(r.stopped_early, "{r:?}");
+        assert_eq!(r.steps - r.best_step, 6, "{r:?}");
+        assert_eq!(r.steps, 2 * r.epochs.len());
+        assert_eq!(r.best_step, 2 * r.best_epoch);
+    }
+
+    #[test]
+    fn learning_rate_warms_up_and_is_cut_on_plateaus() {
+        let cfg = TrainingConfig {
+            lr: 1.0,
+            warmup_steps: 4,
+            plateau_lr_factor: 0.5,
+            plateau_lr_patience_steps: 10,
+            ..TrainingConfig::default()
+        };
+        let mut lr = LrSchedule::new(&cfg);
+        let warm: Vec<f64> = (0..6).map(|s| lr.at(s)).collect();
+        assert_eq!(warm, [0.25, 0.5, 0.75, 1.0, 1.0, 1.0]);
+        lr.improved(20);
+        lr.no_improvement(29);
+        assert_eq!(lr.at(29), 1.0, "9 steps without improvement: no cut yet");
+        lr.no_improvement(30);
+        assert_eq!(lr.at(30), 0.5);
+        lr.no_improvement(35);
+        assert_eq!(lr.at(35), 0.5, "the patience restarts at each cut");
+        lr.no_improvement(40);
+        assert_eq!(lr.at(40), 0.25);
+        lr.improved(41);
+        lr.no_improvement(45);
+        assert_eq!(lr.at(45), 0.25, "an improvement keeps the rate");
+        let constant = LrSchedule::new(&TrainingConfig {
+            lr: 0.1,
+            ..TrainingConfig::default()
+        });
+        assert_eq!(constant.at(0), 0.1);
+    }
+
+    #[test]
+    fn augmentation_moves_image_and_label_together() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(3);
+        // Label = pixel index; channel 0 of the image holds the same number, so any
+        // transform that treats both alike keeps channel 0 equal to the label.
+        let (b, s) = (64, 6);
+        let y = Tensor::arange(s * s, (Kind::Int64, Device::Cpu))
+            .view([1, s, s])
+            .repeat([b, 1, 1]);
+        let x = Tensor::cat(
+            &[
+                y.to_kind(Kind::Float).unsqueeze(1),
+                Tensor::zeros([b, 2, s, s], (Kind::Float, Device::Cpu)),
+            ],
+            1,
+        );
+        for (kind, expected) in [(Augmentation::Flips, 4), (Augmentation::Dihedral, 8)] {
+            let (xa, ya) = augment(&x, &y, kind).unwrap();
+            assert_eq!(ya.size(), [b, s, s]);
+            assert!(xa.select(1, 0).equal(&ya.to_kind(Kind::Float)));
+            let distinct: std::collections::HashSet<Vec<i64>> = (0..b)
+                .map(|i| Vec::<i64>::try_from(ya.get(i).flatten(0, -1)).unwrap())
+                .collect();
+            assert_eq!(distinct.len(), expected, "{kind:?}: every symmetry drawn");
+        }
+        let (xn, yn) = augment(&x, &y, Augmentation::None).unwrap();
+        assert!(xn.equal(&x) && yn.equal(&y));
+        let wide = vec![(RgbImage::new(16, 8), GrayImage::new(16, 8))];
+        assert!(check_augmentation(Augmentation::Flips, &wide).is_ok());
+        let err = check_augmentation(Augmentation::Dihedral, &wide).unwrap_err();
+        assert!(err.to_string().contains("square"), "{err}");
+    }
+
+    #[test]
     fn bad_inputs_are_typed_errors() {
         let _torch = crate::torch_test_lock();
         let cfg = TrainingConfig {
             progress: false,
             ..TrainingConfig::default()
         };
-        let mut net = ErfNet::new(arch(), Device::Cpu, false).unwrap();
+        let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
         assert!(matches!(
             train(&mut net, &[], &[], &cfg),
             Err(SegError::EmptyDataset(_))

@@ -1,0 +1,26 @@
+//! Compiles `csrc/autocast.cpp`, the CPU autocast switch that tch does not wrap, against the
+//! libtorch that torch-sys links (its `links = "tch"` metadata gives the lib folder; the
+//! headers sit beside it), with torch-sys's own compiler flags.
+
+use std::path::PathBuf;
+
+fn main() {
+    println!("cargo:rerun-if-changed=csrc/autocast.cpp");
+    let lib = PathBuf::from(
+        std::env::var("DEP_TCH_LIBTORCH_LIB")
+            .expect("torch-sys reports its libtorch lib folder (links = \"tch\")"),
+    );
+    let root = lib.parent().expect("libtorch lib folder has a parent");
+    let abi = std::env::var("LIBTORCH_CXX11_ABI").unwrap_or_else(|_| "1".to_owned());
+    println!("cargo:rerun-if-env-changed=LIBTORCH_CXX11_ABI");
+    cc::Build::new()
+        .cpp(true)
+        .pic(true)
+        .warnings(false)
+        .include(root.join("include"))
+        .include(root.join("include/torch/csrc/api/include"))
+        .flag("-std=c++17")
+        .flag(format!("-D_GLIBCXX_USE_CXX11_ABI={abi}"))
+        .file("csrc/autocast.cpp")
+        .compile("ipp_autocast");
+}
