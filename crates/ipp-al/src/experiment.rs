@@ -104,6 +104,8 @@ pub fn run(
         state.pretrained = Some(EvalRecord {
             labelled_images: 0,
             best_epoch: 0,
+            epochs_run: 0,
+            stopped_on_plateau: false,
             report,
         });
         state.commit(&dir.state())?;
@@ -182,13 +184,15 @@ pub fn run(
             "mission {mission}: retraining on {labelled} labelled images"
         ));
         let pairs = load_pairs(dir, labelled)?;
-        let best_epoch = learner.retrain(&pairs, derive(cfg.seed, Stream::Training, mission, 0))?;
+        let retrained = learner.retrain(&pairs, derive(cfg.seed, Stream::Training, mission, 0))?;
         learner.save(&dir.model(mission))?;
         let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, mission + 1, 0))?;
         progress.finish_mission(mission, labelled, &report);
         log.result = Some(EvalRecord {
             labelled_images: labelled,
-            best_epoch,
+            best_epoch: retrained.best_epoch,
+            epochs_run: retrained.epochs_run,
+            stopped_on_plateau: retrained.stopped_on_plateau,
             report,
         });
         state.set_mission(log);

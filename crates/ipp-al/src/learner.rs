@@ -21,8 +21,8 @@ pub trait Learner {
     fn segmenter(&mut self) -> &mut dyn Segmenter;
 
     /// Retrains from the pretrained weights on `pairs` (everything labelled so far);
-    /// afterwards [`Learner::segmenter`] uses the new weights. Returns the kept epoch.
-    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<usize, AlError>;
+    /// afterwards [`Learner::segmenter`] uses the new weights.
+    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<Retrained, AlError>;
 
     /// Scores the current network on the held-out test set.
     fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError>;
@@ -30,6 +30,16 @@ pub trait Learner {
     fn save(&self, path: &Path) -> Result<(), AlError>;
 
     fn load(&mut self, path: &Path) -> Result<(), AlError>;
+}
+
+/// How a retraining ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Retrained {
+    /// Epoch whose weights were kept (best validation mIoU).
+    pub best_epoch: usize,
+    pub epochs_run: usize,
+    /// The plateau rule stopped it before the epoch cap.
+    pub stopped_on_plateau: bool,
 }
 
 /// The Bayesian ERFNet of ipp-seg as a [`Learner`].
@@ -82,7 +92,7 @@ impl Learner for ErfnetLearner {
         &mut self.segmenter
     }
 
-    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<usize, AlError> {
+    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<Retrained, AlError> {
         let mut cfg = self
             .training
             .for_active_learning(self.network.dropout_prob, pairs.len());
@@ -101,7 +111,11 @@ impl Learner for ErfnetLearner {
             self.network.num_mc_epistemic,
             self.network.mc_batch_size,
         );
-        Ok(report.best_epoch)
+        Ok(Retrained {
+            best_epoch: report.best_epoch,
+            epochs_run: report.epochs.len(),
+            stopped_on_plateau: report.stopped_early,
+        })
     }
 
     fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError> {

@@ -28,7 +28,7 @@ pub mod studies;
 
 pub use config::{DEMO_YAML, EvaluationConfig, ExperimentConfig, PretrainingConfig};
 pub use error::AlError;
-pub use learner::{ErfnetLearner, Learner, Pair};
+pub use learner::{ErfnetLearner, Learner, Pair, Retrained};
 pub use outputs::{results_table, write_path_png};
 pub use progress::Progress;
 pub use records::{CurvePoint, learning_curve, write_metrics};

@@ -47,6 +47,8 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 "mission": mission,
                 "labelled_images": r.labelled_images,
                 "best_epoch": r.best_epoch,
+                "epochs_run": r.epochs_run,
+                "stopped_on_plateau": r.stopped_on_plateau,
                 "report": r.report,
             })
         })

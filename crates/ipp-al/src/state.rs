@@ -54,6 +54,12 @@ pub struct EvalRecord {
     pub labelled_images: usize,
     /// Epoch whose checkpoint was kept (best validation mIoU); 0 for the pretrained net.
     pub best_epoch: usize,
+    /// Epochs the retraining ran (0 for the pretrained net and in journals that predate it).
+    #[serde(default)]
+    pub epochs_run: usize,
+    /// The plateau rule ended the retraining, not the epoch cap: it converged.
+    #[serde(default)]
+    pub stopped_on_plateau: bool,
     pub report: SegmentationReport,
 }
 
