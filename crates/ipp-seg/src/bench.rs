@@ -1,4 +1,4 @@
-//! Speed of the network against PyTorch on the same machine (issue 3's three figures):
+//! Speed of the network against PyTorch on the same machine, f32 or bf16 autocast:
 //! an 8-image MC-dropout forward at 128², a single 400² forward and an AdamW training step
 //! on 8 images at 128². `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the
 //! same JSON, so one command can time both and report the ratio.

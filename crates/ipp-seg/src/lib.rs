@@ -15,10 +15,10 @@
 //! which rustc's `--as-needed` linking drops (not done here).
 //!
 //! # Speed
-//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw]` times the
-//! three cases of issue 3 here and in PyTorch (`tools/bench_erfnet.py`, same net and shapes),
+//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw|nhwc] [bf16]` times the
+//! three cases here and in PyTorch (`tools/bench_erfnet.py`, same net and shapes),
 //! alternating rounds in one run, and prints JSON with ours / PyTorch per case. Both engines
-//! use channels-last f32 (no bf16). Tests pin libtorch to one thread per test process.
+//! use channels-last f32 unless `bf16` is given. Tests pin libtorch to one thread per test process.
 //!
 //! Measured on the 2-core dev machine (AVX-512), best round's median of 7 (ms), shared with
 //! other builds (a loaded round shows up 3-20x slower; the table keeps the best round):
@@ -28,6 +28,13 @@
 //! | 2, channels-last: ours / PyTorch | 79.1 / 97.1 (0.82) | 94.2 / 95.4 (0.99) | 313 / 314 (1.00) |
 //! | 1, channels-last: ours / PyTorch | 135 / 174 (0.78) | 167 / 180 (0.93) | 521 / 546 (0.95) |
 //! | 1, NCHW: ours / PyTorch | 158 / 253 (0.62) | 213 / 315 (0.68) | 832 / 854 (0.97) |
+//!
+//! # Precision
+//! `network.precision: bf16` runs every forward pass under libtorch's autocast
+//! ([`Autocast`], switched through `csrc/autocast.cpp` because tch 0.26 wraps only the CUDA
+//! switch): convolutions in bf16 on bf16 copies of the f32 weights, f32 logits out, so the
+//! loss, softmax, BatchNorm statistics and AdamW's master weights stay f32, as PyTorch's
+//! `torch.autocast("cpu", torch.bfloat16)`. `bench_net` takes `bf16` as a fourth argument.
 //!
 //! # Differences from the reference
 //! - MC dropout keeps every BatchNorm layer in eval mode (the reference's name matching
