@@ -1,6 +1,6 @@
 //! Segmentation metrics exactly as the reference computes them (REFERENCE.md §4):
 //! confusion matrix, accuracy, mIoU, per-class IoU, precision/recall/F1, ECE, a
-//! JSON report, and the confusion matrix as a PNG heat map.
+//! test loss (cross-entropy), a JSON report, and the confusion matrix as a PNG heat map.
 //!
 //! Feed every test image to an [`Evaluator`] (or to [`ConfusionMatrix`] and
 //! [`CalibrationBins`] separately), merge per-thread accumulators with `merge`,
@@ -25,14 +25,16 @@
 //! "boundary") are dropped from IoU, precision, recall, F1 and the ECE; accuracy
 //! also drops pixels *predicted* as the ignore class (the reference's
 //! "row and column removed"); macro means (mIoU, macro P/R/F1) run over all other
-//! classes, classes absent from the test set counting as 0. Deliberate difference:
-//! the reference counts ignore pixels in the ECE, we do not.
+//! classes, classes absent from the test set counting as 0; the test loss is the mean
+//! of -ln(p_true + 1e-8) over the other pixels. Deliberate difference: the reference
+//! counts ignore pixels in the ECE, we do not.
 //!
 //! Plots: see [`plot`] for the embedded font that other crates reuse.
 
 mod calibration;
 mod confusion;
 mod error;
+mod loss;
 pub mod plot;
 mod report;
 

@@ -1,4 +1,5 @@
 use crate::calibration::{ReliabilityBin, top1};
+use crate::loss::CrossEntropy;
 use crate::{CalibrationBins, ConfusionMatrix, MetricsError, Result};
 use ndarray::{Array2, ArrayView1, ArrayView2, ArrayView3};
 use serde::{Deserialize, Serialize};
@@ -26,6 +27,11 @@ pub struct SegmentationReport {
     pub macro_recall: f64,
     pub macro_f1: f64,
     pub ece: f64,
+    /// Test loss: mean -ln(p_true + 1e-8) of the evaluated distribution over the pixels
+    /// whose ground truth is not the ignore class. `None` in a report rebuilt from counts
+    /// alone and in reports written before the loss was recorded (older run journals).
+    #[serde(default)]
+    pub loss: Option<f64>,
     /// Reliability diagram, one entry per ECE bin.
     pub reliability: Vec<ReliabilityBin>,
     /// Raw counts, `confusion_matrix[ground truth][prediction]`.
@@ -33,7 +39,8 @@ pub struct SegmentationReport {
 }
 
 impl SegmentationReport {
-    /// Computes every metric from the two accumulators of one evaluation.
+    /// Computes every metric from the two accumulators of one evaluation; the loss
+    /// needs the probabilities themselves, so only [`Evaluator::report`] sets it.
     pub fn new(
         confusion: &ConfusionMatrix,
         calibration: &CalibrationBins,
@@ -72,6 +79,7 @@ impl SegmentationReport {
             macro_recall: confusion.macro_recall(),
             macro_f1: confusion.macro_f1(),
             ece: calibration.ece(),
+            loss: None,
             reliability: calibration.bins(),
             confusion_matrix: confusion
                 .counts()
@@ -137,11 +145,13 @@ pub(crate) fn check_names(names: &[String], num_classes: usize) -> Result<()> {
     }
 }
 
-/// Both accumulators fed from one call per test image, with the argmax computed once.
+/// The accumulators of every metric fed from one call per test image, with the
+/// argmax computed once.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Evaluator {
     confusion: ConfusionMatrix,
     calibration: CalibrationBins,
+    loss: CrossEntropy,
 }
 
 impl Evaluator {
@@ -158,6 +168,7 @@ impl Evaluator {
                 crate::calibration::DEFAULT_NUM_BINS,
                 ignore_index,
             )?,
+            loss: CrossEntropy::new(num_classes, ignore_index)?,
         })
     }
 
@@ -173,12 +184,14 @@ impl Evaluator {
         self.confusion.add(ground_truth, prediction.view())?;
         self.calibration
             .add_top1(ground_truth, prediction.view(), confidence.view());
+        self.loss.add_checked(probabilities, ground_truth);
         Ok(())
     }
 
     pub fn merge(&mut self, other: &Self) -> Result<()> {
         self.confusion.merge(&other.confusion)?;
-        self.calibration.merge(&other.calibration)
+        self.calibration.merge(&other.calibration)?;
+        self.loss.merge(&other.loss)
     }
 
     #[must_use]
@@ -192,7 +205,9 @@ impl Evaluator {
     }
 
     pub fn report(&self, class_names: Option<Vec<String>>) -> Result<SegmentationReport> {
-        SegmentationReport::new(&self.confusion, &self.calibration, class_names)
+        let mut report = SegmentationReport::new(&self.confusion, &self.calibration, class_names)?;
+        report.loss = self.loss.mean();
+        Ok(report)
     }
 }
 
@@ -248,11 +263,54 @@ mod tests {
         assert_relative_eq!(r.f1[1], 2.0 / 3.0);
         assert_relative_eq!(r.macro_f1, 2.0 / 3.0);
         assert_relative_eq!(r.ece, 0.875 / 3.0, epsilon = 1e-9);
+        // Loss over the three non-ignored pixels: p_true = .75, .5, .875.
+        let loss = ((4.0f64 / 3.0).ln() + 2.0f64.ln() + (8.0f64 / 7.0).ln()) / 3.0;
+        assert_relative_eq!(r.loss.unwrap(), loss, epsilon = 1e-7);
         assert_eq!(r.reliability.len(), 20);
         assert_eq!(
             r.confusion_matrix,
             vec![vec![1, 0, 0], vec![0, 1, 0], vec![0, 1, 1]]
         );
+    }
+
+    #[test]
+    fn loss_counts_a_zero_probability_as_ln_1e8_and_skips_ignore_pixels() {
+        // Truth 1 with p = 0 (18.42 nats), truth 2 with p = 1 (0 nats), ignore pixel.
+        let probs = Array3::from_shape_fn((3, 1, 3), |(k, _, x)| match (x, k) {
+            (0, 2) | (1, 2) | (2, 1) => 1.0,
+            _ => 0.0,
+        });
+        let truth = arr2(&[[1u8, 2, 0]]);
+        let mut eval = Evaluator::new(3).unwrap();
+        eval.add(probs.view(), truth.view()).unwrap();
+        let expected = -(1e-8f64).ln() / 2.0;
+        assert_relative_eq!(
+            eval.report(None).unwrap().loss.unwrap(),
+            expected,
+            epsilon = 1e-8
+        );
+        let mut none = Evaluator::with_ignore_index(3, None).unwrap();
+        none.add(probs.view(), truth.view()).unwrap();
+        // Without an ignore class the third pixel (truth 0, p = 0) counts too.
+        assert_relative_eq!(
+            none.report(None).unwrap().loss.unwrap(),
+            -2.0 * (1e-8f64).ln() / 3.0,
+            epsilon = 1e-8
+        );
+        let empty = Evaluator::new(3).unwrap();
+        assert_eq!(empty.report(None).unwrap().loss, None);
+    }
+
+    #[test]
+    fn report_without_a_loss_field_still_reads() {
+        let (probs, gt) = hand_image();
+        let mut eval = Evaluator::new(3).unwrap();
+        eval.add(probs.view(), gt.view()).unwrap();
+        let mut value = serde_json::to_value(eval.report(None).unwrap()).unwrap();
+        value.as_object_mut().unwrap().remove("loss").unwrap();
+        let old: SegmentationReport = serde_json::from_value(value).unwrap();
+        assert_eq!(old.loss, None);
+        assert_relative_eq!(old.miou, 0.5);
     }
 
     #[test]
@@ -413,6 +471,8 @@ mod tests {
             for v in [r.accuracy, r.miou, r.ece, r.macro_precision, r.macro_recall, r.macro_f1] {
                 prop_assert!((0.0..=1.0).contains(&v), "{}", v);
             }
+            let ln_eps = -(1e-8f64).ln();
+            prop_assert!(r.loss.is_none_or(|l| (0.0..=ln_eps).contains(&l)), "{:?}", r.loss);
             for c in 0..k {
                 let (p, rc, f, iou) = (r.precision[c], r.recall[c], r.f1[c], r.per_class_iou[c]);
                 let harmonic = if p + rc > 0.0 { 2.0 * p * rc / (p + rc) } else { 0.0 };
