@@ -1,22 +1,51 @@
 //! `ipp compare`: the same experiment for several planners and seeds, then one
 //! plot of mIoU and accuracy against labelled images (mean ± std over seeds, one
-//! line per planner) and the table of labels each planner needs to reach a
-//! target mIoU (by default the coverage planner's final mIoU, as the paper reads
-//! its Fig. 6).
+//! line per planner), the labels each planner needs to reach a target mIoU (by
+//! default the coverage planner's final mIoU, as the paper reads its Fig. 6), the
+//! area under each learning curve, the final per-class IoU, and a paired
+//! comparison of every planner with the lawnmower over the same seeds.
+//!
+//! **AUC.** Runs end at different label counts (each planner collects as many
+//! images as its budget allows), so the area is taken over a range common to all
+//! runs of the comparison: with L = the smallest final labelled-image count of any
+//! run, AUC = (1/L) ∫₀ᴸ mIoU(n) dn, integrated over the (labelled images, mIoU)
+//! evaluations by the trapezoid rule, the curve interpolated linearly at L. It
+//! reads as "mean mIoU over the first L labels", in the units of mIoU. The
+//! **paired** comparison takes, per seed, AUC(planner) - AUC(lawnmower), then the
+//! mean ± std of these differences and the number of seeds the planner wins: the
+//! seed fixes the retraining's randomness for both, so pairing removes part of it.
+//! Every ± is the population standard deviation over seeds.
 
-use crate::plots::{Panel, Series, mean_std, plot_curves};
-use crate::{AlError, CurvePoint};
+use crate::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
+use crate::records::write_class_csv;
+use crate::{AlError, ClassLabels, CurvePoint};
 use ipp_core::fsutil::write_atomic;
+use ipp_plan::PlannerKind;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// One seed's learning curve.
+#[derive(Debug, Clone)]
+pub struct SeedCurve {
+    pub seed: u64,
+    pub curve: Vec<CurvePoint>,
+}
 
 /// One planner's curves over seeds.
 #[derive(Debug, Clone)]
 pub struct PlannerRuns {
     pub planner: String,
-    /// One learning curve per seed.
-    pub curves: Vec<Vec<CurvePoint>>,
+    pub runs: Vec<SeedCurve>,
+}
+
+/// What the tables of [`write_comparison`] show besides the runs.
+#[derive(Debug, Clone, Default)]
+pub struct CompareOptions {
+    /// Target mIoU (fraction) for "labels to reach"; `None`: the lawnmower's final mIoU.
+    pub target: Option<f64>,
+    /// Columns of the per-class table.
+    pub classes: ClassLabels,
 }
 
 /// Mean ± std over seeds at each evaluation (pretrained, after mission 0, 1, ...).
@@ -29,13 +58,36 @@ pub struct AggregatePoint {
     pub ece: (f64, f64),
 }
 
-#[must_use]
-pub fn aggregate(runs: &PlannerRuns) -> Vec<AggregatePoint> {
-    let n = runs.curves.iter().map(Vec::len).min().unwrap_or(0);
-    (0..n)
+/// Every run of a comparison flies the same missions, so a curve shorter than the
+/// longest is an unfinished run: an error naming it rather than a mean silently cut
+/// to the shortest seed. A curve needs at least one evaluation.
+fn check_complete(planners: &[PlannerRuns]) -> Result<(), AlError> {
+    let runs = || {
+        planners
+            .iter()
+            .flat_map(|p| p.runs.iter().map(move |r| (p, r)))
+    };
+    let expected = runs().map(|(_, r)| r.curve.len()).max().unwrap_or(0).max(1);
+    match runs().find(|(_, r)| r.curve.len() != expected) {
+        Some((p, r)) => Err(AlError::IncompleteRun {
+            planner: p.planner.clone(),
+            seed: r.seed,
+            evaluations: r.curve.len(),
+            expected,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Mean ± std over seeds at each evaluation; a seed with fewer evaluations than
+/// the others is an [`AlError::IncompleteRun`].
+pub fn aggregate(runs: &PlannerRuns) -> Result<Vec<AggregatePoint>, AlError> {
+    check_complete(std::slice::from_ref(runs))?;
+    let n = runs.runs.first().map_or(0, |r| r.curve.len());
+    Ok((0..n)
         .map(|i| {
             let stat = |f: fn(&CurvePoint) -> f64| {
-                mean_std(&runs.curves.iter().map(|c| f(&c[i])).collect::<Vec<_>>())
+                mean_std(&runs.runs.iter().map(|r| f(&r.curve[i])).collect::<Vec<_>>())
             };
             AggregatePoint {
                 evaluation: i,
@@ -45,7 +97,7 @@ pub fn aggregate(runs: &PlannerRuns) -> Vec<AggregatePoint> {
                 ece: stat(|p| p.ece),
             }
         })
-        .collect()
+        .collect())
 }
 
 /// Labelled images at which the mean mIoU curve first reaches `target`
@@ -65,32 +117,220 @@ pub fn labels_to_reach(curve: &[AggregatePoint], target: f64) -> Option<f64> {
     })
 }
 
-/// Writes `compare.png`, `compare.json` and `compare.md` into `dir`; returns the Markdown.
+/// Mean mIoU over the first `labels` labelled images: the trapezoid-rule area under
+/// (labelled images, mIoU) on [0, `labels`], the curve interpolated linearly at
+/// `labels`, divided by `labels` (see the module doc). `None` unless the curve starts
+/// at 0 labels, reaches `labels`, and `labels` is positive.
+#[must_use]
+pub fn auc(curve: &[CurvePoint], labels: f64) -> Option<f64> {
+    let (first, last) = (curve.first()?, curve.last()?);
+    if first.labelled_images != 0 || labels <= 0.0 || (last.labelled_images as f64) < labels {
+        return None;
+    }
+    let mut area = 0.0;
+    for w in curve.windows(2) {
+        let (x0, y0) = (w[0].labelled_images as f64, w[0].miou);
+        let (x1, y1) = (w[1].labelled_images as f64, w[1].miou);
+        if x0 >= labels {
+            break;
+        }
+        // x0 < labels < x1 here, so the segment has positive width.
+        let (x1, y1) = if x1 > labels {
+            (labels, y0 + (y1 - y0) * (labels - x0) / (x1 - x0))
+        } else {
+            (x1, y1)
+        };
+        area += 0.5 * (y0 + y1) * (x1 - x0);
+    }
+    Some(area / labels)
+}
+
+/// The end of one run, as a row of `compare.csv`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunSummary {
+    pub seed: u64,
+    pub final_labelled_images: usize,
+    pub final_miou: f64,
+    /// See [`auc`]; `None` where it is undefined.
+    pub auc: Option<f64>,
+    pub per_class_iou: Vec<f64>,
+}
+
+/// Per seed AUC(planner) - AUC(baseline) over the seeds both have, with their mean,
+/// std and the number of seeds where the planner is better.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PairedAuc {
+    pub baseline: String,
+    pub seeds: Vec<u64>,
+    pub differences: Vec<f64>,
+    pub mean: f64,
+    pub std: f64,
+    pub wins: usize,
+}
+
+/// Pairs `runs` with `baseline` by seed; `None` when no seed has both AUCs.
+#[must_use]
+pub fn paired_auc(baseline: &str, base: &[RunSummary], runs: &[RunSummary]) -> Option<PairedAuc> {
+    let (seeds, differences): (Vec<u64>, Vec<f64>) = runs
+        .iter()
+        .filter_map(|r| {
+            let b = base.iter().find(|b| b.seed == r.seed)?;
+            Some((r.seed, r.auc? - b.auc?))
+        })
+        .unzip();
+    if seeds.is_empty() {
+        return None;
+    }
+    let (mean, std) = mean_std(&differences);
+    Some(PairedAuc {
+        baseline: baseline.to_owned(),
+        wins: differences.iter().filter(|&&d| d > 0.0).count(),
+        seeds,
+        differences,
+        mean,
+        std,
+    })
+}
+
+/// Everything the outputs say about one planner.
+#[derive(Debug, Serialize)]
+struct PlannerSummary {
+    planner: String,
+    curve: Vec<AggregatePoint>,
+    labels_to_reach_target: Option<f64>,
+    auc: (f64, f64),
+    final_per_class_iou: Vec<(f64, f64)>,
+    runs: Vec<RunSummary>,
+    paired_vs_lawnmower: Option<PairedAuc>,
+}
+
+fn summarise(runs: &PlannerRuns, labels: Option<f64>) -> Vec<RunSummary> {
+    runs.runs
+        .iter()
+        .filter_map(|r| {
+            let last = r.curve.last()?;
+            Some(RunSummary {
+                seed: r.seed,
+                final_labelled_images: last.labelled_images,
+                final_miou: last.miou,
+                auc: labels.and_then(|l| auc(&r.curve, l)),
+                per_class_iou: last.per_class_iou.clone(),
+            })
+        })
+        .collect()
+}
+
+/// Writes `compare.png`, `compare.json`, `compare.csv` and `compare.md` into `dir`;
+/// returns the Markdown body. A run with fewer evaluations than the others is an
+/// [`AlError::IncompleteRun`].
 pub fn write_comparison(
     dir: &Path,
     runs: &[PlannerRuns],
-    target: Option<f64>,
+    options: &CompareOptions,
 ) -> Result<String, AlError> {
-    let aggregates: Vec<_> = runs.iter().map(|r| (r, aggregate(r))).collect();
-    let target = target.or_else(|| {
-        aggregates
+    check_complete(runs)?;
+    let baseline = PlannerKind::Lawnmower.name();
+    let labels = runs
+        .iter()
+        .flat_map(|p| &p.runs)
+        .filter_map(|r| r.curve.last())
+        .map(|p| p.labelled_images)
+        .min()
+        .map(|l| l as f64);
+    let mut summaries = Vec::new();
+    for r in runs {
+        let per_run = summarise(r, labels);
+        let aucs: Vec<f64> = per_run.iter().filter_map(|s| s.auc).collect();
+        let ious: Vec<&[f64]> = per_run.iter().map(|s| s.per_class_iou.as_slice()).collect();
+        summaries.push(PlannerSummary {
+            planner: r.planner.clone(),
+            curve: aggregate(r)?,
+            labels_to_reach_target: None,
+            auc: mean_std(&aucs),
+            final_per_class_iou: mean_std_columns(&ious),
+            runs: per_run,
+            paired_vs_lawnmower: None,
+        });
+    }
+    let target = options.target.or_else(|| {
+        summaries
             .iter()
-            .find(|(r, _)| r.planner == "lawnmower" || r.planner == "coverage")
-            .and_then(|(_, a)| a.last().map(|p| p.miou.0))
+            .find(|s| s.planner == baseline)
+            .and_then(|s| s.curve.last().map(|p| p.miou.0))
     });
+    let base_runs = summaries
+        .iter()
+        .find(|s| s.planner == baseline)
+        .map(|s| s.runs.clone());
+    for s in &mut summaries {
+        s.labels_to_reach_target = target.and_then(|t| labels_to_reach(&s.curve, t));
+        if s.planner != baseline {
+            s.paired_vs_lawnmower = base_runs
+                .as_ref()
+                .and_then(|base| paired_auc(baseline, base, &s.runs));
+        }
+    }
+
+    plot(dir, &summaries, runs)?;
+    let md = markdown(&summaries, target, labels, options);
+    let doc = serde_json::json!({
+        "target_miou": target,
+        "auc_labels": labels,
+        "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = the smallest final labelled-image count of all runs",
+        "planners": summaries,
+    });
+    let path = dir.join("compare.json");
+    write_atomic(&path, |w| {
+        serde_json::to_writer_pretty(w, &doc).map_err(std::io::Error::other)
+    })
+    .map_err(|e| AlError::io(&path, e))?;
+    let rows: Vec<_> = summaries
+        .iter()
+        .flat_map(|s| {
+            s.runs.iter().map(|r| {
+                let fixed = vec![
+                    s.planner.clone(),
+                    r.seed.to_string(),
+                    r.final_labelled_images.to_string(),
+                    r.final_miou.to_string(),
+                    crate::records::optional(r.auc),
+                ];
+                (fixed, r.per_class_iou.clone())
+            })
+        })
+        .collect();
+    write_class_csv(
+        &dir.join("compare.csv"),
+        &[
+            "planner",
+            "seed",
+            "final_labelled_images",
+            "final_miou",
+            "auc",
+        ],
+        &rows,
+    )?;
+    let path = dir.join("compare.md");
+    let page = format!("# Planner comparison\n\n![curves](compare.png)\n\n{md}");
+    write_atomic(&path, |w| w.write_all(page.as_bytes())).map_err(|e| AlError::io(&path, e))?;
+    Ok(md)
+}
+
+fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Result<(), AlError> {
     let series = |f: fn(&AggregatePoint) -> (f64, f64)| -> Vec<Series> {
-        aggregates
+        summaries
             .iter()
-            .map(|(r, a)| Series {
-                name: r.planner.clone(),
-                points: a
+            .map(|s| Series {
+                name: s.planner.clone(),
+                points: s
+                    .curve
                     .iter()
                     .map(|p| (p.labelled_images.0, 100.0 * f(p).0, 100.0 * f(p).1))
                     .collect(),
             })
             .collect()
     };
-    let seeds = runs.iter().map(|r| r.curves.len()).max().unwrap_or(0);
+    let seeds = runs.iter().map(|r| r.runs.len()).max().unwrap_or(0);
     plot_curves(
         &dir.join("compare.png"),
         &format!("planners, mean ± std over {seeds} seed(s)"),
@@ -106,51 +346,109 @@ pub fn write_comparison(
                 series: series(|p| p.accuracy),
             },
         ],
-    )?;
+    )
+}
 
-    let mut md = String::from(
-        "| planner | seeds | final labelled images | final mIoU [%] | final accuracy [%] | labels to reach target |\n|---|---|---|---|---|---|\n",
+fn markdown(
+    summaries: &[PlannerSummary],
+    target: Option<f64>,
+    labels: Option<f64>,
+    options: &CompareOptions,
+) -> String {
+    let auc_header = labels.map_or("AUC [%]".into(), |l| {
+        format!("AUC, first {l:.0} labels [%]")
+    });
+    let mut md = format!(
+        "| planner | seeds | final labelled images | final mIoU [%] | final accuracy [%] | {auc_header} | labels to reach target |\n|---|---|---|---|---|---|---|\n"
     );
-    let mut json = Vec::new();
-    for (r, a) in &aggregates {
-        let last = a.last();
-        let reach = target.and_then(|t| labels_to_reach(a, t));
+    for s in summaries {
+        let last = s.curve.last();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} |",
-            r.planner,
-            r.curves.len(),
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            s.planner,
+            s.runs.len(),
             last.map_or("-".into(), |p| format!(
                 "{:.0} ± {:.0}",
                 p.labelled_images.0, p.labelled_images.1
             )),
-            last.map_or("-".into(), |p| format!(
-                "{:.2} ± {:.2}",
-                100.0 * p.miou.0,
-                100.0 * p.miou.1
-            )),
-            last.map_or("-".into(), |p| format!(
-                "{:.2} ± {:.2}",
-                100.0 * p.accuracy.0,
-                100.0 * p.accuracy.1
-            )),
-            reach.map_or("not reached".into(), |x| format!("{x:.0}")),
+            last.map_or("-".into(), |p| percent_pm(p.miou)),
+            last.map_or("-".into(), |p| percent_pm(p.accuracy)),
+            percent_pm(s.auc),
+            s.labels_to_reach_target
+                .map_or("not reached".into(), |x| format!("{x:.0}")),
         );
-        json.push(serde_json::json!({ "planner": r.planner, "curve": a, "labels_to_reach_target": reach }));
     }
     if let Some(t) = target {
         let _ = writeln!(md, "\nTarget mIoU: {:.2} %.", 100.0 * t);
     }
-    let doc = serde_json::json!({ "target_miou": target, "planners": json });
-    let path = dir.join("compare.json");
-    write_atomic(&path, |w| {
-        serde_json::to_writer_pretty(w, &doc).map_err(std::io::Error::other)
-    })
-    .map_err(|e| AlError::io(&path, e))?;
-    let path = dir.join("compare.md");
-    let page = format!("# Planner comparison\n\n![curves](compare.png)\n\n{md}");
-    write_atomic(&path, |w| w.write_all(page.as_bytes())).map_err(|e| AlError::io(&path, e))?;
-    Ok(md)
+    let _ = writeln!(
+        md,
+        "\nAUC: mean mIoU over the first L = {} labelled images, L being the smallest final \
+         labelled-image count of all runs: the trapezoid-rule area under (labelled images, mIoU) \
+         on [0, L], the curve interpolated linearly at L, divided by L. ± is the population \
+         standard deviation over seeds; every run's numbers are in [compare.csv](compare.csv).",
+        labels.map_or("-".into(), |l| format!("{l:.0}"))
+    );
+
+    let baseline = PlannerKind::Lawnmower.name();
+    let _ = writeln!(md, "\n## Paired with the {baseline} over the same seeds\n");
+    if summaries.iter().all(|s| s.paired_vs_lawnmower.is_none()) {
+        let _ = writeln!(md, "No planner shares a seed with a {baseline} run here.");
+    } else {
+        let _ = writeln!(
+            md,
+            "| planner | seeds | AUC - {baseline} AUC [points] | wins |\n|---|---|---|---|"
+        );
+    }
+    for s in summaries {
+        if let Some(p) = &s.paired_vs_lawnmower {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:+.2} ± {:.2} | {} of {} |",
+                s.planner,
+                p.seeds.len(),
+                100.0 * p.mean,
+                100.0 * p.std,
+                p.wins,
+                p.seeds.len()
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nPer seed, the planner's AUC minus the {baseline}'s; mean ± std of these differences \
+         and the seeds where the planner's is higher. Read every difference against the \
+         retraining noise floor: `ipp experiment retrain-noise` retrains one fixed labelled set \
+         with different seeds, and a difference within its mIoU spread is not a planner effect."
+    );
+
+    let num_classes = summaries
+        .iter()
+        .map(|s| s.final_per_class_iou.len())
+        .max()
+        .unwrap_or(0);
+    let columns = options.classes.columns(num_classes);
+    let _ = writeln!(
+        md,
+        "\n## Per-class IoU at the end [%]\n\n| planner |{}\n|---|{}",
+        columns
+            .iter()
+            .map(|(_, name)| format!(" {name} |"))
+            .collect::<String>(),
+        "---|".repeat(columns.len())
+    );
+    for s in summaries {
+        let cells: String = columns
+            .iter()
+            .map(|&(c, _)| {
+                let v = s.final_per_class_iou.get(c).copied();
+                format!(" {} |", v.map_or("-".into(), percent_pm))
+            })
+            .collect();
+        let _ = writeln!(md, "| {} |{cells}", s.planner);
+    }
+    md
 }
 
 #[cfg(test)]
@@ -165,20 +463,35 @@ mod tests {
             miou,
             ece: 0.0,
             macro_f1: 0.0,
-            per_class_iou: vec![],
+            loss: None,
+            per_class_iou: vec![0.0, miou, 1.0 - miou],
+        }
+    }
+
+    fn planner(name: &str, curves: Vec<Vec<CurvePoint>>) -> PlannerRuns {
+        PlannerRuns {
+            planner: name.into(),
+            runs: curves
+                .into_iter()
+                .enumerate()
+                .map(|(seed, curve)| SeedCurve {
+                    seed: seed as u64,
+                    curve,
+                })
+                .collect(),
         }
     }
 
     #[test]
     fn aggregates_and_interpolates() {
-        let runs = PlannerRuns {
-            planner: "x".into(),
-            curves: vec![
+        let runs = planner(
+            "x",
+            vec![
                 vec![point(0, 0.2), point(10, 0.4), point(20, 0.6)],
                 vec![point(0, 0.2), point(30, 0.6), point(40, 0.8)],
             ],
-        };
-        let a = aggregate(&runs);
+        );
+        let a = aggregate(&runs).unwrap();
         assert_eq!(a.len(), 3);
         assert!((a[1].labelled_images.0 - 20.0).abs() < 1e-12);
         assert!((a[1].miou.0 - 0.5).abs() < 1e-12 && (a[1].miou.1 - 0.1).abs() < 1e-12);
@@ -189,22 +502,161 @@ mod tests {
     }
 
     #[test]
+    fn a_shorter_seed_is_an_error_naming_it() {
+        let mut runs = planner(
+            "frontier",
+            vec![
+                vec![point(0, 0.2), point(10, 0.4), point(20, 0.6)],
+                vec![point(0, 0.2), point(30, 0.6), point(40, 0.8)],
+            ],
+        );
+        runs.runs[1].curve.pop();
+        let err = aggregate(&runs).unwrap_err();
+        assert!(
+            matches!(
+                &err,
+                AlError::IncompleteRun { planner, seed: 1, evaluations: 2, expected: 3 }
+                    if planner == "frontier"
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("seed 1"), "{err}");
+        // Across planners too: every run of a comparison flies the same missions.
+        let full = planner("lawnmower", vec![vec![point(0, 0.2), point(10, 0.3)]]);
+        let short = planner("random", vec![vec![point(0, 0.2)]]);
+        let tmp = tempfile::tempdir().unwrap();
+        let err =
+            write_comparison(tmp.path(), &[full, short], &CompareOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("planner random, seed 0"), "{err}");
+    }
+
+    #[test]
+    fn auc_of_a_known_polyline_with_interpolation_at_l() {
+        // (0, .2) -> (10, .4) -> (30, .8): on [0, 30] the area is
+        // 10 * .3 + 20 * .6 = 15, so the mean mIoU is 15 / 30 = .5.
+        let curve = [point(0, 0.2), point(10, 0.4), point(30, 0.8)];
+        assert!((auc(&curve, 30.0).unwrap() - 0.5).abs() < 1e-12);
+        // L = 20 cuts the second segment: mIoU(20) = .6, area 3 + 10 * .5 = 8, / 20 = .4.
+        assert!((auc(&curve, 20.0).unwrap() - 0.4).abs() < 1e-12);
+        // L on the first segment: mIoU(5) = .3, area 5 * .25 = 1.25, / 5 = .25.
+        assert!((auc(&curve, 5.0).unwrap() - 0.25).abs() < 1e-12);
+        // A mission with no new image (zero-width segment) adds nothing.
+        let flat = [
+            point(0, 0.2),
+            point(10, 0.4),
+            point(10, 0.5),
+            point(30, 0.9),
+        ];
+        assert!((auc(&flat, 30.0).unwrap() - (3.0 + 20.0 * 0.7) / 30.0).abs() < 1e-12);
+        assert_eq!(auc(&curve, 31.0), None, "beyond the curve");
+        assert_eq!(auc(&curve, 0.0), None);
+        assert_eq!(auc(&curve[1..], 20.0), None, "must start at 0 labels");
+    }
+
+    #[test]
+    fn paired_differences_by_seed() {
+        let run = |seed, auc| RunSummary {
+            seed,
+            final_labelled_images: 10,
+            final_miou: 0.0,
+            auc: Some(auc),
+            per_class_iou: vec![],
+        };
+        let base = [run(0, 0.50), run(1, 0.40), run(2, 0.45)];
+        // Seed 3 has no baseline run and is left out.
+        let other = [run(2, 0.55), run(0, 0.52), run(1, 0.36), run(3, 0.9)];
+        let p = paired_auc("lawnmower", &base, &other).unwrap();
+        assert_eq!(p.seeds, vec![2, 0, 1]);
+        let expected = [0.10, 0.02, -0.04];
+        for (d, e) in p.differences.iter().zip(expected) {
+            assert!((d - e).abs() < 1e-12);
+        }
+        // Mean .08 / 3; population std of the three differences.
+        let mean = 0.08 / 3.0;
+        let var = expected.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / 3.0;
+        assert!((p.mean - mean).abs() < 1e-12 && (p.std - var.sqrt()).abs() < 1e-12);
+        assert_eq!(p.wins, 2);
+        assert_eq!(paired_auc("lawnmower", &base, &[run(7, 0.5)]), None);
+    }
+
+    #[test]
     fn writes_all_outputs() {
         let tmp = tempfile::tempdir().unwrap();
         let runs = [
-            PlannerRuns {
-                planner: "lawnmower".into(),
-                curves: vec![vec![point(0, 0.2), point(10, 0.4)]],
-            },
-            PlannerRuns {
-                planner: "fixed-horizon".into(),
-                curves: vec![vec![point(0, 0.2), point(8, 0.5)]],
-            },
+            planner(
+                "lawnmower",
+                vec![
+                    vec![point(0, 0.2), point(10, 0.4)],
+                    vec![point(0, 0.2), point(12, 0.3)],
+                ],
+            ),
+            planner(
+                "fixed-horizon",
+                vec![
+                    vec![point(0, 0.2), point(8, 0.5)],
+                    vec![point(0, 0.2), point(9, 0.4)],
+                ],
+            ),
         ];
-        let md = write_comparison(tmp.path(), &runs, None).unwrap();
-        assert!(md.contains("| fixed-horizon | 1 |"));
-        for f in ["compare.png", "compare.json", "compare.md"] {
+        let options = CompareOptions {
+            target: None,
+            classes: ClassLabels {
+                names: vec!["ignore".into(), "road".into(), "roof".into()],
+                ignore_index: Some(0),
+            },
+        };
+        let md = write_comparison(tmp.path(), &runs, &options).unwrap();
+        assert!(md.contains("| fixed-horizon | 2 |"), "{md}");
+        for f in ["compare.png", "compare.json", "compare.md", "compare.csv"] {
             assert!(tmp.path().join(f).is_file(), "{f}");
         }
+        // L = 8. Lawnmower seed 0: mIoU(8) = .36, AUC = (.2 + .36) / 2 = .28; seed 1:
+        // mIoU(8) = .2 + .1 * 8 / 12, AUC = .2 + .05 * 8 / 12. Fixed-horizon seed 0:
+        // (.2 + .5) / 2 = .35; seed 1: mIoU(8) = .2 + .2 * 8 / 9, AUC = .2 + .1 * 8 / 9.
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("compare.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["auc_labels"], 8.0);
+        let fh = &json["planners"][1];
+        let aucs: Vec<f64> = fh["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["auc"].as_f64().unwrap())
+            .collect();
+        let lm = [0.28, 0.2 + 0.05 * 8.0 / 12.0];
+        let fhe = [0.35, 0.2 + 0.1 * 8.0 / 9.0];
+        assert!((aucs[0] - fhe[0]).abs() < 1e-12 && (aucs[1] - fhe[1]).abs() < 1e-12);
+        let diffs: Vec<f64> = fh["paired_vs_lawnmower"]["differences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d.as_f64().unwrap())
+            .collect();
+        assert!((diffs[0] - (fhe[0] - lm[0])).abs() < 1e-12);
+        assert!((diffs[1] - (fhe[1] - lm[1])).abs() < 1e-12);
+        assert_eq!(fh["paired_vs_lawnmower"]["wins"], 2);
+        assert!(json["planners"][0]["paired_vs_lawnmower"].is_null());
+        // Final per-class IoU over seeds: class 1 = final mIoU of each seed (.5, .4).
+        let class1 = &fh["final_per_class_iou"][1];
+        assert!((class1[0].as_f64().unwrap() - 0.45).abs() < 1e-12);
+        assert!((class1[1].as_f64().unwrap() - 0.05).abs() < 1e-12);
+
+        let csv = std::fs::read_to_string(tmp.path().join("compare.csv")).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "planner,seed,final_labelled_images,final_miou,auc,iou_0,iou_1,iou_2"
+        );
+        assert_eq!(lines.len(), 1 + 4);
+        assert!(lines[3].starts_with("fixed-horizon,0,8,0.5,0.35"), "{csv}");
+        let page = std::fs::read_to_string(tmp.path().join("compare.md")).unwrap();
+        assert!(
+            page.contains("| planner | road | roof |"),
+            "ignore class left out: {page}"
+        );
+        assert!(page.contains("| fixed-horizon | 2 | +"), "{page}");
+        assert!(page.contains("retrain-noise"), "{page}");
     }
 }

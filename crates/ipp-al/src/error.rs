@@ -18,6 +18,15 @@ pub enum AlError {
     Config { path: PathBuf, reason: String },
     #[error("resume: {0}")]
     ResumeMismatch(String),
+    #[error(
+        "planner {planner}, seed {seed}: {evaluations} evaluation(s) where the longest run of the comparison has {expected}: an unfinished run (resume it, or leave it out)"
+    )]
+    IncompleteRun {
+        planner: String,
+        seed: u64,
+        evaluations: usize,
+        expected: usize,
+    },
     #[error(transparent)]
     Core(#[from] ipp_core::CoreError),
     #[error(transparent)]

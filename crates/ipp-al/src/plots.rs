@@ -118,6 +118,31 @@ pub fn mean_std(values: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
+/// [`mean_std`] of each column of equally long rows (per-class IoU over seeds).
+#[must_use]
+pub fn mean_std_columns(rows: &[&[f64]]) -> Vec<(f64, f64)> {
+    let columns = rows.first().map_or(0, |r| r.len());
+    (0..columns)
+        .map(|c| {
+            mean_std(
+                &rows
+                    .iter()
+                    .filter_map(|r| r.get(c).copied())
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect()
+}
+
+/// A fraction's mean ± std in percent with two decimals; `-` when undefined.
+pub(crate) fn percent_pm((mean, std): (f64, f64)) -> String {
+    if mean.is_finite() {
+        format!("{:.2} ± {:.2}", 100.0 * mean, 100.0 * std)
+    } else {
+        "-".into()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

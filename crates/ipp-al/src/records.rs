@@ -1,8 +1,8 @@
 //! Metrics keyed by number of labelled images, as `metrics.json` and `metrics.csv`
 //! (one row per evaluation: the pretrained network, then one per mission).
 
-use crate::AlError;
 use crate::state::RunState;
+use crate::{AlError, ExperimentConfig};
 use ipp_core::fsutil::write_atomic;
 use serde::Serialize;
 use std::path::Path;
@@ -17,6 +17,8 @@ pub struct CurvePoint {
     pub miou: f64,
     pub ece: f64,
     pub macro_f1: f64,
+    /// Test loss; `None` for evaluations journaled before it was recorded.
+    pub loss: Option<f64>,
     pub per_class_iou: Vec<f64>,
 }
 
@@ -32,6 +34,7 @@ pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
             miou: r.report.miou,
             ece: r.report.ece,
             macro_f1: r.report.macro_f1,
+            loss: r.report.loss,
             per_class_iou: r.report.per_class_iou.clone(),
         })
         .collect()
@@ -56,25 +59,10 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
     })
     .map_err(|e| AlError::io(&json_path, e))?;
 
-    let csv_path = dir.join("metrics.csv");
-    let curve = learning_curve(state);
-    let classes = curve.first().map_or(0, |p| p.per_class_iou.len());
-    write_atomic(&csv_path, |w| {
-        let mut out = csv::Writer::from_writer(w);
-        let mut header: Vec<String> = [
-            "mission",
-            "labelled_images",
-            "accuracy",
-            "miou",
-            "ece",
-            "macro_f1",
-        ]
-        .map(String::from)
-        .to_vec();
-        header.extend((0..classes).map(|c| format!("iou_{c}")));
-        out.write_record(&header)?;
-        for p in &curve {
-            let mut row = vec![
+    let rows: Vec<_> = learning_curve(state)
+        .into_iter()
+        .map(|p| {
+            let fixed = vec![
                 p.mission
                     .map_or(String::from("pretrained"), |m| m.to_string()),
                 p.labelled_images.to_string(),
@@ -82,11 +70,83 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 p.miou.to_string(),
                 p.ece.to_string(),
                 p.macro_f1.to_string(),
+                optional(p.loss),
             ];
-            row.extend(p.per_class_iou.iter().map(f64::to_string));
-            out.write_record(&row)?;
+            (fixed, p.per_class_iou)
+        })
+        .collect();
+    write_class_csv(
+        &dir.join("metrics.csv"),
+        &[
+            "mission",
+            "labelled_images",
+            "accuracy",
+            "miou",
+            "ece",
+            "macro_f1",
+            "loss",
+        ],
+        &rows,
+    )
+}
+
+/// Class names and the ignore class, for the per-class columns of result tables.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ClassLabels {
+    pub names: Vec<String>,
+    /// Left out of the tables: its IoU is 0 by definition.
+    pub ignore_index: Option<u8>,
+}
+
+impl ClassLabels {
+    /// The mission world's palette names and the training's ignore class.
+    pub fn of(cfg: &ExperimentConfig) -> Result<Self, AlError> {
+        let palette = cfg
+            .simulator
+            .palette()
+            .map_err(|e| AlError::World(Box::new(e)))?;
+        Ok(Self {
+            names: palette.entries().iter().map(|e| e.name.clone()).collect(),
+            ignore_index: Some(cfg.training.ignore_index),
+        })
+    }
+
+    /// `(class, name)` of the columns for `num_classes` per-class values, the ignore
+    /// class left out; unnamed classes are called `class <c>`.
+    #[must_use]
+    pub fn columns(&self, num_classes: usize) -> Vec<(usize, String)> {
+        (0..num_classes)
+            .filter(|&c| self.ignore_index.map(usize::from) != Some(c))
+            .map(|c| {
+                let name = self.names.get(c).cloned();
+                (c, name.unwrap_or_else(|| format!("class {c}")))
+            })
+            .collect()
+    }
+}
+
+/// A CSV cell for a value that may be missing (empty when it is).
+pub(crate) fn optional(value: Option<f64>) -> String {
+    value.map_or_else(String::new, |v| v.to_string())
+}
+
+/// Writes a CSV table: the `header` columns, then one `iou_<class>` column per entry
+/// of the first row's per-class IoU (rows of one table share the class count).
+pub(crate) fn write_class_csv(
+    path: &Path,
+    header: &[&str],
+    rows: &[(Vec<String>, Vec<f64>)],
+) -> Result<(), AlError> {
+    let classes = rows.first().map_or(0, |(_, iou)| iou.len());
+    write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        let names = header.iter().map(|h| (*h).to_owned());
+        out.write_record(names.chain((0..classes).map(|c| format!("iou_{c}"))))?;
+        for (fixed, iou) in rows {
+            let cells = fixed.iter().cloned().chain(iou.iter().map(f64::to_string));
+            out.write_record(cells)?;
         }
         out.flush()
     })
-    .map_err(|e| AlError::io(&csv_path, e))
+    .map_err(|e| AlError::io(path, e))
 }

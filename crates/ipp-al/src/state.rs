@@ -156,4 +156,29 @@ mod tests {
             Err(AlError::Journal { .. })
         ));
     }
+    #[test]
+    fn journal_written_before_the_test_loss_still_resumes() {
+        let mut eval = ipp_metrics::Evaluator::new(3).unwrap();
+        let probs = ndarray::Array3::from_elem((3, 1, 2), 0.5f32);
+        eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
+            .unwrap();
+        let report = eval.report(None).unwrap();
+        assert!(report.loss.is_some());
+        let mut state = RunState::new("seed: 1\n".into());
+        state.pretrained = Some(EvalRecord {
+            labelled_images: 0,
+            best_epoch: 0,
+            report,
+        });
+        let mut value = serde_json::to_value(&state).unwrap();
+        value["pretrained"]["report"]
+            .as_object_mut()
+            .unwrap()
+            .remove("loss");
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("state.json");
+        std::fs::write(&path, value.to_string()).unwrap();
+        let back = RunState::load(&path).unwrap();
+        assert_eq!(back.pretrained.unwrap().report.loss, None);
+    }
 }

@@ -2,11 +2,11 @@
 
 use crate::ConfigArg;
 use anyhow::{Context, Result, bail};
-use ipp_al::compare::{PlannerRuns, write_comparison};
+use ipp_al::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
 use ipp_al::prepare::{Prepared, prepare};
 use ipp_al::{
-    ErfnetLearner, ExperimentConfig, OpenMode, Progress, RunDir, RunState, learning_curve,
-    results_table,
+    ClassLabels, ErfnetLearner, ExperimentConfig, OpenMode, Progress, RunDir, RunState,
+    learning_curve, results_table,
 };
 use ipp_plan::PlannerKind;
 use ipp_world::SimulatedCamera;
@@ -207,17 +207,24 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
             }
             let dir = RunDir::open(&root, mode)?;
             let state = run_one(&run_cfg, &dir, mode, &prepared, &progress)?;
-            curves.push(learning_curve(&state));
+            curves.push(SeedCurve {
+                seed,
+                curve: learning_curve(&state),
+            });
         }
         runs.push(PlannerRuns {
             planner: PlannerKind::parse(planner)?.name().to_owned(),
-            curves,
+            runs: curves,
         });
     }
-    let md = write_comparison(&args.out, &runs, args.target.map(|t| t / 100.0))?;
+    let options = CompareOptions {
+        target: args.target.map(|t| t / 100.0),
+        classes: ClassLabels::of(&cfg)?,
+    };
+    let md = write_comparison(&args.out, &runs, &options)?;
     println!("\n{md}");
     println!(
-        "comparison: {} (compare.png, compare.md, compare.json); {:.0} s",
+        "comparison: {} (compare.png, compare.md, compare.json, compare.csv); {:.0} s",
         args.out.display(),
         started.elapsed().as_secs_f64()
     );

@@ -301,7 +301,7 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
         "1",
     ];
     run_ok(&args);
-    for f in ["compare.png", "compare.md", "compare.json"] {
+    for f in ["compare.png", "compare.md", "compare.json", "compare.csv"] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     for run in [
@@ -320,6 +320,19 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
         md.contains("| lawnmower | 2 |") && md.contains("| fixed-horizon | 2 |"),
         "{md}"
     );
+    assert!(
+        md.contains("| planner | seeds | AUC - lawnmower AUC [points] | wins |"),
+        "paired table: {md}"
+    );
+    let csv = read(&out.join("compare.csv"));
+    assert_eq!(
+        csv.lines().count(),
+        1 + 2 * 2,
+        "one row per planner x seed:\n{csv}"
+    );
+    let json: serde_json::Value = serde_json::from_str(&read(&out.join("compare.json"))).unwrap();
+    let paired = &json["planners"][1]["paired_vs_lawnmower"];
+    assert_eq!(paired["seeds"].as_array().unwrap().len(), 2, "{json}");
     // A second call continues (here: finds everything done) instead of refusing.
     run_ok(&args);
 }
