@@ -53,13 +53,14 @@ fn seg_error(e: ipp_seg::SegError) -> AlError {
 
 /// The rows of one trained network, computed once: they are kept in
 /// `<dir>/partial/<name>-<digest>.json`, the digest covering everything that
-/// determines them (configuration, dataset sizes, `settings`), so a rerun after
-/// an interruption skips finished networks and never reuses another setting's.
+/// determines them (configuration, the training data in `data_key`, `settings`),
+/// so a rerun after an interruption skips finished networks and never reuses
+/// another setting's.
 fn once<T: Serialize + DeserializeOwned>(
     dir: &Path,
     name: &str,
     cfg: &ExperimentConfig,
-    data: &StudyData,
+    data_key: &impl Serialize,
     settings: &impl Serialize,
     compute: impl FnOnce() -> Result<Vec<T>, AlError>,
 ) -> Result<Vec<T>, AlError> {
@@ -68,7 +69,7 @@ fn once<T: Serialize + DeserializeOwned>(
     key_cfg.pretraining.training.progress = false;
     let path = dir.join("partial").join(format!(
         "{name}-{}.json",
-        digest(&(key_cfg, data.counts, settings))
+        digest(&(key_cfg, data_key, settings))
     ));
     if let Ok(text) = std::fs::read_to_string(&path) {
         return serde_json::from_str(&text).map_err(|e| AlError::io(&path, e.into()));
@@ -162,7 +163,7 @@ pub fn ablation(
             dir,
             &format!("ablation-{name}-p{p}"),
             cfg,
-            data,
+            &data.counts,
             &settings,
             || {
                 progress.message(&format!("ablation: training {name} p = {p}"));
@@ -248,7 +249,8 @@ fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), AlError> {
 /// One evaluation of the MC-samples study.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SamplesRow {
-    /// `bayesian-all` or `non-bayesian`.
+    /// `bayesian-all`, or `non-bayesian`: the same network's deterministic pass (its
+    /// numbers repeat for every T).
     pub model: String,
     pub seed: u64,
     pub samples: usize,
@@ -258,8 +260,9 @@ pub struct SamplesRow {
 }
 
 /// Fig. 5: per seed, trains the Bayesian "all" network (p = `network.dropout_prob`)
-/// and the standard one (same p) and evaluates the first for every T, the second
-/// with one deterministic pass. Finished seeds' rows are kept under `dir`.
+/// and evaluates it for every T, and once more with one deterministic pass (T = 1,
+/// dropout off): the paper's non-Bayesian baseline is the same network without MC
+/// sampling, not another dropout variant. Finished seeds' rows are kept under `dir`.
 pub fn mc_samples(
     cfg: &ExperimentConfig,
     data: &StudyData,
@@ -271,12 +274,14 @@ pub fn mc_samples(
     let p = cfg.network.dropout_prob;
     let mut rows = Vec::new();
     for &seed in seeds {
-        let settings = (seed, samples);
+        // The baseline's definition is part of the key: rows computed with an earlier
+        // baseline (a separately trained standard network) are not reused.
+        let settings = (seed, samples, "non-bayesian: all network, T = 1");
         rows.extend(once(
             dir,
             &format!("mc-samples-seed{seed}"),
             cfg,
-            data,
+            &data.counts,
             &settings,
             || {
                 progress.message(&format!("MC samples: training seed {seed}"));
@@ -306,14 +311,7 @@ pub fn mc_samples(
                         ms_per_image: ms,
                     });
                 }
-                let (standard, _) = train_variant(
-                    cfg,
-                    data,
-                    DropoutVariant::Standard,
-                    p,
-                    derive(seed, Stream::Training, 1, 0),
-                )?;
-                let (_, e, ms) = score(standard, 1, 1, &data.test, 0)?;
+                let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
                 out.extend(samples.iter().map(|&t| SamplesRow {
                     model: "non-bayesian".into(),
                     seed,

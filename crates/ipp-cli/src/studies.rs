@@ -45,7 +45,8 @@ pub enum StudyCommand {
         #[arg(long, default_value_t = 50)]
         samples: usize,
     },
-    /// Fig. 5: mIoU, ECE and time per image against T for Bayesian-all vs non-Bayesian.
+    /// Fig. 5: mIoU, ECE and time per image against T for Bayesian-all vs non-Bayesian
+    /// (the same network evaluated with one deterministic pass).
     McSamples {
         #[command(flatten)]
         args: StudyArgs,

@@ -420,10 +420,24 @@ fn network_studies_write_their_tables() {
     for row in ["| bayesian-all | 1 |", "| non-bayesian | 2 |"] {
         assert_eq!(md.matches(row).count(), 1, "one row per model and T: {md}");
     }
-    assert_eq!(
-        read(&out.join("mc_samples.csv")).lines().count(),
-        1 + 2 * 2 * 2
-    );
+    let csv = read(&out.join("mc_samples.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2);
+    // The non-Bayesian baseline is the "all" network's deterministic pass, so it equals
+    // that network at T = 1 (model,seed,samples,miou,...).
+    for seed in ["0", "1"] {
+        let miou = |model: &str, t: &str| {
+            csv.lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .find(|c| c[0] == model && c[1] == seed && c[2] == t)
+                .map(|c| c[3].to_owned())
+                .unwrap_or_else(|| panic!("no {model} row for seed {seed}, T = {t}:\n{csv}"))
+        };
+        assert_eq!(
+            miou("non-bayesian", "2"),
+            miou("bayesian-all", "1"),
+            "{csv}"
+        );
+    }
 
     let bad = ipp(&[
         "experiment",
