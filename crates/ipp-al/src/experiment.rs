@@ -182,9 +182,10 @@ pub fn run(
             "mission {mission}: retraining on {labelled} labelled images"
         ));
         let pairs = load_pairs(dir, labelled)?;
-        let best_epoch = learner.retrain(&pairs, derive(cfg.seed, Stream::Training, mission, 0))?;
+        let (train_seed, eval_seed) = retraining_seeds(cfg.seed, mission);
+        let best_epoch = learner.retrain(&pairs, train_seed)?;
         learner.save(&dir.model(mission))?;
-        let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, mission + 1, 0))?;
+        let report = learner.evaluate(eval_seed)?;
         progress.finish_mission(mission, labelled, &report);
         log.result = Some(EvalRecord {
             labelled_images: labelled,
@@ -197,6 +198,15 @@ pub fn run(
     }
     progress.done();
     Ok(state)
+}
+
+/// Training and evaluation seeds of the retraining after `mission` in a run seeded
+/// with `run_seed` (the retraining-noise study repeats mission 0's with other seeds).
+pub(crate) fn retraining_seeds(run_seed: u64, mission: usize) -> (u64, u64) {
+    (
+        derive(run_seed, Stream::Training, mission, 0),
+        derive(run_seed, Stream::Evaluation, mission + 1, 0),
+    )
 }
 
 fn cfg_world_extent(cfg: &ExperimentConfig) -> ipp_core::Rect {

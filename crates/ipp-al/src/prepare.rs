@@ -25,7 +25,11 @@ pub struct Prepared {
 /// Short digest of any serialisable configuration piece.
 pub(crate) fn digest<T: Serialize>(what: &T) -> String {
     let yaml = serde_yaml_ng::to_string(what).unwrap_or_default();
-    let hash = Sha256::digest(yaml.as_bytes());
+    short_hex(&Sha256::digest(yaml.as_bytes()))
+}
+
+/// The first 6 bytes of a hash in hex: short names for cache entries and kept rows.
+pub(crate) fn short_hex(hash: &[u8]) -> String {
     hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 

@@ -1,20 +1,30 @@
 //! The paper's two network studies on a labelled dataset of the mission world:
-//! the dropout ablation (Table I: variant x p, plus the non-Bayesian evaluation)
-//! and the number of MC samples (Fig. 5: mIoU, ECE and inference time vs T).
-//! Each network is trained from scratch with the `pretraining.training`
-//! schedule; results go to Markdown, CSV and (for T) a plot. Every trained
-//! network's rows are kept as soon as they exist, so an interrupted study
-//! resumes where it stopped.
+//! the dropout ablation (Table I: variant x p, plus the standard variant's
+//! non-Bayesian evaluation) and the number of MC samples (Fig. 5: mIoU, ECE and
+//! inference time vs T, the "all" network against itself evaluated with one
+//! deterministic pass, the paper's non-Bayesian baseline). Each of their networks
+//! is trained from scratch with the `pretraining.training` schedule; results go to
+//! Markdown, CSV and (for T) a plot.
+//!
+//! A third study measures the noise floor of planner comparisons: the retraining
+//! after a mission repeated on one fixed labelled set with different seeds, from
+//! the pretrained checkpoint through the active-learning [`Learner`] itself.
+//!
+//! Every trained network's rows are kept as soon as they exist, so an interrupted
+//! study resumes where it stopped.
 
-use crate::plots::{Panel, Series, mean_std, plot_curves};
-use crate::prepare::{digest, load, obtain_dataset};
+use crate::experiment::retraining_seeds;
+use crate::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
+use crate::prepare::{digest, load, obtain_dataset, short_hex};
+use crate::records::{optional, write_class_csv};
 use crate::seeds::{Stream, derive};
-use crate::{AlError, ExperimentConfig, Pair, Progress};
+use crate::{AlError, ClassLabels, ExperimentConfig, Learner, Pair, Progress};
 use ipp_core::fsutil::write_atomic;
 use ipp_seg::{DropoutVariant, ErfNet, McDropoutSegmenter, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -400,4 +410,328 @@ pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlErr
     let path = dir.join("mc_samples.md");
     write_atomic(&path, |w| w.write_all(md.as_bytes())).map_err(|e| AlError::io(&path, e))?;
     Ok(md)
+}
+
+/// One retraining of the noise-floor study: the fixed labelled set retrained as
+/// after mission 0 of a run with this seed, then scored on the test set.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RetrainRow {
+    pub seed: u64,
+    pub labelled_images: usize,
+    pub best_epoch: usize,
+    pub miou: f64,
+    pub accuracy: f64,
+    pub ece: f64,
+    pub loss: Option<f64>,
+    pub per_class_iou: Vec<f64>,
+}
+
+/// Short digest of the pixels of `pairs`: kept rows belong to this very labelled set.
+fn pairs_digest(pairs: &[Pair]) -> String {
+    let mut hash = Sha256::new();
+    for (image, label) in pairs {
+        hash.update(image.width().to_le_bytes());
+        hash.update(image.height().to_le_bytes());
+        hash.update(image.as_raw());
+        hash.update(label.as_raw());
+    }
+    short_hex(&hash.finalize())
+}
+
+/// The retraining noise floor: retrains `pairs` once per seed from the learner's
+/// pretrained weights, exactly as the active-learning loop does after mission 0 of a
+/// run with that seed (same [`Learner`], same training and evaluation seeds), and
+/// scores each retraining on the learner's test set. Differences between planners
+/// smaller than the spread of these rows are retraining noise, not planning.
+/// Finished seeds' rows are kept under `dir` (see [`once`]).
+pub fn retrain_noise(
+    cfg: &ExperimentConfig,
+    learner: &mut dyn Learner,
+    pairs: &[Pair],
+    seeds: &[u64],
+    dir: &Path,
+    progress: &Progress,
+) -> Result<Vec<RetrainRow>, AlError> {
+    // A progress bar does not change a result.
+    let mut key_cfg = cfg.clone();
+    key_cfg.training.progress = false;
+    let data_key = (pairs.len(), pairs_digest(pairs));
+    let mut rows = Vec::new();
+    for &seed in seeds {
+        rows.extend(once(
+            dir,
+            &format!("retrain-noise-seed{seed}"),
+            &key_cfg,
+            &data_key,
+            &seed,
+            || {
+                progress.message(&format!(
+                    "retraining on {} labelled images, seed {seed}",
+                    pairs.len()
+                ));
+                let (train_seed, eval_seed) = retraining_seeds(seed, 0);
+                let best_epoch = learner.retrain(pairs, train_seed)?;
+                let r = learner.evaluate(eval_seed)?;
+                Ok(vec![RetrainRow {
+                    seed,
+                    labelled_images: pairs.len(),
+                    best_epoch,
+                    miou: r.miou,
+                    accuracy: r.accuracy,
+                    ece: r.ece,
+                    loss: r.loss,
+                    per_class_iou: r.per_class_iou,
+                }])
+            },
+        )?);
+    }
+    Ok(rows)
+}
+
+/// Writes `retrain_noise.md`, `.csv` and `.json` (mean ± std over seeds and every
+/// seed's row); returns the Markdown.
+pub fn write_retrain_noise(
+    dir: &Path,
+    rows: &[RetrainRow],
+    classes: &ClassLabels,
+) -> Result<String, AlError> {
+    let stat = |f: fn(&RetrainRow) -> Option<f64>| {
+        mean_std(&rows.iter().filter_map(f).collect::<Vec<_>>())
+    };
+    let (miou, accuracy, ece, loss) = (
+        stat(|r| Some(r.miou)),
+        stat(|r| Some(r.accuracy)),
+        stat(|r| Some(r.ece)),
+        stat(|r| r.loss),
+    );
+    let ious: Vec<&[f64]> = rows.iter().map(|r| r.per_class_iou.as_slice()).collect();
+    let per_class = mean_std_columns(&ious);
+    let columns = classes.columns(per_class.len());
+    let labelled = rows.first().map_or(0, |r| r.labelled_images);
+
+    let mut md = format!(
+        "Retraining noise floor: one labelled set of {labelled} images retrained {} times from \
+         the pretrained network, as after a mission (same schedule, weight decay and \
+         evaluation as the active-learning loop), with different seeds. Mean ± population \
+         std over seeds; a planner difference in `ipp compare` within this spread is not a \
+         planning effect.\n\n| metric | mean ± std |\n|---|---|\n| test mIoU [%] | {} |\n\
+         | accuracy [%] | {} |\n| ECE [%] | {} |\n| test loss [nats] | {} |\n",
+        rows.len(),
+        percent_pm(miou),
+        percent_pm(accuracy),
+        percent_pm(ece),
+        if loss.0.is_finite() {
+            format!("{:.4} ± {:.4}", loss.0, loss.1)
+        } else {
+            "-".into()
+        },
+    );
+    for (c, name) in &columns {
+        let _ = writeln!(md, "| IoU {name} [%] | {} |", percent_pm(per_class[*c]));
+    }
+    let _ = writeln!(
+        md,
+        "\n| seed | best epoch | mIoU [%] | accuracy [%] | ECE [%] | loss |{}\n|---|---|---|---|---|---|{}",
+        columns
+            .iter()
+            .map(|(_, name)| format!(" {name} |"))
+            .collect::<String>(),
+        "---|".repeat(columns.len())
+    );
+    for r in rows {
+        let cells: String = columns
+            .iter()
+            .map(|&(c, _)| {
+                let iou = r.per_class_iou.get(c);
+                format!(
+                    " {} |",
+                    iou.map_or("-".into(), |v| format!("{:.2}", 100.0 * v))
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {} |{cells}",
+            r.seed,
+            r.best_epoch,
+            100.0 * r.miou,
+            100.0 * r.accuracy,
+            100.0 * r.ece,
+            r.loss.map_or("-".into(), |l| format!("{l:.4}")),
+        );
+    }
+
+    let csv_rows: Vec<_> = rows
+        .iter()
+        .map(|r| {
+            let fixed = vec![
+                r.seed.to_string(),
+                r.labelled_images.to_string(),
+                r.best_epoch.to_string(),
+                r.miou.to_string(),
+                r.accuracy.to_string(),
+                r.ece.to_string(),
+                optional(r.loss),
+            ];
+            (fixed, r.per_class_iou.clone())
+        })
+        .collect();
+    write_class_csv(
+        &dir.join("retrain_noise.csv"),
+        &[
+            "seed",
+            "labelled_images",
+            "best_epoch",
+            "miou",
+            "accuracy",
+            "ece",
+            "loss",
+        ],
+        &csv_rows,
+    )?;
+    let doc = serde_json::json!({
+        "labelled_images": labelled,
+        "seeds": rows.len(),
+        "miou": miou,
+        "accuracy": accuracy,
+        "ece": ece,
+        "loss": loss,
+        "per_class_iou": per_class,
+        "rows": rows,
+    });
+    let path = dir.join("retrain_noise.json");
+    write_atomic(&path, |w| {
+        serde_json::to_writer_pretty(w, &doc).map_err(std::io::Error::other)
+    })
+    .map_err(|e| AlError::io(&path, e))?;
+    let path = dir.join("retrain_noise.md");
+    let page = format!("# Retraining noise\n\n{md}");
+    write_atomic(&path, |w| w.write_all(page.as_bytes())).map_err(|e| AlError::io(&path, e))?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ipp_metrics::{Evaluator, SegmentationReport};
+
+    /// A learner whose test mIoU is set by the seed it was last retrained with.
+    struct SeededLearner {
+        trained_with: Option<u64>,
+        retrainings: usize,
+    }
+
+    impl ipp_core::Segmenter for SeededLearner {
+        fn num_classes(&self) -> usize {
+            3
+        }
+
+        fn segment(
+            &mut self,
+            _: &image::RgbImage,
+        ) -> Result<ipp_core::Prediction, ipp_core::SegmentError> {
+            unreachable!("the study never flies a mission")
+        }
+    }
+
+    impl Learner for SeededLearner {
+        fn segmenter(&mut self) -> &mut dyn ipp_core::Segmenter {
+            self
+        }
+
+        fn retrain(&mut self, _: &[Pair], seed: u64) -> Result<usize, AlError> {
+            self.trained_with = Some(seed);
+            self.retrainings += 1;
+            Ok(3)
+        }
+
+        fn evaluate(&mut self, _: u64) -> Result<SegmentationReport, AlError> {
+            // Pixel 0 (class 1) right when the training seed is even, pixel 1 (class 2)
+            // always right: mIoU 1 or 1/4 ((0 + 1/2) / 2).
+            let good = self.trained_with.expect("retrained first") & 1 == 0;
+            let probs = ndarray::Array3::from_shape_fn((3, 1, 2), |(k, _, x)| match (x, k, good) {
+                (0, 1, true) | (0, 2, false) | (1, 2, _) => 1.0f32,
+                _ => 0.0,
+            });
+            let mut eval = Evaluator::new(3)?;
+            eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())?;
+            Ok(eval.report(None)?)
+        }
+
+        fn save(&self, _: &Path) -> Result<(), AlError> {
+            Ok(())
+        }
+
+        fn load(&mut self, _: &Path) -> Result<(), AlError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn retrain_noise_keeps_each_seed_and_summarises() {
+        let cfg = ExperimentConfig::demo().unwrap();
+        let pairs = vec![(
+            image::RgbImage::new(8, 8),
+            image::GrayImage::from_pixel(8, 8, image::Luma([1])),
+        )];
+        let tmp = tempfile::tempdir().unwrap();
+        let progress = Progress::new(true);
+        let mut learner = SeededLearner {
+            trained_with: None,
+            retrainings: 0,
+        };
+        // Seeds whose derived training seeds differ in parity, so the rows differ.
+        let seeds: Vec<u64> = (0..20)
+            .filter(|&s| retraining_seeds(s, 0).0 & 1 == 0)
+            .take(1)
+            .chain(
+                (0..20)
+                    .filter(|&s| retraining_seeds(s, 0).0 & 1 == 1)
+                    .take(1),
+            )
+            .collect();
+        assert_eq!(seeds.len(), 2);
+        let rows =
+            retrain_noise(&cfg, &mut learner, &pairs, &seeds, tmp.path(), &progress).unwrap();
+        assert_eq!(learner.retrainings, 2);
+        assert_eq!((rows[0].miou, rows[1].miou), (1.0, 0.25));
+        assert_eq!(rows[1].per_class_iou, vec![0.0, 0.0, 0.5]);
+        assert_eq!(rows[0].labelled_images, 1);
+
+        // Rerun: every seed's row is kept, nothing is retrained.
+        let again =
+            retrain_noise(&cfg, &mut learner, &pairs, &seeds, tmp.path(), &progress).unwrap();
+        assert_eq!((again, learner.retrainings), (rows.clone(), 2));
+        // Another labelled set is another study.
+        let other = vec![(pairs[0].0.clone(), image::GrayImage::new(8, 8))];
+        retrain_noise(
+            &cfg,
+            &mut learner,
+            &other,
+            &seeds[..1],
+            tmp.path(),
+            &progress,
+        )
+        .unwrap();
+        assert_eq!(learner.retrainings, 3);
+
+        let classes = ClassLabels {
+            names: vec!["ignore".into(), "road".into(), "roof".into()],
+            ignore_index: Some(0),
+        };
+        let md = write_retrain_noise(tmp.path(), &rows, &classes).unwrap();
+        // mIoU 1 and .25: mean .625, std .375.
+        assert!(md.contains("| test mIoU [%] | 62.50 ± 37.50 |"), "{md}");
+        assert!(md.contains("| IoU roof [%] | 75.00 ± 25.00 |"), "{md}");
+        assert!(!md.contains("IoU ignore"), "{md}");
+        let csv = std::fs::read_to_string(tmp.path().join("retrain_noise.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 2);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("retrain_noise.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["miou"][1], 0.375);
+        assert_eq!(json["rows"].as_array().unwrap().len(), 2);
+        assert!(tmp.path().join("retrain_noise.md").is_file());
+    }
 }

@@ -1,11 +1,15 @@
 //! `ipp experiment ablation` and `ipp experiment mc-samples`: the paper's network
-//! studies (Table I, Fig. 5) on a dataset of the configured mission world.
+//! studies (Table I, Fig. 5) on a dataset of the configured mission world;
+//! `ipp experiment retrain-noise`: the retraining noise floor of planner comparisons.
 
 use crate::ConfigArg;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Subcommand;
-use ipp_al::Progress;
-use ipp_al::studies::{ablation, mc_samples, study_data, write_ablation, write_mc_samples};
+use ipp_al::studies::{
+    ablation, mc_samples, retrain_noise, study_data, write_ablation, write_mc_samples,
+    write_retrain_noise,
+};
+use ipp_al::{ClassLabels, ErfnetLearner, Progress};
 use ipp_seg::DropoutVariant;
 use ipp_world::SplitCounts;
 use std::path::PathBuf;
@@ -56,6 +60,27 @@ pub enum StudyCommand {
         /// MC sample counts T.
         #[arg(long, value_delimiter = ',', default_value = "2,5,10,15,20,30,50")]
         samples: Vec<usize>,
+    },
+    /// The noise floor of planner comparisons: one fixed labelled set retrained from the
+    /// pretrained network with several seeds, exactly as after a mission, and scored on
+    /// the run's test set; mean ± std of test mIoU, accuracy, per-class IoU.
+    RetrainNoise {
+        #[command(flatten)]
+        config: ConfigArg,
+        /// Folder with training_set/ (a dataset folder, or a run folder's collected images).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Training seeds (each retrains as mission 0 of a run with that seed).
+        #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+        seeds: Vec<u64>,
+        /// Output folder: retrain_noise.md, .csv, .json.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// CPU threads for the network.
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long, short)]
+        quiet: bool,
     },
 }
 
@@ -131,6 +156,14 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
             let rows = mc_samples(&cfg, &data, seeds, samples, &args.out, &progress)?;
             (write_mc_samples(&args.out, &rows)?, &args.out)
         }
+        StudyCommand::RetrainNoise {
+            config,
+            dataset,
+            seeds,
+            out,
+            threads,
+            quiet,
+        } => (noise(config, dataset, seeds, out, *threads, *quiet)?, out),
     };
     println!("{md}");
     println!(
@@ -139,4 +172,49 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `ipp experiment retrain-noise`: the learner of `ipp run`, built from the same
+/// prepared (cached) pretrained network and validation/test sets.
+fn noise(
+    config: &ConfigArg,
+    dataset: &std::path::Path,
+    seeds: &[u64],
+    out: &std::path::Path,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<String> {
+    if seeds.is_empty() {
+        bail!("--seeds must name at least one seed");
+    }
+    if let Some(s) = seeds
+        .iter()
+        .enumerate()
+        .find_map(|(i, s)| seeds[..i].contains(s).then_some(s))
+    {
+        bail!("--seeds names seed {s} twice");
+    }
+    let mut cfg = config.load()?;
+    if threads.is_some() {
+        cfg.network.num_threads = threads;
+    }
+    cfg.network.apply_num_threads();
+    let split = dataset.join("training_set");
+    let pairs = ipp_al::prepare::load(dataset, "training_set", &cfg.simulator)
+        .with_context(|| format!("loading {}", split.display()))?;
+    if pairs.is_empty() {
+        bail!("{} holds no labelled images", split.display());
+    }
+    std::fs::create_dir_all(out)?;
+    let progress = Progress::new(quiet);
+    let prepared = ipp_al::prepare::prepare(&cfg, &progress)?;
+    let mut learner = ErfnetLearner::new(
+        &cfg.network,
+        &cfg.training,
+        &prepared.pretrained,
+        prepared.validation,
+        prepared.test,
+    )?;
+    let rows = retrain_noise(&cfg, &mut learner, &pairs, seeds, out, &progress)?;
+    Ok(write_retrain_noise(out, &rows, &ClassLabels::of(&cfg)?)?)
 }

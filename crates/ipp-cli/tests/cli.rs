@@ -335,6 +335,59 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
     assert_eq!(paired["seeds"].as_array().unwrap().len(), 2, "{json}");
     // A second call continues (here: finds everything done) instead of refusing.
     run_ok(&args);
+
+    // The noise floor: a run's collected images retrained with two seeds.
+    let noise = tmp.path().join("noise");
+    let collected = out.join("lawnmower/seed_0");
+    let noise_args = [
+        "experiment",
+        "retrain-noise",
+        "-q",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--dataset",
+        collected.to_str().unwrap(),
+        "--seeds",
+        "0,1",
+        "--out",
+        noise.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
+    run_ok(&noise_args);
+    let csv = read(&noise.join("retrain_noise.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
+    assert!(csv.starts_with("seed,labelled_images,best_epoch,miou,accuracy,ece,loss,iou_0,"));
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&noise.join("retrain_noise.json"))).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), 2);
+    for metric in ["miou", "accuracy", "loss"] {
+        let std = json[metric][1].as_f64();
+        assert!(std.is_some_and(f64::is_finite), "{metric}: {json}");
+    }
+    assert_eq!(json["per_class_iou"].as_array().unwrap().len(), 7);
+    let md = read(&noise.join("retrain_noise.md"));
+    assert!(
+        md.contains("| test mIoU [%] |") && md.contains("| IoU building [%] |"),
+        "{md}"
+    );
+    // Each seed's row is kept: a rerun reads them back (a planted value shows it).
+    let partial: Vec<_> = std::fs::read_dir(noise.join("partial"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(partial.len(), 2, "{partial:?}");
+    let seed1 = partial
+        .iter()
+        .find(|p| p.to_str().unwrap().contains("retrain-noise-seed1-"))
+        .unwrap();
+    let mut rows: serde_json::Value = serde_json::from_str(&read(seed1)).unwrap();
+    rows[0]["miou"] = serde_json::json!(0.5);
+    std::fs::write(seed1, rows.to_string()).unwrap();
+    run_ok(&noise_args);
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&noise.join("retrain_noise.json"))).unwrap();
+    assert_eq!(json["rows"][1]["miou"], 0.5);
 }
 
 #[test]
