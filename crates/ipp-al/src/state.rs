@@ -162,4 +162,37 @@ mod tests {
             Err(AlError::Journal { .. })
         ));
     }
+    #[test]
+    fn journal_written_before_the_test_loss_still_resumes() {
+        let mut eval = ipp_metrics::Evaluator::new(3).unwrap();
+        let probs = ndarray::Array3::from_elem((3, 1, 2), 0.5f32);
+        eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
+            .unwrap();
+        let report = eval.report(None).unwrap();
+        assert!(report.loss.is_some());
+        let mut state = RunState::new("seed: 1\n".into());
+        state.pretrained = Some(EvalRecord {
+            labelled_images: 0,
+            best_epoch: 0,
+            epochs_run: 0,
+            stopped_on_plateau: false,
+            report,
+        });
+        let mut value = serde_json::to_value(&state).unwrap();
+        value["pretrained"]["report"]
+            .as_object_mut()
+            .unwrap()
+            .remove("loss");
+        // Journals older than the retraining's end record lack these two fields as well.
+        let pretrained = value["pretrained"].as_object_mut().unwrap();
+        pretrained.remove("epochs_run");
+        pretrained.remove("stopped_on_plateau");
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("state.json");
+        std::fs::write(&path, value.to_string()).unwrap();
+        let back = RunState::load(&path).unwrap();
+        let back = back.pretrained.unwrap();
+        assert_eq!(back.report.loss, None);
+        assert_eq!((back.epochs_run, back.stopped_on_plateau), (0, false));
+    }
 }

@@ -301,7 +301,7 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
         "1",
     ];
     run_ok(&args);
-    for f in ["compare.png", "compare.md", "compare.json"] {
+    for f in ["compare.png", "compare.md", "compare.json", "compare.csv"] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     for run in [
@@ -320,8 +320,74 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
         md.contains("| lawnmower | 2 |") && md.contains("| fixed-horizon | 2 |"),
         "{md}"
     );
+    assert!(
+        md.contains("| planner | seeds | AUC - lawnmower AUC [points] | wins |"),
+        "paired table: {md}"
+    );
+    let csv = read(&out.join("compare.csv"));
+    assert_eq!(
+        csv.lines().count(),
+        1 + 2 * 2,
+        "one row per planner x seed:\n{csv}"
+    );
+    let json: serde_json::Value = serde_json::from_str(&read(&out.join("compare.json"))).unwrap();
+    let paired = &json["planners"][1]["paired_vs_lawnmower"];
+    assert_eq!(paired["seeds"].as_array().unwrap().len(), 2, "{json}");
     // A second call continues (here: finds everything done) instead of refusing.
     run_ok(&args);
+
+    // The noise floor: a run's collected images retrained with two seeds.
+    let noise = tmp.path().join("noise");
+    let collected = out.join("lawnmower/seed_0");
+    let noise_args = [
+        "experiment",
+        "retrain-noise",
+        "-q",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--dataset",
+        collected.to_str().unwrap(),
+        "--seeds",
+        "0,1",
+        "--out",
+        noise.to_str().unwrap(),
+        "--threads",
+        "1",
+    ];
+    run_ok(&noise_args);
+    let csv = read(&noise.join("retrain_noise.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
+    assert!(csv.starts_with("seed,labelled_images,best_epoch,miou,accuracy,ece,loss,iou_0,"));
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&noise.join("retrain_noise.json"))).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), 2);
+    for metric in ["miou", "accuracy", "loss"] {
+        let std = json[metric][1].as_f64();
+        assert!(std.is_some_and(f64::is_finite), "{metric}: {json}");
+    }
+    assert_eq!(json["per_class_iou"].as_array().unwrap().len(), 7);
+    let md = read(&noise.join("retrain_noise.md"));
+    assert!(
+        md.contains("| test mIoU [%] |") && md.contains("| IoU building [%] |"),
+        "{md}"
+    );
+    // Each seed's row is kept: a rerun reads them back (a planted value shows it).
+    let partial: Vec<_> = std::fs::read_dir(noise.join("partial"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(partial.len(), 2, "{partial:?}");
+    let seed1 = partial
+        .iter()
+        .find(|p| p.to_str().unwrap().contains("retrain-noise-seed1-"))
+        .unwrap();
+    let mut rows: serde_json::Value = serde_json::from_str(&read(seed1)).unwrap();
+    rows[0]["miou"] = serde_json::json!(0.5);
+    std::fs::write(seed1, rows.to_string()).unwrap();
+    run_ok(&noise_args);
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&noise.join("retrain_noise.json"))).unwrap();
+    assert_eq!(json["rows"][1]["miou"], 0.5);
 }
 
 #[test]
@@ -407,10 +473,24 @@ fn network_studies_write_their_tables() {
     for row in ["| bayesian-all | 1 |", "| non-bayesian | 2 |"] {
         assert_eq!(md.matches(row).count(), 1, "one row per model and T: {md}");
     }
-    assert_eq!(
-        read(&out.join("mc_samples.csv")).lines().count(),
-        1 + 2 * 2 * 2
-    );
+    let csv = read(&out.join("mc_samples.csv"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2);
+    // The non-Bayesian baseline is the "all" network's deterministic pass, so it equals
+    // that network at T = 1 (model,seed,samples,miou,...).
+    for seed in ["0", "1"] {
+        let miou = |model: &str, t: &str| {
+            csv.lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .find(|c| c[0] == model && c[1] == seed && c[2] == t)
+                .map(|c| c[3].to_owned())
+                .unwrap_or_else(|| panic!("no {model} row for seed {seed}, T = {t}:\n{csv}"))
+        };
+        assert_eq!(
+            miou("non-bayesian", "2"),
+            miou("bayesian-all", "1"),
+            "{csv}"
+        );
+    }
 
     let bad = ipp(&[
         "experiment",
