@@ -1,9 +1,81 @@
-//! Crash-safe file output: every result file of a run is written through here so a
-//! kill at any moment leaves either the old file or the new one, never half of one.
+//! Safe file output. Every result file of a run is written through here so a kill
+//! at any moment leaves either the old file or the new one, never half of one; and
+//! every folder the tool may later delete (`--force`, stale temporary folders) is
+//! created and removed through here, so it only ever deletes folders it made.
 
 use std::fs;
 use std::io::{self, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Marker file in every output folder this tool creates; its text names the kind of
+/// output. Only folders holding it (or empty ones) are ever deleted.
+pub const OUTPUT_MARKER: &str = ".ipp-output";
+
+/// Why an output folder was not removed.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputDirError {
+    #[error(
+        "refusing to delete {}: it is not empty and holds no {OUTPUT_MARKER} file, so this tool did not create it (move its contents away or choose another folder)",
+        path.display()
+    )]
+    NotOurs { path: PathBuf },
+    #[error("cannot remove or create output folder {}: {cause}", path.display())]
+    Io { path: PathBuf, cause: io::Error },
+}
+
+impl OutputDirError {
+    fn io(path: &Path) -> impl FnOnce(io::Error) -> Self + '_ {
+        move |cause| Self::Io {
+            path: path.to_owned(),
+            cause,
+        }
+    }
+}
+
+/// Creates `dir` (and its parents) when missing and marks it as an output folder of
+/// this tool holding `kind` (e.g. `run`, `dataset`), so a later `--force` may replace it.
+pub fn create_output_dir(dir: &Path, kind: &str) -> Result<(), OutputDirError> {
+    fs::create_dir_all(dir).map_err(OutputDirError::io(dir))?;
+    let marker = dir.join(OUTPUT_MARKER);
+    fs::write(&marker, format!("{kind}\n")).map_err(OutputDirError::io(&marker))
+}
+
+/// Whether `dir` is a folder this tool created ([`create_output_dir`]).
+#[must_use]
+pub fn is_output_dir(dir: &Path) -> bool {
+    dir.join(OUTPUT_MARKER).is_file()
+}
+
+/// Whether [`remove_output_dir`] would delete `dir`: `Ok(true)` when it is an empty
+/// or marked folder, `Ok(false)` when it is absent, an error for anything else.
+/// Lets a command refuse before any long work.
+pub fn check_removable(dir: &Path) -> Result<bool, OutputDirError> {
+    let meta = match fs::symlink_metadata(dir) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+        other => other.map_err(OutputDirError::io(dir))?,
+    };
+    let empty = meta.is_dir()
+        && fs::read_dir(dir)
+            .map_err(OutputDirError::io(dir))?
+            .next()
+            .is_none();
+    if empty || (meta.is_dir() && is_output_dir(dir)) {
+        Ok(true)
+    } else {
+        Err(OutputDirError::NotOurs {
+            path: dir.to_owned(),
+        })
+    }
+}
+
+/// Deletes `dir` with everything in it, but only when it is empty or marked by
+/// [`create_output_dir`] (absent: nothing to do): anything else may be a user's data.
+pub fn remove_output_dir(dir: &Path) -> Result<(), OutputDirError> {
+    if check_removable(dir)? {
+        fs::remove_dir_all(dir).map_err(OutputDirError::io(dir))?;
+    }
+    Ok(())
+}
 
 /// Writes `path` by letting `fill` stream into a sibling temporary file, syncing it
 /// and renaming it over `path`. The parent folder is created when missing.
@@ -78,6 +150,43 @@ mod tests {
         let leftovers = fs::read_dir(path.parent().unwrap()).unwrap().count();
         assert_eq!(leftovers, 1, "temporary file left behind");
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_marked_or_empty_folders_are_removed() {
+        let tmp = std::env::temp_dir().join(format!("ipp-core-outdir-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&tmp);
+        let users = tmp.join("thesis");
+        fs::create_dir_all(users.join("data")).unwrap();
+        fs::write(users.join("thesis.tex"), "years of work").unwrap();
+        assert!(check_removable(&users).is_err());
+        let err = remove_output_dir(&users).unwrap_err();
+        assert!(matches!(err, OutputDirError::NotOurs { .. }), "{err}");
+        assert!(err.to_string().contains("thesis") && err.to_string().contains(OUTPUT_MARKER));
+        assert!(users.join("thesis.tex").is_file() && users.join("data").is_dir());
+        let file = users.join("thesis.tex");
+        assert!(matches!(
+            remove_output_dir(&file),
+            Err(OutputDirError::NotOurs { .. })
+        ));
+
+        let ours = tmp.join("run");
+        create_output_dir(&ours, "run").unwrap();
+        fs::write(ours.join("state.json"), "{}").unwrap();
+        assert!(is_output_dir(&ours) && check_removable(&ours).unwrap());
+        assert_eq!(
+            fs::read_to_string(ours.join(OUTPUT_MARKER)).unwrap(),
+            "run\n"
+        );
+        remove_output_dir(&ours).unwrap();
+        assert!(!ours.exists() && !check_removable(&ours).unwrap());
+        remove_output_dir(&ours).unwrap();
+
+        let empty = tmp.join("empty");
+        fs::create_dir_all(&empty).unwrap();
+        remove_output_dir(&empty).unwrap();
+        assert!(!empty.exists());
+        fs::remove_dir_all(&tmp).unwrap();
     }
 
     #[test]

@@ -24,6 +24,6 @@ pub use error::{CoreError, Result};
 pub use flight::UavSpec;
 pub use geometry::{Pose, Rect};
 pub use grid::{CellRect, Grid};
-pub use palette::{LabelDecodeError, Palette, PaletteEntry};
+pub use palette::{OffPalette, Palette, PaletteEntry, UnknownClass};
 pub use sat::SummedAreaTable;
 pub use sensing::{Capture, Prediction, SegmentError, Segmenter, Sensor, SensorError};

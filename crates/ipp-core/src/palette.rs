@@ -18,31 +18,58 @@ pub struct Palette {
     entries: Vec<PaletteEntry>,
 }
 
-/// Label image pixels whose colour is in no palette entry: counted, with the most
-/// frequent offending colours, so the user can see what is wrong with the file.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LabelDecodeError {
-    pub unknown_pixels: u64,
-    pub total_pixels: u64,
+/// What [`Palette::decode`] found outside the palette: real label images that were
+/// resampled, compressed or hand-edited carry a few such colours, which decode to
+/// class 0 (ignore, as the reference does); the caller decides how many are too many.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct OffPalette {
+    /// Pixels whose colour is in no palette entry.
+    pub pixels: u64,
+    /// All pixels of the image.
+    pub total: u64,
     /// Up to five `(colour, count)` pairs, most frequent first.
     pub examples: Vec<([u8; 3], u64)>,
 }
 
-impl fmt::Display for LabelDecodeError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} of {} label pixels have a colour not in the palette (most frequent:",
-            self.unknown_pixels, self.total_pixels
-        )?;
-        for (c, n) in &self.examples {
-            write!(f, " ({},{},{}) x{n}", c[0], c[1], c[2])?;
+impl OffPalette {
+    /// Share of off-palette pixels, in `[0, 1]`.
+    #[must_use]
+    pub fn fraction(&self) -> f64 {
+        if self.total == 0 {
+            0.0
+        } else {
+            self.pixels as f64 / self.total as f64
         }
-        write!(f, ")")
     }
 }
 
-impl std::error::Error for LabelDecodeError {}
+impl fmt::Display for OffPalette {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} of {} label pixels ({:.2} %) have a colour not in the palette",
+            self.pixels,
+            self.total,
+            100.0 * self.fraction()
+        )?;
+        if !self.examples.is_empty() {
+            write!(f, " (most frequent:")?;
+            for (c, n) in &self.examples {
+                write!(f, " ({},{},{}) x{n}", c[0], c[1], c[2])?;
+            }
+            write!(f, ")")?;
+        }
+        Ok(())
+    }
+}
+
+/// A class index past the end of the palette: an encoder must never guess a colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("class index {index} is not in the palette of {classes} classes")]
+pub struct UnknownClass {
+    pub index: u8,
+    pub classes: usize,
+}
 
 impl Palette {
     /// Validates that there is at least an ignore class plus one class, at most 255
@@ -100,16 +127,16 @@ impl Palette {
         &self.entries
     }
 
+    /// The label colour of `class`; `None` past the end of the palette.
     #[must_use]
-    pub fn colour(&self, class: u8) -> [u8; 3] {
-        self.entries
-            .get(usize::from(class))
-            .map_or([0, 0, 0], |e| e.colour)
+    pub fn colour(&self, class: u8) -> Option<[u8; 3]> {
+        self.entries.get(usize::from(class)).map(|e| e.colour)
     }
 
-    /// Colour label image -> class-index image. Exact colour matching; every
-    /// unknown colour is counted and reported rather than silently mapped.
-    pub fn decode(&self, labels: &RgbImage) -> Result<GrayImage, LabelDecodeError> {
+    /// Colour label image -> class-index image by exact colour matching. Colours in
+    /// no entry become class 0 (ignore) and are counted in the returned [`OffPalette`].
+    #[must_use]
+    pub fn decode(&self, labels: &RgbImage) -> (GrayImage, OffPalette) {
         let lookup: HashMap<[u8; 3], u8> = self
             .entries
             .iter()
@@ -127,24 +154,34 @@ impl Palette {
                 }
             }
         });
-        if unknown.is_empty() {
-            return Ok(out);
-        }
         let mut examples: Vec<_> = unknown.into_iter().collect();
         examples.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        Err(LabelDecodeError {
-            unknown_pixels: examples.iter().map(|e| e.1).sum(),
-            total_pixels: u64::from(labels.width()) * u64::from(labels.height()),
+        let off = OffPalette {
+            pixels: examples.iter().map(|e| e.1).sum(),
+            total: u64::from(labels.width()) * u64::from(labels.height()),
             examples: examples.into_iter().take(5).collect(),
-        })
+        };
+        (out, off)
     }
 
-    /// Class-index image -> colour label image (indices past the palette become black).
-    #[must_use]
-    pub fn encode(&self, classes: &GrayImage) -> RgbImage {
-        RgbImage::from_fn(classes.width(), classes.height(), |x, y| {
-            Rgb(self.colour(classes.get_pixel(x, y).0[0]))
-        })
+    /// Class-index image -> colour label image; an index past the palette is an error.
+    pub fn encode(&self, classes: &GrayImage) -> Result<RgbImage, UnknownClass> {
+        if let Some(&index) = classes
+            .as_raw()
+            .iter()
+            .find(|&&i| usize::from(i) >= self.len())
+        {
+            return Err(UnknownClass {
+                index,
+                classes: self.len(),
+            });
+        }
+        let lut: Vec<[u8; 3]> = self.entries.iter().map(|e| e.colour).collect();
+        Ok(RgbImage::from_fn(
+            classes.width(),
+            classes.height(),
+            |x, y| Rgb(lut[usize::from(classes.get_pixel(x, y).0[0])]),
+        ))
     }
 }
 
@@ -153,20 +190,50 @@ mod tests {
     use super::*;
 
     #[test]
-    fn round_trip_and_unknown_colours_are_counted() {
+    fn round_trip_and_off_palette_colours_become_ignore_and_are_counted() {
         let p = Palette::potsdam();
         let classes = GrayImage::from_fn(4, 3, |x, y| Luma([((x + y) % 7) as u8]));
-        let colour = p.encode(&classes);
-        assert_eq!(p.decode(&colour).unwrap(), classes);
+        let colour = p.encode(&classes).unwrap();
+        let clean = OffPalette {
+            pixels: 0,
+            total: 12,
+            examples: Vec::new(),
+        };
+        assert_eq!(p.decode(&colour), (classes.clone(), clean));
 
         let mut bad = colour.clone();
         bad.put_pixel(0, 0, Rgb([1, 2, 3]));
         bad.put_pixel(1, 0, Rgb([1, 2, 3]));
         bad.put_pixel(2, 0, Rgb([9, 9, 9]));
-        let err = p.decode(&bad).unwrap_err();
-        assert_eq!(err.unknown_pixels, 3);
-        assert_eq!(err.examples[0], ([1, 2, 3], 2));
-        assert!(err.to_string().contains("3 of 12 label pixels"));
+        let (decoded, off) = p.decode(&bad);
+        assert_eq!(off.pixels, 3);
+        assert_eq!(off.examples[0], ([1, 2, 3], 2));
+        assert!((off.fraction() - 0.25).abs() < 1e-12);
+        assert!(
+            off.to_string().contains("3 of 12 label pixels (25.00 %)"),
+            "{off}"
+        );
+        for x in 0..3 {
+            assert_eq!(decoded.get_pixel(x, 0).0[0], 0, "stray colour -> ignore");
+        }
+        assert_eq!(decoded.get_pixel(3, 0), classes.get_pixel(3, 0));
+    }
+
+    #[test]
+    fn unknown_classes_have_no_colour() {
+        let p = Palette::potsdam();
+        assert_eq!(p.colour(6), Some([255, 0, 0]));
+        assert_eq!(p.colour(7), None);
+        let err = p
+            .encode(&GrayImage::from_pixel(2, 2, Luma([9])))
+            .unwrap_err();
+        assert_eq!(
+            err,
+            UnknownClass {
+                index: 9,
+                classes: 7
+            }
+        );
     }
 
     #[test]

@@ -34,10 +34,18 @@ pub trait Sensor {
     fn label(&mut self, pose: &Pose) -> Result<Option<GrayImage>, SensorError>;
 }
 
-/// Failure of a segmenter (framework or shape errors), boxed to keep this trait framework-free.
+/// Failure of a segmenter (framework or shape errors), boxed to keep this trait
+/// framework-free. The message holds the cause; it is not also `source()`, so a
+/// `{:#}` chain prints it once.
 #[derive(Debug, thiserror::Error)]
 #[error("segmentation failed: {0}")]
-pub struct SegmentError(#[from] pub BoxError);
+pub struct SegmentError(pub BoxError);
+
+impl From<BoxError> for SegmentError {
+    fn from(e: BoxError) -> Self {
+        Self(e)
+    }
+}
 
 /// Per-pixel class probabilities and model uncertainty for one image.
 #[derive(Debug, Clone, PartialEq)]
