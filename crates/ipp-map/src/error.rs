@@ -37,25 +37,25 @@ pub enum MapError {
     EmptyFootprint { footprint: Rect, gsd: f64 },
     #[error("the map has taken {updates} updates, the most its 32-bit hit tables can count")]
     TooManyUpdates { updates: u64 },
-    #[error("cannot get {values} x {value_bytes} B of memory for the map: {source}")]
+    #[error("cannot get {values} x {value_bytes} B of memory for the map: {cause}")]
     OutOfMemory {
         values: usize,
         value_bytes: usize,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("cannot encode PNG {}: {source}", path.display())]
+    #[error("cannot encode PNG {}: {cause}", path.display())]
     Png {
         path: PathBuf,
-        source: png::EncodingError,
+        cause: png::EncodingError,
     },
-    #[error("cannot write .npy header {}: {source}", path.display())]
+    #[error("cannot write .npy header {}: {cause}", path.display())]
     Npy {
         path: PathBuf,
-        source: ndarray_npy::WriteNpyError,
+        cause: ndarray_npy::WriteNpyError,
     },
 }

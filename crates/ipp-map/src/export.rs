@@ -82,9 +82,9 @@ fn write_atomic(
     path: &Path,
     body: impl FnOnce(&File) -> Result<(), MapError>,
 ) -> Result<(), MapError> {
-    let io = |source| MapError::Io {
+    let io = |cause| MapError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let name = path
         .file_name()
@@ -110,13 +110,13 @@ fn write_png(
     colour: png::ColorType,
     mut row: impl FnMut(usize, &mut [u8]),
 ) -> Result<(), MapError> {
-    let png_err = |source| MapError::Png {
+    let png_err = |cause| MapError::Png {
         path: path.to_owned(),
-        source,
+        cause,
     };
     let too_big = || MapError::Png {
         path: path.to_owned(),
-        source: png::EncodingError::LimitsExceeded,
+        cause: png::EncodingError::LimitsExceeded,
     };
     let (w, h) = (
         u32::try_from(width).map_err(|_| too_big())?,
@@ -131,9 +131,9 @@ fn write_png(
         let mut line = vec![0u8; width * colour.samples()];
         for r in 0..height {
             row(r, &mut line);
-            stream.write_all(&line).map_err(|source| MapError::Io {
+            stream.write_all(&line).map_err(|cause| MapError::Io {
                 path: path.to_owned(),
-                source,
+                cause,
             })?;
         }
         stream.finish().map_err(png_err)?;
@@ -150,18 +150,18 @@ fn write_npy<A: ndarray_npy::WritableElement>(
     mut rows: impl FnMut(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), MapError> {
     write_atomic(path, |file| {
-        ndarray_npy::write_zeroed_npy::<A, _>(file, ndarray::IxDyn(shape)).map_err(|source| {
+        ndarray_npy::write_zeroed_npy::<A, _>(file, ndarray::IxDyn(shape)).map_err(|cause| {
             MapError::Npy {
                 path: path.to_owned(),
-                source,
+                cause,
             }
         })?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
         rows(&mut out)
             .and_then(|()| out.flush())
-            .map_err(|source| MapError::Io {
+            .map_err(|cause| MapError::Io {
                 path: path.to_owned(),
-                source,
+                cause,
             })
     })
 }
@@ -185,6 +185,8 @@ impl TerrainMap {
                 map: k,
             });
         }
+        // One colour per class: `best < k == palette.len()` indexes it.
+        let colours: Vec<[u8; 3]> = palette.entries().iter().map(|e| e.colour).collect();
         let (w, h) = self.dims();
         let mut planes = vec![0.0f32; k * w];
         let mut hits = vec![0u32; w];
@@ -204,7 +206,7 @@ impl TerrainMap {
                             best
                         }
                     });
-                    palette.colour(best as u8)
+                    colours[best]
                 };
                 px.copy_from_slice(&colour);
             }
@@ -317,9 +319,9 @@ impl TerrainMap {
     /// `semantic.png`, `uncertainty.png`, `hits.png`, `semantic_mean.npy`,
     /// `variance.npy`, `uncertainty.npy`, `hits.npy`.
     pub fn export(&self, dir: &Path, palette: &Palette) -> Result<MapFiles, MapError> {
-        std::fs::create_dir_all(dir).map_err(|source| MapError::Io {
+        std::fs::create_dir_all(dir).map_err(|cause| MapError::Io {
             path: dir.to_owned(),
-            source,
+            cause,
         })?;
         let files = MapFiles {
             semantic_png: dir.join("semantic.png"),

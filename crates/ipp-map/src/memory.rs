@@ -28,10 +28,10 @@ pub(crate) struct Resident<T> {
 impl<T: Pod> Resident<T> {
     /// Maps and faults in `len` zeroed values; fails only when the OS refuses the memory.
     pub fn zeroed(len: usize) -> Result<Self, MapError> {
-        let refused = |source| MapError::OutOfMemory {
+        let refused = |cause| MapError::OutOfMemory {
             values: len,
             value_bytes: size_of::<T>(),
-            source,
+            cause,
         };
         let bytes = Layout::array::<T>(len)
             .map_err(|_| refused(std::io::ErrorKind::OutOfMemory.into()))?

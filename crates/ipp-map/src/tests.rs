@@ -308,7 +308,7 @@ fn export_round_trips_through_npy_and_png() {
             let expected = if hits[(r, c)] == 0 {
                 crate::UNOBSERVED_COLOUR
             } else {
-                palette.colour(best as u8)
+                palette.colour(best as u8).unwrap()
             };
             assert_eq!(png.get_pixel(c as u32, r as u32).0, expected, "({r}, {c})");
             if hits[(r, c)] == 0 {

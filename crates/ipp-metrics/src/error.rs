@@ -50,17 +50,15 @@ pub enum MetricsError {
     Font { name: &'static str },
     #[error("plotting {path} failed: {message}")]
     Plot { path: PathBuf, message: String },
-    #[error("writing {path} failed: {source}")]
+    #[error("writing {path} failed: {cause}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("JSON for {path}: {source}")]
+    #[error("JSON for {path}: {cause}")]
     Json {
         path: PathBuf,
-        #[source]
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
 }
 

@@ -99,29 +99,27 @@ impl SegmentationReport {
 
     /// Writes the report as pretty JSON.
     pub fn write_json(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path).map_err(|source| MetricsError::Io {
+        let file = std::fs::File::create(path).map_err(|cause| MetricsError::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
-        serde_json::to_writer_pretty(std::io::BufWriter::new(file), self).map_err(|source| {
+        serde_json::to_writer_pretty(std::io::BufWriter::new(file), self).map_err(|cause| {
             MetricsError::Json {
                 path: path.to_path_buf(),
-                source,
+                cause,
             }
         })
     }
 
     /// Reads a report written by [`Self::write_json`].
     pub fn read_json(path: &Path) -> Result<Self> {
-        let file = std::fs::File::open(path).map_err(|source| MetricsError::Io {
+        let file = std::fs::File::open(path).map_err(|cause| MetricsError::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
-        serde_json::from_reader(std::io::BufReader::new(file)).map_err(|source| {
-            MetricsError::Json {
-                path: path.to_path_buf(),
-                source,
-            }
+        serde_json::from_reader(std::io::BufReader::new(file)).map_err(|cause| MetricsError::Json {
+            path: path.to_path_buf(),
+            cause,
         })
     }
 }

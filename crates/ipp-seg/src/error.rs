@@ -30,28 +30,35 @@ pub enum SegError {
     Checkpoint { path: PathBuf, reason: String },
     #[error("checkpoint {path} has no tensor named {name}")]
     MissingTensor { path: PathBuf, name: String },
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("python script {script}: {reason}")]
     Python { script: PathBuf, reason: String },
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
     #[error("libtorch: {0}")]
-    Torch(#[from] tch::TchError),
+    Torch(tch::TchError),
+}
+
+/// By hand, not `#[from]`: that would also expose the error as `source()`, and a
+/// `{:#}` chain would print it twice (it is in the message already).
+impl From<tch::TchError> for SegError {
+    fn from(e: tch::TchError) -> Self {
+        Self::Torch(e)
+    }
 }
 
 /// Result alias of this crate.
 pub type Result<T, E = SegError> = std::result::Result<T, E>;
 
 impl SegError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Self::Io {
             path: path.into(),
-            source,
+            cause,
         }
     }
 
