@@ -318,6 +318,19 @@ impl PlannerConfig {
         positive_list("mcts.step_sizes", &m.step_sizes)
     }
 
+    /// The checks that need the camera and the world (flight area at `altitude`, the
+    /// start pose, the image planners' `edge_width` against the image size): run
+    /// before any long work, so a misfit never waits for the first replan.
+    pub fn validate_for(&self, camera: &Camera, world: &Rect) -> Result<(), PlanError> {
+        crate::planner::flight_area(camera, world, self.altitude)?;
+        self.start_pose(camera, world)?;
+        if matches!(self.kind, PlannerKind::Image | PlannerKind::ImageGradient) {
+            let [w, h] = camera.resolution();
+            crate::image::check_edge_width(self.edge_width, w, h)?;
+        }
+        Ok(())
+    }
+
     /// The first pose of every mission; a corner puts the footprint (at `altitude`) into that
     /// corner of `world`, so `top_left` is the reference's `(30, 30, 30)` at paper scale.
     pub fn start_pose(&self, camera: &Camera, world: &Rect) -> Result<Pose, PlanError> {
@@ -451,5 +464,55 @@ mod tests {
         ));
         c.starting_position = StartPosition::Position([10.0, 30.0, 30.0]);
         assert!(c.start_pose(&cam, &world).is_err());
+    }
+
+    #[test]
+    fn misfits_with_camera_and_world_are_found_before_flying() {
+        let cam = Camera::new(&CameraConfig {
+            resolution: [32, 32],
+            angle: [45.0, 45.0],
+        })
+        .unwrap();
+        let world = Rect::new(0.0, 0.0, 120.0, 120.0);
+        let ok = PlannerConfig {
+            kind: PlannerKind::Image,
+            altitude: 10.0,
+            starting_position: StartPosition::Position([11.0, 11.0, 10.0]),
+            ..PlannerConfig::default()
+        };
+        ok.validate_for(&cam, &world).unwrap();
+        // 2 x 17 px of edge strips do not fit a 32 px image; only image planners care.
+        let wide = PlannerConfig {
+            edge_width: 17,
+            ..ok.clone()
+        };
+        assert_eq!(
+            wide.validate_for(&cam, &world),
+            Err(PlanError::EdgeWidth {
+                edge_width: 17,
+                width: 32,
+                height: 32
+            })
+        );
+        PlannerConfig {
+            kind: PlannerKind::Lawnmower,
+            ..wide
+        }
+        .validate_for(&cam, &world)
+        .unwrap();
+        // At 70 m the 140 m footprint leaves no position inside the 120 m world.
+        let high = PlannerConfig {
+            altitude: 70.0,
+            ..ok.clone()
+        };
+        assert!(matches!(
+            high.validate_for(&cam, &world),
+            Err(PlanError::WorldTooSmall { .. })
+        ));
+        let outside = PlannerConfig {
+            starting_position: StartPosition::Position([5.0, 11.0, 10.0]),
+            ..ok
+        };
+        assert!(outside.validate_for(&cam, &world).is_err());
     }
 }

@@ -37,6 +37,22 @@ fn sobel_magnitude(u: &ArrayView2<'_, f32>, r: usize, c: usize) -> f64 {
     gx.hypot(gy)
 }
 
+/// The edge strips of a `width x height` image must not overlap.
+pub(crate) fn check_edge_width(
+    edge_width: usize,
+    width: usize,
+    height: usize,
+) -> Result<(), PlanError> {
+    if 2 * edge_width > height.min(width) {
+        return Err(PlanError::EdgeWidth {
+            edge_width,
+            width,
+            height,
+        });
+    }
+    Ok(())
+}
+
 impl ImagePlanner {
     #[must_use]
     pub fn new(cfg: &PlannerConfig, gradient: bool) -> Self {
@@ -89,13 +105,7 @@ impl Planner for ImagePlanner {
         let u = prediction.uncertainty.view();
         let (h, w) = u.dim();
         let e = self.edge_width;
-        if 2 * e > h.min(w) {
-            return Err(PlanError::EdgeWidth {
-                edge_width: e,
-                width: w,
-                height: h,
-            });
-        }
+        check_edge_width(e, w, h)?;
         let area = ctx.valid_area(self.altitude)?;
         let fp = ctx.camera.footprint(&ctx.pose);
         let (ex, ey) = (

@@ -37,18 +37,24 @@ pub struct PlanContext<'a> {
     pub world: Rect,
 }
 
+/// Positions at altitude `z` whose footprint through `camera` stays 1 m inside `world`
+/// (reference margin); none is an error.
+pub fn flight_area(camera: &Camera, world: &Rect, z: f64) -> Result<Rect, PlanError> {
+    let area = camera.valid_positions(world, z, 1.0);
+    if area.x1 >= area.x0 && area.y1 >= area.y0 {
+        Ok(area)
+    } else {
+        Err(PlanError::WorldTooSmall {
+            world: *world,
+            altitude: z,
+        })
+    }
+}
+
 impl PlanContext<'_> {
     /// Positions at altitude `z` whose footprint stays 1 m inside the world (reference margin).
     pub fn valid_area(&self, z: f64) -> Result<Rect, PlanError> {
-        let area = self.camera.valid_positions(&self.world, z, 1.0);
-        if area.x1 >= area.x0 && area.y1 >= area.y0 {
-            Ok(area)
-        } else {
-            Err(PlanError::WorldTooSmall {
-                world: self.world,
-                altitude: z,
-            })
-        }
+        flight_area(self.camera, &self.world, z)
     }
 
     #[must_use]
