@@ -40,6 +40,11 @@ pub struct SimulatorConfig {
     pub generic: GenericConfig,
     /// Procedural world.
     pub synthetic: SyntheticConfig,
+    /// Largest share of a colour label image's pixels that may have a colour outside
+    /// the palette (resampled, compressed or hand-edited labels); those pixels become
+    /// class 0 (ignore) and are counted. A larger share stops loading: the palette is
+    /// probably wrong.
+    pub max_off_palette_fraction: f64,
 }
 
 impl Default for SimulatorConfig {
@@ -52,6 +57,7 @@ impl Default for SimulatorConfig {
             potsdam: PotsdamConfig::default(),
             generic: GenericConfig::default(),
             synthetic: SyntheticConfig::default(),
+            max_off_palette_fraction: 0.05,
         }
     }
 }
@@ -81,6 +87,12 @@ impl SimulatorConfig {
                 format!("{:?} px must lie in 1..=65536", self.world_range),
             ));
         }
+        if !(0.0..=1.0).contains(&self.max_off_palette_fraction) {
+            return Err(WorldError::config(
+                "simulator.max_off_palette_fraction",
+                format!("{} must lie in [0, 1]", self.max_off_palette_fraction),
+            ));
+        }
         Camera::new(&self.sensor)?;
         match self.name {
             WorldKind::Potsdam => self.potsdam.validate(self.world_range),
@@ -93,10 +105,7 @@ impl SimulatorConfig {
     /// paths inside it are resolved against the file's folder.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(WorldError::io(path))?;
-        let mut cfg: Self = serde_yaml_ng::from_str(&text).map_err(|source| WorldError::Yaml {
-            path: path.to_owned(),
-            source,
-        })?;
+        let mut cfg: Self = serde_yaml_ng::from_str(&text).map_err(WorldError::yaml(path))?;
         let base = path.parent().unwrap_or(Path::new("."));
         cfg.rebase(base);
         Ok(cfg)
@@ -468,6 +477,14 @@ mod tests {
                 .to_string()
                 .contains("path_to_orthomosaic")
         );
+        for bad in [-0.1, 1.5, f64::NAN] {
+            let c = SimulatorConfig {
+                max_off_palette_fraction: bad,
+                ..SimulatorConfig::default()
+            };
+            let err = c.validate().unwrap_err().to_string();
+            assert!(err.contains("max_off_palette_fraction"), "{err}");
+        }
         let mut d = DatasetConfig::default();
         d.fractions.test_set = 0.5;
         assert!(d.validate().unwrap_err().to_string().contains("sum to"));

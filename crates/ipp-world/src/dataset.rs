@@ -10,6 +10,7 @@ use crate::config::{DatasetConfig, SplitAxis};
 use crate::world::write_png_rgb;
 use crate::{Result, SimulatedCamera, WorldError};
 use image::{GrayImage, RgbImage};
+use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir};
 use ipp_core::{Palette, Pose, Rect};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -111,8 +112,10 @@ pub fn split_areas(
 
 /// Renders the dataset into `out_dir`. Poses are uniform over the positions whose
 /// footprint stays inside the split's band. Refuses a non-empty `out_dir` unless
-/// `force`; everything is written to a sibling temporary folder first and renamed
-/// into place, so an interrupted run leaves no half-written dataset.
+/// `force`, and even then replaces only a folder this tool created (see
+/// [`ipp_core::fsutil::remove_output_dir`]); everything is written to a sibling
+/// temporary folder first and renamed into place, so an interrupted run leaves no
+/// half-written dataset.
 pub fn generate_dataset(
     camera: &SimulatedCamera,
     cfg: &DatasetConfig,
@@ -131,18 +134,17 @@ pub fn generate_dataset(
             path: out_dir.to_owned(),
         });
     }
+    // Refuse a folder that is not ours before rendering anything.
+    check_removable(out_dir)?;
     let tmp = temp_sibling(out_dir);
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(WorldError::io(&tmp))?;
-    }
+    remove_output_dir(&tmp)?;
+    create_output_dir(&tmp, "dataset")?;
     let result = write_all(camera, cfg, &splits, &tmp);
     if let Err(e) = result {
-        let _ = std::fs::remove_dir_all(&tmp);
+        let _ = remove_output_dir(&tmp);
         return Err(e);
     }
-    if out_dir.exists() {
-        std::fs::remove_dir_all(out_dir).map_err(WorldError::io(out_dir))?;
-    }
+    remove_output_dir(out_dir)?;
     std::fs::rename(&tmp, out_dir).map_err(WorldError::io(out_dir))?;
     Ok(SplitSummary {
         world_range: [world.width(), world.height()],
@@ -193,7 +195,7 @@ fn write_all(
                 let label = camera.render_label(pose)?;
                 write_png_rgb(&image, &dir.join(format!("image/rgb_{i:05}.png")))?;
                 write_png_rgb(
-                    &palette.encode(&label),
+                    &palette.encode(&label)?,
                     &dir.join(format!("anno/gt_{i:05}.png")),
                 )
             })?;
@@ -217,17 +219,27 @@ fn write_all(
         splits: splits.to_vec(),
     };
     let path = root.join("split.yaml");
-    let text = serde_yaml_ng::to_string(&summary).map_err(|source| WorldError::Yaml {
-        path: path.clone(),
-        source,
-    })?;
+    let text = serde_yaml_ng::to_string(&summary).map_err(WorldError::yaml(&path))?;
     std::fs::write(&path, text).map_err(WorldError::io(&path))
 }
 
-/// Loads one split folder (e.g. `dataset/training_set`) as `(image, class-index
-/// label)` pairs in file order; labels are colour PNGs decoded with `palette`, or
-/// single-channel PNGs of class indices (what a run's `training_set/` holds).
-pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayImage)>> {
+/// A loaded split: `(image, class-index label)` pairs in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelledSplit {
+    pub pairs: Vec<(RgbImage, GrayImage)>,
+    /// Label pixels of all images whose colour was outside the palette (now class 0).
+    pub off_palette_pixels: u64,
+}
+
+/// Loads one split folder (e.g. `dataset/training_set`); labels are colour PNGs
+/// decoded with `palette` (each may have up to `max_off_palette_fraction` pixels of
+/// other colours, which become class 0), or single-channel PNGs of class indices
+/// (what a run's `training_set/` holds). An unreadable folder entry is an error.
+pub fn load_split(
+    dir: &Path,
+    palette: &Palette,
+    max_off_palette_fraction: f64,
+) -> Result<LabelledSplit> {
     let image_dir = dir.join("image");
     if !image_dir.is_dir() {
         return Err(WorldError::MissingFile {
@@ -235,18 +247,25 @@ pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayIm
             path: image_dir,
         });
     }
-    let mut names: Vec<String> = std::fs::read_dir(&image_dir)
-        .map_err(WorldError::io(&image_dir))?
-        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
-        .filter(|n| n.starts_with("rgb_") && n.ends_with(".png"))
-        .collect();
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(&image_dir).map_err(WorldError::io(&image_dir))? {
+        let name = entry
+            .map_err(WorldError::io(&image_dir))?
+            .file_name()
+            .to_string_lossy()
+            .into_owned();
+        if name.starts_with("rgb_") && name.ends_with(".png") {
+            names.push(name);
+        }
+    }
     names.sort();
-    names
+    let loaded: Vec<((RgbImage, GrayImage), u64)> = names
         .par_iter()
         .map(|name| {
             let image = crate::world::read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let label = crate::world::read_labels_any(&gt, palette)?;
+            let (label, off) =
+                crate::world::read_labels_any(&gt, palette, max_off_palette_fraction)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,
@@ -255,9 +274,14 @@ pub fn load_split(dir: &Path, palette: &Palette) -> Result<Vec<(RgbImage, GrayIm
                     expected_from: name.clone(),
                 });
             }
-            Ok((image, label))
+            Ok(((image, label), off))
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    let off_palette_pixels = loaded.iter().map(|l| l.1).sum();
+    Ok(LabelledSplit {
+        pairs: loaded.into_iter().map(|l| l.0).collect(),
+        off_palette_pixels,
+    })
 }
 
 #[cfg(test)]
@@ -308,15 +332,16 @@ mod tests {
         generate_dataset(&cam, &cfg(), &out, false).unwrap();
         let split = out.join("test_set");
         let palette = cam.world().palette();
-        let colour = load_split(&split, palette).unwrap();
+        let colour = load_split(&split, palette, 0.0).unwrap();
+        assert_eq!(colour.off_palette_pixels, 0);
         // Rewrite the labels as single-channel class indices, as a run stores them.
         for entry in std::fs::read_dir(split.join("anno")).unwrap() {
             let path = entry.unwrap().path();
-            let labels = crate::world::read_labels_any(&path, palette).unwrap();
+            let (labels, _) = crate::world::read_labels_any(&path, palette, 0.0).unwrap();
             labels.save(&path).unwrap();
             assert_eq!(image::open(&path).unwrap().color(), image::ColorType::L8);
         }
-        assert_eq!(load_split(&split, palette).unwrap(), colour);
+        assert_eq!(load_split(&split, palette, 0.0).unwrap(), colour);
     }
 
     #[test]
@@ -332,7 +357,9 @@ mod tests {
             .collect();
         assert_eq!(bands, vec![(0.0, 60.0), (60.0, 90.0), (90.0, 120.0)]);
         for s in &summary.splits {
-            let pairs = load_split(&out.join(&s.name), cam.world().palette()).unwrap();
+            let pairs = load_split(&out.join(&s.name), cam.world().palette(), 0.0)
+                .unwrap()
+                .pairs;
             assert_eq!(pairs.len(), s.count);
             let poses = std::fs::read_to_string(out.join(&s.name).join("poses.csv")).unwrap();
             for line in poses.lines().skip(1) {
@@ -369,7 +396,7 @@ mod tests {
     }
 
     #[test]
-    fn refuses_non_empty_folder_unless_forced() {
+    fn force_replaces_only_a_dataset_this_tool_wrote() {
         let cam = camera();
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("ds");
@@ -377,9 +404,19 @@ mod tests {
         std::fs::write(out.join("keep.txt"), "x").unwrap();
         let err = generate_dataset(&cam, &cfg(), &out, false).unwrap_err();
         assert!(matches!(err, WorldError::NotEmpty { .. }), "{err}");
-        assert!(out.join("keep.txt").exists());
-        generate_dataset(&cam, &cfg(), &out, true).unwrap();
-        assert!(!out.join("keep.txt").exists() && out.join("split.yaml").exists());
+        let err = generate_dataset(&cam, &cfg(), &out, true).unwrap_err();
+        assert!(err.to_string().contains("refusing to delete"), "{err}");
+        assert!(
+            out.join("keep.txt").exists(),
+            "a user's file survives --force"
+        );
+        std::fs::remove_file(out.join("keep.txt")).unwrap();
+        generate_dataset(&cam, &cfg(), &out, false).unwrap();
+        let first = std::fs::read(out.join("split.yaml")).unwrap();
+        let mut other = cfg();
+        other.seed = 8;
+        generate_dataset(&cam, &other, &out, true).unwrap();
+        assert_ne!(std::fs::read(out.join("split.yaml")).unwrap(), first);
         let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
         assert_eq!(leftovers.len(), 1, "temporary folder left behind");
     }
@@ -408,8 +445,12 @@ mod tests {
             test_set: 0.0,
         };
         assert!(split_areas(&cam.world().extent(), cam.camera(), &c).is_ok());
-        let err =
-            load_split(Path::new("/nonexistent/ds/test_set"), &Palette::potsdam()).unwrap_err();
+        let err = load_split(
+            Path::new("/nonexistent/ds/test_set"),
+            &Palette::potsdam(),
+            0.05,
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("dataset image folder not found"));
     }
 }

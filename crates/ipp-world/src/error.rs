@@ -1,26 +1,34 @@
-use ipp_core::{CoreError, LabelDecodeError};
+use ipp_core::fsutil::OutputDirError;
+use ipp_core::{CoreError, OffPalette, UnknownClass};
 use std::path::PathBuf;
 
 /// Everything that can go wrong while loading, generating, writing or sampling a
-/// world. Every variant names the file, key or value at fault.
+/// world. Every variant names the file, key or value at fault. A message states its
+/// cause itself (fields are named `cause`, not `source`), so a chain printed with
+/// `{:#}` shows each cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
     #[error("{what} not found: {}", path.display())]
     MissingFile { what: &'static str, path: PathBuf },
-    #[error("cannot access {}: {source}", path.display())]
+    #[error("cannot access {}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("cannot read or write image {}: {source}", path.display())]
+    #[error("cannot read or write image {}: {cause}", path.display())]
     Image {
         path: PathBuf,
-        source: image::ImageError,
+        cause: image::ImageError,
     },
-    #[error("label image {}: {source}", path.display())]
-    LabelColours {
+    #[error(
+        "label image {}: {found}, more than the {:.2} % that `simulator.max_off_palette_fraction` = {limit} allows (off-palette pixels count as class 0, ignore)",
+        path.display(),
+        100.0 * limit
+    )]
+    OffPalette {
         path: PathBuf,
-        source: LabelDecodeError,
+        found: OffPalette,
+        limit: f64,
     },
     #[error(
         "index label image {}: {count} pixels have class index {index} but the palette has only {classes} classes",
@@ -41,13 +49,17 @@ pub enum WorldError {
     },
     #[error("invalid config key `{key}`: {message}")]
     Config { key: String, message: String },
-    #[error("cannot parse YAML {}: {source}", path.display())]
+    #[error("cannot parse or write YAML {}: {cause}", path.display())]
     Yaml {
         path: PathBuf,
-        source: serde_yaml_ng::Error,
+        cause: serde_yaml_ng::Error,
     },
     #[error("output folder {} is not empty (pass force to overwrite it)", path.display())]
     NotEmpty { path: PathBuf },
+    #[error(transparent)]
+    OutputDir(#[from] OutputDirError),
+    #[error(transparent)]
+    UnknownClass(#[from] UnknownClass),
     #[error(transparent)]
     Core(#[from] CoreError),
 }
@@ -64,11 +76,16 @@ impl WorldError {
 
     pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
-        move |source| Self::Io { path, source }
+        move |cause| Self::Io { path, cause }
+    }
+
+    pub(crate) fn yaml(path: impl Into<PathBuf>) -> impl FnOnce(serde_yaml_ng::Error) -> Self {
+        let path = path.into();
+        move |cause| Self::Yaml { path, cause }
     }
 
     pub(crate) fn image(path: impl Into<PathBuf>) -> impl FnOnce(image::ImageError) -> Self {
         let path = path.into();
-        move |source| Self::Image { path, source }
+        move |cause| Self::Image { path, cause }
     }
 }

@@ -12,13 +12,19 @@
 //!
 //! Shared keys: `simulator.gsd` (0.15), `simulator.world_range` (`[6000, 6000]` px;
 //! a loaded world of another size is an error), `simulator.sensor.{resolution, angle}`
-//! (`[400, 400]`, `[45, 45]` half angles). Unknown keys are rejected with their name.
+//! (`[400, 400]`, `[45, 45]` half angles), `simulator.max_off_palette_fraction` (0.05,
+//! see below). Unknown keys are rejected with their name.
 //!
 //! # Classes
 //! Potsdam's: 0 boundary/ignore (black), 1 impervious surfaces (255,255,255),
 //! 2 building (0,0,255), 3 low vegetation (0,255,255), 4 tree (0,255,0), 5 car
-//! (255,255,0), 6 clutter (255,0,0). Colour labels are matched exactly; any other
-//! colour is an error that counts the offending pixels and names the most frequent.
+//! (255,255,0), 6 clutter (255,0,0). Colour labels are matched exactly. Real label
+//! images that were resampled, compressed or hand-edited carry a few other colours:
+//! those pixels become class 0 (ignore, as the reference maps them) and are counted
+//! ([`World::off_palette_pixels`], [`LabelledSplit::off_palette_pixels`]) for the
+//! caller to report; a label image with a larger share of them than
+//! `simulator.max_off_palette_fraction` is an error naming the file, the share, the
+//! most frequent colours and the key (the palette is then probably wrong).
 //!
 //! # ISPRS Potsdam
 //! `orth_tile_list` is a list of rows of tile ids (default `2_10..4_12`, 3 x 3).
@@ -92,8 +98,9 @@
 //! poses.csv}` plus `split.yaml` (bands in metres, counts, seed, image size). Image
 //! size = `simulator.sensor.resolution`. Annotations are COLOUR label PNGs in the
 //! world palette (what the reference stores for Potsdam), decoded by [`load_split`].
-//! A non-empty output folder is refused unless `force`; the dataset is written to a
-//! sibling temporary folder and renamed into place. For the paper's setup (missions
+//! A non-empty output folder is refused unless `force`, and even then only a folder
+//! this tool made (its `.ipp-output` marker, see `ipp_core::fsutil`) is replaced; the
+//! dataset is written to a sibling temporary folder and renamed into place. For the paper's setup (missions
 //! over a whole 900 m training area), generate validation/test from a second world
 //! (another seed) with `fractions.training_set: 0` and `counts.training_set: 0`.
 //!
@@ -124,7 +131,9 @@ pub use config::{
     AnnoFormat, DatasetConfig, GenericConfig, PotsdamConfig, SimulatorConfig, SplitAxis,
     SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
 };
-pub use dataset::{SPLITS, SplitArea, SplitSummary, generate_dataset, load_split, split_areas};
+pub use dataset::{
+    LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, load_split, split_areas,
+};
 pub use error::{Result, WorldError};
 pub use synth::{generate_world, write_preview};
 pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World, load_generic};

@@ -35,9 +35,11 @@ fn tile_path(dir: &Path, id: &str, kind: &str) -> Result<PathBuf> {
 /// resized to `cfg.resize` when `resize_flag` is set: RGB with a triangle filter
 /// whose support widens with the scale (area-like when shrinking), labels decoded
 /// to class indices at full resolution and then resized by nearest neighbour. All
-/// tiles must share the first tile's size.
-pub fn load(cfg: &PotsdamConfig, gsd: f64) -> Result<World> {
+/// tiles must share the first tile's size. Each label tile may have up to
+/// `max_off_fraction` off-palette pixels (class 0 then, counted in the world).
+pub fn load(cfg: &PotsdamConfig, gsd: f64, max_off_fraction: f64) -> Result<World> {
     let palette = Palette::potsdam();
+    let mut off_palette = 0;
     let rows = cfg.orth_tile_list.len();
     let cols = cfg.orth_tile_list.first().map_or(0, Vec::len);
     let mut tile_size: Option<([u32; 2], PathBuf)> = None;
@@ -54,7 +56,9 @@ pub fn load(cfg: &PotsdamConfig, gsd: f64) -> Result<World> {
             let rgb_path = tile_path(&cfg.path_to_orthomosaic, id, "RGB")?;
             let anno_path = tile_path(&cfg.path_to_anno, id, "label")?;
             let rgb = read_rgb(&rgb_path, "RGB tile")?;
-            let labels = read_labels(&anno_path, AnnoFormat::Colour, &palette)?;
+            let (labels, off) =
+                read_labels(&anno_path, AnnoFormat::Colour, &palette, max_off_fraction)?;
+            off_palette += off;
             let size: [u32; 2] = rgb.dimensions().into();
             if labels.dimensions() != rgb.dimensions() {
                 return Err(WorldError::SizeMismatch {
@@ -96,7 +100,9 @@ pub fn load(cfg: &PotsdamConfig, gsd: f64) -> Result<World> {
         }
     }
     match (world_rgb, world_labels) {
-        (Some(rgb), Some(labels)) => World::new(rgb, labels, gsd, palette),
+        (Some(rgb), Some(labels)) => {
+            Ok(World::new(rgb, labels, gsd, palette)?.with_off_palette_pixels(off_palette))
+        }
         _ => Err(WorldError::config(
             "simulator.potsdam.orth_tile_list",
             "lists no tiles",
@@ -114,7 +120,9 @@ mod tests {
     fn write_tile(dir: &Path, name: &str, w: u32, h: u32, tag: u8) {
         let p = Palette::potsdam();
         let rgb = RgbImage::from_fn(w, h, |_, _| Rgb([tag, 100, 200]));
-        let label = RgbImage::from_fn(w, h, |x, _| Rgb(p.colour(if x < w / 2 { 2 } else { 1 })));
+        let label = RgbImage::from_fn(w, h, |x, _| {
+            Rgb(p.colour(if x < w / 2 { 2 } else { 1 }).unwrap())
+        });
         rgb.save(dir.join(format!("{name}_RGB.tif"))).unwrap();
         label.save(dir.join(format!("{name}_label.tif"))).unwrap();
     }
@@ -140,7 +148,7 @@ mod tests {
         write_tile(dir.path(), "top_potsdam_3_10", 30, 20, 30);
         write_tile(dir.path(), "top_potsdam_3_11", 30, 20, 40);
         let ids: &[&[&str]] = &[&["2_10", "2_11"], &["3_10", "3_11"]];
-        let w = load(&cfg(dir.path(), ids, Some([15, 10])), 0.15).unwrap();
+        let w = load(&cfg(dir.path(), ids, Some([15, 10])), 0.15, 0.0).unwrap();
         assert_eq!((w.width(), w.height()), (30, 20));
         // Tile order: row-major, tags 10, 20 / 30, 40.
         assert_eq!(w.rgb().get_pixel(3, 3)[0], 10);
@@ -153,7 +161,7 @@ mod tests {
         let f = w.class_fractions();
         assert!((f[1] - 8.0 / 15.0).abs() < 1e-12 && (f[2] - 7.0 / 15.0).abs() < 1e-12);
         // Without resizing, the full tiles are stitched.
-        let w = load(&cfg(dir.path(), ids, None), 0.05).unwrap();
+        let w = load(&cfg(dir.path(), ids, None), 0.05, 0.0).unwrap();
         assert_eq!((w.width(), w.height()), (60, 40));
     }
 
@@ -162,14 +170,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         write_tile(dir.path(), "top_potsdam_2_10", 8, 8, 1);
         write_tile(dir.path(), "top_potsdam_2_11", 8, 6, 1);
-        let err = load(&cfg(dir.path(), &[&["2_10", "2_12"]], None), 0.1)
+        let err = load(&cfg(dir.path(), &[&["2_10", "2_12"]], None), 0.1, 0.0)
             .unwrap_err()
             .to_string();
         assert!(
             err.contains("RGB tile not found") && err.contains("top_potsdam_2_12_RGB.tif"),
             "{err}"
         );
-        let err = load(&cfg(dir.path(), &[&["2_10", "2_11"]], None), 0.1)
+        let err = load(&cfg(dir.path(), &[&["2_10", "2_11"]], None), 0.1, 0.0)
             .unwrap_err()
             .to_string();
         assert!(
@@ -182,7 +190,7 @@ mod tests {
         bad.put_pixel(1, 0, Rgb([128, 128, 128]));
         bad.save(dir.path().join("top_potsdam_2_10_label.tif"))
             .unwrap();
-        let err = load(&cfg(dir.path(), &[&["2_10"]], None), 0.1)
+        let err = load(&cfg(dir.path(), &[&["2_10"]], None), 0.1, 0.01)
             .unwrap_err()
             .to_string();
         assert!(
@@ -191,5 +199,9 @@ mod tests {
                 && err.contains("2_10_label.tif"),
             "{err}"
         );
+        // Within the tolerance the stray pixels load as ignore and are counted.
+        let w = load(&cfg(dir.path(), &[&["2_10"]], None), 0.1, 0.05).unwrap();
+        assert_eq!(w.off_palette_pixels(), 2);
+        assert_eq!(w.labels().get_pixel(0, 0).0[0], 0);
     }
 }

@@ -14,6 +14,8 @@ pub struct World {
     labels: GrayImage,
     gsd: f64,
     palette: Palette,
+    /// Label pixels whose colour was outside the palette when loaded (now class 0).
+    off_palette_pixels: u64,
 }
 
 /// File names the writer uses inside a world folder.
@@ -39,7 +41,17 @@ impl World {
             labels,
             gsd,
             palette,
+            off_palette_pixels: 0,
         })
+    }
+
+    /// Records how many label pixels the loader mapped to ignore (off-palette colours).
+    #[must_use]
+    pub(crate) fn with_off_palette_pixels(self, off_palette_pixels: u64) -> Self {
+        Self {
+            off_palette_pixels,
+            ..self
+        }
     }
 
     /// Loads (or generates) the world `cfg.name` selects and checks its size
@@ -47,8 +59,12 @@ impl World {
     pub fn load(cfg: &SimulatorConfig) -> Result<Self> {
         cfg.validate()?;
         let world = match cfg.name {
-            WorldKind::Potsdam => potsdam::load(&cfg.potsdam, cfg.gsd)?,
-            WorldKind::Generic => load_generic(&cfg.generic, cfg.gsd)?,
+            WorldKind::Potsdam => {
+                potsdam::load(&cfg.potsdam, cfg.gsd, cfg.max_off_palette_fraction)?
+            }
+            WorldKind::Generic => {
+                load_generic(&cfg.generic, cfg.gsd, cfg.max_off_palette_fraction)?
+            }
             WorldKind::Synthetic => {
                 let grid = Grid::new(cfg.gsd, cfg.world_range[0], cfg.world_range[1])?;
                 synth::generate_world(&cfg.synthetic, grid)
@@ -90,7 +106,7 @@ impl World {
     pub fn write(&self, dir: &Path, provenance: Option<&SyntheticConfig>) -> Result<PathBuf> {
         std::fs::create_dir_all(dir).map_err(WorldError::io(dir))?;
         write_png_rgb(&self.rgb, &dir.join(WORLD_RGB))?;
-        write_png_rgb(&self.palette.encode(&self.labels), &dir.join(WORLD_LABELS))?;
+        write_png_rgb(&self.palette.encode(&self.labels)?, &dir.join(WORLD_LABELS))?;
         #[derive(Serialize)]
         struct Manifest<'a> {
             name: WorldKind,
@@ -113,10 +129,7 @@ impl World {
             synthetic: provenance,
         };
         let yaml = dir.join(WORLD_YAML);
-        let text = serde_yaml_ng::to_string(&manifest).map_err(|source| WorldError::Yaml {
-            path: yaml.clone(),
-            source,
-        })?;
+        let text = serde_yaml_ng::to_string(&manifest).map_err(WorldError::yaml(&yaml))?;
         std::fs::write(&yaml, text).map_err(WorldError::io(&yaml))?;
         Ok(yaml)
     }
@@ -141,6 +154,13 @@ impl World {
     #[must_use]
     pub fn palette(&self) -> &Palette {
         &self.palette
+    }
+
+    /// Label pixels whose colour was in no palette entry when the world was loaded:
+    /// they are class 0 (ignore) now. Worth a warning when not 0.
+    #[must_use]
+    pub fn off_palette_pixels(&self) -> u64 {
+        self.off_palette_pixels
     }
 
     #[must_use]
@@ -181,11 +201,18 @@ impl World {
     }
 }
 
-/// Reads an RGB image + label image pair (`simulator.generic`).
-pub fn load_generic(cfg: &GenericConfig, gsd: f64) -> Result<World> {
+/// Reads an RGB image + label image pair (`simulator.generic`). Up to
+/// `max_off_palette_fraction` of the label pixels may have colours outside the
+/// palette; they become class 0 (ignore), counted in [`World::off_palette_pixels`].
+pub fn load_generic(cfg: &GenericConfig, gsd: f64, max_off_palette_fraction: f64) -> Result<World> {
     let palette = cfg.palette()?;
     let rgb = read_rgb(&cfg.path_to_orthomosaic, "orthomosaic")?;
-    let labels = read_labels(&cfg.path_to_anno, cfg.anno_format, &palette)?;
+    let (labels, off) = read_labels(
+        &cfg.path_to_anno,
+        cfg.anno_format,
+        &palette,
+        max_off_palette_fraction,
+    )?;
     if labels.dimensions() != rgb.dimensions() {
         return Err(WorldError::SizeMismatch {
             path: cfg.path_to_anno.clone(),
@@ -194,7 +221,7 @@ pub fn load_generic(cfg: &GenericConfig, gsd: f64) -> Result<World> {
             expected_from: cfg.path_to_orthomosaic.display().to_string(),
         });
     }
-    World::new(rgb, labels, gsd, palette)
+    Ok(World::new(rgb, labels, gsd, palette)?.with_off_palette_pixels(off))
 }
 
 pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::DynamicImage> {
@@ -216,22 +243,33 @@ pub(crate) fn read_rgb(path: &Path, what: &'static str) -> Result<RgbImage> {
     Ok(open_image(path, what)?.into_rgb8())
 }
 
-/// A label image as class indices: colours decoded through the palette (unknown
-/// colours are an error with counts), or indices checked against it.
-pub(crate) fn read_labels(path: &Path, format: AnnoFormat, palette: &Palette) -> Result<GrayImage> {
-    decode_labels(open_image(path, "label image")?, format, palette, path)
+/// A label image as class indices and its number of off-palette pixels: colours
+/// decoded through the palette (colours outside it become class 0; more than
+/// `max_off_fraction` of them is an error), or indices checked against it.
+pub(crate) fn read_labels(
+    path: &Path,
+    format: AnnoFormat,
+    palette: &Palette,
+    max_off_fraction: f64,
+) -> Result<(GrayImage, u64)> {
+    let img = open_image(path, "label image")?;
+    decode_labels(img, format, palette, path, max_off_fraction)
 }
 
 /// A label image whose encoding follows from its channels: single-channel images
 /// hold class indices (as the collected pairs of a run), others palette colours.
-pub(crate) fn read_labels_any(path: &Path, palette: &Palette) -> Result<GrayImage> {
+pub(crate) fn read_labels_any(
+    path: &Path,
+    palette: &Palette,
+    max_off_fraction: f64,
+) -> Result<(GrayImage, u64)> {
     let img = open_image(path, "label image")?;
     let format = if img.color().channel_count() == 1 {
         AnnoFormat::Index
     } else {
         AnnoFormat::Colour
     };
-    decode_labels(img, format, palette, path)
+    decode_labels(img, format, palette, path, max_off_fraction)
 }
 
 fn decode_labels(
@@ -239,20 +277,24 @@ fn decode_labels(
     format: AnnoFormat,
     palette: &Palette,
     path: &Path,
-) -> Result<GrayImage> {
+    max_off_fraction: f64,
+) -> Result<(GrayImage, u64)> {
     match format {
         AnnoFormat::Colour => {
-            palette
-                .decode(&img.into_rgb8())
-                .map_err(|source| WorldError::LabelColours {
+            let (labels, off) = palette.decode(&img.into_rgb8());
+            if off.fraction() > max_off_fraction {
+                return Err(WorldError::OffPalette {
                     path: path.to_owned(),
-                    source,
-                })
+                    found: off,
+                    limit: max_off_fraction,
+                });
+            }
+            Ok((labels, off.pixels))
         }
         AnnoFormat::Index => {
             let labels = img.into_luma8();
             check_indices(&labels, palette, path)?;
-            Ok(labels)
+            Ok((labels, 0))
         }
     }
 }
@@ -355,27 +397,74 @@ mod tests {
             anno_format: AnnoFormat::Index,
             palette: None,
         };
-        assert_eq!(load_generic(&cfg, 1.0).unwrap().class_fractions()[2], 1.0);
+        assert_eq!(
+            load_generic(&cfg, 1.0, 0.0).unwrap().class_fractions()[2],
+            1.0
+        );
         labels.put_pixel(0, 0, Luma([9]));
         labels.put_pixel(1, 0, Luma([8]));
         labels.save(&anno).unwrap();
-        let err = load_generic(&cfg, 1.0).unwrap_err().to_string();
+        let err = load_generic(&cfg, 1.0, 0.0).unwrap_err().to_string();
         assert!(
             err.contains("2 pixels have class index 9") && err.contains("l.png"),
             "{err}"
         );
         GrayImage::new(5, 4).save(&anno).unwrap();
-        let err = load_generic(&cfg, 1.0).unwrap_err().to_string();
+        let err = load_generic(&cfg, 1.0, 0.0).unwrap_err().to_string();
         assert!(err.contains("5x4") && err.contains("6x4"), "{err}");
         let missing = GenericConfig {
             path_to_orthomosaic: dir.path().join("nope.png"),
             ..cfg
         };
-        let err = load_generic(&missing, 1.0).unwrap_err().to_string();
+        let err = load_generic(&missing, 1.0, 0.0).unwrap_err().to_string();
         assert!(
             err.contains("orthomosaic not found") && err.contains("nope.png"),
             "{err}"
         );
+    }
+
+    /// A 480 x 480 colour label image (half building, half road) with `stray`
+    /// off-palette pixels, and the generic config that loads it.
+    fn stray_pixel_world(dir: &Path, stray: u32) -> GenericConfig {
+        let p = Palette::potsdam();
+        let mut labels = RgbImage::from_fn(480, 480, |x, _| {
+            Rgb(p.colour(if x < 240 { 2 } else { 1 }).unwrap())
+        });
+        for i in 0..stray {
+            labels.put_pixel(i % 480, i / 480, Rgb([128, 64, 32]));
+        }
+        let (rgb, anno) = (dir.join("rgb.png"), dir.join("labels.png"));
+        RgbImage::new(480, 480).save(&rgb).unwrap();
+        labels.save(&anno).unwrap();
+        GenericConfig {
+            path_to_orthomosaic: rgb,
+            path_to_anno: anno,
+            ..GenericConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_few_off_palette_pixels_become_ignore_too_many_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = stray_pixel_world(dir.path(), 4);
+        let w = load_generic(&cfg, 0.25, 0.05).unwrap();
+        assert_eq!(w.off_palette_pixels(), 4);
+        assert_eq!(w.labels().get_pixel(3, 0).0[0], 0, "stray pixel -> ignore");
+        assert_eq!(w.labels().get_pixel(4, 0).0[0], 2);
+        // No tolerance at all: the same 4 pixels are refused.
+        assert!(load_generic(&cfg, 0.25, 0.0).is_err());
+
+        let cfg = stray_pixel_world(dir.path(), 480 * 48);
+        let err = load_generic(&cfg, 0.25, 0.05).unwrap_err().to_string();
+        for needle in [
+            "labels.png",
+            "23040 of 230400",
+            "(10.00 %)",
+            "(128,64,32)",
+            "simulator.max_off_palette_fraction",
+        ] {
+            assert!(err.contains(needle), "'{needle}' not in: {err}");
+        }
     }
 
     #[test]

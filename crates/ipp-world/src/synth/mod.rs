@@ -45,7 +45,7 @@ pub fn generate_world(cfg: &SyntheticConfig, grid: Grid) -> World {
 /// most class-diverse area.
 pub fn write_preview(world: &World, path: &Path) -> Result<()> {
     const HALF: u32 = 500;
-    let colour_labels = world.palette().encode(world.labels());
+    let colour_labels = world.palette().encode(world.labels())?;
     let mut out = RgbImage::new(2 * HALF, 2 * HALF);
     let small = imageops::resize(world.rgb(), HALF, HALF, FilterType::Triangle);
     let small_labels = imageops::resize(&colour_labels, HALF, HALF, FilterType::Nearest);
