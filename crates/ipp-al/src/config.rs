@@ -2,30 +2,52 @@
 //! (`simulator`, `mapper`, `planner`, `network`) plus `training` (retraining after
 //! each mission), `evaluation` (where validation/test sets come from) and
 //! `pretraining` (the source world and how the starting network is trained on it).
-//! Unknown keys anywhere are rejected with the key named; [`ExperimentConfig::validate`]
-//! checks every section and the consistency between them before any long work starts.
+//!
+//! A file holds only the keys it changes: every missing key takes its default (the
+//! paper-scale values of `configs/paper.yaml`), or, with `extends: demo` or
+//! `extends: PATH` (relative to the file), the value of that base configuration;
+//! the file's keys override the base's, mappings merged key by key. Unknown keys
+//! anywhere are rejected with the key named; [`ExperimentConfig::validate`] checks
+//! every section and the consistency between them before any long work starts.
 
 use crate::AlError;
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
-use ipp_world::{DatasetConfig, SimulatorConfig};
+use ipp_world::{DatasetConfig, SimulatorConfig, SplitCounts, SplitFractions, Style};
 
 use serde::{Deserialize, Serialize};
+use serde_yaml_ng::{Mapping, Value};
 use std::path::{Path, PathBuf};
 
 /// The demo experiment the binary embeds (`configs/demo.yaml`).
 pub const DEMO_YAML: &str = include_str!("../../../configs/demo.yaml");
 
+/// The `extends` value that names the embedded demo instead of a file.
+const DEMO_BASE: &str = "demo";
+
+/// Longest `extends` chain: a longer one is a cycle.
+const MAX_EXTENDS: usize = 16;
+
+/// Keys the run seed derives (see `seeds`): accepting them would let a user believe
+/// they set something that is then overwritten.
+const DERIVED_KEYS: [(&str, &str, &str); 2] = [
+    ("planner", "seed", "the planners' random streams"),
+    (
+        "training",
+        "seed",
+        "every retraining's initialisation and shuffling",
+    ),
+];
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ExperimentConfig {
-    /// The one seed of the run: world, datasets, dropout masks, planners and
-    /// training all derive their streams from it (see `seeds`).
+    /// The one seed of the run: dropout masks, planners and training all derive their
+    /// streams from it (see `seeds`); worlds and datasets have their own seeds.
     pub seed: u64,
     /// Where generated worlds, datasets and pretrained checkpoints are cached,
     /// keyed by the configuration that made them (relative to the working directory).
-    #[serde(default = "default_cache_dir")]
     pub cache_dir: PathBuf,
     /// The mission world and the camera.
     pub simulator: SimulatorConfig,
@@ -44,7 +66,7 @@ pub struct ExperimentConfig {
 /// area the UAV flies over; for the synthetic default this is another town of the
 /// same style, i.e. another seed), cut into validation and test bands.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct EvaluationConfig {
     pub simulator: SimulatorConfig,
     /// Its `training_set` count is normally 0: the missions collect the training set.
@@ -55,15 +77,196 @@ pub struct EvaluationConfig {
 /// trained from scratch on a dataset of a different-looking source world (the
 /// paper pretrains on Cityscapes).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct PretrainingConfig {
     pub simulator: SimulatorConfig,
     pub dataset: DatasetConfig,
     pub training: TrainingConfig,
 }
 
-fn default_cache_dir() -> PathBuf {
-    PathBuf::from("cache")
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            cache_dir: PathBuf::from("cache"),
+            simulator: SimulatorConfig::default(),
+            mapper: MapperConfig::default(),
+            planner: PlannerConfig::default(),
+            network: NetworkConfig::default(),
+            training: TrainingConfig::default(),
+            evaluation: EvaluationConfig::default(),
+            pretraining: PretrainingConfig::default(),
+        }
+    }
+}
+
+/// A synthetic world of the default size and gsd: town `seed` in `style`.
+fn synthetic_world(seed: u64, style: Style) -> SimulatorConfig {
+    let mut sim = SimulatorConfig::default();
+    sim.synthetic.seed = seed;
+    sim.synthetic.style = style;
+    sim
+}
+
+/// The paper's split sizes with the band shares of `fractions` and pose seed `seed`.
+fn dataset(counts: [usize; 3], fractions: [f64; 3], seed: u64) -> DatasetConfig {
+    DatasetConfig {
+        counts: SplitCounts {
+            training_set: counts[0],
+            validation_set: counts[1],
+            test_set: counts[2],
+        },
+        fractions: SplitFractions {
+            training_set: fractions[0],
+            validation_set: fractions[1],
+            test_set: fractions[2],
+        },
+        seed,
+        ..DatasetConfig::default()
+    }
+}
+
+impl Default for EvaluationConfig {
+    /// 1000 validation and 3500 test images from another town of the target style.
+    fn default() -> Self {
+        Self {
+            simulator: synthetic_world(101, Style::Potsdam),
+            dataset: dataset([0, 1000, 3500], [0.0, 0.3, 0.7], 11),
+        }
+    }
+}
+
+impl Default for PretrainingConfig {
+    /// 4000 training and 1000 validation images of the source-style town.
+    fn default() -> Self {
+        Self {
+            simulator: synthetic_world(7, Style::Source),
+            dataset: dataset([4000, 1000, 0], [0.8, 0.2, 0.0], 12),
+            training: TrainingConfig::default(),
+        }
+    }
+}
+
+/// `AlError::Config` for `path`.
+fn config_error(path: &Path, reason: impl Into<String>) -> AlError {
+    AlError::Config {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// A serde error without its "at line L column C": locations refer to the merged
+/// document, not to any file the user wrote; the key path in front stays.
+fn yaml_reason(e: &serde_yaml_ng::Error) -> String {
+    let text = e.to_string();
+    e.location()
+        .and_then(|l| {
+            text.strip_suffix(&format!(" at line {} column {}", l.line(), l.column()))
+                .map(str::to_owned)
+        })
+        .unwrap_or(text)
+}
+
+/// Overlays `over` on `base`: mappings merge key by key (recursively), any other
+/// value of `over` replaces the base's.
+fn merge(base: &mut Value, over: Value) {
+    match (base, over) {
+        (Value::Mapping(b), Value::Mapping(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// Makes the relative data paths in `doc` relative to `dir` (the folder of the file
+/// that names them), so a base file's paths keep meaning what its author meant.
+fn rebase_paths(doc: &mut Value, dir: &Path) {
+    let rebase = |v: Option<&mut Value>| {
+        if let Some(Value::String(p)) = v
+            && !p.is_empty()
+            && Path::new(p.as_str()).is_relative()
+        {
+            *p = dir.join(&*p).to_string_lossy().into_owned();
+        }
+    };
+    for section in [
+        &["simulator"][..],
+        &["evaluation", "simulator"],
+        &["pretraining", "simulator"],
+    ] {
+        let mut node = Some(&mut *doc);
+        for key in section {
+            node = node.and_then(|n| n.get_mut(*key));
+        }
+        let Some(sim) = node else { continue };
+        for world in ["potsdam", "generic"] {
+            for key in ["path_to_orthomosaic", "path_to_anno"] {
+                rebase(sim.get_mut(world).and_then(|w| w.get_mut(key)));
+            }
+        }
+    }
+    rebase(
+        doc.get_mut("network")
+            .and_then(|n| n.get_mut("path_to_checkpoint")),
+    );
+}
+
+/// The absolute folder of `origin` (the working directory for a bare file name), so
+/// the resolved configuration, and the copy a run folder keeps, holds no path that
+/// would change meaning when read from elsewhere.
+fn folder_of(origin: &Path) -> Result<PathBuf, AlError> {
+    let dir = origin.parent().unwrap_or(Path::new(""));
+    let cwd = std::env::current_dir().map_err(|e| AlError::io(Path::new("."), e))?;
+    Ok(cwd.join(dir))
+}
+
+/// The YAML document of `text` (read from `origin`) with its `extends` chain merged
+/// underneath and relative paths made relative to each file's folder.
+fn resolve(text: &str, origin: &Path, depth: usize) -> Result<Value, AlError> {
+    if depth > MAX_EXTENDS {
+        return Err(config_error(
+            origin,
+            format!("`extends` chain longer than {MAX_EXTENDS} files (a cycle?)"),
+        ));
+    }
+    let mut doc: Value =
+        serde_yaml_ng::from_str(text).map_err(|e| config_error(origin, e.to_string()))?;
+    if doc.is_null() {
+        doc = Value::Mapping(Mapping::new());
+    }
+    let Value::Mapping(map) = &mut doc else {
+        return Err(config_error(origin, "must be a mapping of sections"));
+    };
+    let base = map.remove("extends");
+    let dir = folder_of(origin)?;
+    rebase_paths(&mut doc, &dir);
+    let mut merged = match base {
+        None => return Ok(doc),
+        Some(Value::String(name)) if name == DEMO_BASE => {
+            resolve(DEMO_YAML, Path::new("<embedded demo.yaml>"), depth + 1)?
+        }
+        Some(Value::String(file)) => {
+            let path = dir.join(file);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| config_error(origin, format!("extends {}: {e}", path.display())))?;
+            resolve(&text, &path, depth + 1)?
+        }
+        Some(other) => {
+            return Err(config_error(
+                origin,
+                format!("extends: {other:?} must be `{DEMO_BASE}` or a file path"),
+            ));
+        }
+    };
+    merge(&mut merged, doc);
+    Ok(merged)
 }
 
 impl ExperimentConfig {
@@ -72,39 +275,85 @@ impl ExperimentConfig {
         Self::from_yaml(DEMO_YAML, Path::new("<embedded demo.yaml>"))
     }
 
-    /// Reads and validates a config file. Relative data paths in it are taken
-    /// relative to the file's folder.
+    /// Reads and validates a config file (see [`Self::read_file`]).
     pub fn from_file(path: &Path) -> Result<Self, AlError> {
+        Self::checked(Self::read_file(path)?, path)
+    }
+
+    /// Reads a config file and resolves its `extends` chain, without validating (for
+    /// callers that override keys first and then call [`Self::validate`]). Relative
+    /// data paths are taken relative to the folder of the file that names them.
+    pub fn read_file(path: &Path) -> Result<Self, AlError> {
         let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
-        let mut cfg = Self::from_yaml(&text, path)?;
-        if let Some(base) = path.parent() {
-            cfg.simulator.rebase(base);
-            cfg.evaluation.simulator.rebase(base);
-            cfg.pretraining.simulator.rebase(base);
-            if let Some(ckpt) = &mut cfg.network.path_to_checkpoint
-                && ckpt.is_relative()
-            {
-                *ckpt = base.join(&*ckpt);
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates `text`; `path` names it in errors and anchors `extends`.
+    pub fn from_yaml(text: &str, path: &Path) -> Result<Self, AlError> {
+        Self::checked(Self::parse(text, path)?, path)
+    }
+
+    /// [`Self::from_yaml`] without the validation.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, AlError> {
+        let doc = resolve(text, path, 0)?;
+        for (section, key, what) in DERIVED_KEYS {
+            if doc.get(section).and_then(|s| s.get(key)).is_some() {
+                return Err(config_error(
+                    path,
+                    format!(
+                        "{section}.{key} cannot be set: the run seed (`seed`) derives {what}; set `seed` instead"
+                    ),
+                ));
             }
+        }
+        // Through text, not `from_value`, so errors keep the key path (`planner.budget: ...`).
+        let text = serde_yaml_ng::to_string(&doc).map_err(|e| config_error(path, e.to_string()))?;
+        let mut cfg: Self =
+            serde_yaml_ng::from_str(&text).map_err(|e| config_error(path, yaml_reason(&e)))?;
+        // Default data paths (no file named them) are relative to the top file.
+        let dir = folder_of(path)?;
+        for sim in [
+            &mut cfg.simulator,
+            &mut cfg.evaluation.simulator,
+            &mut cfg.pretraining.simulator,
+        ] {
+            sim.rebase(&dir);
         }
         Ok(cfg)
     }
 
-    pub fn from_yaml(text: &str, path: &Path) -> Result<Self, AlError> {
-        let cfg: Self = serde_yaml_ng::from_str(text).map_err(|e| AlError::Config {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        cfg.validate().map_err(|reason| AlError::Config {
-            path: path.to_path_buf(),
-            reason,
-        })?;
+    fn checked(cfg: Self, path: &Path) -> Result<Self, AlError> {
+        cfg.validate()
+            .map_err(|reason| config_error(path, reason))?;
         Ok(cfg)
     }
 
-    /// The resolved configuration as YAML (written to the run folder).
-    pub fn to_yaml(&self) -> String {
-        serde_yaml_ng::to_string(self).unwrap_or_else(|e| format!("# unserialisable: {e}\n"))
+    /// The resolved configuration as YAML (written to the run folder); it reads back
+    /// to the same configuration. The keys the run seed derives are left out.
+    pub fn to_yaml(&self) -> Result<String, AlError> {
+        let serialise = |e: serde_yaml_ng::Error| AlError::Serialise {
+            what: "the configuration",
+            reason: e.to_string(),
+        };
+        let mut doc = serde_yaml_ng::to_value(self).map_err(serialise)?;
+        for (section, key, _) in DERIVED_KEYS {
+            if let Some(Value::Mapping(m)) = doc.get_mut(section) {
+                m.remove(key);
+            }
+        }
+        serde_yaml_ng::to_string(&doc).map_err(serialise)
+    }
+
+    /// The mission world's rectangle in metres, origin top-left.
+    #[must_use]
+    pub fn world_extent(&self) -> ipp_core::Rect {
+        let [w, h] = self.simulator.world_range;
+        ipp_core::Rect::new(
+            0.0,
+            0.0,
+            w as f64 * self.simulator.gsd,
+            h as f64 * self.simulator.gsd,
+        )
     }
 
     /// Checks each section, then that they fit together.
@@ -166,8 +415,8 @@ impl ExperimentConfig {
                 .map_err(|e| e.to_string()),
         )?;
 
-        let [w, h] = self.simulator.world_range;
-        let world = [w as f64 * self.simulator.gsd, h as f64 * self.simulator.gsd];
+        let extent = self.world_extent();
+        let world = [extent.width(), extent.height()];
         let [mw, mh] = self.mapper.map_boundary;
         let [gx, gy] = self.mapper.ground_resolution;
         let map = [mw as f64 * gx, mh as f64 * gy];
@@ -194,7 +443,13 @@ impl ExperimentConfig {
                 "simulator.sensor.resolution {rx}x{ry}: ERFNet needs both divisible by 8"
             ));
         }
-        Ok(())
+        let camera = ipp_core::Camera::new(&self.simulator.sensor).map_err(|e| e.to_string())?;
+        section(
+            "planner",
+            self.planner
+                .validate_for(&camera, &extent)
+                .map_err(|e| e.to_string()),
+        )
     }
 
     /// Number of classes of the mission world's palette.
@@ -217,9 +472,117 @@ mod tests {
         .unwrap();
         assert_eq!(paper.simulator.world_range, [6000, 6000]);
         assert_eq!(paper.network.num_mc_epistemic, 50);
+        let lawnmower = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-lawnmower.yaml"),
+        )
+        .unwrap();
+        assert_eq!(lawnmower.planner.kind, ipp_plan::PlannerKind::Lawnmower);
+        assert_eq!(lawnmower.planner.num_missions, 3);
+        assert_eq!(lawnmower.simulator.world_range, demo.simulator.world_range);
         // The YAML written to a run folder reads back to the same configuration.
-        let again = ExperimentConfig::from_yaml(&demo.to_yaml(), Path::new("again")).unwrap();
+        let again =
+            ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();
         assert_eq!(again, demo);
+    }
+
+    #[test]
+    fn missing_keys_are_the_paper_defaults() {
+        let paper_yaml = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.yaml");
+        let paper = std::fs::read_to_string(&paper_yaml).unwrap();
+        // Same origin for both, so default data paths are rebased alike.
+        let origin = Path::new("empty.yaml");
+        let paper = ExperimentConfig::from_yaml(&paper, origin).unwrap();
+        let empty = ExperimentConfig::from_yaml("", origin).unwrap();
+        assert_eq!(empty, paper);
+        let one = ExperimentConfig::from_yaml("planner: {budget: 900}", Path::new("x")).unwrap();
+        assert_eq!(one.planner.budget, 900.0);
+        assert_eq!(one.planner.max_iter, paper.planner.max_iter);
+    }
+
+    #[test]
+    fn extends_merges_the_file_over_its_base() {
+        let tmp = tempfile::tempdir().unwrap();
+        let sub = tmp.path().join("base");
+        std::fs::create_dir_all(&sub).unwrap();
+        // A base on the demo, with a data path relative to the base's own folder.
+        std::fs::write(
+            sub.join("base.yaml"),
+            "extends: demo\nplanner: {type: lawnmower, budget: 300.0}\nnetwork: {path_to_checkpoint: pre.safetensors}\n",
+        )
+        .unwrap();
+        let child = tmp.path().join("child.yaml");
+        std::fs::write(
+            &child,
+            "extends: base/base.yaml\nseed: 4\nplanner:\n  budget: 200.0\n",
+        )
+        .unwrap();
+        let cfg = ExperimentConfig::from_file(&child).unwrap();
+        let demo = ExperimentConfig::demo().unwrap();
+        assert_eq!(cfg.seed, 4, "the file's key");
+        assert_eq!(cfg.planner.budget, 200.0, "the file overrides its base");
+        assert_eq!(
+            cfg.planner.kind,
+            ipp_plan::PlannerKind::Lawnmower,
+            "the base's key"
+        );
+        assert_eq!(
+            cfg.planner.altitude, demo.planner.altitude,
+            "the demo's key"
+        );
+        assert_eq!(
+            (cfg.simulator.gsd, cfg.simulator.synthetic),
+            (demo.simulator.gsd, demo.simulator.synthetic)
+        );
+        assert_eq!(
+            cfg.network.path_to_checkpoint,
+            Some(sub.join("pre.safetensors")),
+            "relative to the file that names it"
+        );
+
+        std::fs::write(&child, "extends: base/base.yaml\nplanner: {budgett: 1}\n").unwrap();
+        let err = ExperimentConfig::from_file(&child).unwrap_err().to_string();
+        assert!(err.contains("planner") && err.contains("budgett"), "{err}");
+        std::fs::write(&child, "extends: child.yaml\n").unwrap();
+        let err = ExperimentConfig::from_file(&child).unwrap_err().to_string();
+        assert!(err.contains("cycle"), "{err}");
+        std::fs::write(&child, "extends: nowhere.yaml\n").unwrap();
+        let err = ExperimentConfig::from_file(&child).unwrap_err().to_string();
+        assert!(err.contains("nowhere.yaml"), "{err}");
+    }
+
+    #[test]
+    fn keys_the_run_seed_derives_are_refused() {
+        for key in ["planner", "training"] {
+            let text = format!("extends: demo\n{key}:\n  seed: 5\n");
+            let err = ExperimentConfig::from_yaml(&text, Path::new("x.yaml"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains(&format!("{key}.seed")) && err.contains("run seed"),
+                "{err}"
+            );
+        }
+        // The pretraining schedule has no run seed: its seed is the user's.
+        let text = "extends: demo\npretraining:\n  training: {seed: 5}\n";
+        let cfg = ExperimentConfig::from_yaml(text, Path::new("x.yaml")).unwrap();
+        assert_eq!(cfg.pretraining.training.seed, 5);
+    }
+
+    #[test]
+    fn misfits_that_would_stop_the_first_replan_are_found_at_validation() {
+        let text = "extends: demo\nplanner: {type: image, edge_width: 60}\n";
+        let err = ExperimentConfig::from_yaml(text, Path::new("x.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("edge_width = 60") && err.contains("96x96"),
+            "{err}"
+        );
+        let text = "extends: demo\nplanner: {starting_position: [2000.0, 30.0, 30.0]}\n";
+        let err = ExperimentConfig::from_yaml(text, Path::new("x.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("planner"), "{err}");
     }
 
     #[test]

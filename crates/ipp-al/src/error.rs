@@ -1,12 +1,14 @@
 use std::path::{Path, PathBuf};
 
-/// Errors of missions and experiments; each names the file or value at fault.
+/// Errors of missions and experiments; each names the file or value at fault. A
+/// message states its cause itself (fields are named `cause`, not `source`), so a
+/// chain printed with `{:#}` shows each cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum AlError {
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("run folder {0} is not empty: pass --resume to continue it or --force to start over")]
     RunExists(PathBuf),
@@ -30,10 +32,14 @@ pub enum AlError {
     Plan(#[from] ipp_plan::PlanError),
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
-    #[error("image {path}: {source}")]
+    #[error(transparent)]
+    OutputDir(#[from] ipp_core::fsutil::OutputDirError),
+    #[error("cannot serialise {what}: {reason}")]
+    Serialise { what: &'static str, reason: String },
+    #[error("image {path}: {cause}")]
     Image {
         path: PathBuf,
-        source: image::ImageError,
+        cause: image::ImageError,
     },
     #[error("world: {0}")]
     World(Box<ipp_world::WorldError>),
@@ -42,10 +48,10 @@ pub enum AlError {
 }
 
 impl AlError {
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, cause: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         }
     }
 }

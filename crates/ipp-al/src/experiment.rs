@@ -39,7 +39,7 @@ impl MissionStore for RunStore<'_> {
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
         let path = self.dir.pair(index).0;
         Ok(image::open(&path)
-            .map_err(|source| AlError::Image { path, source })?
+            .map_err(|cause| AlError::Image { path, cause })?
             .to_rgb8())
     }
 
@@ -59,10 +59,10 @@ fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
         .map(|i| {
             let (ip, lp) = dir.pair(i);
             let image = image::open(&ip)
-                .map_err(|source| AlError::Image { path: ip, source })?
+                .map_err(|cause| AlError::Image { path: ip, cause })?
                 .to_rgb8();
             let label = image::open(&lp)
-                .map_err(|source| AlError::Image { path: lp, source })?
+                .map_err(|cause| AlError::Image { path: lp, cause })?
                 .to_luma8();
             Ok((image, label))
         })
@@ -79,7 +79,7 @@ pub fn run(
     learner: &mut dyn Learner,
     progress: &Progress,
 ) -> Result<RunState, AlError> {
-    let yaml = cfg.to_yaml();
+    let yaml = cfg.to_yaml()?;
     let mut state = if mode == OpenMode::Resume {
         let state = RunState::load(&dir.state())?;
         if state.config_yaml != yaml {
@@ -114,7 +114,7 @@ pub fn run(
     }
 
     let camera = Camera::new(&cfg.simulator.sensor)?;
-    let world = cfg_world_extent(cfg);
+    let world = cfg.world_extent();
     let mut planner_cfg = cfg.planner.clone();
     planner_cfg.seed = derive(cfg.seed, Stream::Planner, 0, 0);
     let start = planner_cfg.start_pose(&camera, &world)?;
@@ -197,14 +197,4 @@ pub fn run(
     }
     progress.done();
     Ok(state)
-}
-
-fn cfg_world_extent(cfg: &ExperimentConfig) -> ipp_core::Rect {
-    let [w, h] = cfg.simulator.world_range;
-    ipp_core::Rect::new(
-        0.0,
-        0.0,
-        w as f64 * cfg.simulator.gsd,
-        h as f64 * cfg.simulator.gsd,
-    )
 }

@@ -24,9 +24,9 @@ pub fn write_path_png(
     camera: &Camera,
 ) -> Result<(), AlError> {
     let map = image::open(semantic_png)
-        .map_err(|source| AlError::Image {
+        .map_err(|cause| AlError::Image {
             path: semantic_png.to_path_buf(),
-            source,
+            cause,
         })?
         .to_rgb8();
     let scale = f64::from(PATH_PLOT_SIZE) / f64::from(map.width().max(map.height()));

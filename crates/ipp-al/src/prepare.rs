@@ -6,8 +6,11 @@
 //! interrupted preparation never leaves a half-written cache entry.
 
 use crate::{AlError, ExperimentConfig, Pair, Progress};
+use ipp_core::fsutil::{create_output_dir, remove_output_dir};
 use ipp_seg::save_checkpoint;
-use ipp_world::{SimulatedCamera, SimulatorConfig, World, WorldKind, generate_dataset, load_split};
+use ipp_world::{
+    LabelledSplit, SimulatedCamera, SimulatorConfig, World, WorldKind, generate_dataset, load_split,
+};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -22,14 +25,19 @@ pub struct Prepared {
     pub pretrained: PathBuf,
 }
 
-/// Short digest of any serialisable configuration piece.
-pub(crate) fn digest<T: Serialize>(what: &T) -> String {
-    let yaml = serde_yaml_ng::to_string(what).unwrap_or_default();
+/// Short digest of any serialisable configuration piece. A piece that cannot be
+/// serialised is an error: hashing a placeholder would make unrelated entries collide.
+pub(crate) fn digest<T: Serialize>(what: &T) -> Result<String, AlError> {
+    let yaml = serde_yaml_ng::to_string(what).map_err(|e| AlError::Serialise {
+        what: "a cache key",
+        reason: e.to_string(),
+    })?;
     let hash = Sha256::digest(yaml.as_bytes());
-    hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
+    Ok(hash.iter().take(6).map(|b| format!("{b:02x}")).collect())
 }
 
-/// Builds `dir` with `build` into a sibling temporary folder, then renames it.
+/// Builds `dir` with `build` into a sibling temporary folder, then renames it. Both
+/// are marked output folders, so only folders this tool made are ever replaced.
 fn build_once(
     dir: &Path,
     marker: &str,
@@ -39,24 +47,18 @@ fn build_once(
         return Ok(());
     }
     let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))?;
-    }
-    std::fs::create_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))?;
+    remove_output_dir(&tmp)?;
+    create_output_dir(&tmp, "cache")?;
     build(&tmp)?;
     // Another process (a parallel `ipp compare` or study) may have finished first:
     // keep its entry, which a reader may be using, and drop ours.
     let finished_elsewhere = || dir.join(marker).exists();
     if finished_elsewhere() {
-        return std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e));
+        return Ok(remove_output_dir(&tmp)?);
     }
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).map_err(|e| AlError::io(dir, e))?;
-    }
+    remove_output_dir(dir)?;
     match std::fs::rename(&tmp, dir) {
-        Err(_) if finished_elsewhere() => {
-            std::fs::remove_dir_all(&tmp).map_err(|e| AlError::io(&tmp, e))
-        }
+        Err(_) if finished_elsewhere() => Ok(remove_output_dir(&tmp)?),
         other => other.map_err(|e| AlError::io(dir, e)),
     }
 }
@@ -72,7 +74,7 @@ pub fn obtain_world(cfg: &SimulatorConfig, cache: &Path) -> Result<World, AlErro
     }
     let dir = cache.join(format!(
         "world-{}",
-        digest(&(cfg.gsd, cfg.world_range, cfg.synthetic))
+        digest(&(cfg.gsd, cfg.world_range, cfg.synthetic))?
     ));
     build_once(&dir, ipp_world::WORLD_YAML, |tmp| {
         let world = World::load(cfg).map_err(world_error)?;
@@ -90,7 +92,7 @@ pub fn obtain_dataset(
     dataset: &ipp_world::DatasetConfig,
     cache: &Path,
 ) -> Result<PathBuf, AlError> {
-    let dir = cache.join(format!("dataset-{}", digest(&(world_cfg, dataset))));
+    let dir = cache.join(format!("dataset-{}", digest(&(world_cfg, dataset))?));
     build_once(&dir, "split.yaml", |tmp| {
         let world = Arc::new(obtain_world(world_cfg, cache)?);
         let camera = SimulatedCamera::new(world, &world_cfg.sensor)?;
@@ -101,10 +103,29 @@ pub fn obtain_dataset(
     Ok(dir)
 }
 
-/// Loads a split of a dataset made from the world of `world_cfg`.
-pub fn load(dir: &Path, split: &str, world_cfg: &SimulatorConfig) -> Result<Vec<Pair>, AlError> {
+/// Loads a split of a dataset made from the world of `world_cfg` (its palette and
+/// `max_off_palette_fraction`).
+pub fn load(
+    dir: &Path,
+    split: &str,
+    world_cfg: &SimulatorConfig,
+) -> Result<LabelledSplit, AlError> {
     let palette = world_cfg.palette().map_err(world_error)?;
-    load_split(&dir.join(split), &palette).map_err(world_error)
+    load_split(
+        &dir.join(split),
+        &palette,
+        world_cfg.max_off_palette_fraction,
+    )
+    .map_err(world_error)
+}
+
+/// [`load`] for a dataset this tool generated: its labels are exact palette colours.
+fn load_generated(
+    dir: &Path,
+    split: &str,
+    world_cfg: &SimulatorConfig,
+) -> Result<Vec<Pair>, AlError> {
+    Ok(load(dir, split, world_cfg)?.pairs)
 }
 
 /// Prepares the experiment described by `cfg`.
@@ -116,20 +137,20 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
     progress.message("validation and test sets");
     let eval = &cfg.evaluation;
     let eval_dir = obtain_dataset(&eval.simulator, &eval.dataset, cache)?;
-    let validation = load(&eval_dir, "validation_set", &eval.simulator)?;
-    let test = load(&eval_dir, "test_set", &eval.simulator)?;
+    let validation = load_generated(&eval_dir, "validation_set", &eval.simulator)?;
+    let test = load_generated(&eval_dir, "test_set", &eval.simulator)?;
 
     let pretrained = match &cfg.network.path_to_checkpoint {
         Some(path) => path.clone(),
         None => {
             let pre = &cfg.pretraining;
             let arch = cfg.network.architecture();
-            let dir = cache.join(format!("pretrained-{}", digest(&(pre, &arch))));
+            let dir = cache.join(format!("pretrained-{}", digest(&(pre, &arch))?));
             build_once(&dir, "model.safetensors", |tmp| {
                 progress.message("pretraining dataset (source world)");
                 let data = obtain_dataset(&pre.simulator, &pre.dataset, cache)?;
-                let train = load(&data, "training_set", &pre.simulator)?;
-                let val = load(&data, "validation_set", &pre.simulator)?;
+                let train = load_generated(&data, "training_set", &pre.simulator)?;
+                let val = load_generated(&data, "validation_set", &pre.simulator)?;
                 progress.message(&format!("pretraining on {} source images", train.len()));
                 let (net, report) = ipp_seg::pretrain(
                     arch,

@@ -1,6 +1,7 @@
 //! One folder per run. Layout (all paths relative to the run folder):
 //!
 //! ```text
+//! .ipp-output                      marker: this tool made the folder (`--force` may replace it)
 //! config.yaml                      the configuration used (resolved, every key)
 //! state.json                       progress journal, rewritten atomically after every step
 //! training_set/image/rgb_%05d.png  collected images, in the dataset layout
@@ -13,6 +14,7 @@
 //! ```
 
 use crate::AlError;
+use ipp_core::fsutil::{create_output_dir, remove_output_dir};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -21,7 +23,8 @@ use std::path::{Path, PathBuf};
 pub enum OpenMode {
     /// The folder must be absent or empty: never clobber earlier results.
     New,
-    /// Delete whatever is there and start over.
+    /// Delete the earlier run there and start over; a folder this tool did not
+    /// create (no [`ipp_core::fsutil::OUTPUT_MARKER`]) is refused, not deleted.
     Force,
     /// Continue the run recorded in the folder's `state.json`.
     Resume,
@@ -43,15 +46,16 @@ impl RunDir {
                 .is_some();
         match mode {
             OpenMode::New if non_empty => return Err(AlError::RunExists(root.to_path_buf())),
-            OpenMode::Force if root.exists() => {
-                fs::remove_dir_all(root).map_err(|e| AlError::io(root, e))?;
+            OpenMode::New => create_output_dir(root, "run")?,
+            OpenMode::Force => {
+                remove_output_dir(root)?;
+                create_output_dir(root, "run")?;
             }
             OpenMode::Resume if !root.join("state.json").is_file() => {
                 return Err(AlError::NothingToResume(root.to_path_buf()));
             }
-            _ => {}
+            OpenMode::Resume => {}
         }
-        fs::create_dir_all(root).map_err(|e| AlError::io(root, e))?;
         Ok(Self {
             root: root.to_path_buf(),
         })
@@ -110,6 +114,7 @@ impl RunDir {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ipp_core::fsutil::OUTPUT_MARKER;
 
     #[test]
     fn refuses_to_clobber_and_resumes_only_with_state() {
@@ -128,7 +133,28 @@ mod tests {
         fs::write(dir.state(), "{}").unwrap();
         assert!(RunDir::open(&root, OpenMode::Resume).is_ok());
         let dir = RunDir::open(&root, OpenMode::Force).unwrap();
-        assert!(!dir.config().exists());
+        assert!(!dir.config().exists() && root.join(OUTPUT_MARKER).is_file());
         assert_eq!(dir.pair(7).0.file_name().unwrap(), "rgb_00007.png");
+    }
+
+    #[test]
+    fn force_refuses_a_folder_this_tool_did_not_create() {
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path().join("thesis");
+        fs::create_dir_all(root.join("data")).unwrap();
+        fs::write(root.join("thesis.tex"), "years of work").unwrap();
+        let err = RunDir::open(&root, OpenMode::Force)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("refusing to delete") && err.contains("thesis"),
+            "{err}"
+        );
+        assert!(root.join("thesis.tex").is_file() && root.join("data").is_dir());
+        // An empty folder is fine to take over.
+        let empty = tmp.path().join("empty");
+        fs::create_dir_all(&empty).unwrap();
+        RunDir::open(&empty, OpenMode::Force).unwrap();
+        assert!(empty.join(OUTPUT_MARKER).is_file());
     }
 }

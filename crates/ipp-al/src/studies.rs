@@ -38,7 +38,8 @@ pub fn study_data(cfg: &ExperimentConfig, counts: SplitCounts) -> Result<StudyDa
         test_set: 0.3,
     };
     let dir = obtain_dataset(&cfg.simulator, &dataset, &cfg.cache_dir)?;
-    let load = |split: &str| load(&dir, split, &cfg.simulator);
+    // Rendered from the world: its labels are exact palette colours.
+    let load = |split: &str| load(&dir, split, &cfg.simulator).map(|s| s.pairs);
     Ok(StudyData {
         counts,
         train: load("training_set")?,
@@ -68,7 +69,7 @@ fn once<T: Serialize + DeserializeOwned>(
     key_cfg.pretraining.training.progress = false;
     let path = dir.join("partial").join(format!(
         "{name}-{}.json",
-        digest(&(key_cfg, data.counts, settings))
+        digest(&(key_cfg, data.counts, settings))?
     ));
     if let Ok(text) = std::fs::read_to_string(&path) {
         return serde_json::from_str(&text).map_err(|e| AlError::io(&path, e.into()));
