@@ -23,13 +23,13 @@ pub enum BenchCommand {
     /// side by side with the same net in PyTorch when the venv's torch is importable.
     Net {
         /// Intra-op threads for both engines [default: libtorch's].
-        #[arg(long)]
+        #[arg(long, value_parser = crate::positive)]
         threads: Option<usize>,
         /// Timed repetitions per case and round.
-        #[arg(long, default_value_t = 7)]
+        #[arg(long, default_value_t = 7, value_parser = crate::positive)]
         reps: usize,
         /// Comparison rounds (the best round's median counts per case).
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, value_parser = crate::positive)]
         rounds: usize,
         /// NCHW instead of channels-last, for both engines.
         #[arg(long)]

@@ -1,6 +1,6 @@
 //! `ipp world ...` and `ipp dataset ...`.
 
-use crate::ConfigArg;
+use crate::{ConfigArg, Overrides, warn_off_palette};
 use anyhow::Result;
 use clap::Subcommand;
 use ipp_world::{SimulatedCamera, Style, World, WorldKind, generate_dataset, write_preview};
@@ -50,7 +50,8 @@ pub enum DatasetCommand {
         /// Which section's world and dataset: the pretraining source or the evaluation sets.
         #[arg(long, value_enum, default_value = "pretraining")]
         which: Which,
-        /// Replace a non-empty output folder.
+        /// Replace an earlier dataset in the output folder (only a folder this tool
+        /// created: one holding its `.ipp-output` marker).
         #[arg(long)]
         force: bool,
     },
@@ -90,7 +91,7 @@ pub fn world(cmd: &WorldCommand) -> Result<()> {
         seed,
         preview,
     } = cmd;
-    let cfg = config.load()?;
+    let cfg = config.load(&Overrides::default())?;
     let mut sim = simulator(&cfg, *which);
     sim.name = WorldKind::Synthetic;
     if let Some(s) = style {
@@ -134,12 +135,13 @@ pub fn dataset(cmd: &DatasetCommand) -> Result<()> {
         which,
         force,
     } = cmd;
-    let cfg = config.load()?;
+    let cfg = config.load(&Overrides::default())?;
     let (sim, data) = match which {
         Which::Pretraining => (&cfg.pretraining.simulator, &cfg.pretraining.dataset),
         Which::Evaluation | Which::Mission => (&cfg.evaluation.simulator, &cfg.evaluation.dataset),
     };
     let world = Arc::new(ipp_al::prepare::obtain_world(sim, &cfg.cache_dir)?);
+    warn_off_palette("world", world.off_palette_pixels());
     let camera = SimulatedCamera::new(world, &sim.sensor)?;
     let t = Instant::now();
     let summary = generate_dataset(&camera, data, out, *force)?;

@@ -1,6 +1,6 @@
 //! `ipp run` and `ipp compare`.
 
-use crate::ConfigArg;
+use crate::{ConfigArg, Overrides, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use ipp_al::compare::{PlannerRuns, write_comparison};
 use ipp_al::prepare::{Prepared, prepare};
@@ -23,7 +23,8 @@ pub struct RunArgs {
     /// Continue the interrupted run in this folder (with the config stored there).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "out", "force", "planner", "seed", "missions"])]
     resume: Option<PathBuf>,
-    /// Delete an existing run folder and start over.
+    /// Delete an earlier run in the run folder and start over (only a folder this
+    /// tool created: one holding its `.ipp-output` marker).
     #[arg(long)]
     force: bool,
     /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts.
@@ -66,7 +67,7 @@ pub struct CompareArgs {
     /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
     #[arg(long)]
     target: Option<f64>,
-    /// Delete existing runs instead of continuing them.
+    /// Delete earlier runs instead of continuing them (only folders this tool created).
     #[arg(long)]
     force: bool,
     /// CPU threads for the network.
@@ -81,18 +82,6 @@ fn absolute_cache(cfg: &mut ExperimentConfig) -> Result<()> {
     if cfg.cache_dir.is_relative() {
         cfg.cache_dir = std::env::current_dir()?.join(&cfg.cache_dir);
     }
-    Ok(())
-}
-
-fn set_threads(cfg: &mut ExperimentConfig, threads: Option<usize>) {
-    if threads.is_some() {
-        cfg.network.num_threads = threads;
-    }
-    cfg.network.apply_num_threads();
-}
-
-fn set_planner(cfg: &mut ExperimentConfig, name: &str) -> Result<()> {
-    cfg.planner.kind = PlannerKind::parse(name)?;
     Ok(())
 }
 
@@ -123,26 +112,34 @@ fn run_one(
     )?)
 }
 
+/// Warns about label pixels the mission world's loader mapped to ignore.
+fn warn_prepared(prepared: &Prepared) {
+    warn_off_palette("mission world", prepared.world.off_palette_pixels());
+}
+
 pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
-    let (mut cfg, root, mode) = match &args.resume {
+    let (cfg, root, mode) = match &args.resume {
         Some(dir) => {
-            let cfg = ExperimentConfig::from_file(&dir.join("config.yaml"))
+            let path = dir.join("config.yaml");
+            let overrides = Overrides {
+                threads: args.threads,
+                ..Overrides::default()
+            };
+            let cfg = ExperimentConfig::read_file(&path)
+                .map_err(anyhow::Error::from)
+                .and_then(|cfg| finish_config(cfg, &path, &overrides))
                 .with_context(|| format!("resuming {}", dir.display()))?;
             (cfg, dir.clone(), OpenMode::Resume)
         }
         None => {
-            let mut cfg = args.config.load()?;
-            if let Some(p) = &args.planner {
-                set_planner(&mut cfg, p)?;
-            }
-            if let Some(s) = args.seed {
-                cfg.seed = s;
-            }
-            if let Some(m) = args.missions {
-                cfg.planner.num_missions = m;
-            }
-            cfg.validate().map_err(anyhow::Error::msg)?;
+            let mut cfg = args.config.load(&Overrides {
+                planner: args.planner.as_deref(),
+                seed: args.seed,
+                missions: args.missions,
+                threads: args.threads,
+                samples: None,
+            })?;
             absolute_cache(&mut cfg)?;
             let root = args.out.clone().unwrap_or_else(|| {
                 PathBuf::from("runs").join(format!("{}-seed{}", cfg.planner.kind.name(), cfg.seed))
@@ -155,10 +152,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             (cfg, root, mode)
         }
     };
-    set_threads(&mut cfg, args.threads);
     let dir = RunDir::open(&root, mode)?;
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
+    warn_prepared(&prepared);
     let state = run_one(&cfg, &dir, mode, &prepared, &progress)?;
     if !args.quiet {
         println!("\n{}", results_table(&state));
@@ -176,25 +173,39 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         bail!("--planners and --seeds must each name at least one value");
     }
     let started = Instant::now();
-    let mut cfg = args.config.load()?;
-    if let Some(m) = args.missions {
-        cfg.planner.num_missions = m;
-    }
-    for p in &args.planners {
-        PlannerKind::parse(p)?;
-    }
+    let mut cfg = args.config.load(&Overrides {
+        missions: args.missions,
+        threads: args.threads,
+        ..Overrides::default()
+    })?;
     absolute_cache(&mut cfg)?;
-    set_threads(&mut cfg, args.threads);
+    // Every run's configuration is checked before the first one starts.
+    let mut plan = Vec::new();
+    for planner in &args.planners {
+        let mut configs = Vec::new();
+        for &seed in &args.seeds {
+            let overrides = Overrides {
+                planner: Some(planner),
+                seed: Some(seed),
+                ..Overrides::default()
+            };
+            configs.push(finish_config(
+                cfg.clone(),
+                args.config.origin(),
+                &overrides,
+            )?);
+        }
+        plan.push((PlannerKind::parse(planner)?, configs));
+    }
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
+    warn_prepared(&prepared);
     let mut runs = Vec::new();
-    for planner in &args.planners {
+    for (kind, configs) in plan {
         let mut curves = Vec::new();
-        for &seed in &args.seeds {
-            let mut run_cfg = cfg.clone();
-            set_planner(&mut run_cfg, planner)?;
-            run_cfg.seed = seed;
-            let root = run_folder(&args.out, run_cfg.planner.kind.name(), seed);
+        for run_cfg in configs {
+            let (planner, seed) = (kind.name(), run_cfg.seed);
+            let root = run_folder(&args.out, planner, seed);
             let mode = if args.force {
                 OpenMode::Force
             } else if root.join("state.json").is_file() {
@@ -210,7 +221,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
             curves.push(learning_curve(&state));
         }
         runs.push(PlannerRuns {
-            planner: PlannerKind::parse(planner)?.name().to_owned(),
+            planner: kind.name().to_owned(),
             curves,
         });
     }

@@ -1,6 +1,7 @@
-//! `ipp`: the command-line edge of the system. Every subcommand reads the same
-//! experiment YAML (the embedded demo when `--config` is absent), validates it
-//! before any long work, and reports errors as one line with a non-zero exit.
+//! `ipp`: the command-line edge of the system. Every command that runs or builds
+//! something reads the experiment YAML (the embedded demo when `--config` is
+//! absent), applies its command-line overrides, validates the result before any
+//! long work, and reports errors as one line with a non-zero exit.
 
 mod bench;
 mod data;
@@ -8,9 +9,10 @@ mod experiment;
 mod network;
 mod studies;
 
-use anyhow::Result;
+use anyhow::{Result, anyhow};
 use clap::{Parser, Subcommand};
-use ipp_al::ExperimentConfig;
+use ipp_al::{DEMO_YAML, ExperimentConfig};
+use ipp_plan::PlannerKind;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -52,25 +54,92 @@ enum Command {
     Experiment(studies::StudyCommand),
 }
 
-/// `--config FILE` or the embedded demo.
-pub(crate) fn load_config(path: Option<&Path>) -> Result<ExperimentConfig> {
-    Ok(match path {
-        Some(p) => ExperimentConfig::from_file(p)?,
-        None => ExperimentConfig::demo()?,
-    })
+/// Command-line values that replace configuration keys. They are applied before
+/// validation ([`finish_config`]), so every command checks what it will run.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Overrides<'a> {
+    /// `planner.type`.
+    pub planner: Option<&'a str>,
+    /// `seed`.
+    pub seed: Option<u64>,
+    /// `planner.num_missions`.
+    pub missions: Option<usize>,
+    /// `network.num_threads`.
+    pub threads: Option<usize>,
+    /// `network.num_mc_epistemic`.
+    pub samples: Option<usize>,
+}
+
+/// Applies `overrides` to `cfg` (read from `origin`), validates the result and sets
+/// libtorch's thread count: the one way a command gets its final configuration.
+pub(crate) fn finish_config(
+    mut cfg: ExperimentConfig,
+    origin: &Path,
+    overrides: &Overrides<'_>,
+) -> Result<ExperimentConfig> {
+    if let Some(name) = overrides.planner {
+        cfg.planner.kind = PlannerKind::parse(name)?;
+    }
+    if let Some(seed) = overrides.seed {
+        cfg.seed = seed;
+    }
+    if let Some(missions) = overrides.missions {
+        cfg.planner.num_missions = missions;
+    }
+    if let Some(threads) = overrides.threads {
+        cfg.network.num_threads = Some(threads);
+    }
+    if let Some(samples) = overrides.samples {
+        cfg.network.num_mc_epistemic = samples;
+    }
+    cfg.validate()
+        .map_err(|reason| anyhow!("config {}: {reason}", origin.display()))?;
+    cfg.network.apply_num_threads();
+    Ok(cfg)
 }
 
 /// Shared `--config` option.
 #[derive(clap::Args, Debug, Clone)]
 pub(crate) struct ConfigArg {
-    /// Experiment YAML (see configs/); default: the embedded demo (configs/demo.yaml).
+    /// Experiment YAML (see configs/; `extends: demo` or `extends: FILE` to change only
+    /// some keys); default: the embedded demo (configs/demo.yaml).
     #[arg(long, short)]
     config: Option<PathBuf>,
 }
 
 impl ConfigArg {
-    pub(crate) fn load(&self) -> Result<ExperimentConfig> {
-        load_config(self.config.as_deref())
+    /// The file named in errors: `--config` or the embedded demo.
+    pub(crate) fn origin(&self) -> &Path {
+        self.config
+            .as_deref()
+            .unwrap_or(Path::new("<embedded demo.yaml>"))
+    }
+
+    /// `--config FILE` or the embedded demo, with `overrides` applied, validated.
+    pub(crate) fn load(&self, overrides: &Overrides<'_>) -> Result<ExperimentConfig> {
+        let cfg = match &self.config {
+            Some(p) => ExperimentConfig::read_file(p)?,
+            None => ExperimentConfig::parse(DEMO_YAML, self.origin())?,
+        };
+        finish_config(cfg, self.origin(), overrides)
+    }
+}
+
+/// The one-line warning for label pixels a loader mapped to class 0 (ignore).
+pub(crate) fn warn_off_palette(what: &str, pixels: u64) {
+    if pixels > 0 {
+        eprintln!(
+            "warning: {what}: {pixels} label pixels have colours outside the palette and count as class 0 (ignore)"
+        );
+    }
+}
+
+/// `clap` parser for counts that must be at least 1 (threads, repetitions, samples).
+pub(crate) fn positive(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".to_owned()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
     }
 }
 

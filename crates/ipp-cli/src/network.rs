@@ -1,8 +1,9 @@
 //! `ipp pretrain`, `ipp train`, `ipp eval`, `ipp predict`.
 
-use crate::ConfigArg;
-use anyhow::{Context, Result};
+use crate::{ConfigArg, Overrides, warn_off_palette};
+use anyhow::{Context, Result, bail};
 use image::{GrayImage, Rgb, RgbImage};
+use ipp_al::ExperimentConfig;
 use ipp_core::fsutil::write_png;
 use ipp_core::{Palette, Segmenter};
 use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
@@ -36,6 +37,9 @@ pub struct TrainArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct EvalArgs {
+    // Palette and class count (`simulator`), device, T and MC batch size (`network`).
+    #[command(flatten)]
+    config: ConfigArg,
     /// Checkpoint (safetensors).
     #[arg(long)]
     checkpoint: PathBuf,
@@ -45,9 +49,9 @@ pub struct EvalArgs {
     /// Split to score.
     #[arg(long, default_value = "test_set")]
     split: String,
-    /// MC-dropout samples T (1 = deterministic pass).
-    #[arg(long, default_value_t = 50)]
-    samples: usize,
+    /// MC-dropout samples T, 1 = deterministic pass (overrides network.num_mc_epistemic).
+    #[arg(long)]
+    samples: Option<usize>,
     /// Folder for metrics.json and confusion.png.
     #[arg(long, short)]
     out: Option<PathBuf>,
@@ -55,33 +59,39 @@ pub struct EvalArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct PredictArgs {
+    // Palette and class count (`simulator`), device, T and MC batch size (`network`).
+    #[command(flatten)]
+    config: ConfigArg,
     /// Checkpoint (safetensors).
     #[arg(long)]
     checkpoint: PathBuf,
     /// RGB image; its sides must be divisible by 8.
     #[arg(long)]
     image: PathBuf,
-    /// MC-dropout samples T (1 = deterministic pass).
-    #[arg(long, default_value_t = 50)]
-    samples: usize,
+    /// MC-dropout samples T, 1 = deterministic pass (overrides network.num_mc_epistemic).
+    #[arg(long)]
+    samples: Option<usize>,
     /// Output folder: segmentation.png, uncertainty.png, uncertainty.npy.
     #[arg(long, short)]
     out: PathBuf,
 }
 
-/// A split of `dataset`, its label colours read with the palette of `world`.
+/// A split of `dataset`, its label colours read with the palette of `world`; label
+/// pixels outside the palette are reported on stderr.
 fn split(
     dataset: &Path,
     name: &str,
     world: &SimulatorConfig,
 ) -> Result<Vec<(RgbImage, GrayImage)>> {
-    ipp_al::prepare::load(dataset, name, world)
-        .with_context(|| format!("loading {}", dataset.join(name).display()))
+    let dir = dataset.join(name);
+    let loaded = ipp_al::prepare::load(dataset, name, world)
+        .with_context(|| format!("loading {}", dir.display()))?;
+    warn_off_palette(&dir.display().to_string(), loaded.off_palette_pixels);
+    Ok(loaded.pairs)
 }
 
 pub fn pretrain(args: &PretrainArgs) -> Result<()> {
-    let cfg = args.config.load()?;
-    cfg.network.apply_num_threads();
+    let cfg = args.config.load(&Overrides::default())?;
     let pre = &cfg.pretraining;
     let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
     let (train, val) = (
@@ -101,8 +111,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
 }
 
 pub fn train(args: &TrainArgs) -> Result<()> {
-    let cfg = args.config.load()?;
-    cfg.network.apply_num_threads();
+    let cfg = args.config.load(&Overrides::default())?;
     let (train, val) = (
         split(&args.dataset, "training_set", &cfg.simulator)?,
         split(&args.dataset, "validation_set", &cfg.simulator)?,
@@ -142,23 +151,45 @@ fn finish_training(
     Ok(())
 }
 
-fn segmenter(checkpoint: &Path, samples: usize) -> Result<McDropoutSegmenter> {
-    let net = load_checkpoint(checkpoint, ipp_seg::Device::cuda_if_available(), true)?;
-    Ok(McDropoutSegmenter::new(net, samples.max(1), 10))
+/// The configuration of `--config` with `--samples` applied, the mission world's
+/// palette, and the checkpoint as a segmenter on the configured device; a checkpoint
+/// whose class count differs from the palette's is refused.
+fn segmenter(
+    config: &ConfigArg,
+    samples: Option<usize>,
+    checkpoint: &Path,
+) -> Result<(ExperimentConfig, Palette, McDropoutSegmenter)> {
+    let cfg = config.load(&Overrides {
+        samples,
+        ..Overrides::default()
+    })?;
+    let palette = cfg.simulator.palette()?;
+    let net = &cfg.network;
+    let erfnet = load_checkpoint(checkpoint, net.device()?, net.channels_last)?;
+    if erfnet.num_classes() != palette.len() {
+        bail!(
+            "checkpoint {} has {} classes but the palette of {} (simulator) has {}",
+            checkpoint.display(),
+            erfnet.num_classes(),
+            config.origin().display(),
+            palette.len()
+        );
+    }
+    let mut seg = McDropoutSegmenter::new(erfnet, net.num_mc_epistemic, net.mc_batch_size);
+    seg.reseed(0);
+    Ok((cfg, palette, seg))
 }
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
-    // No config here: the Potsdam classes, which every built-in world uses.
-    let pairs = split(&args.dataset, &args.split, &SimulatorConfig::default())?;
-    let mut seg = segmenter(&args.checkpoint, args.samples)?;
-    seg.reseed(0);
+    let (cfg, palette, mut seg) = segmenter(&args.config, args.samples, &args.checkpoint)?;
+    let pairs = split(&args.dataset, &args.split, &cfg.simulator)?;
     let t = Instant::now();
     let e = evaluate(&mut seg, &pairs, Some(0))?;
     let r = &e.report;
     println!(
         "{} images, T = {}: accuracy {:.2} %, mIoU {:.2} %, ECE {:.2} %, macro F1 {:.2} % ({:.1} s)",
         pairs.len(),
-        args.samples,
+        cfg.network.num_mc_epistemic,
         100.0 * r.accuracy,
         100.0 * r.miou,
         100.0 * r.ece,
@@ -172,11 +203,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out)?;
         r.write_json(&out.join("metrics.json"))?;
-        let names: Vec<String> = Palette::potsdam()
-            .entries()
-            .iter()
-            .map(|e| e.name.clone())
-            .collect();
+        let names: Vec<String> = palette.entries().iter().map(|e| e.name.clone()).collect();
         ipp_metrics::plot::write_confusion_png(
             &r.confusion()?,
             Some(&names),
@@ -188,20 +215,21 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
 }
 
 pub fn predict(args: &PredictArgs) -> Result<()> {
+    let (_, palette, mut seg) = segmenter(&args.config, args.samples, &args.checkpoint)?;
     let image = image::open(&args.image)
         .with_context(|| format!("reading {}", args.image.display()))?
         .to_rgb8();
-    let mut seg = segmenter(&args.checkpoint, args.samples)?;
-    seg.reseed(0);
     let pred = seg.segment(&image)?;
     std::fs::create_dir_all(&args.out)?;
-    let palette = Palette::potsdam();
     let classes = pred.argmax();
     let (h, w) = pred.dim();
-    let seg_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {
-        Rgb(palette.colour(classes[(y as usize, x as usize)]))
+    let classes = GrayImage::from_fn(w as u32, h as u32, |x, y| {
+        image::Luma([classes[(y as usize, x as usize)]])
     });
-    write_png(&args.out.join("segmentation.png"), &seg_png)?;
+    write_png(
+        &args.out.join("segmentation.png"),
+        &palette.encode(&classes)?,
+    )?;
     let lut = ipp_map::viridis();
     let max = pred.uncertainty.iter().copied().fold(1e-12f32, f32::max);
     let unc_png = RgbImage::from_fn(w as u32, h as u32, |x, y| {

@@ -1,7 +1,7 @@
 //! `ipp experiment ablation` and `ipp experiment mc-samples`: the paper's network
 //! studies (Table I, Fig. 5) on a dataset of the configured mission world.
 
-use crate::ConfigArg;
+use crate::{ConfigArg, Overrides};
 use anyhow::{Result, bail};
 use clap::Subcommand;
 use ipp_al::Progress;
@@ -86,11 +86,10 @@ fn setup(
     if train == 0 || val == 0 || test == 0 {
         bail!("--images counts must all be positive (got {train},{val},{test})");
     }
-    let mut cfg = args.config.load()?;
-    if args.threads.is_some() {
-        cfg.network.num_threads = args.threads;
-    }
-    cfg.network.apply_num_threads();
+    let cfg = args.config.load(&Overrides {
+        threads: args.threads,
+        ..Overrides::default()
+    })?;
     std::fs::create_dir_all(&args.out)?;
     let progress = Progress::new(args.quiet);
     let counts = SplitCounts {

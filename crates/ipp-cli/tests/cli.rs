@@ -44,6 +44,30 @@ fn metrics_without_timing(run: &Path) -> String {
     read(&run.join("metrics.json"))
 }
 
+/// Runs `ipp args` expecting a clean failure: `needle` in stderr, no panic, and no
+/// cause printed twice in a row (`a: b: b`).
+fn fails_with(args: &[&str], needle: &str) -> String {
+    let out = ipp(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "ipp {args:?} should fail");
+    assert!(
+        err.contains(needle),
+        "ipp {args:?}: '{needle}' not in: {err}"
+    );
+    assert!(!err.contains("panicked"), "ipp {args:?} panicked: {err}");
+    let parts: Vec<&str> = err.trim().split(": ").collect();
+    assert!(
+        parts.windows(2).all(|w| w[0] != w[1]),
+        "ipp {args:?} repeats a cause: {err}"
+    );
+    err
+}
+
+/// Paths as the `&str` arguments `ipp` takes.
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
 #[test]
 fn tiny_experiment_writes_every_output_and_repeats_exactly() {
     let tmp = tempfile::tempdir().unwrap();
@@ -125,6 +149,74 @@ fn tiny_experiment_writes_every_output_and_repeats_exactly() {
         read(&a.join("missions/mission_01/poses.csv")),
         read(&b.join("missions/mission_01/poses.csv"))
     );
+
+    // --force replaces a run folder this tool made, whatever was added to it.
+    std::fs::write(a.join("notes.txt"), "scratch").unwrap();
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        s(&a),
+        "--threads",
+        "1",
+        "--missions",
+        "1",
+        "--force",
+    ]);
+    assert!(!a.join("notes.txt").exists(), "the old run is gone");
+    assert_eq!(read(&a.join("metrics.csv")).lines().count(), 1 + 1 + 1);
+}
+
+#[test]
+fn force_never_deletes_a_folder_this_tool_did_not_make() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let thesis = tmp.path().join("thesis");
+    std::fs::create_dir_all(thesis.join("data")).unwrap();
+    std::fs::write(thesis.join("thesis.tex"), "years of work").unwrap();
+    std::fs::write(thesis.join("data/measurements.csv"), "1,2,3").unwrap();
+    let survives = || {
+        assert_eq!(read(&thesis.join("thesis.tex")), "years of work");
+        assert_eq!(read(&thesis.join("data/measurements.csv")), "1,2,3");
+    };
+    let err = fails_with(
+        &["run", "--config", s(&cfg), "--out", s(&thesis), "--force"],
+        "refusing to delete",
+    );
+    assert!(
+        err.contains(s(&thesis)) && err.contains(".ipp-output"),
+        "{err}"
+    );
+    survives();
+    fails_with(
+        &[
+            "dataset",
+            "generate",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&thesis),
+            "--force",
+        ],
+        "refusing to delete",
+    );
+    survives();
+    // A dataset folder the tool wrote is replaced by --force.
+    let data = tmp.path().join("data");
+    let generate = [
+        "dataset",
+        "generate",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&data),
+    ];
+    run_ok(&generate);
+    std::fs::write(data.join("stale.txt"), "x").unwrap();
+    run_ok(&[&generate[..], &["--force"]].concat());
+    assert!(!data.join("stale.txt").exists() && data.join("split.yaml").is_file());
 }
 
 #[test]
@@ -219,14 +311,7 @@ fn kill_9_then_resume_loses_and_duplicates_nothing() {
 fn bad_input_fails_with_one_clear_line() {
     let tmp = tempfile::tempdir().unwrap();
     let check = |args: &[&str], needle: &str| {
-        let out = ipp(args);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "ipp {args:?} should fail");
-        assert!(
-            err.contains(needle),
-            "ipp {args:?}: '{needle}' not in: {err}"
-        );
-        assert!(!err.contains("panicked"), "ipp {args:?} panicked: {err}");
+        fails_with(args, needle);
     };
     let unknown = tiny_config(tmp.path(), |t| t.replace("seed: 3\n", "seed: 3\nsede: 4\n"));
     check(&["run", "--config", unknown.to_str().unwrap()], "sede");
@@ -239,9 +324,14 @@ fn bad_input_fails_with_one_clear_line() {
         &["run", "--config", mismatch.to_str().unwrap()],
         "map_boundary",
     );
-    check(
+    let err = fails_with(
         &["run", "--config", "/nonexistent/x.yaml"],
         "/nonexistent/x.yaml",
+    );
+    assert_eq!(
+        err.matches("No such file or directory").count(),
+        1,
+        "each cause once: {err}"
     );
     check(
         &[
@@ -491,6 +581,8 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     ]);
     run_ok(&[
         "eval",
+        "--config",
+        cfg,
         "--checkpoint",
         &p("ft.safetensors"),
         "--dataset",
@@ -512,6 +604,8 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     assert!(tmp.path().join("eval/confusion.png").is_file());
     run_ok(&[
         "predict",
+        "--config",
+        cfg,
         "--checkpoint",
         &p("ft.safetensors"),
         "--image",
@@ -533,4 +627,246 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     ]);
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.safetensors"));
+
+    // The palette comes from --config: seven classes in colours Potsdam does not use.
+    let colours: Vec<[u8; 3]> = (0..7u8).map(|k| [10 + k, 20 + k, 30 + k]).collect();
+    let entries: Vec<String> = colours
+        .iter()
+        .enumerate()
+        .map(|(k, c)| format!("{{name: c{k}, colour: [{}, {}, {}]}}", c[0], c[1], c[2]))
+        .collect();
+    let generic = |entries: &[String]| {
+        format!(
+            "extends: tiny.yaml\nsimulator:\n  name: generic\n  generic:\n    path_to_orthomosaic: none.png\n    path_to_anno: none.png\n    palette: [{}]\n",
+            entries.join(", ")
+        )
+    };
+    std::fs::write(tmp.path().join("own.yaml"), generic(&entries)).unwrap();
+    run_ok(&[
+        "predict",
+        "--config",
+        &p("own.yaml"),
+        "--checkpoint",
+        &p("ft.safetensors"),
+        "--image",
+        &p("data/validation_set/image/rgb_00000.png"),
+        "--samples",
+        "1",
+        "--out",
+        &p("own"),
+    ]);
+    let seg = image::open(tmp.path().join("own/segmentation.png"))
+        .unwrap()
+        .to_rgb8();
+    assert!(
+        seg.pixels().all(|px| colours.contains(&px.0)),
+        "segmentation.png is painted in the config's palette"
+    );
+    // ... and so does the class count, checked against the checkpoint's.
+    let three = generic(&entries[..3]) + "mapper: {class_number: 3}\nnetwork: {num_classes: 3}\n";
+    std::fs::write(tmp.path().join("three.yaml"), three).unwrap();
+    fails_with(
+        &[
+            "eval",
+            "--config",
+            &p("three.yaml"),
+            "--checkpoint",
+            &p("ft.safetensors"),
+            "--dataset",
+            &p("data"),
+        ],
+        "has 7 classes but the palette",
+    );
+}
+
+#[test]
+fn zero_threads_or_samples_are_config_errors_in_every_command() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (cfg, out) = (s(&cfg), tmp.path().join("out"));
+    let out = s(&out);
+    for args in [
+        &["run", "--config", cfg, "--out", out, "--threads", "0"][..],
+        &[
+            "compare",
+            "--config",
+            cfg,
+            "--out",
+            out,
+            "--planners",
+            "lawnmower",
+            "--seeds",
+            "0",
+            "--threads",
+            "0",
+        ],
+        &[
+            "experiment",
+            "ablation",
+            "--config",
+            cfg,
+            "--out",
+            out,
+            "--threads",
+            "0",
+        ],
+        &[
+            "experiment",
+            "mc-samples",
+            "--config",
+            cfg,
+            "--out",
+            out,
+            "--threads",
+            "0",
+        ],
+    ] {
+        fails_with(args, "num_threads");
+    }
+    fails_with(&["bench", "net", "--threads", "0"], "must be at least 1");
+    let samples = "num_mc_epistemic";
+    fails_with(
+        &[
+            "eval",
+            "--config",
+            cfg,
+            "--checkpoint",
+            "x",
+            "--dataset",
+            "d",
+            "--samples",
+            "0",
+        ],
+        samples,
+    );
+    fails_with(
+        &[
+            "predict",
+            "--config",
+            cfg,
+            "--checkpoint",
+            "x",
+            "--image",
+            "i",
+            "--out",
+            out,
+            "--samples",
+            "0",
+        ],
+        samples,
+    );
+    // A per-planner misfit stops `compare` before any run: image strips of 17 px
+    // do not fit the tiny config's 32 px images.
+    let wide = tiny_config(tmp.path(), |t| {
+        t.replace("max_iter: 4", "max_iter: 4\n  edge_width: 17")
+    });
+    fails_with(
+        &[
+            "compare",
+            "--config",
+            s(&wide),
+            "--out",
+            out,
+            "--planners",
+            "lawnmower,image",
+            "--seeds",
+            "0",
+        ],
+        "edge_width = 17",
+    );
+    assert!(!tmp.path().join("out/lawnmower").exists(), "no run started");
+}
+
+/// Writes a 480 x 480 generic world (black RGB, left half building, right half
+/// road) with `stray` off-palette label pixels and a config that extends the tiny
+/// one with just the keys that select it.
+fn stray_label_config(dir: &Path, stray: u32) -> PathBuf {
+    tiny_config(dir, |t| t);
+    let labels = image::RgbImage::from_fn(480, 480, |x, y| {
+        let i = y * 480 + x;
+        image::Rgb(if i < stray {
+            [200, 100, 50]
+        } else if x < 240 {
+            [0, 0, 255]
+        } else {
+            [255, 255, 255]
+        })
+    });
+    labels.save(dir.join("labels.png")).unwrap();
+    image::RgbImage::new(480, 480)
+        .save(dir.join("rgb.png"))
+        .unwrap();
+    let path = dir.join("real.yaml");
+    std::fs::write(
+        &path,
+        "extends: tiny.yaml\nsimulator:\n  name: generic\n  gsd: 0.25\n  world_range: [480, 480]\n  generic: { path_to_orthomosaic: rgb.png, path_to_anno: labels.png }\nplanner: { num_missions: 1 }\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn real_labels_with_a_few_stray_colours_run_and_too_many_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = stray_label_config(tmp.path(), 4);
+    let out = tmp.path().join("run");
+    let run = ipp(&[
+        "run",
+        "-q",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+        "--threads",
+        "1",
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(
+        err.contains("warning: mission world: 4 label pixels"),
+        "the stray pixels are reported: {err}"
+    );
+    // The config that extends tiny.yaml ran with tiny's keys and its own.
+    let used = read(&out.join("config.yaml"));
+    for line in [
+        "name: generic",
+        "num_missions: 1",
+        "budget: 40.0",
+        "width_multiplier: 0.125",
+    ] {
+        assert!(used.contains(line), "'{line}' not in:\n{used}");
+    }
+    assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 1);
+
+    let cfg = stray_label_config(tmp.path(), 480 * 48);
+    let err = fails_with(
+        &[
+            "run",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&tmp.path().join("refused")),
+        ],
+        "labels.png",
+    );
+    for needle in ["(10.00 %)", "simulator.max_off_palette_fraction"] {
+        assert!(err.contains(needle), "'{needle}' not in: {err}");
+    }
+    // The threshold is a share: validated in [0, 1].
+    let lenient = tmp.path().join("lenient.yaml");
+    std::fs::write(
+        &lenient,
+        "extends: real.yaml\nsimulator: { max_off_palette_fraction: 1.5 }\n",
+    )
+    .unwrap();
+    fails_with(
+        &[
+            "run",
+            "--config",
+            s(&lenient),
+            "--out",
+            s(&tmp.path().join("x")),
+        ],
+        "max_off_palette_fraction",
+    );
 }
