@@ -3,7 +3,8 @@
 # the differences are sizes (world gsd 0.625 m instead of 0.15 m, 96 px images,
 # a quarter-width ERFNet with dropout p = 0.2, T = 10 MC samples, 600 s missions)
 # and the CPU training schedule (few epochs, lr 1e-3 / 2e-3). Every key is
-# documented in README.md.
+# documented in README.md. A config that changes only a few keys starts from this
+# one with `extends: demo` (see configs/demo-lawnmower.yaml).
 seed: 0
 cache_dir: cache
 

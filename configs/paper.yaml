@@ -1,7 +1,8 @@
 # Paper scale (Rückin et al., IROS 2022, Sec. V-B): a 900 m x 900 m world at
 # 0.15 m/px, 400 x 400 px images from 30 m, the full Bayesian ERFNet (all, p = 0.5)
 # with T = 50, 10 missions of 1800 s, the reference training schedule. Needs a GPU
-# (or days of CPU): run with `ipp run --config configs/paper.yaml`.
+# (or days of CPU): run with `ipp run --config configs/paper.yaml`. These are the
+# defaults: a key missing from any config (one without `extends`) takes its value here.
 seed: 0
 cache_dir: cache
 
