@@ -2,7 +2,7 @@
 //! studies (Table I, Fig. 5) on a dataset of the configured mission world;
 //! `ipp experiment retrain-noise`: the retraining noise floor of planner comparisons.
 
-use crate::ConfigArg;
+use crate::{ConfigArg, Overrides};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use ipp_al::studies::{
@@ -112,11 +112,10 @@ fn setup(
     if train == 0 || val == 0 || test == 0 {
         bail!("--images counts must all be positive (got {train},{val},{test})");
     }
-    let mut cfg = args.config.load()?;
-    if args.threads.is_some() {
-        cfg.network.num_threads = args.threads;
-    }
-    cfg.network.apply_num_threads();
+    let cfg = args.config.load(&Overrides {
+        threads: args.threads,
+        ..Overrides::default()
+    })?;
     std::fs::create_dir_all(&args.out)?;
     let progress = Progress::new(args.quiet);
     let counts = SplitCounts {
@@ -194,14 +193,15 @@ fn noise(
     {
         bail!("--seeds names seed {s} twice");
     }
-    let mut cfg = config.load()?;
-    if threads.is_some() {
-        cfg.network.num_threads = threads;
-    }
-    cfg.network.apply_num_threads();
+    let cfg = config.load(&Overrides {
+        threads,
+        ..Overrides::default()
+    })?;
     let split = dataset.join("training_set");
-    let pairs = ipp_al::prepare::load(dataset, "training_set", &cfg.simulator)
+    let loaded = ipp_al::prepare::load(dataset, "training_set", &cfg.simulator)
         .with_context(|| format!("loading {}", split.display()))?;
+    crate::warn_off_palette(&split.display().to_string(), loaded.off_palette_pixels);
+    let pairs = loaded.pairs;
     if pairs.is_empty() {
         bail!("{} holds no labelled images", split.display());
     }
