@@ -44,6 +44,7 @@ network:
   num_mc_epistemic: 10
   mc_batch_size: 10
   channels_last: true
+  precision: f32          # at quarter width bf16 saves 20 % of a train step, nothing in inference (docs/PERFORMANCE.md)
 
 # Retraining after every mission, from the pretrained checkpoint.
 training:

@@ -1,6 +1,6 @@
 //! `ipp run` and `ipp compare`.
 
-use crate::{ConfigArg, Overrides, finish_config, warn_off_palette};
+use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use ipp_al::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
 use ipp_al::prepare::{Prepared, prepare};
@@ -39,6 +39,8 @@ pub struct RunArgs {
     /// CPU threads for the network (overrides network.num_threads).
     #[arg(long)]
     threads: Option<usize>,
+    #[command(flatten)]
+    precision: PrecisionArg,
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
@@ -73,6 +75,8 @@ pub struct CompareArgs {
     /// CPU threads for the network.
     #[arg(long)]
     threads: Option<usize>,
+    #[command(flatten)]
+    precision: PrecisionArg,
     #[arg(long, short)]
     quiet: bool,
 }
@@ -139,6 +143,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 missions: args.missions,
                 threads: args.threads,
                 samples: None,
+                precision: args.precision.precision,
             })?;
             absolute_cache(&mut cfg)?;
             let root = args.out.clone().unwrap_or_else(|| {
@@ -176,6 +181,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     let mut cfg = args.config.load(&Overrides {
         missions: args.missions,
         threads: args.threads,
+        precision: args.precision.precision,
         ..Overrides::default()
     })?;
     absolute_cache(&mut cfg)?;

@@ -68,6 +68,8 @@ pub(crate) struct Overrides<'a> {
     pub threads: Option<usize>,
     /// `network.num_mc_epistemic`.
     pub samples: Option<usize>,
+    /// `network.precision`.
+    pub precision: Option<ipp_seg::Precision>,
 }
 
 /// Applies `overrides` to `cfg` (read from `origin`), validates the result and sets
@@ -91,6 +93,9 @@ pub(crate) fn finish_config(
     }
     if let Some(samples) = overrides.samples {
         cfg.network.num_mc_epistemic = samples;
+    }
+    if let Some(precision) = overrides.precision {
+        cfg.network.precision = precision;
     }
     cfg.validate()
         .map_err(|reason| anyhow!("config {}: {reason}", origin.display()))?;
@@ -131,6 +136,23 @@ pub(crate) fn warn_off_palette(what: &str, pixels: u64) {
         eprintln!(
             "warning: {what}: {pixels} label pixels have colours outside the palette and count as class 0 (ignore)"
         );
+    }
+}
+
+/// `--precision` of the commands that run the network.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub(crate) struct PrecisionArg {
+    /// Network arithmetic: f32, bf16 (autocast) or auto (overrides network.precision).
+    #[arg(long, value_parser = parse_precision)]
+    pub precision: Option<ipp_seg::Precision>,
+}
+
+fn parse_precision(s: &str) -> Result<ipp_seg::Precision, String> {
+    match s {
+        "f32" => Ok(ipp_seg::Precision::F32),
+        "bf16" => Ok(ipp_seg::Precision::Bf16),
+        "auto" => Ok(ipp_seg::Precision::Auto),
+        _ => Err("expected f32, bf16 or auto".to_owned()),
     }
 }
 

@@ -1,6 +1,6 @@
 //! `ipp pretrain`, `ipp train`, `ipp eval`, `ipp predict`.
 
-use crate::{ConfigArg, Overrides, warn_off_palette};
+use crate::{ConfigArg, Overrides, PrecisionArg, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use image::{GrayImage, Rgb, RgbImage};
 use ipp_al::ExperimentConfig;
@@ -15,6 +15,8 @@ use std::time::Instant;
 pub struct PretrainArgs {
     #[command(flatten)]
     config: ConfigArg,
+    #[command(flatten)]
+    precision: PrecisionArg,
     /// Where to write the checkpoint (safetensors).
     #[arg(long, short)]
     out: PathBuf,
@@ -24,6 +26,8 @@ pub struct PretrainArgs {
 pub struct TrainArgs {
     #[command(flatten)]
     config: ConfigArg,
+    #[command(flatten)]
+    precision: PrecisionArg,
     /// Dataset folder with training_set/ and validation_set/.
     #[arg(long)]
     dataset: PathBuf,
@@ -40,6 +44,8 @@ pub struct EvalArgs {
     // Palette and class count (`simulator`), device, T and MC batch size (`network`).
     #[command(flatten)]
     config: ConfigArg,
+    #[command(flatten)]
+    precision: PrecisionArg,
     /// Checkpoint (safetensors).
     #[arg(long)]
     checkpoint: PathBuf,
@@ -62,6 +68,8 @@ pub struct PredictArgs {
     // Palette and class count (`simulator`), device, T and MC batch size (`network`).
     #[command(flatten)]
     config: ConfigArg,
+    #[command(flatten)]
+    precision: PrecisionArg,
     /// Checkpoint (safetensors).
     #[arg(long)]
     checkpoint: PathBuf,
@@ -91,7 +99,10 @@ fn split(
 }
 
 pub fn pretrain(args: &PretrainArgs) -> Result<()> {
-    let cfg = args.config.load(&Overrides::default())?;
+    let cfg = args.config.load(&Overrides {
+        precision: args.precision.precision,
+        ..Overrides::default()
+    })?;
     let pre = &cfg.pretraining;
     let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
     let (train, val) = (
@@ -110,7 +121,10 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
 }
 
 pub fn train(args: &TrainArgs) -> Result<()> {
-    let cfg = args.config.load(&Overrides::default())?;
+    let cfg = args.config.load(&Overrides {
+        precision: args.precision.precision,
+        ..Overrides::default()
+    })?;
     let (train, val) = (
         split(&args.dataset, "training_set", &cfg.simulator)?,
         split(&args.dataset, "validation_set", &cfg.simulator)?,
@@ -155,10 +169,12 @@ fn finish_training(
 fn segmenter(
     config: &ConfigArg,
     samples: Option<usize>,
+    precision: PrecisionArg,
     checkpoint: &Path,
 ) -> Result<(ExperimentConfig, Palette, McDropoutSegmenter)> {
     let cfg = config.load(&Overrides {
         samples,
+        precision: precision.precision,
         ..Overrides::default()
     })?;
     let palette = cfg.simulator.palette()?;
@@ -179,7 +195,8 @@ fn segmenter(
 }
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
-    let (cfg, palette, mut seg) = segmenter(&args.config, args.samples, &args.checkpoint)?;
+    let (cfg, palette, mut seg) =
+        segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
     let pairs = split(&args.dataset, &args.split, &cfg.simulator)?;
     let t = Instant::now();
     let e = evaluate(&mut seg, &pairs, Some(0))?;
@@ -213,7 +230,8 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
 }
 
 pub fn predict(args: &PredictArgs) -> Result<()> {
-    let (_, palette, mut seg) = segmenter(&args.config, args.samples, &args.checkpoint)?;
+    let (_, palette, mut seg) =
+        segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
     let image = image::open(&args.image)
         .with_context(|| format!("reading {}", args.image.display()))?
         .to_rgb8();

@@ -2,7 +2,7 @@
 //! studies (Table I, Fig. 5) on a dataset of the configured mission world;
 //! `ipp experiment retrain-noise`: the retraining noise floor of planner comparisons.
 
-use crate::{ConfigArg, Overrides};
+use crate::{ConfigArg, Overrides, PrecisionArg};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use ipp_al::studies::{
@@ -28,6 +28,8 @@ pub struct StudyArgs {
     /// CPU threads for the network.
     #[arg(long)]
     threads: Option<usize>,
+    #[command(flatten)]
+    precision: PrecisionArg,
     #[arg(long, short)]
     quiet: bool,
 }
@@ -79,6 +81,8 @@ pub enum StudyCommand {
         /// CPU threads for the network.
         #[arg(long)]
         threads: Option<usize>,
+        #[command(flatten)]
+        precision: PrecisionArg,
         #[arg(long, short)]
         quiet: bool,
     },
@@ -114,6 +118,7 @@ fn setup(
     }
     let cfg = args.config.load(&Overrides {
         threads: args.threads,
+        precision: args.precision.precision,
         ..Overrides::default()
     })?;
     std::fs::create_dir_all(&args.out)?;
@@ -161,8 +166,12 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
             seeds,
             out,
             threads,
+            precision,
             quiet,
-        } => (noise(config, dataset, seeds, out, *threads, *quiet)?, out),
+        } => (
+            noise(config, dataset, seeds, out, *threads, *precision, *quiet)?,
+            out,
+        ),
     };
     println!("{md}");
     println!(
@@ -181,6 +190,7 @@ fn noise(
     seeds: &[u64],
     out: &std::path::Path,
     threads: Option<usize>,
+    precision: PrecisionArg,
     quiet: bool,
 ) -> Result<String> {
     if seeds.is_empty() {
@@ -195,6 +205,7 @@ fn noise(
     }
     let cfg = config.load(&Overrides {
         threads,
+        precision: precision.precision,
         ..Overrides::default()
     })?;
     let split = dataset.join("training_set");

@@ -447,7 +447,9 @@ fn compare_runs_planners_by_seeds_and_plots_them() {
     run_ok(&noise_args);
     let csv = read(&noise.join("retrain_noise.csv"));
     assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
-    assert!(csv.starts_with("seed,labelled_images,best_epoch,miou,accuracy,ece,loss,iou_0,"));
+    assert!(csv.starts_with(
+        "seed,labelled_images,best_epoch,epochs_run,stopped_on_plateau,miou,accuracy,ece,loss,iou_0,"
+    ));
     let json: serde_json::Value =
         serde_json::from_str(&read(&noise.join("retrain_noise.json"))).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), 2);
@@ -698,6 +700,34 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     for f in ["segmentation.png", "uncertainty.png", "uncertainty.npy"] {
         assert!(tmp.path().join("pred").join(f).is_file(), "missing {f}");
     }
+    // The same checkpoint in bf16 autocast: a valid prediction of the same size.
+    let predict_in = |precision: &str, out: &str| {
+        vec![
+            "predict".to_owned(),
+            "--config".to_owned(),
+            cfg.to_owned(),
+            "--checkpoint".to_owned(),
+            p("ft.safetensors"),
+            "--image".to_owned(),
+            p("data/validation_set/image/rgb_00000.png"),
+            "--precision".to_owned(),
+            precision.to_owned(),
+            "--out".to_owned(),
+            p(out),
+        ]
+    };
+    let args = predict_in("bf16", "pred-bf16");
+    run_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (a, b) = (
+        image::open(tmp.path().join("pred/segmentation.png")).unwrap(),
+        image::open(tmp.path().join("pred-bf16/segmentation.png")).unwrap(),
+    );
+    assert_eq!((a.width(), a.height()), (b.width(), b.height()));
+    let args = predict_in("fp8", "pred-fp8");
+    fails_with(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "expected f32, bf16 or auto",
+    );
     let missing = ipp(&[
         "eval",
         "--checkpoint",
