@@ -101,13 +101,7 @@ pub fn run(
     if state.pretrained.is_none() {
         progress.message("evaluating the pretrained network");
         let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, 0, 0))?;
-        state.pretrained = Some(EvalRecord {
-            labelled_images: 0,
-            best_epoch: 0,
-            epochs_run: 0,
-            stopped_on_plateau: false,
-            report,
-        });
+        state.pretrained = Some(EvalRecord::pretrained(report));
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg)?;
     }

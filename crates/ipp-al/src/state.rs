@@ -63,6 +63,20 @@ pub struct EvalRecord {
     pub report: SegmentationReport,
 }
 
+impl EvalRecord {
+    /// The evaluation of the pretrained network, before any labelled image.
+    #[must_use]
+    pub fn pretrained(report: SegmentationReport) -> Self {
+        Self {
+            labelled_images: 0,
+            best_epoch: 0,
+            epochs_run: 0,
+            stopped_on_plateau: false,
+            report,
+        }
+    }
+}
+
 impl RunState {
     #[must_use]
     pub fn new(config_yaml: String) -> Self {
@@ -171,13 +185,7 @@ mod tests {
         let report = eval.report(None).unwrap();
         assert!(report.loss.is_some());
         let mut state = RunState::new("seed: 1\n".into());
-        state.pretrained = Some(EvalRecord {
-            labelled_images: 0,
-            best_epoch: 0,
-            epochs_run: 0,
-            stopped_on_plateau: false,
-            report,
-        });
+        state.pretrained = Some(EvalRecord::pretrained(report));
         let mut value = serde_json::to_value(&state).unwrap();
         value["pretrained"]["report"]
             .as_object_mut()
