@@ -479,6 +479,19 @@ mod tests {
         assert_eq!(lawnmower.planner.kind, ipp_plan::PlannerKind::Lawnmower);
         assert_eq!(lawnmower.planner.num_missions, 3);
         assert_eq!(lawnmower.simulator.world_range, demo.simulator.world_range);
+        let converge = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-converge.yaml"),
+        )
+        .unwrap();
+        assert_eq!(converge.training.patience_steps, Some(250));
+        assert_eq!(
+            converge.training.augmentation,
+            ipp_seg::Augmentation::Dihedral
+        );
+        assert_eq!(
+            converge.training.lr, demo.training.lr,
+            "the rest is the demo's"
+        );
         // The YAML written to a run folder reads back to the same configuration.
         let again =
             ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();
