@@ -202,6 +202,51 @@ struct PlannerSummary {
     final_per_class_iou: Vec<(f64, f64)>,
     runs: Vec<RunSummary>,
     paired_vs_lawnmower: Option<PairedAuc>,
+    retrainings: RetrainingEnds,
+}
+
+/// Upper edges of the classes of best epoch / epochs run in [`RetrainingEnds`]; the
+/// last class holds the retrainings whose best epoch was their last, i.e. that were
+/// still improving when they stopped.
+const BEST_OVER_RUN_EDGES: [f64; 4] = [0.5, 0.75, 0.9, 1.0];
+
+/// How the retrainings of one planner's runs ended: whether the schedule lets them
+/// converge (stop on the validation plateau) or cuts them off while still improving.
+#[derive(Debug, Clone, Serialize, PartialEq, Eq)]
+pub struct RetrainingEnds {
+    pub retrainings: usize,
+    pub stopped_on_plateau: usize,
+    /// Retrainings by best epoch / epochs run: <= 50 %, <= 75 %, <= 90 %, < 100 %,
+    /// and the last epoch.
+    pub best_over_run: [usize; 5],
+    pub max_epochs_run: usize,
+}
+
+impl RetrainingEnds {
+    fn of<'a>(curves: impl IntoIterator<Item = &'a CurvePoint>) -> Self {
+        let mut ends = Self {
+            retrainings: 0,
+            stopped_on_plateau: 0,
+            best_over_run: [0; 5],
+            max_epochs_run: 0,
+        };
+        for end in curves.into_iter().filter_map(|p| p.retraining) {
+            ends.retrainings += 1;
+            ends.stopped_on_plateau += usize::from(end.stopped_on_plateau);
+            ends.max_epochs_run = ends.max_epochs_run.max(end.epochs_run);
+            let ratio = end.best_epoch as f64 / end.epochs_run as f64;
+            let class = if end.best_epoch >= end.epochs_run {
+                4
+            } else {
+                BEST_OVER_RUN_EDGES
+                    .iter()
+                    .position(|&edge| ratio <= edge)
+                    .unwrap_or(3)
+            };
+            ends.best_over_run[class] += 1;
+        }
+        ends
+    }
 }
 
 fn summarise(runs: &PlannerRuns, labels: Option<f64>) -> Vec<RunSummary> {
@@ -250,6 +295,7 @@ pub fn write_comparison(
             final_per_class_iou: mean_std_columns(&ious),
             runs: per_run,
             paired_vs_lawnmower: None,
+            retrainings: RetrainingEnds::of(r.runs.iter().flat_map(|run| &run.curve)),
         });
     }
     let target = options.target.or_else(|| {
@@ -272,10 +318,13 @@ pub fn write_comparison(
     }
 
     plot(dir, &summaries, runs)?;
-    let md = markdown(&summaries, target, labels, options);
+    let all_retrainings =
+        RetrainingEnds::of(runs.iter().flat_map(|p| &p.runs).flat_map(|r| &r.curve));
+    let md = markdown(&summaries, &all_retrainings, target, labels, options);
     let doc = serde_json::json!({
         "target_miou": target,
         "auc_labels": labels,
+        "retrainings": all_retrainings,
         "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = the smallest final labelled-image count of all runs",
         "planners": summaries,
     });
@@ -351,6 +400,7 @@ fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Resul
 
 fn markdown(
     summaries: &[PlannerSummary],
+    all_retrainings: &RetrainingEnds,
     target: Option<f64>,
     labels: Option<f64>,
     options: &CompareOptions,
@@ -448,12 +498,40 @@ fn markdown(
             .collect();
         let _ = writeln!(md, "| {} |{cells}", s.planner);
     }
+
+    let _ = writeln!(
+        md,
+        "\n## How the retrainings ended\n\n| planner | retrainings | stopped on the plateau | \
+         best epoch / epochs run: <= 50 % | <= 75 % | <= 90 % | < 100 % | the last | most epochs run |\n\
+         |---|---|---|---|---|---|---|---|---|"
+    );
+    for (name, r) in summaries
+        .iter()
+        .map(|s| (s.planner.as_str(), &s.retrainings))
+        .chain([("all", all_retrainings)])
+    {
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} | {} | {} |",
+            r.retrainings,
+            r.stopped_on_plateau,
+            r.best_over_run.map(|n| n.to_string()).join(" | "),
+            r.max_epochs_run
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nA retraining that stops on the validation plateau has converged; one whose best \
+         epoch is its last was still improving when the epoch cap ended it, and its curve \
+         point measures the schedule more than the labelled data."
+    );
     md
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::RetrainingEnd;
 
     fn point(labelled: usize, miou: f64) -> CurvePoint {
         CurvePoint {
@@ -465,7 +543,33 @@ mod tests {
             macro_f1: 0.0,
             loss: None,
             per_class_iou: vec![0.0, miou, 1.0 - miou],
+            retraining: None,
         }
+    }
+
+    #[test]
+    fn retraining_ends_by_plateau_and_best_epoch_share() {
+        let ended = |best_epoch, epochs_run, stopped_on_plateau| CurvePoint {
+            retraining: Some(RetrainingEnd {
+                best_epoch,
+                epochs_run,
+                stopped_on_plateau,
+            }),
+            ..point(10, 0.5)
+        };
+        let curve = [
+            point(0, 0.2),
+            ended(5, 10, true),
+            ended(7, 10, true),
+            ended(9, 10, true),
+            ended(14, 15, false),
+            ended(15, 15, false),
+        ];
+        let ends = RetrainingEnds::of(&curve);
+        assert_eq!(ends.retrainings, 5, "the pretrained point is no retraining");
+        assert_eq!(ends.stopped_on_plateau, 3);
+        assert_eq!(ends.best_over_run, [1, 1, 1, 1, 1]);
+        assert_eq!(ends.max_epochs_run, 15);
     }
 
     fn planner(name: &str, curves: Vec<Vec<CurvePoint>>) -> PlannerRuns {
@@ -658,5 +762,9 @@ mod tests {
         );
         assert!(page.contains("| fixed-horizon | 2 | +"), "{page}");
         assert!(page.contains("retrain-noise"), "{page}");
+        assert!(
+            page.contains("| all | 0 | 0 | 0 | 0 | 0 | 0 | 0 | 0 |"),
+            "no retraining recorded in these curves: {page}"
+        );
     }
 }

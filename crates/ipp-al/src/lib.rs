@@ -31,6 +31,6 @@ pub use error::AlError;
 pub use learner::{ErfnetLearner, Learner, Pair, Retrained};
 pub use outputs::{results_table, write_path_png};
 pub use progress::Progress;
-pub use records::{ClassLabels, CurvePoint, learning_curve, write_metrics};
+pub use records::{ClassLabels, CurvePoint, RetrainingEnd, learning_curve, write_metrics};
 pub use run_dir::{OpenMode, RunDir};
 pub use state::{EvalRecord, MissionLog, RunState, StepRecord};

@@ -153,12 +153,12 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
                 .network
                 .backend()
                 .map_err(|e| AlError::Learner(Box::new(e)))?;
-            // bf16 pretraining gives other weights; f32 keys stay as they always were.
-            let key = if backend.bf16 {
-                digest(&(pre, &arch, ipp_seg::Precision::Bf16))?
-            } else {
-                digest(&(pre, &arch))?
-            };
+            // The weights depend on the precision and, on the CPU, on libtorch's thread
+            // count (parallel reductions round differently), so both are in the key.
+            let cpu_threads = (backend.device == ipp_seg::Device::Cpu)
+                .then_some(cfg.network.num_threads)
+                .flatten();
+            let key = digest(&(pre, &arch, backend.bf16, cpu_threads))?;
             let dir = cache.join(format!("pretrained-{key}"));
             build_once(&dir, "model.safetensors", |tmp| {
                 progress.message("pretraining dataset (source world)");

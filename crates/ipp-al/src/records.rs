@@ -20,6 +20,19 @@ pub struct CurvePoint {
     /// Test loss; `None` for evaluations journaled before it was recorded.
     pub loss: Option<f64>,
     pub per_class_iou: Vec<f64>,
+    /// How the retraining behind this evaluation ended (`None` for the pretrained network
+    /// and in journals that predate the record).
+    pub retraining: Option<RetrainingEnd>,
+}
+
+/// Where a retraining kept its best checkpoint and why it stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct RetrainingEnd {
+    /// Epoch of the kept checkpoint (best validation mIoU), from 1.
+    pub best_epoch: usize,
+    pub epochs_run: usize,
+    /// The plateau rule ended it, not the epoch cap.
+    pub stopped_on_plateau: bool,
 }
 
 /// The learning curve of a run, in evaluation order.
@@ -36,6 +49,11 @@ pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
             macro_f1: r.report.macro_f1,
             loss: r.report.loss,
             per_class_iou: r.report.per_class_iou.clone(),
+            retraining: (r.epochs_run > 0).then_some(RetrainingEnd {
+                best_epoch: r.best_epoch,
+                epochs_run: r.epochs_run,
+                stopped_on_plateau: r.stopped_on_plateau,
+            }),
         })
         .collect()
 }

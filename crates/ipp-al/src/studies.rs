@@ -76,7 +76,6 @@ fn once<T: Serialize + DeserializeOwned>(
     compute: impl FnOnce() -> Result<Vec<T>, AlError>,
 ) -> Result<Vec<T>, AlError> {
     let mut key_cfg = cfg.clone();
-    key_cfg.network.num_threads = None;
     key_cfg.pretraining.training.progress = false;
     let path = dir.join("partial").join(format!(
         "{name}-{}.json",

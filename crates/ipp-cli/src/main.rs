@@ -73,7 +73,8 @@ pub(crate) struct Overrides<'a> {
 }
 
 /// Applies `overrides` to `cfg` (read from `origin`), validates the result and sets
-/// libtorch's thread count: the one way a command gets its final configuration.
+/// libtorch's thread count, recording it in the configuration (results depend on
+/// it): the one way a command gets its final configuration.
 pub(crate) fn finish_config(
     mut cfg: ExperimentConfig,
     origin: &Path,
@@ -99,7 +100,7 @@ pub(crate) fn finish_config(
     }
     cfg.validate()
         .map_err(|reason| anyhow!("config {}: {reason}", origin.display()))?;
-    cfg.network.apply_num_threads();
+    cfg.network.pin_num_threads();
     Ok(cfg)
 }
 

@@ -169,6 +169,59 @@ fn tiny_experiment_writes_every_output_and_repeats_exactly() {
     assert_eq!(read(&a.join("metrics.csv")).lines().count(), 1 + 1 + 1);
 }
 
+/// libtorch's CPU kernels round differently at different thread counts, so a run
+/// records the count it used, and pretrained networks built at different counts are
+/// different cache entries: a 2-thread run never reuses a 1-thread pretraining.
+#[test]
+fn network_thread_count_is_recorded_and_keys_the_pretraining_cache() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace("num_missions: 2", "num_missions: 1")
+    });
+    let run = |name: &str, threads: Option<&str>| {
+        let out = tmp.path().join(name);
+        let mut args = vec!["run", "-q", "--config", s(&cfg), "--out", s(&out)];
+        if let Some(n) = threads {
+            args.extend(["--threads", n]);
+        }
+        run_ok(&args);
+        out
+    };
+    let pretrained_entries = || {
+        std::fs::read_dir(tmp.path().join("cache"))
+            .unwrap()
+            .filter(|e| {
+                let name = e.as_ref().unwrap().file_name();
+                name.to_string_lossy().starts_with("pretrained-")
+            })
+            .count()
+    };
+    let one = run("one", Some("1"));
+    assert_eq!(pretrained_entries(), 1);
+    let two = run("two", Some("2"));
+    assert_eq!(
+        pretrained_entries(),
+        2,
+        "2 threads pretrain their own network"
+    );
+    let two_again = run("two-again", Some("2"));
+    assert_eq!(pretrained_entries(), 2, "the 2-thread entry is reused");
+    assert!(read(&one.join("config.yaml")).contains("num_threads: 1"));
+    assert!(read(&two.join("config.yaml")).contains("num_threads: 2"));
+    assert_eq!(
+        metrics_without_timing(&two),
+        metrics_without_timing(&two_again),
+        "same thread count, same result"
+    );
+    // Without --threads the count libtorch chose is written down, never left unset.
+    let default = run("default", None);
+    let yaml = read(&default.join("config.yaml"));
+    assert!(
+        !yaml.contains("num_threads: null") && yaml.contains("num_threads: "),
+        "{yaml}"
+    );
+}
+
 #[test]
 fn force_never_deletes_a_folder_this_tool_did_not_make() {
     let tmp = tempfile::tempdir().unwrap();

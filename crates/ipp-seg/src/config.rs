@@ -231,6 +231,16 @@ impl NetworkConfig {
         }
     }
 
+    /// Applies `num_threads` and, when it is unset, records the count libtorch chose.
+    /// Results on the CPU depend on it (parallel reductions split and round
+    /// differently), so a run's saved configuration and the pretraining cache name it.
+    pub fn pin_num_threads(&mut self) {
+        self.apply_num_threads();
+        if self.num_threads.is_none() {
+            self.num_threads = usize::try_from(tch::get_num_threads()).ok();
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         self.architecture().validate()?;
         if self.num_mc_epistemic == 0 {
