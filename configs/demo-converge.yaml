@@ -5,7 +5,7 @@
 # Retraining 173 labelled images with it: 60.2 % test mIoU instead of 42.1 %, both
 # seeds stopped on the plateau (docs/RESULTS.md, section 4). About 2 minutes per
 # retraining on 2 cores, so a 10-mission run should take an estimated 15-20 minutes
-# more than the demo (not yet measured end to end).
+# more than the demo (an estimate: no end-to-end run measured).
 extends: demo
 training:
   max_epoch: 100

@@ -9,7 +9,7 @@ import torch.nn.functional as F
 
 
 def dropout_probs(variant: str, p: float):
-    """[enc64, enc128 group 1, group 2, dec64, dec16 #1, dec16 #2] (REFERENCE.md section 1)."""
+    """[enc64, enc128 group 1, group 2, dec64, dec16 #1, dec16 #2] (the reference's placements)."""
     return {
         "standard": [p / 10, p, p, 0, 0, 0],
         "center": [0, 0, p, p, 0, 0],

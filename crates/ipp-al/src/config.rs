@@ -43,8 +43,9 @@ const DERIVED_KEYS: [(&str, &str, &str); 2] = [
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentConfig {
-    /// The one seed of the run: dropout masks, planners and training all derive their
-    /// streams from it (see `seeds`); worlds and datasets have their own seeds.
+    /// The one seed of the run: the planner, the mission steps' dropout masks, every
+    /// retraining and every evaluation derive their streams from it (see `seeds`);
+    /// worlds, datasets and the pretraining have their own seeds.
     pub seed: u64,
     /// Where generated worlds, datasets and pretrained checkpoints are cached,
     /// keyed by the configuration that made them (relative to the working directory).

@@ -1,4 +1,4 @@
-//! The active-learning loop (REFERENCE.md §7): N missions, each on a fresh map;
+//! The active-learning loop of the paper: N missions, each on a fresh map;
 //! after each, retrain from the pretrained checkpoint on everything collected so
 //! far and evaluate on the test set. Every step and every training is journaled
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and

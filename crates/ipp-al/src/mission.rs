@@ -1,5 +1,5 @@
 //! One mission: fly, photograph, label, segment, map, replan, until the planner
-//! stops or the budget is spent (REFERENCE.md §7). Every step is journaled
+//! stops or the budget is spent. Every step is journaled
 //! before the next one starts; a mission interrupted half-way is continued by
 //! [`fly`] from its journal: the logged steps are replayed (stored image ->
 //! segment -> map -> replan) and each replanned pose is checked against the one

@@ -1,8 +1,18 @@
-//! One run seed drives everything: each consumer draws from its own stream,
-//! derived from (run seed, stream, mission, step) by SplitMix64 mixing, so adding
-//! a consumer or resuming a run never shifts another consumer's numbers.
+//! The run seed (`seed` in the config) drives every random choice of a run: the
+//! planner's generator ([`Stream::Planner`]), the MC-dropout masks of each mission step
+//! ([`Stream::Inference`]), each retraining's shuffling, augmentation and dropout
+//! ([`Stream::Training`]) and each evaluation's masks ([`Stream::Evaluation`]). Each
+//! consumer draws from its own stream, derived from (run seed, stream, mission, step) by
+//! SplitMix64 mixing, so adding a consumer or resuming a run never shifts another
+//! consumer's numbers.
+//!
+//! Worlds, datasets and the pretraining are not derived from the run seed: they have
+//! their own seeds in the config (`simulator.synthetic.seed`, `*.dataset.seed`,
+//! `pretraining.training.seed`), so every run seed flies over the same terrain with the
+//! same starting network. `World`, `Dataset` and `Pretrain` are reserved stream numbers
+//! that nothing derives.
 
-/// Who consumes the seed.
+/// Who consumes a derived seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stream {
     World = 1,

@@ -1,7 +1,7 @@
-//! `ipp`: the command-line edge of the system. Every command that runs or builds
-//! something reads the experiment YAML (the embedded demo when `--config` is
-//! absent), applies its command-line overrides, validates the result before any
-//! long work, and reports errors as one line with a non-zero exit.
+//! `ipp`: the command-line edge of the system. Every command but `ipp bench` reads the
+//! experiment YAML (the embedded demo when `--config` is absent; `run --resume` the
+//! run folder's `config.yaml`), applies its command-line overrides, validates the
+//! result before any long work, and reports errors as one line with a non-zero exit.
 
 mod bench;
 mod data;

@@ -8,6 +8,23 @@
 //! Conventions: the world frame has its origin at the top-left corner of the
 //! orthomosaic; `x` runs along image columns (east), `y` along image rows
 //! (south), `z` is the altitude above ground. All lengths are metres.
+//!
+//! ```
+//! use ipp_core::{Camera, CameraConfig, Pose, UavSpec};
+//! # fn main() -> ipp_core::Result<()> {
+//! // The reference camera: 400 x 400 px, 45 degree HALF angles.
+//! let camera = Camera::new(&CameraConfig::default())?;
+//! let start = Pose::new(30.0, 30.0, 30.0);
+//! // Half footprint = z tan(angle): 60 m x 60 m from 30 m.
+//! assert!((camera.footprint(&start).width() - 60.0).abs() < 1e-9);
+//! // Trapezoidal flight time at 2 m/s and 2 m/s^2: 40 m take 21 s.
+//! let seconds = UavSpec::default().flight_time(&start, &Pose::new(70.0, 30.0, 30.0));
+//! assert!((seconds - 21.0).abs() < 1e-9);
+//! # Ok(()) }
+//! ```
+//!
+//! [`fsutil`] holds the atomic file writes and the output-folder marker that every
+//! crate's outputs go through.
 
 mod camera;
 mod error;

@@ -217,7 +217,7 @@ impl TerrainMap {
         // after idle time a vCPU of this VM takes about 2 ms to resume a woken thread,
         // and the tasks would run on one thread until then. With the nudge an update
         // after a 20 ms pause took 1.65-1.74 instead of 2.51-2.57 ms (map_bench
-        // paper 85 1 20, three runs each, one session).
+        // paper 85 1 20, three runs each).
         rayon::spawn(|| ());
         let block = self.check(prediction, footprint)?;
         let (_, height, width) = prediction.probabilities.dim();
@@ -279,7 +279,7 @@ impl TerrainMap {
         };
         let any_new = run_here_and_on_pool(jobs, |job| fuse_tile(job, &fusion));
         // Serial: the three tables' band shifts on two threads (rayon::join) took
-        // 0.30-0.72 instead of 0.25-0.58 ms (map_bench, both builds in one session).
+        // 0.30-0.72 instead of 0.25-0.58 ms (map_bench, both variants interleaved).
         self.hits.shift(tiles, hits_delta);
         if any_new {
             self.seen.shift(tiles, seen_delta);

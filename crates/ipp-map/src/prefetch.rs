@@ -5,7 +5,7 @@
 //! runs (64 to 256 bytes per class plane) spread over many 4 KiB pages, which the
 //! hardware prefetcher does not follow across page boundaries. Asking for the runs of
 //! a row two rows ahead took the update with a 20 ms pause between images from
-//! 3.6-3.8 to 2.5-2.7 ms (`map_bench paper 85 1 20`, three runs each, one session;
+//! 3.6-3.8 to 2.5-2.7 ms (`map_bench paper 85 1 20`, three runs each, interleaved;
 //! four and eight rows ahead were no better).
 
 /// Hints the CPU to start loading `data[start..start + len]` (clamped to `data`)

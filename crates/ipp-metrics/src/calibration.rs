@@ -30,9 +30,12 @@ pub struct ReliabilityBin {
 /// over any number of images.
 ///
 /// Confidence is the maximum of the (MC-mean) class probabilities, binned into
-/// equal bins `(lo, hi]` (REFERENCE.md §4). Deliberate difference from the
-/// reference: ground-truth pixels of the ignore class are left out of the bins
-/// and of N, as they are from every other metric; the reference counts them.
+/// equal bins `(lo, hi]`, each pixel scored against its own label. Deliberate
+/// differences from the reference: ground-truth pixels of the ignore class are left
+/// out of the bins and of N, as they are from every other metric (the reference
+/// counts them), and the reference pairs each prediction with the label at the
+/// transposed pixel (predictions flattened as (b, w, h), labels as (b, h, w)), so its
+/// ECE, and the paper's 53-61 %, cannot be compared with ours.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CalibrationBins {
     num_classes: usize,

@@ -56,7 +56,7 @@ pub(crate) fn check_same_shape(
 }
 
 /// `K x K` pixel counts, rows = ground truth, columns = prediction, summed over
-/// any number of images (REFERENCE.md §4). All pixels are counted, the ignore
+/// any number of images, as the reference's. All pixels are counted, the ignore
 /// class included; each metric drops the ignore class the way the reference does.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ConfusionMatrix {

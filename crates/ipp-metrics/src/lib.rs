@@ -1,6 +1,7 @@
-//! Segmentation metrics exactly as the reference computes them (REFERENCE.md §4):
-//! confusion matrix, accuracy, mIoU, per-class IoU, precision/recall/F1, ECE, a
-//! test loss (cross-entropy), a JSON report, and the confusion matrix as a PNG heat map.
+//! Segmentation metrics as the reference defines them: confusion matrix (rows = ground
+//! truth, columns = prediction, summed over the test set), accuracy, mIoU, per-class IoU,
+//! precision/recall/F1, ECE (20 equal confidence bins), a test loss (cross-entropy), a JSON
+//! report, and the confusion matrix as a PNG heat map.
 //!
 //! Feed every test image to an [`Evaluator`] (or to [`ConfusionMatrix`] and
 //! [`CalibrationBins`] separately), merge per-thread accumulators with `merge`,
@@ -26,8 +27,13 @@
 //! also drops pixels *predicted* as the ignore class (the reference's
 //! "row and column removed"); macro means (mIoU, macro P/R/F1) run over all other
 //! classes, classes absent from the test set counting as 0; the test loss is the mean
-//! of -ln(p_true + 1e-8) over the other pixels. Deliberate difference: the reference
-//! counts ignore pixels in the ECE, we do not.
+//! of -ln(p_true + 1e-8) over the other pixels.
+//!
+//! Deliberate differences in the ECE: the reference counts ignore pixels, we do not; and
+//! the reference pairs each prediction with the label at the transposed pixel (it
+//! flattens predictions as (b, w, h) and labels as (b, h, w)), while we score each pixel
+//! against its own label. The paper's ECEs of 53-61 % come from that pairing and cannot
+//! be compared with ours.
 //!
 //! Plots: see [`plot`] for the embedded font that other crates reuse.
 

@@ -100,8 +100,8 @@ pub fn load_checkpoint(path: &Path, backend: &Backend) -> Result<ErfNet> {
 
 /// Starts fine-tuning from a (pre-trained) checkpoint with the architecture `target`: the
 /// dropout settings come from `target`; when `target.num_classes` differs from the
-/// checkpoint's, the output layer stays freshly initialised (REFERENCE.md §3). The width must
-/// match the checkpoint's.
+/// checkpoint's, the output layer stays freshly initialised (as the reference does when it
+/// fine-tunes its Cityscapes-pretrained network). The width must match the checkpoint's.
 pub fn load_for_finetuning(path: &Path, target: Architecture, backend: &Backend) -> Result<ErfNet> {
     let file = CheckpointFile::read(path)?;
     let source = file.architecture(path)?;

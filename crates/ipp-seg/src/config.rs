@@ -3,7 +3,7 @@ use crate::{Precision, Result, SegError};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// Where the dropout layers sit (REFERENCE.md §1; the reference's `epistemic_version`).
+/// Where the dropout layers sit (the reference's `epistemic_version`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DropoutVariant {
@@ -198,10 +198,10 @@ impl NetworkConfig {
         }
     }
 
-    /// Sets libtorch's intra-op thread count when `num_threads` is given (process-wide).
     /// The libtorch device of `device`; `cuda` without a visible GPU is an error.
     /// A GPU is only visible with the full CUDA install (`TORCH_ENV_MODE=full
-    /// scripts/torch-env.sh`); the CPU install always answers CPU.
+    /// scripts/torch-env.sh`) in a binary that keeps `libtorch_cuda.so` linked (as
+    /// `crates/ipp-cli/build.rs` does for `ipp`); otherwise `auto` answers CPU.
     pub fn device(&self) -> Result<tch::Device> {
         match self.device {
             DeviceChoice::Cpu => Ok(tch::Device::Cpu),
@@ -225,6 +225,7 @@ impl NetworkConfig {
         })
     }
 
+    /// Sets libtorch's intra-op thread count when `num_threads` is given (process-wide).
     pub fn apply_num_threads(&self) {
         if let Some(n) = self.num_threads {
             tch::set_num_threads(i32::try_from(n).unwrap_or(i32::MAX));
@@ -323,15 +324,16 @@ impl Default for TrainingConfig {
 }
 
 impl TrainingConfig {
-    /// Weight decay of the reference's active-learning retraining: `(1 - p) / (2 N)` for
-    /// dropout probability `p` and `N` labelled images.
+    /// The paper's weight decay for active-learning retraining: `(1 - p) / (2 N)` for
+    /// dropout probability `p` and `N` labelled images. (The IROS code restores `N = 1`
+    /// from the pretraining checkpoint, so every retraining there uses `(1 - p) / 2`.)
     #[must_use]
     pub fn active_learning_weight_decay(dropout_prob: f64, num_labelled: usize) -> f64 {
         (1.0 - dropout_prob) / (2.0 * num_labelled.max(1) as f64)
     }
 
-    /// This schedule as the reference's active-learning retraining runs it: the weight
-    /// decay replaced by [`Self::active_learning_weight_decay`].
+    /// This schedule as active-learning retraining runs it: the weight decay replaced by
+    /// [`Self::active_learning_weight_decay`].
     #[must_use]
     pub fn for_active_learning(&self, dropout_prob: f64, num_labelled: usize) -> Self {
         Self {

@@ -1,4 +1,4 @@
-//! Image <-> tensor conversions: RGB scaled to [0, 1] with no normalisation (REFERENCE.md §2),
+//! Image <-> tensor conversions: RGB scaled to [0, 1] with no normalisation (the reference's input),
 //! labels as class indices.
 
 use crate::{Result, SegError};

@@ -1,33 +1,54 @@
-//! Bayesian ERFNet on libtorch (through `tch` 0.26 / PyTorch 2.13): the network of
-//! REFERENCE.md §1, MC-dropout inference with BALD mutual information behind
-//! [`ipp_core::Segmenter`], training (pretraining and fine-tuning), safetensors checkpoints
-//! with PyTorch `state_dict` names, and a speed benchmark against PyTorch.
+//! Bayesian ERFNet on libtorch (through `tch` 0.26 / PyTorch 2.13): the segmentation
+//! network of the system, with MC-dropout inference behind [`ipp_core::Segmenter`],
+//! training (pretraining and fine-tuning), safetensors checkpoints with PyTorch
+//! `state_dict` names, and a speed benchmark against PyTorch. It is the only crate that
+//! depends on `tch`.
 //!
-//! # libtorch
+//! # Use
+//! - [`NetworkConfig`] is the `network` config section (architecture, T, device,
+//!   precision, threads); [`McDropoutSegmenter::from_config`] builds the network from it
+//!   (or loads `path_to_checkpoint`), and [`Segmenter::segment`](ipp_core::Segmenter::segment)
+//!   turns an RGB image into the `K x H x W` mean probabilities and the `H x W` BALD
+//!   mutual information of T dropout samples.
+//! - [`pretrain`] trains a fresh network, [`finetune`] retrains a checkpoint (a fresh
+//!   output layer when the class count differs), both with a [`TrainingConfig`] and
+//!   keeping the weights of the best validation mIoU; [`evaluate`] scores a test set
+//!   through `ipp-metrics`.
+//! - [`save_checkpoint`] / [`load_checkpoint`] read and write safetensors files that
+//!   `tools/erfnet_roundtrip.py` loads into a PyTorch ERFNet.
+//!
+//! # The network
+//! GELU activations, BatchNorm eps 1e-3, Dropout2d, the reference's four dropout
+//! placements ([`DropoutVariant`]); 2,063,411 parameters for K = 7 at width 1.0. The input
+//! is the RGB image scaled to [0, 1] with no mean/std normalisation. MC dropout samples
+//! only the dropout layers (BatchNorm stays in eval) and batches the T samples; with
+//! T = 1 (one deterministic pass) the uncertainty is the predictive entropy.
+//!
+//! # libtorch and devices
 //! `scripts/torch-env.sh` makes `.venv` with PyPI's `torch==2.13.0` (the version `tch`
-//! 0.26 is built for). Its default CPU mode skips the ~3.5 GB of nvidia-* wheels: libtorch's
-//! CPU library needs only libcudart and libcupti, Rust links libtorch_cpu alone, and the
-//! other CUDA libraries that Python's `import torch` opens are tiny stubs
-//! (`tools/cuda_stubs.py`). `TORCH_ENV_MODE=full` installs the complete CUDA build.
-//! `.cargo/config.toml` sets `LIBTORCH` and an rpath, so plain `cargo build/test/run` work
-//! without `LD_LIBRARY_PATH` (a `RUSTFLAGS` variable replaces that rpath: extend it instead).
-//! This crate runs on the CPU: a CUDA binary would also have to load libtorch_cuda.so,
-//! which rustc's `--as-needed` linking drops (not done here).
+//! 0.26 is built for). Its CPU mode (the default without an NVIDIA GPU) skips the ~3.5 GB
+//! of nvidia-* wheels: libtorch's CPU library needs only libcudart and libcupti, Rust links
+//! libtorch_cpu alone, and the other CUDA libraries that Python's `import torch` opens are
+//! tiny stubs (`tools/cuda_stubs.py`). On a machine with an NVIDIA GPU, or with
+//! `TORCH_ENV_MODE=full`, it installs the complete CUDA build. `.cargo/config.toml` sets
+//! `LIBTORCH` and an rpath, so plain `cargo build/test/run` work without `LD_LIBRARY_PATH`
+//! (a `RUSTFLAGS` variable replaces that rpath: extend it instead).
+//!
+//! The code is device-generic: `network.device` ([`DeviceChoice`]: `auto`, `cpu`, `cuda`)
+//! selects the libtorch device every network, training and inference of this crate runs
+//! on. libtorch sees a GPU only with the CUDA build and only in a binary that keeps
+//! `libtorch_cuda.so` linked, which rustc's `--as-needed` linking drops because nothing
+//! references it directly. The `ipp` binary keeps it (`crates/ipp-cli/build.rs`; another
+//! binary needs the same link arguments); this crate's tests and examples do not, so they
+//! run on the CPU. The CUDA path is untested: every test and figure ran on the CPU.
 //!
 //! # Speed
-//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw|nhwc] [bf16]` times the
-//! three cases here and in PyTorch (`tools/bench_erfnet.py`, same net and shapes),
-//! alternating rounds in one run, and prints JSON with ours / PyTorch per case. Both engines
-//! use channels-last f32 unless `bf16` is given. Tests pin libtorch to one thread per test process.
-//!
-//! Measured on the 2-core dev machine (AVX-512), best round's median of 7 (ms), shared with
-//! other builds (a loaded round shows up 3-20x slower; the table keeps the best round):
-//!
-//! | threads, layout | fwd 8x3x128² MC | fwd 1x3x400² | train step bs8 128² |
-//! |---|---|---|---|
-//! | 2, channels-last: ours / PyTorch | 79.1 / 97.1 (0.82) | 94.2 / 95.4 (0.99) | 313 / 314 (1.00) |
-//! | 1, channels-last: ours / PyTorch | 135 / 174 (0.78) | 167 / 180 (0.93) | 521 / 546 (0.95) |
-//! | 1, NCHW: ours / PyTorch | 158 / 253 (0.62) | 213 / 315 (0.68) | 832 / 854 (0.97) |
+//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw|nhwc] [bf16]`
+//! (or `ipp bench net`) times three cases here and in PyTorch (`tools/bench_erfnet.py`, same
+//! net and shapes), alternating rounds in one run, and prints JSON with ours / PyTorch per
+//! case. Both engines use channels-last f32 unless told otherwise. The measured figures, with
+//! machine, date and command, are in `docs/PERFORMANCE.md`. Tests pin libtorch to one thread
+//! per test process.
 //!
 //! # Precision
 //! `network.precision: bf16` runs every forward pass under libtorch's autocast
@@ -37,8 +58,18 @@
 //! `torch.autocast("cpu", torch.bfloat16)`. `bench_net` takes `bf16` as a fourth argument.
 //!
 //! # Differences from the reference
-//! - MC dropout keeps every BatchNorm layer in eval mode (the reference's name matching
-//!   flips some into train mode).
+//! - MC dropout keeps every BatchNorm layer in eval mode. The reference picks the layers to
+//!   put into train mode by name, which includes BatchNorm for its `bayesian_erfnet` model
+//!   class (whose encoder name also matches) and only the Dropout2d layers for the `erfnet`
+//!   class of the paper's config.
+//! - A single deterministic pass (T = 1) reports the predictive entropy as its uncertainty,
+//!   our choice: the reference returns the MI, which is then 0.
+//! - Training and inference use the images at their own size; the reference resizes its
+//!   training, validation and test images to 344 px wide but infers at 400 px in missions,
+//!   and transposes mission images before inference (a quirk not copied).
+//! - Active-learning retraining uses the paper's weight decay `(1 - p) / (2 N)`
+//!   ([`TrainingConfig::for_active_learning`]); the IROS code restores `N = 1` from the
+//!   pretraining checkpoint and so uses 0.25 in every retraining.
 //! - MI is clamped at 0 (rounding can make it slightly negative); it is not normalised.
 //! - Validation mIoU during training uses one deterministic pass (dropout off), not T samples.
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored

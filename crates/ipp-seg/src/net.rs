@@ -1,4 +1,5 @@
-//! Bayesian ERFNet (REFERENCE.md §1) with the reference's PyTorch module tree, so the
+//! Bayesian ERFNet (GELU, BatchNorm eps 1e-3, Dropout2d in the non-bottleneck blocks) with
+//! the reference's PyTorch module tree, so the
 //! variable names of the [`VarStore`] are the PyTorch `state_dict` keys.
 
 use crate::precision::maybe_bf16;

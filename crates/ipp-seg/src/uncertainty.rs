@@ -1,5 +1,7 @@
-//! MC-dropout statistics (REFERENCE.md §2): predictive mean, predictive entropy and BALD
-//! mutual information, accumulated over chunks of samples so T need not fit in one batch.
+//! MC-dropout statistics as the reference computes them: predictive mean, predictive entropy
+//! `-sum_c mean ln(mean + 1e-8)` and BALD mutual information (entropy minus the mean
+//! per-sample entropy, natural log, not normalised), accumulated over chunks of samples so
+//! T need not fit in one batch.
 
 use crate::Result;
 use tch::{Kind, Tensor};

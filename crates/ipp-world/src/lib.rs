@@ -106,8 +106,7 @@
 //!
 //! # Differences from the reference
 //! - Labels are resized by nearest neighbour (the reference resizes them bilinearly,
-//!   inventing colours at class borders).
-//! - Images are RGB (the reference's Potsdam world stays in OpenCV's BGR order).
+//!   inventing colours at class borders, which it then maps to ignore).
 //! - RGB tiles are shrunk with an area-like filter (reference: bilinear `cv2.resize`).
 //! - `gsd`, `world_range` and `sensor` sit once under `simulator`, not per world.
 //! - Train/val/test come from disjoint areas (as the paper, unlike the T-RO code).
