@@ -293,7 +293,7 @@ pub fn write_comparison(
                     r.seed.to_string(),
                     r.final_labelled_images.to_string(),
                     r.final_miou.to_string(),
-                    crate::records::optional(r.auc),
+                    crate::records::optional_cell(r.auc),
                 ];
                 (fixed, r.per_class_iou.clone())
             })

@@ -1,6 +1,7 @@
 use std::path::{Path, PathBuf};
 
-/// Errors of missions and experiments; each names the file or value at fault. A
+/// Errors of missions and experiments (also those of `ipp-al-erfnet`'s configuration,
+/// preparation and network); each names the file or value at fault. A
 /// message states its cause itself (fields are named `cause`, not `source`), so a
 /// chain printed with `{:#}` shows each cause once.
 #[derive(Debug, thiserror::Error)]
@@ -57,7 +58,8 @@ pub enum AlError {
 }
 
 impl AlError {
-    pub(crate) fn io(path: &Path, cause: std::io::Error) -> Self {
+    /// [`AlError::Io`] for `path`.
+    pub fn io(path: &Path, cause: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),
             cause,

@@ -8,14 +8,35 @@ use crate::mission::{MissionSpec, MissionStore, fly, write_poses};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
-use crate::{
-    AlError, EvalRecord, ExperimentConfig, Learner, MissionLog, OpenMode, RunDir, RunState,
-};
+use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RunDir, RunState};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
-use ipp_core::{Camera, Palette, Sensor};
-use ipp_map::TerrainMap;
-use ipp_plan::build_planner;
+use ipp_core::{Camera, Palette, Rect, Sensor};
+use ipp_map::{MapperConfig, TerrainMap};
+use ipp_plan::{PlannerConfig, build_planner};
+use ipp_world::SimulatorConfig;
+
+/// What the loop reads of the experiment's configuration: the run seed, the
+/// mission world and camera, the mapper and the planner. The network and its
+/// training belong to the [`Learner`].
+#[derive(Debug, Clone, Copy)]
+pub struct LoopConfig<'a> {
+    /// The one seed of the run (see [`seeds`](crate::seeds)).
+    pub seed: u64,
+    pub simulator: &'a SimulatorConfig,
+    pub mapper: &'a MapperConfig,
+    pub planner: &'a PlannerConfig,
+    /// The whole resolved configuration as `config.yaml` holds it: the journal
+    /// keeps it, and a resume must find it unchanged.
+    pub yaml: &'a str,
+}
+
+/// The mission world's rectangle in metres, origin top-left.
+#[must_use]
+pub fn world_extent(simulator: &SimulatorConfig) -> Rect {
+    let [w, h] = simulator.world_range;
+    Rect::new(0.0, 0.0, w as f64 * simulator.gsd, h as f64 * simulator.gsd)
+}
 
 /// Journals the mission into the run folder.
 struct RunStore<'a> {
@@ -71,7 +92,7 @@ fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
 
 /// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`.
 pub fn run(
-    cfg: &ExperimentConfig,
+    cfg: &LoopConfig<'_>,
     dir: &RunDir,
     mode: OpenMode,
     sensor: &mut dyn Sensor,
@@ -79,7 +100,8 @@ pub fn run(
     learner: &mut dyn Learner,
     progress: &Progress,
 ) -> Result<RunState, AlError> {
-    let yaml = cfg.to_yaml()?;
+    let yaml = cfg.yaml;
+    let about_learner = learner.describe();
     let mut state = if mode == OpenMode::Resume {
         let state = RunState::load(&dir.state())?;
         if state.config_yaml != yaml {
@@ -93,7 +115,7 @@ pub fn run(
     } else {
         write_atomic(&dir.config(), |w| w.write_all(yaml.as_bytes()))
             .map_err(|e| AlError::io(&dir.config(), e))?;
-        let state = RunState::new(yaml);
+        let state = RunState::new(yaml.to_owned());
         state.commit(&dir.state())?;
         state
     };
@@ -103,14 +125,14 @@ pub fn run(
         let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, 0, 0))?;
         state.pretrained = Some(EvalRecord::pretrained(report));
         state.commit(&dir.state())?;
-        write_run_outputs(dir, &state, cfg)?;
+        write_run_outputs(dir, &state, cfg, &about_learner)?;
     }
     if let Some(last) = state.missions.iter().rev().find(|m| m.result.is_some()) {
         learner.load(&dir.model(last.mission))?;
     }
 
     let camera = Camera::new(&cfg.simulator.sensor)?;
-    let world = cfg.world_extent();
+    let world = world_extent(cfg.simulator);
     let mut planner_cfg = cfg.planner.clone();
     planner_cfg.seed = derive(cfg.seed, Stream::Planner, 0, 0);
     let start = planner_cfg.start_pose(&camera, &world)?;
@@ -139,7 +161,7 @@ pub fn run(
         });
         if !log.flown {
             progress.start_mission(mission, cfg.planner.budget);
-            let mut map = TerrainMap::new(&cfg.mapper)?;
+            let mut map = TerrainMap::new(cfg.mapper)?;
             let mut planner = build_planner(&planner_cfg)?;
             let spec = MissionSpec {
                 mission,
@@ -192,7 +214,7 @@ pub fn run(
         });
         state.set_mission(log);
         state.commit(&dir.state())?;
-        write_run_outputs(dir, &state, cfg)?;
+        write_run_outputs(dir, &state, cfg, &about_learner)?;
     }
     progress.done();
     Ok(state)
@@ -200,7 +222,7 @@ pub fn run(
 
 /// Training and evaluation seeds of the retraining after `mission` in a run seeded
 /// with `run_seed` (the retraining-noise study repeats mission 0's with other seeds).
-pub(crate) fn retraining_seeds(run_seed: u64, mission: usize) -> (u64, u64) {
+pub fn retraining_seeds(run_seed: u64, mission: usize) -> (u64, u64) {
     (
         derive(run_seed, Stream::Training, mission, 0),
         derive(run_seed, Stream::Evaluation, mission + 1, 0),

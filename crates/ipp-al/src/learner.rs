@@ -1,17 +1,14 @@
 //! The learning side of the loop: retrain from the pretrained checkpoint on all
 //! labelled pairs, evaluate on the test set, persist weights. The missions see
 //! the network only as a [`Segmenter`]; this trait is what the experiment needs
-//! on top, so tests can drive the loop with a cheap stand-in.
+//! on top, so the loop needs no deep-learning framework and tests drive it with a
+//! cheap stand-in.
 
 use crate::AlError;
 use image::{GrayImage, RgbImage};
 use ipp_core::Segmenter;
 use ipp_metrics::SegmentationReport;
-use ipp_seg::{
-    McDropoutSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune, load_checkpoint,
-    save_checkpoint,
-};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// An `(image, class-index label)` pair.
 pub type Pair = (RgbImage, GrayImage);
@@ -30,6 +27,10 @@ pub trait Learner {
     fn save(&self, path: &Path) -> Result<(), AlError>;
 
     fn load(&mut self, path: &Path) -> Result<(), AlError>;
+
+    /// The learner as the run summary (`summary.md`) names it: one phrase, such as
+    /// the network's size.
+    fn describe(&self) -> String;
 }
 
 /// How a retraining ended.
@@ -40,98 +41,4 @@ pub struct Retrained {
     pub epochs_run: usize,
     /// The plateau rule stopped it before the epoch cap.
     pub stopped_on_plateau: bool,
-}
-
-/// The Bayesian ERFNet of ipp-seg as a [`Learner`].
-pub struct ErfnetLearner {
-    network: NetworkConfig,
-    training: TrainingConfig,
-    pretrained: PathBuf,
-    segmenter: McDropoutSegmenter,
-    validation: Vec<Pair>,
-    test: Vec<Pair>,
-}
-
-impl ErfnetLearner {
-    /// Starts from the checkpoint at `pretrained`; `validation` picks the best
-    /// epoch of each retraining, `test` scores it.
-    pub fn new(
-        network: &NetworkConfig,
-        training: &TrainingConfig,
-        pretrained: &Path,
-        validation: Vec<Pair>,
-        test: Vec<Pair>,
-    ) -> Result<Self, AlError> {
-        let segmenter = Self::segmenter_from(network, pretrained)?;
-        Ok(Self {
-            network: network.clone(),
-            training: training.clone(),
-            pretrained: pretrained.to_path_buf(),
-            segmenter,
-            validation,
-            test,
-        })
-    }
-
-    fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
-        let net = load_checkpoint(path, &network.backend().map_err(boxed)?).map_err(boxed)?;
-        Ok(McDropoutSegmenter::new(
-            net,
-            network.num_mc_epistemic,
-            network.mc_batch_size,
-        ))
-    }
-}
-
-fn boxed(e: ipp_seg::SegError) -> AlError {
-    AlError::Learner(Box::new(e))
-}
-
-impl Learner for ErfnetLearner {
-    fn segmenter(&mut self) -> &mut dyn Segmenter {
-        &mut self.segmenter
-    }
-
-    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<Retrained, AlError> {
-        let mut cfg = self
-            .training
-            .for_active_learning(self.network.dropout_prob, pairs.len());
-        cfg.seed = seed;
-        let (net, report) = finetune(
-            &self.pretrained,
-            self.network.architecture(),
-            &self.network.backend().map_err(boxed)?,
-            pairs,
-            &self.validation,
-            &cfg,
-        )
-        .map_err(boxed)?;
-        self.segmenter = McDropoutSegmenter::new(
-            net,
-            self.network.num_mc_epistemic,
-            self.network.mc_batch_size,
-        );
-        Ok(Retrained {
-            best_epoch: report.best_epoch,
-            epochs_run: report.epochs.len(),
-            stopped_on_plateau: report.stopped_early,
-        })
-    }
-
-    fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError> {
-        self.segmenter.reseed(seed);
-        let ignore = Some(self.training.ignore_index);
-        Ok(evaluate(&mut self.segmenter, &self.test, ignore)
-            .map_err(boxed)?
-            .report)
-    }
-
-    fn save(&self, path: &Path) -> Result<(), AlError> {
-        save_checkpoint(self.segmenter.net(), path).map_err(boxed)
-    }
-
-    fn load(&mut self, path: &Path) -> Result<(), AlError> {
-        self.segmenter = Self::segmenter_from(&self.network, path)?;
-        Ok(())
-    }
 }

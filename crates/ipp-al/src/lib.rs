@@ -1,4 +1,8 @@
-//! Missions and the active-learning loop: the part users run.
+//! Missions and the active-learning loop, free of any deep-learning framework:
+//! the loop knows the network only through the [`Learner`] and
+//! [`Segmenter`](ipp_core::Segmenter) traits, so it builds and is tested without
+//! libtorch. `ipp-al-erfnet` plugs the Bayesian ERFNet in and holds the
+//! experiment's configuration, data preparation and network studies.
 //!
 //! Data flows one way: [`Sensor`](ipp_core::Sensor) (world + camera + oracle) ->
 //! [`Segmenter`](ipp_core::Segmenter) -> [`TerrainMap`](ipp_map::TerrainMap) ->
@@ -11,26 +15,25 @@
 //! after a crash or `kill -9` continues with nothing lost or duplicated.
 
 pub mod compare;
-mod config;
 mod error;
 pub mod experiment;
 mod learner;
 pub mod mission;
 mod outputs;
 pub mod plots;
-pub mod prepare;
 mod progress;
 mod records;
 mod run_dir;
 pub mod seeds;
 mod state;
-pub mod studies;
 
-pub use config::{DEMO_YAML, EvaluationConfig, ExperimentConfig, PretrainingConfig};
 pub use error::AlError;
-pub use learner::{ErfnetLearner, Learner, Pair, Retrained};
+pub use experiment::LoopConfig;
+pub use learner::{Learner, Pair, Retrained};
 pub use outputs::{results_table, write_path_png};
 pub use progress::Progress;
-pub use records::{ClassLabels, CurvePoint, learning_curve, write_metrics};
+pub use records::{
+    ClassLabels, CurvePoint, learning_curve, optional_cell, write_class_csv, write_metrics,
+};
 pub use run_dir::{OpenMode, RunDir};
 pub use state::{EvalRecord, MissionLog, RunState, StepRecord};

@@ -3,7 +3,7 @@
 
 use crate::plots::{Panel, Series, plot_curves};
 use crate::records::{learning_curve, write_metrics};
-use crate::{AlError, ExperimentConfig, MissionLog, RunDir, RunState};
+use crate::{AlError, LoopConfig, MissionLog, RunDir, RunState};
 use image::{Rgb, RgbImage, imageops};
 use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect as PixelRect;
@@ -65,11 +65,13 @@ pub fn write_path_png(
     write_png(&path, &img).map_err(|e| AlError::io(&path, e))
 }
 
-/// Rewrites the run-level outputs from the journal: metrics, learning curve, summary.
+/// Rewrites the run-level outputs from the journal: metrics, learning curve, summary
+/// (`about_learner` is [`Learner::describe`](crate::Learner::describe)).
 pub fn write_run_outputs(
     dir: &RunDir,
     state: &RunState,
-    cfg: &ExperimentConfig,
+    cfg: &LoopConfig<'_>,
+    about_learner: &str,
 ) -> Result<(), AlError> {
     write_metrics(dir.root(), state)?;
     let curve = learning_curve(state);
@@ -98,7 +100,7 @@ pub fn write_run_outputs(
         &panels,
     )?;
     let summary = dir.file("summary.md");
-    let text = summary_markdown(state, cfg);
+    let text = summary_markdown(state, cfg, about_learner);
     write_atomic(&summary, |w| w.write_all(text.as_bytes())).map_err(|e| AlError::io(&summary, e))
 }
 
@@ -125,10 +127,10 @@ pub fn results_table(state: &RunState) -> String {
     t
 }
 
-fn summary_markdown(state: &RunState, cfg: &ExperimentConfig) -> String {
+fn summary_markdown(state: &RunState, cfg: &LoopConfig<'_>, about_learner: &str) -> String {
     let mut s = format!(
         "# Active-learning run\n\nPlanner `{}`, seed {}, {} missions of {:.0} s; world {}x{} px at {} m/px; \
-         network width {} with T = {} MC samples. Full configuration: [config.yaml](config.yaml).\n\n\
+         {about_learner}. Full configuration: [config.yaml](config.yaml).\n\n\
          ![learning curve](learning_curve.png)\n\n{}\n\
          Metrics per evaluation: [metrics.csv](metrics.csv), [metrics.json](metrics.json).\n\n## Missions\n\n",
         cfg.planner.kind.name(),
@@ -138,8 +140,6 @@ fn summary_markdown(state: &RunState, cfg: &ExperimentConfig) -> String {
         cfg.simulator.world_range[0],
         cfg.simulator.world_range[1],
         cfg.simulator.gsd,
-        cfg.network.width_multiplier,
-        cfg.network.num_mc_epistemic,
         results_table(state),
     );
     for m in state.missions.iter().filter(|m| m.flown) {

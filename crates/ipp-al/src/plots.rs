@@ -135,7 +135,7 @@ pub fn mean_std_columns(rows: &[&[f64]]) -> Vec<(f64, f64)> {
 }
 
 /// A fraction's mean ± std in percent with two decimals; `-` when undefined.
-pub(crate) fn percent_pm((mean, std): (f64, f64)) -> String {
+pub fn percent_pm((mean, std): (f64, f64)) -> String {
     if mean.is_finite() {
         format!("{:.2} ± {:.2}", 100.0 * mean, 100.0 * std)
     } else {

@@ -1,8 +1,8 @@
 //! Metrics keyed by number of labelled images, as `metrics.json` and `metrics.csv`
 //! (one row per evaluation: the pretrained network, then one per mission).
 
+use crate::AlError;
 use crate::state::RunState;
-use crate::{AlError, ExperimentConfig};
 use ipp_core::fsutil::write_atomic;
 use serde::Serialize;
 use std::path::Path;
@@ -72,7 +72,7 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 p.miou.to_string(),
                 p.ece.to_string(),
                 p.macro_f1.to_string(),
-                optional(p.loss),
+                optional_cell(p.loss),
             ];
             (fixed, p.per_class_iou)
         })
@@ -101,18 +101,6 @@ pub struct ClassLabels {
 }
 
 impl ClassLabels {
-    /// The mission world's palette names and the training's ignore class.
-    pub fn of(cfg: &ExperimentConfig) -> Result<Self, AlError> {
-        let palette = cfg
-            .simulator
-            .palette()
-            .map_err(|e| AlError::World(Box::new(e)))?;
-        Ok(Self {
-            names: palette.entries().iter().map(|e| e.name.clone()).collect(),
-            ignore_index: Some(cfg.training.ignore_index),
-        })
-    }
-
     /// `(class, name)` of the columns for `num_classes` per-class values, the ignore
     /// class left out; unnamed classes are called `class <c>`.
     #[must_use]
@@ -128,13 +116,13 @@ impl ClassLabels {
 }
 
 /// A CSV cell for a value that may be missing (empty when it is).
-pub(crate) fn optional(value: Option<f64>) -> String {
+pub fn optional_cell(value: Option<f64>) -> String {
     value.map_or_else(String::new, |v| v.to_string())
 }
 
 /// Writes a CSV table: the `header` columns, then one `iou_<class>` column per entry
 /// of the first row's per-class IoU (rows of one table share the class count).
-pub(crate) fn write_class_csv(
+pub fn write_class_csv(
     path: &Path,
     header: &[&str],
     rows: &[(Vec<String>, Vec<f64>)],

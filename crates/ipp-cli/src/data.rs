@@ -72,7 +72,7 @@ fn parse_style(s: &str) -> Result<Style, String> {
     }
 }
 
-fn simulator(cfg: &ipp_al::ExperimentConfig, which: Which) -> ipp_world::SimulatorConfig {
+fn simulator(cfg: &ipp_al_erfnet::ExperimentConfig, which: Which) -> ipp_world::SimulatorConfig {
     match which {
         Which::Mission => cfg.simulator.clone(),
         Which::Evaluation => cfg.evaluation.simulator.clone(),
@@ -140,7 +140,7 @@ pub fn dataset(cmd: &DatasetCommand) -> Result<()> {
         Which::Pretraining => (&cfg.pretraining.simulator, &cfg.pretraining.dataset),
         Which::Evaluation | Which::Mission => (&cfg.evaluation.simulator, &cfg.evaluation.dataset),
     };
-    let world = Arc::new(ipp_al::prepare::obtain_world(sim, &cfg.cache_dir)?);
+    let world = Arc::new(ipp_al_erfnet::prepare::obtain_world(sim, &cfg.cache_dir)?);
     warn_off_palette("world", world.off_palette_pixels());
     let camera = SimulatedCamera::new(world, &sim.sensor)?;
     let t = Instant::now();

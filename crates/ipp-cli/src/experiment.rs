@@ -3,11 +3,9 @@
 use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use ipp_al::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
-use ipp_al::prepare::{Prepared, prepare};
-use ipp_al::{
-    ClassLabels, ErfnetLearner, ExperimentConfig, OpenMode, Progress, RunDir, RunState,
-    learning_curve, results_table,
-};
+use ipp_al::{OpenMode, Progress, RunDir, RunState, learning_curve, results_table};
+use ipp_al_erfnet::prepare::{Prepared, prepare};
+use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
 use ipp_plan::PlannerKind;
 use ipp_world::SimulatedCamera;
 use std::path::{Path, PathBuf};
@@ -105,8 +103,9 @@ fn run_one(
         prepared.validation.clone(),
         prepared.test.clone(),
     )?;
+    let yaml = cfg.to_yaml()?;
     Ok(ipp_al::experiment::run(
-        cfg,
+        &cfg.loop_config(&yaml),
         dir,
         mode,
         &mut sensor,
@@ -236,7 +235,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     }
     let options = CompareOptions {
         target: args.target.map(|t| t / 100.0),
-        classes: ClassLabels::of(&cfg)?,
+        classes: cfg.class_labels()?,
     };
     let md = write_comparison(&args.out, &runs, &options)?;
     println!("\n{md}");

@@ -11,7 +11,7 @@ mod studies;
 
 use anyhow::{Result, anyhow};
 use clap::{Parser, Subcommand};
-use ipp_al::{DEMO_YAML, ExperimentConfig};
+use ipp_al_erfnet::{DEMO_YAML, ExperimentConfig};
 use ipp_plan::PlannerKind;
 use std::path::{Path, PathBuf};
 

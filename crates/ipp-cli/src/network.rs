@@ -3,7 +3,7 @@
 use crate::{ConfigArg, Overrides, PrecisionArg, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use image::{GrayImage, Rgb, RgbImage};
-use ipp_al::ExperimentConfig;
+use ipp_al_erfnet::ExperimentConfig;
 use ipp_core::fsutil::write_png;
 use ipp_core::{Palette, Segmenter};
 use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
@@ -92,7 +92,7 @@ fn split(
     world: &SimulatorConfig,
 ) -> Result<Vec<(RgbImage, GrayImage)>> {
     let dir = dataset.join(name);
-    let loaded = ipp_al::prepare::load(dataset, name, world)
+    let loaded = ipp_al_erfnet::prepare::load(dataset, name, world)
         .with_context(|| format!("loading {}", dir.display()))?;
     warn_off_palette(&dir.display().to_string(), loaded.off_palette_pixels);
     Ok(loaded.pairs)
@@ -104,7 +104,8 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
         ..Overrides::default()
     })?;
     let pre = &cfg.pretraining;
-    let data = ipp_al::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
+    let data =
+        ipp_al_erfnet::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
     let (train, val) = (
         split(&data, "training_set", &pre.simulator)?,
         split(&data, "validation_set", &pre.simulator)?,

@@ -5,11 +5,12 @@
 use crate::{ConfigArg, Overrides, PrecisionArg};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
-use ipp_al::studies::{
+use ipp_al::Progress;
+use ipp_al_erfnet::ErfnetLearner;
+use ipp_al_erfnet::studies::{
     ablation, mc_samples, retrain_noise, study_data, write_ablation, write_mc_samples,
     write_retrain_noise,
 };
-use ipp_al::{ClassLabels, ErfnetLearner, Progress};
 use ipp_seg::DropoutVariant;
 use ipp_world::SplitCounts;
 use std::path::PathBuf;
@@ -103,8 +104,8 @@ fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
 fn setup(
     args: &StudyArgs,
 ) -> Result<(
-    ipp_al::ExperimentConfig,
-    ipp_al::studies::StudyData,
+    ipp_al_erfnet::ExperimentConfig,
+    ipp_al_erfnet::studies::StudyData,
     Progress,
 )> {
     let [train, val, test] = args.images[..] else {
@@ -209,7 +210,7 @@ fn noise(
         ..Overrides::default()
     })?;
     let split = dataset.join("training_set");
-    let loaded = ipp_al::prepare::load(dataset, "training_set", &cfg.simulator)
+    let loaded = ipp_al_erfnet::prepare::load(dataset, "training_set", &cfg.simulator)
         .with_context(|| format!("loading {}", split.display()))?;
     crate::warn_off_palette(&split.display().to_string(), loaded.off_palette_pixels);
     let pairs = loaded.pairs;
@@ -218,7 +219,7 @@ fn noise(
     }
     std::fs::create_dir_all(out)?;
     let progress = Progress::new(quiet);
-    let prepared = ipp_al::prepare::prepare(&cfg, &progress)?;
+    let prepared = ipp_al_erfnet::prepare::prepare(&cfg, &progress)?;
     let mut learner = ErfnetLearner::new(
         &cfg.network,
         &cfg.training,
@@ -227,5 +228,5 @@ fn noise(
         prepared.test,
     )?;
     let rows = retrain_noise(&cfg, &mut learner, &pairs, seeds, out, &progress)?;
-    Ok(write_retrain_noise(out, &rows, &ClassLabels::of(&cfg)?)?)
+    Ok(write_retrain_noise(out, &rows, &cfg.class_labels()?)?)
 }

@@ -10,7 +10,7 @@
 //! anywhere are rejected with the key named; [`ExperimentConfig::validate`] checks
 //! every section and the consistency between them before any long work starts.
 
-use crate::AlError;
+use ipp_al::{AlError, ClassLabels, LoopConfig};
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
@@ -347,13 +347,31 @@ impl ExperimentConfig {
     /// The mission world's rectangle in metres, origin top-left.
     #[must_use]
     pub fn world_extent(&self) -> ipp_core::Rect {
-        let [w, h] = self.simulator.world_range;
-        ipp_core::Rect::new(
-            0.0,
-            0.0,
-            w as f64 * self.simulator.gsd,
-            h as f64 * self.simulator.gsd,
-        )
+        ipp_al::experiment::world_extent(&self.simulator)
+    }
+
+    /// The sections the active-learning loop reads; `yaml` is [`Self::to_yaml`].
+    #[must_use]
+    pub fn loop_config<'a>(&'a self, yaml: &'a str) -> LoopConfig<'a> {
+        LoopConfig {
+            seed: self.seed,
+            simulator: &self.simulator,
+            mapper: &self.mapper,
+            planner: &self.planner,
+            yaml,
+        }
+    }
+
+    /// The mission world's palette names and the training's ignore class.
+    pub fn class_labels(&self) -> Result<ClassLabels, AlError> {
+        let palette = self
+            .simulator
+            .palette()
+            .map_err(|e| AlError::World(Box::new(e)))?;
+        Ok(ClassLabels {
+            names: palette.entries().iter().map(|e| e.name.clone()).collect(),
+            ignore_index: Some(self.training.ignore_index),
+        })
     }
 
     /// Checks each section, then that they fit together.

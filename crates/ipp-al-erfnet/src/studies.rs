@@ -13,12 +13,12 @@
 //! Every trained network's rows are kept as soon as they exist, so an interrupted
 //! study resumes where it stopped.
 
-use crate::experiment::retraining_seeds;
-use crate::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
+use crate::ExperimentConfig;
 use crate::prepare::{digest, load, obtain_dataset, short_hex};
-use crate::records::{optional, write_class_csv};
-use crate::seeds::{Stream, derive};
-use crate::{AlError, ClassLabels, ExperimentConfig, Learner, Pair, Progress};
+use ipp_al::experiment::retraining_seeds;
+use ipp_al::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
+use ipp_al::seeds::{Stream, derive};
+use ipp_al::{AlError, ClassLabels, Learner, Pair, Progress, optional_cell, write_class_csv};
 use ipp_core::fsutil::write_atomic;
 use ipp_seg::{DropoutVariant, ErfNet, McDropoutSegmenter, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
@@ -586,7 +586,7 @@ pub fn write_retrain_noise(
                 r.miou.to_string(),
                 r.accuracy.to_string(),
                 r.ece.to_string(),
-                optional(r.loss),
+                optional_cell(r.loss),
             ];
             (fixed, r.per_class_iou.clone())
         })
@@ -630,7 +630,7 @@ pub fn write_retrain_noise(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Retrained;
+    use ipp_al::Retrained;
     use ipp_metrics::{Evaluator, SegmentationReport};
 
     /// A learner whose test mIoU is set by the seed it was last retrained with.
@@ -686,6 +686,10 @@ mod tests {
 
         fn load(&mut self, _: &Path) -> Result<(), AlError> {
             Ok(())
+        }
+
+        fn describe(&self) -> String {
+            "a learner scored by its training seed".into()
         }
     }
 

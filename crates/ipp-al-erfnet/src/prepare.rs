@@ -5,7 +5,8 @@
 //! Each artefact is built in a temporary folder and renamed into place, so an
 //! interrupted preparation never leaves a half-written cache entry.
 
-use crate::{AlError, ExperimentConfig, Pair, Progress};
+use crate::ExperimentConfig;
+use ipp_al::{AlError, Pair, Progress};
 use ipp_core::fsutil::{create_output_dir, remove_output_dir};
 use ipp_seg::save_checkpoint;
 use ipp_world::{
