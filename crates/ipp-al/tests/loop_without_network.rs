@@ -1,0 +1,639 @@
+//! The loop end to end without a network: the real camera, mapper and planners,
+//! an oracle segmenter and a learner that only records what it was given. Runs
+//! take well under a second, so every interruption point can be tried.
+
+use image::{GrayImage, Luma, Rgb, RgbImage};
+use ipp_al::mission::{MissionSpec, MissionStore, fly};
+use ipp_al::{
+    AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress, Retrained, RunDir,
+    RunState, experiment,
+};
+use ipp_core::{
+    Camera, Capture, Palette, Pose, Prediction, SegmentError, Segmenter, Sensor, SensorError,
+};
+use ipp_map::{MapperConfig, TerrainMap};
+use ipp_metrics::{Evaluator, SegmentationReport};
+use ipp_plan::{PlannerConfig, PlannerKind, build_planner};
+use ipp_world::{SimulatedCamera, SimulatorConfig, World};
+use ndarray::{Array2, Array3};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+/// A 120 m world seen in 32 px images from 10 m (0.625 m/px, as the world), two
+/// short missions of a planner that replans from the map.
+const CONFIG: &str = "
+simulator:
+  name: synthetic
+  gsd: 0.625
+  world_range: [192, 192]
+  sensor: { resolution: [32, 32], angle: [45, 45] }
+mapper:
+  map_boundary: [192, 192]
+  ground_resolution: [0.625, 0.625]
+  class_number: 7
+planner:
+  type: fixed-horizon
+  num_missions: 2
+  budget: 40.0
+  altitude: 10.0
+  starting_position: [11.0, 11.0, 10.0]
+  lattice_step_size: 20.0
+  max_iter: 4
+";
+
+/// Red channel step between classes: the oracle segmenter reads the class back from it.
+const RED_PER_CLASS: u8 = 36;
+
+#[derive(serde::Deserialize)]
+struct Sections {
+    simulator: SimulatorConfig,
+    mapper: MapperConfig,
+    planner: PlannerConfig,
+}
+
+struct Setup {
+    cfg: Sections,
+    world: Arc<World>,
+}
+
+fn setup() -> Setup {
+    let cfg: Sections = serde_yaml_ng::from_str(CONFIG).unwrap();
+    let [w, h] = cfg.simulator.world_range.map(|n| n as u32);
+    let labels = GrayImage::from_fn(w, h, |x, y| Luma([((x / 16 + 2 * (y / 24)) % 7) as u8]));
+    let rgb = RgbImage::from_fn(w, h, |x, y| {
+        let class = labels.get_pixel(x, y).0[0];
+        Rgb([class * RED_PER_CLASS, (x % 256) as u8, (y % 256) as u8])
+    });
+    let world = World::new(rgb, labels, cfg.simulator.gsd, Palette::potsdam()).unwrap();
+    Setup {
+        cfg,
+        world: Arc::new(world),
+    }
+}
+
+impl Setup {
+    fn loop_config<'a>(&'a self, yaml: &'a str) -> LoopConfig<'a> {
+        LoopConfig {
+            seed: 5,
+            simulator: &self.cfg.simulator,
+            mapper: &self.cfg.mapper,
+            planner: &self.cfg.planner,
+            yaml,
+        }
+    }
+
+    /// The simulated camera, failing from capture number `crash_at` on (a crash).
+    fn sensor(&self, crash_at: Option<usize>) -> CrashingSensor {
+        CrashingSensor {
+            camera: SimulatedCamera::new(self.world.clone(), &self.cfg.simulator.sensor).unwrap(),
+            captures: 0,
+            crash_at,
+        }
+    }
+
+    fn run(
+        &self,
+        root: &Path,
+        mode: OpenMode,
+        yaml: &str,
+        sensor: &mut CrashingSensor,
+        learner: &mut RecordingLearner,
+    ) -> Result<RunState, AlError> {
+        let dir = RunDir::open(root, mode)?;
+        experiment::run(
+            &self.loop_config(yaml),
+            &dir,
+            mode,
+            sensor,
+            self.world.palette(),
+            learner,
+            &Progress::new(true),
+        )
+    }
+}
+
+struct CrashingSensor {
+    camera: SimulatedCamera,
+    captures: usize,
+    crash_at: Option<usize>,
+}
+
+impl Sensor for CrashingSensor {
+    fn capture(&mut self, pose: &Pose) -> Result<Capture, SensorError> {
+        if self.crash_at == Some(self.captures) {
+            return Err(SensorError::Device("simulated crash".into()));
+        }
+        self.captures += 1;
+        self.camera.capture(pose)
+    }
+
+    fn label(&mut self, pose: &Pose) -> Result<Option<GrayImage>, SensorError> {
+        self.camera.label(pose)
+    }
+}
+
+/// The class the world painted into a pixel's red channel.
+fn class_of(pixel: &Rgb<u8>) -> usize {
+    (f32::from(pixel.0[0]) / f32::from(RED_PER_CLASS))
+        .round()
+        .min(6.0) as usize
+}
+
+/// Predicts the painted class with certainty and the same uncertainty everywhere.
+#[derive(Default)]
+struct OracleSegmenter;
+
+impl Segmenter for OracleSegmenter {
+    fn num_classes(&self) -> usize {
+        7
+    }
+
+    fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError> {
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        let probabilities = Array3::from_shape_fn((7, h, w), |(k, y, x)| {
+            f32::from(u8::from(class_of(image.get_pixel(x as u32, y as u32)) == k))
+        });
+        Ok(Prediction::new(probabilities, Array2::from_elem((h, w), 0.1)).unwrap())
+    }
+}
+
+/// Records every labelled set it is retrained on; its test accuracy is a function
+/// of the size of the set behind its weights, which `save`/`load` persist.
+#[derive(Default)]
+struct RecordingLearner {
+    segmenter: OracleSegmenter,
+    retrainings: Vec<Vec<Pair>>,
+    /// Labelled images behind the current weights (0: the pretrained ones).
+    trained_on: usize,
+    /// `trained_on` of every checkpoint loaded.
+    loaded: Vec<usize>,
+    /// Retraining number at which it fails (a crash).
+    crash_at: Option<usize>,
+}
+
+impl RecordingLearner {
+    fn crashing_at(retraining: usize) -> Self {
+        Self {
+            crash_at: Some(retraining),
+            ..Self::default()
+        }
+    }
+}
+
+/// Test accuracy after training on `n` labelled images: `min(n, 50) / 50`.
+fn accuracy_after(n: usize) -> f64 {
+    n.min(50) as f64 / 50.0
+}
+
+impl Learner for RecordingLearner {
+    fn segmenter(&mut self) -> &mut dyn Segmenter {
+        &mut self.segmenter
+    }
+
+    fn retrain(&mut self, pairs: &[Pair], _seed: u64) -> Result<Retrained, AlError> {
+        if self.crash_at == Some(self.retrainings.len()) {
+            return Err(AlError::Learner("simulated crash".into()));
+        }
+        self.retrainings.push(pairs.to_vec());
+        self.trained_on = pairs.len();
+        Ok(Retrained {
+            best_epoch: pairs.len() % 3,
+            epochs_run: 3,
+            stopped_on_plateau: pairs.len().is_multiple_of(2),
+        })
+    }
+
+    fn evaluate(&mut self, _seed: u64) -> Result<SegmentationReport, AlError> {
+        // 50 pixels of class 1, the first `trained_on` of them predicted right and the
+        // others as class 2 (class 0 is the ignore class).
+        let probs = Array3::from_shape_fn((3, 1, 50), |(k, _, x)| {
+            let predicted = if x < self.trained_on { 1 } else { 2 };
+            f32::from(u8::from(k == predicted))
+        });
+        let mut eval = Evaluator::new(3)?;
+        eval.add(probs.view(), Array2::from_elem((1, 50), 1u8).view())?;
+        Ok(eval.report(None)?)
+    }
+
+    fn save(&self, path: &Path) -> Result<(), AlError> {
+        let parent = path.parent().unwrap();
+        std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+        std::fs::write(path, self.trained_on.to_string()).map_err(|e| AlError::io(path, e))
+    }
+
+    fn load(&mut self, path: &Path) -> Result<(), AlError> {
+        let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
+        self.trained_on = text.parse().unwrap();
+        self.loaded.push(self.trained_on);
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        "an oracle that records its retrainings".into()
+    }
+}
+
+/// Each label is its own image's: the class painted into the image agrees with it
+/// on most pixels (area-averaged pixels on a class edge blend two red values).
+fn assert_pairs_match(pairs: &[Pair]) {
+    for (i, (image, label)) in pairs.iter().enumerate() {
+        assert_eq!(image.dimensions(), label.dimensions());
+        let agree = image
+            .enumerate_pixels()
+            .filter(|(x, y, p)| class_of(p) == usize::from(label.get_pixel(*x, *y).0[0]))
+            .count();
+        assert!(
+            4 * agree >= 3 * label.len(),
+            "pair {i}: {agree} of {} pixels agree",
+            label.len()
+        );
+    }
+}
+
+fn collected_images(root: &Path) -> usize {
+    std::fs::read_dir(root.join("training_set/image"))
+        .unwrap()
+        .count()
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap()
+}
+
+#[test]
+fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let mut learner = RecordingLearner::default();
+    let state = setup
+        .run(
+            &root,
+            OpenMode::New,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut learner,
+        )
+        .unwrap();
+
+    assert_eq!(state.missions.len(), 2);
+    assert_eq!(state.pretrained.as_ref().unwrap().report.accuracy, 0.0);
+    let mut collected = 0;
+    for (m, log) in state.missions.iter().enumerate() {
+        assert!(log.flown && log.steps.len() >= 2, "mission {m}: {log:?}");
+        let pairs: Vec<usize> = log.steps.iter().map(|s| s.pair).collect();
+        assert_eq!(
+            pairs,
+            (collected..collected + log.steps.len()).collect::<Vec<_>>()
+        );
+        collected += log.steps.len();
+        let result = log.result.as_ref().unwrap();
+        assert_eq!(
+            result.labelled_images, collected,
+            "everything collected so far"
+        );
+        assert!(
+            (result.report.accuracy - accuracy_after(collected)).abs() < 1e-12,
+            "{} after {collected}",
+            result.report.accuracy
+        );
+        assert_eq!(learner.retrainings[m].len(), collected);
+        assert!(
+            log.steps
+                .windows(2)
+                .all(|s| s[1].budget_left < s[0].budget_left)
+        );
+    }
+    assert_eq!(state.labelled(), collected);
+    assert_eq!(collected_images(&root), collected);
+    // The last retraining saw exactly the stored pairs, in order, each label its image's.
+    let last = learner.retrainings.last().unwrap();
+    assert_pairs_match(last);
+    let dir = RunDir::open(&root, OpenMode::Resume).unwrap();
+    for (i, (image, label)) in last.iter().enumerate() {
+        let (ip, lp) = dir.pair(i);
+        assert_eq!(&image::open(ip).unwrap().to_rgb8(), image);
+        assert_eq!(&image::open(lp).unwrap().to_luma8(), label);
+    }
+
+    assert_eq!(RunState::load(&dir.state()).unwrap(), state);
+    assert_eq!(read(&dir.config()), CONFIG);
+    assert_eq!(read(&dir.model(1)), collected.to_string());
+    let csv = read(&dir.file("metrics.csv"));
+    assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
+    assert!(
+        csv.lines().nth(1).unwrap().starts_with("pretrained,0,"),
+        "{csv}"
+    );
+    let summary = read(&dir.file("summary.md"));
+    assert!(
+        summary.contains("an oracle that records its retrainings")
+            && summary.contains("Planner `fixed-horizon`, seed 5, 2 missions"),
+        "{summary}"
+    );
+    for m in 0..2 {
+        for file in ["path.png", "semantic.png", "poses.csv", "poses.npy"] {
+            assert!(dir.mission(m).join(file).is_file(), "mission {m}: {file}");
+        }
+    }
+    assert!(dir.file("learning_curve.png").is_file());
+}
+
+#[test]
+fn a_run_interrupted_anywhere_resumes_to_the_uninterrupted_result() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let reference_root = tmp.path().join("reference");
+    let mut reference_learner = RecordingLearner::default();
+    let reference = setup
+        .run(
+            &reference_root,
+            OpenMode::New,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut reference_learner,
+        )
+        .unwrap();
+    let first_mission = reference.missions[0].steps.len();
+    assert!(first_mission >= 3);
+
+    // (crash at capture, crash at retraining, mission whose network the resume loads)
+    let crashes = [
+        (Some(0), None, None),
+        (Some(2), None, None),
+        (Some(first_mission), None, Some(0)),
+        (Some(first_mission + 1), None, Some(0)),
+        (None, Some(0), None),
+        (None, Some(1), Some(0)),
+    ];
+    for (case, (capture, retraining, trained)) in crashes.into_iter().enumerate() {
+        let root = tmp.path().join(format!("crash-{case}"));
+        let mut crashed = match retraining {
+            Some(r) => RecordingLearner::crashing_at(r),
+            None => RecordingLearner::default(),
+        };
+        let err = setup
+            .run(
+                &root,
+                OpenMode::New,
+                CONFIG,
+                &mut setup.sensor(capture),
+                &mut crashed,
+            )
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("simulated crash"),
+            "case {case}: {err}"
+        );
+
+        let mut resumed = RecordingLearner::default();
+        let state = setup
+            .run(
+                &root,
+                OpenMode::Resume,
+                CONFIG,
+                &mut setup.sensor(None),
+                &mut resumed,
+            )
+            .unwrap();
+        assert_eq!(state, reference, "case {case}");
+        assert_eq!(collected_images(&root), reference.labelled(), "case {case}");
+        assert_eq!(
+            resumed.retrainings.last(),
+            reference_learner.retrainings.last(),
+            "case {case}: the last retraining saw the same pairs"
+        );
+        // The network that flies the next mission is the last one trained.
+        let expected: Vec<usize> = trained
+            .map(|m| {
+                reference.missions[m]
+                    .result
+                    .as_ref()
+                    .unwrap()
+                    .labelled_images
+            })
+            .into_iter()
+            .collect();
+        assert_eq!(resumed.loaded, expected, "case {case}");
+        for file in [
+            "metrics.csv",
+            "metrics.json",
+            "summary.md",
+            "missions/mission_01/poses.csv",
+        ] {
+            assert_eq!(
+                read(&root.join(file)),
+                read(&reference_root.join(file)),
+                "case {case}: {file}"
+            );
+        }
+    }
+}
+
+/// A run that crashed after `captures` images of its first mission.
+fn crashed_run(setup: &Setup, root: &Path, captures: usize) -> String {
+    let err = setup
+        .run(
+            root,
+            OpenMode::New,
+            CONFIG,
+            &mut setup.sensor(Some(captures)),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap_err();
+    assert!(err.to_string().contains("simulated crash"), "{err}");
+    read(&root.join("state.json"))
+}
+
+fn resume_error(setup: &Setup, root: &Path, loop_config: &LoopConfig<'_>) -> String {
+    let dir = RunDir::open(root, OpenMode::Resume).unwrap();
+    let err = experiment::run(
+        loop_config,
+        &dir,
+        OpenMode::Resume,
+        &mut setup.sensor(None),
+        setup.world.palette(),
+        &mut RecordingLearner::default(),
+        &Progress::new(true),
+    )
+    .unwrap_err();
+    match err {
+        AlError::ResumeMismatch(reason) => reason,
+        other => panic!("not a resume mismatch: {other}"),
+    }
+}
+
+#[test]
+fn resume_refuses_another_configuration_and_leaves_the_journal_alone() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let journal = crashed_run(&setup, &root, 2);
+    let changed = CONFIG.replace("budget: 40.0", "budget: 50.0");
+    let reason = resume_error(&setup, &root, &setup.loop_config(&changed));
+    assert!(reason.contains("another configuration"), "{reason}");
+    assert_eq!(read(&root.join("state.json")), journal);
+}
+
+#[test]
+fn resume_refuses_a_journal_the_planner_no_longer_reproduces() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let journal = crashed_run(&setup, &root, 3);
+    // Same configuration text, other planning: what a code change does.
+    let mut lawnmower = setup.cfg.planner.clone();
+    lawnmower.kind = PlannerKind::Lawnmower;
+    let cfg = LoopConfig {
+        planner: &lawnmower,
+        ..setup.loop_config(CONFIG)
+    };
+    let reason = resume_error(&setup, &root, &cfg);
+    assert!(
+        reason.contains("mission 0 step") && reason.contains("replanning gives"),
+        "{reason}"
+    );
+    assert_eq!(read(&root.join("state.json")), journal);
+}
+
+/// Collected pairs and the committed journal in memory; commits fail once
+/// `commits_left` reaches 0 (a crash).
+#[derive(Default)]
+struct MemoryStore {
+    pairs: BTreeMap<usize, Pair>,
+    journal: Option<MissionLog>,
+    commits_left: Option<usize>,
+    steps_announced: usize,
+}
+
+impl MissionStore for MemoryStore {
+    fn store_pair(
+        &mut self,
+        index: usize,
+        image: &RgbImage,
+        label: &GrayImage,
+    ) -> Result<(), AlError> {
+        self.pairs.insert(index, (image.clone(), label.clone()));
+        Ok(())
+    }
+
+    fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
+        Ok(self.pairs[&index].0.clone())
+    }
+
+    fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
+        if let Some(left) = &mut self.commits_left {
+            if *left == 0 {
+                let crash = std::io::Error::other("simulated crash");
+                return Err(AlError::io(Path::new("<memory>"), crash));
+            }
+            *left -= 1;
+        }
+        self.journal = Some(log.clone());
+        Ok(())
+    }
+
+    fn on_step(&mut self, _log: &MissionLog) {
+        self.steps_announced += 1;
+    }
+}
+
+/// Flies mission 1 of a run whose first mission collected `FIRST_PAIR` pairs,
+/// continuing `log`.
+fn fly_mission(
+    setup: &Setup,
+    log: &mut MissionLog,
+    store: &mut MemoryStore,
+) -> Result<(), AlError> {
+    let camera = Camera::new(&setup.cfg.simulator.sensor).unwrap();
+    let world = experiment::world_extent(&setup.cfg.simulator);
+    let mut planner_cfg = setup.cfg.planner.clone();
+    planner_cfg.seed = 9;
+    let spec = MissionSpec {
+        mission: 1,
+        start: planner_cfg.start_pose(&camera, &world).unwrap(),
+        budget: planner_cfg.budget,
+        camera: &camera,
+        uav: &planner_cfg.uav_specifications,
+        world,
+        run_seed: 5,
+    };
+    let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
+    let mut planner = build_planner(&planner_cfg).unwrap();
+    fly(
+        &spec,
+        &mut setup.sensor(None),
+        &mut OracleSegmenter,
+        planner.as_mut(),
+        &mut map,
+        log,
+        FIRST_PAIR,
+        store,
+    )
+}
+
+const FIRST_PAIR: usize = 7;
+
+fn empty_log() -> MissionLog {
+    MissionLog {
+        mission: 1,
+        steps: Vec::new(),
+        flown: false,
+        result: None,
+    }
+}
+
+#[test]
+fn a_mission_interrupted_at_any_step_continues_from_its_journal() {
+    let setup = setup();
+    let mut reference_store = MemoryStore::default();
+    let mut reference = empty_log();
+    fly_mission(&setup, &mut reference, &mut reference_store).unwrap();
+    let steps = reference.steps.len();
+    assert!(steps >= 3);
+    assert_eq!(reference_store.journal.as_ref(), Some(&reference));
+    assert_eq!(reference_store.steps_announced, steps);
+    let keys: Vec<usize> = reference_store.pairs.keys().copied().collect();
+    assert_eq!(keys, (FIRST_PAIR..FIRST_PAIR + steps).collect::<Vec<_>>());
+    assert_pairs_match(&reference_store.pairs.values().cloned().collect::<Vec<_>>());
+
+    for crash in 0..steps {
+        let mut store = MemoryStore {
+            commits_left: Some(crash),
+            ..MemoryStore::default()
+        };
+        let mut log = empty_log();
+        assert!(fly_mission(&setup, &mut log, &mut store).is_err());
+        // The pair of the step in flight may be stored; the journal does not name it.
+        let mut journal = store.journal.clone().unwrap_or_else(empty_log);
+        assert_eq!(journal.steps.len(), crash);
+        store.commits_left = None;
+        fly_mission(&setup, &mut journal, &mut store).unwrap();
+        assert_eq!(journal, reference, "crash before commit {crash}");
+        assert_eq!(
+            store.pairs, reference_store.pairs,
+            "crash before commit {crash}"
+        );
+    }
+}
+
+#[test]
+fn a_journal_longer_than_the_replanned_mission_is_refused() {
+    let setup = setup();
+    let mut store = MemoryStore::default();
+    let mut log = empty_log();
+    fly_mission(&setup, &mut log, &mut store).unwrap();
+    let steps = log.steps.len();
+    let extra = *log.steps.last().unwrap();
+    log.steps.push(extra);
+    let err = fly_mission(&setup, &mut log, &mut store).unwrap_err();
+    match err {
+        AlError::ResumeMismatch(reason) => assert!(
+            reason.contains(&format!("journal has {} steps", steps + 1))
+                && reason.contains(&format!("stops after {steps}")),
+            "{reason}"
+        ),
+        other => panic!("not a resume mismatch: {other}"),
+    }
+}
