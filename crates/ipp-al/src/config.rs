@@ -11,6 +11,8 @@
 //! every section and the consistency between them before any long work starts.
 
 use crate::AlError;
+use ipp_core::config_error::{at_least, ensure};
+use ipp_core::{ConfigError, WithinSection};
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
@@ -167,6 +169,35 @@ fn yaml_reason(e: &serde_yaml_ng::Error) -> String {
         .unwrap_or(text)
 }
 
+/// Serde aliases as `(section, alias, key)`: renamed to the key the defaults spell
+/// before the document is laid over them.
+const ALIASES: [(&str, &str, &str); 1] = [("network", "dropout_variant", "epistemic_version")];
+
+/// `doc` (read from `origin`) laid over the serialised [`ExperimentConfig::default`]:
+/// a missing key takes the default of the section it sits in, so a
+/// `pretraining.simulator` without `synthetic` keeps the source-style town of
+/// [`PretrainingConfig::default`] instead of the one of `SimulatorConfig::default`.
+fn over_defaults(mut doc: Value, origin: &Path) -> Result<Value, AlError> {
+    for (section, alias, key) in ALIASES {
+        let Some(Value::Mapping(m)) = doc.get_mut(section) else {
+            continue;
+        };
+        if let Some(v) = m.remove(alias) {
+            if m.contains_key(key) {
+                return Err(config_error(
+                    origin,
+                    format!("{section}.{alias} is another name of {section}.{key}: set one"),
+                ));
+            }
+            m.insert(key.into(), v);
+        }
+    }
+    let mut full = serde_yaml_ng::to_value(ExperimentConfig::default())
+        .map_err(|e| config_error(origin, e.to_string()))?;
+    merge(&mut full, doc);
+    Ok(full)
+}
+
 /// Overlays `over` on `base`: mappings merge key by key (recursively), any other
 /// value of `over` replaces the base's.
 fn merge(base: &mut Value, over: Value) {
@@ -306,6 +337,7 @@ impl ExperimentConfig {
                 ));
             }
         }
+        let doc = over_defaults(doc, path)?;
         // Through text, not `from_value`, so errors keep the key path (`planner.budget: ...`).
         let text = serde_yaml_ng::to_string(&doc).map_err(|e| config_error(path, e.to_string()))?;
         let mut cfg: Self =
@@ -323,8 +355,10 @@ impl ExperimentConfig {
     }
 
     fn checked(cfg: Self, path: &Path) -> Result<Self, AlError> {
-        cfg.validate()
-            .map_err(|reason| config_error(path, reason))?;
+        cfg.validate().map_err(|cause| AlError::InvalidConfig {
+            path: path.to_path_buf(),
+            cause,
+        })?;
         Ok(cfg)
     }
 
@@ -356,105 +390,79 @@ impl ExperimentConfig {
         )
     }
 
-    /// Checks each section, then that they fit together.
-    pub fn validate(&self) -> Result<(), String> {
-        let section = |name: &str, r: Result<(), String>| r.map_err(|e| format!("{name}: {e}"));
-        section(
-            "simulator",
-            self.simulator.validate().map_err(|e| e.to_string()),
-        )?;
-        section("mapper", self.mapper.validate().map_err(|e| e.to_string()))?;
-        section(
-            "planner",
-            self.planner.validate().map_err(|e| e.to_string()),
-        )?;
-        section(
-            "network",
-            self.network.validate().map_err(|e| e.to_string()),
-        )?;
-        section(
-            "training",
-            self.training.validate().map_err(|e| e.to_string()),
-        )?;
-        section(
-            "evaluation.simulator",
-            self.evaluation
-                .simulator
-                .validate()
-                .map_err(|e| e.to_string()),
-        )?;
-        section(
-            "evaluation.dataset",
-            self.evaluation
-                .dataset
-                .validate()
-                .map_err(|e| e.to_string()),
-        )?;
-        if self.evaluation.dataset.counts.test_set == 0 {
-            return Err("evaluation.dataset.counts.test_set must be at least 1".into());
-        }
-        section(
-            "pretraining.simulator",
-            self.pretraining
-                .simulator
-                .validate()
-                .map_err(|e| e.to_string()),
-        )?;
-        section(
-            "pretraining.dataset",
-            self.pretraining
-                .dataset
-                .validate()
-                .map_err(|e| e.to_string()),
-        )?;
-        section(
-            "pretraining.training",
-            self.pretraining
-                .training
-                .validate()
-                .map_err(|e| e.to_string()),
-        )?;
+    /// Checks each section, then that they fit together; the error names the full
+    /// key path (`evaluation.simulator.sensor.angle`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.simulator.validate().within("simulator")?;
+        self.mapper.validate().within("mapper")?;
+        self.planner.validate().within("planner")?;
+        self.network.validate().within("network")?;
+        self.training.validate().within("training")?;
+        self.evaluation.validate().within("evaluation")?;
+        self.pretraining.validate().within("pretraining")?;
 
         let extent = self.world_extent();
         let world = [extent.width(), extent.height()];
         let [mw, mh] = self.mapper.map_boundary;
         let [gx, gy] = self.mapper.ground_resolution;
         let map = [mw as f64 * gx, mh as f64 * gy];
-        for axis in 0..2 {
-            if (world[axis] - map[axis]).abs() > self.mapper.ground_resolution[axis] {
-                return Err(format!(
-                    "mapper.map_boundary x ground_resolution covers {:.1} x {:.1} m but the world \
-                     (simulator.world_range x gsd) is {:.1} x {:.1} m",
-                    map[0], map[1], world[0], world[1]
-                ));
-            }
+        ensure(
+            (0..2).all(|axis| (world[axis] - map[axis]).abs() <= self.mapper.ground_resolution[axis]),
+            "mapper.map_boundary",
+            self.mapper.map_boundary,
+            &format!(
+                "x ground_resolution covers {:.1} x {:.1} m but the world \
+                 (simulator.world_range x gsd) is {:.1} x {:.1} m",
+                map[0], map[1], world[0], world[1]
+            ),
+        )?;
+        // An invalid palette was reported with the simulator section.
+        let classes = self.simulator.palette().map_or(0, |p| p.len());
+        for (key, value) in [
+            ("mapper.class_number", self.mapper.class_number),
+            ("network.num_classes", self.network.num_classes),
+        ] {
+            ensure(
+                value == classes,
+                key,
+                value,
+                &format!("must equal the {classes} classes of the simulator's palette"),
+            )?;
         }
-        let classes = self.simulator_classes();
-        if self.mapper.class_number != classes || self.network.num_classes != classes {
-            return Err(format!(
-                "mapper.class_number = {} and network.num_classes = {} must both equal the \
-                 world's {classes} classes",
-                self.mapper.class_number, self.network.num_classes
-            ));
-        }
-        let [rx, ry] = self.simulator.sensor.resolution;
-        if rx % 8 != 0 || ry % 8 != 0 {
-            return Err(format!(
-                "simulator.sensor.resolution {rx}x{ry}: ERFNet needs both divisible by 8"
-            ));
-        }
-        let camera = ipp_core::Camera::new(&self.simulator.sensor).map_err(|e| e.to_string())?;
-        section(
-            "planner",
-            self.planner
-                .validate_for(&camera, &extent)
-                .map_err(|e| e.to_string()),
+        let resolution = self.simulator.sensor.resolution;
+        ensure(
+            resolution.iter().all(|r| r % 8 == 0),
+            "simulator.sensor.resolution",
+            resolution,
+            "ERFNet needs both sizes divisible by 8",
+        )?;
+        let camera = ipp_core::Camera::new(&self.simulator.sensor).within("simulator")?;
+        self.planner
+            .validate_for(&camera, &extent)
+            .within("planner")
+    }
+}
+
+impl EvaluationConfig {
+    /// Checks the held-out world and its bands; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.simulator.validate().within("simulator")?;
+        self.dataset.validate().within("dataset")?;
+        at_least(
+            "dataset.counts.test_set",
+            self.dataset.counts.test_set,
+            1,
         )
     }
+}
 
-    /// Number of classes of the mission world's palette.
-    fn simulator_classes(&self) -> usize {
-        self.simulator.palette().map_or(0, |p| p.len())
+impl PretrainingConfig {
+    /// Checks the source world, its dataset and the schedule; keys are relative to the
+    /// section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.simulator.validate().within("simulator")?;
+        self.dataset.validate().within("dataset")?;
+        self.training.validate().within("training")
     }
 }
 
@@ -596,6 +604,73 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("planner"), "{err}");
+    }
+
+    #[test]
+    fn bad_values_are_named_by_their_full_key_path_and_value() {
+        for (yaml, message) in [
+            (
+                "training: {lr: -1}",
+                "training.lr = -1.0: must be positive and finite",
+            ),
+            (
+                "evaluation: {simulator: {sensor: {resolution: [0, 96]}}}",
+                "evaluation.simulator.sensor.resolution = [0, 96]: both sizes must be positive",
+            ),
+            (
+                "pretraining: {training: {batch_size: 0}}",
+                "pretraining.training.batch_size = 0: must be at least 1",
+            ),
+            (
+                "planner: {mcts: {discount_factor: 1.5}}",
+                "planner.mcts.discount_factor = 1.5: must lie in (0, 1]",
+            ),
+            (
+                "planner: {uav_specifications: {max_v: 0}}",
+                "planner.uav_specifications.max_v = 0.0: must be positive and finite",
+            ),
+            (
+                "network: {num_mc_epistemic: 0}",
+                "network.num_mc_epistemic = 0: must be at least 1",
+            ),
+            (
+                "mapper: {prior_variance: .nan}",
+                "mapper.prior_variance = NaN: must be positive and finite",
+            ),
+            (
+                "evaluation: {dataset: {counts: {test_set: 0}}}",
+                "evaluation.dataset.counts.test_set = 0: must be at least 1",
+            ),
+        ] {
+            let text = format!("extends: demo\n{yaml}\n");
+            let err = ExperimentConfig::from_yaml(&text, Path::new("x.yaml")).unwrap_err();
+            assert_eq!(err.to_string(), format!("x.yaml: config error: {message}"));
+        }
+    }
+
+    #[test]
+    fn a_partial_section_keeps_the_defaults_of_its_place() {
+        let text = "pretraining:\n  simulator: {gsd: 0.3}\nevaluation:\n  dataset: {seed: 5}\n";
+        let cfg = ExperimentConfig::from_yaml(text, Path::new("x.yaml")).unwrap();
+        let (pretraining, evaluation) = (PretrainingConfig::default(), EvaluationConfig::default());
+        assert_eq!(cfg.pretraining.simulator.gsd, 0.3);
+        assert_eq!(
+            cfg.pretraining.simulator.synthetic,
+            pretraining.simulator.synthetic,
+            "the source town, not SimulatorConfig's default"
+        );
+        assert_eq!(cfg.evaluation.dataset.seed, 5);
+        assert_eq!(cfg.evaluation.dataset.counts, evaluation.dataset.counts);
+        let cfg =
+            ExperimentConfig::from_yaml("network: {dropout_variant: center}", Path::new("x.yaml"))
+                .unwrap();
+        assert_eq!(
+            cfg.network.epistemic_version,
+            ipp_seg::DropoutVariant::Center
+        );
+        let both = "network: {dropout_variant: center, epistemic_version: all}";
+        let err = ExperimentConfig::from_yaml(both, Path::new("x.yaml")).unwrap_err();
+        assert!(err.to_string().contains("another name"), "{err}");
     }
 
     #[test]

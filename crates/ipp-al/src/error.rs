@@ -1,3 +1,4 @@
+use ipp_core::ConfigError;
 use std::path::{Path, PathBuf};
 
 /// Errors of missions and experiments; each names the file or value at fault. A
@@ -16,8 +17,14 @@ pub enum AlError {
     NothingToResume(PathBuf),
     #[error("journal {path}: {reason}")]
     Journal { path: PathBuf, reason: String },
+    /// A configuration file that cannot be read as one (YAML, `extends`, keys).
     #[error("config {path}: {reason}")]
     Config { path: PathBuf, reason: String },
+    /// A configuration value out of range; `path` names the file it came from.
+    #[error("{}: {cause}", path.display())]
+    InvalidConfig { path: PathBuf, cause: ConfigError },
+    #[error(transparent)]
+    ConfigValue(#[from] ConfigError),
     #[error("resume: {0}")]
     ResumeMismatch(String),
     #[error(

@@ -75,11 +75,8 @@ impl ErfnetLearner {
 
     fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
         let net = load_checkpoint(path, &network.backend().map_err(boxed)?).map_err(boxed)?;
-        Ok(McDropoutSegmenter::new(
-            net,
-            network.num_mc_epistemic,
-            network.mc_batch_size,
-        ))
+        McDropoutSegmenter::new(net, network.num_mc_epistemic, network.mc_batch_size)
+            .map_err(boxed)
     }
 }
 
@@ -110,7 +107,8 @@ impl Learner for ErfnetLearner {
             net,
             self.network.num_mc_epistemic,
             self.network.mc_batch_size,
-        );
+        )
+        .map_err(boxed)?;
         Ok(Retrained {
             best_epoch: report.best_epoch,
             epochs_run: report.epochs.len(),

@@ -127,7 +127,7 @@ fn score(
     test: &[Pair],
     seed: u64,
 ) -> Result<(ErfNet, ipp_seg::Evaluation, f64), AlError> {
-    let mut seg = McDropoutSegmenter::new(net, samples, mc_batch);
+    let mut seg = McDropoutSegmenter::new(net, samples, mc_batch).map_err(seg_error)?;
     ipp_core::Segmenter::reseed(&mut seg, seed);
     let t = Instant::now();
     let e = evaluate(&mut seg, test, Some(0)).map_err(seg_error)?;

@@ -3,6 +3,7 @@
 use crate::{ConfigArg, Overrides, warn_off_palette};
 use anyhow::Result;
 use clap::Subcommand;
+use ipp_core::WithinSection;
 use ipp_world::{SimulatedCamera, Style, World, WorldKind, generate_dataset, write_preview};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -80,6 +81,17 @@ fn simulator(cfg: &ipp_al::ExperimentConfig, which: Which) -> ipp_world::Simulat
     }
 }
 
+impl Which {
+    /// Key path of the section [`simulator`] reads, for error messages.
+    fn simulator_section(self) -> &'static str {
+        match self {
+            Which::Mission => "simulator",
+            Which::Evaluation => "evaluation.simulator",
+            Which::Pretraining => "pretraining.simulator",
+        }
+    }
+}
+
 pub fn world(cmd: &WorldCommand) -> Result<()> {
     let WorldCommand::Generate {
         config,
@@ -106,7 +118,7 @@ pub fn world(cmd: &WorldCommand) -> Result<()> {
     if let Some(s) = seed {
         sim.synthetic.seed = *s;
     }
-    sim.validate()?;
+    sim.validate().within(which.simulator_section())?;
     let t = Instant::now();
     let world = World::load(&sim)?;
     let generated = t.elapsed().as_secs_f64();

@@ -98,7 +98,7 @@ pub(crate) fn finish_config(
         cfg.network.precision = precision;
     }
     cfg.validate()
-        .map_err(|reason| anyhow!("config {}: {reason}", origin.display()))?;
+        .map_err(|e| anyhow!("{}: {e}", origin.display()))?;
     cfg.network.apply_num_threads();
     Ok(cfg)
 }

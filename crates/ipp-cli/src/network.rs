@@ -189,7 +189,7 @@ fn segmenter(
             palette.len()
         );
     }
-    let mut seg = McDropoutSegmenter::new(erfnet, net.num_mc_epistemic, net.mc_batch_size);
+    let mut seg = McDropoutSegmenter::new(erfnet, net.num_mc_epistemic, net.mc_batch_size)?;
     seg.reseed(0);
     Ok((cfg, palette, seg))
 }

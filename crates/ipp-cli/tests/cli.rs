@@ -316,7 +316,24 @@ fn bad_input_fails_with_one_clear_line() {
     let unknown = tiny_config(tmp.path(), |t| t.replace("seed: 3\n", "seed: 3\nsede: 4\n"));
     check(&["run", "--config", unknown.to_str().unwrap()], "sede");
     let bad_value = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: -5.0"));
-    check(&["run", "--config", bad_value.to_str().unwrap()], "budget");
+    check(
+        &["run", "--config", bad_value.to_str().unwrap()],
+        "config error: planner.budget = -5.0: must be positive and finite",
+    );
+    // A training key is named as one, with its section.
+    let bad_lr = tmp.path().join("bad-lr.yaml");
+    std::fs::write(
+        &bad_lr,
+        format!(
+            "extends: {}\ntraining: {{lr: -1}}\n",
+            tiny_config(tmp.path(), |t| t.to_owned()).display()
+        ),
+    )
+    .unwrap();
+    check(
+        &["run", "--config", s(&bad_lr)],
+        "config error: training.lr = -1.0: must be positive and finite",
+    );
     let mismatch = tiny_config(tmp.path(), |t| {
         t.replace("map_boundary: [192, 192]", "map_boundary: [100, 192]")
     });
@@ -834,7 +851,7 @@ fn zero_threads_or_samples_are_config_errors_in_every_command() {
         fails_with(args, "num_threads");
     }
     fails_with(&["bench", "net", "--threads", "0"], "must be at least 1");
-    let samples = "num_mc_epistemic";
+    let samples = "config error: network.num_mc_epistemic = 0: must be at least 1";
     fails_with(
         &[
             "eval",
@@ -882,7 +899,7 @@ fn zero_threads_or_samples_are_config_errors_in_every_command() {
             "--seeds",
             "0",
         ],
-        "edge_width = 17",
+        "planner.edge_width = 17",
     );
     assert!(!tmp.path().join("out/lawnmower").exists(), "no run started");
 }
@@ -977,6 +994,6 @@ fn real_labels_with_a_few_stray_colours_run_and_too_many_are_refused() {
             "--out",
             s(&tmp.path().join("x")),
         ],
-        "max_off_palette_fraction",
+        "config error: simulator.max_off_palette_fraction = 1.5: must lie in [0, 1]",
     );
 }

@@ -1,9 +1,10 @@
-use crate::{CoreError, Pose, Rect, Result};
+use crate::config_error::ensure;
+use crate::{ConfigError, CoreError, Pose, Rect, Result, WithinSection};
 use serde::{Deserialize, Serialize};
 
 /// Camera as configured (reference key names: `sensor.resolution`, `sensor.angle`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct CameraConfig {
     /// Image size `[width, height]` in pixels.
     pub resolution: [usize; 2],
@@ -21,6 +22,24 @@ impl Default for CameraConfig {
     }
 }
 
+impl CameraConfig {
+    /// Checks the image size and the half angles; keys relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ensure(
+            !self.resolution.contains(&0),
+            "resolution",
+            self.resolution,
+            "both sizes must be positive",
+        )?;
+        ensure(
+            self.angle.iter().all(|a| *a > 0.0 && *a < 90.0),
+            "angle",
+            self.angle,
+            "both must lie in (0, 90) degrees (it is the half angle)",
+        )
+    }
+}
+
 /// A nadir pinhole camera. Validated at construction so the footprint maths
 /// never sees a degenerate angle.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,20 +50,11 @@ pub struct Camera {
 }
 
 impl Camera {
-    pub fn new(config: &CameraConfig) -> Result<Self> {
+    /// The camera of `config`; an invalid one is reported under the reference's
+    /// section name `sensor`.
+    pub fn new(config: &CameraConfig) -> Result<Self, ConfigError> {
+        config.validate().within("sensor")?;
         let [width, height] = config.resolution;
-        if width == 0 || height == 0 {
-            return Err(CoreError::InvalidCamera(format!(
-                "sensor.resolution {width}x{height} must be positive"
-            )));
-        }
-        for a in config.angle {
-            if !(a > 0.0 && a < 90.0) {
-                return Err(CoreError::InvalidCamera(format!(
-                    "sensor.angle {a} deg must lie in (0, 90) (it is the half angle)"
-                )));
-            }
-        }
         Ok(Self {
             width,
             height,
@@ -159,16 +169,15 @@ mod tests {
             resolution: [400, 400],
             angle: [90.0, 45.0],
         };
-        assert!(
-            Camera::new(&bad)
-                .unwrap_err()
-                .to_string()
-                .contains("half angle")
+        assert_eq!(
+            Camera::new(&bad).unwrap_err().to_string(),
+            "config error: sensor.angle = [90.0, 45.0]: both must lie in (0, 90) degrees (it is the half angle)"
         );
         let bad = CameraConfig {
             resolution: [0, 400],
             angle: [45.0, 45.0],
         };
-        assert!(Camera::new(&bad).is_err());
+        let err = bad.validate().unwrap_err();
+        assert_eq!((err.key.as_str(), err.value.as_str()), ("resolution", "[0, 400]"));
     }
 }

@@ -11,12 +11,8 @@ pub enum CoreError {
     },
     #[error("pose ({x}, {y}, {z}) m is not finite or has a non-positive altitude", x = pose.x, y = pose.y, z = pose.z)]
     InvalidPose { pose: Pose },
-    #[error("invalid camera: {0}")]
-    InvalidCamera(String),
     #[error("invalid grid: {0}")]
     InvalidGrid(String),
-    #[error("invalid UAV specification: {0}")]
-    InvalidUav(String),
     #[error("array shape mismatch: {0}")]
     Shape(String),
 }

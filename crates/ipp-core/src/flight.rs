@@ -1,9 +1,10 @@
-use crate::{CoreError, Pose, Result};
+use crate::config_error::positive;
+use crate::{ConfigError, Pose};
 use serde::{Deserialize, Serialize};
 
 /// Kinematic limits of the UAV (reference keys `uav_specifications.max_v/max_a`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct UavSpec {
     /// Maximum speed, m/s.
     pub max_v: f64,
@@ -21,16 +22,10 @@ impl Default for UavSpec {
 }
 
 impl UavSpec {
-    pub fn validate(&self) -> Result<()> {
-        if self.max_v > 0.0 && self.max_a > 0.0 && self.max_v.is_finite() && self.max_a.is_finite()
-        {
-            Ok(())
-        } else {
-            Err(CoreError::InvalidUav(format!(
-                "uav_specifications.max_v = {} and max_a = {} must be positive and finite",
-                self.max_v, self.max_a
-            )))
-        }
+    /// Checks both limits; keys relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("max_v", self.max_v)?;
+        positive("max_a", self.max_a)
     }
 
     /// Time of a straight rest-to-rest flight over `distance` metres with a

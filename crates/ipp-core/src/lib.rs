@@ -10,6 +10,7 @@
 //! (south), `z` is the altitude above ground. All lengths are metres.
 
 mod camera;
+pub mod config_error;
 mod error;
 mod flight;
 pub mod fsutil;
@@ -20,6 +21,7 @@ mod sat;
 mod sensing;
 
 pub use camera::{Camera, CameraConfig};
+pub use config_error::{ConfigError, WithinSection};
 pub use error::{CoreError, Result};
 pub use flight::UavSpec;
 pub use geometry::{Pose, Rect};

@@ -1,5 +1,6 @@
 use crate::MapError;
-use ipp_core::Grid;
+use ipp_core::config_error::ensure;
+use ipp_core::{ConfigError, Grid, WithinSection};
 use serde::{Deserialize, Serialize};
 
 /// Mapper settings (reference section `mapper`). Defaults are the paper-scale values:
@@ -29,71 +30,54 @@ impl Default for MapperConfig {
 }
 
 impl MapperConfig {
-    /// Checks every field; the error names the key and the offending value.
-    pub fn validate(&self) -> Result<(), MapError> {
-        let bad = |key, value: String, reason: &str| {
-            Err(MapError::Config {
-                key,
-                value,
-                reason: reason.to_owned(),
-            })
-        };
+    /// Checks every field; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let [w, h] = self.map_boundary;
-        if w == 0 || h == 0 {
-            return bad(
-                "map_boundary",
-                format!("[{w}, {h}]"),
-                "both sizes must be positive",
-            );
-        }
-        if w.checked_mul(h).is_none_or(|n| n > 1 << 32) {
-            return bad(
-                "map_boundary",
-                format!("[{w}, {h}]"),
-                "at most 2^32 cells are supported",
-            );
-        }
+        ensure(
+            w > 0 && h > 0,
+            "map_boundary",
+            self.map_boundary,
+            "both sizes must be positive",
+        )?;
+        ensure(
+            w.checked_mul(h).is_some_and(|n| n <= 1 << 32),
+            "map_boundary",
+            self.map_boundary,
+            "at most 2^32 cells are supported",
+        )?;
         let [gx, gy] = self.ground_resolution;
-        if !(gx > 0.0 && gx.is_finite() && gy > 0.0 && gy.is_finite()) {
-            return bad(
-                "ground_resolution",
-                format!("[{gx}, {gy}]"),
-                "both must be positive and finite",
-            );
-        }
-        if (gx - gy).abs() > 1e-9 * gx.max(gy) {
-            return bad(
-                "ground_resolution",
-                format!("[{gx}, {gy}]"),
-                "cells are square: gx must equal gy",
-            );
-        }
-        if !(2..=255).contains(&self.class_number) {
-            return bad(
-                "class_number",
-                self.class_number.to_string(),
-                "must lie in 2..=255",
-            );
-        }
-        if !(self.prior_variance > 0.0 && self.prior_variance.is_finite()) {
-            return bad(
-                "prior_variance",
-                self.prior_variance.to_string(),
-                "must be positive and finite",
-            );
-        }
-        Ok(())
+        ensure(
+            gx > 0.0 && gx.is_finite() && gy > 0.0 && gy.is_finite(),
+            "ground_resolution",
+            self.ground_resolution,
+            "both must be positive and finite",
+        )?;
+        ensure(
+            (gx - gy).abs() <= 1e-9 * gx.max(gy),
+            "ground_resolution",
+            self.ground_resolution,
+            "cells are square: gx must equal gy",
+        )?;
+        ensure(
+            (2..=255).contains(&self.class_number),
+            "class_number",
+            self.class_number,
+            "must lie in 2..=255",
+        )?;
+        ensure(
+            self.prior_variance > 0.0 && self.prior_variance.is_finite(),
+            "prior_variance",
+            self.prior_variance,
+            "must be positive and finite",
+        )
     }
 
-    /// The map grid (validated).
+    /// The map grid (validated; keys named under `mapper`).
     pub fn grid(&self) -> Result<Grid, MapError> {
-        self.validate()?;
+        self.validate().within("mapper")?;
         let [w, h] = self.map_boundary;
-        Grid::new(self.ground_resolution[0], w, h).map_err(|e| MapError::Config {
-            key: "map_boundary",
-            value: format!("[{w}, {h}]"),
-            reason: e.to_string(),
-        })
+        Grid::new(self.ground_resolution[0], w, h)
+            .map_err(|e| ConfigError::new("mapper.map_boundary", self.map_boundary, e.to_string()).into())
     }
 }
 

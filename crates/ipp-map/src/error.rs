@@ -4,12 +4,8 @@ use std::path::PathBuf;
 /// Everything the mapper can reject or fail at; each message names the offending value or file.
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
-    #[error("invalid mapper config: {key} = {value}: {reason}")]
-    Config {
-        key: &'static str,
-        value: String,
-        reason: String,
-    },
+    #[error(transparent)]
+    Config(#[from] ipp_core::ConfigError),
     #[error("prediction has {prediction} classes but the map has class_number = {map}")]
     ClassMismatch { prediction: usize, map: usize },
     #[error("palette has {palette} classes but the map has class_number = {map}")]

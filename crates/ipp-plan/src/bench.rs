@@ -15,7 +15,7 @@
 //! binary about 115 MiB of it is libtorch's libraries, loaded at start; the torch-free
 //! `cargo run --release -p ipp-plan --example plan_bench` measures the same missions without.
 use crate::{PlanContext, PlanError, PlannerConfig, PlannerKind, build_planner};
-use ipp_core::{Camera, CameraConfig, CoreError};
+use ipp_core::{Camera, CameraConfig, ConfigError, CoreError, WithinSection};
 use ipp_map::bench::{Timing, peak_rss_bytes, rss_bytes, synthetic_prediction};
 use ipp_map::{MapError, MapperConfig, TerrainMap};
 use serde::{Deserialize, Serialize};
@@ -30,6 +30,8 @@ pub enum BenchError {
     Map(#[from] MapError),
     #[error(transparent)]
     Core(#[from] CoreError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
 }
 
 /// The two preset sizes.
@@ -168,7 +170,7 @@ fn ms(t: Instant) -> f64 {
 
 /// Runs one mission per planner of `cfg`.
 pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
-    cfg.mapper.validate()?;
+    cfg.mapper.validate().within("mapper")?;
     let camera = Camera::new(&cfg.sensor)?;
     let baseline_rss_mib = rss_bytes().map(|b| b as f64 / MIB);
     let mut rss_reset = true;
@@ -261,20 +263,6 @@ mod tests {
             assert!(!p.truncated, "{:?}", p.planner);
             assert!(p.images >= 2, "{:?}: {} images", p.planner, p.images);
             assert!(p.budget_used_s <= 120.0 + 1e-9, "{:?}", p.planner);
-        }
-    }
-
-    /// Both presets, release build: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "paper-scale missions; run in --release"]
-    fn paper_and_demo_bench() {
-        for scale in [BenchScale::Paper, BenchScale::Demo] {
-            let report = bench_plan(&BenchConfig::preset(scale)).unwrap();
-            eprintln!(
-                "{scale:?} (VmHWM reset: {})\n{}",
-                report.rss_reset,
-                report.to_markdown()
-            );
         }
     }
 }

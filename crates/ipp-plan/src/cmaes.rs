@@ -16,6 +16,8 @@
 //! - The eigendecomposition of the covariance (cyclic Jacobi) is refreshed every generation,
 //!   which is cheap for the planner's 15 dimensions.
 use crate::PlanError;
+use ipp_core::config_error::{at_least, ensure, positive};
+use ipp_core::{ConfigError, WithinSection};
 use rand::Rng;
 
 /// Options of [`minimize`]; [`CmaesOptions::new`] gives Hansen's defaults for a dimension.
@@ -58,61 +60,39 @@ impl CmaesOptions {
         }
     }
 
-    fn validate(&self, dim: usize) -> Result<(), PlanError> {
-        if dim == 0 {
-            return Err(PlanError::config(
-                "cmaes.x0",
-                dim,
-                "needs at least one coordinate",
-            ));
-        }
+    /// Checks the options against a start point of `dim` coordinates; keys are named
+    /// under `cmaes`.
+    fn validate(&self, dim: usize) -> Result<(), ConfigError> {
+        ensure(dim > 0, "x0", dim, "needs at least one coordinate")?;
         for (key, v) in [
-            ("cmaes.stds", &self.stds),
-            ("cmaes.lower", &self.lower),
-            ("cmaes.upper", &self.upper),
+            ("stds", &self.stds),
+            ("lower", &self.lower),
+            ("upper", &self.upper),
         ] {
-            if v.len() != dim {
-                return Err(PlanError::config(
-                    key,
-                    v.len(),
-                    "length differs from the start point's",
-                ));
-            }
+            ensure(
+                v.len() == dim,
+                key,
+                v.len(),
+                &format!("length differs from the start point's {dim}"),
+            )?;
         }
-        if !(self.sigma0 > 0.0 && self.sigma0.is_finite()) {
-            return Err(PlanError::config(
-                "cmaes.sigma0",
-                self.sigma0,
-                "must be positive and finite",
-            ));
-        }
-        if !self.stds.iter().all(|s| *s > 0.0 && s.is_finite()) {
-            return Err(PlanError::config(
-                "cmaes.stds",
-                &self.stds,
-                "must be positive and finite",
-            ));
-        }
-        if self
-            .lower
-            .iter()
-            .zip(&self.upper)
-            .any(|(l, u)| l.partial_cmp(u).is_none_or(|o| o.is_gt()))
-        {
-            return Err(PlanError::config(
-                "cmaes.lower",
-                &self.lower,
-                "must not exceed cmaes.upper",
-            ));
-        }
-        if self.population_size < 2 {
-            return Err(PlanError::config(
-                "cmaes.population_size",
-                self.population_size,
-                "must be at least 2",
-            ));
-        }
-        Ok(())
+        positive("sigma0", self.sigma0)?;
+        ensure(
+            self.stds.iter().all(|s| *s > 0.0 && s.is_finite()),
+            "stds",
+            &self.stds,
+            "must be positive and finite",
+        )?;
+        ensure(
+            self.lower
+                .iter()
+                .zip(&self.upper)
+                .all(|(l, u)| l.partial_cmp(u).is_some_and(|o| o.is_le())),
+            "lower",
+            &self.lower,
+            "must not exceed cmaes.upper",
+        )?;
+        at_least("population_size", self.population_size, 2)
     }
 }
 
@@ -215,7 +195,7 @@ pub fn minimize(
     rng: &mut impl Rng,
 ) -> Result<CmaesResult, PlanError> {
     let n = x0.len();
-    opts.validate(n)?;
+    opts.validate(n).within("cmaes")?;
     let nf = n as f64;
     let lambda = opts.population_size;
     let mu = lambda / 2;

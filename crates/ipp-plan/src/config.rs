@@ -1,4 +1,6 @@
 use crate::PlanError;
+use ipp_core::config_error::{at_least, ensure, positive};
+use ipp_core::{ConfigError, WithinSection};
 use ipp_core::{Camera, Pose, Rect, UavSpec};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -138,6 +140,32 @@ pub struct MctsConfig {
     pub step_sizes: Vec<f64>,
 }
 
+impl MctsConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("num_simulations", self.num_simulations, 1)?;
+        ensure(
+            self.discount_factor > 0.0 && self.discount_factor <= 1.0,
+            "discount_factor",
+            self.discount_factor,
+            "must lie in (0, 1]",
+        )?;
+        ensure(
+            self.exploration_constant >= 0.0 && self.exploration_constant.is_finite(),
+            "exploration_constant",
+            self.exploration_constant,
+            "must be non-negative and finite",
+        )?;
+        ensure(
+            (0.0..=1.0).contains(&self.eps_greedy_prob),
+            "eps_greedy_prob",
+            self.eps_greedy_prob,
+            "must lie in [0, 1]",
+        )?;
+        positive_lengths("step_sizes", &self.step_sizes)
+    }
+}
+
 impl Default for MctsConfig {
     fn default() -> Self {
         Self {
@@ -219,114 +247,70 @@ impl Default for PlannerConfig {
     }
 }
 
-fn positive(key: &'static str, v: f64) -> Result<(), PlanError> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(PlanError::config(key, v, "must be positive and finite"))
-    }
-}
-
-fn positive_list(key: &'static str, v: &[f64]) -> Result<(), PlanError> {
-    if !v.is_empty() && v.iter().all(|s| *s > 0.0 && s.is_finite()) {
-        Ok(())
-    } else {
-        Err(PlanError::config(
-            key,
-            v,
-            "must be a non-empty list of positive lengths",
-        ))
-    }
+/// `key` must be a non-empty list of positive, finite lengths.
+fn positive_lengths(key: &str, v: &[f64]) -> Result<(), ConfigError> {
+    ensure(
+        !v.is_empty() && v.iter().all(|s| *s > 0.0 && s.is_finite()),
+        key,
+        v,
+        "must be a non-empty list of positive lengths",
+    )
 }
 
 impl PlannerConfig {
-    /// Checks every value; the error names the key.
-    pub fn validate(&self) -> Result<(), PlanError> {
-        if self.num_missions == 0 {
-            return Err(PlanError::config("num_missions", 0, "must be at least 1"));
-        }
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("num_missions", self.num_missions, 1)?;
         positive("budget", self.budget)?;
         positive("altitude", self.altitude)?;
         positive("step_size", self.step_size)?;
-        positive_list("step_sizes", &self.step_sizes)?;
+        positive_lengths("step_sizes", &self.step_sizes)?;
         positive("lattice_step_size", self.lattice_step_size)?;
-        if self.horizon_length == 0 {
-            return Err(PlanError::config("horizon_length", 0, "must be at least 1"));
-        }
-        if self.population_size < 2 {
-            return Err(PlanError::config(
-                "population_size",
-                self.population_size,
-                "must be at least 2",
-            ));
-        }
-        positive_list("sigma0", &self.sigma0)?;
-        if self.edge_width == 0 {
-            return Err(PlanError::config(
-                "edge_width",
-                0,
-                "must be at least 1 pixel",
-            ));
-        }
+        at_least("horizon_length", self.horizon_length, 1)?;
+        at_least("population_size", self.population_size, 2)?;
+        positive_lengths("sigma0", &self.sigma0)?;
+        at_least("edge_width", self.edge_width, 1)?;
         positive("frontier_step_size", self.frontier_step_size)?;
-        if !(self.unknown_uncertainty >= 0.0 && self.unknown_uncertainty.is_finite()) {
-            return Err(PlanError::config(
-                "unknown_uncertainty",
-                self.unknown_uncertainty,
-                "must be non-negative and finite",
-            ));
-        }
-        self.uav_specifications.validate()?;
-        if let StartPosition::Position(p) = self.starting_position
-            && !Pose::from(p).is_valid()
-        {
-            return Err(PlanError::config(
+        ensure(
+            self.unknown_uncertainty >= 0.0 && self.unknown_uncertainty.is_finite(),
+            "unknown_uncertainty",
+            self.unknown_uncertainty,
+            "must be non-negative and finite",
+        )?;
+        self.uav_specifications
+            .validate()
+            .within("uav_specifications")?;
+        if let StartPosition::Position(p) = self.starting_position {
+            ensure(
+                Pose::from(p).is_valid(),
                 "starting_position",
                 p,
                 "must be finite with a positive altitude",
-            ));
+            )?;
         }
-        let m = &self.mcts;
-        if m.num_simulations == 0 {
-            return Err(PlanError::config(
-                "mcts.num_simulations",
-                0,
-                "must be at least 1",
-            ));
-        }
-        if !(m.discount_factor > 0.0 && m.discount_factor <= 1.0) {
-            return Err(PlanError::config(
-                "mcts.discount_factor",
-                m.discount_factor,
-                "must lie in (0, 1]",
-            ));
-        }
-        if !(m.exploration_constant >= 0.0 && m.exploration_constant.is_finite()) {
-            return Err(PlanError::config(
-                "mcts.exploration_constant",
-                m.exploration_constant,
-                "must be non-negative and finite",
-            ));
-        }
-        if !(0.0..=1.0).contains(&m.eps_greedy_prob) {
-            return Err(PlanError::config(
-                "mcts.eps_greedy_prob",
-                m.eps_greedy_prob,
-                "must lie in [0, 1]",
-            ));
-        }
-        positive_list("mcts.step_sizes", &m.step_sizes)
+        self.mcts.validate().within("mcts")
     }
 
     /// The checks that need the camera and the world (flight area at `altitude`, the
     /// start pose, the image planners' `edge_width` against the image size): run
     /// before any long work, so a misfit never waits for the first replan.
-    pub fn validate_for(&self, camera: &Camera, world: &Rect) -> Result<(), PlanError> {
-        crate::planner::flight_area(camera, world, self.altitude)?;
-        self.start_pose(camera, world)?;
+    pub fn validate_for(&self, camera: &Camera, world: &Rect) -> Result<(), ConfigError> {
+        ensure(
+            crate::planner::flight_area(camera, world, self.altitude).is_ok(),
+            "altitude",
+            self.altitude,
+            &format!("no pose at this altitude keeps the footprint 1 m inside the world {world}"),
+        )?;
+        self.start_pose(camera, world)
+            .map_err(|e| ConfigError::new("starting_position", self.starting_position, e.to_string()))?;
         if matches!(self.kind, PlannerKind::Image | PlannerKind::ImageGradient) {
             let [w, h] = camera.resolution();
-            crate::image::check_edge_width(self.edge_width, w, h)?;
+            ensure(
+                crate::image::check_edge_width(self.edge_width, w, h).is_ok(),
+                "edge_width",
+                self.edge_width,
+                &format!("two strips exceed the {w}x{h} px image"),
+            )?;
         }
         Ok(())
     }
@@ -420,7 +404,7 @@ mod tests {
             c.validate()
                 .unwrap_err()
                 .to_string()
-                .contains("planner.sigma0")
+                .contains("sigma0 = [30.0, 0.0, 0.01]")
         );
         let mut c = PlannerConfig::default();
         c.mcts.discount_factor = 1.5;
@@ -487,12 +471,8 @@ mod tests {
             ..ok.clone()
         };
         assert_eq!(
-            wide.validate_for(&cam, &world),
-            Err(PlanError::EdgeWidth {
-                edge_width: 17,
-                width: 32,
-                height: 32
-            })
+            wide.validate_for(&cam, &world).unwrap_err().to_string(),
+            "config error: edge_width = 17: two strips exceed the 32x32 px image"
         );
         PlannerConfig {
             kind: PlannerKind::Lawnmower,
@@ -505,14 +485,14 @@ mod tests {
             altitude: 70.0,
             ..ok.clone()
         };
-        assert!(matches!(
-            high.validate_for(&cam, &world),
-            Err(PlanError::WorldTooSmall { .. })
-        ));
+        assert_eq!(high.validate_for(&cam, &world).unwrap_err().key, "altitude");
         let outside = PlannerConfig {
             starting_position: StartPosition::Position([5.0, 11.0, 10.0]),
             ..ok
         };
-        assert!(outside.validate_for(&cam, &world).is_err());
+        assert_eq!(
+            outside.validate_for(&cam, &world).unwrap_err().key,
+            "starting_position"
+        );
     }
 }

@@ -1,16 +1,12 @@
-use ipp_core::{CoreError, Rect};
+use ipp_core::{ConfigError, CoreError, Rect};
 
 /// Errors of planner configuration and planning; every message names the offending key or value.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PlanError {
     #[error("unknown planner type `{name}`; valid names: {valid}")]
     UnknownPlanner { name: String, valid: String },
-    #[error("planner.{key} = {value}: {reason}")]
-    InvalidConfig {
-        key: &'static str,
-        value: String,
-        reason: &'static str,
-    },
+    #[error(transparent)]
+    Config(#[from] ConfigError),
     #[error(
         "the world {world} is too small for altitude {altitude} m: no pose keeps the footprint 1 m inside it"
     )]
@@ -25,18 +21,4 @@ pub enum PlanError {
     },
     #[error(transparent)]
     Core(#[from] CoreError),
-}
-
-impl PlanError {
-    pub(crate) fn config(
-        key: &'static str,
-        value: impl std::fmt::Debug,
-        reason: &'static str,
-    ) -> Self {
-        Self::InvalidConfig {
-            key,
-            value: format!("{value:?}"),
-            reason,
-        }
-    }
 }

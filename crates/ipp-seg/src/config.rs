@@ -1,4 +1,6 @@
-use crate::{Precision, Result, SegError};
+use crate::{Precision, Result};
+use ipp_core::ConfigError;
+use ipp_core::config_error::{at_least, ensure, positive};
 
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -63,38 +65,34 @@ impl Architecture {
         [16.0, 64.0, 128.0].map(|c: f64| ((c * self.width_multiplier).round() as i64).max(4))
     }
 
-    pub fn validate(&self) -> Result<()> {
-        if !(2..=255).contains(&self.num_classes) {
-            return Err(config_error(
-                "num_classes",
-                self.num_classes,
-                "must be in 2..=255 (labels are u8)",
-            ));
-        }
-        if !(0.0..1.0).contains(&self.dropout_prob) {
-            return Err(config_error(
-                "dropout_prob",
-                self.dropout_prob,
-                "must be in [0, 1)",
-            ));
-        }
-        if !(self.width_multiplier > 0.0 && self.width_multiplier <= 4.0) {
-            return Err(config_error(
-                "width_multiplier",
-                self.width_multiplier,
-                "must be in (0, 4]",
-            ));
-        }
+    /// Checks the class count, dropout and width; keys as in the `network` section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ensure(
+            (2..=255).contains(&self.num_classes),
+            "num_classes",
+            self.num_classes,
+            "must lie in 2..=255 (labels are u8)",
+        )?;
+        ensure(
+            (0.0..1.0).contains(&self.dropout_prob),
+            "dropout_prob",
+            self.dropout_prob,
+            "must lie in [0, 1)",
+        )?;
+        ensure(
+            self.width_multiplier > 0.0 && self.width_multiplier <= 4.0,
+            "width_multiplier",
+            self.width_multiplier,
+            "must lie in (0, 4]",
+        )?;
         let [c1, c2, c3] = self.channels();
         // Each downsampler concatenates a conv branch of out-in channels with the pooled input.
-        if !(3 < c1 && c1 < c2 && c2 < c3) {
-            return Err(config_error(
-                "width_multiplier",
-                self.width_multiplier,
-                "gives stage channels that do not grow",
-            ));
-        }
-        Ok(())
+        ensure(
+            3 < c1 && c1 < c2 && c2 < c3,
+            "width_multiplier",
+            self.width_multiplier,
+            "gives stage channels that do not grow",
+        )
     }
 }
 
@@ -207,11 +205,12 @@ impl NetworkConfig {
             DeviceChoice::Cpu => Ok(tch::Device::Cpu),
             DeviceChoice::Auto => Ok(tch::Device::cuda_if_available()),
             DeviceChoice::Cuda if tch::Cuda::is_available() => Ok(tch::Device::Cuda(0)),
-            DeviceChoice::Cuda => Err(config_error(
-                "device",
-                "cuda",
+            DeviceChoice::Cuda => Err(ConfigError::new(
+                "network.device",
+                self.device,
                 "libtorch sees no CUDA device (CPU install, or no GPU): use auto or cpu",
-            )),
+            )
+            .into()),
         }
     }
 
@@ -231,22 +230,17 @@ impl NetworkConfig {
         }
     }
 
-    pub fn validate(&self) -> Result<()> {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         self.architecture().validate()?;
-        if self.num_mc_epistemic == 0 {
-            return Err(config_error("num_mc_epistemic", 0, "must be at least 1"));
-        }
-        if self.mc_batch_size == 0 {
-            return Err(config_error("mc_batch_size", 0, "must be at least 1"));
-        }
-        if self.num_threads == Some(0) {
-            return Err(config_error(
-                "num_threads",
-                0,
-                "must be at least 1 or unset",
-            ));
-        }
-        Ok(())
+        at_least("num_mc_epistemic", self.num_mc_epistemic, 1)?;
+        at_least("mc_batch_size", self.mc_batch_size, 1)?;
+        ensure(
+            self.num_threads != Some(0),
+            "num_threads",
+            0,
+            "must be at least 1 or unset",
+        )
     }
 }
 
@@ -340,45 +334,35 @@ impl TrainingConfig {
         }
     }
 
-    pub fn validate(&self) -> Result<()> {
-        if !(self.lr > 0.0 && self.lr.is_finite()) {
-            return Err(config_error("lr", self.lr, "must be positive"));
-        }
-        if !(self.weight_decay >= 0.0 && self.weight_decay.is_finite()) {
-            return Err(config_error(
-                "weight_decay",
-                self.weight_decay,
-                "must be >= 0",
-            ));
-        }
-        if self.batch_size == 0 {
-            return Err(config_error("batch_size", 0, "must be at least 1"));
-        }
-        if self.max_epoch == 0 {
-            return Err(config_error("max_epoch", 0, "must be at least 1"));
-        }
-        if self.patience_steps == Some(0) {
-            return Err(config_error(
-                "patience_steps",
-                0,
-                "must be at least 1 or unset",
-            ));
-        }
-        if !(self.plateau_lr_factor > 0.0 && self.plateau_lr_factor <= 1.0) {
-            return Err(config_error(
-                "plateau_lr_factor",
-                self.plateau_lr_factor,
-                "must be in (0, 1] (1 = constant learning rate)",
-            ));
-        }
-        if self.plateau_lr_factor < 1.0 && self.plateau_lr_patience_steps == 0 {
-            return Err(config_error(
-                "plateau_lr_patience_steps",
-                0,
-                "must be at least 1 when plateau_lr_factor < 1",
-            ));
-        }
-        Ok(())
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("lr", self.lr)?;
+        ensure(
+            self.weight_decay >= 0.0 && self.weight_decay.is_finite(),
+            "weight_decay",
+            self.weight_decay,
+            "must be non-negative and finite",
+        )?;
+        at_least("batch_size", self.batch_size, 1)?;
+        at_least("max_epoch", self.max_epoch, 1)?;
+        ensure(
+            self.patience_steps != Some(0),
+            "patience_steps",
+            0,
+            "must be at least 1 or unset",
+        )?;
+        ensure(
+            self.plateau_lr_factor > 0.0 && self.plateau_lr_factor <= 1.0,
+            "plateau_lr_factor",
+            self.plateau_lr_factor,
+            "must lie in (0, 1] (1 = constant learning rate)",
+        )?;
+        ensure(
+            self.plateau_lr_factor == 1.0 || self.plateau_lr_patience_steps > 0,
+            "plateau_lr_patience_steps",
+            0,
+            "must be at least 1 when plateau_lr_factor < 1",
+        )
     }
 }
 
@@ -392,14 +376,6 @@ pub enum Augmentation {
     Flips,
     /// Flips and 90-degree rotations (8 transforms; needs square images).
     Dihedral,
-}
-
-fn config_error(key: &'static str, value: impl ToString, reason: &'static str) -> SegError {
-    SegError::Config {
-        key,
-        value: value.to_string(),
-        reason,
-    }
 }
 
 #[cfg(test)]

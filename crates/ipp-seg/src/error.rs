@@ -3,12 +3,8 @@ use std::path::PathBuf;
 /// Everything that can go wrong in the network crate; every message names the offending value.
 #[derive(Debug, thiserror::Error)]
 pub enum SegError {
-    #[error("invalid network config: {key} = {value}: {reason}")]
-    Config {
-        key: &'static str,
-        value: String,
-        reason: &'static str,
-    },
+    #[error(transparent)]
+    Config(#[from] ipp_core::ConfigError),
     #[error("input is {height}x{width} px, but ERFNet needs height and width divisible by 8")]
     InputSize { height: usize, width: usize },
     #[error("shape mismatch for {what}: expected {expected:?}, got {actual:?}")]

@@ -5,6 +5,7 @@ use crate::net::Mode;
 use crate::uncertainty::{McAccumulator, McStatistics};
 use crate::{ErfNet, NetworkConfig, Result, SegError, checkpoint};
 use image::{GrayImage, RgbImage};
+use ipp_core::config_error::at_least;
 use ipp_core::{Prediction, SegmentError, Segmenter};
 use ipp_metrics::{Evaluator, SegmentationReport};
 use ndarray::{Array2, Array3, Zip};
@@ -22,14 +23,17 @@ pub struct McDropoutSegmenter {
 }
 
 impl McDropoutSegmenter {
-    #[must_use]
-    pub fn new(net: ErfNet, samples: usize, mc_batch_size: usize) -> Self {
-        Self {
+    /// `samples` (T) and `mc_batch_size` must be at least 1; the errors name the
+    /// `network` keys they come from.
+    pub fn new(net: ErfNet, samples: usize, mc_batch_size: usize) -> Result<Self> {
+        at_least("network.num_mc_epistemic", samples, 1)?;
+        at_least("network.mc_batch_size", mc_batch_size, 1)?;
+        Ok(Self {
             net,
-            samples: samples.max(1),
-            batch: mc_batch_size.max(1),
+            samples,
+            batch: mc_batch_size,
             pending_seed: None,
-        }
+        })
     }
 
     /// Builds the network of `cfg` (loading `path_to_checkpoint` when set; the checkpoint's
@@ -41,7 +45,7 @@ impl McDropoutSegmenter {
             Some(path) => checkpoint::load_checkpoint(path, &cfg.backend()?)?,
             None => ErfNet::new(cfg.architecture(), &cfg.backend()?)?,
         };
-        Ok(Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size))
+        Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size)
     }
 
     #[must_use]
@@ -196,6 +200,7 @@ mod tests {
             samples,
             3,
         )
+        .unwrap()
     }
 
     fn image() -> RgbImage {
@@ -251,6 +256,51 @@ mod tests {
         let mut seg = segmenter(2, 0.5);
         let err = seg.segment(&RgbImage::new(20, 16)).unwrap_err();
         assert!(err.to_string().contains("20"), "{err}");
+    }
+
+    /// A briefly trained network is unsure where it errs: on toy images with edges at
+    /// columns it never saw in training, the mean mutual information of its wrong
+    /// pixels exceeds that of its right ones.
+    #[test]
+    fn uncertainty_is_higher_on_wrong_pixels() {
+        use crate::train::tests::{arch, toy_pair, toy_pairs};
+        let _torch = crate::torch_test_lock();
+        let cfg = crate::TrainingConfig {
+            lr: 1e-2,
+            batch_size: 2,
+            max_epoch: 8,
+            patience: 8,
+            progress: false,
+            ..crate::TrainingConfig::default()
+        };
+        let arch = Architecture {
+            dropout_prob: 0.3,
+            ..arch()
+        };
+        let pairs = toy_pairs(6);
+        let (net, _) =
+            crate::pretrain(arch, &crate::Backend::cpu(), &pairs, &pairs[..3], &cfg).unwrap();
+        let mut seg = McDropoutSegmenter::new(net, 16, 8).unwrap();
+        assert!(seg.is_bayesian());
+        seg.reseed(3);
+        let unseen: Vec<_> = [2, 6, 10, 14].map(toy_pair).into();
+        let eval = evaluate(&mut seg, &unseen, Some(0)).unwrap();
+        let (right, wrong) = (eval.mean_uncertainty_correct, eval.mean_uncertainty_wrong);
+        assert!(right.is_finite() && wrong.is_finite(), "{eval:?}");
+        assert!(wrong > right, "MI wrong {wrong} <= right {right}");
+    }
+
+    #[test]
+    fn zero_samples_is_a_config_error_naming_the_key() {
+        let _torch = crate::torch_test_lock();
+        let net = || segmenter(2, 0.5).into_net();
+        let err = McDropoutSegmenter::new(net(), 0, 3).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "config error: network.num_mc_epistemic = 0: must be at least 1"
+        );
+        let err = McDropoutSegmenter::new(net(), 4, 0).unwrap_err();
+        assert!(err.to_string().contains("network.mc_batch_size = 0"), "{err}");
     }
 
     #[test]

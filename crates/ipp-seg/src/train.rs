@@ -6,9 +6,10 @@
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
 use crate::{
-    Architecture, Augmentation, Backend, ErfNet, Result, SegError, TrainingConfig, checkpoint,
+    Architecture, Augmentation, Backend, ErfNet, Result, TrainingConfig, checkpoint,
 };
 use image::{GrayImage, RgbImage};
+use ipp_core::ConfigError;
 use indicatif::{ProgressBar, ProgressStyle};
 use ipp_metrics::ConfusionMatrix;
 use ndarray::Array2;
@@ -108,11 +109,12 @@ pub fn train(
     }
     let k = net.num_classes();
     if usize::from(cfg.ignore_index) >= k {
-        return Err(SegError::Config {
-            key: "ignore_index",
-            value: cfg.ignore_index.to_string(),
-            reason: "must be a class index of the network",
-        });
+        return Err(ConfigError::new(
+            "ignore_index",
+            cfg.ignore_index,
+            format!("must be a class index of the {k}-class network"),
+        )
+        .into());
     }
     tch::manual_seed(cfg.seed as i64);
     let train_set = Stacked::new(train, k)?;
@@ -276,11 +278,16 @@ fn check_augmentation(kind: Augmentation, train: &[(RgbImage, GrayImage)]) -> Re
         .iter()
         .find(|(image, _)| image.width() != image.height())
     {
-        Some((image, _)) if kind == Augmentation::Dihedral => Err(SegError::Config {
-            key: "augmentation",
-            value: format!("dihedral on {}x{} px images", image.width(), image.height()),
-            reason: "90-degree rotations need square images: use flips",
-        }),
+        Some((image, _)) if kind == Augmentation::Dihedral => Err(ConfigError::new(
+            "augmentation",
+            kind,
+            format!(
+                "90-degree rotations need square images, not {}x{} px: use flips",
+                image.width(),
+                image.height()
+            ),
+        )
+        .into()),
         _ => Ok(()),
     }
 }
@@ -429,37 +436,38 @@ fn progress_bar(cfg: &TrainingConfig, len: u64) -> ProgressBar {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::DropoutVariant;
+    use crate::{DropoutVariant, SegError};
 
-    /// Left half class 1 (dark), right half class 2 (bright), top row ignored.
-    fn toy_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
-        (0..n)
-            .map(|i| {
-                let split = 4 + (i as u32 % 3) * 4;
-                let img = RgbImage::from_fn(16, 16, |x, _| {
-                    if x < split {
-                        image::Rgb([20, 30, 40])
-                    } else {
-                        image::Rgb([230, 220, 210])
-                    }
-                });
-                let label = GrayImage::from_fn(16, 16, |x, y| {
-                    image::Luma([if y == 0 {
-                        0
-                    } else if x < split {
-                        1
-                    } else {
-                        2
-                    }])
-                });
-                (img, label)
-            })
-            .collect()
+    /// 16 x 16 px: columns left of `split` class 1 (dark), the rest class 2 (bright),
+    /// top row ignored.
+    pub(crate) fn toy_pair(split: u32) -> (RgbImage, GrayImage) {
+        let img = RgbImage::from_fn(16, 16, |x, _| {
+            if x < split {
+                image::Rgb([20, 30, 40])
+            } else {
+                image::Rgb([230, 220, 210])
+            }
+        });
+        let label = GrayImage::from_fn(16, 16, |x, y| {
+            image::Luma([if y == 0 {
+                0
+            } else if x < split {
+                1
+            } else {
+                2
+            }])
+        });
+        (img, label)
     }
 
-    fn arch() -> Architecture {
+    /// `n` toy pairs with the edge at column 4, 8 or 12.
+    pub(crate) fn toy_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
+        (0..n).map(|i| toy_pair(4 + (i as u32 % 3) * 4)).collect()
+    }
+
+    pub(crate) fn arch() -> Architecture {
         Architecture {
             num_classes: 3,
             width_multiplier: 0.25,

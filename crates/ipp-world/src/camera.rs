@@ -2,7 +2,9 @@
 
 use crate::World;
 use image::{GrayImage, Luma, Rgb, RgbImage};
-use ipp_core::{Camera, CameraConfig, Capture, CoreError, Pose, Rect, Sensor, SensorError};
+use ipp_core::{
+    Camera, CameraConfig, Capture, ConfigError, CoreError, Pose, Rect, Sensor, SensorError,
+};
 use std::sync::Arc;
 
 /// Renders what a nadir camera at a pose sees of a [`World`] (area sampling when
@@ -18,7 +20,7 @@ pub struct SimulatedCamera {
 type Taps = Vec<Vec<(u32, f32)>>;
 
 impl SimulatedCamera {
-    pub fn new(world: Arc<World>, config: &CameraConfig) -> Result<Self, CoreError> {
+    pub fn new(world: Arc<World>, config: &CameraConfig) -> Result<Self, ConfigError> {
         Ok(Self {
             world,
             camera: Camera::new(config)?,

@@ -2,7 +2,8 @@
 //! Defaults are the paper-scale reference values.
 
 use crate::{Result, WorldError};
-use ipp_core::{Camera, CameraConfig, Palette, PaletteEntry};
+use ipp_core::config_error::{ensure, positive};
+use ipp_core::{CameraConfig, ConfigError, Palette, PaletteEntry, WithinSection};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -64,39 +65,35 @@ impl Default for SimulatorConfig {
 
 impl SimulatorConfig {
     /// The selected world's class palette, known without loading the world
-    /// (Potsdam and synthetic worlds use the Potsdam classes).
+    /// (Potsdam and synthetic worlds use the Potsdam classes). An invalid generic
+    /// palette names `simulator.generic.palette`.
     pub fn palette(&self) -> Result<Palette> {
         match self.name {
-            WorldKind::Generic => self.generic.palette(),
+            WorldKind::Generic => Ok(self.generic.palette().within("simulator.generic")?),
             WorldKind::Potsdam | WorldKind::Synthetic => Ok(Palette::potsdam()),
         }
     }
 
     /// Checks values that serde cannot: positive sizes, a valid camera, the selected
-    /// world's own section.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.gsd > 0.0 && self.gsd.is_finite()) {
-            return Err(WorldError::config(
-                "simulator.gsd",
-                format!("{} m/px must be positive and finite", self.gsd),
-            ));
-        }
-        if self.world_range.contains(&0) || self.world_range.iter().any(|&v| v > 1 << 16) {
-            return Err(WorldError::config(
-                "simulator.world_range",
-                format!("{:?} px must lie in 1..=65536", self.world_range),
-            ));
-        }
-        if !(0.0..=1.0).contains(&self.max_off_palette_fraction) {
-            return Err(WorldError::config(
-                "simulator.max_off_palette_fraction",
-                format!("{} must lie in [0, 1]", self.max_off_palette_fraction),
-            ));
-        }
-        Camera::new(&self.sensor)?;
+    /// world's own section. Keys are relative to this section (`gsd`, `sensor.angle`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("gsd", self.gsd)?;
+        ensure(
+            self.world_range.iter().all(|v| (1..=1 << 16).contains(v)),
+            "world_range",
+            self.world_range,
+            "both sizes must lie in 1..=65536 px",
+        )?;
+        ensure(
+            (0.0..=1.0).contains(&self.max_off_palette_fraction),
+            "max_off_palette_fraction",
+            self.max_off_palette_fraction,
+            "must lie in [0, 1]",
+        )?;
+        self.sensor.validate().within("sensor")?;
         match self.name {
             WorldKind::Potsdam => self.potsdam.validate(self.world_range),
-            WorldKind::Generic => self.generic.validate(),
+            WorldKind::Generic => self.generic.validate().within("generic"),
             WorldKind::Synthetic => Ok(()),
         }
     }
@@ -158,53 +155,53 @@ impl Default for PotsdamConfig {
 }
 
 impl PotsdamConfig {
-    fn validate(&self, world_range: [usize; 2]) -> Result<()> {
-        let key = "simulator.potsdam.orth_tile_list";
-        let cols = self.orth_tile_list.first().map_or(0, Vec::len);
-        if cols == 0 {
-            return Err(WorldError::config(
+    /// Checks the tile grid and, when resizing, that the tiles make up `world_range`.
+    /// Keys are relative to the `simulator` section: the size check names
+    /// `world_range`, which sits there.
+    fn validate(&self, world_range: [usize; 2]) -> Result<(), ConfigError> {
+        let key = "potsdam.orth_tile_list";
+        let tiles = &self.orth_tile_list;
+        let cols = tiles.first().map_or(0, Vec::len);
+        ensure(cols > 0, key, tiles, "needs at least one row with one tile")?;
+        if let Some(row) = tiles.iter().find(|r| r.len() != cols) {
+            return Err(ConfigError::new(
                 key,
-                "needs at least one row with one tile",
-            ));
-        }
-        if let Some(row) = self.orth_tile_list.iter().find(|r| r.len() != cols) {
-            return Err(WorldError::config(
-                key,
+                tiles,
                 format!("row {row:?} has {} tiles, the first row {cols}", row.len()),
             ));
         }
-        if let Some(id) = self.orth_tile_list.iter().flatten().find(|id| {
+        if let Some(id) = tiles.iter().flatten().find(|id| {
             id.is_empty()
                 || id.contains(['/', '\\'])
                 || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         }) {
-            return Err(WorldError::config(
+            return Err(ConfigError::new(
                 key,
+                tiles,
                 format!("tile id {id:?} must look like `2_10`"),
             ));
         }
         if self.resize_flag {
-            if self.resize.contains(&0) {
-                return Err(WorldError::config(
-                    "simulator.potsdam.resize",
-                    format!("{:?} must be positive", self.resize),
-                ));
-            }
+            ensure(
+                !self.resize.contains(&0),
+                "potsdam.resize",
+                self.resize,
+                "both sizes must be positive",
+            )?;
             let size = [
                 self.resize[0] as usize * cols,
-                self.resize[1] as usize * self.orth_tile_list.len(),
+                self.resize[1] as usize * tiles.len(),
             ];
-            if size != world_range {
-                return Err(WorldError::config(
-                    "simulator.world_range",
-                    format!(
-                        "{world_range:?} px differs from {} x {} tiles of {:?} px = {size:?}",
-                        cols,
-                        self.orth_tile_list.len(),
-                        self.resize
-                    ),
-                ));
-            }
+            ensure(
+                size == world_range,
+                "world_range",
+                world_range,
+                &format!(
+                    "differs from {cols} x {} tiles of {:?} px = {size:?} px",
+                    tiles.len(),
+                    self.resize
+                ),
+            )?;
         }
         Ok(())
     }
@@ -247,27 +244,26 @@ impl Default for GenericConfig {
 }
 
 impl GenericConfig {
-    fn validate(&self) -> Result<()> {
+    /// Checks the image paths and the palette; keys relative to this section.
+    fn validate(&self) -> Result<(), ConfigError> {
         for (key, p) in [
-            (
-                "simulator.generic.path_to_orthomosaic",
-                &self.path_to_orthomosaic,
-            ),
-            ("simulator.generic.path_to_anno", &self.path_to_anno),
+            ("path_to_orthomosaic", &self.path_to_orthomosaic),
+            ("path_to_anno", &self.path_to_anno),
         ] {
-            if p.as_os_str().is_empty() {
-                return Err(WorldError::config(key, "must name an image file"));
-            }
+            ensure(!p.as_os_str().is_empty(), key, p, "must name an image file")?;
         }
         self.palette().map(|_| ())
     }
 
     /// The configured palette, validated.
-    pub fn palette(&self) -> Result<Palette> {
+    pub fn palette(&self) -> Result<Palette, ConfigError> {
         match &self.palette {
             None => Ok(Palette::potsdam()),
             Some(entries) => Palette::new(entries.clone())
-                .map_err(|m| WorldError::config("simulator.generic.palette", m)),
+                .map_err(|reason| {
+                    let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+                    ConfigError::new("palette", names, reason)
+                }),
         }
     }
 }
@@ -375,13 +371,8 @@ impl Default for DatasetConfig {
 impl DatasetConfig {
     /// Checks altitude, fractions (non-negative, summing to 1, zero only for an
     /// empty split). Band widths are checked against the footprint at generation.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.altitude > 0.0 && self.altitude.is_finite()) {
-            return Err(WorldError::config(
-                "dataset.altitude",
-                format!("{} m must be positive", self.altitude),
-            ));
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("altitude", self.altitude)?;
         let f = &self.fractions;
         let parts = [
             ("training_set", f.training_set, self.counts.training_set),
@@ -393,21 +384,20 @@ impl DatasetConfig {
             ("test_set", f.test_set, self.counts.test_set),
         ];
         for (name, frac, count) in parts {
-            if !(0.0..=1.0).contains(&frac) || (frac == 0.0 && count > 0) {
-                return Err(WorldError::config(
-                    format!("dataset.fractions.{name}"),
-                    format!("{frac} must lie in [0, 1] and be > 0 when {count} images are asked"),
-                ));
-            }
+            ensure(
+                (0.0..=1.0).contains(&frac) && (frac > 0.0 || count == 0),
+                &format!("fractions.{name}"),
+                frac,
+                &format!("must lie in [0, 1] and be > 0 when {count} images are asked"),
+            )?;
         }
         let sum: f64 = parts.iter().map(|p| p.1).sum();
-        if (sum - 1.0).abs() > 1e-6 {
-            return Err(WorldError::config(
-                "dataset.fractions",
-                format!("fractions sum to {sum}, not 1"),
-            ));
-        }
-        Ok(())
+        ensure(
+            (sum - 1.0).abs() <= 1e-6,
+            "fractions",
+            parts.map(|p| p.1),
+            &format!("sum to {sum}, not 1"),
+        )
     }
 }
 

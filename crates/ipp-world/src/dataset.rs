@@ -11,7 +11,7 @@ use crate::world::write_png_rgb;
 use crate::{Result, SimulatedCamera, WorldError};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir};
-use ipp_core::{Palette, Pose, Rect};
+use ipp_core::{ConfigError, Palette, Pose, Rect, WithinSection};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -52,7 +52,7 @@ pub fn split_areas(
     camera: &ipp_core::Camera,
     cfg: &DatasetConfig,
 ) -> Result<Vec<SplitArea>> {
-    cfg.validate()?;
+    cfg.validate().within("dataset")?;
     let f = &cfg.fractions;
     let counts = [
         cfg.counts.training_set,
@@ -70,13 +70,15 @@ pub fn split_areas(
         SplitAxis::Y => (world.width(), 2.0 * hx),
     };
     if across_need.0 + 1e-9 < across_need.1 {
-        return Err(WorldError::config(
+        return Err(ConfigError::new(
             "dataset.altitude",
+            cfg.altitude,
             format!(
-                "the {:.1} m footprint at {} m does not fit the {:.1} m world",
-                across_need.1, cfg.altitude, across_need.0
+                "the {:.1} m footprint does not fit the {:.1} m world",
+                across_need.1, across_need.0
             ),
-        ));
+        )
+        .into());
     }
     let mut start = 0.0;
     let mut out = Vec::with_capacity(3);
@@ -91,14 +93,16 @@ pub fn split_areas(
             SplitAxis::Y => Rect::new(world.x0, world.y0 + start, world.x1, world.y0 + end),
         };
         if counts[i] > 0 && end - start + 1e-9 < need {
-            return Err(WorldError::config(
+            return Err(ConfigError::new(
                 format!("dataset.fractions.{name}"),
+                fractions[i],
                 format!(
                     "band of {:.1} m is narrower than the {need:.1} m footprint at {} m",
                     end - start,
                     cfg.altitude
                 ),
-            ));
+            )
+            .into());
         }
         out.push(SplitArea {
             name: (*name).to_owned(),

@@ -1,5 +1,5 @@
 use ipp_core::fsutil::OutputDirError;
-use ipp_core::{CoreError, OffPalette, UnknownClass};
+use ipp_core::{ConfigError, CoreError, OffPalette, UnknownClass};
 use std::path::PathBuf;
 
 /// Everything that can go wrong while loading, generating, writing or sampling a
@@ -47,8 +47,8 @@ pub enum WorldError {
         expected: [u32; 2],
         expected_from: String,
     },
-    #[error("invalid config key `{key}`: {message}")]
-    Config { key: String, message: String },
+    #[error(transparent)]
+    Config(#[from] ConfigError),
     #[error("cannot parse or write YAML {}: {cause}", path.display())]
     Yaml {
         path: PathBuf,
@@ -67,13 +67,6 @@ pub enum WorldError {
 pub type Result<T, E = WorldError> = std::result::Result<T, E>;
 
 impl WorldError {
-    pub(crate) fn config(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self::Config {
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-
     pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> Self {
         let path = path.into();
         move |cause| Self::Io { path, cause }

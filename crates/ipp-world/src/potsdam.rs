@@ -5,7 +5,7 @@ use crate::world::{read_labels, read_rgb, resize_nearest};
 use crate::{Result, World, WorldError};
 use image::imageops::{self, FilterType};
 use image::{GrayImage, RgbImage};
-use ipp_core::Palette;
+use ipp_core::{ConfigError, Palette};
 use std::path::{Path, PathBuf};
 
 /// The public ISPRS release's names first, then the reference code's.
@@ -47,10 +47,12 @@ pub fn load(cfg: &PotsdamConfig, gsd: f64, max_off_fraction: f64) -> Result<Worl
     let mut world_labels: Option<GrayImage> = None;
     for (r, row) in cfg.orth_tile_list.iter().enumerate() {
         if row.len() != cols {
-            return Err(WorldError::config(
+            return Err(ConfigError::new(
                 "simulator.potsdam.orth_tile_list",
+                &cfg.orth_tile_list,
                 format!("row {r} has {} tiles, row 0 has {cols}", row.len()),
-            ));
+            )
+            .into());
         }
         for (c, id) in row.iter().enumerate() {
             let rgb_path = tile_path(&cfg.path_to_orthomosaic, id, "RGB")?;
@@ -103,10 +105,7 @@ pub fn load(cfg: &PotsdamConfig, gsd: f64, max_off_fraction: f64) -> Result<Worl
         (Some(rgb), Some(labels)) => {
             Ok(World::new(rgb, labels, gsd, palette)?.with_off_palette_pixels(off_palette))
         }
-        _ => Err(WorldError::config(
-            "simulator.potsdam.orth_tile_list",
-            "lists no tiles",
-        )),
+        _ => Err(ConfigError::new("simulator.potsdam.orth_tile_list", &cfg.orth_tile_list, "lists no tiles").into()),
     }
 }
 

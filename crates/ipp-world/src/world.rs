@@ -2,7 +2,7 @@ use crate::config::{AnnoFormat, GenericConfig, SimulatorConfig, SyntheticConfig,
 use crate::{Result, WorldError, potsdam, synth};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
 use image::{GrayImage, ImageEncoder, RgbImage};
-use ipp_core::{Grid, Palette, Rect};
+use ipp_core::{ConfigError, Grid, Palette, Rect, WithinSection};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -55,9 +55,9 @@ impl World {
     }
 
     /// Loads (or generates) the world `cfg.name` selects and checks its size
-    /// against `world_range`.
+    /// against `world_range`. Errors name keys under `simulator`.
     pub fn load(cfg: &SimulatorConfig) -> Result<Self> {
-        cfg.validate()?;
+        cfg.validate().within("simulator")?;
         let world = match cfg.name {
             WorldKind::Potsdam => {
                 potsdam::load(&cfg.potsdam, cfg.gsd, cfg.max_off_palette_fraction)?
@@ -72,13 +72,12 @@ impl World {
         };
         let size = [world.width(), world.height()];
         if size != cfg.world_range {
-            return Err(WorldError::config(
+            return Err(ConfigError::new(
                 "simulator.world_range",
-                format!(
-                    "{:?} px, but the loaded world is {size:?} px",
-                    cfg.world_range
-                ),
-            ));
+                cfg.world_range,
+                format!("the loaded world is {size:?} px"),
+            )
+            .into());
         }
         Ok(world)
     }
