@@ -213,6 +213,16 @@ impl TerrainMap {
         prediction: &Prediction,
         footprint: &Rect,
     ) -> Result<CellRect, MapError> {
+        self.update_with(prediction, footprint, fuse_tile)
+    }
+
+    /// [`Self::update`] with the tile kernel `kernel` (tests compare the compilations).
+    fn update_with(
+        &mut self,
+        prediction: &Prediction,
+        footprint: &Rect,
+        kernel: TileKernel,
+    ) -> Result<CellRect, MapError> {
         // Wakes a pool worker now, a few hundred microseconds before the tile tasks:
         // after idle time a vCPU of this VM takes about 2 ms to resume a woken thread,
         // and the tasks would run on one thread until then. With the nudge an update
@@ -277,7 +287,7 @@ impl TerrainMap {
             prior_precision: self.prior_precision,
             ntx,
         };
-        let any_new = run_here_and_on_pool(jobs, |job| fuse_tile(job, &fusion));
+        let any_new = run_here_and_on_pool(jobs, |job| kernel(job, &fusion));
         // Serial: the three tables' band shifts on two threads (rayon::join) took
         // 0.30-0.72 instead of 0.25-0.58 ms (map_bench, both builds in one session).
         self.hits.shift(tiles, hits_delta);
@@ -557,18 +567,27 @@ impl TerrainMap {
     }
 }
 
+/// A compilation of the tile kernel [`fuse_tile_body`].
+type TileKernel = for<'a, 'b> fn(TileUpdate<'a>, &Fusion<'b>) -> bool;
+
+/// [`fuse_tile_body`] compiled twice and picked at run time: built for AVX2 + FMA, the
+/// tile tasks took 1.07 instead of 1.54 ms per 400 x 400 image back to back
+/// (`map_bench paper 85 1`, whole crate for x86-64-v3 against baseline, one run each).
+/// Results are bit-identical to the baseline compilation (no fused multiply-add is
+/// formed: Rust does not contract `a * b + c`, and every operation is element-wise or
+/// in order); a test checks it.
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
+    fuse_tile_body(t, f)
+}
+
 /// Fuses the image into one tile: Kalman and running-mean pass over the block's rows
 /// in the tile, then its hit, observed-count and uncertainty tables, recording their
 /// edge changes. Returns whether the block held cells of the tile never observed
-/// before (only then does the observed-count table change).
-///
-/// Compiled twice and picked at run time: built for AVX2 + FMA, the tile tasks took
-/// 1.07 instead of 1.54 ms per 400 x 400 image back to back (`map_bench paper 85 1`,
-/// whole crate for x86-64-v3 against baseline, one run each). Results are
-/// bit-identical (no fused multiply-add is formed: Rust does not contract
-/// `a * b + c`, and every operation is element-wise or in order).
-#[multiversion(targets("x86_64+avx2+fma"))]
-fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
+/// before (only then does the observed-count table change). Always inlined, so each
+/// clone of [`fuse_tile`] compiles it for its own target.
+#[inline(always)]
+fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
     let (ti, tj) = (t.id / f.ntx, t.id % f.ntx);
     let (ra, rb) = tile_span(f.block.r0, f.block.r1, ti);
     let (ca, cb) = tile_span(f.block.c0, f.block.c1, tj);
@@ -718,8 +737,75 @@ fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
 
 #[cfg(test)]
 mod tests {
-    use super::run_here_and_on_pool;
+    use super::{TerrainMap, TileUpdate, Fusion, fuse_tile, fuse_tile_body, run_here_and_on_pool};
+    use crate::MapperConfig;
+    use crate::bench::{sweep_footprints, synthetic_prediction};
+    use ipp_core::CellRect;
     use std::sync::Mutex;
+
+    /// The kernel as compiled for baseline x86-64, whatever the CPU.
+    fn baseline(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
+        fuse_tile_body(t, f)
+    }
+
+    /// Every layer value and hit count, as bits.
+    fn map_bits(map: &TerrainMap) -> Vec<u32> {
+        let grid = *map.grid();
+        let mut bits = Vec::new();
+        for r in 0..grid.height {
+            for c in 0..grid.width {
+                bits.extend((0..map.num_classes()).map(|k| map.mean(k, r, c).unwrap().to_bits()));
+                bits.push(map.variance(r, c).unwrap().to_bits());
+                bits.push(map.uncertainty(r, c).unwrap().to_bits());
+                bits.push(map.hits(r, c).unwrap());
+            }
+        }
+        bits
+    }
+
+    /// The clone picked at run time (AVX2 + FMA where the CPU has them) gives the
+    /// baseline compilation's bits: layers, hit counts and block sums, with the map
+    /// grid 1:1 with the image, coarser and finer, over tile borders.
+    #[test]
+    fn dispatched_kernel_is_bit_identical_to_the_baseline() {
+        #[cfg(target_arch = "x86_64")]
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            eprintln!("this CPU lacks AVX2 + FMA: both calls run the baseline compilation");
+        }
+        for (boundary, gsd, image, step) in [
+            ([300, 260], 0.2, 300, 13.0),
+            ([240, 200], 0.5, 120, 17.0),
+            ([320, 300], 0.1, 100, 3.0),
+        ] {
+            let config = MapperConfig {
+                map_boundary: boundary,
+                ground_resolution: [gsd, gsd],
+                ..MapperConfig::default()
+            };
+            let (mut dispatched, mut reference) =
+                (TerrainMap::new(&config).unwrap(), TerrainMap::new(&config).unwrap());
+            let pool: Vec<_> = (0..3).map(|s| synthetic_prediction(7, image, image, s)).collect();
+            let extent = dispatched.grid().extent();
+            let side = (image as f64 * gsd * 0.8).min(extent.width() / 2.0);
+            let footprints = sweep_footprints(&extent, side, step, 12);
+            for (i, fp) in footprints.iter().enumerate() {
+                let prediction = &pool[i % pool.len()];
+                let a = dispatched.update_with(prediction, fp, fuse_tile).unwrap();
+                let b = reference.update_with(prediction, fp, baseline).unwrap();
+                assert_eq!(a, b);
+            }
+            assert_eq!(map_bits(&dispatched), map_bits(&reference), "{boundary:?} at {gsd} m");
+            let [w, h] = boundary;
+            for block in [
+                CellRect { r0: 0, c0: 0, r1: h, c1: w },
+                CellRect { r0: 7, c0: 11, r1: h / 2 + 3, c1: w - 5 },
+            ] {
+                let (s, t) = (dispatched.footprint_stats(&block), reference.footprint_stats(&block));
+                assert_eq!(s.uncertainty.to_bits(), t.uncertainty.to_bits());
+                assert_eq!((s.cells, s.hits, s.unknown), (t.cells, t.hits, t.unknown));
+            }
+        }
+    }
 
     #[test]
     fn pool_queue_runs_every_item_once_and_ors_the_results() {

@@ -288,11 +288,4 @@ mod tests {
             }
         ));
     }
-
-    #[test]
-    #[ignore = "writes target/confusion_example.png for a visual check"]
-    fn heat_map_example() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/confusion_example.png");
-        write_confusion_png(&potsdam_like(), Some(&names()), &path).unwrap();
-    }
 }

@@ -480,23 +480,4 @@ mod tests {
             }
         }
     }
-
-    #[test]
-    #[ignore = "timing: cargo test -p ipp-metrics --release -- --ignored --nocapture evaluator_throughput"]
-    fn evaluator_throughput() {
-        let (k, h, w) = (7, 400, 400);
-        let probs = Array3::from_shape_fn((k, h, w), |(c, y, x)| {
-            ((c * 31 + y * 7 + x) % 11) as f32 + 1.0
-        });
-        let gt = ndarray::Array2::from_shape_fn((h, w), |(y, x)| ((y + x) % k) as u8);
-        let mut eval = Evaluator::new(k).unwrap();
-        let start = std::time::Instant::now();
-        let n = 50;
-        for _ in 0..n {
-            eval.add(probs.view(), gt.view()).unwrap();
-        }
-        let per_image = start.elapsed().as_secs_f64() / f64::from(n) * 1e3;
-        println!("Evaluator::add, K = {k}, {h}x{w}: {per_image:.2} ms per image");
-        assert_eq!(eval.confusion().total(), (n as usize * h * w) as u64);
-    }
 }

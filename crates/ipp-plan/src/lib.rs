@@ -15,7 +15,7 @@
 //! generator seeded with `seed`: the same config replays the same missions.
 //!
 //! [`bench::bench_plan`] flies one network-free mission per planner (paper or demo preset);
-//! the paper-scale run is `#[ignore]`d: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+//! the paper-scale run is an example: `cargo run --release -p ipp-plan --example plan_bench -- paper`.
 //!
 //! # Differences from the reference
 //! - Fixed-horizon: the path's flight time includes the hop from the current pose (paper's

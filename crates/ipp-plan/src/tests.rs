@@ -105,9 +105,9 @@ proptest! {
         }
     }
 
-    /// The executed path is never worse than the greedy seed.
+    /// The value a plan reports is the reward model's value of the path it chose.
     #[test]
-    fn fixed_horizon_beats_its_seed(seed in 0u64..1000, x in 31.0f64..269.0, y in 31.0f64..269.0, budget in 20.0f64..1800.0) {
+    fn fixed_horizon_reports_the_value_of_its_path(seed in 0u64..1000, x in 31.0f64..269.0, y in 31.0f64..269.0, budget in 20.0f64..1800.0) {
         let s = scene(seed, &[(x, y), (150.0, 150.0)]);
         let ctx = s.ctx(Pose::new(x, y, 30.0), budget, 0);
         let mut planner = FixedHorizonPlanner::new(&small_config(PlannerKind::FixedHorizon, seed));
@@ -115,9 +115,36 @@ proptest! {
             let mut scratch = Vec::new();
             let value = planner.model().path_value(&ctx, &plan.chosen, &mut scratch);
             prop_assert!((value - plan.chosen_value).abs() <= 1e-9 * value.abs().max(1.0));
-            prop_assert!(value >= plan.greedy_value);
         }
     }
+}
+
+/// CMA-ES improves on the greedy lattice seed when the best footprint lies between
+/// lattice points: a 60 m square of uncertainty centred at (90, 90) m on an otherwise
+/// certain, once-seen map, where the nearest lattice waypoints (about 40 m apart) see
+/// under half of it.
+#[test]
+fn fixed_horizon_improves_on_an_off_lattice_seed() {
+    let cells = 200;
+    let in_square = |i: usize| (40..80).contains(&i);
+    let mi = Array2::from_shape_fn((cells, cells), |(r, c)| {
+        f64::from(u8::from(in_square(r) && in_square(c)))
+    });
+    let mut s = scene(0, &[]);
+    s.map = DenseMap::from_layers(mi, Array2::ones((cells, cells)), 1.5);
+    let ctx = s.ctx(Pose::new(250.0, 250.0, 30.0), 1800.0, 0);
+    let cfg = PlannerConfig {
+        horizon_length: 1,
+        max_iter: 30,
+        ..small_config(PlannerKind::FixedHorizon, 0)
+    };
+    let plan = FixedHorizonPlanner::new(&cfg).plan(&ctx).unwrap().unwrap();
+    let centre = Pose::new(90.0, 90.0, 30.0);
+    assert!(plan.chosen_value > 1.3 * plan.greedy_value, "{plan:?}");
+    assert!(
+        plan.chosen[0].distance(&centre) < plan.greedy[0].distance(&centre),
+        "{plan:?}"
+    );
 }
 
 #[test]

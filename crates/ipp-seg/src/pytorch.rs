@@ -54,7 +54,13 @@ mod tests {
     fn pytorch_round_trip() {
         let python = venv_python();
         if let Err(reason) = check_torch(&python) {
-            eprintln!("skipping the PyTorch round trip: {reason}");
+            // CI installs torch (`make test` runs torch-env.sh first): a missing twin
+            // there is a broken setup, not a reason to pass.
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but {reason}"
+            );
+            eprintln!("skipping the PyTorch round trip (set CI to make this fail): {reason}");
             return;
         }
         let _torch = crate::torch_test_lock();

@@ -74,7 +74,7 @@
 //!
 //! Class shares of seed 1 at 6000 x 6000 px, 0.15 m/px (in %, classes 0..6):
 //! potsdam `[0, 30.8, 14.5, 36.8, 13.4, 1.9, 2.6]`, source `[0, 48.3, 20.1, 18.0,
-//! 5.1, 4.0, 4.5]` (printed by the heavy bench below).
+//! 5.1, 4.0, 4.5]` (printed by the `world_bench` example below).
 //!
 //! Scales: paper = 6000 x 6000 px at 0.15 m/px (900 m), 400 px images at 30 m
 //! (1 image px = 1 world px). A sensible demo: 1440 x 1440 px at 0.625 m/px (the
@@ -113,9 +113,10 @@
 //! - Train/val/test come from disjoint areas (as the paper, unlike the T-RO code).
 //! - The default world is synthetic because the Potsdam data cannot be shipped.
 //!
-//! # Heavy tests
-//! `RAYON_NUM_THREADS=2 cargo test --release -p ipp-world --test heavy -- --ignored --nocapture --test-threads 1`
-//! times 6000 x 6000 generation (both styles, with peak RSS) and rewrites
+//! # Examples
+//! `RAYON_NUM_THREADS=2 cargo run --release -p ipp-world --example world_bench` times
+//! 6000 x 6000 generation (both styles, with peak RSS);
+//! `cargo run --release -p ipp-world --example world_previews` rewrites
 //! `docs/world_preview.png` / `docs/world_preview_source.png`.
 
 mod camera;
