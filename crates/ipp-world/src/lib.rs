@@ -123,6 +123,9 @@ mod camera;
 pub mod config;
 mod dataset;
 mod error;
+mod generic;
+mod image_io;
+mod load;
 mod potsdam;
 mod synth;
 mod world;
@@ -137,4 +140,5 @@ pub use dataset::{
 };
 pub use error::{Result, WorldError};
 pub use synth::{generate_world, write_preview};
-pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World, load_generic};
+pub use generic::load_generic;
+pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World};

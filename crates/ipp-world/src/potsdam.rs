@@ -1,7 +1,7 @@
 //! ISPRS Potsdam: a grid of RGB and colour-label TIFF tiles stitched into one world.
 
 use crate::config::{AnnoFormat, PotsdamConfig};
-use crate::world::{read_labels, read_rgb, resize_nearest};
+use crate::image_io::{read_labels, read_rgb, resize_nearest};
 use crate::{Result, World, WorldError};
 use image::imageops::{self, FilterType};
 use image::{GrayImage, RgbImage};

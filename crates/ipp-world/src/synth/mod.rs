@@ -9,7 +9,7 @@ mod style;
 
 use crate::World;
 use crate::config::SyntheticConfig;
-use crate::world::write_png_rgb;
+use crate::image_io::write_png_rgb;
 use crate::{Result, WorldError};
 use image::RgbImage;
 use image::imageops::{self, FilterType};

@@ -1,0 +1,350 @@
+//! Procedural town layout: a main road grid cutting the world into districts,
+//! districts cut into blocks by streets, blocks filled by district style. This
+//! module holds the random draws and the town plan; [`primitives`] the single
+//! objects (pavement, lawns, trees, cars, buildings), [`roads`] the streets and one
+//! module per district kind the filling of its blocks.
+//!
+//! Every draw comes from one ChaCha8 stream in a fixed order, so the order of the
+//! calls (not the module they sit in) fixes the town a seed gives.
+
+mod construction;
+mod industrial;
+mod old_town;
+mod park;
+mod primitives;
+mod roads;
+mod suburb;
+
+use roads::Road;
+
+use super::scene::{Layer, Material, Prim};
+use super::shape::{Obb, Shape};
+use super::style::{DISTRICTS, District, LayoutParams, Look, Rgb};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Axis-aligned rectangle in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Area {
+    x0: f32,
+    y0: f32,
+    x1: f32,
+    y1: f32,
+}
+
+impl Area {
+    fn width(&self) -> f32 {
+        self.x1 - self.x0
+    }
+    fn height(&self) -> f32 {
+        self.y1 - self.y0
+    }
+    fn shrink(&self, m: f32) -> Area {
+        Area {
+            x0: self.x0 + m,
+            y0: self.y0 + m,
+            x1: self.x1 - m,
+            y1: self.y1 - m,
+        }
+    }
+    fn obb(&self) -> Obb {
+        Obb::rect(self.x0, self.y0, self.x1, self.y1)
+    }
+    /// The box with its length axis along the longer side.
+    fn obb_long(&self) -> Obb {
+        if self.width() >= self.height() {
+            self.obb()
+        } else {
+            Obb::along(
+                0.5 * (self.x0 + self.x1),
+                0.5 * (self.y0 + self.y1),
+                0.0,
+                1.0,
+                0.5 * self.height(),
+                0.5 * self.width(),
+            )
+        }
+    }
+}
+
+/// Draws the town: the random stream, the style and the primitives so far.
+struct Builder {
+    rng: ChaCha8Rng,
+    look: Look,
+    lay: LayoutParams,
+    prims: Vec<Prim>,
+}
+
+/// Lays out the whole town for a `width x height` metre world and returns its
+/// primitives in drawing order, culled to the world.
+pub fn build(seed: u64, look: Look, lay: LayoutParams, width: f32, height: f32) -> Vec<Prim> {
+    let mut b = Builder {
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        look,
+        lay,
+        prims: Vec::new(),
+    };
+    let (lo, hi) = b.lay.rotation;
+    let mut angle = b.uniform(lo, hi).to_radians();
+    if b.chance(0.5) {
+        angle = -angle;
+    }
+    let (cx, cy) = (0.5 * width, 0.5 * height);
+    let frame = if angle == 0.0 {
+        Area {
+            x0: -25.0,
+            y0: -25.0,
+            x1: width + 25.0,
+            y1: height + 25.0,
+        }
+    } else {
+        let half = 0.5 * (width * width + height * height).sqrt() + 25.0;
+        Area {
+            x0: cx - half,
+            y0: cy - half,
+            x1: cx + half,
+            y1: cy + half,
+        }
+    };
+    b.town(frame, [width, height]);
+    let (cos, sin) = (angle.cos(), angle.sin());
+    let shadow = b.look.shadow_len;
+    let mut prims: Vec<Prim> = b
+        .prims
+        .into_iter()
+        .map(|mut p| {
+            if angle != 0.0 {
+                p.shape = p.shape.rotated(cx, cy, cos, sin);
+            }
+            p
+        })
+        .filter(|p| {
+            let [x0, y0, x1, y1] = p.shape.bbox();
+            let m = p.height * shadow;
+            x1 + m >= 0.0 && y1 + m >= 0.0 && x0 - m <= width && y0 - m <= height
+        })
+        .collect();
+    prims.sort_by_key(|p| p.layer);
+    prims
+}
+
+impl Builder {
+    fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.rng.random::<f32>()
+    }
+
+    fn chance(&mut self, p: f32) -> bool {
+        self.rng.random::<f32>() < p
+    }
+
+    fn count(&mut self, lo: u32, hi: u32) -> u32 {
+        self.rng.random_range(lo..=hi)
+    }
+
+    /// A colour from a weighted list, jittered by a few percent.
+    fn colour(&mut self, items: &[(Rgb, f32)]) -> Rgb {
+        let total: f32 = items.iter().map(|i| i.1).sum();
+        let mut t = self.uniform(0.0, total);
+        let mut pick = items[items.len() - 1].0;
+        for (c, w) in items {
+            if t < *w {
+                pick = *c;
+                break;
+            }
+            t -= w;
+        }
+        let k = self.uniform(0.92, 1.08);
+        let shift = [self.uniform(-5.0, 5.0), self.uniform(-5.0, 5.0), self.uniform(-5.0, 5.0)];
+        std::array::from_fn(|i| pick[i] * k + shift[i])
+    }
+
+    fn uniform_colour(&mut self, items: &[Rgb]) -> Rgb {
+        let weighted: Vec<(Rgb, f32)> = items.iter().map(|c| (*c, 1.0)).collect();
+        self.colour(&weighted)
+    }
+
+    fn push(&mut self, shape: Shape, class: u8, height: f32, layer: Layer, material: Material) {
+        let seed = self.rng.random();
+        self.prims.push(Prim {
+            shape,
+            class,
+            height,
+            layer,
+            material,
+            seed,
+        });
+    }
+
+    fn town(&mut self, frame: Area, world: [f32; 2]) {
+        let xs = self.cuts(frame.x0, frame.x1);
+        let ys = self.cuts(frame.y0, frame.y1);
+        let (w0, w1) = self.lay.main_width;
+        let xw: Vec<(f32, f32)> = xs
+            .iter()
+            .map(|_| (self.uniform(w0, w1), self.uniform(2.5, 4.0)))
+            .collect();
+        let yw: Vec<(f32, f32)> = ys
+            .iter()
+            .map(|_| (self.uniform(w0, w1), self.uniform(2.5, 4.0)))
+            .collect();
+        // Sidewalks of all main roads first, then their asphalt, so crossings are clean.
+        for (x, (w, s)) in xs.iter().zip(&xw) {
+            let h = 0.5 * w + s;
+            self.pavement(
+                Area {
+                    x0: x - h,
+                    y0: frame.y0,
+                    x1: x + h,
+                    y1: frame.y1,
+                },
+                0.6,
+            );
+        }
+        for (y, (w, s)) in ys.iter().zip(&yw) {
+            let h = 0.5 * w + s;
+            self.pavement(
+                Area {
+                    x0: frame.x0,
+                    y0: y - h,
+                    x1: frame.x1,
+                    y1: y + h,
+                },
+                0.6,
+            );
+        }
+        for (x, (w, _)) in xs.iter().zip(&xw) {
+            let road = Road {
+                vertical: true,
+                across: *x,
+                from: frame.y0,
+                to: frame.y1,
+                width: *w,
+            };
+            self.road_surface(road, true, 0.2);
+        }
+        for (y, (w, _)) in ys.iter().zip(&yw) {
+            let road = Road {
+                vertical: false,
+                across: *y,
+                from: frame.x0,
+                to: frame.x1,
+                width: *w,
+            };
+            self.road_surface(road, true, 0.2);
+        }
+        // Districts between the main roads.
+        let bounds = |cuts: &[f32], widths: &[(f32, f32)], lo: f32, hi: f32| -> Vec<(f32, f32)> {
+            let mut edges = vec![(lo, 0.0)];
+            edges.extend(cuts.iter().zip(widths).map(|(c, (w, s))| (*c, 0.5 * w + s)));
+            edges.push((hi, 0.0));
+            edges
+                .windows(2)
+                .map(|e| (e[0].0 + e[0].1, e[1].0 - e[1].1))
+                .collect()
+        };
+        let cols = bounds(&xs, &xw, frame.x0, frame.x1);
+        let rows = bounds(&ys, &yw, frame.y0, frame.y1);
+        let mut cells: Vec<Area> = rows
+            .iter()
+            .flat_map(|&(y0, y1)| cols.iter().map(move |&(x0, x1)| Area { x0, y0, x1, y1 }))
+            .filter(|r| r.width() > 20.0 && r.height() > 20.0)
+            .collect();
+        // Cells nearest the world centre first, so every district kind shows up in the world.
+        let (cx, cy) = (0.5 * world[0], 0.5 * world[1]);
+        let dist = |r: &Area| {
+            let (x, y) = (0.5 * (r.x0 + r.x1) - cx, 0.5 * (r.y0 + r.y1) - cy);
+            x * x + y * y
+        };
+        cells.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+        let mut kinds: Vec<District> = DISTRICTS.to_vec();
+        kinds.shuffle(&mut self.rng);
+        let weights: Vec<(District, f32)> = DISTRICTS
+            .iter()
+            .copied()
+            .zip(self.lay.district_weights)
+            .collect();
+        for (i, cell) in cells.into_iter().enumerate() {
+            let kind = if i < kinds.len() {
+                kinds[i]
+            } else {
+                let total: f32 = weights.iter().map(|w| w.1).sum();
+                let mut t = self.uniform(0.0, total);
+                let mut pick = District::Suburb;
+                for (k, w) in &weights {
+                    if t < *w {
+                        pick = *k;
+                        break;
+                    }
+                    t -= w;
+                }
+                pick
+            };
+            self.main_road_trees(&cell, kind);
+            match kind {
+                District::Park => self.park(cell),
+                _ => self.blocks(cell, kind, 0),
+            }
+        }
+    }
+
+    fn blocks(&mut self, r: Area, kind: District, depth: u32) {
+        let idx = DISTRICTS.iter().position(|d| *d == kind).unwrap_or(0);
+        let max = self.lay.block_max[idx];
+        let long = r.width().max(r.height());
+        if long <= max || depth > 8 || long < 50.0 {
+            if kind != District::Park && self.chance(0.05) {
+                self.construction(r);
+                return;
+            }
+            match kind {
+                District::OldTown => self.old_town(r),
+                District::Suburb => self.suburb(r),
+                District::Industrial => self.industrial(r),
+                District::Park => self.park(r),
+            }
+            return;
+        }
+        let (s0, s1) = self.lay.street_width;
+        let width = self.uniform(s0, s1);
+        let walk = self.uniform(1.8, 3.0);
+        let half = 0.5 * width + walk;
+        let t = self.uniform(0.38, 0.62);
+        let parked = match kind {
+            District::OldTown => 0.75,
+            District::Suburb => 0.3,
+            _ => 0.2,
+        };
+        if r.width() >= r.height() {
+            let x = r.x0 + t * r.width();
+            self.street(
+                Road {
+                    vertical: true,
+                    across: x,
+                    from: r.y0,
+                    to: r.y1,
+                    width,
+                },
+                walk,
+                parked,
+            );
+            self.blocks(Area { x1: x - half, ..r }, kind, depth + 1);
+            self.blocks(Area { x0: x + half, ..r }, kind, depth + 1);
+        } else {
+            let y = r.y0 + t * r.height();
+            self.street(
+                Road {
+                    vertical: false,
+                    across: y,
+                    from: r.x0,
+                    to: r.x1,
+                    width,
+                },
+                walk,
+                parked,
+            );
+            self.blocks(Area { y1: y - half, ..r }, kind, depth + 1);
+            self.blocks(Area { y0: y + half, ..r }, kind, depth + 1);
+        }
+    }
+}
