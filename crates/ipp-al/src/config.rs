@@ -407,7 +407,8 @@ impl ExperimentConfig {
         let [gx, gy] = self.mapper.ground_resolution;
         let map = [mw as f64 * gx, mh as f64 * gy];
         ensure(
-            (0..2).all(|axis| (world[axis] - map[axis]).abs() <= self.mapper.ground_resolution[axis]),
+            (0..2)
+                .all(|axis| (world[axis] - map[axis]).abs() <= self.mapper.ground_resolution[axis]),
             "mapper.map_boundary",
             self.mapper.map_boundary,
             &format!(
@@ -448,11 +449,7 @@ impl EvaluationConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.simulator.validate().within("simulator")?;
         self.dataset.validate().within("dataset")?;
-        at_least(
-            "dataset.counts.test_set",
-            self.dataset.counts.test_set,
-            1,
-        )
+        at_least("dataset.counts.test_set", self.dataset.counts.test_set, 1)
     }
 }
 
@@ -655,8 +652,7 @@ mod tests {
         let (pretraining, evaluation) = (PretrainingConfig::default(), EvaluationConfig::default());
         assert_eq!(cfg.pretraining.simulator.gsd, 0.3);
         assert_eq!(
-            cfg.pretraining.simulator.synthetic,
-            pretraining.simulator.synthetic,
+            cfg.pretraining.simulator.synthetic, pretraining.simulator.synthetic,
             "the source town, not SimulatorConfig's default"
         );
         assert_eq!(cfg.evaluation.dataset.seed, 5);

@@ -75,8 +75,7 @@ impl ErfnetLearner {
 
     fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
         let net = load_checkpoint(path, &network.backend().map_err(boxed)?).map_err(boxed)?;
-        McDropoutSegmenter::new(net, network.num_mc_epistemic, network.mc_batch_size)
-            .map_err(boxed)
+        McDropoutSegmenter::new(net, network.num_mc_epistemic, network.mc_batch_size).map_err(boxed)
     }
 }
 

@@ -178,6 +178,9 @@ mod tests {
             angle: [45.0, 45.0],
         };
         let err = bad.validate().unwrap_err();
-        assert_eq!((err.key.as_str(), err.value.as_str()), ("resolution", "[0, 400]"));
+        assert_eq!(
+            (err.key.as_str(), err.value.as_str()),
+            ("resolution", "[0, 400]")
+        );
     }
 }

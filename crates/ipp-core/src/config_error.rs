@@ -37,12 +37,7 @@ impl ConfigError {
 
 /// `Ok` when `valid`, else the [`ConfigError`] for `key` = `value`: the one shape of
 /// every field check.
-pub fn ensure(
-    valid: bool,
-    key: &str,
-    value: impl Debug,
-    reason: &str,
-) -> Result<(), ConfigError> {
+pub fn ensure(valid: bool, key: &str, value: impl Debug, reason: &str) -> Result<(), ConfigError> {
     if valid {
         Ok(())
     } else {
@@ -65,7 +60,11 @@ pub fn at_least(key: &str, value: usize, min: usize) -> Result<(), ConfigError> 
     if value >= min {
         Ok(())
     } else {
-        Err(ConfigError::new(key, value, format!("must be at least {min}")))
+        Err(ConfigError::new(
+            key,
+            value,
+            format!("must be at least {min}"),
+        ))
     }
 }
 

@@ -76,8 +76,9 @@ impl MapperConfig {
     pub fn grid(&self) -> Result<Grid, MapError> {
         self.validate().within("mapper")?;
         let [w, h] = self.map_boundary;
-        Grid::new(self.ground_resolution[0], w, h)
-            .map_err(|e| ConfigError::new("mapper.map_boundary", self.map_boundary, e.to_string()).into())
+        Grid::new(self.ground_resolution[0], w, h).map_err(|e| {
+            ConfigError::new("mapper.map_boundary", self.map_boundary, e.to_string()).into()
+        })
     }
 }
 

@@ -737,7 +737,7 @@ fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
 
 #[cfg(test)]
 mod tests {
-    use super::{TerrainMap, TileUpdate, Fusion, fuse_tile, fuse_tile_body, run_here_and_on_pool};
+    use super::{Fusion, TerrainMap, TileUpdate, fuse_tile, fuse_tile_body, run_here_and_on_pool};
     use crate::MapperConfig;
     use crate::bench::{sweep_footprints, synthetic_prediction};
     use ipp_core::CellRect;
@@ -782,9 +782,13 @@ mod tests {
                 ground_resolution: [gsd, gsd],
                 ..MapperConfig::default()
             };
-            let (mut dispatched, mut reference) =
-                (TerrainMap::new(&config).unwrap(), TerrainMap::new(&config).unwrap());
-            let pool: Vec<_> = (0..3).map(|s| synthetic_prediction(7, image, image, s)).collect();
+            let (mut dispatched, mut reference) = (
+                TerrainMap::new(&config).unwrap(),
+                TerrainMap::new(&config).unwrap(),
+            );
+            let pool: Vec<_> = (0..3)
+                .map(|s| synthetic_prediction(7, image, image, s))
+                .collect();
             let extent = dispatched.grid().extent();
             let side = (image as f64 * gsd * 0.8).min(extent.width() / 2.0);
             let footprints = sweep_footprints(&extent, side, step, 12);
@@ -794,13 +798,30 @@ mod tests {
                 let b = reference.update_with(prediction, fp, baseline).unwrap();
                 assert_eq!(a, b);
             }
-            assert_eq!(map_bits(&dispatched), map_bits(&reference), "{boundary:?} at {gsd} m");
+            assert_eq!(
+                map_bits(&dispatched),
+                map_bits(&reference),
+                "{boundary:?} at {gsd} m"
+            );
             let [w, h] = boundary;
             for block in [
-                CellRect { r0: 0, c0: 0, r1: h, c1: w },
-                CellRect { r0: 7, c0: 11, r1: h / 2 + 3, c1: w - 5 },
+                CellRect {
+                    r0: 0,
+                    c0: 0,
+                    r1: h,
+                    c1: w,
+                },
+                CellRect {
+                    r0: 7,
+                    c0: 11,
+                    r1: h / 2 + 3,
+                    c1: w - 5,
+                },
             ] {
-                let (s, t) = (dispatched.footprint_stats(&block), reference.footprint_stats(&block));
+                let (s, t) = (
+                    dispatched.footprint_stats(&block),
+                    reference.footprint_stats(&block),
+                );
                 assert_eq!(s.uncertainty.to_bits(), t.uncertainty.to_bits());
                 assert_eq!((s.cells, s.hits, s.unknown), (t.cells, t.hits, t.unknown));
             }

@@ -1,7 +1,7 @@
 use crate::PlanError;
 use ipp_core::config_error::{at_least, ensure, positive};
-use ipp_core::{ConfigError, WithinSection};
 use ipp_core::{Camera, Pose, Rect, UavSpec};
+use ipp_core::{ConfigError, WithinSection};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -301,8 +301,9 @@ impl PlannerConfig {
             self.altitude,
             &format!("no pose at this altitude keeps the footprint 1 m inside the world {world}"),
         )?;
-        self.start_pose(camera, world)
-            .map_err(|e| ConfigError::new("starting_position", self.starting_position, e.to_string()))?;
+        self.start_pose(camera, world).map_err(|e| {
+            ConfigError::new("starting_position", self.starting_position, e.to_string())
+        })?;
         if matches!(self.kind, PlannerKind::Image | PlannerKind::ImageGradient) {
             let [w, h] = camera.resolution();
             ensure(

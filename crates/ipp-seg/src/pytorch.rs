@@ -56,10 +56,7 @@ mod tests {
         if let Err(reason) = check_torch(&python) {
             // CI installs torch (`make test` runs torch-env.sh first): a missing twin
             // there is a broken setup, not a reason to pass.
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but {reason}"
-            );
+            assert!(std::env::var_os("CI").is_none(), "CI is set but {reason}");
             eprintln!("skipping the PyTorch round trip (set CI to make this fail): {reason}");
             return;
         }

@@ -300,7 +300,10 @@ mod tests {
             "config error: network.num_mc_epistemic = 0: must be at least 1"
         );
         let err = McDropoutSegmenter::new(net(), 4, 0).unwrap_err();
-        assert!(err.to_string().contains("network.mc_batch_size = 0"), "{err}");
+        assert!(
+            err.to_string().contains("network.mc_batch_size = 0"),
+            "{err}"
+        );
     }
 
     #[test]

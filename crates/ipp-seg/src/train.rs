@@ -5,12 +5,10 @@
 
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
-use crate::{
-    Architecture, Augmentation, Backend, ErfNet, Result, TrainingConfig, checkpoint,
-};
+use crate::{Architecture, Augmentation, Backend, ErfNet, Result, TrainingConfig, checkpoint};
 use image::{GrayImage, RgbImage};
-use ipp_core::ConfigError;
 use indicatif::{ProgressBar, ProgressStyle};
+use ipp_core::ConfigError;
 use ipp_metrics::ConfusionMatrix;
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};

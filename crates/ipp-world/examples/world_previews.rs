@@ -16,7 +16,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let world = generate_world(&SyntheticConfig { seed: 1, style }, grid);
         let path = docs.join(name);
         write_preview(&world, &path)?;
-        println!("{} ({} bytes)", path.display(), std::fs::metadata(&path)?.len());
+        println!(
+            "{} ({} bytes)",
+            path.display(),
+            std::fs::metadata(&path)?.len()
+        );
     }
     Ok(())
 }

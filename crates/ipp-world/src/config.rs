@@ -259,11 +259,10 @@ impl GenericConfig {
     pub fn palette(&self) -> Result<Palette, ConfigError> {
         match &self.palette {
             None => Ok(Palette::potsdam()),
-            Some(entries) => Palette::new(entries.clone())
-                .map_err(|reason| {
-                    let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
-                    ConfigError::new("palette", names, reason)
-                }),
+            Some(entries) => Palette::new(entries.clone()).map_err(|reason| {
+                let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+                ConfigError::new("palette", names, reason)
+            }),
         }
     }
 }

@@ -268,8 +268,7 @@ pub fn load_split(
         .map(|name| {
             let image = read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let (label, off) =
-                read_labels_any(&gt, palette, max_off_palette_fraction)?;
+            let (label, off) = read_labels_any(&gt, palette, max_off_palette_fraction)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,

@@ -139,6 +139,6 @@ pub use dataset::{
     LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, load_split, split_areas,
 };
 pub use error::{Result, WorldError};
-pub use synth::{generate_world, write_preview};
 pub use generic::load_generic;
+pub use synth::{generate_world, write_preview};
 pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World};

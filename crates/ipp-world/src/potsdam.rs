@@ -105,7 +105,12 @@ pub fn load(cfg: &PotsdamConfig, gsd: f64, max_off_fraction: f64) -> Result<Worl
         (Some(rgb), Some(labels)) => {
             Ok(World::new(rgb, labels, gsd, palette)?.with_off_palette_pixels(off_palette))
         }
-        _ => Err(ConfigError::new("simulator.potsdam.orth_tile_list", &cfg.orth_tile_list, "lists no tiles").into()),
+        _ => Err(ConfigError::new(
+            "simulator.potsdam.orth_tile_list",
+            &cfg.orth_tile_list,
+            "lists no tiles",
+        )
+        .into()),
     }
 }
 

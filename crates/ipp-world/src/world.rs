@@ -193,6 +193,4 @@ mod tests {
         assert_eq!(World::open(dir.path()).unwrap(), w);
         assert_eq!(World::open(&yaml).unwrap(), w);
     }
-
-
 }

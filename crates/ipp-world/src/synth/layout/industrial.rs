@@ -34,7 +34,10 @@ impl Builder {
                 };
                 self.lawn(strip, false, Layer::Low);
             }
-            let (hw, hh) = (p.width() * self.uniform(0.45, 0.72), p.height() * self.uniform(0.45, 0.72));
+            let (hw, hh) = (
+                p.width() * self.uniform(0.45, 0.72),
+                p.height() * self.uniform(0.45, 0.72),
+            );
             let right = self.chance(0.5);
             let bottom = self.chance(0.5);
             let hx0 = if right { p.x1 - hw - 3.0 } else { p.x0 + 3.0 };
@@ -138,7 +141,10 @@ impl Builder {
                     self.lawn(store.shrink(0.5), false, Layer::Low);
                     let n = (self.count(0, 3) as f32 * self.lay.tree_density) as u32;
                     for _ in 0..n {
-                        let (x, y) = (self.uniform(store.x0, store.x1), self.uniform(store.y0, store.y1));
+                        let (x, y) = (
+                            self.uniform(store.x0, store.x1),
+                            self.uniform(store.y0, store.y1),
+                        );
                         let (rad, h) = (self.uniform(2.5, 4.5), self.uniform(8.0, 14.0));
                         self.tree(x, y, rad, h);
                     }

@@ -155,7 +155,11 @@ impl Builder {
             t -= w;
         }
         let k = self.uniform(0.92, 1.08);
-        let shift = [self.uniform(-5.0, 5.0), self.uniform(-5.0, 5.0), self.uniform(-5.0, 5.0)];
+        let shift = [
+            self.uniform(-5.0, 5.0),
+            self.uniform(-5.0, 5.0),
+            self.uniform(-5.0, 5.0),
+        ];
         std::array::from_fn(|i| pick[i] * k + shift[i])
     }
 

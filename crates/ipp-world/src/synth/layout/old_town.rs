@@ -54,7 +54,10 @@ impl Builder {
         }
         let trees = (self.count(0, 5) as f32 * self.lay.tree_density).round() as u32;
         for _ in 0..trees {
-            let (x, y) = (self.uniform(inner.x0, inner.x1), self.uniform(inner.y0, inner.y1));
+            let (x, y) = (
+                self.uniform(inner.x0, inner.x1),
+                self.uniform(inner.y0, inner.y1),
+            );
             let (rad, h) = (self.uniform(2.5, 5.5), self.uniform(8.0, 15.0));
             self.tree(x, y, rad, h);
         }

@@ -135,12 +135,18 @@ impl Builder {
             if back0 >= depth - 1.0 {
                 break;
             }
-            let (x, y) = point(self.uniform(1.0, len - 1.0), self.uniform(back0, depth - 1.0));
+            let (x, y) = point(
+                self.uniform(1.0, len - 1.0),
+                self.uniform(back0, depth - 1.0),
+            );
             let (rad, h) = (self.uniform(2.0, 5.0), self.uniform(6.0, 14.0));
             self.tree(x, y, rad, h);
         }
         if self.chance(0.25 * self.lay.tree_density) {
-            let (x, y) = point(self.uniform(1.0, len - 1.0), self.uniform(1.0, setback.max(1.5)));
+            let (x, y) = point(
+                self.uniform(1.0, len - 1.0),
+                self.uniform(1.0, setback.max(1.5)),
+            );
             let rad = self.uniform(1.8, 3.5);
             self.tree(x, y, rad, 7.0);
         }
@@ -166,7 +172,10 @@ impl Builder {
             );
         }
         if self.chance(0.5) && back0 + 4.0 < depth {
-            let (x, y) = point(self.uniform(2.0, len - 2.0), self.uniform(back0, depth - 2.0));
+            let (x, y) = point(
+                self.uniform(2.0, len - 2.0),
+                self.uniform(back0, depth - 2.0),
+            );
             match self.count(0, 3) {
                 0 => {
                     let base = self.look.water;
