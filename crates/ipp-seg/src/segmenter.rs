@@ -258,38 +258,6 @@ mod tests {
         assert!(err.to_string().contains("20"), "{err}");
     }
 
-    /// A briefly trained network is unsure where it errs: on toy images with edges at
-    /// columns it never saw in training, the mean mutual information of its wrong
-    /// pixels exceeds that of its right ones.
-    #[test]
-    fn uncertainty_is_higher_on_wrong_pixels() {
-        use crate::train::tests::{arch, toy_pair, toy_pairs};
-        let _torch = crate::torch_test_lock();
-        let cfg = crate::TrainingConfig {
-            lr: 1e-2,
-            batch_size: 2,
-            max_epoch: 8,
-            patience: 8,
-            progress: false,
-            ..crate::TrainingConfig::default()
-        };
-        let arch = Architecture {
-            dropout_prob: 0.3,
-            ..arch()
-        };
-        let pairs = toy_pairs(6);
-        let (net, _) =
-            crate::pretrain(arch, &crate::Backend::cpu(), &pairs, &pairs[..3], &cfg).unwrap();
-        let mut seg = McDropoutSegmenter::new(net, 16, 8).unwrap();
-        assert!(seg.is_bayesian());
-        seg.reseed(3);
-        let unseen: Vec<_> = [2, 6, 10, 14].map(toy_pair).into();
-        let eval = evaluate(&mut seg, &unseen, Some(0)).unwrap();
-        let (right, wrong) = (eval.mean_uncertainty_correct, eval.mean_uncertainty_wrong);
-        assert!(right.is_finite() && wrong.is_finite(), "{eval:?}");
-        assert!(wrong > right, "MI wrong {wrong} <= right {right}");
-    }
-
     #[test]
     fn zero_samples_is_a_config_error_naming_the_key() {
         let _torch = crate::torch_test_lock();

@@ -434,13 +434,13 @@ fn progress_bar(cfg: &TrainingConfig, len: u64) -> ProgressBar {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
     use crate::{DropoutVariant, SegError};
 
     /// 16 x 16 px: columns left of `split` class 1 (dark), the rest class 2 (bright),
     /// top row ignored.
-    pub(crate) fn toy_pair(split: u32) -> (RgbImage, GrayImage) {
+    fn toy_pair(split: u32) -> (RgbImage, GrayImage) {
         let img = RgbImage::from_fn(16, 16, |x, _| {
             if x < split {
                 image::Rgb([20, 30, 40])
@@ -461,11 +461,11 @@ pub(crate) mod tests {
     }
 
     /// `n` toy pairs with the edge at column 4, 8 or 12.
-    pub(crate) fn toy_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
+    fn toy_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
         (0..n).map(|i| toy_pair(4 + (i as u32 % 3) * 4)).collect()
     }
 
-    pub(crate) fn arch() -> Architecture {
+    fn arch() -> Architecture {
         Architecture {
             num_classes: 3,
             width_multiplier: 0.25,
