@@ -99,7 +99,7 @@ pub(crate) fn finish_config(
         cfg.network.precision = precision;
     }
     cfg.validate()
-        .map_err(|reason| anyhow!("config {}: {reason}", origin.display()))?;
+        .map_err(|e| anyhow!("{}: {e}", origin.display()))?;
     cfg.network.pin_num_threads();
     Ok(cfg)
 }

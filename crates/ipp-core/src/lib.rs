@@ -27,6 +27,7 @@
 //! crate's outputs go through.
 
 mod camera;
+pub mod config_error;
 mod error;
 mod flight;
 pub mod fsutil;
@@ -37,6 +38,7 @@ mod sat;
 mod sensing;
 
 pub use camera::{Camera, CameraConfig};
+pub use config_error::{ConfigError, WithinSection};
 pub use error::{CoreError, Result};
 pub use flight::UavSpec;
 pub use geometry::{Pose, Rect};
