@@ -83,33 +83,57 @@ pub fn write_atomic<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
+    write_atomic_with(path, |w| fill(w), |e| e)
+}
+
+/// [`write_atomic`] for writers with their own error type `E` (encoders that report
+/// more than I/O errors): `io_error` turns an I/O failure of the file itself into an `E`.
+/// `fill` gets the buffered temporary file (`get_ref` gives the file, for writers that
+/// need it, e.g. to size it). On any failure the temporary is removed and `path` is
+/// left as it was.
+pub fn write_atomic_with<E>(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<fs::File>) -> Result<(), E>,
+    io_error: impl FnOnce(io::Error) -> E,
+) -> Result<(), E> {
+    enum Failure<E> {
+        Io(io::Error),
+        Fill(E),
+    }
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    fs::create_dir_all(parent)?;
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+    let Some(name) = path.file_name() else {
+        return Err(io_error(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "path has no file name",
+        )));
+    };
     let tmp = parent.join(format!(
         ".{}.tmp{}",
         name.to_string_lossy(),
         std::process::id()
     ));
     let result = (|| {
-        let file = fs::File::create(&tmp)?;
-        let mut writer = BufWriter::new(file);
-        fill(&mut writer)?;
+        fs::create_dir_all(parent).map_err(Failure::Io)?;
+        let file = fs::File::create(&tmp).map_err(Failure::Io)?;
+        // Large outputs (maps, worlds) are streamed: MiB-sized writes.
+        let mut writer = BufWriter::with_capacity(1 << 20, file);
+        fill(&mut writer).map_err(Failure::Fill)?;
         let file = writer
             .into_inner()
-            .map_err(io::IntoInnerError::into_error)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)
+            .map_err(|e| Failure::Io(e.into_error()))?;
+        file.sync_all().map_err(Failure::Io)?;
+        fs::rename(&tmp, path).map_err(Failure::Io)
     })();
-    if result.is_err() {
+    result.map_err(|failure| {
         let _ = fs::remove_file(&tmp);
-    }
-    result
+        match failure {
+            Failure::Io(e) => io_error(e),
+            Failure::Fill(e) => e,
+        }
+    })
 }
 
 /// [`write_atomic`] for content already in memory.
@@ -149,6 +173,20 @@ mod tests {
         assert_eq!(fs::read(&path).unwrap(), b"second");
         let leftovers = fs::read_dir(path.parent().unwrap()).unwrap().count();
         assert_eq!(leftovers, 1, "temporary file left behind");
+
+        // A first write that fails leaves no file at all, with the writer's own error.
+        let fresh = dir.join("sub/never.txt");
+        let err = write_atomic_with(
+            &fresh,
+            |w| {
+                w.write_all(b"half a file").map_err(|e| e.to_string())?;
+                Err("encoder failed".to_owned())
+            },
+            |e| e.to_string(),
+        );
+        assert_eq!(err, Err("encoder failed".to_owned()));
+        assert!(!fresh.exists());
+        assert_eq!(fs::read_dir(fresh.parent().unwrap()).unwrap().count(), 1);
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -15,6 +15,7 @@ mod flight;
 pub mod fsutil;
 mod geometry;
 mod grid;
+pub mod measure;
 mod palette;
 mod sat;
 mod sensing;

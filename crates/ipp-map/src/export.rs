@@ -5,6 +5,7 @@
 use crate::map::Layer;
 use crate::{MapError, TerrainMap};
 use ipp_core::Palette;
+use ipp_core::fsutil::write_atomic_with;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -77,30 +78,15 @@ pub fn viridis() -> [[u8; 3]; 256] {
     lut
 }
 
-/// Writes `path` through `.NAME.tmp-PID` in the same directory, renamed on success.
+/// Writes `path` atomically ([`write_atomic_with`]), I/O failures as [`MapError::Io`].
 fn write_atomic(
     path: &Path,
-    body: impl FnOnce(&File) -> Result<(), MapError>,
+    body: impl FnOnce(&mut BufWriter<File>) -> Result<(), MapError>,
 ) -> Result<(), MapError> {
-    let io = |cause| MapError::Io {
+    write_atomic_with(path, body, |cause| MapError::Io {
         path: path.to_owned(),
         cause,
-    };
-    let name = path
-        .file_name()
-        .map_or_else(|| "map".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = File::create(&tmp).map_err(io).and_then(|file| {
-        body(&file)?;
-        file.sync_all().map_err(io)
-    });
-    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(io)) {
-        Ok(()) => Ok(()),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
+    })
 }
 
 /// Streams an 8-bit PNG whose rows come from `row(r, out)`.
@@ -123,7 +109,7 @@ fn write_png(
         u32::try_from(height).map_err(|_| too_big())?,
     );
     write_atomic(path, |file| {
-        let mut enc = png::Encoder::new(BufWriter::new(file), w, h);
+        let mut enc = png::Encoder::new(file, w, h);
         enc.set_color(colour);
         enc.set_depth(png::BitDepth::Eight);
         let mut writer = enc.write_header().map_err(png_err)?;
@@ -150,19 +136,17 @@ fn write_npy<A: ndarray_npy::WritableElement>(
     mut rows: impl FnMut(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), MapError> {
     write_atomic(path, |file| {
-        ndarray_npy::write_zeroed_npy::<A, _>(file, ndarray::IxDyn(shape)).map_err(|cause| {
-            MapError::Npy {
+        // Nothing is buffered yet: the header goes straight to the file, which it sizes.
+        ndarray_npy::write_zeroed_npy::<A, _>(file.get_ref(), ndarray::IxDyn(shape)).map_err(
+            |cause| MapError::Npy {
                 path: path.to_owned(),
                 cause,
-            }
-        })?;
-        let mut out = BufWriter::with_capacity(1 << 20, file);
-        rows(&mut out)
-            .and_then(|()| out.flush())
-            .map_err(|cause| MapError::Io {
-                path: path.to_owned(),
-                cause,
-            })
+            },
+        )?;
+        rows(file).map_err(|cause| MapError::Io {
+            path: path.to_owned(),
+            cause,
+        })
     })
 }
 

@@ -324,10 +324,11 @@ fn export_round_trips_through_npy_and_png() {
     assert_eq!(hits[(0, 0)], 0);
     // No temporary files are left behind.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 7);
+    // A folder that cannot be made (its parent is a file) fails with the path.
     let err = m
-        .write_hits_npy(&dir.path().join("missing/hits.npy"))
+        .write_hits_npy(&dir.path().join("hits.npy/inside.npy"))
         .unwrap_err();
-    assert!(err.to_string().contains("missing"), "{err}");
+    assert!(err.to_string().contains("inside.npy"), "{err}");
 }
 
 #[test]
@@ -445,7 +446,7 @@ mod properties {
 /// part of it costs little.
 #[test]
 fn huge_map_tables_stay_lazy() {
-    let before = crate::bench::rss_bytes();
+    let before = ipp_core::measure::rss_bytes();
     let mut m = map(60_000, 60_000, 0.15, 7);
     let p = uniform(&[0.4, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1], 0.3, 40, 40);
     m.update(&p, &Rect::new(30.0, 30.0, 36.0, 36.0)).unwrap();
@@ -455,7 +456,7 @@ fn huge_map_tables_stay_lazy() {
         "the tables are {} B",
         m.memory().index
     );
-    if let (Some(before), Some(after)) = (before, crate::bench::rss_bytes()) {
+    if let (Some(before), Some(after)) = (before, ipp_core::measure::rss_bytes()) {
         let grown = after.saturating_sub(before);
         assert!(grown < 512 << 20, "RSS grew by {grown} B");
     }

@@ -105,18 +105,21 @@ impl SegmentationReport {
         ConfusionMatrix::from_counts(counts, self.ignore_index)
     }
 
-    /// Writes the report as pretty JSON.
+    /// Writes the report as pretty JSON, atomically.
     pub fn write_json(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path).map_err(|cause| MetricsError::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
-        serde_json::to_writer_pretty(std::io::BufWriter::new(file), self).map_err(|cause| {
-            MetricsError::Json {
+        ipp_core::fsutil::write_atomic_with(
+            path,
+            |file| {
+                serde_json::to_writer_pretty(file, self).map_err(|cause| MetricsError::Json {
+                    path: path.to_path_buf(),
+                    cause,
+                })
+            },
+            |cause| MetricsError::Io {
                 path: path.to_path_buf(),
                 cause,
-            }
-        })
+            },
+        )
     }
 
     /// Reads a report written by [`Self::write_json`].

@@ -10,7 +10,7 @@ use crate::config::{DatasetConfig, SplitAxis};
 use crate::world::write_png_rgb;
 use crate::{Result, SimulatedCamera, WorldError};
 use image::{GrayImage, RgbImage};
-use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir};
+use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir, write_atomic_bytes};
 use ipp_core::{Palette, Pose, Rect};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -208,7 +208,7 @@ fn write_all(
             )
             .collect();
         let path = dir.join("poses.csv");
-        std::fs::write(&path, csv).map_err(WorldError::io(&path))?;
+        write_atomic_bytes(&path, csv.as_bytes()).map_err(WorldError::io(&path))?;
     }
     let summary = SplitSummary {
         world_range: [camera.world().width(), camera.world().height()],
@@ -220,7 +220,7 @@ fn write_all(
     };
     let path = root.join("split.yaml");
     let text = serde_yaml_ng::to_string(&summary).map_err(WorldError::yaml(&path))?;
-    std::fs::write(&path, text).map_err(WorldError::io(&path))
+    write_atomic_bytes(&path, text.as_bytes()).map_err(WorldError::io(&path))
 }
 
 /// A loaded split: `(image, class-index label)` pairs in file order.

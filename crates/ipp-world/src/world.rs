@@ -2,6 +2,7 @@ use crate::config::{AnnoFormat, GenericConfig, SimulatorConfig, SyntheticConfig,
 use crate::{Result, WorldError, potsdam, synth};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
 use image::{GrayImage, ImageEncoder, RgbImage};
+use ipp_core::fsutil::{write_atomic_bytes, write_atomic_with};
 use ipp_core::{Grid, Palette, Rect};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -130,7 +131,7 @@ impl World {
         };
         let yaml = dir.join(WORLD_YAML);
         let text = serde_yaml_ng::to_string(&manifest).map_err(WorldError::yaml(&yaml))?;
-        std::fs::write(&yaml, text).map_err(WorldError::io(&yaml))?;
+        write_atomic_bytes(&yaml, text.as_bytes()).map_err(WorldError::io(&yaml))?;
         Ok(yaml)
     }
 
@@ -318,22 +319,22 @@ fn check_indices(labels: &GrayImage, palette: &Palette, path: &Path) -> Result<(
     }
 }
 
-/// PNG with fast compression: worlds are large and written often.
+/// PNG with fast compression (worlds are large and written often), written atomically.
 pub(crate) fn write_png_rgb(img: &RgbImage, path: &Path) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(WorldError::io(path))?;
-    let encoder = PngEncoder::new_with_quality(
-        std::io::BufWriter::new(file),
-        CompressionType::Fast,
-        PngFilter::Adaptive,
-    );
-    encoder
-        .write_image(
-            img.as_raw(),
-            img.width(),
-            img.height(),
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(WorldError::image(path))
+    write_atomic_with(
+        path,
+        |file| {
+            PngEncoder::new_with_quality(file, CompressionType::Fast, PngFilter::Adaptive)
+                .write_image(
+                    img.as_raw(),
+                    img.width(),
+                    img.height(),
+                    image::ExtendedColorType::Rgb8,
+                )
+                .map_err(WorldError::image(path))
+        },
+        WorldError::io(path),
+    )
 }
 
 /// Nearest-neighbour resize that samples the source pixel under each target

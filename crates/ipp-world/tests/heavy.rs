@@ -6,12 +6,9 @@ use ipp_world::{Style, SyntheticConfig, generate_world, write_preview};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Peak resident memory of this process (Linux `VmHWM`), MiB.
+/// Peak resident memory of this process, MiB.
 fn peak_rss_mib() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
+    ipp_core::measure::peak_rss_bytes().map(|b| b as f64 / (1024.0 * 1024.0))
 }
 
 #[test]
