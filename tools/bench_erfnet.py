@@ -1,4 +1,4 @@
-"""PyTorch twin of ipp-seg's bench_net: the same ERFNet, shapes and cases, printed as the same
+"""PyTorch twin of ipp-bench's bench_net: the same ERFNet, shapes and cases, printed as the same
 JSON (BenchReport) so `ipp bench net` can time both engines in one run and print the ratio.
 
 Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400x400

@@ -1,8 +1,15 @@
-//! `ipp bench plan` and `ipp bench net`: speed figures printed as a table or JSON.
+//! `ipp bench plan`, `ipp bench net` and `ipp bench growth`: speed figures printed as a
+//! table or JSON (harnesses in the `ipp-bench` crate).
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Subcommand;
-use ipp_plan::bench::{BenchConfig, BenchScale, bench_plan};
+use ipp_al::{MissionLog, StepRecord, write_path_png};
+use ipp_bench::growth::{GrowthConfig, bench_growth};
+use ipp_bench::net::{BenchOptions, McTiming, bench_mc_samples};
+use ipp_bench::plan::{BenchConfig, BenchScale, FlownMission, bench_plan_with};
+use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir, write_atomic};
+use ipp_core::{Camera, Palette};
+use std::path::{Path, PathBuf};
 
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
@@ -18,7 +25,19 @@ pub enum BenchCommand {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Also write each planner's flight to DIR/<planner>/: poses.csv and poses.npy,
+        /// the final maps (PNG and .npy) and path.png, as a run's mission folder. DIR must
+        /// be absent or empty.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Replace an earlier bench output at --out (only a folder this tool created).
+        #[arg(long, requires = "out")]
+        force: bool,
     },
+    /// How each cost grows with its work: map init, update, replan and peak RSS against
+    /// map and image size; fixed-horizon replan against horizon and CMA-ES population; MC
+    /// inference against the number of samples T. Prints tables, writes CSV with --out.
+    Growth(GrowthArgs),
     /// ERFNet speed (MC forward 8x3x128^2, forward 1x3x400^2, train step 8x3x128^2) in f32
     /// and bf16, side by side with the same net in PyTorch when the venv's torch is importable.
     Net(NetArgs),
@@ -52,6 +71,46 @@ pub struct NetArgs {
     json: bool,
 }
 
+#[derive(clap::Args, Debug)]
+pub struct GrowthArgs {
+    /// Map sides, cells (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1500,3000,6000,12000", value_parser = crate::positive)]
+    map_sizes: Vec<usize>,
+    /// Image sides, pixels (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "100,200,400", value_parser = crate::positive)]
+    image_sizes: Vec<usize>,
+    /// Fixed-horizon horizon lengths (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,5,10,20", value_parser = crate::positive)]
+    horizons: Vec<usize>,
+    /// CMA-ES population sizes (comma-separated, at least 2).
+    #[arg(long, value_delimiter = ',', default_value = "4,8,12,24,48", value_parser = crate::positive)]
+    populations: Vec<usize>,
+    /// MC-dropout sample counts T (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,5,10,20", value_parser = crate::positive)]
+    mc_samples: Vec<usize>,
+    /// Skip the network timing (MC inference against T).
+    #[arg(long)]
+    no_mc: bool,
+    /// Image side of the MC inference, pixels (the demo's).
+    #[arg(long, default_value_t = 96, value_parser = crate::positive)]
+    mc_image: usize,
+    /// Channel multiplier of the MC network (the demo's quarter width).
+    #[arg(long, default_value_t = 0.25)]
+    mc_width: f64,
+    /// Intra-op threads of libtorch [default: libtorch's].
+    #[arg(long, value_parser = crate::positive)]
+    threads: Option<usize>,
+    /// Write sizes.csv, replans.csv and mc.csv to this folder (absent or empty).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace an earlier output at --out (only a folder this tool created).
+    #[arg(long, requires = "out")]
+    force: bool,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 enum BenchPrecision {
     F32,
@@ -68,8 +127,8 @@ pub enum Scale {
 #[derive(serde::Serialize)]
 struct PrecisionRun {
     bf16: bool,
-    ours: ipp_seg::BenchReport,
-    pytorch: Option<ipp_seg::BenchComparison>,
+    ours: ipp_bench::net::BenchReport,
+    pytorch: Option<ipp_bench::net::BenchComparison>,
 }
 
 impl PrecisionRun {
@@ -90,18 +149,18 @@ fn bench_net(args: &NetArgs) -> Result<()> {
     }
     let mut runs = Vec::new();
     for &precision in &args.precision {
-        let opts = ipp_seg::BenchOptions {
+        let opts = BenchOptions {
             num_threads: args.threads,
             reps: args.reps,
             rounds: args.rounds,
             channels_last: !args.nchw,
             bf16: precision == BenchPrecision::Bf16,
             width_multiplier: args.width,
-            ..ipp_seg::BenchOptions::default()
+            ..BenchOptions::default()
         };
         runs.push(match pytorch {
             Ok(()) => {
-                let c = ipp_seg::compare_with_pytorch(&python, &opts)?;
+                let c = ipp_bench::net::compare_with_pytorch(&python, &opts)?;
                 PrecisionRun {
                     bf16: opts.bf16,
                     ours: c.ours.clone(),
@@ -110,7 +169,7 @@ fn bench_net(args: &NetArgs) -> Result<()> {
             }
             Err(_) => PrecisionRun {
                 bf16: opts.bf16,
-                ours: ipp_seg::bench_net(&opts)?,
+                ours: ipp_bench::net::bench_net(&opts)?,
                 pytorch: None,
             },
         });
@@ -177,13 +236,170 @@ fn bench_net(args: &NetArgs) -> Result<()> {
     Ok(())
 }
 
+/// Makes `dir` a fresh output folder of kind `kind`, as `ipp run --out` does: absent or
+/// empty, or with `force` a folder this tool made (anything else is refused). Checked
+/// before any work.
+fn open_output(dir: &Path, kind: &str, force: bool) -> Result<()> {
+    let non_empty = dir.is_dir()
+        && std::fs::read_dir(dir)
+            .with_context(|| format!("cannot read {}", dir.display()))?
+            .next()
+            .is_some();
+    if non_empty && !force {
+        anyhow::bail!(
+            "{} is not empty: choose another folder, or pass --force to replace an earlier output of this tool there",
+            dir.display()
+        );
+    }
+    if force {
+        check_removable(dir)?;
+        remove_output_dir(dir)?;
+    }
+    create_output_dir(dir, kind)?;
+    Ok(())
+}
+
+/// Writes one planner's flight as a run's mission folder: maps, poses, path plot.
+fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Result<()> {
+    let dir = out.join(mission.planner.name());
+    let log = MissionLog {
+        mission: 0,
+        steps: mission
+            .steps
+            .iter()
+            .enumerate()
+            .map(|(pair, s)| StepRecord {
+                pose: s.pose,
+                pair,
+                budget_left: s.budget_left,
+            })
+            .collect(),
+        flown: mission.finished,
+        result: None,
+    };
+    let files = mission.map.export(&dir, &Palette::potsdam())?;
+    ipp_al::mission::write_poses(&dir, &log)?;
+    write_path_png(&files.semantic_png, &log, mission.map.grid(), camera)?;
+    Ok(())
+}
+
+fn bench_plan(cfg: &BenchConfig, json: bool, out: Option<&Path>, force: bool) -> Result<()> {
+    if let Some(out) = out {
+        open_output(out, "bench", force)?;
+    }
+    let camera = Camera::new(&cfg.sensor)?;
+    let report = bench_plan_with(cfg, |mission| -> Result<()> {
+        match out {
+            Some(out) => write_flight(out, &camera, &mission),
+            None => Ok(()),
+        }
+    })?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_markdown());
+    }
+    if let Some(out) = out {
+        eprintln!("flights written to {}", out.display());
+    }
+    Ok(())
+}
+
+/// `rows` as CSV at `path`, atomically.
+fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        for row in rows {
+            csv.serialize(row).map_err(std::io::Error::other)?;
+        }
+        csv.flush()
+    })
+    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn bench_growth_cmd(args: &GrowthArgs) -> Result<()> {
+    let cfg = GrowthConfig {
+        map_sizes: args.map_sizes.clone(),
+        image_sizes: args.image_sizes.clone(),
+        horizons: args.horizons.clone(),
+        populations: args.populations.clone(),
+        ..GrowthConfig::default()
+    };
+    if let Some(p) = cfg.populations.iter().find(|&&p| p < 2) {
+        anyhow::bail!("--populations: {p} is too small (CMA-ES needs at least 2)");
+    }
+    if let Some(out) = &args.out {
+        open_output(out, "bench", args.force)?;
+    }
+    let report = bench_growth(&cfg)?;
+    let opts = BenchOptions {
+        num_threads: args.threads,
+        width_multiplier: args.mc_width,
+        reps: 5,
+        ..BenchOptions::default()
+    };
+    let mc: Vec<McTiming> = if args.no_mc {
+        Vec::new()
+    } else {
+        let image = u32::try_from(args.mc_image).context("--mc-image is too large")?;
+        bench_mc_samples(
+            &opts,
+            image,
+            &args.mc_samples,
+            ipp_seg::NetworkConfig::default().mc_batch_size,
+        )?
+    };
+    if let Some(out) = &args.out {
+        write_csv(&out.join("sizes.csv"), &report.sizes)?;
+        write_csv(&out.join("replans.csv"), &report.replans)?;
+        write_csv(&out.join("mc.csv"), &mc)?;
+    }
+    if args.json {
+        #[derive(serde::Serialize)]
+        struct Growth<'a> {
+            #[serde(flatten)]
+            report: &'a ipp_bench::growth::GrowthReport,
+            mc: &'a [McTiming],
+        }
+        let growth = Growth {
+            report: &report,
+            mc: &mc,
+        };
+        println!("{}", serde_json::to_string_pretty(&growth)?);
+        return Ok(());
+    }
+    print!("{}", report.to_markdown());
+    if !mc.is_empty() {
+        println!(
+            "\nMC inference of one {0}x{0} image, width {1}, {2} samples per forward pass (median of {3}):\n\n| T | median [ms] | min [ms] | per sample [ms] |\n|---|---|---|---|",
+            args.mc_image,
+            args.mc_width,
+            ipp_seg::NetworkConfig::default().mc_batch_size,
+            opts.reps
+        );
+        for m in &mc {
+            println!(
+                "| {} | {:.2} | {:.2} | {:.2} |",
+                m.samples,
+                m.median_ms,
+                m.min_ms,
+                m.median_ms / m.samples as f64
+            );
+        }
+    }
+    Ok(())
+}
+
 pub fn bench(cmd: &BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Net(args) => bench_net(args),
+        BenchCommand::Growth(args) => bench_growth_cmd(args),
         BenchCommand::Plan {
             scale,
             planners,
             json,
+            out,
+            force,
         } => {
             let mut cfg = BenchConfig::preset(match scale {
                 Scale::Paper => BenchScale::Paper,
@@ -195,13 +411,7 @@ pub fn bench(cmd: &BenchCommand) -> Result<()> {
                     .map(|p| ipp_plan::PlannerKind::parse(p))
                     .collect::<Result<_, _>>()?;
             }
-            let report = bench_plan(&cfg)?;
-            if *json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-                return Ok(());
-            }
-            print!("{}", report.to_markdown());
-            Ok(())
+            bench_plan(&cfg, *json, out.as_deref(), *force)
         }
     }
 }

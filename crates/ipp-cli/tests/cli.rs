@@ -980,3 +980,61 @@ fn real_labels_with_a_few_stray_colours_run_and_too_many_are_refused() {
         "max_off_palette_fraction",
     );
 }
+
+/// `ipp bench plan --out` writes each planner's flight like a run's mission folder, and
+/// guards the folder like `ipp run --out`.
+#[test]
+fn bench_plan_writes_each_planners_flight() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("flights");
+    let dir = out.to_str().unwrap();
+    let bench = [
+        "bench",
+        "plan",
+        "--scale",
+        "demo",
+        "--planners",
+        "lawnmower,fixed-horizon",
+    ];
+    let args = [&bench[..], &["--json", "--out", dir]].concat();
+    let run = ipp(&args);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    for planner in report["planners"].as_array().unwrap() {
+        let name = planner["planner"].as_str().unwrap();
+        let images = planner["images"].as_u64().unwrap() as usize;
+        let folder = out.join(name);
+        let csv = read(&folder.join("poses.csv"));
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some("step,x,y,z,budget_left,pair"), "{name}");
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), images, "{name}");
+        assert!(rows.iter().all(|r| r.len() == 6 && r[4] >= 0.0), "{name}");
+        let poses: ndarray::Array2<f64> = ndarray_npy::read_npy(folder.join("poses.npy")).unwrap();
+        assert_eq!(poses.dim(), (images, 3), "{name}");
+        let hits: ndarray::Array2<u32> = ndarray_npy::read_npy(folder.join("hits.npy")).unwrap();
+        assert_eq!(hits.dim(), (400, 400), "{name}");
+        assert!(hits.iter().any(|&h| h > 0), "{name}: no cell observed");
+        for png in ["semantic.png", "uncertainty.png", "hits.png", "path.png"] {
+            image::open(folder.join(png)).unwrap_or_else(|e| panic!("{name}/{png}: {e}"));
+        }
+    }
+    let again = [&bench[..], &["--out", dir]].concat();
+    fails_with(&again, "not empty");
+    run_ok(&[&again[..], &["--force"]].concat());
+    let users = tmp.path().join("mine");
+    std::fs::create_dir_all(&users).unwrap();
+    std::fs::write(users.join("notes.txt"), "keep").unwrap();
+    let users_dir = users.to_str().unwrap();
+    fails_with(
+        &[&bench[..], &["--out", users_dir, "--force"]].concat(),
+        "refusing to delete",
+    );
+    assert_eq!(read(&users.join("notes.txt")), "keep");
+}

@@ -71,7 +71,7 @@
 //! results.
 //!
 //! # Figures (2-core shared VM, `--release`, medians)
-//! `cargo run --release -p ipp-map --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
+//! `cargo run --release -p ipp-bench --example map_bench -- paper IMAGES STEP_M [PAUSE_MS]`:
 //! a boustrophedon sweep of 400 x 400 images with 60 m footprints (1:1) over the
 //! 6000 x 6000 x 7 map, synthetic predictions, updates back to back unless `PAUSE_MS`.
 //! Three builds: ac8e8ce (a Kalman pass by tile rows, then a table pass by tiles),
@@ -144,7 +144,6 @@
 //! Tests: `cargo test -p ipp-map` (all fast; the proptest checks the map against a
 //! dense brute-force model).
 
-pub mod bench;
 mod codec;
 mod config;
 mod error;

@@ -14,8 +14,7 @@
 //! Randomness (random planner, CMA-ES, MCTS) comes from ChaCha8 stream `mission` of the
 //! generator seeded with `seed`: the same config replays the same missions.
 //!
-//! [`bench::bench_plan`] flies one network-free mission per planner (paper or demo preset);
-//! the paper-scale run is `#[ignore]`d: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+//! Speed: `ipp bench plan` (crate `ipp-bench`) flies one network-free mission per planner.
 //!
 //! # Differences from the reference
 //! - Fixed-horizon: the path's flight time includes the hop from the current pose (paper's
@@ -34,7 +33,6 @@
 //! - The valid area is the reference margin `z tan(angle) + 1` for every planner (the
 //!   reference's random and frontier planners use `z tan(angle)`).
 
-pub mod bench;
 pub mod cmaes;
 mod config;
 mod error;

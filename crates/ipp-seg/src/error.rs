@@ -35,8 +35,6 @@ pub enum SegError {
         path: PathBuf,
         cause: std::io::Error,
     },
-    #[error("python script {script}: {reason}")]
-    Python { script: PathBuf, reason: String },
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
     #[error("autocast: {0}")]

@@ -1,7 +1,7 @@
 //! Bayesian ERFNet on libtorch (through `tch` 0.26 / PyTorch 2.13): the network of
 //! REFERENCE.md §1, MC-dropout inference with BALD mutual information behind
 //! [`ipp_core::Segmenter`], training (pretraining and fine-tuning), safetensors checkpoints
-//! with PyTorch `state_dict` names, and a speed benchmark against PyTorch.
+//! with PyTorch `state_dict` names.
 //!
 //! # libtorch
 //! `scripts/torch-env.sh` makes `.venv` with PyPI's `torch==2.13.0` (the version `tch`
@@ -15,10 +15,10 @@
 //! which rustc's `--as-needed` linking drops (not done here).
 //!
 //! # Speed
-//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw|nhwc] [bf16]` times the
-//! three cases here and in PyTorch (`tools/bench_erfnet.py`, same net and shapes),
-//! alternating rounds in one run, and prints JSON with ours / PyTorch per case. Both engines
-//! use channels-last f32 unless `bf16` is given. Tests pin libtorch to one thread per test process.
+//! `ipp bench net` (crate `ipp-bench`) times three cases with this network and in PyTorch
+//! (`tools/bench_erfnet.py`, same net and shapes), alternating rounds in one run. Both
+//! engines use channels-last f32 unless bf16 is asked for. Tests pin libtorch to one thread
+//! per test process.
 //!
 //! Measured on the 2-core dev machine (AVX-512), best round's median of 7 (ms), shared with
 //! other builds (a loaded round shows up 3-20x slower; the table keeps the best round):
@@ -34,7 +34,7 @@
 //! ([`Autocast`], switched through `csrc/autocast.cpp` because tch 0.26 wraps only the CUDA
 //! switch): convolutions in bf16 on bf16 copies of the f32 weights, f32 logits out, so the
 //! loss, softmax, BatchNorm statistics and AdamW's master weights stay f32, as PyTorch's
-//! `torch.autocast("cpu", torch.bfloat16)`. `bench_net` takes `bf16` as a fourth argument.
+//! `torch.autocast("cpu", torch.bfloat16)`.
 //!
 //! # Differences from the reference
 //! - MC dropout keeps every BatchNorm layer in eval mode (the reference's name matching
@@ -44,7 +44,6 @@
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored
 //!   as float inside the network and as int64 in checkpoints.
 
-mod bench;
 mod checkpoint;
 mod config;
 mod data;
@@ -56,10 +55,6 @@ mod segmenter;
 mod train;
 mod uncertainty;
 
-pub use bench::{
-    BenchCase, BenchComparison, BenchOptions, BenchReport, CASES, bench_net, bench_pytorch,
-    compare_with_pytorch,
-};
 pub use checkpoint::{
     ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
 };

@@ -1,15 +1,34 @@
 //! Speed of the network against PyTorch on the same machine, f32 or bf16 autocast:
 //! an 8-image MC-dropout forward at 128², a single 400² forward and an AdamW training step
 //! on 8 images at 128². `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the
-//! same JSON, so one command can time both and report the ratio.
+//! same JSON, so one command can time both and report the ratio. [`bench_mc_samples`] times
+//! MC-dropout inference of one image against the number of samples T.
 
-use crate::net::Mode;
-use crate::{Architecture, Backend, ErfNet, Result, SegError, pytorch};
+use ipp_core::measure::median;
+use ipp_seg::{Architecture, Backend, ErfNet, McDropoutSegmenter, Mode, SegError};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tch::nn::OptimizerConfig;
 use tch::{Device, Kind, Reduction, Tensor};
+
+/// Failures of the network benchmarks.
+#[derive(Debug, thiserror::Error)]
+pub enum NetBenchError {
+    #[error(transparent)]
+    Seg(#[from] SegError),
+    #[error("libtorch: {0}")]
+    Torch(#[from] tch::TchError),
+    #[error("cannot run {}: {cause}", python.display())]
+    Spawn {
+        python: PathBuf,
+        cause: std::io::Error,
+    },
+    #[error("python script {}: {reason}", script.display())]
+    Python { script: PathBuf, reason: String },
+}
+
+pub type Result<T, E = NetBenchError> = std::result::Result<T, E>;
 
 /// What to run; the same options go to the PyTorch script.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,10 +138,12 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
     }
     .build(net.var_store(), 1e-4)?;
     let fwd_mc = time(opts, || {
-        tch::no_grad(|| net.forward(&small, Mode::McDropout)).map(drop)
+        drop(tch::no_grad(|| net.forward(&small, Mode::McDropout))?);
+        Ok(())
     })?;
     let fwd_eval = time(opts, || {
-        tch::no_grad(|| net.forward(&large, Mode::Eval)).map(drop)
+        drop(tch::no_grad(|| net.forward(&large, Mode::Eval))?);
+        Ok(())
     })?;
     let step = time(opts, || {
         let loss = net
@@ -135,7 +156,7 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
     })?;
     Ok(BenchReport {
         engine: "ipp-seg (tch)".into(),
-        torch_version: pytorch::TORCH_VERSION.into(),
+        torch_version: ipp_seg::TORCH_VERSION.into(),
         num_threads: tch::get_num_threads() as usize,
         channels_last: opts.channels_last,
         bf16: opts.bf16,
@@ -149,7 +170,7 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
 
 /// Runs `tools/bench_erfnet.py` with `python` and the same options.
 pub fn bench_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchReport> {
-    let script = pytorch::tools_dir().join("bench_erfnet.py");
+    let script = ipp_seg::tools_dir().join("bench_erfnet.py");
     let mut cmd = std::process::Command::new(python);
     cmd.arg(&script)
         .args([
@@ -169,14 +190,17 @@ pub fn bench_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchReport> 
     if opts.bf16 {
         cmd.arg("--bf16");
     }
-    let out = cmd.output().map_err(|e| SegError::io(python, e))?;
+    let out = cmd.output().map_err(|cause| NetBenchError::Spawn {
+        python: python.to_owned(),
+        cause,
+    })?;
     if !out.status.success() {
-        return Err(SegError::Python {
+        return Err(NetBenchError::Python {
             script,
             reason: String::from_utf8_lossy(&out.stderr).trim().to_owned(),
         });
     }
-    serde_json::from_slice(&out.stdout).map_err(|e| SegError::Python {
+    serde_json::from_slice(&out.stdout).map_err(|e| NetBenchError::Python {
         script,
         reason: format!(
             "unreadable JSON ({e}): {}",
@@ -226,19 +250,79 @@ fn keep_faster(mut best: BenchReport, new: BenchReport) -> BenchReport {
     best
 }
 
+/// Repetitions of one case, ms (at least one).
 struct Timing(Vec<f64>);
 
 impl Timing {
-    fn named(mut self, name: &str) -> BenchCase {
-        self.0.sort_by(f64::total_cmp);
+    fn named(self, name: &str) -> BenchCase {
         let v = &self.0;
         BenchCase {
             name: name.into(),
-            median_ms: v[v.len() / 2],
-            min_ms: v[0],
-            max_ms: v[v.len() - 1],
+            median_ms: median(v).unwrap_or(0.0),
+            min_ms: v.iter().copied().fold(f64::INFINITY, f64::min),
+            max_ms: v.iter().copied().fold(0.0, f64::max),
         }
     }
+}
+
+/// MC-dropout inference of one image with `samples` samples, ms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McTiming {
+    pub samples: usize,
+    pub median_ms: f64,
+    pub min_ms: f64,
+}
+
+/// Times [`McDropoutSegmenter::predict`] (the forward passes, then mean and BALD MI) of
+/// one random `image_px`² image for each T in `samples`, `reps` times each after one
+/// untimed call; `mc_batch_size` samples per forward pass, as in a run's config.
+pub fn bench_mc_samples(
+    opts: &BenchOptions,
+    image_px: u32,
+    samples: &[usize],
+    mc_batch_size: usize,
+) -> Result<Vec<McTiming>> {
+    if let Some(n) = opts.num_threads {
+        tch::set_num_threads(n as i32);
+    }
+    tch::manual_seed(0);
+    let arch = Architecture {
+        num_classes: opts.num_classes,
+        width_multiplier: opts.width_multiplier,
+        ..Architecture::default()
+    };
+    let backend = Backend {
+        channels_last: opts.channels_last,
+        bf16: opts.bf16,
+        ..Backend::cpu()
+    };
+    let image = image::RgbImage::from_fn(image_px, image_px, |x, y| {
+        image::Rgb([
+            (x * 7 % 256) as u8,
+            (y * 13 % 256) as u8,
+            ((x + y) % 256) as u8,
+        ])
+    });
+    let mut segmenter = McDropoutSegmenter::new(ErfNet::new(arch, &backend)?, 1, mc_batch_size);
+    let mut timings = Vec::with_capacity(samples.len());
+    for &t in samples {
+        segmenter = McDropoutSegmenter::new(segmenter.into_net(), t, mc_batch_size);
+        let warm_once = BenchOptions {
+            warmup: 1,
+            ..opts.clone()
+        };
+        let case = time(&warm_once, || {
+            segmenter.predict(&image)?;
+            Ok(())
+        })?
+        .named("mc");
+        timings.push(McTiming {
+            samples: t,
+            median_ms: case.median_ms,
+            min_ms: case.min_ms,
+        });
+    }
+    Ok(timings)
 }
 
 fn time(opts: &BenchOptions, mut f: impl FnMut() -> Result<()>) -> Result<Timing> {
@@ -259,8 +343,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tiny_bench_reports_the_three_cases() {
-        let _torch = crate::torch_test_lock();
+    fn tiny_benches_report_their_cases() {
         let opts = BenchOptions {
             reps: 1,
             warmup: 0,
@@ -283,5 +366,9 @@ mod tests {
                     .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms)
             );
         }
+        let mc = bench_mc_samples(&opts, 32, &[1, 3], 2).unwrap();
+        let samples: Vec<_> = mc.iter().map(|m| m.samples).collect();
+        assert_eq!(samples, [1, 3]);
+        assert!(mc.iter().all(|m| m.min_ms > 0.0 && m.min_ms <= m.median_ms));
     }
 }

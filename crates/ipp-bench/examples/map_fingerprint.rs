@@ -3,12 +3,12 @@
 //! each exported (`ipp_map` exports: PNGs and `.npy`) with the bits of 40 block queries.
 //!
 //! ```text
-//! cargo run --release -p ipp-map --example map_fingerprint -- DIR
+//! cargo run --release -p ipp-bench --example map_fingerprint -- DIR
 //! (cd DIR && find . -type f | sort | xargs sha256sum) > before.sha   # then again after
 //! ```
 
+use ipp_bench::map::{sweep_footprints, synthetic_prediction};
 use ipp_core::{Palette, Rect};
-use ipp_map::bench::{sweep_footprints, synthetic_prediction};
 use ipp_map::{MapperConfig, TerrainMap};
 use std::path::PathBuf;
 
@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let dir = out.join(name);
         map.export(&dir, &Palette::potsdam())?;
-        std::fs::write(dir.join("queries.txt"), queries)?;
+        ipp_core::fsutil::write_atomic_bytes(&dir.join("queries.txt"), queries.as_bytes())?;
     }
     Ok(())
 }

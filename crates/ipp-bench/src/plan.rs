@@ -13,11 +13,15 @@
 //! `rss_reset` is false and the figures are the process peak so far (monotone over planners).
 //! The report also gives the RSS before the first mission (`baseline_rss_mib`): in the `ipp`
 //! binary about 115 MiB of it is libtorch's libraries, loaded at start; the torch-free
-//! `cargo run --release -p ipp-plan --example plan_bench` measures the same missions without.
-use crate::{PlanContext, PlanError, PlannerConfig, PlannerKind, build_planner};
-use ipp_core::{Camera, CameraConfig, CoreError};
-use ipp_map::bench::{Timing, peak_rss_bytes, rss_bytes, synthetic_prediction};
+//! `cargo run --release -p ipp-bench --example plan_bench` measures the same missions without.
+//!
+//! [`bench_plan_with`] hands each flown mission (its poses and final map) to the caller after
+//! its figures are taken, so `ipp bench plan --out` can write them like a run's.
+use crate::map::{Timing, synthetic_prediction};
+use ipp_core::measure::{peak_rss_bytes, reset_peak_rss, rss_bytes};
+use ipp_core::{Camera, CameraConfig, CoreError, Pose};
 use ipp_map::{MapError, MapperConfig, TerrainMap};
+use ipp_plan::{PlanContext, PlanError, PlannerConfig, PlannerKind, build_planner};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -155,12 +159,26 @@ impl BenchReport {
     }
 }
 
-const MIB: f64 = 1024.0 * 1024.0;
-
-/// Resets `VmHWM` to the current RSS; false where not permitted.
-fn reset_peak_rss() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+/// One image of a flown mission: where it was taken and the flight time left after it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlownStep {
+    pub pose: Pose,
+    pub budget_left: f64,
 }
+
+/// A planner's mission as flown, for [`bench_plan_with`]'s caller.
+#[derive(Debug, Clone, Copy)]
+pub struct FlownMission<'a> {
+    pub planner: PlannerKind,
+    /// Every image in order, the start image first.
+    pub steps: &'a [FlownStep],
+    /// The map after the last image.
+    pub map: &'a TerrainMap,
+    /// The planner ended the mission (not `max_steps`).
+    pub finished: bool,
+}
+
+const MIB: f64 = 1024.0 * 1024.0;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
@@ -168,70 +186,30 @@ fn ms(t: Instant) -> f64 {
 
 /// Runs one mission per planner of `cfg`.
 pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
-    cfg.mapper.validate()?;
-    let camera = Camera::new(&cfg.sensor)?;
+    bench_plan_with(cfg, |_| Ok(()))
+}
+
+/// [`bench_plan`], handing each mission to `on_mission` once its figures are taken (so
+/// what `on_mission` does is not timed, nor counted in the next mission's peak RSS).
+pub fn bench_plan_with<E: From<BenchError>>(
+    cfg: &BenchConfig,
+    mut on_mission: impl FnMut(FlownMission<'_>) -> Result<(), E>,
+) -> Result<BenchReport, E> {
+    cfg.mapper.validate().map_err(BenchError::from)?;
+    let camera = Camera::new(&cfg.sensor).map_err(BenchError::from)?;
     let baseline_rss_mib = rss_bytes().map(|b| b as f64 / MIB);
     let mut rss_reset = true;
     let mut planners = Vec::with_capacity(cfg.planners.len());
     for &kind in &cfg.planners {
         rss_reset &= reset_peak_rss();
-        let planner_cfg = PlannerConfig {
-            kind,
-            ..cfg.planner.clone()
-        };
-        let mut planner = build_planner(&planner_cfg)?;
-        let t = Instant::now();
-        let mut map = TerrainMap::new(&cfg.mapper)?;
-        let map_init_ms = ms(t);
-        let world = map.grid().extent();
-        let mut pose = planner_cfg.start_pose(&camera, &world)?;
-        let mut remaining = planner_cfg.budget;
-        let (mut replans, mut updates) = (Vec::new(), Vec::new());
-        let [w, h] = cfg.sensor.resolution;
-        let mut truncated = true;
-        for step in 0..cfg.max_steps {
-            let prediction = synthetic_prediction(
-                cfg.mapper.class_number,
-                h,
-                w,
-                cfg.seed.wrapping_add(step as u64),
-            );
-            let t = Instant::now();
-            map.update(&prediction, &camera.footprint(&pose))?;
-            updates.push(ms(t));
-            let ctx = PlanContext {
-                map: &map,
-                pose,
-                remaining_budget: remaining,
-                mission: 0,
-                prediction: Some(&prediction),
-                uav: &planner_cfg.uav_specifications,
-                camera: &camera,
-                world,
-            };
-            let t = Instant::now();
-            let next = planner.replan(&ctx)?;
-            replans.push(ms(t));
-            let Some(next) = next else {
-                truncated = false;
-                break;
-            };
-            remaining -= ctx.flight_time(&next);
-            pose = next;
-        }
-        let (replan, update) = (Timing::of(&replans), Timing::of(&updates));
-        planners.push(PlannerBench {
+        let (bench, steps, map) = fly(cfg, &camera, kind)?;
+        on_mission(FlownMission {
             planner: kind,
-            images: updates.len(),
-            replan_ms_median: replan.median_ms,
-            replan_ms_max: replan.max_ms,
-            map_update_ms_median: update.median_ms,
-            map_init_ms,
-            budget_used_s: planner_cfg.budget - remaining,
-            peak_rss_mib: peak_rss_bytes().map(|b| b as f64 / MIB),
-            map_memory_mib: map.memory().total() as f64 / MIB,
-            truncated,
-        });
+            steps: &steps,
+            map: &map,
+            finished: !bench.truncated,
+        })?;
+        planners.push(bench);
     }
     Ok(BenchReport {
         scale: cfg.scale,
@@ -242,6 +220,77 @@ pub fn bench_plan(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
         baseline_rss_mib,
         planners,
     })
+}
+
+/// One mission of planner `kind`: its figures, its steps and its final map.
+fn fly(
+    cfg: &BenchConfig,
+    camera: &Camera,
+    kind: PlannerKind,
+) -> Result<(PlannerBench, Vec<FlownStep>, TerrainMap), BenchError> {
+    let planner_cfg = PlannerConfig {
+        kind,
+        ..cfg.planner.clone()
+    };
+    let mut planner = build_planner(&planner_cfg)?;
+    let t = Instant::now();
+    let mut map = TerrainMap::new(&cfg.mapper)?;
+    let map_init_ms = ms(t);
+    let world = map.grid().extent();
+    let mut pose = planner_cfg.start_pose(camera, &world)?;
+    let mut remaining = planner_cfg.budget;
+    let (mut replans, mut updates) = (Vec::new(), Vec::new());
+    let mut steps = Vec::new();
+    let [w, h] = cfg.sensor.resolution;
+    let mut truncated = true;
+    for step in 0..cfg.max_steps {
+        let prediction = synthetic_prediction(
+            cfg.mapper.class_number,
+            h,
+            w,
+            cfg.seed.wrapping_add(step as u64),
+        );
+        let t = Instant::now();
+        map.update(&prediction, &camera.footprint(&pose))?;
+        updates.push(ms(t));
+        steps.push(FlownStep {
+            pose,
+            budget_left: remaining,
+        });
+        let ctx = PlanContext {
+            map: &map,
+            pose,
+            remaining_budget: remaining,
+            mission: 0,
+            prediction: Some(&prediction),
+            uav: &planner_cfg.uav_specifications,
+            camera,
+            world,
+        };
+        let t = Instant::now();
+        let next = planner.replan(&ctx)?;
+        replans.push(ms(t));
+        let Some(next) = next else {
+            truncated = false;
+            break;
+        };
+        remaining -= ctx.flight_time(&next);
+        pose = next;
+    }
+    let (replan, update) = (Timing::of(&replans), Timing::of(&updates));
+    let bench = PlannerBench {
+        planner: kind,
+        images: updates.len(),
+        replan_ms_median: replan.median_ms,
+        replan_ms_max: replan.max_ms,
+        map_update_ms_median: update.median_ms,
+        map_init_ms,
+        budget_used_s: planner_cfg.budget - remaining,
+        peak_rss_mib: peak_rss_bytes().map(|b| b as f64 / MIB),
+        map_memory_mib: map.memory().total() as f64 / MIB,
+        truncated,
+    };
+    Ok((bench, steps, map))
 }
 
 #[cfg(test)]
@@ -255,8 +304,20 @@ mod tests {
         cfg.planner.budget = 120.0;
         cfg.planner.max_iter = 5;
         cfg.planner.mcts.num_simulations = 50;
-        let report = bench_plan(&cfg).unwrap();
+        let mut flown = Vec::new();
+        let report = bench_plan_with(&cfg, |m: FlownMission<'_>| -> Result<(), BenchError> {
+            assert_eq!(m.map.updates(), m.steps.len() as u64);
+            flown.push((m.planner, m.steps.len(), m.finished));
+            Ok(())
+        })
+        .unwrap();
         assert_eq!(report.planners.len(), PlannerKind::ALL.len());
+        let figures: Vec<_> = report
+            .planners
+            .iter()
+            .map(|p| (p.planner, p.images, !p.truncated))
+            .collect();
+        assert_eq!(flown, figures);
         for p in &report.planners {
             assert!(!p.truncated, "{:?}", p.planner);
             assert!(p.images >= 2, "{:?}: {} images", p.planner, p.images);
@@ -264,7 +325,7 @@ mod tests {
         }
     }
 
-    /// Both presets, release build: `cargo test -p ipp-plan --release -- --ignored --nocapture`.
+    /// Both presets, release build: `cargo test -p ipp-bench --release -- --ignored --nocapture`.
     #[test]
     #[ignore = "paper-scale missions; run in --release"]
     fn paper_and_demo_bench() {

@@ -2,10 +2,10 @@
 //! missions' own memory plus a small binary (the `ipp` binary starts at ~115 MiB).
 //!
 //! ```text
-//! cargo run --release -p ipp-plan --example plan_bench -- [paper|demo] [--json]
+//! cargo run --release -p ipp-bench --example plan_bench -- [paper|demo] [--json]
 //! ```
 
-use ipp_plan::bench::{BenchConfig, BenchScale, bench_plan};
+use ipp_bench::plan::{BenchConfig, BenchScale, bench_plan};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

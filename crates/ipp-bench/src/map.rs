@@ -1,9 +1,10 @@
-//! Benchmark harness of the mapper: init and per-image update times on a synthetic
-//! mission. Used by `cargo run --release -p ipp-map --example map_bench` and open to
-//! mission-level benches (`ipp bench plan`) that time the update inside missions.
+//! The mapper's harness: init and per-image update times on a synthetic mission
+//! (`cargo run --release -p ipp-bench --example map_bench`), and the synthetic
+//! predictions and sweeps the other benchmarks fly.
 
-use crate::{MapError, MapperConfig, MemoryUsage, TerrainMap};
+use ipp_core::measure::median;
 use ipp_core::{Prediction, Rect};
+use ipp_map::{MapError, MapperConfig, MemoryUsage, TerrainMap};
 use ndarray::{Array2, Array3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -58,24 +59,12 @@ pub struct Timing {
     pub runs: usize,
 }
 
-/// Median of `samples` (0 when empty).
-#[must_use]
-pub fn median(samples: &[f64]) -> f64 {
-    let mut s = samples.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => s[n / 2],
-        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
-    }
-}
-
 impl Timing {
     /// Summary of `samples` (empty: all zeros).
     #[must_use]
     pub fn of(samples: &[f64]) -> Self {
         Self {
-            median_ms: median(samples),
+            median_ms: median(samples).unwrap_or(0.0),
             max_ms: samples.iter().copied().fold(0.0, f64::max),
             runs: samples.len(),
         }
@@ -165,7 +154,7 @@ pub fn bench_mapper_paced(
             t.elapsed().as_secs_f64() * 1e9 / blocks.len() as f64
         })
         .collect();
-    let query_ns = median(&batches);
+    let query_ns = median(&batches).unwrap_or(0.0);
     std::hint::black_box(acc);
     Ok(MapBench {
         init: Timing::of(&init_ms),
@@ -174,26 +163,6 @@ pub fn bench_mapper_paced(
         memory: map.memory(),
         query_ns,
     })
-}
-
-/// Peak resident set size of this process (`VmHWM`), where the OS reports it.
-#[must_use]
-pub fn peak_rss_bytes() -> Option<u64> {
-    status_bytes("VmHWM:")
-}
-
-/// Current resident set size of this process (`VmRSS`), where the OS reports it.
-#[must_use]
-pub fn rss_bytes() -> Option<u64> {
-    status_bytes("VmRSS:")
-}
-
-/// A `kB` field of `/proc/self/status`, in bytes.
-fn status_bytes(field: &str) -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with(field))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
 }
 
 #[cfg(test)]

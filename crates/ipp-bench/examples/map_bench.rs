@@ -2,15 +2,16 @@
 //! memory and peak RSS on a synthetic boustrophedon mission.
 //!
 //! ```text
-//! cargo run --release -p ipp-map --example map_bench -- [paper|demo] [IMAGES] [STEP_M] [PAUSE_MS]
+//! cargo run --release -p ipp-bench --example map_bench -- [paper|demo] [IMAGES] [STEP_M] [PAUSE_MS]
 //! ```
 //! `PAUSE_MS` (default 0) sleeps between updates, standing in for the rest of a
 //! mission step; the map's background threads use it to make fresh memory resident.
 //! `paper`: 6000 x 6000 cells at 0.15 m, 7 classes, 400 x 400 images with 60 m
 //! footprints (1:1). `demo`: 600 x 600 cells at 1.5 m, 64 x 64 images of 60 m.
 
+use ipp_bench::map::bench_mapper_paced;
+use ipp_core::measure::peak_rss_bytes;
 use ipp_map::MapperConfig;
-use ipp_map::bench::{bench_mapper_paced, peak_rss_bytes};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
