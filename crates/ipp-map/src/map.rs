@@ -215,9 +215,8 @@ impl TerrainMap {
     ) -> Result<CellRect, MapError> {
         // Wakes a pool worker now, a few hundred microseconds before the tile tasks:
         // after idle time a vCPU of this VM takes about 2 ms to resume a woken thread,
-        // and the tasks would run on one thread until then. With the nudge an update
-        // after a 20 ms pause took 1.65-1.74 instead of 2.51-2.57 ms (map_bench
-        // paper 85 1 20, three runs each, one session).
+        // and the tasks would run on one thread until then. Measured with and without
+        // in docs/PERFORMANCE.md (about 1 ms per update after a pause).
         rayon::spawn(|| ());
         let block = self.check(prediction, footprint)?;
         let (_, height, width) = prediction.probabilities.dim();
