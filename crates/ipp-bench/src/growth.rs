@@ -67,7 +67,8 @@ pub struct SizeRow {
     pub mission_update_ms: f64,
     /// Process peak during this size's sweep and mission, MiB.
     pub peak_rss_mib: Option<f64>,
-    /// The sweep's map at its end: resident bytes of layers, tables and band tables, MiB.
+    /// The sweep's map at its end: bytes of layers, tables and band tables (the band
+    /// tables of maps over about 11 500² cells are not all resident), MiB.
     pub map_memory_mib: f64,
 }
 
@@ -183,7 +184,7 @@ impl GrowthReport {
     pub fn to_markdown(&self) -> String {
         let mib = |m: Option<f64>| m.map_or("n/a".into(), |m| format!("{m:.0}"));
         let mut t = String::from(
-            "| map [cells] | image [px] | map init [ms] | update, sweep 1:1 [ms] | update, mission [ms] | fixed-horizon replan [ms] | peak RSS [MiB] | map resident [MiB] |\n|---|---|---|---|---|---|---|---|\n",
+            "| map [cells] | image [px] | map init [ms] | update, sweep 1:1 [ms] | update, mission [ms] | fixed-horizon replan [ms] | peak RSS [MiB] | map allocated [MiB] |\n|---|---|---|---|---|---|---|---|\n",
         );
         for r in &self.sizes {
             t.push_str(&format!(
