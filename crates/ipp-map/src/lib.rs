@@ -75,9 +75,9 @@
 //! results.
 //!
 //! # Performance
-//! `cargo run --release -p ipp-map --example map_bench -- [paper|demo] [IMAGES] [STEP_M]
+//! `cargo run --release -p ipp-bench --example map_bench -- [paper|demo] [IMAGES] [STEP_M]
 //! [PAUSE_MS]` times init, updates and block queries on a boustrophedon sweep;
-//! `ipp bench plan` (or the torch-free `cargo run --release -p ipp-plan --example
+//! `ipp bench plan` (or the torch-free `cargo run --release -p ipp-bench --example
 //! plan_bench`) times whole network-free missions. At paper scale an update takes about
 //! 1.2-2.6 ms (about 5 ms back to back over all-new ground, where fresh memory cannot be
 //! mapped in time), init 8-11 ms, a block query well under 1 us. The figures, with the
@@ -96,7 +96,6 @@
 //! Tests: `cargo test -p ipp-map` (all fast; the proptest checks the map against a
 //! dense brute-force model).
 
-pub mod bench;
 mod codec;
 mod config;
 mod error;

@@ -225,9 +225,8 @@ impl TerrainMap {
     ) -> Result<CellRect, MapError> {
         // Wakes a pool worker now, a few hundred microseconds before the tile tasks:
         // after idle time a vCPU of this VM takes about 2 ms to resume a woken thread,
-        // and the tasks would run on one thread until then. With the nudge an update
-        // after a 20 ms pause took 1.65-1.74 instead of 2.51-2.57 ms (map_bench
-        // paper 85 1 20, three runs each).
+        // and the tasks would run on one thread until then. Measured with and without
+        // in docs/PERFORMANCE.md (about 1 ms per update after a pause).
         rayon::spawn(|| ());
         let block = self.check(prediction, footprint)?;
         let (_, height, width) = prediction.probabilities.dim();
@@ -739,9 +738,38 @@ fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
 mod tests {
     use super::{Fusion, TerrainMap, TileUpdate, fuse_tile, fuse_tile_body, run_here_and_on_pool};
     use crate::MapperConfig;
-    use crate::bench::{sweep_footprints, synthetic_prediction};
-    use ipp_core::CellRect;
+    use ipp_core::{CellRect, Prediction, Rect};
+    use ndarray::{Array2, Array3};
     use std::sync::Mutex;
+
+    /// Normalised probabilities and uncertainties without a regular pattern (an
+    /// integer hash per cell), so both kernels see varied input.
+    fn varied_prediction(classes: usize, size: usize, seed: u64) -> Prediction {
+        let noise = |k: usize, i: usize, j: usize| {
+            let key = seed << 48 ^ (k as u64) << 32 ^ (i as u64) << 16 ^ j as u64;
+            let x = key.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            (x >> 40) as f32 / (1u64 << 24) as f32 + 1e-3
+        };
+        let raw = Array3::from_shape_fn((classes, size, size), |(k, i, j)| noise(k, i, j));
+        let total = raw.sum_axis(ndarray::Axis(0));
+        let probs = Array3::from_shape_fn((classes, size, size), |(k, i, j)| {
+            raw[(k, i, j)] / total[(i, j)]
+        });
+        let uncertainty = Array2::from_shape_fn((size, size), |(i, j)| noise(classes, i, j));
+        Prediction::new(probs, uncertainty).unwrap()
+    }
+
+    /// `count` squares of side `side` on a walk with steps of `step` metres along x
+    /// and 0.7 `step` along y, wrapping inside `extent`: they overlap and cross tiles.
+    fn walk_footprints(extent: &Rect, side: f64, step: f64, count: usize) -> Vec<Rect> {
+        (0..count)
+            .map(|i| {
+                let x0 = extent.x0 + (i as f64 * step) % (extent.width() - side);
+                let y0 = extent.y0 + (i as f64 * 0.7 * step) % (extent.height() - side);
+                Rect::new(x0, y0, x0 + side, y0 + side)
+            })
+            .collect()
+    }
 
     /// The kernel as compiled for baseline x86-64, whatever the CPU.
     fn baseline(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
@@ -786,12 +814,10 @@ mod tests {
                 TerrainMap::new(&config).unwrap(),
                 TerrainMap::new(&config).unwrap(),
             );
-            let pool: Vec<_> = (0..3)
-                .map(|s| synthetic_prediction(7, image, image, s))
-                .collect();
+            let pool: Vec<_> = (0..3).map(|s| varied_prediction(7, image, s)).collect();
             let extent = dispatched.grid().extent();
             let side = (image as f64 * gsd * 0.8).min(extent.width() / 2.0);
-            let footprints = sweep_footprints(&extent, side, step, 12);
+            let footprints = walk_footprints(&extent, side, step, 12);
             for (i, fp) in footprints.iter().enumerate() {
                 let prediction = &pool[i % pool.len()];
                 let a = dispatched.update_with(prediction, fp, fuse_tile).unwrap();

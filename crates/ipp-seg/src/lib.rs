@@ -43,19 +43,18 @@
 //! run on the CPU. The CUDA path is untested: every test and figure ran on the CPU.
 //!
 //! # Speed
-//! `cargo run --release -p ipp-seg --example bench_net -- [threads] [reps] [nchw|nhwc] [bf16]`
-//! (or `ipp bench net`) times three cases here and in PyTorch (`tools/bench_erfnet.py`, same
-//! net and shapes), alternating rounds in one run, and prints JSON with ours / PyTorch per
-//! case. Both engines use channels-last f32 unless told otherwise. The measured figures, with
-//! machine, date and command, are in `docs/PERFORMANCE.md`. Tests pin libtorch to one thread
+//! `ipp bench net` (crate `ipp-bench`) times three cases with this network and in PyTorch
+//! (`tools/bench_erfnet.py`, same net and shapes), alternating rounds in one run. Both
+//! engines use channels-last f32 unless bf16 is asked for. Tests pin libtorch to one thread
 //! per test process.
+//! The measured figures, with machine, date and command, are in `docs/PERFORMANCE.md`.
 //!
 //! # Precision
 //! `network.precision: bf16` runs every forward pass under libtorch's autocast
 //! ([`Autocast`], switched through `csrc/autocast.cpp` because tch 0.26 wraps only the CUDA
 //! switch): convolutions in bf16 on bf16 copies of the f32 weights, f32 logits out, so the
 //! loss, softmax, BatchNorm statistics and AdamW's master weights stay f32, as PyTorch's
-//! `torch.autocast("cpu", torch.bfloat16)`. `bench_net` takes `bf16` as a fourth argument.
+//! `torch.autocast("cpu", torch.bfloat16)`.
 //!
 //! # Differences from the reference
 //! - MC dropout keeps every BatchNorm layer in eval mode. The reference picks the layers to
@@ -75,7 +74,6 @@
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored
 //!   as float inside the network and as int64 in checkpoints.
 
-mod bench;
 mod checkpoint;
 mod config;
 mod data;
@@ -87,10 +85,6 @@ mod segmenter;
 mod train;
 mod uncertainty;
 
-pub use bench::{
-    BenchCase, BenchComparison, BenchOptions, BenchReport, CASES, bench_net, bench_pytorch,
-    compare_with_pytorch,
-};
 pub use checkpoint::{
     ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
 };

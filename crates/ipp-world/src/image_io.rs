@@ -6,6 +6,7 @@ use crate::{Result, WorldError};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
 use image::{GrayImage, ImageEncoder, RgbImage};
 use ipp_core::Palette;
+use ipp_core::fsutil::write_atomic_with;
 use std::path::Path;
 
 pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::DynamicImage> {
@@ -103,22 +104,22 @@ pub(crate) fn check_indices(labels: &GrayImage, palette: &Palette, path: &Path) 
     }
 }
 
-/// PNG with fast compression: worlds are large and written often.
+/// PNG with fast compression (worlds are large and written often), written atomically.
 pub(crate) fn write_png_rgb(img: &RgbImage, path: &Path) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(WorldError::io(path))?;
-    let encoder = PngEncoder::new_with_quality(
-        std::io::BufWriter::new(file),
-        CompressionType::Fast,
-        PngFilter::Adaptive,
-    );
-    encoder
-        .write_image(
-            img.as_raw(),
-            img.width(),
-            img.height(),
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(WorldError::image(path))
+    write_atomic_with(
+        path,
+        |file| {
+            PngEncoder::new_with_quality(file, CompressionType::Fast, PngFilter::Adaptive)
+                .write_image(
+                    img.as_raw(),
+                    img.width(),
+                    img.height(),
+                    image::ExtendedColorType::Rgb8,
+                )
+                .map_err(WorldError::image(path))
+        },
+        WorldError::io(path),
+    )
 }
 
 /// Nearest-neighbour resize that samples the source pixel under each target

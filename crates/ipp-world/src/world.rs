@@ -6,6 +6,7 @@ use crate::config::{AnnoFormat, GenericConfig, SyntheticConfig, WorldKind};
 use crate::image_io::{check_indices, write_png_rgb};
 use crate::{Result, WorldError};
 use image::{GrayImage, RgbImage};
+use ipp_core::fsutil::write_atomic_bytes;
 use ipp_core::{Grid, Palette, Rect};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -88,7 +89,7 @@ impl World {
         };
         let yaml = dir.join(WORLD_YAML);
         let text = serde_yaml_ng::to_string(&manifest).map_err(WorldError::yaml(&yaml))?;
-        std::fs::write(&yaml, text).map_err(WorldError::io(&yaml))?;
+        write_atomic_bytes(&yaml, text.as_bytes()).map_err(WorldError::io(&yaml))?;
         Ok(yaml)
     }
 
