@@ -11,8 +11,8 @@ setup:
 run: setup
 	cargo run --release -p ipp-cli -- run
 
-# Doc tests first so that the run closes with nextest's summary of all tests.
-test: setup
+# Lints and doc tests first so that the run closes with nextest's summary of all tests.
+test: setup lint
 	cargo fmt --all -- --check
 	cargo test --workspace --doc
 	cargo nextest run --workspace --no-fail-fast
