@@ -516,6 +516,22 @@ mod tests {
             converge.training.lr, demo.training.lr,
             "the rest is the demo's"
         );
+        let fine = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-fine.yaml"),
+        )
+        .unwrap();
+        assert_eq!(fine.simulator.gsd, 0.2);
+        assert_eq!(fine.pretraining.simulator.gsd, 0.2);
+        assert_eq!(fine.evaluation.simulator.gsd, 0.2);
+        assert_eq!(fine.network.width_multiplier, 0.5);
+        assert_eq!(
+            fine.training.patience_steps, converge.training.patience_steps,
+            "demo-fine extends demo-converge"
+        );
+        assert_eq!(
+            fine.pretraining.simulator.synthetic,
+            demo.pretraining.simulator.synthetic
+        );
         // The YAML written to a run folder reads back to the same configuration.
         let again =
             ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();

@@ -7,7 +7,10 @@
 //! a row two rows ahead took the update with a 20 ms pause between images from
 //! 3.6-3.8 to 2.5-2.7 ms (`map_bench paper 85 1 20`, three runs each, interleaved;
 //! four and eight rows ahead were no better).
-#![allow(unsafe_code, reason = "a prefetch hint is an intrinsic; it never reads or writes memory")]
+#![allow(
+    unsafe_code,
+    reason = "a prefetch hint is an intrinsic; it never reads or writes memory"
+)]
 
 /// Hints the CPU to start loading `data[start..start + len]` (clamped to `data`)
 /// into the caches. Never changes results.

@@ -4,7 +4,10 @@
 //! the optimiser's master weights) stays f32. tch 0.26 only wraps the CUDA switch, so
 //! `csrc/autocast.cpp` (built by `build.rs` against the same libtorch) provides the
 //! device-generic one.
-#![allow(unsafe_code, reason = "the autocast switch is a C++ call through the shim; each unsafe block states its contract")]
+#![allow(
+    unsafe_code,
+    reason = "the autocast switch is a C++ call through the shim; each unsafe block states its contract"
+)]
 
 use crate::{Result, SegError};
 use serde::{Deserialize, Serialize};
