@@ -107,8 +107,8 @@ pub const CASES: [&str; 3] = [
     "train_step_8x3x128x128",
 ];
 
-/// Times the three cases with this crate's network.
-pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
+/// Applies the thread count and seed of `opts` and returns the network it asks for.
+fn setup(opts: &BenchOptions) -> (Architecture, Backend) {
     if let Some(n) = opts.num_threads {
         tch::set_num_threads(n as i32);
     }
@@ -123,6 +123,12 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
         bf16: opts.bf16,
         ..Backend::cpu()
     };
+    (arch, backend)
+}
+
+/// Times the three cases with this crate's network.
+pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
+    let (arch, backend) = setup(opts);
     let net = ErfNet::new(arch, &backend)?;
     let opt_cpu = (Kind::Float, Device::Cpu);
     let small = Tensor::f_rand([8, 3, 128, 128], opt_cpu)?;
@@ -282,20 +288,7 @@ pub fn bench_mc_samples(
     samples: &[usize],
     mc_batch_size: usize,
 ) -> Result<Vec<McTiming>> {
-    if let Some(n) = opts.num_threads {
-        tch::set_num_threads(n as i32);
-    }
-    tch::manual_seed(0);
-    let arch = Architecture {
-        num_classes: opts.num_classes,
-        width_multiplier: opts.width_multiplier,
-        ..Architecture::default()
-    };
-    let backend = Backend {
-        channels_last: opts.channels_last,
-        bf16: opts.bf16,
-        ..Backend::cpu()
-    };
+    let (arch, backend) = setup(opts);
     let image = image::RgbImage::from_fn(image_px, image_px, |x, y| {
         image::Rgb([
             (x * 7 % 256) as u8,

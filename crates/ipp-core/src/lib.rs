@@ -11,7 +11,7 @@
 //!
 //! ```
 //! use ipp_core::{Camera, CameraConfig, Pose, UavSpec};
-//! # fn main() -> ipp_core::Result<()> {
+//! # fn main() -> Result<(), ipp_core::ConfigError> {
 //! // The reference camera: 400 x 400 px, 45 degree HALF angles.
 //! let camera = Camera::new(&CameraConfig::default())?;
 //! let start = Pose::new(30.0, 30.0, 30.0);
