@@ -501,6 +501,55 @@ mod tests {
         assert_eq!(validation_miou(&net, &val, &cfg).unwrap(), best);
     }
 
+    /// 32 x 32 px: a grey ramp that turns from dark to bright over 8 columns around
+    /// `edge`; class 1 left of `edge`, class 2 from it on.
+    fn ramp_pair(edge: u32) -> (RgbImage, GrayImage) {
+        let img = RgbImage::from_fn(32, 32, |x, _| {
+            let t = ((x as f32 - edge as f32) / 8.0 + 0.5).clamp(0.0, 1.0);
+            let v = (40.0 + 180.0 * t) as u8;
+            image::Rgb([v, v, v])
+        });
+        let label = GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < edge { 1 } else { 2 }]));
+        (img, label)
+    }
+
+    /// The network's mistakes lie at the class edge, where the dropout masks disagree, so
+    /// the mean MI of misclassified pixels exceeds that of correct ones: the uncertainty
+    /// the planners steer by points at what the network gets wrong.
+    #[test]
+    fn mc_dropout_uncertainty_is_higher_on_misclassified_pixels() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(3);
+        let cfg = TrainingConfig {
+            lr: 1e-2,
+            batch_size: 2,
+            max_epoch: 30,
+            patience: 30,
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let train: Vec<_> = (0..12).map(|i| ramp_pair(8 + (i % 6) * 3)).collect();
+        let test: Vec<_> = [9, 13, 17, 21, 25].map(ramp_pair).into();
+        let bayesian = Architecture {
+            dropout_prob: 0.3,
+            ..arch()
+        };
+        let (net, _) = pretrain(bayesian, &Backend::cpu(), &train, &test, &cfg).unwrap();
+        let mut segmenter = crate::McDropoutSegmenter::new(net, 16, 8).unwrap();
+        let eval = crate::evaluate(&mut segmenter, &test, Some(0)).unwrap();
+        assert!(
+            eval.report.miou > 0.5 && eval.report.accuracy < 1.0,
+            "the toy task is learnt, but not perfectly: {:?}",
+            eval.report
+        );
+        assert!(
+            eval.mean_uncertainty_wrong > 1.5 * eval.mean_uncertainty_correct,
+            "MI wrong {} vs correct {}",
+            eval.mean_uncertainty_wrong,
+            eval.mean_uncertainty_correct
+        );
+    }
+
     #[test]
     fn same_seed_same_run_and_patience_stops() {
         let _torch = crate::torch_test_lock();
