@@ -205,10 +205,10 @@ struct PlannerSummary {
     retrainings: RetrainingEnds,
 }
 
-/// Upper edges of the classes of best epoch / epochs run in [`RetrainingEnds`]; the
-/// last class holds the retrainings whose best epoch was their last, i.e. that were
-/// still improving when they stopped.
-const BEST_OVER_RUN_EDGES: [f64; 4] = [0.5, 0.75, 0.9, 1.0];
+/// Upper edges of the first classes of best epoch / epochs run in [`RetrainingEnds`];
+/// above the last edge come the retrainings whose best epoch was not their last, then
+/// those whose best epoch was their last, i.e. that were still improving when they stopped.
+const BEST_OVER_RUN_EDGES: [f64; 3] = [0.5, 0.75, 0.9];
 
 /// How the retrainings of one planner's runs ended: whether the schedule lets them
 /// converge (stop on the validation plateau) or cuts them off while still improving.
@@ -234,14 +234,14 @@ impl RetrainingEnds {
             ends.retrainings += 1;
             ends.stopped_on_plateau += usize::from(end.stopped_on_plateau);
             ends.max_epochs_run = ends.max_epochs_run.max(end.epochs_run);
-            let ratio = end.best_epoch as f64 / end.epochs_run as f64;
             let class = if end.best_epoch >= end.epochs_run {
                 4
             } else {
+                let ratio = end.best_epoch as f64 / end.epochs_run as f64;
                 BEST_OVER_RUN_EDGES
                     .iter()
                     .position(|&edge| ratio <= edge)
-                    .unwrap_or(3)
+                    .unwrap_or(BEST_OVER_RUN_EDGES.len())
             };
             ends.best_over_run[class] += 1;
         }
