@@ -204,7 +204,7 @@ pub fn run(
         let retrained = learner.retrain(&pairs, train_seed)?;
         learner.save(&dir.model(mission))?;
         let report = learner.evaluate(eval_seed)?;
-        progress.finish_mission(mission, labelled, &report);
+        progress.finish_mission(mission, labelled, &retrained, &report);
         log.result = Some(EvalRecord {
             labelled_images: labelled,
             best_epoch: retrained.best_epoch,

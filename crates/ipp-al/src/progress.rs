@@ -3,7 +3,7 @@
 //! terminal the bars are hidden (indicatif's default) and only the messages and
 //! mission results are printed, as plain lines.
 
-use crate::MissionLog;
+use crate::{MissionLog, Retrained};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use ipp_metrics::SegmentationReport;
 
@@ -80,13 +80,26 @@ impl Progress {
         }
     }
 
-    pub fn finish_mission(&self, mission: usize, labelled: usize, report: &SegmentationReport) {
+    pub fn finish_mission(
+        &self,
+        mission: usize,
+        labelled: usize,
+        retrained: &Retrained,
+        report: &SegmentationReport,
+    ) {
         self.missions.inc(1);
         let line = format!(
-            "mission {mission}: {labelled} labelled images -> mIoU {:.2} %, accuracy {:.2} %, ECE {:.2} %",
+            "mission {mission}: {labelled} labelled images -> mIoU {:.2} %, accuracy {:.2} %, ECE {:.2} % (kept epoch {} of {}, {})",
             100.0 * report.miou,
             100.0 * report.accuracy,
-            100.0 * report.ece
+            100.0 * report.ece,
+            retrained.best_epoch,
+            retrained.epochs_run,
+            if retrained.stopped_on_plateau {
+                "stopped on the plateau"
+            } else {
+                "ran to the epoch cap"
+            }
         );
         if self.missions.is_hidden() {
             self.log(&line);

@@ -171,12 +171,12 @@ pub fn train(
             loss_sum += loss.f_double_value(&[])?;
             loss_batches += 1;
             bar.set_message(format!(
-                "epoch {epoch}/{} loss {:.4} best val mIoU {:.3} (epoch {}, {} steps ago)",
+                "epoch {epoch}/{} loss {:.4} best val mIoU {:.3} (epoch {}), plateau {}",
                 cfg.max_epoch,
                 loss_sum / f64::from(loss_batches),
                 report.best_val_miou.max(0.0),
                 report.best_epoch,
-                report.steps - report.best_step,
+                plateau_progress(cfg, &report, epoch),
             ));
         }
         let val_miou = match &val_set {
@@ -213,6 +213,18 @@ pub fn train(
         restore(net, &best)?;
     }
     Ok(report)
+}
+
+/// How far the run is into the plateau that stops it, in the rule's own unit.
+fn plateau_progress(cfg: &TrainingConfig, report: &TrainReport, epoch: usize) -> String {
+    match cfg.patience_steps {
+        Some(patience) => format!("{}/{patience} steps", report.steps - report.best_step),
+        None => format!(
+            "{}/{} epochs",
+            (epoch - 1).saturating_sub(report.best_epoch),
+            cfg.patience
+        ),
+    }
 }
 
 /// The stopping rule after an epoch without a better validation mIoU.
@@ -626,6 +638,30 @@ mod tests {
         assert_eq!(r.steps - r.best_step, 6, "{r:?}");
         assert_eq!(r.steps, 2 * r.epochs.len());
         assert_eq!(r.best_step, 2 * r.best_epoch);
+    }
+
+    #[test]
+    fn progress_bar_counts_the_plateau_in_the_rules_unit() {
+        let report = TrainReport {
+            epochs: Vec::new(),
+            best_epoch: 3,
+            best_val_miou: 0.5,
+            stopped_early: false,
+            steps: 130,
+            best_step: 75,
+        };
+        let steps = TrainingConfig {
+            patience_steps: Some(200),
+            ..TrainingConfig::default()
+        };
+        assert_eq!(plateau_progress(&steps, &report, 6), "55/200 steps");
+        let epochs = TrainingConfig {
+            patience: 5,
+            ..TrainingConfig::default()
+        };
+        // In epoch 6, epochs 4 and 5 have ended without improving on epoch 3.
+        assert_eq!(plateau_progress(&epochs, &report, 6), "2/5 epochs");
+        assert_eq!(plateau_progress(&epochs, &report, 4), "0/5 epochs");
     }
 
     #[test]
