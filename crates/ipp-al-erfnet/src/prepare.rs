@@ -3,9 +3,13 @@
 //! that makes it: the mission world, the evaluation world's validation/test
 //! sets, and the pretrained network (source world -> dataset -> training).
 //! Each artefact is built in a temporary folder and renamed into place, so an
-//! interrupted preparation never leaves a half-written cache entry.
+//! interrupted preparation never leaves a half-written cache entry, and under an
+//! exclusive lock on `<entry>.lock`, so concurrent processes (the jobs of a sweep
+//! on one machine or on a cluster's shared filesystem) build each entry once: the
+//! others wait for it and then use it.
 
 use crate::ExperimentConfig;
+use fs4::fs_std::FileExt;
 use ipp_al::{AlError, Pair, Progress};
 use ipp_core::fsutil::{create_output_dir, remove_output_dir};
 use ipp_seg::save_checkpoint;
@@ -41,8 +45,26 @@ pub(crate) fn short_hex(hash: &[u8]) -> String {
     hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Builds `dir` with `build` into a sibling temporary folder, then renames it. Both
-/// are marked output folders, so only folders this tool made are ever replaced.
+/// Holds the exclusive lock on `dir`'s sibling `<entry>.lock` (created if absent)
+/// until dropped, waiting while another process holds it.
+fn lock_entry(dir: &Path) -> Result<std::fs::File, AlError> {
+    let path = dir.with_extension("lock");
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+    }
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| AlError::io(&path, e))?;
+    file.lock_exclusive().map_err(|e| AlError::io(&path, e))?;
+    Ok(file)
+}
+
+/// Builds `dir` with `build` into a sibling temporary folder, then renames it, under
+/// the entry's lock. Both are marked output folders, so only folders this tool made
+/// are ever replaced.
 fn build_once(
     dir: &Path,
     marker: &str,
@@ -51,12 +73,18 @@ fn build_once(
     if dir.join(marker).exists() {
         return Ok(());
     }
+    let _lock = lock_entry(dir)?;
+    // The process that held the lock before may have built it.
+    if dir.join(marker).exists() {
+        return Ok(());
+    }
     let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
     remove_output_dir(&tmp)?;
     create_output_dir(&tmp, "cache")?;
     build(&tmp)?;
-    // Another process (a parallel `ipp compare` or study) may have finished first:
-    // keep its entry, which a reader may be using, and drop ours.
+    // A process that does not take the lock (an older build of this tool, a
+    // filesystem without locks) may have finished first: keep its entry, which a
+    // reader may be using, and drop ours.
     let finished_elsewhere = || dir.join(marker).exists();
     if finished_elsewhere() {
         return Ok(remove_output_dir(&tmp)?);
@@ -213,7 +241,38 @@ mod tests {
             "theirs"
         );
         assert_eq!(std::fs::read_to_string(dir.join("done")).unwrap(), "first");
-        let leftovers = std::fs::read_dir(tmp.path()).unwrap().count();
-        assert_eq!(leftovers, 2, "temporary folders are removed");
+        let mut left: Vec<String> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(
+            left,
+            ["entry", "entry.lock", "other", "other.lock"],
+            "temporary folders are removed"
+        );
+    }
+
+    #[test]
+    fn concurrent_builders_of_one_entry_build_it_once() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("cache").join("entry");
+        let builds = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|scope| {
+            for _ in 0..4 {
+                scope.spawn(|| {
+                    build_once(&dir, "done", |t| {
+                        builds.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                        // Long enough for every other builder to find the entry missing.
+                        std::thread::sleep(std::time::Duration::from_millis(200));
+                        std::fs::write(t.join("done"), "built").map_err(|e| AlError::io(t, e))
+                    })
+                    .unwrap();
+                    // Whoever returns finds the whole entry.
+                    assert_eq!(std::fs::read_to_string(dir.join("done")).unwrap(), "built");
+                });
+            }
+        });
+        assert_eq!(builds.into_inner(), 1);
     }
 }

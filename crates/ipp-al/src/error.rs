@@ -26,6 +26,9 @@ pub enum AlError {
     InvalidConfig { path: PathBuf, cause: ConfigError },
     #[error(transparent)]
     ConfigValue(#[from] ConfigError),
+    /// A stop was requested (SIGTERM); the journal is committed, so a resume continues exactly.
+    #[error("stopped on request after a journaled step: resume the run to continue it")]
+    Stopped,
     #[error("resume: {0}")]
     ResumeMismatch(String),
     #[error(
@@ -37,6 +40,9 @@ pub enum AlError {
         evaluations: usize,
         expected: usize,
     },
+    /// A sweep's job list or folder that cannot be used as asked.
+    #[error("sweep: {0}")]
+    Sweep(String),
     #[error(transparent)]
     Core(#[from] ipp_core::CoreError),
     #[error(transparent)]

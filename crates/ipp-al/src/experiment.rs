@@ -15,6 +15,7 @@ use ipp_core::{Camera, Palette, Rect, Sensor};
 use ipp_map::{MapperConfig, TerrainMap};
 use ipp_plan::{PlannerConfig, build_planner};
 use ipp_world::SimulatorConfig;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the loop reads of the experiment's configuration: the run seed, the
 /// mission world and camera, the mapper and the planner. The network and its
@@ -38,11 +39,22 @@ pub fn world_extent(simulator: &SimulatorConfig) -> Rect {
     Rect::new(0.0, 0.0, w as f64 * simulator.gsd, h as f64 * simulator.gsd)
 }
 
+/// Ends the run with [`AlError::Stopped`] once `stop` is set. Called only right
+/// after a journal commit, so the resumed run repeats nothing and loses nothing.
+fn stop_point(stop: &AtomicBool) -> Result<(), AlError> {
+    if stop.load(Ordering::Relaxed) {
+        Err(AlError::Stopped)
+    } else {
+        Ok(())
+    }
+}
+
 /// Journals the mission into the run folder.
 struct RunStore<'a> {
     dir: &'a RunDir,
     state: &'a mut RunState,
     progress: &'a Progress,
+    stop: &'a AtomicBool,
 }
 
 impl MissionStore for RunStore<'_> {
@@ -66,7 +78,8 @@ impl MissionStore for RunStore<'_> {
 
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
         self.state.set_mission(log.clone());
-        self.state.commit(&self.dir.state())
+        self.state.commit(&self.dir.state())?;
+        stop_point(self.stop)
     }
 
     fn on_step(&mut self, log: &MissionLog) {
@@ -90,7 +103,10 @@ fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
         .collect()
 }
 
-/// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`.
+/// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`. Once
+/// `stop` is set (a SIGTERM handler sets it when the cluster is about to kill the
+/// job) the run ends with [`AlError::Stopped`] after its next journal commit.
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     cfg: &LoopConfig<'_>,
     dir: &RunDir,
@@ -99,6 +115,7 @@ pub fn run(
     palette: &Palette,
     learner: &mut dyn Learner,
     progress: &Progress,
+    stop: &AtomicBool,
 ) -> Result<RunState, AlError> {
     let yaml = cfg.yaml;
     let about_learner = learner.describe();
@@ -126,6 +143,7 @@ pub fn run(
         state.pretrained = Some(EvalRecord::pretrained(report));
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg, &about_learner)?;
+        stop_point(stop)?;
     }
     if let Some(last) = state.missions.iter().rev().find(|m| m.result.is_some()) {
         learner.load(&dir.model(last.mission))?;
@@ -176,6 +194,7 @@ pub fn run(
                 dir,
                 state: &mut state,
                 progress,
+                stop,
             };
             fly(
                 &spec,
@@ -215,6 +234,9 @@ pub fn run(
         state.set_mission(log);
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg, &about_learner)?;
+        if mission + 1 < cfg.planner.num_missions {
+            stop_point(stop)?;
+        }
     }
     progress.done();
     Ok(state)

@@ -25,7 +25,9 @@ mod progress;
 mod records;
 mod run_dir;
 pub mod seeds;
+pub mod slurm;
 mod state;
+pub mod sweep;
 
 pub use error::AlError;
 pub use experiment::LoopConfig;

@@ -3,7 +3,9 @@
 //! take well under a second, so every interruption point can be tried.
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
+use ipp_al::compare::CompareOptions;
 use ipp_al::mission::{MissionSpec, MissionStore, fly};
+use ipp_al::sweep::{JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
     AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress, Retrained, RunDir,
     RunState, experiment,
@@ -19,6 +21,7 @@ use ndarray::{Array2, Array3};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// A 120 m world seen in 32 px images from 10 m (0.625 m/px, as the world), two
 /// short missions of a planner that replans from the map.
@@ -100,6 +103,19 @@ impl Setup {
         sensor: &mut CrashingSensor,
         learner: &mut RecordingLearner,
     ) -> Result<RunState, AlError> {
+        self.run_until(root, mode, yaml, sensor, learner, &AtomicBool::new(false))
+    }
+
+    /// [`Setup::run`] that stops once `stop` is set.
+    fn run_until(
+        &self,
+        root: &Path,
+        mode: OpenMode,
+        yaml: &str,
+        sensor: &mut CrashingSensor,
+        learner: &mut RecordingLearner,
+        stop: &AtomicBool,
+    ) -> Result<RunState, AlError> {
         let dir = RunDir::open(root, mode)?;
         experiment::run(
             &self.loop_config(yaml),
@@ -109,6 +125,7 @@ impl Setup {
             self.world.palette(),
             learner,
             &Progress::new(true),
+            stop,
         )
     }
 }
@@ -431,6 +448,104 @@ fn a_run_interrupted_anywhere_resumes_to_the_uninterrupted_result() {
     }
 }
 
+#[test]
+fn a_run_asked_to_stop_ends_after_each_journaled_step_and_resumes_exactly() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = setup
+        .run(
+            &tmp.path().join("reference"),
+            OpenMode::New,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+    // The stop is requested before the run starts: every invocation commits one step
+    // (the pretrained evaluation, one image, a mission's end or a retraining) and stops.
+    let root = tmp.path().join("stopped");
+    let stop = AtomicBool::new(true);
+    let mut mode = OpenMode::New;
+    let mut stops = 0;
+    let state = loop {
+        let mut learner = RecordingLearner::default();
+        let sensor = &mut setup.sensor(None);
+        match setup.run_until(&root, mode, CONFIG, sensor, &mut learner, &stop) {
+            Ok(state) => break state,
+            Err(AlError::Stopped) => stops += 1,
+            Err(other) => panic!("stop {stops}: {other}"),
+        }
+        mode = OpenMode::Resume;
+    };
+    assert_eq!(state, reference);
+    assert_eq!(collected_images(&root), reference.labelled());
+    // The pretrained evaluation, every image, each mission's end and each retraining
+    // but the last (a finished run does not report a stop).
+    let missions = reference.missions.len();
+    assert_eq!(stops, 1 + reference.labelled() + missions + missions - 1);
+    for file in ["metrics.csv", "metrics.json", "summary.md"] {
+        assert_eq!(
+            read(&root.join(file)),
+            read(&tmp.path().join("reference").join(file)),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path();
+    let sweep = Sweep::new(&["fixed-horizon".into(), "lawnmower".into()], &[5], 2).unwrap();
+    sweep.save(root).unwrap();
+    let (finished, stopped) = (sweep.job("0").unwrap(), sweep.job("1").unwrap());
+    let run = |job: &RunJob, mode, stop| {
+        setup.run_until(
+            &job.folder(root),
+            mode,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+            &AtomicBool::new(stop),
+        )
+    };
+    run(&finished, OpenMode::New, false).unwrap();
+    assert!(matches!(
+        run(&stopped, OpenMode::New, true),
+        Err(AlError::Stopped)
+    ));
+
+    let options = CompareOptions::default();
+    let collected = collect(root, &sweep, &options).unwrap();
+    assert_eq!(
+        collected.missing,
+        [(
+            stopped.clone(),
+            JobStatus::Started {
+                trained_missions: 0
+            }
+        )]
+    );
+    let missing = read(&root.join("missing.txt"));
+    assert!(
+        missing.starts_with("run/lawnmower/seed_5\tstarted"),
+        "{missing}"
+    );
+    let csv = read(&root.join("compare.csv"));
+    assert!(
+        csv.contains("fixed-horizon") && !csv.contains("lawnmower"),
+        "{csv}"
+    );
+    assert!(collected.markdown.unwrap().contains("fixed-horizon"));
+
+    run(&stopped, OpenMode::Resume, false).unwrap();
+    let collected = collect(root, &sweep, &options).unwrap();
+    assert!(collected.missing.is_empty());
+    assert!(!root.join("missing.txt").exists());
+    assert!(read(&root.join("compare.csv")).contains("lawnmower"));
+}
+
 /// A run that crashed after `captures` images of its first mission.
 fn crashed_run(setup: &Setup, root: &Path, captures: usize) -> String {
     let err = setup
@@ -456,6 +571,7 @@ fn resume_error(setup: &Setup, root: &Path, loop_config: &LoopConfig<'_>) -> Str
         setup.world.palette(),
         &mut RecordingLearner::default(),
         &Progress::new(true),
+        &AtomicBool::new(false),
     )
     .unwrap_err();
     match err {

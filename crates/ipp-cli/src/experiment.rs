@@ -1,14 +1,16 @@
 //! `ipp run` and `ipp compare`.
 
 use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, warn_off_palette};
-use anyhow::{Context, Result, bail};
-use ipp_al::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
-use ipp_al::{OpenMode, Progress, RunDir, RunState, learning_curve, results_table};
+use anyhow::{Context, Result};
+use ipp_al::compare::CompareOptions;
+use ipp_al::sweep::{RunJob, Sweep, collect};
+use ipp_al::{OpenMode, Progress, RunDir, RunState, results_table};
 use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
-use ipp_plan::PlannerKind;
 use ipp_world::SimulatedCamera;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
@@ -79,21 +81,32 @@ pub struct CompareArgs {
     quiet: bool,
 }
 
+/// A flag that SIGTERM sets: the run stops after its next journaled step (see
+/// [`ipp_al::experiment::run`]), so a cluster's warning before a kill loses nothing.
+pub(crate) fn stop_on_sigterm() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))
+        .context("cannot install the SIGTERM handler")?;
+    Ok(stop)
+}
+
 /// Makes the cache folder absolute, so a resumed run finds it from any directory.
-fn absolute_cache(cfg: &mut ExperimentConfig) -> Result<()> {
+pub(crate) fn absolute_cache(cfg: &mut ExperimentConfig) -> Result<()> {
     if cfg.cache_dir.is_relative() {
         cfg.cache_dir = std::env::current_dir()?.join(&cfg.cache_dir);
     }
     Ok(())
 }
 
-/// Flies the experiment of `cfg` in `dir` with already prepared data.
-fn run_one(
+/// Flies the experiment of `cfg` in `dir` with already prepared data, until done
+/// or until `stop` is set.
+pub(crate) fn run_one(
     cfg: &ExperimentConfig,
     dir: &RunDir,
     mode: OpenMode,
     prepared: &Prepared,
     progress: &Progress,
+    stop: &AtomicBool,
 ) -> Result<RunState> {
     let mut sensor = SimulatedCamera::new(prepared.world.clone(), &cfg.simulator.sensor)?;
     let mut learner = ErfnetLearner::new(
@@ -112,16 +125,18 @@ fn run_one(
         prepared.world.palette(),
         &mut learner,
         progress,
+        stop,
     )?)
 }
 
 /// Warns about label pixels the mission world's loader mapped to ignore.
-fn warn_prepared(prepared: &Prepared) {
+pub(crate) fn warn_prepared(prepared: &Prepared) {
     warn_off_palette("mission world", prepared.world.off_palette_pixels());
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
+    let stop = stop_on_sigterm()?;
     let (cfg, root, mode) = match &args.resume {
         Some(dir) => {
             let path = dir.join("config.yaml");
@@ -160,7 +175,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
-    let state = run_one(&cfg, &dir, mode, &prepared, &progress)?;
+    let state = run_one(&cfg, &dir, mode, &prepared, &progress, &stop)?;
     if !args.quiet {
         println!("\n{}", results_table(&state));
         println!(
@@ -172,11 +187,57 @@ pub fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn compare(args: &CompareArgs) -> Result<()> {
-    if args.planners.is_empty() || args.seeds.is_empty() {
-        bail!("--planners and --seeds must each name at least one value");
+/// The configuration of `job`: the sweep's `base` (read from `origin`) with the
+/// job's planner and seed, validated.
+pub(crate) fn job_config(
+    base: &ExperimentConfig,
+    origin: &Path,
+    job: &RunJob,
+) -> Result<ExperimentConfig> {
+    let overrides = Overrides {
+        planner: Some(&job.planner),
+        seed: Some(job.seed),
+        ..Overrides::default()
+    };
+    finish_config(base.clone(), origin, &overrides)
+}
+
+/// How a job opens its run folder: over an earlier run with `force`, else a
+/// journaled run resumes and anything else starts.
+fn job_mode(folder: &Path, force: bool) -> OpenMode {
+    if force {
+        OpenMode::Force
+    } else if folder.join("state.json").is_file() {
+        OpenMode::Resume
+    } else {
+        OpenMode::New
     }
+}
+
+/// Writes the comparison of the finished runs in `root` and prints it; an
+/// unfinished run is named (and listed in `missing.txt`) instead of compared.
+pub(crate) fn collect_and_print(
+    root: &Path,
+    sweep: &Sweep,
+    options: &CompareOptions,
+) -> Result<usize> {
+    let collected = collect(root, sweep, options)?;
+    if let Some(md) = &collected.markdown {
+        println!("\n{md}");
+        println!(
+            "comparison: {} (compare.png, compare.md, compare.json, compare.csv)",
+            root.display()
+        );
+    }
+    for (job, status) in &collected.missing {
+        eprintln!("not finished: {} ({status})", job.id());
+    }
+    Ok(collected.missing.len())
+}
+
+pub fn compare(args: &CompareArgs) -> Result<()> {
     let started = Instant::now();
+    let stop = stop_on_sigterm()?;
     let mut cfg = args.config.load(&Overrides {
         missions: args.missions,
         threads: args.threads,
@@ -184,69 +245,39 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         ..Overrides::default()
     })?;
     absolute_cache(&mut cfg)?;
+    let sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
     // Every run's configuration is checked before the first one starts.
-    let mut plan = Vec::new();
-    for planner in &args.planners {
-        let mut configs = Vec::new();
-        for &seed in &args.seeds {
-            let overrides = Overrides {
-                planner: Some(planner),
-                seed: Some(seed),
-                ..Overrides::default()
-            };
-            configs.push(finish_config(
-                cfg.clone(),
-                args.config.origin(),
-                &overrides,
-            )?);
-        }
-        plan.push((PlannerKind::parse(planner)?, configs));
-    }
+    let plan = sweep
+        .runs()
+        .into_iter()
+        .map(|job| Ok((job_config(&cfg, args.config.origin(), &job)?, job)))
+        .collect::<Result<Vec<_>>>()?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    sweep.save(&args.out)?;
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
-    let mut runs = Vec::new();
-    for (kind, configs) in plan {
-        let mut curves = Vec::new();
-        for run_cfg in configs {
-            let (planner, seed) = (kind.name(), run_cfg.seed);
-            let root = run_folder(&args.out, planner, seed);
-            let mode = if args.force {
-                OpenMode::Force
-            } else if root.join("state.json").is_file() {
-                OpenMode::Resume
-            } else {
-                OpenMode::New
-            };
-            if !args.quiet {
-                eprintln!("== {planner}, seed {seed} -> {}", root.display());
-            }
-            let dir = RunDir::open(&root, mode)?;
-            let state = run_one(&run_cfg, &dir, mode, &prepared, &progress)?;
-            curves.push(SeedCurve {
-                seed,
-                curve: learning_curve(&state),
-            });
+    for (run_cfg, job) in plan {
+        let root = job.folder(&args.out);
+        let mode = job_mode(&root, args.force);
+        if !args.quiet {
+            eprintln!(
+                "== {}, seed {} -> {}",
+                job.planner,
+                job.seed,
+                root.display()
+            );
         }
-        runs.push(PlannerRuns {
-            planner: kind.name().to_owned(),
-            runs: curves,
-        });
+        let dir = RunDir::open(&root, mode)?;
+        run_one(&run_cfg, &dir, mode, &prepared, &progress, &stop)?;
     }
     let options = CompareOptions {
         target: args.target.map(|t| t / 100.0),
         classes: cfg.class_labels()?,
     };
-    let md = write_comparison(&args.out, &runs, &options)?;
-    println!("\n{md}");
-    println!(
-        "comparison: {} (compare.png, compare.md, compare.json, compare.csv); {:.0} s",
-        args.out.display(),
-        started.elapsed().as_secs_f64()
-    );
+    // Every run has just finished: nothing is missing.
+    collect_and_print(&args.out, &sweep, &options)?;
+    println!("{:.0} s", started.elapsed().as_secs_f64());
     Ok(())
-}
-
-fn run_folder(out: &Path, planner: &str, seed: u64) -> PathBuf {
-    out.join(planner).join(format!("seed_{seed}"))
 }

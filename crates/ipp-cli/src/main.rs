@@ -8,6 +8,7 @@ mod data;
 mod experiment;
 mod network;
 mod studies;
+mod sweep;
 
 use anyhow::{Result, anyhow};
 use clap::{Parser, Subcommand};
@@ -32,6 +33,9 @@ enum Command {
     Run(experiment::RunArgs),
     /// Run the experiment for several planners and seeds and plot the comparison.
     Compare(experiment::CompareArgs),
+    /// A planner x seed sweep as independent jobs: run locally or on Slurm, status, collect.
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
     /// Synthetic worlds.
     #[command(subcommand)]
     World(data::WorldCommand),
@@ -171,6 +175,7 @@ fn main() {
     let result = match cli.command {
         Command::Run(a) => experiment::run(&a),
         Command::Compare(a) => experiment::compare(&a),
+        Command::Sweep(c) => sweep::sweep(&c),
         Command::World(c) => data::world(&c),
         Command::Dataset(c) => data::dataset(&c),
         Command::Pretrain(a) => network::pretrain(&a),
@@ -181,6 +186,14 @@ fn main() {
         Command::Experiment(c) => studies::study(&c),
     };
     if let Err(e) = result {
+        let stopped = e
+            .chain()
+            .any(|c| matches!(c.downcast_ref(), Some(ipp_al::AlError::Stopped)));
+        if stopped {
+            // SIGTERM: the journal is committed; a distinct status tells a scheduler to requeue.
+            eprintln!("stopped: {e:#}");
+            std::process::exit(ipp_al::sweep::EXIT_STOPPED);
+        }
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }

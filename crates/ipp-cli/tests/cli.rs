@@ -1108,3 +1108,250 @@ fn bench_plan_writes_each_planners_flight() {
     );
     assert_eq!(read(&users.join("notes.txt")), "keep");
 }
+
+/// The `ipp` process of `args`, started (stdout and stderr piped).
+fn spawn_ipp(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_ipp"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("ipp starts")
+}
+
+/// Images journaled so far in the run folder `run` (0 before its first commit).
+fn journaled_steps(run: &Path) -> usize {
+    std::fs::read_to_string(run.join("state.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .map_or(0, |v| {
+            v["missions"].as_array().map_or(0, |m| {
+                m.iter()
+                    .map(|m| m["steps"].as_array().map_or(0, Vec::len))
+                    .sum()
+            })
+        })
+}
+
+#[test]
+fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    let (whole, stopped) = (tmp.path().join("whole"), tmp.path().join("stopped"));
+    let run = |out: &Path| {
+        [
+            "run",
+            "-q",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(out),
+            "--threads",
+            "1",
+        ]
+        .map(str::to_owned)
+    };
+    run_ok(&run(&whole).each_ref().map(String::as_str));
+
+    let child = spawn_ipp(&run(&stopped).each_ref().map(String::as_str));
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while journaled_steps(&stopped) < 3 {
+        assert!(Instant::now() < deadline, "no progress within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(75), "{err}");
+    assert!(err.contains("stopped") && err.contains("resume"), "{err}");
+    assert!(!stopped.join("missions/mission_01/poses.csv").exists());
+
+    run_ok(&["run", "-q", "--resume", s(&stopped), "--threads", "1"]);
+    assert_eq!(
+        metrics_without_timing(&whole),
+        metrics_without_timing(&stopped)
+    );
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(
+        count(&whole),
+        count(&stopped),
+        "no image lost or duplicated"
+    );
+}
+
+/// `ipp sweep run` of the tiny config for 2 planners x 2 seeds, one mission.
+fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, backend: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "sweep",
+        "run",
+        "-q",
+        "--config",
+        s(cfg),
+        "--out",
+        s(out),
+        "--planners",
+        "lawnmower,fixed-horizon",
+        "--seeds",
+        "0,1",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+    ];
+    args.extend_from_slice(backend);
+    args
+}
+
+/// The sweep's comparison and every run's metrics.
+fn sweep_results(out: &Path) -> Vec<String> {
+    let mut results = vec![
+        read(&out.join("compare.csv")),
+        read(&out.join("compare.md")),
+    ];
+    for run in [
+        "lawnmower/seed_0",
+        "lawnmower/seed_1",
+        "fixed-horizon/seed_0",
+        "fixed-horizon/seed_1",
+    ] {
+        results.push(metrics_without_timing(&out.join(run)));
+    }
+    results
+}
+
+#[test]
+fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (cmp, sweep) = (tmp.path().join("cmp"), tmp.path().join("sweep"));
+    run_ok(&[
+        "compare",
+        "-q",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&cmp),
+        "--planners",
+        "lawnmower,fixed-horizon",
+        "--seeds",
+        "0,1",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+    ]);
+    run_ok(&sweep_args(
+        &cfg,
+        &sweep,
+        &["--backend", "local", "--jobs", "2"],
+    ));
+    assert_eq!(sweep_results(&sweep), sweep_results(&cmp));
+    assert!(sweep.join("logs/run/fixed-horizon/seed_1.log").is_file());
+    assert!(!sweep.join("missing.txt").exists());
+
+    let status = ipp(&["sweep", "status", s(&sweep)]);
+    let text = String::from_utf8_lossy(&status.stdout);
+    assert!(
+        text.contains("run/lawnmower/seed_1\tdone") && text.contains("4 jobs: 4 done"),
+        "{text}"
+    );
+    // A finished job exits at once, without touching its run.
+    let started = Instant::now();
+    let job = ipp(&["sweep", "job", s(&sweep), "run/lawnmower/seed_0"]);
+    assert!(
+        job.status.success() && String::from_utf8_lossy(&job.stdout).contains("finished already")
+    );
+    assert!(started.elapsed() < Duration::from_secs(5));
+
+    // Collect compares what finished and names what did not.
+    std::fs::remove_dir_all(sweep.join("fixed-horizon/seed_1")).unwrap();
+    let out = ipp(&["sweep", "collect", s(&sweep)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("not finished: run/fixed-horizon/seed_1 (pending)"),
+        "{err}"
+    );
+    assert_eq!(
+        read(&sweep.join("missing.txt")),
+        "run/fixed-horizon/seed_1\tpending\n"
+    );
+    assert!(read(&sweep.join("compare.csv")).contains("fixed-horizon"));
+    // A second sweep with another configuration into the same folder is refused.
+    let other = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 50.0"));
+    fails_with(
+        &sweep_args(&other, &sweep, &[]),
+        "holds another configuration",
+    );
+}
+
+#[test]
+fn slurm_dry_run_prints_the_scripts_and_bad_options_fail_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let out = tmp.path().join("sweep");
+    let slurm = [
+        "--backend",
+        "slurm",
+        "--dry-run",
+        "--partition",
+        "batch",
+        "--time",
+        "2:00:00",
+        "--cpus-per-task",
+        "2",
+        "--mem",
+        "4G",
+        "--account",
+        "lab",
+        "--signal-before",
+        "60",
+        "--sbatch-option=--qos=long",
+    ];
+    let dry = ipp(&sweep_args(&cfg, &out, &slurm));
+    let text = String::from_utf8_lossy(&dry.stdout);
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    for line in [
+        "#SBATCH --job-name=ipp-prepare\n",
+        "#SBATCH --partition=batch\n#SBATCH --account=lab\n#SBATCH --time=2:00:00\n#SBATCH --cpus-per-task=2\n#SBATCH --mem=4G\n#SBATCH --qos=long\n",
+        "#SBATCH --array=0-3\n#SBATCH --requeue\n#SBATCH --signal=B:TERM@60\n",
+        " sweep job '",
+        "--dependency=afterok:<prepare>",
+        "--dependency=afterany:<runs>",
+    ] {
+        assert!(text.contains(line), "{line:?} not in:\n{text}");
+    }
+    assert!(!out.exists(), "a dry run writes nothing");
+
+    let bad = |extra: &[&str], needle: &str| {
+        let mut args = sweep_args(&cfg, &out, &["--backend", "slurm"]);
+        args.extend_from_slice(extra);
+        fails_with(&args, needle);
+        assert!(!out.exists(), "{extra:?}: nothing written");
+    };
+    bad(&["--cpus-per-task", "0"], "--cpus-per-task");
+    bad(&["--time", "2h"], "not a Slurm time limit");
+    bad(&["--partition", "gpu queue"], "--partition");
+    bad(
+        &["--time", "1", "--signal-before", "120"],
+        "not shorter than the time limit",
+    );
+    let cpu = tiny_config(tmp.path(), |t| {
+        t.replace("  width_multiplier", "  device: cpu\n  width_multiplier")
+    });
+    let mut args = sweep_args(&cpu, &out, &["--backend", "slurm", "--gres", "gpu:1"]);
+    args.push("--dry-run");
+    fails_with(&args, "asks for a GPU, but network.device is cpu");
+}

@@ -1,0 +1,518 @@
+//! `ipp sweep`: the runs of `ipp compare` as independent jobs in one sweep folder
+//! (see [`ipp_al::sweep`]), run by separate local processes or by Slurm.
+
+use crate::experiment::{
+    absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm, warn_prepared,
+};
+use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, positive};
+use anyhow::{Context, Result, bail};
+use clap::Subcommand;
+use ipp_al::compare::CompareOptions;
+use ipp_al::slurm::{SlurmOptions, requests_gpu, scripts};
+use ipp_al::sweep::{EXIT_STOPPED, JobStatus, RunJob, Sweep};
+use ipp_al::{AlError, OpenMode, Progress, RunDir};
+use ipp_al_erfnet::ExperimentConfig;
+use ipp_al_erfnet::prepare::prepare;
+use ipp_seg::DeviceChoice;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+#[derive(Subcommand, Debug)]
+pub enum SweepCommand {
+    /// Write the sweep folder (job list, configuration) and run its jobs: here, N at a
+    /// time, or as Slurm jobs (preparation, a job array of the runs, collect).
+    Run(Box<SweepRunArgs>),
+    /// The preparation job: build the shared cache (worlds, datasets, pretrained network).
+    Prepare {
+        dir: PathBuf,
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// One run job: its id (run/<planner>/seed_<seed>) or index (the array task id).
+    /// Resumes a journaled run; a finished one exits at once.
+    Job {
+        dir: PathBuf,
+        job: String,
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Compare the finished runs (compare.png/.md/.json/.csv); list the others in missing.txt.
+    Collect {
+        dir: PathBuf,
+        /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
+        #[arg(long)]
+        target: Option<f64>,
+    },
+    /// Each job's state: pending, started, done or failed, with Slurm's where it was submitted.
+    Status { dir: PathBuf },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// Separate `ipp sweep job` processes on this machine.
+    Local,
+    /// sbatch scripts in <out>/slurm/, submitted as a dependency chain.
+    Slurm,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SweepRunArgs {
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Sweep folder; each run goes to <out>/<planner>/seed_<seed>.
+    #[arg(long, short)]
+    out: PathBuf,
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "lawnmower,image,frontier,fixed-horizon"
+    )]
+    planners: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+    seeds: Vec<u64>,
+    /// Missions per run (overrides planner.num_missions).
+    #[arg(long)]
+    missions: Option<usize>,
+    /// Network threads of each job [default: local: the CPUs / --jobs; slurm: --cpus-per-task].
+    #[arg(long, value_parser = positive)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    precision: PrecisionArg,
+    #[arg(long, value_enum, default_value_t = Backend::Local)]
+    backend: Backend,
+    /// Local backend: jobs run at once.
+    #[arg(long, default_value_t = 1, value_parser = positive)]
+    jobs: usize,
+    #[command(flatten)]
+    slurm: SlurmArgs,
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// Options of the Slurm backend (sbatch's names).
+#[derive(clap::Args, Debug)]
+struct SlurmArgs {
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit of each job (Slurm's formats: MM, HH:MM:SS, D-HH:MM, ...).
+    #[arg(long, default_value = "1-00:00:00")]
+    time: String,
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// Memory per job, e.g. 16G.
+    #[arg(long)]
+    mem: Option<String>,
+    /// Generic resources of the preparation and run jobs, e.g. gpu:1.
+    #[arg(long)]
+    gres: Option<String>,
+    #[arg(long)]
+    account: Option<String>,
+    /// Seconds before the time limit at which a run is asked to stop and requeued.
+    #[arg(long, default_value_t = 300)]
+    signal_before: u64,
+    /// A further sbatch option for every job, e.g. --sbatch-option=--qos=long (repeatable).
+    #[arg(long = "sbatch-option", allow_hyphen_values = true)]
+    extra: Vec<String>,
+    /// Print the scripts and the sbatch commands; write and submit nothing.
+    #[arg(long)]
+    dry_run: bool,
+}
+
+impl SlurmArgs {
+    fn options(&self) -> SlurmOptions {
+        SlurmOptions {
+            partition: self.partition.clone(),
+            time: self.time.clone(),
+            cpus_per_task: self.cpus_per_task,
+            mem: self.mem.clone(),
+            gres: self.gres.clone(),
+            account: self.account.clone(),
+            signal_before: self.signal_before,
+            extra: self.extra.clone(),
+        }
+    }
+}
+
+/// The base configuration every job of a sweep starts from.
+const SWEEP_CONFIG: &str = "config.yaml";
+
+/// Job ids of a submitted sweep, in `slurm/submitted.json`.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Submitted {
+    prepare: String,
+    runs: String,
+    collect: String,
+}
+
+pub fn sweep(cmd: &SweepCommand) -> Result<()> {
+    match cmd {
+        SweepCommand::Run(args) => run(args),
+        SweepCommand::Prepare { dir, quiet } => {
+            let cfg = sweep_config(dir)?;
+            let prepared = prepare(&cfg, &Progress::new(*quiet))?;
+            warn_prepared(&prepared);
+            Ok(())
+        }
+        SweepCommand::Job { dir, job, quiet } => run_job(dir, job, *quiet),
+        SweepCommand::Collect { dir, target } => {
+            let sweep = Sweep::load(dir)?;
+            collect_sweep(dir, &sweep, target.map(|t| t / 100.0)).map(|_| ())
+        }
+        SweepCommand::Status { dir } => status(dir),
+    }
+}
+
+/// The sweep's base configuration, as `ipp sweep run` wrote it.
+fn sweep_config(dir: &Path) -> Result<ExperimentConfig> {
+    let path = dir.join(SWEEP_CONFIG);
+    let cfg = ExperimentConfig::read_file(&path)?;
+    finish_config(cfg, &path, &Overrides::default())
+}
+
+fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize> {
+    let options = CompareOptions {
+        target,
+        classes: sweep_config(dir)?.class_labels()?,
+    };
+    collect_and_print(dir, sweep, &options)
+}
+
+fn run(args: &SweepRunArgs) -> Result<()> {
+    let slurm = args.slurm.options();
+    let threads = args.threads.unwrap_or(match args.backend {
+        Backend::Local => {
+            let cpus = std::thread::available_parallelism().map_or(1, usize::from);
+            (cpus / args.jobs).max(1)
+        }
+        Backend::Slurm => slurm.cpus_per_task,
+    });
+    let mut cfg = args.config.load(&Overrides {
+        missions: args.missions,
+        threads: Some(threads),
+        precision: args.precision.precision,
+        ..Overrides::default()
+    })?;
+    absolute_cache(&mut cfg)?;
+    let sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
+    // Every job's configuration is checked before anything is written.
+    for job in sweep.runs() {
+        job_config(&cfg, args.config.origin(), &job)?;
+    }
+    if args.backend == Backend::Slurm {
+        slurm.validate()?;
+        check_device(&cfg, &slurm)?;
+    }
+    let yaml = cfg.to_yaml()?;
+    let out = absolute(&args.out)?;
+    if args.backend == Backend::Slurm && args.slurm.dry_run {
+        return print_slurm(&sweep, &out, &slurm);
+    }
+    write_sweep(&out, &sweep, &yaml)?;
+    match args.backend {
+        Backend::Local => run_local(&out, &sweep, &cfg, args.jobs, args.quiet),
+        Backend::Slurm => submit(&out, &sweep, &slurm),
+    }
+}
+
+fn absolute(path: &Path) -> Result<PathBuf> {
+    Ok(if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()?.join(path)
+    })
+}
+
+/// A GPU asked of Slurm must be one the network uses, and a network that must
+/// run on CUDA needs one asked for.
+fn check_device(cfg: &ExperimentConfig, slurm: &SlurmOptions) -> Result<()> {
+    let gpu = slurm.gres.as_deref().is_some_and(requests_gpu);
+    match cfg.network.device {
+        DeviceChoice::Cpu if gpu => bail!(
+            "--gres {} asks for a GPU, but network.device is cpu: set network.device to cuda or auto, or drop --gres",
+            slurm.gres.as_deref().unwrap_or_default()
+        ),
+        DeviceChoice::Cuda if !gpu => bail!(
+            "network.device is cuda, but no GPU is requested: add --gres gpu:1 (or set network.device to auto or cpu)"
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// Writes `sweep.json` and the base `config.yaml`; a folder holding another
+/// sweep or configuration is refused.
+fn write_sweep(out: &Path, sweep: &Sweep, yaml: &str) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let path = out.join(SWEEP_CONFIG);
+    match std::fs::read_to_string(&path) {
+        Ok(existing) if existing != yaml => bail!(
+            "{} holds another configuration: continue that sweep with its own options, or choose another folder",
+            path.display()
+        ),
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            ipp_core::fsutil::write_atomic_bytes(&path, yaml.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    }
+    Ok(sweep.save(out)?)
+}
+
+/// The log file of a job's process.
+fn job_log(out: &Path, job: &RunJob) -> PathBuf {
+    out.join("logs").join(format!("{}.log", job.id()))
+}
+
+/// Prepares the cache here, then runs `jobs` job processes at a time and collects.
+fn run_local(
+    out: &Path,
+    sweep: &Sweep,
+    cfg: &ExperimentConfig,
+    jobs: usize,
+    quiet: bool,
+) -> Result<()> {
+    let prepared = prepare(cfg, &Progress::new(quiet))?;
+    warn_prepared(&prepared);
+    drop(prepared);
+    let exe = std::env::current_exe().context("locating the ipp binary")?;
+    let runs = sweep.runs();
+    let next = AtomicUsize::new(0);
+    let launch = |job: &RunJob| -> Result<std::process::ExitStatus> {
+        let log_path = job_log(out, job);
+        if let Some(parent) = log_path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        let log = std::fs::File::create(&log_path)
+            .with_context(|| format!("creating {}", log_path.display()))?;
+        Command::new(&exe)
+            .args(["sweep", "job", "--quiet"])
+            .arg(out)
+            .arg(job.id())
+            .stdout(log.try_clone()?)
+            .stderr(log)
+            .status()
+            .with_context(|| format!("starting {}", exe.display()))
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(runs.len()) {
+            scope.spawn(|| {
+                while let Some(job) = runs.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let outcome = match launch(job) {
+                        Ok(status) if status.success() => "done".to_owned(),
+                        Ok(status) => format!("{status}, see {}", job_log(out, job).display()),
+                        Err(e) => format!("{e:#}"),
+                    };
+                    if !quiet {
+                        eprintln!("== {}: {outcome}", job.id());
+                    }
+                }
+            });
+        }
+    });
+    let missing = collect_sweep(out, sweep, None)?;
+    if missing > 0 {
+        bail!(
+            "{missing} of {} runs did not finish (listed in {}; logs in {})",
+            runs.len(),
+            out.join("missing.txt").display(),
+            out.join("logs").display()
+        );
+    }
+    Ok(())
+}
+
+/// One run job; its exit status is recorded for `ipp sweep status`.
+fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
+    let sweep = Sweep::load(dir)?;
+    let job = sweep.job(id)?;
+    if sweep.status(dir, &job)? == JobStatus::Done {
+        if !quiet {
+            println!("{}: finished already", job.id());
+        }
+        return Ok(());
+    }
+    let stop = stop_on_sigterm()?;
+    let result = (|| {
+        let origin = dir.join(SWEEP_CONFIG);
+        let cfg = job_config(&sweep_config(dir)?, &origin, &job)?;
+        let folder = job.folder(dir);
+        // Without a journal the folder holds nothing to keep (at most a start cut
+        // short before its first commit): start over.
+        let mode = if folder.join("state.json").is_file() {
+            OpenMode::Resume
+        } else {
+            OpenMode::Force
+        };
+        let run_dir = RunDir::open(&folder, mode)?;
+        let progress = Progress::new(quiet);
+        let prepared = prepare(&cfg, &progress)?;
+        run_one(&cfg, &run_dir, mode, &prepared, &progress, &stop).map(|_| ())
+    })();
+    let code = match &result {
+        Ok(()) => 0,
+        Err(e)
+            if e.chain()
+                .any(|c| matches!(c.downcast_ref(), Some(AlError::Stopped))) =>
+        {
+            EXIT_STOPPED
+        }
+        Err(_) => 1,
+    };
+    let exit = job.exit_file(dir);
+    if let Some(parent) = exit.parent() {
+        std::fs::create_dir_all(parent)?;
+    }
+    std::fs::write(&exit, format!("{code}\n"))
+        .with_context(|| format!("writing {}", exit.display()))?;
+    result.with_context(|| job.id())
+}
+
+/// File names of the three scripts in `<out>/slurm/`.
+const SCRIPTS: [&str; 3] = ["prepare.sbatch", "runs.sbatch", "collect.sbatch"];
+
+fn slurm_scripts(sweep: &Sweep, out: &Path, slurm: &SlurmOptions) -> Result<[String; 3]> {
+    let exe = std::env::current_exe()
+        .and_then(std::fs::canonicalize)
+        .context("locating the ipp binary")?;
+    let s = scripts(sweep, out, &exe, slurm)?;
+    Ok([s.prepare, s.runs, s.collect])
+}
+
+fn print_slurm(sweep: &Sweep, out: &Path, slurm: &SlurmOptions) -> Result<()> {
+    let texts = slurm_scripts(sweep, out, slurm)?;
+    for (name, text) in SCRIPTS.iter().zip(&texts) {
+        println!("# {}\n{text}", out.join("slurm").join(name).display());
+    }
+    let script = |i: usize| out.join("slurm").join(SCRIPTS[i]).display().to_string();
+    println!("# submission (dry run: nothing written or submitted)");
+    println!("sbatch --parsable {}", script(0));
+    println!(
+        "sbatch --parsable --dependency=afterok:<prepare> {}",
+        script(1)
+    );
+    println!(
+        "sbatch --parsable --dependency=afterany:<runs> {}",
+        script(2)
+    );
+    Ok(())
+}
+
+/// `sbatch --parsable ARGS`: the job id.
+fn sbatch(args: &[String]) -> Result<String> {
+    let output = Command::new("sbatch")
+        .arg("--parsable")
+        .args(args)
+        .output()
+        .context(
+            "running sbatch (is Slurm installed? scripts/slurm-local.sh start sets up a local one)",
+        )?;
+    if !output.status.success() {
+        bail!(
+            "sbatch {}: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&output.stderr).trim()
+        );
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    // `--parsable` prints `id` or `id;cluster`.
+    let id = text.trim().split(';').next().unwrap_or_default();
+    if id.is_empty() {
+        bail!("sbatch printed no job id");
+    }
+    Ok(id.to_owned())
+}
+
+fn submit(out: &Path, sweep: &Sweep, slurm: &SlurmOptions) -> Result<()> {
+    let texts = slurm_scripts(sweep, out, slurm)?;
+    let dir = out.join("slurm");
+    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(out.join("logs"))?;
+    let mut paths = Vec::new();
+    for (name, text) in SCRIPTS.iter().zip(&texts) {
+        let path = dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+        paths.push(path.display().to_string());
+    }
+    let prepare = sbatch(std::slice::from_ref(&paths[0]))?;
+    let runs = sbatch(&[format!("--dependency=afterok:{prepare}"), paths[1].clone()])?;
+    let collect = sbatch(&[format!("--dependency=afterany:{runs}"), paths[2].clone()])?;
+    let submitted = Submitted {
+        prepare,
+        runs,
+        collect,
+    };
+    let path = dir.join("submitted.json");
+    std::fs::write(&path, serde_json::to_vec_pretty(&submitted)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "submitted: prepare {}, runs {} (array of {}), collect {}; `ipp sweep status {}` follows them",
+        submitted.prepare,
+        submitted.runs,
+        sweep.runs().len(),
+        submitted.collect,
+        out.display()
+    );
+    Ok(())
+}
+
+/// Slurm's state of every job and array task of the submitted sweep in `dir`,
+/// keyed by job id (`<array>_<task>` for tasks); empty when it was not submitted
+/// or `squeue` is absent.
+fn queue_states(dir: &Path) -> BTreeMap<String, String> {
+    let Ok(text) = std::fs::read_to_string(dir.join("slurm").join("submitted.json")) else {
+        return BTreeMap::new();
+    };
+    let Ok(ids) = serde_json::from_str::<Submitted>(&text) else {
+        return BTreeMap::new();
+    };
+    let jobs = format!("{},{},{}", ids.prepare, ids.runs, ids.collect);
+    let Ok(output) = Command::new("squeue")
+        .args(["--noheader", "--array", "--format=%i %T", "--jobs", &jobs])
+        .output()
+    else {
+        return BTreeMap::new();
+    };
+    String::from_utf8_lossy(&output.stdout)
+        .lines()
+        .filter_map(|l| l.split_once(' '))
+        .map(|(id, state)| (id.to_owned(), state.to_owned()))
+        .collect()
+}
+
+fn status(dir: &Path) -> Result<()> {
+    let sweep = Sweep::load(dir)?;
+    let queue = queue_states(dir);
+    let submitted: Option<Submitted> = std::fs::read_to_string(dir.join("slurm/submitted.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let mut counts = BTreeMap::<&str, usize>::new();
+    for (index, job) in sweep.runs().iter().enumerate() {
+        let state = sweep.status(dir, job)?;
+        *counts
+            .entry(match state {
+                JobStatus::Pending => "pending",
+                JobStatus::Started { .. } => "started",
+                JobStatus::Failed { .. } => "failed",
+                JobStatus::Done => "done",
+            })
+            .or_default() += 1;
+        let slurm = submitted
+            .as_ref()
+            .and_then(|s| queue.get(&format!("{}_{index}", s.runs)))
+            .map(|q| format!("  [slurm: {q}]"))
+            .unwrap_or_default();
+        println!("{}\t{state}{slurm}", job.id());
+    }
+    if let Some(s) = &submitted {
+        for (what, id) in [("prepare", &s.prepare), ("collect", &s.collect)] {
+            if let Some(q) = queue.get(id) {
+                println!("{what}\t[slurm: {q}]");
+            }
+        }
+    }
+    let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("{} jobs: {}", sweep.runs().len(), summary.join(", "));
+    Ok(())
+}
