@@ -1355,3 +1355,187 @@ fn slurm_dry_run_prints_the_scripts_and_bad_options_fail_before_anything_is_writ
     args.push("--dry-run");
     fails_with(&args, "asks for a GPU, but network.device is cpu");
 }
+
+/// Whether a Slurm controller answers (`scripts/slurm-local.sh start` sets one up).
+/// Under `CI` a missing Slurm is a failure: `.ci/run` starts one.
+fn slurm_available() -> bool {
+    let answers = Command::new("sinfo")
+        .arg("--noheader")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !answers {
+        let reason = "no Slurm answers (`sinfo` fails; start one with scripts/slurm-local.sh start and export SLURM_CONF)";
+        assert!(std::env::var_os("CI").is_none(), "CI is set but {reason}");
+        eprintln!("skipping the Slurm test (set CI to make this fail): {reason}");
+    }
+    answers
+}
+
+/// The job ids `ipp sweep run --backend slurm` recorded for `out`.
+fn submitted(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(&out.join("slurm/submitted.json"))).unwrap()
+}
+
+/// Waits until Slurm no longer lists the sweep's collect job and its outputs exist.
+fn wait_for_slurm_sweep(out: &Path) {
+    let collect = submitted(out)["collect"].as_str().unwrap().to_owned();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    loop {
+        let queue = ipp_queue(&collect);
+        if queue.trim().is_empty() && out.join("compare.csv").is_file() {
+            return;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the Slurm sweep did not end within 300 s: {queue}; logs in {}",
+            out.join("logs").display()
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
+/// `squeue`'s line for `job` (empty once Slurm has forgotten it or it ended).
+fn ipp_queue(job: &str) -> String {
+    let out = Command::new("squeue")
+        .args(["--noheader", "--jobs", job])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn a_sweep_on_slurm_equals_the_same_sweep_run_locally() {
+    if !slurm_available() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (slurm, local) = (tmp.path().join("slurm"), tmp.path().join("local"));
+    run_ok(&sweep_args(
+        &cfg,
+        &slurm,
+        &[
+            "--backend",
+            "slurm",
+            "--time",
+            "10",
+            "--signal-before",
+            "30",
+        ],
+    ));
+    // The local sweep prepares the same cache while the Slurm jobs do.
+    run_ok(&sweep_args(
+        &cfg,
+        &local,
+        &["--backend", "local", "--jobs", "2"],
+    ));
+    wait_for_slurm_sweep(&slurm);
+    assert_eq!(sweep_results(&slurm), sweep_results(&local));
+    assert!(!slurm.join("missing.txt").exists());
+    for script in ["prepare", "runs", "collect"] {
+        assert!(slurm.join(format!("slurm/{script}.sbatch")).is_file());
+    }
+}
+
+#[test]
+fn a_slurm_task_stopped_and_requeued_ends_with_the_uninterrupted_metrics() {
+    if !slurm_available() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    let args = |out: &Path, backend: &[&str]| {
+        let mut args = sweep_args(&cfg, out, backend);
+        args.iter_mut().for_each(|a| {
+            if *a == "lawnmower,fixed-horizon" {
+                *a = "fixed-horizon";
+            } else if *a == "0,1" {
+                *a = "0";
+            }
+        });
+        args.iter().map(|a| (*a).to_owned()).collect::<Vec<_>>()
+    };
+    let (slurm, local) = (tmp.path().join("slurm"), tmp.path().join("local"));
+    let slurm_args = args(
+        &slurm,
+        &[
+            "--backend",
+            "slurm",
+            "--time",
+            "10",
+            "--signal-before",
+            "30",
+        ],
+    );
+    run_ok(&slurm_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let run = slurm.join("fixed-horizon/seed_0");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    while journaled_steps(&run) < 3 {
+        assert!(
+            Instant::now() < deadline,
+            "the array task made no progress within 180 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // What Slurm does before a time limit: TERM to the batch shell, which passes it
+    // on; the run stops at a journaled step and the script requeues the task.
+    let task = format!("{}_0", submitted(&slurm)["runs"].as_str().unwrap());
+    let term = Command::new("scancel")
+        .args(["--batch", "--signal=TERM", &task])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    // Slurm holds a requeued job for two minutes before it may start again; the test
+    // lets it start at once.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let show = Command::new("scontrol")
+            .args(["show", "job", &task])
+            .output()
+            .unwrap();
+        if String::from_utf8_lossy(&show.stdout).contains("Reason=BeginTime") {
+            let start = ["update", &format!("JobId={task}"), "StartTime=now"];
+            assert!(
+                Command::new("scontrol")
+                    .args(start)
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the task was not requeued within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    wait_for_slurm_sweep(&slurm);
+    let job = Command::new("scontrol")
+        .args(["show", "job", &task])
+        .output()
+        .unwrap();
+    let job = String::from_utf8_lossy(&job.stdout);
+    assert!(
+        job.contains("Restarts=1"),
+        "the task was not requeued once: {job}"
+    );
+
+    let local_args = args(&local, &["--backend", "local"]);
+    run_ok(&local_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let local_run = local.join("fixed-horizon/seed_0");
+    assert_eq!(
+        metrics_without_timing(&run),
+        metrics_without_timing(&local_run)
+    );
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(
+        count(&run),
+        count(&local_run),
+        "no image lost or duplicated"
+    );
+}
