@@ -4,7 +4,7 @@
 //! sets, and the pretrained network (source world -> dataset -> training).
 //! Each artefact is built in a temporary folder and renamed into place, so an
 //! interrupted preparation never leaves a half-written cache entry, and under an
-//! exclusive lock on `<entry>.lock`, so concurrent processes (the jobs of a sweep
+//! exclusive lock on `.<entry>.lock`, so concurrent processes (the jobs of a sweep
 //! on one machine or on a cluster's shared filesystem) build each entry once: the
 //! others wait for it and then use it.
 
@@ -45,10 +45,11 @@ pub(crate) fn short_hex(hash: &[u8]) -> String {
     hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Holds the exclusive lock on `dir`'s sibling `<entry>.lock` (created if absent)
-/// until dropped, waiting while another process holds it.
+/// Holds the exclusive lock on `dir`'s hidden sibling `.<entry>.lock` (created if
+/// absent) until dropped, waiting while another process holds it.
 fn lock_entry(dir: &Path) -> Result<std::fs::File, AlError> {
-    let path = dir.with_extension("lock");
+    let name = dir.file_name().unwrap_or_default().to_string_lossy();
+    let path = dir.with_file_name(format!(".{name}.lock"));
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
     }
@@ -248,7 +249,7 @@ mod tests {
         left.sort();
         assert_eq!(
             left,
-            ["entry", "entry.lock", "other", "other.lock"],
+            [".entry.lock", ".other.lock", "entry", "other"],
             "temporary folders are removed"
         );
     }

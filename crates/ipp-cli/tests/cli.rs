@@ -1539,3 +1539,68 @@ fn a_slurm_task_stopped_and_requeued_ends_with_the_uninterrupted_metrics() {
         "no image lost or duplicated"
     );
 }
+
+#[test]
+fn two_processes_preparing_one_cache_build_each_entry_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace("num_missions: 2", "num_missions: 1")
+    });
+    let outs = [tmp.path().join("a"), tmp.path().join("b")];
+    let children: Vec<_> = outs
+        .iter()
+        .map(|out| {
+            spawn_ipp(&[
+                "run",
+                "-q",
+                "--config",
+                s(&cfg),
+                "--out",
+                s(out),
+                "--threads",
+                "1",
+            ])
+        })
+        .collect();
+    for child in children {
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(
+        metrics_without_timing(&outs[0]),
+        metrics_without_timing(&outs[1])
+    );
+    // One entry of each kind (three worlds, two datasets, one network), each with its
+    // lock, and no temporary folder left behind.
+    let mut names: Vec<String> = std::fs::read_dir(tmp.path().join("cache"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    let kinds: Vec<&str> = names
+        .iter()
+        .filter(|n| !n.starts_with('.'))
+        .map(|n| n.split('-').next().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "dataset",
+            "dataset",
+            "pretrained",
+            "world",
+            "world",
+            "world"
+        ],
+        "{names:?}"
+    );
+    assert_eq!(
+        names.iter().filter(|n| n.ends_with(".lock")).count(),
+        6,
+        "{names:?}"
+    );
+}
