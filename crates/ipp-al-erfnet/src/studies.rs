@@ -166,52 +166,70 @@ pub fn ablation(
         .iter()
         .flat_map(|&v| probs.iter().map(move |&p| (v, p)));
     for (case, (variant, p)) in cases.enumerate() {
-        let name = format!("{variant:?}").to_lowercase();
-        let settings = (&name, p, samples, case);
-        rows.extend(once(
-            dir,
-            &format!("ablation-{name}-p{p}"),
-            cfg,
-            &data.counts,
-            &settings,
-            || {
-                progress.message(&format!("ablation: training {name} p = {p}"));
-                let seed = derive(cfg.seed, Stream::Training, case, 0);
-                let (net, best_epoch) = train_variant(cfg, data, variant, p, seed)?;
-                let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
-                let passes: &[usize] = if variant == DropoutVariant::Standard {
-                    &[samples, 1]
-                } else {
-                    &[samples]
-                };
-                let mut net = Some(net);
-                let mut out = Vec::new();
-                for &t in passes {
-                    let (back, e, _) = score(
-                        net.take().expect("net returned"),
-                        t,
-                        cfg.network.mc_batch_size,
-                        &data.test,
-                        eval_seed,
-                    )?;
-                    net = Some(back);
-                    out.push(AblationRow {
-                        variant: name.clone(),
-                        dropout_prob: p,
-                        samples: t,
-                        accuracy: e.report.accuracy,
-                        miou: e.report.miou,
-                        ece: e.report.ece,
-                        mean_mi_correct: e.mean_uncertainty_correct,
-                        mean_mi_wrong: e.mean_uncertainty_wrong,
-                        best_epoch,
-                    });
-                }
-                Ok(out)
-            },
+        rows.extend(ablation_cell(
+            cfg, data, variant, p, case, samples, dir, progress,
         )?);
     }
     Ok(rows)
+}
+
+/// One network of [`ablation`]: `case`, its place in the variant x p grid, seeds
+/// it, so a cell trained alone (a sweep's job) keeps the rows the whole study reuses.
+#[allow(clippy::too_many_arguments)]
+pub fn ablation_cell(
+    cfg: &ExperimentConfig,
+    data: &StudyData,
+    variant: DropoutVariant,
+    p: f64,
+    case: usize,
+    samples: usize,
+    dir: &Path,
+    progress: &Progress,
+) -> Result<Vec<AblationRow>, AlError> {
+    let name = format!("{variant:?}").to_lowercase();
+    let settings = (&name, p, samples, case);
+    once(
+        dir,
+        &format!("ablation-{name}-p{p}"),
+        cfg,
+        &data.counts,
+        &settings,
+        || {
+            progress.message(&format!("ablation: training {name} p = {p}"));
+            let seed = derive(cfg.seed, Stream::Training, case, 0);
+            let (net, best_epoch) = train_variant(cfg, data, variant, p, seed)?;
+            let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
+            let passes: &[usize] = if variant == DropoutVariant::Standard {
+                &[samples, 1]
+            } else {
+                &[samples]
+            };
+            let mut net = Some(net);
+            let mut out = Vec::new();
+            for &t in passes {
+                let (back, e, _) = score(
+                    net.take().expect("net returned"),
+                    t,
+                    cfg.network.mc_batch_size,
+                    &data.test,
+                    eval_seed,
+                )?;
+                net = Some(back);
+                out.push(AblationRow {
+                    variant: name.clone(),
+                    dropout_prob: p,
+                    samples: t,
+                    accuracy: e.report.accuracy,
+                    miou: e.report.miou,
+                    ece: e.report.ece,
+                    mean_mi_correct: e.mean_uncertainty_correct,
+                    mean_mi_wrong: e.mean_uncertainty_wrong,
+                    best_epoch,
+                });
+            }
+            Ok(out)
+        },
+    )
 }
 
 /// Writes `ablation.md` and `ablation.csv`; returns the Markdown table.
@@ -280,60 +298,72 @@ pub fn mc_samples(
     dir: &Path,
     progress: &Progress,
 ) -> Result<Vec<SamplesRow>, AlError> {
-    let p = cfg.network.dropout_prob;
     let mut rows = Vec::new();
     for &seed in seeds {
-        // The baseline's definition is part of the key: rows computed with an earlier
-        // baseline (a separately trained standard network) are not reused.
-        let settings = (seed, samples, "non-bayesian: all network, T = 1");
-        rows.extend(once(
-            dir,
-            &format!("mc-samples-seed{seed}"),
-            cfg,
-            &data.counts,
-            &settings,
-            || {
-                progress.message(&format!("MC samples: training seed {seed}"));
-                let (mut net, _) = train_variant(
-                    cfg,
-                    data,
-                    DropoutVariant::All,
-                    p,
-                    derive(seed, Stream::Training, 0, 0),
+        rows.extend(mc_samples_seed(cfg, data, seed, samples, dir, progress)?);
+    }
+    Ok(rows)
+}
+
+/// One training seed of [`mc_samples`], its rows kept under `dir`.
+pub fn mc_samples_seed(
+    cfg: &ExperimentConfig,
+    data: &StudyData,
+    seed: u64,
+    samples: &[usize],
+    dir: &Path,
+    progress: &Progress,
+) -> Result<Vec<SamplesRow>, AlError> {
+    let p = cfg.network.dropout_prob;
+    // The baseline's definition is part of the key: rows computed with an earlier
+    // baseline (a separately trained standard network) are not reused.
+    let settings = (seed, samples, "non-bayesian: all network, T = 1");
+    once(
+        dir,
+        &format!("mc-samples-seed{seed}"),
+        cfg,
+        &data.counts,
+        &settings,
+        || {
+            progress.message(&format!("MC samples: training seed {seed}"));
+            let (mut net, _) = train_variant(
+                cfg,
+                data,
+                DropoutVariant::All,
+                p,
+                derive(seed, Stream::Training, 0, 0),
+            )?;
+            let mut out = Vec::new();
+            for &t in samples {
+                let (back, e, ms) = score(
+                    net,
+                    t,
+                    cfg.network.mc_batch_size,
+                    &data.test,
+                    derive(seed, Stream::Evaluation, t, 0),
                 )?;
-                let mut out = Vec::new();
-                for &t in samples {
-                    let (back, e, ms) = score(
-                        net,
-                        t,
-                        cfg.network.mc_batch_size,
-                        &data.test,
-                        derive(seed, Stream::Evaluation, t, 0),
-                    )?;
-                    net = back;
-                    out.push(SamplesRow {
-                        model: "bayesian-all".into(),
-                        seed,
-                        samples: t,
-                        miou: e.report.miou,
-                        ece: e.report.ece,
-                        ms_per_image: ms,
-                    });
-                }
-                let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
-                out.extend(samples.iter().map(|&t| SamplesRow {
-                    model: "non-bayesian".into(),
+                net = back;
+                out.push(SamplesRow {
+                    model: "bayesian-all".into(),
                     seed,
                     samples: t,
                     miou: e.report.miou,
                     ece: e.report.ece,
                     ms_per_image: ms,
-                }));
-                Ok(out)
-            },
-        )?);
-    }
-    Ok(rows)
+                });
+            }
+            let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
+            out.extend(samples.iter().map(|&t| SamplesRow {
+                model: "non-bayesian".into(),
+                seed,
+                samples: t,
+                miou: e.report.miou,
+                ece: e.report.ece,
+                ms_per_image: ms,
+            }));
+            Ok(out)
+        },
+    )
 }
 
 /// Writes `mc_samples.csv`, `mc_samples.md` and `mc_samples.png` (mean ± std over seeds).

@@ -191,7 +191,7 @@ impl SlurmOptions {
 
 /// The array task's body: runs one job, passes SIGTERM on, requeues a stopped run.
 const ARRAY_BODY: &str = r#"
-# One run job per task. Slurm sends TERM to this shell {before} s before the time
+# One job per task (a run or a study cell). Slurm sends TERM to this shell {before} s before the time
 # limit (and on preemption): it is passed on to the run, which stops after its next
 # journaled step with status {stopped}; the task is then requeued and resumes the run.
 {exe} sweep job {dir} "$SLURM_ARRAY_TASK_ID" &
@@ -240,7 +240,7 @@ pub fn scripts(
         "\n# Builds the shared cache (worlds, datasets, pretrained network) once.\nexec {exe} sweep prepare {dir}\n"
     );
 
-    let tasks = sweep.runs().len();
+    let tasks = sweep.jobs().len();
     let mut runs = header("runs", "run-%A_%a.log", true);
     let _ = writeln!(
         runs,

@@ -1,13 +1,15 @@
-//! A sweep: the runs of a planner comparison (planner x seed) as independent jobs,
-//! each with a stable id and its own run folder, so that any scheduler (`ipp
-//! compare` in one process, separate local processes, a Slurm job array) runs them
-//! in any order and [`collect`] aggregates whatever has finished.
+//! A sweep: the runs of a planner comparison (planner x seed) and, optionally, the
+//! cells of the network studies (one trained network each) as independent jobs,
+//! each with a stable id and its own output, so that any scheduler (`ipp compare`
+//! in one process, separate local processes, a Slurm job array) runs them in any
+//! order and [`collect`] aggregates whatever has finished.
 //!
 //! Sweep folder layout (the run folders are those `ipp compare` has always used):
 //!
 //! ```text
 //! sweep.json                 the job list (planners, seeds, missions per run)
 //! <planner>/seed_<seed>/     one run folder per job (see `RunDir`)
+//! ablation/, mc-samples/     the studies' folders: kept rows of each cell, then the tables
 //! jobs/<job id>.exit         exit status of the job's last attempt
 //! compare.{png,md,json,csv}  the comparison of the finished runs (see `compare`)
 //! missing.txt                the jobs the last collect found unfinished (absent when none)
@@ -48,16 +50,119 @@ impl RunJob {
     pub fn folder(&self, root: &Path) -> PathBuf {
         root.join(&self.planner).join(format!("seed_{}", self.seed))
     }
+}
 
-    /// Where the backend records the exit status of the job's last attempt.
+/// One job of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Job {
+    Run(RunJob),
+    /// One network of the dropout ablation; `case` (its place in the variant x p
+    /// grid) seeds it, as in `ipp experiment ablation`.
+    Ablation {
+        variant: String,
+        p: f64,
+        case: usize,
+    },
+    /// One training seed of the MC-samples study.
+    McSamples {
+        seed: u64,
+    },
+}
+
+impl Job {
+    /// Stable id: `run/<planner>/seed_<seed>`, `ablation/<variant>/p_<p>`, `mc-samples/seed_<seed>`.
+    #[must_use]
+    pub fn id(&self) -> String {
+        match self {
+            Self::Run(run) => run.id(),
+            Self::Ablation { variant, p, .. } => format!("ablation/{variant}/p_{p}"),
+            Self::McSamples { seed } => format!("mc-samples/seed_{seed}"),
+        }
+    }
+
+    /// Where the job records the exit status of its last attempt.
     #[must_use]
     pub fn exit_file(&self, root: &Path) -> PathBuf {
         root.join("jobs").join(format!("{}.exit", self.id()))
     }
 }
 
+/// The network studies of a sweep (see `ipp experiment ablation` and `mc-samples`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyCells {
+    /// Training, validation and test images of the studies' dataset.
+    pub images: [usize; 3],
+    /// Dropout variants x probabilities of the ablation; no variant: no ablation.
+    pub ablation_variants: Vec<String>,
+    pub ablation_probs: Vec<f64>,
+    /// MC samples of the ablation's evaluations.
+    pub ablation_samples: usize,
+    /// Training seeds of the MC-samples study; none: no such study.
+    pub mc_seeds: Vec<u64>,
+    /// The numbers of MC samples it evaluates.
+    pub mc_samples: Vec<usize>,
+}
+
+impl StudyCells {
+    /// Checks what `ipp experiment` checks, so that no job fails on it later.
+    pub fn validate(&self) -> Result<(), AlError> {
+        let bad = |why: String| Err(AlError::Sweep(why));
+        if self.images.contains(&0) {
+            return bad(format!(
+                "study images {:?}: every count must be positive",
+                self.images
+            ));
+        }
+        if let Some(v) = first_repeat(&self.ablation_variants) {
+            return bad(format!("ablation variant {v} is named twice"));
+        }
+        if self.ablation_probs.iter().any(|p| !(0.0..1.0).contains(p)) {
+            return bad(format!(
+                "ablation probabilities {:?} must lie in [0, 1)",
+                self.ablation_probs
+            ));
+        }
+        if let Some(p) = first_repeat(&self.ablation_probs) {
+            return bad(format!("ablation probability {p} is named twice"));
+        }
+        if !self.ablation_variants.is_empty()
+            && (self.ablation_probs.is_empty() || self.ablation_samples == 0)
+        {
+            return bad("the ablation needs a probability and a positive sample count".into());
+        }
+        if let Some(s) = first_repeat(&self.mc_seeds) {
+            return bad(format!("MC-samples seed {s} is named twice"));
+        }
+        if !self.mc_seeds.is_empty() && (self.mc_samples.is_empty() || self.mc_samples.contains(&0))
+        {
+            return bad(format!(
+                "MC sample counts {:?} must be positive, at least one",
+                self.mc_samples
+            ));
+        }
+        Ok(())
+    }
+
+    /// The study cells as jobs: the ablation's grid, variant by variant, then the MC seeds.
+    #[must_use]
+    pub fn jobs(&self) -> Vec<Job> {
+        let grid = self
+            .ablation_variants
+            .iter()
+            .flat_map(|v| self.ablation_probs.iter().map(move |&p| (v, p)));
+        let ablation = grid.enumerate().map(|(case, (variant, p))| Job::Ablation {
+            variant: variant.clone(),
+            p,
+            case,
+        });
+        let mc = self.mc_seeds.iter().map(|&seed| Job::McSamples { seed });
+        ablation.chain(mc).collect()
+    }
+}
+
 /// The job list of a sweep, as `sweep.json` holds it.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
     /// Canonical planner names, in the order of the outputs.
@@ -65,6 +170,9 @@ pub struct Sweep {
     pub seeds: Vec<u64>,
     /// Missions of every run: a run is finished once all of them are trained.
     pub missions: usize,
+    /// The network studies' cells, if the sweep has them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub studies: Option<StudyCells>,
 }
 
 /// Where a job stands, read from its run folder and exit file.
@@ -117,10 +225,25 @@ impl Sweep {
             planners,
             seeds: seeds.to_vec(),
             missions,
+            studies: None,
         })
     }
 
-    /// The run jobs, planner by planner; a job's position is its array task index.
+    /// The sweep with the cells of `studies` as further jobs.
+    pub fn with_studies(mut self, studies: StudyCells) -> Result<Self, AlError> {
+        studies.validate()?;
+        self.studies = Some(studies);
+        Ok(self)
+    }
+
+    /// Every job: the runs, then the study cells; a job's position is its array task index.
+    #[must_use]
+    pub fn jobs(&self) -> Vec<Job> {
+        let cells = self.studies.iter().flat_map(StudyCells::jobs);
+        self.runs().into_iter().map(Job::Run).chain(cells).collect()
+    }
+
+    /// The run jobs, planner by planner.
     #[must_use]
     pub fn runs(&self) -> Vec<RunJob> {
         self.planners
@@ -135,16 +258,16 @@ impl Sweep {
     }
 
     /// The job with this id or array task index.
-    pub fn job(&self, id_or_index: &str) -> Result<RunJob, AlError> {
-        let runs = self.runs();
+    pub fn job(&self, id_or_index: &str) -> Result<Job, AlError> {
+        let jobs = self.jobs();
+        let count = jobs.len();
         let found = match id_or_index.parse::<usize>() {
-            Ok(index) => runs.get(index).cloned(),
-            Err(_) => runs.into_iter().find(|j| j.id() == id_or_index),
+            Ok(index) => jobs.get(index).cloned(),
+            Err(_) => jobs.into_iter().find(|j| j.id() == id_or_index),
         };
         found.ok_or_else(|| {
             AlError::Sweep(format!(
-                "no job {id_or_index} in this sweep (ids run/<planner>/seed_<seed>, or indices 0..{})",
-                self.planners.len() * self.seeds.len()
+                "no job {id_or_index} in this sweep (`ipp sweep status` lists their ids; indices 0..{count})"
             ))
         })
     }
@@ -157,11 +280,16 @@ impl Sweep {
             let existing = Self::load(root)?;
             if existing != *self {
                 return Err(AlError::Sweep(format!(
-                    "{} holds another sweep ({} x {} seeds, {} missions): choose another folder",
+                    "{} holds another sweep ({} x {} seeds, {} missions{}): choose another folder",
                     path.display(),
                     existing.planners.join(","),
                     existing.seeds.len(),
-                    existing.missions
+                    existing.missions,
+                    if existing.studies.is_some() {
+                        ", studies"
+                    } else {
+                        ""
+                    }
                 )));
             }
             return Ok(());
@@ -183,17 +311,23 @@ impl Sweep {
         })
     }
 
-    /// The status of `job`, from its journal and exit file.
-    pub fn status(&self, root: &Path, job: &RunJob) -> Result<JobStatus, AlError> {
-        let state = job.folder(root).join("state.json");
-        let trained_missions = if state.is_file() {
-            let state = RunState::load(&state)?;
-            if self.is_finished(&state) {
-                return Ok(JobStatus::Done);
+    /// The status of `job`: a run's from its journal and exit file, a study cell's
+    /// from its exit file (its rows are kept once it exits with 0).
+    pub fn status(&self, root: &Path, job: &Job) -> Result<JobStatus, AlError> {
+        let trained_missions = match job {
+            Job::Run(run) => {
+                let state = run.folder(root).join("state.json");
+                if state.is_file() {
+                    let state = RunState::load(&state)?;
+                    if self.is_finished(&state) {
+                        return Ok(JobStatus::Done);
+                    }
+                    Some(state.missions.iter().filter(|m| m.result.is_some()).count())
+                } else {
+                    None
+                }
             }
-            Some(state.missions.iter().filter(|m| m.result.is_some()).count())
-        } else {
-            None
+            Job::Ablation { .. } | Job::McSamples { .. } => None,
         };
         let exit = job.exit_file(root);
         let exit_code = match std::fs::read_to_string(&exit) {
@@ -205,6 +339,7 @@ impl Sweep {
             Err(e) => return Err(AlError::io(&exit, e)),
         };
         Ok(match (exit_code, trained_missions) {
+            (Some(0), None) if !matches!(job, Job::Run(_)) => JobStatus::Done,
             (Some(code), _) if code != 0 && code != EXIT_STOPPED => {
                 JobStatus::Failed { exit_code: code }
             }
@@ -233,19 +368,26 @@ fn first_repeat<T: PartialEq>(values: &[T]) -> Option<&T> {
 pub struct Collected {
     /// The body of `compare.md`; `None` when no run has finished.
     pub markdown: Option<String>,
-    /// Every unfinished job with its status, in job order.
-    pub missing: Vec<(RunJob, JobStatus)>,
+    /// Every unfinished job (runs and study cells) with its status, in job order.
+    pub missing: Vec<(Job, JobStatus)>,
 }
 
 /// Writes the comparison of the finished runs of the sweep in `root` and lists the
-/// unfinished ones in `missing.txt` (removed when every run has finished).
+/// unfinished jobs in `missing.txt` (removed when every job has finished). The
+/// studies' tables need the network: the caller writes them once their cells are done.
 pub fn collect(root: &Path, sweep: &Sweep, options: &CompareOptions) -> Result<Collected, AlError> {
     let mut planners: Vec<PlannerRuns> = Vec::new();
     let mut missing = Vec::new();
-    for job in sweep.runs() {
+    for job in sweep.jobs() {
         let status = sweep.status(root, &job)?;
+        let Job::Run(job) = job else {
+            if status != JobStatus::Done {
+                missing.push((job, status));
+            }
+            continue;
+        };
         if status != JobStatus::Done {
-            missing.push((job, status));
+            missing.push((Job::Run(job), status));
             continue;
         }
         let state = RunState::load(&job.folder(root).join("state.json"))?;
@@ -305,8 +447,12 @@ mod tests {
                 "run/random/seed_1"
             ]
         );
-        let job = sweep.job("2").unwrap();
-        assert_eq!(sweep.job("run/random/seed_3").unwrap(), job);
+        let job = sweep.runs()[2].clone();
+        assert_eq!(sweep.job("2").unwrap(), Job::Run(job.clone()));
+        assert_eq!(
+            sweep.job("run/random/seed_3").unwrap(),
+            Job::Run(job.clone())
+        );
         assert_eq!(job.folder(Path::new("out")), Path::new("out/random/seed_3"));
         let err = sweep.job("4").unwrap_err().to_string();
         assert!(err.contains("no job 4") && err.contains("0..4"), "{err}");
@@ -341,9 +487,10 @@ mod tests {
     fn status_reads_the_journal_and_the_exit_file() {
         let tmp = tempfile::tempdir().unwrap();
         let sweep = sweep();
-        let job = sweep.job("0").unwrap();
+        let run = sweep.runs()[0].clone();
+        let job = Job::Run(run.clone());
         assert_eq!(sweep.status(tmp.path(), &job).unwrap(), JobStatus::Pending);
-        let folder = job.folder(tmp.path());
+        let folder = run.folder(tmp.path());
         std::fs::create_dir_all(&folder).unwrap();
         RunState::new("seed: 3\n".into())
             .commit(&folder.join("state.json"))
@@ -372,5 +519,69 @@ mod tests {
             sweep.status(tmp.path(), &job).unwrap().to_string(),
             "failed (exit status 1)"
         );
+    }
+
+    fn studies() -> StudyCells {
+        StudyCells {
+            images: [8, 4, 6],
+            ablation_variants: vec!["standard".into(), "all".into()],
+            ablation_probs: vec![0.1, 0.5],
+            ablation_samples: 2,
+            mc_seeds: vec![7],
+            mc_samples: vec![1, 2],
+        }
+    }
+
+    #[test]
+    fn study_cells_follow_the_runs_and_are_done_once_they_exit_cleanly() {
+        let tmp = tempfile::tempdir().unwrap();
+        let sweep = sweep().with_studies(studies()).unwrap();
+        let ids: Vec<String> = sweep.jobs().iter().map(Job::id).collect();
+        assert_eq!(
+            ids[4..],
+            [
+                "ablation/standard/p_0.1",
+                "ablation/standard/p_0.5",
+                "ablation/all/p_0.1",
+                "ablation/all/p_0.5",
+                "mc-samples/seed_7"
+            ]
+        );
+        let cell = sweep.job("6").unwrap();
+        assert_eq!(
+            cell,
+            Job::Ablation {
+                variant: "all".into(),
+                p: 0.1,
+                case: 2
+            }
+        );
+        assert_eq!(sweep.status(tmp.path(), &cell).unwrap(), JobStatus::Pending);
+        let exit = cell.exit_file(tmp.path());
+        std::fs::create_dir_all(exit.parent().unwrap()).unwrap();
+        std::fs::write(&exit, "0\n").unwrap();
+        assert_eq!(sweep.status(tmp.path(), &cell).unwrap(), JobStatus::Done);
+        std::fs::write(&exit, "1\n").unwrap();
+        assert_eq!(
+            sweep.status(tmp.path(), &cell).unwrap(),
+            JobStatus::Failed { exit_code: 1 }
+        );
+        sweep.save(tmp.path()).unwrap();
+        assert_eq!(Sweep::load(tmp.path()).unwrap(), sweep);
+    }
+
+    #[test]
+    fn bad_study_cells_are_refused() {
+        let err = |edit: fn(&mut StudyCells)| {
+            let mut s = studies();
+            edit(&mut s);
+            sweep().with_studies(s).unwrap_err().to_string()
+        };
+        assert!(err(|s| s.images = [8, 0, 6]).contains("positive"));
+        assert!(err(|s| s.ablation_probs = vec![1.0]).contains("[0, 1)"));
+        assert!(err(|s| s.ablation_probs = vec![0.1, 0.1]).contains("named twice"));
+        assert!(err(|s| s.ablation_samples = 0).contains("positive sample count"));
+        assert!(err(|s| s.mc_samples = vec![0]).contains("must be positive"));
+        assert!(err(|s| s.mc_seeds = vec![1, 1]).contains("seed 1 is named twice"));
     }
 }

@@ -5,7 +5,7 @@
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::compare::CompareOptions;
 use ipp_al::mission::{MissionSpec, MissionStore, fly};
-use ipp_al::sweep::{JobStatus, RunJob, Sweep, collect};
+use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
     AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress, Retrained, RunDir,
     RunState, experiment,
@@ -499,7 +499,7 @@ fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
     let root = tmp.path();
     let sweep = Sweep::new(&["fixed-horizon".into(), "lawnmower".into()], &[5], 2).unwrap();
     sweep.save(root).unwrap();
-    let (finished, stopped) = (sweep.job("0").unwrap(), sweep.job("1").unwrap());
+    let (finished, stopped) = (sweep.runs()[0].clone(), sweep.runs()[1].clone());
     let run = |job: &RunJob, mode, stop| {
         setup.run_until(
             &job.folder(root),
@@ -521,7 +521,7 @@ fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
     assert_eq!(
         collected.missing,
         [(
-            stopped.clone(),
+            Job::Run(stopped.clone()),
             JobStatus::Started {
                 trained_missions: 0
             }

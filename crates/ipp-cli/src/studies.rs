@@ -89,7 +89,7 @@ pub enum StudyCommand {
     },
 }
 
-fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
+pub(crate) fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
     match s {
         "standard" => Ok(DropoutVariant::Standard),
         "center" => Ok(DropoutVariant::Center),

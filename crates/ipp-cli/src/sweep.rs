@@ -1,5 +1,6 @@
-//! `ipp sweep`: the runs of `ipp compare` as independent jobs in one sweep folder
-//! (see [`ipp_al::sweep`]), run by separate local processes or by Slurm.
+//! `ipp sweep`: the runs of `ipp compare` and the cells of the network studies as
+//! independent jobs in one sweep folder (see [`ipp_al::sweep`]), run by separate
+//! local processes or by Slurm.
 
 use crate::experiment::{
     absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm, warn_prepared,
@@ -9,11 +10,16 @@ use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use ipp_al::compare::CompareOptions;
 use ipp_al::slurm::{SlurmOptions, requests_gpu, scripts};
-use ipp_al::sweep::{EXIT_STOPPED, JobStatus, RunJob, Sweep};
+use ipp_al::sweep::{EXIT_STOPPED, Job, JobStatus, StudyCells, Sweep};
 use ipp_al::{AlError, OpenMode, Progress, RunDir};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_al_erfnet::prepare::prepare;
-use ipp_seg::DeviceChoice;
+use ipp_al_erfnet::studies::{
+    StudyData, ablation, ablation_cell, mc_samples, mc_samples_seed, study_data, write_ablation,
+    write_mc_samples,
+};
+use ipp_seg::{DeviceChoice, DropoutVariant};
+use ipp_world::SplitCounts;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -30,15 +36,17 @@ pub enum SweepCommand {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// One run job: its id (run/<planner>/seed_<seed>) or index (the array task id).
-    /// Resumes a journaled run; a finished one exits at once.
+    /// One job: its id (run/<planner>/seed_<seed>, ablation/<variant>/p_<p>,
+    /// mc-samples/seed_<seed>) or index (the array task id). Resumes a journaled run;
+    /// a finished job exits at once.
     Job {
         dir: PathBuf,
         job: String,
         #[arg(long, short)]
         quiet: bool,
     },
-    /// Compare the finished runs (compare.png/.md/.json/.csv); list the others in missing.txt.
+    /// Compare the finished runs (compare.png/.md/.json/.csv), write the tables of the
+    /// studies whose cells are all done; list the unfinished jobs in missing.txt.
     Collect {
         dir: PathBuf,
         /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
@@ -86,9 +94,76 @@ pub struct SweepRunArgs {
     #[arg(long, default_value_t = 1, value_parser = positive)]
     jobs: usize,
     #[command(flatten)]
+    studies: StudyArgs,
+    #[command(flatten)]
     slurm: SlurmArgs,
     #[arg(long, short)]
     quiet: bool,
+}
+
+/// The network studies a sweep runs as jobs, one per trained network (the options
+/// of `ipp experiment ablation` and `mc-samples`).
+#[derive(clap::Args, Debug)]
+struct StudyArgs {
+    /// Studies whose cells are jobs too: ablation, mc-samples [default: none].
+    #[arg(long, value_delimiter = ',', value_parser = ["ablation", "mc-samples"])]
+    studies: Vec<String>,
+    /// Training / validation / test images of the studies' dataset.
+    #[arg(long, value_delimiter = ',', default_value = "400,60,150")]
+    images: Vec<usize>,
+    /// Ablation: dropout placements.
+    #[arg(long, value_delimiter = ',', default_value = "standard,center,classifier,all", value_parser = crate::studies::parse_variant)]
+    variants: Vec<DropoutVariant>,
+    /// Ablation: dropout probabilities.
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.3,0.5")]
+    probs: Vec<f64>,
+    /// Ablation: MC samples at evaluation.
+    #[arg(long, default_value_t = 50)]
+    ablation_samples: usize,
+    /// MC-samples study: training seeds.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+    mc_seeds: Vec<u64>,
+    /// MC-samples study: the sample counts T.
+    #[arg(long, value_delimiter = ',', default_value = "2,5,10,15,20,30,50")]
+    mc_samples: Vec<usize>,
+}
+
+impl StudyArgs {
+    /// The cells asked for; `None` without `--studies`.
+    fn cells(&self) -> Result<Option<StudyCells>> {
+        if self.studies.is_empty() {
+            return Ok(None);
+        }
+        let Ok(images) = <[usize; 3]>::try_from(self.images.as_slice()) else {
+            bail!(
+                "--images takes three counts: training,validation,test (got {:?})",
+                self.images
+            );
+        };
+        let with = |study: &str| self.studies.iter().any(|s| s == study);
+        let (ablation, mc) = (with("ablation"), with("mc-samples"));
+        Ok(Some(StudyCells {
+            images,
+            ablation_variants: if ablation {
+                self.variants.iter().map(|&v| variant_name(v)).collect()
+            } else {
+                Vec::new()
+            },
+            ablation_probs: self.probs.clone(),
+            ablation_samples: self.ablation_samples,
+            mc_seeds: if mc {
+                self.mc_seeds.clone()
+            } else {
+                Vec::new()
+            },
+            mc_samples: self.mc_samples.clone(),
+        }))
+    }
+}
+
+/// A dropout variant's name, as the ablation's rows and the job ids spell it.
+fn variant_name(variant: DropoutVariant) -> String {
+    format!("{variant:?}").to_lowercase()
 }
 
 /// Options of the Slurm backend (sbatch's names).
@@ -151,9 +226,7 @@ pub fn sweep(cmd: &SweepCommand) -> Result<()> {
         SweepCommand::Run(args) => run(args),
         SweepCommand::Prepare { dir, quiet } => {
             let cfg = sweep_config(dir)?;
-            let prepared = prepare(&cfg, &Progress::new(*quiet))?;
-            warn_prepared(&prepared);
-            Ok(())
+            prepare_all(&cfg, &Sweep::load(dir)?, &Progress::new(*quiet))
         }
         SweepCommand::Job { dir, job, quiet } => run_job(dir, job, *quiet),
         SweepCommand::Collect { dir, target } => {
@@ -171,12 +244,86 @@ fn sweep_config(dir: &Path) -> Result<ExperimentConfig> {
     finish_config(cfg, &path, &Overrides::default())
 }
 
+/// The cache of the runs and, with studies, the studies' dataset.
+fn prepare_all(cfg: &ExperimentConfig, sweep: &Sweep, progress: &Progress) -> Result<()> {
+    let prepared = prepare(cfg, progress)?;
+    warn_prepared(&prepared);
+    if let Some(cells) = &sweep.studies {
+        study_dataset(cfg, cells)?;
+    }
+    Ok(())
+}
+
+/// The studies' dataset (rendered once, cached).
+fn study_dataset(cfg: &ExperimentConfig, cells: &StudyCells) -> Result<StudyData> {
+    let [training_set, validation_set, test_set] = cells.images;
+    let counts = SplitCounts {
+        training_set,
+        validation_set,
+        test_set,
+    };
+    Ok(study_data(cfg, counts)?)
+}
+
+fn parse_variants(names: &[String]) -> Result<Vec<DropoutVariant>> {
+    names
+        .iter()
+        .map(|n| crate::studies::parse_variant(n).map_err(anyhow::Error::msg))
+        .collect()
+}
+
+/// The runs' comparison, and the tables of every study whose cells are all done
+/// (their kept rows: nothing is trained); returns the number of unfinished jobs.
 fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize> {
+    let cfg = sweep_config(dir)?;
     let options = CompareOptions {
         target,
-        classes: sweep_config(dir)?.class_labels()?,
+        classes: cfg.class_labels()?,
     };
-    collect_and_print(dir, sweep, &options)
+    let missing = collect_and_print(dir, sweep, &options)?;
+    let Some(cells) = &sweep.studies else {
+        return Ok(missing);
+    };
+    let done = |study: fn(&Job) -> bool| -> Result<bool> {
+        let jobs: Vec<Job> = sweep.jobs().into_iter().filter(study).collect();
+        Ok(!jobs.is_empty()
+            && jobs
+                .iter()
+                .map(|j| sweep.status(dir, j))
+                .collect::<Result<Vec<_>, _>>()?
+                .iter()
+                .all(|s| *s == JobStatus::Done))
+    };
+    let quiet = Progress::new(true);
+    if done(|j| matches!(j, Job::Ablation { .. }))? {
+        let data = study_dataset(&cfg, cells)?;
+        let out = dir.join("ablation");
+        let variants = parse_variants(&cells.ablation_variants)?;
+        let rows = ablation(
+            &cfg,
+            &data,
+            &variants,
+            &cells.ablation_probs,
+            cells.ablation_samples,
+            &out,
+            &quiet,
+        )?;
+        println!("\n{}", write_ablation(&out, &rows)?);
+    }
+    if done(|j| matches!(j, Job::McSamples { .. }))? {
+        let data = study_dataset(&cfg, cells)?;
+        let out = dir.join("mc-samples");
+        let rows = mc_samples(
+            &cfg,
+            &data,
+            &cells.mc_seeds,
+            &cells.mc_samples,
+            &out,
+            &quiet,
+        )?;
+        println!("\n{}", write_mc_samples(&out, &rows)?);
+    }
+    Ok(missing)
 }
 
 fn run(args: &SweepRunArgs) -> Result<()> {
@@ -195,7 +342,10 @@ fn run(args: &SweepRunArgs) -> Result<()> {
         ..Overrides::default()
     })?;
     absolute_cache(&mut cfg)?;
-    let sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
+    let mut sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
+    if let Some(cells) = args.studies.cells()? {
+        sweep = sweep.with_studies(cells)?;
+    }
     // Every job's configuration is checked before anything is written.
     for job in sweep.runs() {
         job_config(&cfg, args.config.origin(), &job)?;
@@ -261,7 +411,7 @@ fn write_sweep(out: &Path, sweep: &Sweep, yaml: &str) -> Result<()> {
 }
 
 /// The log file of a job's process.
-fn job_log(out: &Path, job: &RunJob) -> PathBuf {
+fn job_log(out: &Path, job: &Job) -> PathBuf {
     out.join("logs").join(format!("{}.log", job.id()))
 }
 
@@ -273,13 +423,11 @@ fn run_local(
     jobs: usize,
     quiet: bool,
 ) -> Result<()> {
-    let prepared = prepare(cfg, &Progress::new(quiet))?;
-    warn_prepared(&prepared);
-    drop(prepared);
+    prepare_all(cfg, sweep, &Progress::new(quiet))?;
     let exe = std::env::current_exe().context("locating the ipp binary")?;
-    let runs = sweep.runs();
+    let runs = sweep.jobs();
     let next = AtomicUsize::new(0);
-    let launch = |job: &RunJob| -> Result<std::process::ExitStatus> {
+    let launch = |job: &Job| -> Result<std::process::ExitStatus> {
         let log_path = job_log(out, job);
         if let Some(parent) = log_path.parent() {
             std::fs::create_dir_all(parent)?;
@@ -314,7 +462,7 @@ fn run_local(
     let missing = collect_sweep(out, sweep, None)?;
     if missing > 0 {
         bail!(
-            "{missing} of {} runs did not finish (listed in {}; logs in {})",
+            "{missing} of {} jobs did not finish (listed in {}; logs in {})",
             runs.len(),
             out.join("missing.txt").display(),
             out.join("logs").display()
@@ -335,9 +483,13 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
     }
     let stop = stop_on_sigterm()?;
     let result = (|| {
-        let origin = dir.join(SWEEP_CONFIG);
-        let cfg = job_config(&sweep_config(dir)?, &origin, &job)?;
-        let folder = job.folder(dir);
+        let base = sweep_config(dir)?;
+        let run = match &job {
+            Job::Run(run) => run,
+            cell => return run_cell(dir, &sweep, &base, cell, quiet),
+        };
+        let cfg = job_config(&base, &dir.join(SWEEP_CONFIG), run)?;
+        let folder = run.folder(dir);
         // Without a journal the folder holds nothing to keep (at most a start cut
         // short before its first commit): start over.
         let mode = if folder.join("state.json").is_file() {
@@ -367,6 +519,41 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
     std::fs::write(&exit, format!("{code}\n"))
         .with_context(|| format!("writing {}", exit.display()))?;
     result.with_context(|| job.id())
+}
+
+/// One study cell: trains its network and keeps its rows in the study's folder.
+fn run_cell(
+    dir: &Path,
+    sweep: &Sweep,
+    cfg: &ExperimentConfig,
+    cell: &Job,
+    quiet: bool,
+) -> Result<()> {
+    let cells = sweep.studies.as_ref().context("the sweep has no studies")?;
+    let data = study_dataset(cfg, cells)?;
+    let progress = Progress::new(quiet);
+    match cell {
+        Job::Ablation { variant, p, case } => {
+            let variant = parse_variants(std::slice::from_ref(variant))?[0];
+            let out = dir.join("ablation");
+            ablation_cell(
+                cfg,
+                &data,
+                variant,
+                *p,
+                *case,
+                cells.ablation_samples,
+                &out,
+                &progress,
+            )?;
+        }
+        Job::McSamples { seed } => {
+            let out = dir.join("mc-samples");
+            mc_samples_seed(cfg, &data, *seed, &cells.mc_samples, &out, &progress)?;
+        }
+        Job::Run(run) => bail!("{} is a run, not a study cell", run.id()),
+    }
+    Ok(())
 }
 
 /// File names of the three scripts in `<out>/slurm/`.
@@ -447,10 +634,10 @@ fn submit(out: &Path, sweep: &Sweep, slurm: &SlurmOptions) -> Result<()> {
     std::fs::write(&path, serde_json::to_vec_pretty(&submitted)?)
         .with_context(|| format!("writing {}", path.display()))?;
     println!(
-        "submitted: prepare {}, runs {} (array of {}), collect {}; `ipp sweep status {}` follows them",
+        "submitted: prepare {}, jobs {} (array of {}), collect {}; `ipp sweep status {}` follows them",
         submitted.prepare,
         submitted.runs,
-        sweep.runs().len(),
+        sweep.jobs().len(),
         submitted.collect,
         out.display()
     );
@@ -488,7 +675,7 @@ fn status(dir: &Path) -> Result<()> {
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
     let mut counts = BTreeMap::<&str, usize>::new();
-    for (index, job) in sweep.runs().iter().enumerate() {
+    for (index, job) in sweep.jobs().iter().enumerate() {
         let state = sweep.status(dir, job)?;
         *counts
             .entry(match state {
@@ -513,6 +700,6 @@ fn status(dir: &Path) -> Result<()> {
         }
     }
     let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!("{} jobs: {}", sweep.runs().len(), summary.join(", "));
+    println!("{} jobs: {}", sweep.jobs().len(), summary.join(", "));
     Ok(())
 }

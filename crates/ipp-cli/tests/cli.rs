@@ -1604,3 +1604,94 @@ fn two_processes_preparing_one_cache_build_each_entry_once() {
         "{names:?}"
     );
 }
+
+#[test]
+fn study_cells_as_sweep_jobs_give_the_tables_of_the_studies() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (sweep, alone) = (tmp.path().join("sweep"), tmp.path().join("alone"));
+    let study = |name: &str, options: &[&str]| {
+        let out = alone.join(name);
+        let mut args = vec![
+            "experiment",
+            name,
+            "-q",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+        ];
+        args.extend_from_slice(options);
+        args.extend(["--images", "8,4,6", "--threads", "1"]);
+        run_ok(&args);
+    };
+    study(
+        "ablation",
+        &[
+            "--variants",
+            "standard,all",
+            "--probs",
+            "0.5",
+            "--samples",
+            "2",
+        ],
+    );
+    study("mc-samples", &["--seeds", "0", "--samples", "1,2"]);
+    run_ok(&[
+        "sweep",
+        "run",
+        "-q",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&sweep),
+        "--planners",
+        "lawnmower",
+        "--seeds",
+        "0",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+        "--jobs",
+        "2",
+        "--studies",
+        "ablation,mc-samples",
+        "--images",
+        "8,4,6",
+        "--variants",
+        "standard,all",
+        "--probs",
+        "0.5",
+        "--ablation-samples",
+        "2",
+        "--mc-seeds",
+        "0",
+        "--mc-samples",
+        "1,2",
+    ]);
+    let status = ipp(&["sweep", "status", s(&sweep)]);
+    let text = String::from_utf8_lossy(&status.stdout);
+    for line in [
+        "ablation/all/p_0.5\tdone",
+        "mc-samples/seed_0\tdone",
+        "4 jobs: 4 done",
+    ] {
+        assert!(text.contains(line), "{line:?} not in {text}");
+    }
+    assert_eq!(
+        read(&sweep.join("ablation/ablation.csv")),
+        read(&alone.join("ablation/ablation.csv"))
+    );
+    // model, seed, T, mIoU, ECE: all but the time per image.
+    let without_time = |csv: String| -> Vec<String> {
+        csv.lines()
+            .map(|l| l.split(',').take(5).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    assert_eq!(
+        without_time(read(&sweep.join("mc-samples/mc_samples.csv"))),
+        without_time(read(&alone.join("mc-samples/mc_samples.csv")))
+    );
+    assert!(sweep.join("compare.csv").is_file());
+}
