@@ -191,9 +191,10 @@ impl SlurmOptions {
 
 /// The array task's body: runs one job, passes SIGTERM on, requeues a stopped run.
 const ARRAY_BODY: &str = r#"
-# One job per task (a run or a study cell). Slurm sends TERM to this shell {before} s before the time
-# limit (and on preemption): it is passed on to the run, which stops after its next
-# journaled step with status {stopped}; the task is then requeued and resumes the run.
+# One job per task: a run or a study cell. Slurm sends TERM to this shell {before} s
+# before the time limit (and on preemption): it is passed on to the job, which exits
+# with status {stopped} (a run after its next journaled step); the task is then
+# requeued, and resumes the run (a study cell trains its network again).
 {exe} sweep job {dir} "$SLURM_ARRAY_TASK_ID" &
 run=$!
 trap 'kill -TERM "$run" 2>/dev/null' TERM

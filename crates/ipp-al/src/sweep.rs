@@ -311,6 +311,62 @@ impl Sweep {
         })
     }
 
+    /// The sweep in `root`: its `sweep.json`, or, in a comparison folder written
+    /// before sweeps kept one, the runs found there (`<planner>/seed_<seed>/state.json`),
+    /// each expected to train as many missions as the longest of them; planners in
+    /// alphabetical order.
+    pub fn load_or_discover(root: &Path) -> Result<Self, AlError> {
+        if root.join(SWEEP_JSON).is_file() {
+            return Self::load(root);
+        }
+        let (mut planners, mut seeds, mut missions) = (Vec::new(), Vec::new(), 0);
+        let entries = |dir: &Path| -> Result<Vec<(String, PathBuf)>, AlError> {
+            let mut found = Vec::new();
+            for entry in std::fs::read_dir(dir).map_err(|e| AlError::io(dir, e))? {
+                let entry = entry.map_err(|e| AlError::io(dir, e))?;
+                found.push((
+                    entry.file_name().to_string_lossy().into_owned(),
+                    entry.path(),
+                ));
+            }
+            found.sort();
+            Ok(found)
+        };
+        for (name, path) in entries(root)? {
+            // Folders carry canonical planner names; anything else is not a run's.
+            let Some(kind) = PlannerKind::parse(&name).ok().filter(|k| k.name() == name) else {
+                continue;
+            };
+            for (folder, run) in entries(&path)? {
+                let seed = folder
+                    .strip_prefix("seed_")
+                    .and_then(|s| s.parse::<u64>().ok());
+                let state = run.join("state.json");
+                let Some(seed) = seed.filter(|_| state.is_file()) else {
+                    continue;
+                };
+                let state = RunState::load(&state)?;
+                let trained = state.missions.iter().filter(|m| m.result.is_some()).count();
+                missions = missions.max(trained);
+                let planner = kind.name().to_owned();
+                if !planners.contains(&planner) {
+                    planners.push(planner);
+                }
+                if !seeds.contains(&seed) {
+                    seeds.push(seed);
+                }
+            }
+        }
+        if planners.is_empty() {
+            return Err(AlError::Sweep(format!(
+                "{} holds neither {SWEEP_JSON} nor runs in <planner>/seed_<seed>/",
+                root.display()
+            )));
+        }
+        seeds.sort_unstable();
+        Self::new(&planners, &seeds, missions)
+    }
+
     /// The status of `job`: a run's from its journal and exit file, a study cell's
     /// from its exit file (its rows are kept once it exits with 0).
     pub fn status(&self, root: &Path, job: &Job) -> Result<JobStatus, AlError> {
@@ -519,6 +575,60 @@ mod tests {
             sweep.status(tmp.path(), &job).unwrap().to_string(),
             "failed (exit status 1)"
         );
+    }
+
+    #[test]
+    fn a_comparison_folder_without_a_job_list_is_discovered() {
+        let tmp = tempfile::tempdir().unwrap();
+        assert!(Sweep::load_or_discover(tmp.path()).is_err());
+        let journal = |planner: &str, seed: u64, trained: usize| {
+            let folder = tmp.path().join(planner).join(format!("seed_{seed}"));
+            std::fs::create_dir_all(&folder).unwrap();
+            let mut state = RunState::new("seed: 1\n".into());
+            let mut eval = ipp_metrics::Evaluator::new(3).unwrap();
+            let probs = ndarray::Array3::from_elem((3, 1, 2), 0.5f32);
+            eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
+                .unwrap();
+            let report = eval.report(None).unwrap();
+            state.pretrained = Some(crate::EvalRecord::pretrained(report.clone()));
+            for mission in 0..trained {
+                state.missions.push(crate::MissionLog {
+                    mission,
+                    steps: Vec::new(),
+                    flown: true,
+                    result: Some(crate::EvalRecord::pretrained(report.clone())),
+                });
+            }
+            state.commit(&folder.join("state.json")).unwrap();
+        };
+        journal("random", 2, 2);
+        journal("lawnmower", 0, 2);
+        // An alias is not a folder this tool writes.
+        journal("coverage", 1, 2);
+        journal("random", 0, 1);
+        std::fs::create_dir_all(tmp.path().join("notes")).unwrap();
+        let sweep = Sweep::load_or_discover(tmp.path()).unwrap();
+        assert_eq!(
+            (
+                sweep.planners.as_slice(),
+                sweep.seeds.as_slice(),
+                sweep.missions
+            ),
+            (
+                ["lawnmower".to_owned(), "random".to_owned()].as_slice(),
+                [0, 2].as_slice(),
+                2
+            )
+        );
+        let status = |id: &str| sweep.status(tmp.path(), &sweep.job(id).unwrap()).unwrap();
+        assert_eq!(status("run/random/seed_2"), JobStatus::Done);
+        assert_eq!(
+            status("run/random/seed_0"),
+            JobStatus::Started {
+                trained_missions: 1
+            }
+        );
+        assert_eq!(status("run/lawnmower/seed_2"), JobStatus::Pending);
     }
 
     fn studies() -> StudyCells {

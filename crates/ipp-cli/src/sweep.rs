@@ -230,7 +230,7 @@ pub fn sweep(cmd: &SweepCommand) -> Result<()> {
         }
         SweepCommand::Job { dir, job, quiet } => run_job(dir, job, *quiet),
         SweepCommand::Collect { dir, target } => {
-            let sweep = Sweep::load(dir)?;
+            let sweep = Sweep::load_or_discover(dir)?;
             collect_sweep(dir, &sweep, target.map(|t| t / 100.0)).map(|_| ())
         }
         SweepCommand::Status { dir } => status(dir),
@@ -275,7 +275,21 @@ fn parse_variants(names: &[String]) -> Result<Vec<DropoutVariant>> {
 /// The runs' comparison, and the tables of every study whose cells are all done
 /// (their kept rows: nothing is trained); returns the number of unfinished jobs.
 fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize> {
-    let cfg = sweep_config(dir)?;
+    // A comparison folder of `ipp compare` has no base configuration: its runs' tell
+    // the classes.
+    let first_run = sweep
+        .runs()
+        .iter()
+        .map(|run| run.folder(dir).join("config.yaml"))
+        .find(|path| path.is_file());
+    let cfg = match first_run {
+        Some(path) if !dir.join(SWEEP_CONFIG).is_file() => finish_config(
+            ExperimentConfig::read_file(&path)?,
+            &path,
+            &Overrides::default(),
+        )?,
+        _ => sweep_config(dir)?,
+    };
     let options = CompareOptions {
         target,
         classes: cfg.class_labels()?,
@@ -481,13 +495,24 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
         }
         return Ok(());
     }
-    let stop = stop_on_sigterm()?;
     let result = (|| {
         let base = sweep_config(dir)?;
         let run = match &job {
             Job::Run(run) => run,
-            cell => return run_cell(dir, &sweep, &base, cell, quiet),
+            cell => {
+                // A cell trains one network without a journal: on SIGTERM it exits at
+                // once with the stop status, and its requeued task trains it again.
+                let always = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+                signal_hook::flag::register_conditional_shutdown(
+                    signal_hook::consts::SIGTERM,
+                    EXIT_STOPPED,
+                    always,
+                )
+                .context("cannot install the SIGTERM handler")?;
+                return run_cell(dir, &sweep, &base, cell, quiet);
+            }
         };
+        let stop = stop_on_sigterm()?;
         let cfg = job_config(&base, &dir.join(SWEEP_CONFIG), run)?;
         let folder = run.folder(dir);
         // Without a journal the folder holds nothing to keep (at most a start cut
@@ -669,7 +694,7 @@ fn queue_states(dir: &Path) -> BTreeMap<String, String> {
 }
 
 fn status(dir: &Path) -> Result<()> {
-    let sweep = Sweep::load(dir)?;
+    let sweep = Sweep::load_or_discover(dir)?;
     let queue = queue_states(dir);
     let submitted: Option<Submitted> = std::fs::read_to_string(dir.join("slurm/submitted.json"))
         .ok()

@@ -1255,6 +1255,17 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
     ));
     assert_eq!(sweep_results(&sweep), sweep_results(&cmp));
     assert!(sweep.join("logs/run/fixed-horizon/seed_1.log").is_file());
+    // A comparison folder collects too, even one without the job list `ipp compare` writes.
+    std::fs::remove_file(cmp.join("sweep.json")).unwrap();
+    // (Without it, planners come in alphabetical order.)
+    let rows = |csv: String| {
+        let mut rows: Vec<String> = csv.lines().map(str::to_owned).collect();
+        rows.sort();
+        rows
+    };
+    let compared = rows(read(&cmp.join("compare.csv")));
+    run_ok(&["sweep", "collect", s(&cmp)]);
+    assert_eq!(rows(read(&cmp.join("compare.csv"))), compared);
     assert!(!sweep.join("missing.txt").exists());
 
     let status = ipp(&["sweep", "status", s(&sweep)]);
