@@ -5,7 +5,7 @@
 #
 #   scripts/slurm-local.sh start    install the packages when missing (apt-get, as root),
 #                                   write the config, start munged, slurmctld and slurmd
-#   scripts/slurm-local.sh stop     stop the daemons this script started
+#   scripts/slurm-local.sh stop     stop slurmctld and slurmd (munged, a system daemon, keeps running)
 #   scripts/slurm-local.sh status   the daemons and the node as Slurm sees it
 #
 # Config, state and logs live in $SLURM_LOCAL_DIR (default: .slurm-local/ in the

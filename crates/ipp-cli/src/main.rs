@@ -33,7 +33,7 @@ enum Command {
     Run(experiment::RunArgs),
     /// Run the experiment for several planners and seeds and plot the comparison.
     Compare(experiment::CompareArgs),
-    /// A planner x seed sweep as independent jobs: run locally or on Slurm, status, collect.
+    /// Planner x seed runs (and study cells) as independent jobs: run here or on Slurm, status, collect.
     #[command(subcommand)]
     Sweep(sweep::SweepCommand),
     /// Synthetic worlds.

@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 #[derive(Subcommand, Debug)]
 pub enum SweepCommand {
     /// Write the sweep folder (job list, configuration) and run its jobs: here, N at a
-    /// time, or as Slurm jobs (preparation, a job array of the runs, collect).
+    /// time, or as Slurm jobs (preparation, a job array of the jobs, collect).
     Run(Box<SweepRunArgs>),
     /// The preparation job: build the shared cache (worlds, datasets, pretrained network).
     Prepare {
@@ -72,12 +72,14 @@ pub struct SweepRunArgs {
     /// Sweep folder; each run goes to <out>/<planner>/seed_<seed>.
     #[arg(long, short)]
     out: PathBuf,
+    /// Planners of the runs.
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "lawnmower,image,frontier,fixed-horizon"
     )]
     planners: Vec<String>,
+    /// Seeds of the runs.
     #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
     seeds: Vec<u64>,
     /// Missions per run (overrides planner.num_missions).
@@ -169,11 +171,13 @@ fn variant_name(variant: DropoutVariant) -> String {
 /// Options of the Slurm backend (sbatch's names).
 #[derive(clap::Args, Debug)]
 struct SlurmArgs {
+    /// Partition(s), comma-separated [default: the cluster's].
     #[arg(long)]
     partition: Option<String>,
     /// Time limit of each job (Slurm's formats: MM, HH:MM:SS, D-HH:MM, ...).
     #[arg(long, default_value = "1-00:00:00")]
     time: String,
+    /// CPUs of each preparation and run job (also their network threads, unless --threads).
     #[arg(long, default_value_t = 1)]
     cpus_per_task: usize,
     /// Memory per job, e.g. 16G.
@@ -182,6 +186,7 @@ struct SlurmArgs {
     /// Generic resources of the preparation and run jobs, e.g. gpu:1.
     #[arg(long)]
     gres: Option<String>,
+    /// Account the jobs are charged to.
     #[arg(long)]
     account: Option<String>,
     /// Seconds before the time limit at which a run is asked to stop and requeued.
@@ -275,20 +280,24 @@ fn parse_variants(names: &[String]) -> Result<Vec<DropoutVariant>> {
 /// The runs' comparison, and the tables of every study whose cells are all done
 /// (their kept rows: nothing is trained); returns the number of unfinished jobs.
 fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize> {
-    // A comparison folder of `ipp compare` has no base configuration: its runs' tell
-    // the classes.
-    let first_run = sweep
-        .runs()
-        .iter()
-        .map(|run| run.folder(dir).join("config.yaml"))
-        .find(|path| path.is_file());
-    let cfg = match first_run {
-        Some(path) if !dir.join(SWEEP_CONFIG).is_file() => finish_config(
-            ExperimentConfig::read_file(&path)?,
-            &path,
-            &Overrides::default(),
-        )?,
-        _ => sweep_config(dir)?,
+    let cfg = if dir.join(SWEEP_CONFIG).is_file() {
+        sweep_config(dir)?
+    } else {
+        // A comparison folder of `ipp compare` has no base configuration: its runs'
+        // tell the classes.
+        let path = sweep
+            .runs()
+            .iter()
+            .map(|run| run.folder(dir).join("config.yaml"))
+            .find(|path| path.is_file())
+            .with_context(|| {
+                format!(
+                    "{} holds no {SWEEP_CONFIG}, nor does any run in it",
+                    dir.display()
+                )
+            })?;
+        let cfg = ExperimentConfig::read_file(&path)?;
+        finish_config(cfg, &path, &Overrides::default())?
     };
     let options = CompareOptions {
         target,
@@ -439,7 +448,7 @@ fn run_local(
 ) -> Result<()> {
     prepare_all(cfg, sweep, &Progress::new(quiet))?;
     let exe = std::env::current_exe().context("locating the ipp binary")?;
-    let runs = sweep.jobs();
+    let all = sweep.jobs();
     let next = AtomicUsize::new(0);
     let launch = |job: &Job| -> Result<std::process::ExitStatus> {
         let log_path = job_log(out, job);
@@ -458,9 +467,9 @@ fn run_local(
             .with_context(|| format!("starting {}", exe.display()))
     };
     std::thread::scope(|scope| {
-        for _ in 0..jobs.min(runs.len()) {
+        for _ in 0..jobs.min(all.len()) {
             scope.spawn(|| {
-                while let Some(job) = runs.get(next.fetch_add(1, Ordering::Relaxed)) {
+                while let Some(job) = all.get(next.fetch_add(1, Ordering::Relaxed)) {
                     let outcome = match launch(job) {
                         Ok(status) if status.success() => "done".to_owned(),
                         Ok(status) => format!("{status}, see {}", job_log(out, job).display()),
@@ -477,7 +486,7 @@ fn run_local(
     if missing > 0 {
         bail!(
             "{missing} of {} jobs did not finish (listed in {}; logs in {})",
-            runs.len(),
+            all.len(),
             out.join("missing.txt").display(),
             out.join("logs").display()
         );
@@ -485,7 +494,7 @@ fn run_local(
     Ok(())
 }
 
-/// One run job; its exit status is recorded for `ipp sweep status`.
+/// One job of the sweep in `dir`; its exit status is recorded for `ipp sweep status`.
 fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
     let sweep = Sweep::load(dir)?;
     let job = sweep.job(id)?;
