@@ -350,6 +350,9 @@ fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize
 }
 
 fn run(args: &SweepRunArgs) -> Result<()> {
+    if args.backend == Backend::Local && args.slurm.dry_run {
+        bail!("--dry-run prints the Slurm scripts: it needs --backend slurm");
+    }
     let slurm = args.slurm.options();
     let threads = args.threads.unwrap_or(match args.backend {
         Backend::Local => {

@@ -1359,6 +1359,11 @@ fn slurm_dry_run_prints_the_scripts_and_bad_options_fail_before_anything_is_writ
         &["--time", "1", "--signal-before", "120"],
         "not shorter than the time limit",
     );
+    fails_with(
+        &sweep_args(&cfg, &out, &["--dry-run"]),
+        "needs --backend slurm",
+    );
+    assert!(!out.exists());
     let cpu = tiny_config(tmp.path(), |t| {
         t.replace("  width_multiplier", "  device: cpu\n  width_multiplier")
     });
