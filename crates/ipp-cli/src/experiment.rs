@@ -83,9 +83,14 @@ pub struct CompareArgs {
 
 /// A flag that SIGTERM sets: the run stops after its next journaled step (see
 /// [`ipp_al::experiment::run`]), so a cluster's warning before a kill loses nothing.
+/// A second SIGTERM ends the process at once (the journal is safe at any moment).
+/// Installed once the data is prepared: until then SIGTERM ends the process as usual.
 pub(crate) fn stop_on_sigterm() -> Result<Arc<AtomicBool>> {
+    use signal_hook::consts::SIGTERM;
     let stop = Arc::new(AtomicBool::new(false));
-    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))
+    // Handlers run in the order registered: the shutdown sees the flag of the first signal.
+    signal_hook::flag::register_conditional_shutdown(SIGTERM, 128 + SIGTERM, Arc::clone(&stop))
+        .and_then(|_| signal_hook::flag::register(SIGTERM, Arc::clone(&stop)))
         .context("cannot install the SIGTERM handler")?;
     Ok(stop)
 }
@@ -136,7 +141,6 @@ pub(crate) fn warn_prepared(prepared: &Prepared) {
 
 pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
-    let stop = stop_on_sigterm()?;
     let (cfg, root, mode) = match &args.resume {
         Some(dir) => {
             let path = dir.join("config.yaml");
@@ -175,6 +179,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
+    let stop = stop_on_sigterm()?;
     let state = run_one(&cfg, &dir, mode, &prepared, &progress, &stop)?;
     if !args.quiet {
         println!("\n{}", results_table(&state));
@@ -237,7 +242,6 @@ pub(crate) fn collect_and_print(
 
 pub fn compare(args: &CompareArgs) -> Result<()> {
     let started = Instant::now();
-    let stop = stop_on_sigterm()?;
     let mut cfg = args.config.load(&Overrides {
         missions: args.missions,
         threads: args.threads,
@@ -258,6 +262,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
+    let stop = stop_on_sigterm()?;
     for (run_cfg, job) in plan {
         let root = job.folder(&args.out);
         let mode = job_mode(&root, args.force);

@@ -524,7 +524,6 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
                 return run_cell(dir, &sweep, &base, cell, quiet);
             }
         };
-        let stop = stop_on_sigterm()?;
         let cfg = job_config(&base, &dir.join(SWEEP_CONFIG), run)?;
         let folder = run.folder(dir);
         // Without a journal the folder holds nothing to keep (at most a start cut
@@ -537,6 +536,7 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
         let run_dir = RunDir::open(&folder, mode)?;
         let progress = Progress::new(quiet);
         let prepared = prepare(&cfg, &progress)?;
+        let stop = stop_on_sigterm()?;
         run_one(&cfg, &run_dir, mode, &prepared, &progress, &stop).map(|_| ())
     })();
     let code = match &result {
