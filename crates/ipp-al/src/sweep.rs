@@ -294,6 +294,13 @@ impl Sweep {
             }
             return Ok(());
         }
+        self.replace(root)
+    }
+
+    /// Writes `sweep.json` into `root` over any job list there: `ipp compare` may
+    /// name other planners and seeds on each call, reusing the runs already there.
+    pub fn replace(&self, root: &Path) -> Result<(), AlError> {
+        let path = root.join(SWEEP_JSON);
         let json = serde_json::to_vec_pretty(self).map_err(|e| AlError::Serialise {
             what: "the sweep",
             reason: e.to_string(),
@@ -537,6 +544,8 @@ mod tests {
         let other = Sweep::new(&["random".into()], &[3], 2).unwrap();
         let err = other.save(tmp.path()).unwrap_err().to_string();
         assert!(err.contains("another sweep"), "{err}");
+        other.replace(tmp.path()).unwrap();
+        assert_eq!(Sweep::load(tmp.path()).unwrap(), other);
     }
 
     #[test]

@@ -258,7 +258,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    sweep.save(&args.out)?;
+    sweep.replace(&args.out)?;
     let progress = Progress::new(args.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
