@@ -1108,3 +1108,606 @@ fn bench_plan_writes_each_planners_flight() {
     );
     assert_eq!(read(&users.join("notes.txt")), "keep");
 }
+
+/// The `ipp` process of `args`, started (stdout and stderr piped).
+fn spawn_ipp(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_ipp"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("ipp starts")
+}
+
+/// Images journaled so far in the run folder `run` (0 before its first commit).
+fn journaled_steps(run: &Path) -> usize {
+    std::fs::read_to_string(run.join("state.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .map_or(0, |v| {
+            v["missions"].as_array().map_or(0, |m| {
+                m.iter()
+                    .map(|m| m["steps"].as_array().map_or(0, Vec::len))
+                    .sum()
+            })
+        })
+}
+
+#[test]
+fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    let (whole, stopped) = (tmp.path().join("whole"), tmp.path().join("stopped"));
+    let run = |out: &Path| {
+        [
+            "run",
+            "-q",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(out),
+            "--threads",
+            "1",
+        ]
+        .map(str::to_owned)
+    };
+    run_ok(&run(&whole).each_ref().map(String::as_str));
+
+    let child = spawn_ipp(&run(&stopped).each_ref().map(String::as_str));
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while journaled_steps(&stopped) < 3 {
+        assert!(Instant::now() < deadline, "no progress within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(75), "{err}");
+    assert!(err.contains("stopped") && err.contains("resume"), "{err}");
+    assert!(!stopped.join("missions/mission_01/poses.csv").exists());
+
+    run_ok(&["run", "-q", "--resume", s(&stopped), "--threads", "1"]);
+    assert_eq!(
+        metrics_without_timing(&whole),
+        metrics_without_timing(&stopped)
+    );
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(
+        count(&whole),
+        count(&stopped),
+        "no image lost or duplicated"
+    );
+}
+
+/// `ipp sweep run` of the tiny config for 2 planners x 2 seeds, one mission.
+fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, backend: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "sweep",
+        "run",
+        "-q",
+        "--config",
+        s(cfg),
+        "--out",
+        s(out),
+        "--planners",
+        "lawnmower,fixed-horizon",
+        "--seeds",
+        "0,1",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+    ];
+    args.extend_from_slice(backend);
+    args
+}
+
+/// The sweep's comparison and every run's metrics.
+fn sweep_results(out: &Path) -> Vec<String> {
+    let mut results = vec![
+        read(&out.join("compare.csv")),
+        read(&out.join("compare.md")),
+    ];
+    for run in [
+        "lawnmower/seed_0",
+        "lawnmower/seed_1",
+        "fixed-horizon/seed_0",
+        "fixed-horizon/seed_1",
+    ] {
+        results.push(metrics_without_timing(&out.join(run)));
+    }
+    results
+}
+
+#[test]
+fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (cmp, sweep) = (tmp.path().join("cmp"), tmp.path().join("sweep"));
+    run_ok(&[
+        "compare",
+        "-q",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&cmp),
+        "--planners",
+        "lawnmower,fixed-horizon",
+        "--seeds",
+        "0,1",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+    ]);
+    run_ok(&sweep_args(
+        &cfg,
+        &sweep,
+        &["--backend", "local", "--jobs", "2"],
+    ));
+    assert_eq!(sweep_results(&sweep), sweep_results(&cmp));
+    assert!(sweep.join("logs/run/fixed-horizon/seed_1.log").is_file());
+    // A comparison folder collects too, even one without the job list `ipp compare` writes.
+    std::fs::remove_file(cmp.join("sweep.json")).unwrap();
+    // (Without it, planners come in alphabetical order.)
+    let rows = |csv: String| {
+        let mut rows: Vec<String> = csv.lines().map(str::to_owned).collect();
+        rows.sort();
+        rows
+    };
+    let compared = rows(read(&cmp.join("compare.csv")));
+    run_ok(&["sweep", "collect", s(&cmp)]);
+    assert_eq!(rows(read(&cmp.join("compare.csv"))), compared);
+    assert!(!sweep.join("missing.txt").exists());
+
+    let status = ipp(&["sweep", "status", s(&sweep)]);
+    let text = String::from_utf8_lossy(&status.stdout);
+    assert!(
+        text.contains("run/lawnmower/seed_1\tdone") && text.contains("4 jobs: 4 done"),
+        "{text}"
+    );
+    // A finished job exits at once, without touching its run.
+    let started = Instant::now();
+    let job = ipp(&["sweep", "job", s(&sweep), "run/lawnmower/seed_0"]);
+    assert!(
+        job.status.success() && String::from_utf8_lossy(&job.stdout).contains("finished already")
+    );
+    assert!(started.elapsed() < Duration::from_secs(5));
+
+    // Collect compares what finished and names what did not.
+    std::fs::remove_dir_all(sweep.join("fixed-horizon/seed_1")).unwrap();
+    let out = ipp(&["sweep", "collect", s(&sweep)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("not finished: run/fixed-horizon/seed_1 (pending)"),
+        "{err}"
+    );
+    assert_eq!(
+        read(&sweep.join("missing.txt")),
+        "run/fixed-horizon/seed_1\tpending\n"
+    );
+    assert!(read(&sweep.join("compare.csv")).contains("fixed-horizon"));
+    // A second sweep with another configuration into the same folder is refused.
+    let other = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 50.0"));
+    fails_with(
+        &sweep_args(&other, &sweep, &[]),
+        "holds another configuration",
+    );
+}
+
+#[test]
+fn slurm_dry_run_prints_the_scripts_and_bad_options_fail_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let out = tmp.path().join("sweep");
+    let slurm = [
+        "--backend",
+        "slurm",
+        "--dry-run",
+        "--partition",
+        "batch",
+        "--time",
+        "2:00:00",
+        "--cpus-per-task",
+        "2",
+        "--mem",
+        "4G",
+        "--account",
+        "lab",
+        "--signal-before",
+        "60",
+        "--sbatch-option=--qos=long",
+    ];
+    let dry = ipp(&sweep_args(&cfg, &out, &slurm));
+    let text = String::from_utf8_lossy(&dry.stdout);
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    for line in [
+        "#SBATCH --job-name=ipp-prepare\n",
+        "#SBATCH --partition=batch\n#SBATCH --account=lab\n#SBATCH --time=2:00:00\n#SBATCH --cpus-per-task=2\n#SBATCH --mem=4G\n#SBATCH --qos=long\n",
+        "#SBATCH --array=0-3\n#SBATCH --requeue\n#SBATCH --signal=B:TERM@60\n",
+        " sweep job '",
+        "--dependency=afterok:<prepare>",
+        "--dependency=afterany:<runs>",
+    ] {
+        assert!(text.contains(line), "{line:?} not in:\n{text}");
+    }
+    assert!(!out.exists(), "a dry run writes nothing");
+
+    let bad = |extra: &[&str], needle: &str| {
+        let mut args = sweep_args(&cfg, &out, &["--backend", "slurm"]);
+        args.extend_from_slice(extra);
+        fails_with(&args, needle);
+        assert!(!out.exists(), "{extra:?}: nothing written");
+    };
+    bad(&["--cpus-per-task", "0"], "--cpus-per-task");
+    bad(&["--time", "2h"], "not a Slurm time limit");
+    bad(&["--partition", "gpu queue"], "--partition");
+    bad(
+        &["--time", "1", "--signal-before", "120"],
+        "not shorter than the time limit",
+    );
+    fails_with(
+        &sweep_args(&cfg, &out, &["--dry-run"]),
+        "needs --backend slurm",
+    );
+    assert!(!out.exists());
+    let cpu = tiny_config(tmp.path(), |t| {
+        t.replace("  width_multiplier", "  device: cpu\n  width_multiplier")
+    });
+    let mut args = sweep_args(&cpu, &out, &["--backend", "slurm", "--gres", "gpu:1"]);
+    args.push("--dry-run");
+    fails_with(&args, "asks for a GPU, but network.device is cpu");
+}
+
+/// Whether a Slurm controller answers (`scripts/slurm-local.sh start` sets one up).
+/// Under `CI` a missing Slurm is a failure: `.ci/run` starts one.
+fn slurm_available() -> bool {
+    let answers = Command::new("sinfo")
+        .arg("--noheader")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !answers {
+        let reason = "no Slurm answers (`sinfo` fails; start one with scripts/slurm-local.sh start and export SLURM_CONF)";
+        assert!(std::env::var_os("CI").is_none(), "CI is set but {reason}");
+        eprintln!("skipping the Slurm test (set CI to make this fail): {reason}");
+    }
+    answers
+}
+
+/// The job ids `ipp sweep run --backend slurm` recorded for `out`.
+fn submitted(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(&out.join("slurm/submitted.json"))).unwrap()
+}
+
+/// Waits until Slurm no longer lists the sweep's collect job and its outputs exist.
+fn wait_for_slurm_sweep(out: &Path) {
+    let collect = submitted(out)["collect"].as_str().unwrap().to_owned();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    loop {
+        let queue = ipp_queue(&collect);
+        if queue.trim().is_empty() && out.join("compare.csv").is_file() {
+            return;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the Slurm sweep did not end within 300 s: {queue}; logs in {}",
+            out.join("logs").display()
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
+/// `squeue`'s line for `job` (empty once Slurm has forgotten it or it ended).
+fn ipp_queue(job: &str) -> String {
+    let out = Command::new("squeue")
+        .args(["--noheader", "--jobs", job])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn a_sweep_on_slurm_equals_the_same_sweep_run_locally() {
+    if !slurm_available() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (slurm, local) = (tmp.path().join("slurm"), tmp.path().join("local"));
+    run_ok(&sweep_args(
+        &cfg,
+        &slurm,
+        &[
+            "--backend",
+            "slurm",
+            "--time",
+            "10",
+            "--signal-before",
+            "30",
+        ],
+    ));
+    // The local sweep prepares the same cache while the Slurm jobs do.
+    run_ok(&sweep_args(
+        &cfg,
+        &local,
+        &["--backend", "local", "--jobs", "2"],
+    ));
+    wait_for_slurm_sweep(&slurm);
+    assert_eq!(sweep_results(&slurm), sweep_results(&local));
+    assert!(!slurm.join("missing.txt").exists());
+    for script in ["prepare", "runs", "collect"] {
+        assert!(slurm.join(format!("slurm/{script}.sbatch")).is_file());
+    }
+}
+
+#[test]
+fn a_slurm_task_stopped_and_requeued_ends_with_the_uninterrupted_metrics() {
+    if !slurm_available() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    let args = |out: &Path, backend: &[&str]| {
+        let mut args = sweep_args(&cfg, out, backend);
+        args.iter_mut().for_each(|a| {
+            if *a == "lawnmower,fixed-horizon" {
+                *a = "fixed-horizon";
+            } else if *a == "0,1" {
+                *a = "0";
+            }
+        });
+        args.iter().map(|a| (*a).to_owned()).collect::<Vec<_>>()
+    };
+    let (slurm, local) = (tmp.path().join("slurm"), tmp.path().join("local"));
+    let slurm_args = args(
+        &slurm,
+        &[
+            "--backend",
+            "slurm",
+            "--time",
+            "10",
+            "--signal-before",
+            "30",
+        ],
+    );
+    run_ok(&slurm_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let run = slurm.join("fixed-horizon/seed_0");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    while journaled_steps(&run) < 3 {
+        assert!(
+            Instant::now() < deadline,
+            "the array task made no progress within 180 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // What Slurm does before a time limit: TERM to the batch shell, which passes it
+    // on; the run stops at a journaled step and the script requeues the task.
+    let task = format!("{}_0", submitted(&slurm)["runs"].as_str().unwrap());
+    let term = Command::new("scancel")
+        .args(["--batch", "--signal=TERM", &task])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    // Slurm holds a requeued job for two minutes before it may start again; the test
+    // lets it start at once.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let show = Command::new("scontrol")
+            .args(["show", "job", &task])
+            .output()
+            .unwrap();
+        if String::from_utf8_lossy(&show.stdout).contains("Reason=BeginTime") {
+            let start = ["update", &format!("JobId={task}"), "StartTime=now"];
+            assert!(
+                Command::new("scontrol")
+                    .args(start)
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the task was not requeued within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    wait_for_slurm_sweep(&slurm);
+    let job = Command::new("scontrol")
+        .args(["show", "job", &task])
+        .output()
+        .unwrap();
+    let job = String::from_utf8_lossy(&job.stdout);
+    assert!(
+        job.contains("Restarts=1"),
+        "the task was not requeued once: {job}"
+    );
+
+    let local_args = args(&local, &["--backend", "local"]);
+    run_ok(&local_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let local_run = local.join("fixed-horizon/seed_0");
+    assert_eq!(
+        metrics_without_timing(&run),
+        metrics_without_timing(&local_run)
+    );
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(
+        count(&run),
+        count(&local_run),
+        "no image lost or duplicated"
+    );
+}
+
+#[test]
+fn two_processes_preparing_one_cache_build_each_entry_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace("num_missions: 2", "num_missions: 1")
+    });
+    let outs = [tmp.path().join("a"), tmp.path().join("b")];
+    let children: Vec<_> = outs
+        .iter()
+        .map(|out| {
+            spawn_ipp(&[
+                "run",
+                "-q",
+                "--config",
+                s(&cfg),
+                "--out",
+                s(out),
+                "--threads",
+                "1",
+            ])
+        })
+        .collect();
+    for child in children {
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(
+        metrics_without_timing(&outs[0]),
+        metrics_without_timing(&outs[1])
+    );
+    // One entry of each kind (three worlds, two datasets, one network), each with its
+    // lock, and no temporary folder left behind.
+    let mut names: Vec<String> = std::fs::read_dir(tmp.path().join("cache"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    let kinds: Vec<&str> = names
+        .iter()
+        .filter(|n| !n.starts_with('.'))
+        .map(|n| n.split('-').next().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "dataset",
+            "dataset",
+            "pretrained",
+            "world",
+            "world",
+            "world"
+        ],
+        "{names:?}"
+    );
+    assert_eq!(
+        names.iter().filter(|n| n.ends_with(".lock")).count(),
+        6,
+        "{names:?}"
+    );
+}
+
+#[test]
+fn study_cells_as_sweep_jobs_give_the_tables_of_the_studies() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let (sweep, alone) = (tmp.path().join("sweep"), tmp.path().join("alone"));
+    let study = |name: &str, options: &[&str]| {
+        let out = alone.join(name);
+        let mut args = vec![
+            "experiment",
+            name,
+            "-q",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+        ];
+        args.extend_from_slice(options);
+        args.extend(["--images", "8,4,6", "--threads", "1"]);
+        run_ok(&args);
+    };
+    study(
+        "ablation",
+        &[
+            "--variants",
+            "standard,all",
+            "--probs",
+            "0.5",
+            "--samples",
+            "2",
+        ],
+    );
+    study("mc-samples", &["--seeds", "0", "--samples", "1,2"]);
+    run_ok(&[
+        "sweep",
+        "run",
+        "-q",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&sweep),
+        "--planners",
+        "lawnmower",
+        "--seeds",
+        "0",
+        "--missions",
+        "1",
+        "--threads",
+        "1",
+        "--jobs",
+        "2",
+        "--studies",
+        "ablation,mc-samples",
+        "--images",
+        "8,4,6",
+        "--variants",
+        "standard,all",
+        "--probs",
+        "0.5",
+        "--ablation-samples",
+        "2",
+        "--mc-seeds",
+        "0",
+        "--mc-samples",
+        "1,2",
+    ]);
+    let status = ipp(&["sweep", "status", s(&sweep)]);
+    let text = String::from_utf8_lossy(&status.stdout);
+    for line in [
+        "ablation/all/p_0.5\tdone",
+        "mc-samples/seed_0\tdone",
+        "4 jobs: 4 done",
+    ] {
+        assert!(text.contains(line), "{line:?} not in {text}");
+    }
+    assert_eq!(
+        read(&sweep.join("ablation/ablation.csv")),
+        read(&alone.join("ablation/ablation.csv"))
+    );
+    // model, seed, T, mIoU, ECE: all but the time per image.
+    let without_time = |csv: String| -> Vec<String> {
+        csv.lines()
+            .map(|l| l.split(',').take(5).collect::<Vec<_>>().join(","))
+            .collect()
+    };
+    assert_eq!(
+        without_time(read(&sweep.join("mc-samples/mc_samples.csv"))),
+        without_time(read(&alone.join("mc-samples/mc_samples.csv")))
+    );
+    assert!(sweep.join("compare.csv").is_file());
+}
