@@ -1,57 +1,76 @@
 # The embedded demo (`ipp run` with no --config): the paper's system at a size a
-# 2-core CPU runs end to end in minutes. Same code paths as configs/paper.yaml;
-# the differences are sizes (world gsd 0.625 m instead of 0.15 m, 96 px images,
-# a quarter-width ERFNet with dropout p = 0.2, T = 10 MC samples, 600 s missions)
-# and the CPU training schedule (few epochs, lr 1e-3 / 2e-3). Every key is
-# documented in README.md. A config that changes only a few keys starts from this
-# one with `extends: demo` (see configs/demo-lawnmower.yaml).
+# 2-core CPU runs end to end in minutes, in which every class is learnable. Same code
+# paths as configs/paper.yaml; the differences are sizes and the CPU schedule:
+# - a 900 m x 900 m synthetic town at 0.2 m/px (the paper's Potsdam: 0.15 m/px), so a
+#   car is about 22 x 9 px, 3 x 1 cells of the encoder's 8x-downsampled grid;
+# - 96 x 96 px images from 9.6 m (a 19.2 m footprint) instead of 400 x 400 px;
+# - a half-width ERFNet (dropout p = 0.2) in bf16 autocast, T = 10 MC samples;
+# - 600 s missions at 0.64 m/s: the planner lengths and the UAV's speed are scaled
+#   with the footprint, so a mission flies the paper's pattern at this scale;
+# - retraining after every mission from the pretrained checkpoint (as the paper) with a
+#   schedule that converges on a CPU: it stops on a validation plateau counted in
+#   optimiser steps, with warm-up, learning-rate cuts and flip / 90-degree rotation
+#   augmentation, validated on 150 images.
+# Every key is documented in README.md. A config that changes only a few keys starts
+# from this one with `extends: demo` (see configs/demo-lawnmower.yaml).
 seed: 0
 cache_dir: cache
 
 # The mission world: a 900 m x 900 m synthetic Potsdam-like town.
 simulator:
   name: synthetic
-  gsd: 0.625
-  world_range: [1440, 1440]
+  gsd: 0.2
+  world_range: [4500, 4500]
   sensor:
-    resolution: [96, 96]   # 60 m footprint at 30 m -> 0.625 m/px, image = world pixels 1:1
+    resolution: [96, 96]   # 19.2 m footprint at 9.6 m -> 0.2 m/px, image = world pixels 1:1
     angle: [45, 45]        # half angle, as the reference
   synthetic:
     seed: 1
     style: potsdam
 
 mapper:
-  map_boundary: [1440, 1440]
-  ground_resolution: [0.625, 0.625]
+  map_boundary: [4500, 4500]
+  ground_resolution: [0.2, 0.2]
   class_number: 7
   prior_variance: 0.1
 
+# Lengths are the reference's for a 60 m footprint times 0.32.
 planner:
   type: fixed-horizon
   num_missions: 10
   budget: 600.0
-  altitude: 30.0
-  starting_position: [30.0, 30.0, 30.0]
+  altitude: 9.6
+  starting_position: [9.6, 9.6, 9.6]
+  step_size: 16.0
+  step_sizes: [9.6, 16.0, 22.4]
+  lattice_step_size: 12.8
+  sigma0: [9.6, 9.6, 0.01]
+  frontier_step_size: 4.8
   uav_specifications:
-    max_v: 2.0
-    max_a: 2.0
+    max_v: 0.64
+    max_a: 0.64
+  mcts: { step_sizes: [9.6, 22.4, 38.4, 57.6, 80.0] }
 
 network:
   num_classes: 7
   epistemic_version: all
-  dropout_prob: 0.2        # p = 0.5 in every layer starves a quarter-width net (it learns 2 classes)
-  width_multiplier: 0.25
+  dropout_prob: 0.2        # p = 0.5 in every layer starves a narrow net
+  width_multiplier: 0.5    # a quarter-width net never predicts a car, even at 0.2 m/px
   num_mc_epistemic: 10
   mc_batch_size: 10
   channels_last: true
-  precision: f32          # at quarter width bf16 saves 20 % of a train step, nothing in inference (docs/PERFORMANCE.md)
+  precision: bf16          # 0.6-0.7x the f32 time at half width (docs/PERFORMANCE.md)
 
 # Retraining after every mission, from the pretrained checkpoint.
 training:
   lr: 0.001
   batch_size: 8
-  max_epoch: 15
-  patience: 5
+  max_epoch: 100           # a cap that rarely binds: the plateau rule stops the run
+  patience_steps: 200      # stop 200 optimiser steps after the best validation mIoU
+  warmup_steps: 25
+  plateau_lr_factor: 0.5   # halve the learning rate after 100 steps without improvement
+  plateau_lr_patience_steps: 100
+  augmentation: dihedral   # the 8 flips and rotations of a square, image and label alike
   min_epoch_images: 200    # >= 25 steps per epoch however few images are labelled
   progress: true
 
@@ -60,13 +79,13 @@ training:
 evaluation:
   simulator:
     name: synthetic
-    gsd: 0.625
-    world_range: [1440, 1440]
+    gsd: 0.2
+    world_range: [4500, 4500]
     sensor: { resolution: [96, 96], angle: [45, 45] }
     synthetic: { seed: 101, style: potsdam }
   dataset:
-    altitude: 30.0
-    counts: { training_set: 0, validation_set: 48, test_set: 100 }
+    altitude: 9.6
+    counts: { training_set: 0, validation_set: 150, test_set: 150 }
     fractions: { training_set: 0.0, validation_set: 0.3, test_set: 0.7 }
     seed: 11
 
@@ -75,12 +94,12 @@ evaluation:
 pretraining:
   simulator:
     name: synthetic
-    gsd: 0.625
-    world_range: [1440, 1440]
+    gsd: 0.2
+    world_range: [4500, 4500]
     sensor: { resolution: [96, 96], angle: [45, 45] }
     synthetic: { seed: 7, style: source }
   dataset:
-    altitude: 30.0
+    altitude: 9.6
     counts: { training_set: 320, validation_set: 48, test_set: 0 }
     fractions: { training_set: 0.8, validation_set: 0.2, test_set: 0.0 }
     seed: 12

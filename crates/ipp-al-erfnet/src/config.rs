@@ -503,6 +503,22 @@ mod tests {
         assert_eq!(lawnmower.planner.kind, ipp_plan::PlannerKind::Lawnmower);
         assert_eq!(lawnmower.planner.num_missions, 3);
         assert_eq!(lawnmower.simulator.world_range, demo.simulator.world_range);
+        // Every class is learnable in the demo: a car spans several cells of the
+        // encoder's 8x grid, the network is wide enough to learn it, and retraining
+        // stops on a plateau in optimiser steps.
+        assert_eq!(demo.simulator.gsd, 0.2);
+        assert_eq!(demo.pretraining.simulator.gsd, 0.2);
+        assert_eq!(demo.evaluation.simulator.gsd, 0.2);
+        assert_eq!(demo.mapper.ground_resolution, [0.2, 0.2]);
+        assert_eq!(demo.network.width_multiplier, 0.5);
+        assert_eq!(demo.training.patience_steps, Some(200));
+        assert_eq!(demo.training.augmentation, ipp_seg::Augmentation::Dihedral);
+        let coarse = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-coarse.yaml"),
+        )
+        .unwrap();
+        assert_eq!(coarse.simulator.gsd, 0.625);
+        assert_eq!(coarse.training.patience_steps, None);
         let converge = ExperimentConfig::from_file(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-converge.yaml"),
         )
@@ -513,24 +529,9 @@ mod tests {
             ipp_seg::Augmentation::Dihedral
         );
         assert_eq!(
-            converge.training.lr, demo.training.lr,
-            "the rest is the demo's"
-        );
-        let fine = ExperimentConfig::from_file(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-fine.yaml"),
-        )
-        .unwrap();
-        assert_eq!(fine.simulator.gsd, 0.2);
-        assert_eq!(fine.pretraining.simulator.gsd, 0.2);
-        assert_eq!(fine.evaluation.simulator.gsd, 0.2);
-        assert_eq!(fine.network.width_multiplier, 0.5);
-        assert_eq!(
-            fine.training.patience_steps, converge.training.patience_steps,
-            "demo-fine extends demo-converge"
-        );
-        assert_eq!(
-            fine.pretraining.simulator.synthetic,
-            demo.pretraining.simulator.synthetic
+            (converge.training.lr, converge.simulator.gsd),
+            (coarse.training.lr, coarse.simulator.gsd),
+            "the rest is the coarse demo's"
         );
         // The YAML written to a run folder reads back to the same configuration.
         let again =

@@ -60,7 +60,7 @@ pub struct NetArgs {
     /// Precisions to time (comma-separated: f32, bf16).
     #[arg(long, value_delimiter = ',', default_value = "f32,bf16")]
     precision: Vec<BenchPrecision>,
-    /// Channel multiplier of the network (1 = the paper's ERFNet, the demo uses 0.25).
+    /// Channel multiplier of the network (1 = the paper's ERFNet; the demo uses 0.5).
     #[arg(long, default_value_t = 1.0)]
     width: f64,
     /// Time only our network.
@@ -94,7 +94,7 @@ pub struct GrowthArgs {
     /// Image side of the MC inference, pixels (the demo's).
     #[arg(long, default_value_t = 96, value_parser = crate::positive)]
     mc_image: usize,
-    /// Channel multiplier of the MC network (the demo's quarter width).
+    /// Channel multiplier of the MC network (the coarse demo's quarter width; the demo uses 0.5).
     #[arg(long, default_value_t = 0.25)]
     mc_width: f64,
     /// Intra-op threads of libtorch [default: libtorch's].
