@@ -126,7 +126,10 @@ pub fn obtain_dataset(
     dataset: &ipp_world::DatasetConfig,
     cache: &Path,
 ) -> Result<PathBuf, AlError> {
-    let dir = cache.join(format!("dataset-{}", digest(&(world_cfg, dataset))?));
+    let dir = cache.join(format!(
+        "dataset-{}",
+        digest(&(world_cfg.selected_source_only(), dataset))?
+    ));
     build_once(&dir, "split.yaml", |tmp| {
         let world = Arc::new(obtain_world(world_cfg, cache)?);
         let camera = SimulatedCamera::new(world, &world_cfg.sensor)?;
@@ -188,7 +191,14 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
             let cpu_threads = (backend.device == ipp_seg::Device::Cpu)
                 .then_some(cfg.network.num_threads)
                 .flatten();
-            let key = digest(&(pre, &arch, backend.bf16, cpu_threads))?;
+            let key = digest(&(
+                pre.simulator.selected_source_only(),
+                &pre.dataset,
+                &pre.training,
+                &arch,
+                backend.bf16,
+                cpu_threads,
+            ))?;
             let dir = cache.join(format!("pretrained-{key}"));
             build_once(&dir, "model.safetensors", |tmp| {
                 progress.message("pretraining dataset (source world)");

@@ -74,6 +74,33 @@ impl SimulatorConfig {
         }
     }
 
+    /// This configuration with the sections of the unselected world sources at their
+    /// defaults: what decides the world's pixels, so cache keys built from it do not
+    /// change with paths that are never read (relative paths resolve against the config
+    /// file's folder, so the same world configured from two folders differed).
+    #[must_use]
+    pub fn selected_source_only(&self) -> Self {
+        let defaults = Self::default();
+        Self {
+            potsdam: if self.name == WorldKind::Potsdam {
+                self.potsdam.clone()
+            } else {
+                defaults.potsdam
+            },
+            generic: if self.name == WorldKind::Generic {
+                self.generic.clone()
+            } else {
+                defaults.generic
+            },
+            synthetic: if self.name == WorldKind::Synthetic {
+                self.synthetic
+            } else {
+                defaults.synthetic
+            },
+            ..self.clone()
+        }
+    }
+
     /// Checks values that serde cannot: positive sizes, a valid camera, the selected
     /// world's own section. Keys are relative to this section (`gsd`, `sensor.angle`).
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -403,6 +430,31 @@ impl DatasetConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_selected_source_decides_the_world() {
+        let synthetic = SimulatorConfig::default();
+        let mut elsewhere = synthetic.clone();
+        elsewhere.potsdam.path_to_orthomosaic = PathBuf::from("/another/folder/ortho");
+        elsewhere.generic.path_to_anno = PathBuf::from("/another/folder/labels.png");
+        assert_ne!(synthetic, elsewhere);
+        assert_eq!(
+            synthetic.selected_source_only(),
+            elsewhere.selected_source_only()
+        );
+        let mut other_town = synthetic.clone();
+        other_town.synthetic.seed += 1;
+        assert_ne!(
+            synthetic.selected_source_only(),
+            other_town.selected_source_only()
+        );
+        // A Potsdam world keeps its paths.
+        let potsdam = SimulatorConfig {
+            name: WorldKind::Potsdam,
+            ..elsewhere.clone()
+        };
+        assert_eq!(potsdam.selected_source_only().potsdam, elsewhere.potsdam);
+    }
 
     #[test]
     fn defaults_are_paper_scale_and_valid() {
