@@ -46,6 +46,35 @@ pub struct RunArgs {
     quiet: bool,
 }
 
+/// The runs of a comparison or a sweep: every planner with every seed.
+#[derive(Debug, clap::Args)]
+pub struct RunGrid {
+    /// Planners of the runs.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "lawnmower,image,frontier,fixed-horizon"
+    )]
+    pub planners: Vec<String>,
+    /// Seeds of the runs.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+    pub seeds: Vec<u64>,
+    /// Missions per run (overrides planner.num_missions).
+    #[arg(long)]
+    pub missions: Option<usize>,
+}
+
+impl RunGrid {
+    /// The job list of these runs with `cfg`'s missions per run.
+    pub fn sweep(&self, cfg: &ExperimentConfig) -> Result<Sweep> {
+        Ok(Sweep::new(
+            &self.planners,
+            &self.seeds,
+            cfg.planner.num_missions,
+        )?)
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct CompareArgs {
     #[command(flatten)]
@@ -53,19 +82,8 @@ pub struct CompareArgs {
     /// Comparison folder; each run goes to <out>/<planner>/seed_<seed>.
     #[arg(long, short, default_value = "runs/compare")]
     out: PathBuf,
-    /// Planners to compare.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "lawnmower,image,frontier,fixed-horizon"
-    )]
-    planners: Vec<String>,
-    /// Run seeds.
-    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
-    seeds: Vec<u64>,
-    /// Missions per run (overrides planner.num_missions).
-    #[arg(long)]
-    missions: Option<usize>,
+    #[command(flatten)]
+    grid: RunGrid,
     /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
     #[arg(long)]
     target: Option<f64>,
@@ -243,13 +261,13 @@ pub(crate) fn collect_and_print(
 pub fn compare(args: &CompareArgs) -> Result<()> {
     let started = Instant::now();
     let mut cfg = args.config.load(&Overrides {
-        missions: args.missions,
+        missions: args.grid.missions,
         threads: args.threads,
         precision: args.precision.precision,
         ..Overrides::default()
     })?;
     absolute_cache(&mut cfg)?;
-    let sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
+    let sweep = args.grid.sweep(&cfg)?;
     // Every run's configuration is checked before the first one starts.
     let plan = sweep
         .runs()

@@ -3,7 +3,7 @@
 //! local processes or by Slurm.
 
 use crate::experiment::{
-    absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm, warn_prepared,
+    RunGrid, absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm, warn_prepared,
 };
 use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, positive};
 use anyhow::{Context, Result, bail};
@@ -72,19 +72,8 @@ pub struct SweepRunArgs {
     /// Sweep folder; each run goes to <out>/<planner>/seed_<seed>.
     #[arg(long, short)]
     out: PathBuf,
-    /// Planners of the runs.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "lawnmower,image,frontier,fixed-horizon"
-    )]
-    planners: Vec<String>,
-    /// Seeds of the runs.
-    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
-    seeds: Vec<u64>,
-    /// Missions per run (overrides planner.num_missions).
-    #[arg(long)]
-    missions: Option<usize>,
+    #[command(flatten)]
+    grid: RunGrid,
     /// Network threads of each job [default: local: the CPUs / --jobs; slurm: --cpus-per-task].
     #[arg(long, value_parser = positive)]
     threads: Option<usize>,
@@ -362,13 +351,13 @@ fn run(args: &SweepRunArgs) -> Result<()> {
         Backend::Slurm => slurm.cpus_per_task,
     });
     let mut cfg = args.config.load(&Overrides {
-        missions: args.missions,
+        missions: args.grid.missions,
         threads: Some(threads),
         precision: args.precision.precision,
         ..Overrides::default()
     })?;
     absolute_cache(&mut cfg)?;
-    let mut sweep = Sweep::new(&args.planners, &args.seeds, cfg.planner.num_missions)?;
+    let mut sweep = args.grid.sweep(&cfg)?;
     if let Some(cells) = args.studies.cells()? {
         sweep = sweep.with_studies(cells)?;
     }
