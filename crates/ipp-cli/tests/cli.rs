@@ -40,6 +40,18 @@ fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// Two run folders hold the same metrics and the same number of collected images: an
+/// interrupted or separately scheduled run lost and duplicated nothing.
+fn assert_same_run(a: &Path, b: &Path) {
+    assert_eq!(metrics_without_timing(a), metrics_without_timing(b));
+    let count = |d: &Path| {
+        std::fs::read_dir(d.join("training_set/image"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(count(a), count(b), "no image lost or duplicated");
+}
+
 fn metrics_without_timing(run: &Path) -> String {
     read(&run.join("metrics.json"))
 }
@@ -1171,20 +1183,7 @@ fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     assert!(!stopped.join("missions/mission_01/poses.csv").exists());
 
     run_ok(&["run", "-q", "--resume", s(&stopped), "--threads", "1"]);
-    assert_eq!(
-        metrics_without_timing(&whole),
-        metrics_without_timing(&stopped)
-    );
-    let count = |d: &Path| {
-        std::fs::read_dir(d.join("training_set/image"))
-            .unwrap()
-            .count()
-    };
-    assert_eq!(
-        count(&whole),
-        count(&stopped),
-        "no image lost or duplicated"
-    );
+    assert_same_run(&whole, &stopped);
 }
 
 /// `ipp sweep run` of the tiny config for 2 planners x 2 seeds, one mission.
@@ -1540,20 +1539,7 @@ fn a_slurm_task_stopped_and_requeued_ends_with_the_uninterrupted_metrics() {
     let local_args = args(&local, &["--backend", "local"]);
     run_ok(&local_args.iter().map(String::as_str).collect::<Vec<_>>());
     let local_run = local.join("fixed-horizon/seed_0");
-    assert_eq!(
-        metrics_without_timing(&run),
-        metrics_without_timing(&local_run)
-    );
-    let count = |d: &Path| {
-        std::fs::read_dir(d.join("training_set/image"))
-            .unwrap()
-            .count()
-    };
-    assert_eq!(
-        count(&run),
-        count(&local_run),
-        "no image lost or duplicated"
-    );
+    assert_same_run(&run, &local_run);
 }
 
 #[test]
