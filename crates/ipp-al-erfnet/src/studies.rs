@@ -26,7 +26,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Training, validation and test pairs from disjoint bands of the mission world.
@@ -75,8 +75,18 @@ fn once<T: Serialize + DeserializeOwned>(
     settings: &impl Serialize,
     compute: impl FnOnce() -> Result<Vec<T>, AlError>,
 ) -> Result<Vec<T>, AlError> {
+    // What cannot change the rows stays out of the key, as in the cache's keys: the
+    // progress switch, the cache folder and the paths of unselected world sources.
     let mut key_cfg = cfg.clone();
     key_cfg.pretraining.training.progress = false;
+    key_cfg.cache_dir = PathBuf::new();
+    for sim in [
+        &mut key_cfg.simulator,
+        &mut key_cfg.evaluation.simulator,
+        &mut key_cfg.pretraining.simulator,
+    ] {
+        *sim = sim.selected_source_only();
+    }
     let path = dir.join("partial").join(format!(
         "{name}-{}.json",
         digest(&(key_cfg, data_key, settings))?
