@@ -267,6 +267,11 @@ pub struct TrainingConfig {
     pub weight_decay: f64,
     /// Images per optimiser step.
     pub batch_size: usize,
+    /// Images per forward pass of the validation after every epoch. Eval mode makes each
+    /// image's output independent of its batch, so this only sets the speed: at the demo's
+    /// 96 px a batch of 32 validates 150 images in 0.3 s against 0.8 s at 8, about a sixth
+    /// of every epoch (docs/PERFORMANCE.md).
+    pub val_batch_size: usize,
     /// Upper bound on epochs (the reference trains 500 and keeps the best).
     pub max_epoch: usize,
     /// Stop after this many epochs without a better validation mIoU (reference: 500 = never
@@ -311,6 +316,7 @@ impl Default for TrainingConfig {
             lr: 1e-4,
             weight_decay: 1e-3,
             batch_size: 8,
+            val_batch_size: 32,
             max_epoch: 500,
             patience: 500,
             patience_steps: None,
@@ -356,6 +362,7 @@ impl TrainingConfig {
             "must be non-negative and finite",
         )?;
         at_least("batch_size", self.batch_size, 1)?;
+        at_least("val_batch_size", self.val_batch_size, 1)?;
         at_least("max_epoch", self.max_epoch, 1)?;
         ensure(
             self.patience_steps != Some(0),
@@ -455,6 +462,16 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("batch_size")
+        );
+        let cfg = TrainingConfig {
+            val_batch_size: 0,
+            ..TrainingConfig::default()
+        };
+        assert!(
+            cfg.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("val_batch_size = 0")
         );
         NetworkConfig::default().validate().unwrap();
         TrainingConfig::default().validate().unwrap();

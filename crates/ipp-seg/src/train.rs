@@ -385,7 +385,7 @@ pub fn finetune(
 fn validation_miou(net: &ErfNet, val: &Stacked, cfg: &TrainingConfig) -> Result<f64> {
     let mut cm = ConfusionMatrix::with_ignore_index(net.num_classes(), Some(cfg.ignore_index))?;
     let n = val.len();
-    let bs = cfg.batch_size as i64;
+    let bs = cfg.val_batch_size as i64;
     tch::no_grad(|| -> Result<()> {
         for start in (0..n).step_by(bs as usize) {
             let idx =
@@ -511,6 +511,12 @@ mod tests {
         // The network really holds the best epoch's weights.
         let val = Stacked::new(&pairs[..3], 3).unwrap();
         assert_eq!(validation_miou(&net, &val, &cfg).unwrap(), best);
+        // The validation batch sets only the speed: one image at a time scores the same.
+        let one_by_one = TrainingConfig {
+            val_batch_size: 1,
+            ..cfg
+        };
+        assert_eq!(validation_miou(&net, &val, &one_by_one).unwrap(), best);
     }
 
     /// 32 x 32 px: a grey ramp that turns from dark to bright over 8 columns around
