@@ -11,7 +11,7 @@
 use crate::ExperimentConfig;
 use fs4::fs_std::FileExt;
 use ipp_al::{AlError, Pair, Progress};
-use ipp_core::fsutil::{create_output_dir, remove_output_dir};
+use ipp_core::fsutil::{OutputDirError, create_output_dir, remove_output_dir};
 use ipp_seg::save_checkpoint;
 use ipp_world::{
     LabelledSplit, SimulatedCamera, SimulatorConfig, World, WorldKind, generate_dataset, load_split,
@@ -79,6 +79,7 @@ fn build_once(
     if dir.join(marker).exists() {
         return Ok(());
     }
+    remove_abandoned_builds(dir)?;
     let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
     remove_output_dir(&tmp)?;
     create_output_dir(&tmp, "cache")?;
@@ -95,6 +96,37 @@ fn build_once(
         Err(_) if finished_elsewhere() => Ok(remove_output_dir(&tmp)?),
         other => other.map_err(|e| AlError::io(dir, e)),
     }
+}
+
+/// Removes the temporary folders `<entry>.tmp<pid>` of builds of `dir` that were killed
+/// before their rename. Called under the entry's lock, when no live builder that takes
+/// the lock can own one.
+fn remove_abandoned_builds(dir: &Path) -> Result<(), AlError> {
+    let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) else {
+        return Ok(());
+    };
+    let prefix = format!("{}.tmp", name.to_string_lossy());
+    let entries = match std::fs::read_dir(parent) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(AlError::io(parent, e)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| AlError::io(parent, e))?;
+        let file_name = entry.file_name();
+        let abandoned = file_name
+            .to_str()
+            .and_then(|n| n.strip_prefix(&prefix))
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()));
+        if abandoned {
+            // A folder of that name without our marker is someone's data: keep it.
+            match remove_output_dir(&entry.path()) {
+                Ok(()) | Err(OutputDirError::NotOurs { .. }) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    Ok(())
 }
 
 fn world_error(e: ipp_world::WorldError) -> AlError {
@@ -262,6 +294,30 @@ mod tests {
             [".entry.lock", ".other.lock", "entry", "other"],
             "temporary folders are removed"
         );
+    }
+
+    #[test]
+    fn a_killed_build_leaves_nothing_behind_the_next_build() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("entry");
+        // What a build killed before its rename leaves: a marked temporary folder.
+        let abandoned = tmp.path().join("entry.tmp4242");
+        create_output_dir(&abandoned, "cache").unwrap();
+        std::fs::write(abandoned.join("half"), "written").unwrap();
+        // A similar name of another entry, and an unmarked folder, are not touched.
+        let unrelated = tmp.path().join("entry.tmpfoo");
+        std::fs::create_dir(&unrelated).unwrap();
+        let users = tmp.path().join("entry.tmp7");
+        std::fs::create_dir(&users).unwrap();
+        std::fs::write(users.join("data"), "keep").unwrap();
+        build_once(&dir, "done", |t| {
+            std::fs::write(t.join("done"), "ok").map_err(|e| AlError::io(t, e))
+        })
+        .unwrap();
+        assert!(!abandoned.exists());
+        assert!(unrelated.exists());
+        assert!(users.join("data").exists());
+        assert!(dir.join("done").exists());
     }
 
     #[test]
