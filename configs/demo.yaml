@@ -1,12 +1,19 @@
 # The embedded demo (`ipp run` with no --config): the paper's system at a size a
 # 2-core CPU runs end to end in minutes, in which every class is learnable. Same code
 # paths as configs/paper.yaml; the differences are sizes and the CPU schedule:
-# - a 900 m x 900 m synthetic town at 0.2 m/px (the paper's Potsdam: 0.15 m/px), so a
-#   car is about 22 x 9 px, 3 x 1 cells of the encoder's 8x-downsampled grid;
+# - a synthetic town at 0.2 m/px (the paper's Potsdam: 0.15 m/px), so a car is about
+#   22 x 9 px, 3 x 1 cells of the encoder's 8x-downsampled grid;
 # - 96 x 96 px images from 9.6 m (a 19.2 m footprint) instead of 400 x 400 px;
+# - a 288 m x 288 m mission world: the paper's 900 m times 0.32, as the footprint, every
+#   planner length and the UAV's speed (0.64 m/s), so a mission flies the paper's pattern
+#   at this scale;
+# - 5 missions of 1200 s instead of 10 of 1800 s: about 33 images each, so a mission
+#   ranges over the whole world and its labelled images show every kind of terrain, the
+#   building sites, storage yards and ponds of clutter included (town seed 9 has all three,
+#   5.6 % clutter pixels; of seeds 1-12 at this size 1, 2, 4, 7, 11 and 12 have under 1 %);
+#   10 missions of 600 s stay within 180 m of the start corner, where clutter IoU swung
+#   between 0 and 31 % from mission to mission;
 # - a half-width ERFNet (dropout p = 0.2) in bf16 autocast, T = 10 MC samples;
-# - 600 s missions at 0.64 m/s: the planner lengths and the UAV's speed are scaled
-#   with the footprint, so a mission flies the paper's pattern at this scale;
 # - retraining after every mission from the pretrained checkpoint (as the paper) with a
 #   schedule that converges on a CPU: it stops on a validation plateau counted in
 #   optimiser steps, with warm-up, learning-rate cuts and flip / 90-degree rotation
@@ -16,20 +23,20 @@
 seed: 0
 cache_dir: cache
 
-# The mission world: a 900 m x 900 m synthetic Potsdam-like town.
+# The mission world: a 288 m x 288 m synthetic Potsdam-like town.
 simulator:
   name: synthetic
   gsd: 0.2
-  world_range: [4500, 4500]
+  world_range: [1440, 1440]
   sensor:
     resolution: [96, 96]   # 19.2 m footprint at 9.6 m -> 0.2 m/px, image = world pixels 1:1
     angle: [45, 45]        # half angle, as the reference
   synthetic:
-    seed: 1
+    seed: 9
     style: potsdam
 
 mapper:
-  map_boundary: [4500, 4500]
+  map_boundary: [1440, 1440]
   ground_resolution: [0.2, 0.2]
   class_number: 7
   prior_variance: 0.1
@@ -37,8 +44,8 @@ mapper:
 # Lengths are the reference's for a 60 m footprint times 0.32.
 planner:
   type: fixed-horizon
-  num_missions: 10
-  budget: 600.0
+  num_missions: 5
+  budget: 1200.0
   altitude: 9.6
   starting_position: [9.6, 9.6, 9.6]
   step_size: 16.0

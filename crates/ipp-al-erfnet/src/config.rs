@@ -489,7 +489,12 @@ mod tests {
     #[test]
     fn shipped_configs_are_valid() {
         let demo = ExperimentConfig::demo().unwrap();
-        assert_eq!(demo.planner.num_missions, 10);
+        // The paper's world, missions and lengths times 0.32, so the missions range over
+        // the whole mission world as the paper's do: half as many missions, twice as long.
+        assert_eq!(demo.planner.num_missions, 5);
+        assert_eq!(demo.planner.budget, 1200.0);
+        assert_eq!(demo.simulator.world_range, [1440, 1440]);
+        assert_eq!(demo.mapper.map_boundary, demo.simulator.world_range);
         let paper = ExperimentConfig::from_file(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.yaml"),
         )
