@@ -2,16 +2,17 @@
 //! memory and peak RSS on a synthetic boustrophedon mission.
 //!
 //! ```text
-//! cargo run --release -p ipp-bench --example map_bench -- [paper|demo] [IMAGES] [STEP_M] [PAUSE_MS]
+//! cargo run --release -p ipp-bench --example map_bench -- [paper|demo] [IMAGES] [STEP_M] [PAUSE_MS] [kalman|log_odds]
 //! ```
 //! `PAUSE_MS` (default 0) sleeps between updates, standing in for the rest of a
 //! mission step; the map's background threads use it to make fresh memory resident.
+//! The last argument is `mapper.fusion` (default `kalman`).
 //! `paper`: 6000 x 6000 cells at 0.15 m, 7 classes, 400 x 400 images with 60 m
 //! footprints (1:1). `demo`: 600 x 600 cells at 1.5 m, 64 x 64 images of 60 m.
 
 use ipp_bench::map::bench_mapper_paced;
 use ipp_core::measure::peak_rss_bytes;
-use ipp_map::MapperConfig;
+use ipp_map::{MapperConfig, SemanticFusion};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -19,7 +20,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let images: usize = args.get(1).map_or(Ok(85), |s| s.parse())?;
     let step: f64 = args.get(2).map_or(Ok(40.0), |s| s.parse())?;
     let pause_ms: u64 = args.get(3).map_or(Ok(0), |s| s.parse())?;
-    let (config, image) = match scale {
+    let fusion = match args.get(4).map_or("kalman", String::as_str) {
+        "kalman" => SemanticFusion::Kalman,
+        "log_odds" => SemanticFusion::LogOdds,
+        other => return Err(format!("unknown fusion '{other}' (kalman or log_odds)").into()),
+    };
+    let (mut config, image) = match scale {
         "paper" => (MapperConfig::default(), [400, 400]),
         "demo" => (
             MapperConfig {
@@ -31,11 +37,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         other => return Err(format!("unknown scale '{other}' (paper or demo)").into()),
     };
+    config.fusion = fusion;
     let pause = std::time::Duration::from_millis(pause_ms);
     let b = bench_mapper_paced(&config, image, 60.0, step, images, 21, pause)?;
     let mib = |b: usize| b as f64 / (1 << 20) as f64;
     println!(
-        "scale {scale}: {images} images, {step} m apart, {pause_ms} ms pause, map {:?} cells, {} classes",
+        "scale {scale}: {images} images, {step} m apart, {pause_ms} ms pause, map {:?} cells, {} classes, {fusion:?} fusion",
         config.map_boundary, config.class_number
     );
     println!(

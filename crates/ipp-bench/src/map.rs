@@ -197,7 +197,7 @@ mod tests {
             map_boundary: [300, 200],
             ground_resolution: [0.5, 0.5],
             class_number: 3,
-            prior_variance: 0.1,
+            ..MapperConfig::default()
         };
         let b = bench_mapper(&config, [40, 40], 20.0, 15.0, 12, 2).unwrap();
         assert_eq!(b.update.runs, 12);

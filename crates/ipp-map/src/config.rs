@@ -3,6 +3,17 @@ use ipp_core::config_error::ensure;
 use ipp_core::{ConfigError, Grid, WithinSection};
 use serde::{Deserialize, Serialize};
 
+/// How the class probabilities of successive images are fused into the semantic map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SemanticFusion {
+    /// Per-class Kalman filter weighted by the measured uncertainty (the IROS paper).
+    #[default]
+    Kalman,
+    /// Per-class binary log-odds, the measurement uncertainty unused (the T-RO successor).
+    LogOdds,
+}
+
 /// Mapper settings (reference section `mapper`). Defaults are the paper-scale values:
 /// a 6000 x 6000 cell map at 0.15 m/cell (900 m x 900 m) with the 7 Potsdam classes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -14,8 +25,11 @@ pub struct MapperConfig {
     pub ground_resolution: [f64; 2],
     /// Number of semantic classes `K` (including the ignore class); the prior mean is `1/K`.
     pub class_number: usize,
-    /// Prior variance of every class mean (the reference's 0.1).
+    /// Prior variance of every class mean (the reference's 0.1). Under log-odds fusion
+    /// it is only the constant value of the variance layer.
     pub prior_variance: f32,
+    /// Fusion rule of the semantic map (`kalman` or `log_odds`).
+    pub fusion: SemanticFusion,
 }
 
 impl Default for MapperConfig {
@@ -25,6 +39,7 @@ impl Default for MapperConfig {
             ground_resolution: [0.15, 0.15],
             class_number: 7,
             prior_variance: 0.1,
+            fusion: SemanticFusion::Kalman,
         }
     }
 }
@@ -103,8 +118,24 @@ mod tests {
         .unwrap();
         assert_eq!(c.map_boundary, [40, 30]);
         assert!((c.prior_variance - 0.1).abs() < 1e-9);
+        assert_eq!(c.fusion, SemanticFusion::Kalman);
+        let c: MapperConfig = serde_yaml_ng::from_str("fusion: log_odds\n").unwrap();
+        assert_eq!(c.fusion, SemanticFusion::LogOdds);
         let err = serde_yaml_ng::from_str::<MapperConfig>("class_numbr: 3\n").unwrap_err();
         assert!(err.to_string().contains("class_numbr"), "{err}");
+    }
+
+    /// An unknown rule is an error naming the full key and both rules.
+    #[test]
+    fn unknown_fusion_names_the_key_and_the_rules() {
+        type Doc = std::collections::BTreeMap<String, MapperConfig>;
+        let err = serde_yaml_ng::from_str::<Doc>("mapper:\n  fusion: foo\n").unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.starts_with("mapper.fusion: unknown variant `foo`")
+                && msg.contains("`kalman` or `log_odds`"),
+            "{msg}"
+        );
     }
 
     #[test]

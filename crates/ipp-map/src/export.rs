@@ -159,7 +159,8 @@ impl TerrainMap {
         (self.grid().width, self.grid().height)
     }
 
-    /// Colour semantic map: argmax class of the posterior means through `palette`,
+    /// Colour semantic map: argmax class of the fused probabilities ([`TerrainMap::mean`])
+    /// through `palette`,
     /// [`UNOBSERVED_COLOUR`] where the cell was never observed.
     pub fn write_semantic_png(&self, path: &Path, palette: &Palette) -> Result<(), MapError> {
         let k = self.num_classes();
@@ -247,7 +248,8 @@ impl TerrainMap {
         })
     }
 
-    /// Posterior class means as a `(K, H, W)` f32 `.npy`.
+    /// Fused class probabilities ([`TerrainMap::mean`]: Kalman means, or log-odds
+    /// sigmoids) as a `(K, H, W)` f32 `.npy`.
     pub fn write_semantic_npy(&self, path: &Path) -> Result<(), MapError> {
         let (w, h) = self.dims();
         let k = self.num_classes();
@@ -275,7 +277,8 @@ impl TerrainMap {
         })
     }
 
-    /// Posterior variance (shared by all classes) as an `(H, W)` f32 `.npy`.
+    /// Posterior variance (shared by all classes; the constant `prior_variance` under
+    /// log-odds) as an `(H, W)` f32 `.npy`.
     pub fn write_variance_npy(&self, path: &Path) -> Result<(), MapError> {
         self.write_layer_npy(path, Layer::Variance)
     }

@@ -1,8 +1,10 @@
-//! Terrain mapping: Kalman-filtered semantic map, running-mean uncertainty map, hit map.
+//! Terrain mapping: Kalman-filtered (or log-odds) semantic map, running-mean uncertainty
+//! map, hit map.
 //!
 //! One [`TerrainMap`] per mission, built by [`TerrainMap::new`] from a [`MapperConfig`]
 //! (reference keys `map_boundary: [w, h]` cells, `ground_resolution: [gx, gy]` m/cell,
-//! `class_number`, plus `prior_variance`, default 0.1). Each image's
+//! `class_number`, plus `prior_variance`, default 0.1, and `fusion`, `kalman` (default)
+//! or `log_odds`). Each image's
 //! [`Prediction`](ipp_core::Prediction) is fused at its camera footprint with
 //! [`TerrainMap::update`]; planners read O(1) block sums
 //! ([`TerrainMap::footprint_stats`]) and a finished mission is written with
@@ -19,6 +21,17 @@
 //! which makes zero the prior. The uncertainty map is the true running mean of MI
 //! (`u += (MI - u)/n`), the hit map counts updates.
 //!
+//! `fusion: log_odds` ([`SemanticFusion::LogOdds`], the T-RO successor's rule) replaces
+//! the Kalman filter by per-class binary log-odds: with `l0 = ln(p0/(1 - p0))`,
+//! `p0 = 1/K`, every cell starts at `l_k = l0`; each measurement is clipped into
+//! `[1e-6, 1 - 1e-6]` (NaN as 1e-6), renormalised over the classes, and
+//! `l_k += ln(z_k/(1 - z_k)) - l0`. The fused probability of class `k` is
+//! `sigmoid(l_k)` (per class: the K values need not sum to 1; unobserved cells hold
+//! 1/K), the class map its argmax. MI is not used by the semantic map (the uncertainty
+//! and hit maps are the same under both rules), and the variance layer holds the
+//! constant `prior_variance`. Clipping and the log terms are in f64 (near `1 - 1e-6`
+//! f32 resolves `1 - z` only to a few per cent), the sums `l_k - l0` stored in f32.
+//!
 //! # Projection
 //! See the `projection` module: pixels go to the cell containing their centre
 //! (clamped into the block); several pixels per cell are averaged into one
@@ -32,7 +45,9 @@
 //! `mu - 1/K`), so unobserved tiles cost nothing. Per tile cell: the K class means in
 //! 24-bit fixed point (`codec` module: 3 B each, rounding 1.2e-7 per update), two f32
 //! planes (precision, uncertainty) and three local summed-area tables (uncertainty
-//! f64, hits u32, observed u16): 43 B for K = 7 (f32 means would make it 50 B). Hit counts
+//! f64, hits u32, observed u16): 43 B for K = 7 (f32 means would make it 50 B).
+//! Log-odds sums are unbounded, so that rule keeps K f32 planes `l_k - l0` and the
+//! uncertainty plane instead (no precision plane): 46 B for K = 7. Hit counts
 //! exist only as their SAT (a cell is a 4-entry difference). Chunks are resident as a
 //! whole (see below), so memory is allocated tiles x 43 B plus the chunk being filled
 //! and two spares, not observed cells x 43 B. The dense band tables of the block sums
@@ -56,8 +71,9 @@
 //! # Exports
 //! [`TerrainMap::export`] writes `semantic.png` (argmax through a palette,
 //! [`UNOBSERVED_COLOUR`] where never observed), `uncertainty.png` ([`viridis`]),
-//! `hits.png` (grey), and `semantic_mean.npy` (K, H, W) f32, `variance.npy`,
-//! `uncertainty.npy` (H, W) f32, `hits.npy` (H, W) u32. Rows are streamed (header
+//! `hits.png` (grey), and `semantic_mean.npy` (K, H, W) f32 (the Kalman means, or
+//! under log-odds the per-class `sigmoid(l_k)`), `variance.npy` (under log-odds the
+//! constant `prior_variance`), `uncertainty.npy` (H, W) f32, `hits.npy` (H, W) u32. Rows are streamed (header
 //! by `ndarray_npy::write_zeroed_npy`), so no full-size buffer is built; each file
 //! is written to a temporary and renamed.
 //!
@@ -65,7 +81,7 @@
 //! Tiles are independent, so an update is one task per tile, taken from a shared queue
 //! by the calling thread and the other rayon pool threads at once (the caller is awake
 //! at once, pool workers may resume late on this VM), each done start to finish while
-//! the tile's records are in cache: the Kalman and
+//! the tile's records are in cache: the Kalman (or log-odds) and
 //! running-mean pass over the block's rows in the tile (prefetching a few rows ahead,
 //! see the `prefetch` module), then the tile's hit, observed-count and uncertainty
 //! tables, recording how their edges change. Only the band/coarse shift by those
@@ -92,6 +108,9 @@
 //!   holds dense float64 layers, 288 MB each).
 //! - Probabilities are clamped into [0, 1] (NaN as 0) in the update; the
 //!   uncertainty is validated (finite, >= 0) and rejected with its pixel index.
+//! - Log-odds fusion (`fusion: log_odds`) is the T-RO rule; there the semantic map
+//!   has no variance, and our variance layer (`variance.npy`) holds the constant
+//!   `prior_variance` so that both rules export the same files.
 //!
 //! Tests: `cargo test -p ipp-map` (all fast; the proptest checks the map against a
 //! dense brute-force model).
@@ -107,7 +126,7 @@ mod projection;
 mod slab;
 mod sums;
 
-pub use config::MapperConfig;
+pub use config::{MapperConfig, SemanticFusion};
 pub use error::MapError;
 pub use export::{MapFiles, UNOBSERVED_COLOUR, viridis};
 pub use map::{FootprintStats, MemoryUsage, TerrainMap};

@@ -1,9 +1,9 @@
 use crate::codec;
 use crate::prefetch::prefetch;
-use crate::projection::{Measurements, Projection};
+use crate::projection::{Measurements, Projection, RowView};
 use crate::slab::{NO_SLOT, Slab};
 use crate::sums::{EDGE, TILE, TS, TileRect, TiledSums, rebuild_sat};
-use crate::{MapError, MapperConfig};
+use crate::{MapError, MapperConfig, SemanticFusion};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
 use multiversion::multiversion;
 use ndarray::{ArrayBase, Data, Dimension};
@@ -18,6 +18,9 @@ const PREFETCH_ROWS: usize = 2;
 /// Added to the measurement variance as in the reference, so a zero-uncertainty
 /// measurement on a zero-variance cell gives gain 0 instead of 0/0.
 const GAIN_EPS: f32 = 1e-8;
+/// Log-odds fusion clips every measured probability into `[P_MIN, 1 - P_MIN]` (the
+/// T-RO value), so that each log-odds term is finite.
+const P_MIN: f64 = 1e-6;
 /// Local hit tables are u32: a tile holds `TILE^2` cells, so at most
 /// `u32::MAX / TILE^2` updates (about one million images) fit.
 const MAX_UPDATES: u64 = (u32::MAX as u64) / (TT as u64);
@@ -63,26 +66,46 @@ impl MemoryUsage {
     }
 }
 
-/// The terrain map of one mission: a Kalman-filtered semantic map (K class means
-/// sharing one variance layer), the running-mean uncertainty map and the hit map,
-/// stored in lazily allocated `TILE x TILE` tiles, with O(1) block sums for planners.
+/// The Kalman class means, per tile and all zero at the prior: `K` planes of the high
+/// 16 bits of the 24-bit fixed-point offsets `mean - 1/K` (see the `codec` module) in
+/// `hi`, and `K` planes of their low 8 bits in `lo` (same slot).
+#[derive(Debug, Clone)]
+struct FixedMeans {
+    hi: Slab<u16>,
+    lo: Slab<u8>,
+}
+
+impl FixedMeans {
+    /// Stored offset of class `k`'s mean from the prior at `at` of a tile, in probability.
+    #[inline]
+    fn offset(&self, slot: u32, k: usize, at: usize) -> f32 {
+        let i = k * TT + at;
+        codec::decode(self.hi.get(slot)[i], self.lo.get(slot)[i]) as f32 * codec::STEP
+    }
+}
+
+/// The terrain map of one mission: the semantic map (K class means fused by a Kalman
+/// filter sharing one variance layer, or K log-odds), the running-mean uncertainty map
+/// and the hit map, stored in lazily allocated `TILE x TILE` tiles, with O(1) block
+/// sums for planners.
 ///
 /// See the crate docs for the update rules, the memory layout and the figures.
 #[derive(Debug, Clone)]
 pub struct TerrainMap {
     grid: Grid,
     classes: usize,
+    fusion: SemanticFusion,
     prior_mean: f32,
+    /// `l0 = ln(p0 / (1 - p0))`, `p0 = 1/K`: the log-odds of the prior.
+    log_odds_prior: f64,
     prior_variance: f32,
     prior_precision: f32,
     ntx: usize,
-    /// Per tile, all zero at the prior: `K` planes of the high 16 bits of the 24-bit
-    /// fixed-point offsets `mean - 1/K` (see the `codec` module) ...
-    mean_hi: Slab<u16>,
-    /// ... and `K` planes of their low 8 bits (same slot).
-    mean_lo: Slab<u8>,
-    /// Per tile (same slot): one plane of accumulated precision `1/P - 1/P0`, one
-    /// plane of the uncertainty running mean.
+    /// Kalman fusion only (log-odds keeps its state in `planes`).
+    means: Option<FixedMeans>,
+    /// Per tile (same slot), all zero at the prior: the fusion's f32 state (Kalman: one
+    /// plane of accumulated precision `1/P - 1/P0`; log-odds: `K` planes of `l_k - l0`),
+    /// then one plane of the uncertainty running mean, the last.
     planes: Slab<f32>,
     /// Slot of each tile in the layer slabs, [`NO_SLOT`] while unobserved.
     slots: Vec<u32>,
@@ -116,8 +139,10 @@ struct Fusion<'a> {
     meas: &'a Measurements<'a>,
     block: CellRect,
     classes: usize,
+    rule: SemanticFusion,
     prior_mean: f32,
     prior_precision: f32,
+    log_odds_prior: f64,
     ntx: usize,
 }
 
@@ -153,16 +178,29 @@ impl TerrainMap {
     pub fn new(config: &MapperConfig) -> Result<Self, MapError> {
         let grid = config.grid()?;
         let (nty, ntx) = (grid.height.div_ceil(TILE), grid.width.div_ceil(TILE));
+        let k = config.class_number;
+        let (means, state_planes) = match config.fusion {
+            SemanticFusion::Kalman => (
+                Some(FixedMeans {
+                    hi: Slab::new(k * TT),
+                    lo: Slab::new(k * TT),
+                }),
+                1,
+            ),
+            SemanticFusion::LogOdds => (None, k),
+        };
+        let p0 = 1.0 / k as f64;
         Ok(Self {
             grid,
-            classes: config.class_number,
-            prior_mean: 1.0 / config.class_number as f32,
+            classes: k,
+            fusion: config.fusion,
+            prior_mean: 1.0 / k as f32,
+            log_odds_prior: (p0 / (1.0 - p0)).ln(),
             prior_variance: config.prior_variance,
             prior_precision: 1.0 / config.prior_variance,
             ntx,
-            mean_hi: Slab::new(config.class_number * TT),
-            mean_lo: Slab::new(config.class_number * TT),
-            planes: Slab::new(2 * TT),
+            means,
+            planes: Slab::new((state_planes + 1) * TT),
             slots: vec![NO_SLOT; nty * ntx],
             unc: TiledSums::new(nty, ntx),
             hits: TiledSums::new(nty, ntx),
@@ -179,6 +217,11 @@ impl TerrainMap {
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.classes
+    }
+
+    #[must_use]
+    pub fn fusion(&self) -> SemanticFusion {
+        self.fusion
     }
 
     #[must_use]
@@ -200,8 +243,8 @@ impl TerrainMap {
 
     /// Fuses one prediction taken with ground footprint `footprint` (metres).
     ///
-    /// Every cell of `grid.cells_of(footprint)` receives exactly one Kalman update
-    /// with the mean of its pixels (see [`crate`] docs on the projection), its
+    /// Every cell of `grid.cells_of(footprint)` receives exactly one Kalman or
+    /// log-odds update with the mean of its pixels (see [`crate`] docs on the projection), its
     /// uncertainty running mean and hit count advance by one, and the block-sum
     /// tables are brought up to date. Returns the updated block.
     ///
@@ -243,18 +286,21 @@ impl TerrainMap {
             .collect();
         self.allocate(&ids)?;
 
-        // Tiles are independent: each is updated by one task, start to finish (Kalman
+        // Tiles are independent: each is updated by one task, start to finish (semantic
         // pass, then its tables), so its records stay in cache between the passes and
         // results do not depend on the thread count.
         let slots: Vec<u32> = ids.iter().map(|&id| self.slots[id]).collect();
         let mut deltas = vec![0.0; 3 * ids.len() * EDGE];
         let (hits_delta, rest) = deltas.split_at_mut(ids.len() * EDGE);
         let (seen_delta, unc_delta) = rest.split_at_mut(ids.len() * EDGE);
-        let jobs: Vec<TileUpdate<'_>> = self
-            .mean_hi
-            .records_mut(&slots)
+        let (his, los): (Vec<&mut [u16]>, Vec<&mut [u8]>) = match &mut self.means {
+            Some(m) => (m.hi.records_mut(&slots), m.lo.records_mut(&slots)),
+            // Log-odds: empty fixed-point records, its state is in `planes`.
+            None => slots.iter().map(|_| Default::default()).unzip(),
+        };
+        let jobs: Vec<TileUpdate<'_>> = his
             .into_iter()
-            .zip(self.mean_lo.records_mut(&slots))
+            .zip(los)
             .zip(self.planes.records_mut(&slots))
             .zip(self.hits.locals_mut(&ids))
             .zip(self.unc.locals_mut(&ids))
@@ -282,8 +328,10 @@ impl TerrainMap {
             meas: &meas,
             block,
             classes: self.classes,
+            rule: self.fusion,
             prior_mean: self.prior_mean,
             prior_precision: self.prior_precision,
+            log_odds_prior: self.log_odds_prior,
             ntx,
         };
         let any_new = run_here_and_on_pool(jobs, |job| kernel(job, &fusion));
@@ -351,16 +399,20 @@ impl TerrainMap {
     fn allocate(&mut self, ids: &[usize]) -> Result<(), MapError> {
         let new = ids.iter().filter(|&&id| self.slots[id] == NO_SLOT).count();
         self.planes.reserve(new)?;
-        self.mean_hi.reserve(new)?;
-        self.mean_lo.reserve(new)?;
+        if let Some(m) = &mut self.means {
+            m.hi.reserve(new)?;
+            m.lo.reserve(new)?;
+        }
         self.hits.reserve(new)?;
         self.seen.reserve(new)?;
         self.unc.reserve(new)?;
         for &id in ids {
             if self.slots[id] == NO_SLOT {
                 self.slots[id] = self.planes.push();
-                self.mean_hi.push();
-                self.mean_lo.push();
+                if let Some(m) = &mut self.means {
+                    m.hi.push();
+                    m.lo.push();
+                }
                 self.hits.local_mut(id);
                 self.seen.local_mut(id);
                 self.unc.local_mut(id);
@@ -372,8 +424,10 @@ impl TerrainMap {
     /// Has the next spare chunks of every slab prepared in the background (see the
     /// `slab` module), now that the update's own work is done.
     fn replenish_spares(&mut self) {
-        self.mean_hi.replenish();
-        self.mean_lo.replenish();
+        if let Some(m) = &mut self.means {
+            m.hi.replenish();
+            m.lo.replenish();
+        }
         self.planes.replenish();
         self.hits.replenish();
         self.seen.replenish();
@@ -465,34 +519,49 @@ impl TerrainMap {
         )
     }
 
-    /// Stored offset of class `k`'s mean from the prior at `at` of a tile, in probability.
-    #[inline]
-    fn mean_offset(&self, slot: u32, k: usize, at: usize) -> f32 {
-        let i = k * TT + at;
-        codec::decode(self.mean_hi.get(slot)[i], self.mean_lo.get(slot)[i]) as f32 * codec::STEP
+    /// Index of the uncertainty plane in a tile's `planes` record (the last).
+    fn unc_plane(&self) -> usize {
+        self.planes.record() / TT - 1
     }
 
-    /// Posterior mean of `class` at a cell; `None` outside the map or class range.
+    /// Class probability of the stored log-odds offset `l - l0`: `sigmoid(l)`.
+    #[inline]
+    fn log_odds_probability(&self, offset: f32) -> f32 {
+        (1.0 / (1.0 + (-(f64::from(offset) + self.log_odds_prior)).exp())) as f32
+    }
+
+    /// Fused probability of `class` at a cell: the Kalman posterior mean, or under
+    /// log-odds `sigmoid(l)` (per class, so the K values need not sum to 1); the prior
+    /// `1/K` where never observed. `None` outside the map or class range.
     #[must_use]
     pub fn mean(&self, class: usize, row: usize, col: usize) -> Option<f32> {
         (class < self.classes).then_some(())?;
         let (id, at) = self.locate(row, col)?;
-        let offset = self
-            .slot(id)
-            .map_or(0.0, |s| self.mean_offset(s, class, at));
-        Some(self.prior_mean + offset)
+        let slot = self.slot(id);
+        Some(match &self.means {
+            Some(m) => self.prior_mean + slot.map_or(0.0, |s| m.offset(s, class, at)),
+            None => {
+                self.log_odds_probability(slot.map_or(0.0, |s| self.planes.get(s)[class * TT + at]))
+            }
+        })
     }
 
-    /// Posterior variance (shared by all classes) at a cell.
+    /// Posterior variance (shared by all classes) at a cell; under log-odds, which has
+    /// none, the constant `prior_variance`.
     #[must_use]
     pub fn variance(&self, row: usize, col: usize) -> Option<f32> {
-        Some(1.0 / (self.prior_precision + self.stored(0, row, col)?))
+        match self.fusion {
+            SemanticFusion::Kalman => {
+                Some(1.0 / (self.prior_precision + self.stored(0, row, col)?))
+            }
+            SemanticFusion::LogOdds => self.locate(row, col).map(|_| self.prior_variance),
+        }
     }
 
     /// Running mean of the measured uncertainty at a cell (0 where never observed).
     #[must_use]
     pub fn uncertainty(&self, row: usize, col: usize) -> Option<f32> {
-        self.stored(1, row, col)
+        self.stored(self.unc_plane(), row, col)
     }
 
     /// Number of updates a cell has received.
@@ -508,35 +577,44 @@ impl TerrainMap {
 
     /// One map row of `layer` values into `out` (`grid.width` long).
     pub(crate) fn layer_row(&self, layer: Layer, row: usize, out: &mut [f32]) {
+        if layer == Layer::Variance && self.fusion == SemanticFusion::LogOdds {
+            out.fill(self.prior_variance);
+            return;
+        }
         let (ti, a) = (row / TILE, row % TILE);
         for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
             let Some(slot) = self.slot(ti * self.ntx + tj) else {
                 chunk.fill(0.0);
                 continue;
             };
-            match layer {
-                Layer::Mean(k) => {
+            // The f32 plane to copy: Kalman precision, log-odds class or uncertainty.
+            let plane = match (layer, &self.means) {
+                (Layer::Mean(k), Some(m)) => {
                     let at = k * TT + a * TILE;
-                    let hi = &self.mean_hi.get(slot)[at..at + chunk.len()];
-                    let lo = &self.mean_lo.get(slot)[at..at + chunk.len()];
+                    let hi = &m.hi.get(slot)[at..at + chunk.len()];
+                    let lo = &m.lo.get(slot)[at..at + chunk.len()];
                     for ((v, &h), &l) in chunk.iter_mut().zip(hi).zip(lo) {
                         *v = codec::decode(h, l) as f32 * codec::STEP;
                     }
+                    continue;
                 }
-                Layer::Variance | Layer::Uncertainty => {
-                    let plane = usize::from(layer == Layer::Uncertainty);
-                    chunk.copy_from_slice(
-                        &self.planes.get(slot)[plane * TT + a * TILE..][..chunk.len()],
-                    );
-                }
-            }
+                (Layer::Mean(k), None) => k,
+                (Layer::Variance, _) => 0,
+                (Layer::Uncertainty, _) => self.unc_plane(),
+            };
+            chunk.copy_from_slice(&self.planes.get(slot)[plane * TT + a * TILE..][..chunk.len()]);
         }
-        match layer {
-            Layer::Mean(_) => out.iter_mut().for_each(|v| *v += self.prior_mean),
-            Layer::Variance => out
+        match (layer, self.fusion) {
+            (Layer::Mean(_), SemanticFusion::Kalman) => {
+                out.iter_mut().for_each(|v| *v += self.prior_mean);
+            }
+            (Layer::Mean(_), SemanticFusion::LogOdds) => out
+                .iter_mut()
+                .for_each(|v| *v = self.log_odds_probability(*v)),
+            (Layer::Variance, _) => out
                 .iter_mut()
                 .for_each(|v| *v = 1.0 / (self.prior_precision + *v)),
-            Layer::Uncertainty => {}
+            (Layer::Uncertainty, _) => {}
         }
     }
 
@@ -559,7 +637,11 @@ impl TerrainMap {
     pub fn memory(&self) -> MemoryUsage {
         MemoryUsage {
             tiles: self.planes.len(),
-            layers: self.planes.bytes() + self.mean_hi.bytes() + self.mean_lo.bytes(),
+            layers: self.planes.bytes()
+                + self
+                    .means
+                    .as_ref()
+                    .map_or(0, |m| m.hi.bytes() + m.lo.bytes()),
             tables: self.unc.local_bytes() + self.hits.local_bytes() + self.seen.local_bytes(),
             index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
         }
@@ -580,11 +662,11 @@ fn fuse_tile<'a, 'b>(t: TileUpdate<'a>, f: &Fusion<'b>) -> bool {
     fuse_tile_body(t, f)
 }
 
-/// Fuses the image into one tile: Kalman and running-mean pass over the block's rows
-/// in the tile, then its hit, observed-count and uncertainty tables, recording their
-/// edge changes. Returns whether the block held cells of the tile never observed
-/// before (only then does the observed-count table change). Always inlined, so each
-/// clone of [`fuse_tile`] compiles it for its own target.
+/// Fuses the image into one tile: semantic (Kalman or log-odds) and running-mean pass
+/// over the block's rows in the tile, then its hit, observed-count and uncertainty
+/// tables, recording their edge changes. Returns whether the block held cells of the
+/// tile never observed before (only then does the observed-count table change). Always
+/// inlined, so each clone of [`fuse_tile`] compiles it for its own target.
 #[inline(always)]
 fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
     let (ti, tj) = (t.id / f.ntx, t.id % f.ntx);
@@ -592,7 +674,8 @@ fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
     let (ca, cb) = tile_span(f.block.c0, f.block.c1, tj);
     let len = cb - ca;
     let from = tj * TILE + ca - f.block.c0;
-    let (info_plane, unc_plane) = t.planes.split_at_mut(TT);
+    // The fusion's state planes (Kalman precision or K log-odds), then uncertainty.
+    let (state, unc_plane) = t.planes.split_at_mut(t.planes.len() - TT);
     let mut buf = Vec::new();
     let mut fresh = false;
     for a in ra..rb {
@@ -601,11 +684,14 @@ fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
             f.meas
                 .prefetch_row(ti * TILE + ahead - f.block.r0, from..from + len);
             let at = ahead * TILE + ca;
+            // (Under log-odds `hi` and `lo` are empty: no-ops.)
             for k in 0..f.classes {
                 prefetch(t.hi, k * TT + at, len);
                 prefetch(t.lo, k * TT + at, len);
             }
-            prefetch(info_plane, at, len);
+            for plane in 0..state.len() / TT {
+                prefetch(state, plane * TT + at, len);
+            }
             prefetch(unc_plane, at, len);
             prefetch(t.hits, (ahead + 1) * TS + ca, len + 1);
         }
@@ -613,28 +699,14 @@ fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
             .meas
             .row(ti * TILE + a - f.block.r0, from..from + len, &mut buf);
         let at = a * TILE + ca;
-        let info = &mut info_plane[at..at + len];
+        match f.rule {
+            SemanticFusion::Kalman => {
+                kalman_row(t.hi, t.lo, &mut state[at..at + len], &view, f, at);
+            }
+            SemanticFusion::LogOdds => log_odds_row(state, &view, f, at),
+        }
         let unc = &mut unc_plane[at..at + len];
         let mi = view.mi();
-        // Kalman gain in information form: with P = 1/(1/P0 + info) and
-        // s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and P' = (1 - g) P is
-        // 1/P' = 1/P + 1/s.
-        let mut gain = [0.0f32; TILE];
-        for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(mi) {
-            let s = mi + GAIN_EPS;
-            *g = 1.0 / (1.0 + s * (f.prior_precision + *l));
-            *l += 1.0 / s;
-        }
-        for k in 0..f.classes {
-            let span = k * TT + at..k * TT + at + len;
-            codec::kalman_run(
-                &mut t.hi[span.clone()],
-                &mut t.lo[span],
-                view.prob(k),
-                &gain,
-                f.prior_mean,
-            );
-        }
         // Hit counts before this image, from the hit table's rows a and a + 1.
         let above = &t.hits[a * TS + ca..a * TS + cb + 1];
         let below = &t.hits[(a + 1) * TS + ca..(a + 1) * TS + cb + 1];
@@ -678,6 +750,75 @@ fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
     let unc = |a, b| f64::from(unc_plane[a * TILE + b]);
     rebuild_sat(t.unc, ra, ca, unc, t.unc_delta);
     fresh
+}
+
+/// Kalman update of the run of cells `at..at + info.len()` of one tile row: the gains
+/// from the accumulated precisions `info` (advanced here), then every class's means.
+#[inline(always)]
+fn kalman_row(
+    hi: &mut [u16],
+    lo: &mut [u8],
+    info: &mut [f32],
+    view: &RowView<'_>,
+    f: &Fusion<'_>,
+    at: usize,
+) {
+    let len = info.len();
+    // Kalman gain in information form: with P = 1/(1/P0 + info) and
+    // s = MI + 1e-8, g = P/(P + s) = 1/(1 + s/P), and P' = (1 - g) P is
+    // 1/P' = 1/P + 1/s.
+    let mut gain = [0.0f32; TILE];
+    for ((g, l), &mi) in gain.iter_mut().zip(info.iter_mut()).zip(view.mi()) {
+        let s = mi + GAIN_EPS;
+        *g = 1.0 / (1.0 + s * (f.prior_precision + *l));
+        *l += 1.0 / s;
+    }
+    for k in 0..f.classes {
+        let span = k * TT + at..k * TT + at + len;
+        codec::kalman_run(
+            &mut hi[span.clone()],
+            &mut lo[span],
+            view.prob(k),
+            &gain,
+            f.prior_mean,
+        );
+    }
+}
+
+/// A measured probability clipped into `[P_MIN, 1 - P_MIN]` (NaN to `P_MIN`), in f64:
+/// near the upper bound `1 - p` is about 1e-6, which f32 resolves only to a few per cent.
+#[inline(always)]
+fn clip_probability(p: f32) -> f64 {
+    let p = f64::from(p);
+    if p > 1.0 - P_MIN {
+        1.0 - P_MIN
+    } else if p >= P_MIN {
+        p
+    } else {
+        P_MIN
+    }
+}
+
+/// Log-odds update (T-RO) of the run of cells `at..` of one tile row in the K state
+/// planes `state`, which hold `l_k - l0`: the measured probabilities clipped, renormalised
+/// over the classes, and `l_k += ln(p_k / (1 - p_k)) - l0`. The uncertainty is not used.
+#[inline(always)]
+fn log_odds_row(state: &mut [f32], view: &RowView<'_>, f: &Fusion<'_>, at: usize) {
+    let len = view.mi().len();
+    let mut total = [0.0f64; TILE];
+    let total = &mut total[..len];
+    for k in 0..f.classes {
+        for (s, &p) in total.iter_mut().zip(view.prob(k)) {
+            *s += clip_probability(p);
+        }
+    }
+    for k in 0..f.classes {
+        let run = &mut state[k * TT + at..][..len];
+        for ((l, &p), &s) in run.iter_mut().zip(view.prob(k)).zip(&*total) {
+            let p = clip_probability(p) / s;
+            *l += ((p / (1.0 - p)).ln() - f.log_odds_prior) as f32;
+        }
+    }
 }
 
 /// Runs `work` on every item, on the calling thread and on the other threads of the
@@ -737,7 +878,7 @@ fn validate_uncertainty(mi: &[f32], width: usize) -> Result<(), MapError> {
 #[cfg(test)]
 mod tests {
     use super::{Fusion, TerrainMap, TileUpdate, fuse_tile, fuse_tile_body, run_here_and_on_pool};
-    use crate::MapperConfig;
+    use crate::{MapperConfig, SemanticFusion};
     use ipp_core::{CellRect, Prediction, Rect};
     use ndarray::{Array2, Array3};
     use std::sync::Mutex;
@@ -793,21 +934,27 @@ mod tests {
 
     /// The clone picked at run time (AVX2 + FMA where the CPU has them) gives the
     /// baseline compilation's bits: layers, hit counts and block sums, with the map
-    /// grid 1:1 with the image, coarser and finer, over tile borders.
+    /// grid 1:1 with the image, coarser and finer, over tile borders, for both fusions.
     #[test]
     fn dispatched_kernel_is_bit_identical_to_the_baseline() {
         #[cfg(target_arch = "x86_64")]
         if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
             eprintln!("this CPU lacks AVX2 + FMA: both calls run the baseline compilation");
         }
-        for (boundary, gsd, image, step) in [
+        let cases = [
             ([300, 260], 0.2, 300, 13.0),
             ([240, 200], 0.5, 120, 17.0),
             ([320, 300], 0.1, 100, 3.0),
-        ] {
+        ];
+        let fusions = [SemanticFusion::Kalman, SemanticFusion::LogOdds];
+        for (fusion, (boundary, gsd, image, step)) in fusions
+            .into_iter()
+            .flat_map(|f| cases.into_iter().map(move |c| (f, c)))
+        {
             let config = MapperConfig {
                 map_boundary: boundary,
                 ground_resolution: [gsd, gsd],
+                fusion,
                 ..MapperConfig::default()
             };
             let (mut dispatched, mut reference) = (
@@ -827,7 +974,7 @@ mod tests {
             assert_eq!(
                 map_bits(&dispatched),
                 map_bits(&reference),
-                "{boundary:?} at {gsd} m"
+                "{boundary:?} at {gsd} m, {fusion:?}"
             );
             let [w, h] = boundary;
             for block in [

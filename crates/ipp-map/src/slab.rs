@@ -168,6 +168,11 @@ impl<T: Pod + Send> Slab<T> {
         self.len
     }
 
+    /// Values per record.
+    pub fn record(&self) -> usize {
+        self.record
+    }
+
     /// Bytes of the records handed out.
     pub fn bytes(&self) -> usize {
         self.len * self.record * size_of::<T>()

@@ -1,18 +1,24 @@
-//! Behavioural tests of the mapper: hand-computed Kalman and running-mean values,
-//! projection at three gsd ratios, block sums against brute force, exports.
+//! Behavioural tests of the mapper: hand-computed Kalman, log-odds and running-mean
+//! values, projection at three gsd ratios, block sums against brute force, exports.
 
-use crate::{MapError, MapperConfig, TerrainMap};
+use crate::{MapError, MapperConfig, SemanticFusion, TerrainMap};
 use approx::assert_relative_eq;
 use ipp_core::{CellRect, Prediction, Rect};
 use ndarray::{Array2, Array3};
 
-/// `w x h` cells of `gsd` m, `k` classes.
+/// `w x h` cells of `gsd` m, `k` classes, Kalman fusion.
 fn map(w: usize, h: usize, gsd: f64, k: usize) -> TerrainMap {
+    map_fused(w, h, gsd, k, SemanticFusion::Kalman)
+}
+
+/// [`map`] with the fusion rule `fusion`.
+fn map_fused(w: usize, h: usize, gsd: f64, k: usize, fusion: SemanticFusion) -> TerrainMap {
     TerrainMap::new(&MapperConfig {
         map_boundary: [w, h],
         ground_resolution: [gsd, gsd],
         class_number: k,
         prior_variance: 0.1,
+        fusion,
     })
     .unwrap()
 }
@@ -41,6 +47,95 @@ fn kalman_update_hand_computed() {
     assert_relative_eq!(m.variance(5, 5).unwrap(), 0.1);
     assert_eq!(m.hits(3, 3), Some(2));
     assert_eq!(m.hits(4, 4), Some(0));
+}
+
+#[test]
+fn log_odds_update_hand_computed() {
+    let mut m = map_fused(8, 8, 1.0, 3, SemanticFusion::LogOdds);
+    let fp = Rect::new(0.0, 0.0, 4.0, 4.0);
+    // l0 = ln((1/3) / (2/3)) = ln(1/2). From l = l0, one update gives l = ln(p / (1 - p)):
+    // the fused probability is the measurement itself.
+    m.update(&uniform(&[0.7, 0.2, 0.1], 0.3, 4, 4), &fp)
+        .unwrap();
+    for (k, p) in [0.7, 0.2, 0.1].into_iter().enumerate() {
+        assert_relative_eq!(m.mean(k, 1, 1).unwrap(), p, epsilon = 1e-6);
+    }
+    // Second: l += ln(p / (1 - p)) - ln(1/2), so the odds multiply by 2 p / (1 - p):
+    // class 0: 7/3 * 2 * 0.6/0.4 = 7 -> 7/8; class 1: 1/4 * 2 * 3/7 = 3/14 -> 3/17;
+    // class 2: 1/9 * 2 * 1/9 = 2/81 -> 2/83. The (very different) uncertainty is unused.
+    m.update(&uniform(&[0.6, 0.3, 0.1], 5.0, 4, 4), &fp)
+        .unwrap();
+    for (k, p) in [7.0 / 8.0, 3.0 / 17.0, 2.0 / 83.0].into_iter().enumerate() {
+        assert_relative_eq!(m.mean(k, 3, 3).unwrap(), p, epsilon = 1e-6);
+    }
+    // Per-class sigmoids: the fused values need not sum to 1.
+    let total: f32 = (0..3).map(|k| m.mean(k, 3, 3).unwrap()).sum();
+    assert_relative_eq!(total, 7.0 / 8.0 + 3.0 / 17.0 + 2.0 / 83.0, epsilon = 1e-6);
+    // The variance layer is the constant prior; uncertainty and hits as under Kalman.
+    assert_eq!(m.variance(3, 3), Some(0.1));
+    assert_relative_eq!(m.uncertainty(3, 3).unwrap(), 2.65, epsilon = 1e-6);
+    assert_eq!(m.hits(3, 3), Some(2));
+    // Outside the footprint: the prior 1/K.
+    assert_relative_eq!(m.mean(2, 5, 5).unwrap(), 1.0 / 3.0, epsilon = 1e-7);
+    assert_eq!(m.variance(5, 5), Some(0.1));
+    assert_eq!(m.variance(8, 0), None);
+    assert_eq!(m.mean(3, 0, 0), None);
+}
+
+#[test]
+fn log_odds_clips_certain_and_invalid_probabilities() {
+    let mut m = map_fused(4, 4, 1.0, 3, SemanticFusion::LogOdds);
+    let fp = Rect::new(0.0, 0.0, 2.0, 2.0);
+    // Clipped to (1 - 1e-6, 1e-6, 1e-6) (NaN as 0) and renormalised by their sum 1 + 1e-6:
+    // class 0 has odds (1 - 1e-6) / 2e-6 = 499 999.5, p = 0.999998; the others
+    // 1e-6 / 1 -> p = 1e-6 / (1 + 1e-6).
+    let certain = uniform(&[1.0, 0.0, f32::NAN], 0.1, 2, 2);
+    m.update(&certain, &fp).unwrap();
+    assert_relative_eq!(m.mean(0, 0, 0).unwrap(), 0.999_998, epsilon = 1e-7);
+    for k in [1, 2] {
+        assert_relative_eq!(
+            m.mean(k, 1, 1).unwrap(),
+            1e-6 / (1.0 + 1e-6),
+            max_relative = 1e-5
+        );
+    }
+    // Again: the odds multiply by 2 x the measured odds (prior odds 1/2), all finite:
+    // 2e-12 for the empty classes; class 0 rounds to 1 in f32.
+    m.update(&certain, &fp).unwrap();
+    for k in [1, 2] {
+        assert_relative_eq!(m.mean(k, 1, 1).unwrap(), 2e-12, max_relative = 1e-4);
+    }
+    assert_eq!(m.mean(0, 1, 1), Some(1.0));
+}
+
+#[test]
+fn log_odds_argmax_follows_the_evidence_not_the_uncertainty() {
+    // Kalman weights a confident (low-MI) measurement far more than an uncertain one;
+    // log-odds ignores MI. Class 0 measured at 0.9 with MI 1.0, then class 1 at 0.6
+    // with MI 0.0001: Kalman follows the second, log-odds keeps class 0 (odds of class
+    // 0: 9 * 2 * 0.2 / 0.8 = 4.5 -> 9/11; of class 1: 1/19 * 2 * 1.5 = 3/19 -> 3/22).
+    let fp = Rect::new(0.0, 0.0, 2.0, 2.0);
+    let first = uniform(&[0.9, 0.05, 0.05], 1.0, 2, 2);
+    let second = uniform(&[0.2, 0.6, 0.2], 1e-4, 2, 2);
+    let argmax = |m: &TerrainMap| {
+        (0..3)
+            .max_by(|&a, &b| {
+                m.mean(a, 0, 0)
+                    .unwrap()
+                    .total_cmp(&m.mean(b, 0, 0).unwrap())
+            })
+            .unwrap()
+    };
+    let mut kalman = map(2, 2, 1.0, 3);
+    let mut log_odds = map_fused(2, 2, 1.0, 3, SemanticFusion::LogOdds);
+    for m in [&mut kalman, &mut log_odds] {
+        m.update(&first, &fp).unwrap();
+        m.update(&second, &fp).unwrap();
+    }
+    assert_eq!(argmax(&kalman), 1);
+    assert_eq!(argmax(&log_odds), 0);
+    assert_relative_eq!(log_odds.mean(0, 1, 1).unwrap(), 9.0 / 11.0, epsilon = 1e-6);
+    assert_relative_eq!(log_odds.mean(1, 1, 1).unwrap(), 3.0 / 22.0, epsilon = 1e-6);
 }
 
 #[test]
@@ -258,8 +353,15 @@ fn projection_map_finer_than_image_loses_no_duplicate_hit() {
 
 #[test]
 fn export_round_trips_through_npy_and_png() {
+    for fusion in [SemanticFusion::Kalman, SemanticFusion::LogOdds] {
+        export_round_trips(fusion);
+    }
+}
+
+/// The exports hold what the accessors return, and the semantic PNG is their argmax.
+fn export_round_trips(fusion: SemanticFusion) {
     use ndarray_npy::read_npy;
-    let mut m = map(70, 130, 1.0, 3);
+    let mut m = map_fused(70, 130, 1.0, 3, fusion);
     let probs = Array3::from_shape_fn((3, 20, 30), |(k, i, j)| {
         [0.2, 0.5, 0.3][(k + i / 10 + j / 15) % 3]
     });
