@@ -1,4 +1,4 @@
-//! Network-free mission benchmark of every planner (behind `ipp bench plan`).
+//! Network-free mission benchmark of the planners (behind `ipp bench plan`).
 //!
 //! Each planner flies one whole mission on a fresh [`TerrainMap`] from the configured start:
 //! per step a seeded synthetic prediction ([`synthetic_prediction`]: uncertainty uniform in
@@ -38,6 +38,19 @@ pub enum BenchError {
     Config(#[from] ConfigError),
 }
 
+/// The planners a preset flies: every planner but the T-RO random baselines
+/// (`global-random`, `local-random`), so the default set and its figures stay those of
+/// earlier runs; `ipp bench plan --planners` names any planner.
+pub const PRESET_PLANNERS: [PlannerKind; 7] = [
+    PlannerKind::Lawnmower,
+    PlannerKind::Random,
+    PlannerKind::Image,
+    PlannerKind::ImageGradient,
+    PlannerKind::Frontier,
+    PlannerKind::FixedHorizon,
+    PlannerKind::Mcts,
+];
+
 /// The two preset sizes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -64,7 +77,7 @@ pub struct BenchConfig {
 }
 
 impl BenchConfig {
-    /// The preset of `scale` with every planner.
+    /// The preset of `scale` with the [`PRESET_PLANNERS`].
     #[must_use]
     pub fn preset(scale: BenchScale) -> Self {
         let (cells, gsd, pixels, budget) = match scale {
@@ -86,7 +99,7 @@ impl BenchConfig {
                 budget,
                 ..PlannerConfig::default()
             },
-            planners: PlannerKind::ALL.to_vec(),
+            planners: PRESET_PLANNERS.to_vec(),
             seed: 0,
             max_steps: 10_000,
         }
@@ -316,7 +329,7 @@ mod tests {
             Ok(())
         })
         .unwrap();
-        assert_eq!(report.planners.len(), PlannerKind::ALL.len());
+        assert_eq!(report.planners.len(), PRESET_PLANNERS.len());
         let figures: Vec<_> = report
             .planners
             .iter()

@@ -27,7 +27,7 @@ pub struct RunArgs {
     /// tool created: one holding its `.ipp-output` marker).
     #[arg(long)]
     force: bool,
-    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts.
+    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts, global-random, local-random.
     #[arg(long)]
     planner: Option<String>,
     /// Run seed (overrides `seed`).

@@ -11,7 +11,7 @@ use std::fmt;
 pub enum PlannerKind {
     /// Boustrophedon coverage (`lawnmower`, alias `coverage`).
     Lawnmower,
-    /// Uniform random poses (`random`, alias `global_random`).
+    /// Uniform random poses in the valid area (`random`, the IROS baseline).
     Random,
     /// Towards the most uncertain image edge (`image`, aliases `local_image`, `epistemic_image`).
     Image,
@@ -23,6 +23,10 @@ pub enum PlannerKind {
     FixedHorizon,
     /// Discrete Monte-Carlo tree search, T-RO design (`mcts`, alias `discrete_mcts`).
     Mcts,
+    /// A jump of random direction and length from the current pose (`global-random`, T-RO).
+    GlobalRandom,
+    /// One of the 4 axis moves of `local_random.step_size`, in random order (`local-random`, T-RO).
+    LocalRandom,
 }
 
 /// `(name, kind)`, canonical names first; the order is the one error messages list.
@@ -34,8 +38,9 @@ const NAMES: &[(&str, PlannerKind)] = &[
     ("frontier", PlannerKind::Frontier),
     ("fixed-horizon", PlannerKind::FixedHorizon),
     ("mcts", PlannerKind::Mcts),
+    ("global-random", PlannerKind::GlobalRandom),
+    ("local-random", PlannerKind::LocalRandom),
     ("coverage", PlannerKind::Lawnmower),
-    ("global_random", PlannerKind::Random),
     ("local_image", PlannerKind::Image),
     ("epistemic_image", PlannerKind::Image),
     ("epistemic_image_gradient", PlannerKind::ImageGradient),
@@ -46,7 +51,7 @@ const NAMES: &[(&str, PlannerKind)] = &[
 
 impl PlannerKind {
     /// Every planner, in canonical order.
-    pub const ALL: [PlannerKind; 7] = [
+    pub const ALL: [PlannerKind; 9] = [
         Self::Lawnmower,
         Self::Random,
         Self::Image,
@@ -54,6 +59,8 @@ impl PlannerKind {
         Self::Frontier,
         Self::FixedHorizon,
         Self::Mcts,
+        Self::GlobalRandom,
+        Self::LocalRandom,
     ];
 
     /// The canonical configuration name.
@@ -178,6 +185,61 @@ impl Default for MctsConfig {
     }
 }
 
+/// Global random (T-RO `global_random` keys): each pose lies `min_radius..=max_radius`
+/// from the current one, in a uniformly random direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GlobalRandomConfig {
+    /// Shortest jump, m.
+    pub min_radius: f64,
+    /// Longest jump, m.
+    pub max_radius: f64,
+}
+
+impl Default for GlobalRandomConfig {
+    fn default() -> Self {
+        Self {
+            min_radius: 30.0,
+            max_radius: 90.0,
+        }
+    }
+}
+
+impl GlobalRandomConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("min_radius", self.min_radius)?;
+        positive("max_radius", self.max_radius)?;
+        ensure(
+            self.min_radius <= self.max_radius,
+            "max_radius",
+            self.max_radius,
+            &format!("must be at least min_radius ({:?})", self.min_radius),
+        )
+    }
+}
+
+/// Local random (T-RO `local_random` keys).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LocalRandomConfig {
+    /// Length of each axis move, m.
+    pub step_size: f64,
+}
+
+impl Default for LocalRandomConfig {
+    fn default() -> Self {
+        Self { step_size: 50.0 }
+    }
+}
+
+impl LocalRandomConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("step_size", self.step_size)
+    }
+}
+
 /// The `planner` section (reference key names; defaults = the paper-scale reference config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -220,6 +282,10 @@ pub struct PlannerConfig {
     pub seed: u64,
     /// Discrete MCTS parameters.
     pub mcts: MctsConfig,
+    /// Global random planner parameters.
+    pub global_random: GlobalRandomConfig,
+    /// Local random planner parameters.
+    pub local_random: LocalRandomConfig,
 }
 
 impl Default for PlannerConfig {
@@ -243,6 +309,8 @@ impl Default for PlannerConfig {
             starting_position: StartPosition::Position([30.0, 30.0, 30.0]),
             seed: 0,
             mcts: MctsConfig::default(),
+            global_random: GlobalRandomConfig::default(),
+            local_random: LocalRandomConfig::default(),
         }
     }
 }
@@ -288,7 +356,9 @@ impl PlannerConfig {
                 "must be finite with a positive altitude",
             )?;
         }
-        self.mcts.validate().within("mcts")
+        self.mcts.validate().within("mcts")?;
+        self.global_random.validate().within("global_random")?;
+        self.local_random.validate().within("local_random")
     }
 
     /// The checks that need the camera and the world (flight area at `altitude`, the
@@ -393,6 +463,75 @@ mod tests {
         for k in PlannerKind::ALL {
             assert_eq!(PlannerKind::parse(k.name()).unwrap(), k);
         }
+    }
+
+    /// The T-RO random planners: their own kinds (`global_random` is no longer `random`),
+    /// their groups with the T-RO defaults, and validated values named by key.
+    #[test]
+    fn tro_random_planners_and_their_groups() {
+        assert_eq!(
+            PlannerKind::parse("global_random").unwrap(),
+            PlannerKind::GlobalRandom
+        );
+        assert_eq!(
+            PlannerKind::parse("local-random").unwrap(),
+            PlannerKind::LocalRandom
+        );
+        assert_eq!(PlannerKind::GlobalRandom.name(), "global-random");
+        let c = PlannerConfig::default();
+        assert_eq!(
+            (c.global_random.min_radius, c.global_random.max_radius),
+            (30.0, 90.0)
+        );
+        assert_eq!(c.local_random.step_size, 50.0);
+        let c: PlannerConfig = serde_yaml_ng::from_str(
+            "type: local_random\nglobal_random: {min_radius: 9.6, max_radius: 28.8}\nlocal_random: {step_size: 16}\n",
+        )
+        .unwrap();
+        c.validate().unwrap();
+        assert_eq!(c.kind, PlannerKind::LocalRandom);
+        assert_eq!(c.global_random.max_radius, 28.8);
+        assert_eq!(c.local_random.step_size, 16.0);
+        let err = serde_yaml_ng::from_str::<PlannerConfig>("local_random: {step: 3}").unwrap_err();
+        assert!(err.to_string().contains("step"), "{err}");
+        for (cfg, message) in [
+            (
+                GlobalRandomConfig {
+                    min_radius: 40.0,
+                    max_radius: 20.0,
+                },
+                "global_random.max_radius = 20.0: must be at least min_radius (40.0)",
+            ),
+            (
+                GlobalRandomConfig {
+                    min_radius: 0.0,
+                    max_radius: 20.0,
+                },
+                "global_random.min_radius = 0.0: must be positive and finite",
+            ),
+        ] {
+            let c = PlannerConfig {
+                global_random: cfg,
+                ..PlannerConfig::default()
+            };
+            let msg = c.validate().unwrap_err().to_string();
+            assert!(msg.ends_with(message), "{msg}");
+        }
+        let c = PlannerConfig {
+            local_random: LocalRandomConfig {
+                step_size: f64::INFINITY,
+            },
+            ..PlannerConfig::default()
+        };
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains("local_random.step_size = inf"), "{msg}");
+        // Equal radii are a fixed jump length.
+        GlobalRandomConfig {
+            min_radius: 5.0,
+            max_radius: 5.0,
+        }
+        .validate()
+        .unwrap();
     }
 
     #[test]

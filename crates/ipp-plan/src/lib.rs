@@ -11,8 +11,8 @@
 //! handled exactly by rectangle algebra on those sums ([`reward`]), never with a map-sized
 //! temporary.
 //!
-//! Randomness (random planner, CMA-ES, MCTS) comes from ChaCha8 stream `mission` of the
-//! generator seeded with `seed`: the same config replays the same missions.
+//! Randomness (the three random planners, CMA-ES, MCTS) comes from ChaCha8 stream `mission`
+//! of the generator seeded with `seed`: the same config replays the same missions.
 //!
 //! Speed: `ipp bench plan` (crate `ipp-bench`) flies one network-free mission per planner.
 //!
@@ -32,6 +32,12 @@
 //!   into the valid area; the answer is the most visited root child.
 //! - The valid area is the reference margin `z tan(angle) + 1` for every planner (the
 //!   reference's random and frontier planners use `z tan(angle)`).
+//! - `global_random` names the T-RO planner ([`GlobalRandomPlanner`]: a jump of uniform
+//!   direction and length in `[min_radius, max_radius]` from the current pose); before it
+//!   was implemented the name was an alias of the IROS `random` (uniform poses in the valid
+//!   area), which keeps that name only.
+//! - `local_random` ([`LocalRandomPlanner`]) ends the mission when none of its 4 moves is
+//!   in the valid area and the budget; the T-RO code raises an error there.
 
 pub mod cmaes;
 mod config;
@@ -50,7 +56,10 @@ mod tests;
 #[cfg(test)]
 mod testutil;
 
-pub use config::{Corner, MctsConfig, PlannerConfig, PlannerKind, StartPosition};
+pub use config::{
+    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, PlannerConfig, PlannerKind,
+    StartPosition,
+};
 pub use error::PlanError;
 pub use frontier::FrontierPlanner;
 pub use horizon::{FixedHorizonPlanner, HorizonPlan};
@@ -58,4 +67,4 @@ pub use image::ImagePlanner;
 pub use lawnmower::{LawnmowerPlanner, lawnmower_waypoints};
 pub use mcts::MctsPlanner;
 pub use planner::{FootprintSums, PlanContext, Planner, build_planner};
-pub use random::RandomPlanner;
+pub use random::{GlobalRandomPlanner, LocalRandomPlanner, RandomPlanner};

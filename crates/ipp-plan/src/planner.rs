@@ -1,6 +1,6 @@
 use crate::{
-    FixedHorizonPlanner, FrontierPlanner, ImagePlanner, LawnmowerPlanner, MctsPlanner, PlanError,
-    PlannerConfig, PlannerKind, RandomPlanner,
+    FixedHorizonPlanner, FrontierPlanner, GlobalRandomPlanner, ImagePlanner, LawnmowerPlanner,
+    LocalRandomPlanner, MctsPlanner, PlanError, PlannerConfig, PlannerKind, RandomPlanner,
 };
 use ipp_core::{Camera, CellRect, Grid, Pose, Prediction, Rect, UavSpec};
 use rand::SeedableRng;
@@ -107,6 +107,8 @@ pub fn build_planner(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, PlanError>
         PlannerKind::Frontier => Box::new(FrontierPlanner::new(cfg)),
         PlannerKind::FixedHorizon => Box::new(FixedHorizonPlanner::new(cfg)),
         PlannerKind::Mcts => Box::new(MctsPlanner::new(cfg)),
+        PlannerKind::GlobalRandom => Box::new(GlobalRandomPlanner::new(cfg)),
+        PlannerKind::LocalRandom => Box::new(LocalRandomPlanner::new(cfg)),
     })
 }
 

@@ -266,9 +266,136 @@ fn tiny_world_is_a_typed_error() {
     let mut s = scene(0, &[]);
     s.world = Rect::new(0.0, 0.0, 61.0, 61.0);
     let ctx = s.ctx(Pose::new(30.5, 30.5, 30.0), 100.0, 0);
-    let err = build_planner(&small_config(PlannerKind::Random, 0))
-        .unwrap()
-        .replan(&ctx)
-        .unwrap_err();
-    assert!(matches!(err, PlanError::WorldTooSmall { .. }), "{err}");
+    for kind in [
+        PlannerKind::Random,
+        PlannerKind::GlobalRandom,
+        PlannerKind::LocalRandom,
+    ] {
+        let err = build_planner(&small_config(kind, 0))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap_err();
+        assert!(
+            matches!(err, PlanError::WorldTooSmall { .. }),
+            "{kind}: {err}"
+        );
+    }
+}
+
+/// Flies up to `steps` replans of `kind` from `start` with `budget`, returning the poses.
+fn fly(
+    s: &Scene,
+    kind: PlannerKind,
+    seed: u64,
+    start: Pose,
+    budget: f64,
+    mission: usize,
+    steps: usize,
+) -> Vec<Pose> {
+    let mut planner = build_planner(&small_config(kind, seed)).unwrap();
+    let mut ctx = s.ctx(start, budget, mission);
+    let mut flown = Vec::new();
+    while flown.len() < steps {
+        let Some(next) = planner.replan(&ctx).unwrap() else {
+            break;
+        };
+        assert!(
+            ctx.admissible(&next),
+            "{kind} seed {seed}: {next} from {}",
+            ctx.pose
+        );
+        ctx.remaining_budget -= ctx.flight_time(&next);
+        ctx.pose = next;
+        flown.push(next);
+    }
+    flown
+}
+
+/// Global random: every jump is `min_radius..=max_radius` long (default 30-90 m), in the
+/// valid area (31..269 m here) and the budget, for many seeds and starts.
+#[test]
+fn global_random_jumps_within_its_radii_area_and_budget() {
+    let s = scene(0, &[]);
+    for seed in 0..40 {
+        let start = Pose::new(31.0 + 6.0 * seed as f64, 269.0 - 5.0 * seed as f64, 30.0);
+        let path = fly(&s, PlannerKind::GlobalRandom, seed, start, 400.0, 0, 20);
+        assert!(!path.is_empty(), "seed {seed}");
+        let mut from = start;
+        for p in &path {
+            let r = (p.x - from.x).hypot(p.y - from.y);
+            assert!(
+                (30.0 - 1e-9..=90.0 + 1e-9).contains(&r),
+                "seed {seed}: jump of {r} m"
+            );
+            assert_eq!(p.z, 30.0);
+            from = *p;
+        }
+    }
+    // No affordable jump: 30 m take longer than 1 s, so 1000 draws fail and the mission ends.
+    let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 1.0, 0);
+    let mut planner = build_planner(&small_config(PlannerKind::GlobalRandom, 0)).unwrap();
+    assert_eq!(planner.replan(&ctx).unwrap(), None);
+}
+
+/// Local random: axis moves of exactly `step_size`, in the valid area and the budget.
+#[test]
+fn local_random_moves_one_step_along_an_axis() {
+    let s = scene(0, &[]);
+    let mut directions = std::collections::BTreeSet::new();
+    for seed in 0..40 {
+        let start = Pose::new(31.0 + 6.0 * seed as f64, 150.0, 30.0);
+        let path = fly(&s, PlannerKind::LocalRandom, seed, start, 600.0, 0, 15);
+        assert_eq!(
+            path.len(),
+            15,
+            "seed {seed}: a step always fits in the open"
+        );
+        let mut from = start;
+        for p in &path {
+            let (dx, dy) = (p.x - from.x, p.y - from.y);
+            assert!(
+                (dx.abs() == 50.0 && dy == 0.0) || (dx == 0.0 && dy.abs() == 50.0),
+                "seed {seed}: move ({dx}, {dy})"
+            );
+            directions.insert((dx as i64, dy as i64));
+            from = *p;
+        }
+    }
+    assert_eq!(directions.len(), 4, "{directions:?}");
+}
+
+/// Boxed into the valid area's corner, only the two inward moves are valid; with a budget
+/// too small for a 50 m move the mission ends instead of raising (T-RO raises).
+#[test]
+fn local_random_ends_the_mission_when_boxed_in() {
+    let s = scene(0, &[]);
+    let corner = Pose::new(31.0, 31.0, 30.0);
+    for seed in 0..20 {
+        let mut planner = build_planner(&small_config(PlannerKind::LocalRandom, seed)).unwrap();
+        let next = planner.replan(&s.ctx(corner, 600.0, 0)).unwrap().unwrap();
+        assert!(
+            near(next, Pose::new(81.0, 31.0, 30.0)) || near(next, Pose::new(31.0, 81.0, 30.0)),
+            "{next}"
+        );
+        assert_eq!(planner.replan(&s.ctx(corner, 5.0, 1)).unwrap(), None);
+    }
+}
+
+/// A mission replays identically from its seed, whatever the planner flew before it, and
+/// missions draw from different streams.
+#[test]
+fn tro_random_planners_replay_their_missions() {
+    let s = scene(0, &[]);
+    let start = Pose::new(150.0, 150.0, 30.0);
+    for kind in [PlannerKind::GlobalRandom, PlannerKind::LocalRandom] {
+        let first = fly(&s, kind, 7, start, 600.0, 1, 12);
+        assert_eq!(first, fly(&s, kind, 7, start, 600.0, 1, 12), "{kind}");
+        assert_ne!(first, fly(&s, kind, 7, start, 600.0, 2, 12), "{kind}");
+        assert_ne!(first, fly(&s, kind, 8, start, 600.0, 1, 12), "{kind}");
+        // Mission 0, then mission 1 on the same planner: mission 1 as flown alone.
+        let mut planner = build_planner(&small_config(kind, 7)).unwrap();
+        planner.replan(&s.ctx(start, 600.0, 0)).unwrap().unwrap();
+        let again = planner.replan(&s.ctx(start, 600.0, 1)).unwrap();
+        assert_eq!(again, Some(first[0]), "{kind}");
+    }
 }
