@@ -815,8 +815,9 @@ fn log_odds_row(state: &mut [f32], view: &RowView<'_>, f: &Fusion<'_>, at: usize
     for k in 0..f.classes {
         let run = &mut state[k * TT + at..][..len];
         for ((l, &p), &s) in run.iter_mut().zip(view.prob(k)).zip(&*total) {
-            let p = clip_probability(p) / s;
-            *l += ((p / (1.0 - p)).ln() - f.log_odds_prior) as f32;
+            // The odds of the renormalised p = c / s: p / (1 - p) = c / (s - c).
+            let c = clip_probability(p);
+            *l += ((c / (s - c)).ln() - f.log_odds_prior) as f32;
         }
     }
 }
