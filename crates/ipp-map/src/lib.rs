@@ -92,13 +92,14 @@
 //!
 //! # Performance
 //! `cargo run --release -p ipp-bench --example map_bench -- [paper|demo] [IMAGES] [STEP_M]
-//! [PAUSE_MS]` times init, updates and block queries on a boustrophedon sweep;
-//! `ipp bench plan` (or the torch-free `cargo run --release -p ipp-bench --example
+//! [PAUSE_MS] [kalman|log_odds]` times init, updates and block queries on a boustrophedon
+//! sweep; `ipp bench plan` (or the torch-free `cargo run --release -p ipp-bench --example
 //! plan_bench`) times whole network-free missions. At paper scale an update takes about
 //! 1.2-2.6 ms (about 5 ms back to back over all-new ground, where fresh memory cannot be
-//! mapped in time), init 8-11 ms, a block query well under 1 us. The figures, with the
-//! machine, date and command, and what each part of the update's design is worth, are in
-//! `docs/PERFORMANCE.md`.
+//! mapped in time), init 8-11 ms, a block query well under 1 us; a log-odds update takes
+//! 3-7 times as long as a Kalman one (an f64 logarithm per cell and class). The figures,
+//! with the machine, date and command, and what each part of the update's design is worth,
+//! are in `docs/PERFORMANCE.md`.
 //!
 //! # Differences from the reference
 //! - Uncertainty is a true running mean (the reference computes `(old + new)/n`).
