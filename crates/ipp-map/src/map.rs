@@ -243,8 +243,8 @@ impl TerrainMap {
 
     /// Fuses one prediction taken with ground footprint `footprint` (metres).
     ///
-    /// Every cell of `grid.cells_of(footprint)` receives exactly one Kalman or
-    /// log-odds update with the mean of its pixels (see [`crate`] docs on the projection), its
+    /// Every cell of `grid.cells_of(footprint)` receives exactly one Kalman or log-odds
+    /// update with the mean of its pixels (see [`crate`] docs on the projection), its
     /// uncertainty running mean and hit count advance by one, and the block-sum
     /// tables are brought up to date. Returns the updated block.
     ///
