@@ -50,6 +50,8 @@ planner:
     max_v: 0.64
     max_a: 0.64
   mcts: { step_sizes: [9.6, 22.4, 38.4, 57.6, 80.0] }
+  global_random: { min_radius: 9.6, max_radius: 28.8 }
+  local_random: { step_size: 16.0 }
 
 network:
   num_classes: 7
