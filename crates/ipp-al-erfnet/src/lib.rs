@@ -9,11 +9,23 @@
 //! - [`ErfnetLearner`]: the network as the loop's [`Learner`](ipp_al::Learner).
 //! - [`studies`]: the paper's network studies (dropout ablation, MC samples) and
 //!   the retraining noise floor.
+//! - [`import`]: a configuration of the reference code (IROS or T-RO layout) as our
+//!   experiment YAML, every key accounted for (`ipp config import`).
 //!
 //! Errors are the loop's [`AlError`](ipp_al::AlError); network failures travel in
-//! its `Learner` variant.
+//! its `Learner` variant. The import has its own [`import::ImportError`], whose
+//! unmappable-keys case lists every key at once.
+//!
+//! # Differences from the reference
+//! - An imported reference configuration keeps our `planner.frontier_step_size` (the
+//!   paper's 15 m): the reference's frontier step counts contour points, not metres.
+//! - Its keys of T-RO features not implemented here (informed map prior, continuous
+//!   sensor stream, novelty objective and score, ensembles) are dropped and reported,
+//!   with whether the file turns them on; its `.ckpt` checkpoint path is replaced by the
+//!   `.safetensors` that `ipp checkpoint import` makes from it.
 
 mod config;
+pub mod import;
 mod learner;
 pub mod prepare;
 pub mod studies;

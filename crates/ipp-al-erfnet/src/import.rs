@@ -1,0 +1,1200 @@
+//! `ipp config import`: a configuration of the reference code, the IROS paper's
+//! (dmar-bonn/ipp-al `config/config.yaml`) or the T-RO framework's
+//! (dmar-bonn/ipp-al-framework `config/config.yaml`), as our experiment YAML.
+//!
+//! Every key of the input is accounted for, so nothing a user set is lost silently:
+//! it is mapped onto our key, dropped as meaningless here (*ignored*: notifications,
+//! the groups of unselected simulators and planner types, `task`, `map_name`),
+//! dropped as a feature not implemented yet (reported with whether the file turns it
+//! on), or it cannot be mapped. Any key that cannot be mapped fails the import with
+//! every such key listed, so a user fixes them all at once. The result is validated
+//! as `ipp run` validates its configuration before anything is written.
+//!
+//! The output holds only the keys the import set; every other key takes its default,
+//! the paper-scale values of `configs/paper.yaml`. Relative paths of the input are
+//! taken relative to a base folder (the CLI's working directory: the reference's
+//! scripts run from their repository root and open paths relative to it) and written
+//! absolute, so they keep their meaning wherever the output is stored.
+
+use crate::ExperimentConfig;
+use ipp_al::AlError;
+use ipp_plan::PlannerKind;
+use serde_yaml_ng::{Mapping, Value};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Side of an original ISPRS Potsdam tile in pixels: the T-RO `resize_factor` divides it.
+const POTSDAM_TILE_PX: f64 = 6000.0;
+
+/// The reference's simulator groups; one of them is selected by `simulator.name`.
+const SIMULATORS: [&str; 4] = ["potsdam", "rit18", "flightmare", "weedmap"];
+
+/// The T-RO planner types, each with a group of its own keys inside `planner`.
+const TRO_PLANNER_GROUPS: [&str; 7] = [
+    "coverage",
+    "local_image",
+    "frontier",
+    "cmaes",
+    "discrete_mcts",
+    "local_random",
+    "global_random",
+];
+
+/// The reference counts frontier candidates in contour points, our key is metres:
+/// copying the number would change its meaning, so our key keeps the paper's 15 m.
+const FRONTIER_STEP_WHY: &str = "counts contour points in the reference code; our planner.frontier_step_size is metres and keeps the paper's 15 m";
+
+/// Which reference wrote the file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// dmar-bonn/ipp-al: flat `planner` keys, `orth_tile_list`, `resize` in pixels.
+    Iros,
+    /// dmar-bonn/ipp-al-framework: one `planner` group per type, `ortho_tile_list`,
+    /// `resize_factor`, and switches of the T-RO features.
+    Tro,
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Iros => "IROS (dmar-bonn/ipp-al)",
+            Self::Tro => "T-RO (dmar-bonn/ipp-al-framework)",
+        })
+    }
+}
+
+/// A reference key that is not carried over, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Dropped {
+    /// Dotted key path in the reference file, e.g. `planner.foo`.
+    pub key: String,
+    pub why: String,
+}
+
+impl fmt::Display for Dropped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ({})", self.key, self.why)
+    }
+}
+
+/// What became of the bayesian_erfnet network YAML named by `network.path_to_config`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum NetworkFile {
+    /// Read; `taken` lists `their key -> our key` for every key it held.
+    Read { path: PathBuf, taken: Vec<String> },
+    /// Named but not there: the network and training keys keep their defaults.
+    Missing { path: PathBuf },
+}
+
+/// A converted configuration and the account of the keys that were not carried over.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    pub layout: Layout,
+    /// The configuration the output parses to (validated).
+    pub config: ExperimentConfig,
+    /// The output file's text: our experiment YAML with the imported keys only.
+    pub yaml: String,
+    /// Keys with no meaning here.
+    pub ignored: Vec<Dropped>,
+    /// Keys of features not implemented yet; `why` says whether the file turns them on.
+    pub not_implemented: Vec<Dropped>,
+    /// The network YAML, when `network.path_to_config` names one.
+    pub network_file: Option<NetworkFile>,
+    /// What the user should know about the result (a checkpoint to convert, sections
+    /// the reference does not describe).
+    pub notes: Vec<String>,
+}
+
+/// Why an import failed; nothing is written then.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("{}: {cause}", path.display())]
+    Io {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
+    #[error("{}: not YAML: {reason}", path.display())]
+    Yaml { path: PathBuf, reason: String },
+    #[error("{}: not a reference configuration: {reason}", path.display())]
+    NotReference { path: PathBuf, reason: String },
+    /// The network YAML named by `network.path_to_config` exists but cannot be read.
+    #[error("network.path_to_config {}: {reason}", path.display())]
+    NetworkConfig { path: PathBuf, reason: String },
+    /// Every key that has no counterpart here, with its path and why.
+    #[error(
+        "{} ({layout} layout): {} key(s) cannot be mapped: {}",
+        path.display(),
+        keys.len(),
+        keys.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+    )]
+    Unmapped {
+        path: PathBuf,
+        layout: Layout,
+        keys: Vec<Dropped>,
+    },
+    /// The result fails our validation; `from` names the reference key that set the
+    /// offending value when one did.
+    #[error(
+        "the imported configuration is invalid: {cause}{}",
+        from.as_ref().map(|k| format!(" (imported from {k})")).unwrap_or_default()
+    )]
+    Invalid {
+        cause: AlError,
+        from: Option<String>,
+    },
+}
+
+/// Reads `path` and imports it (see [`import_str`]).
+pub fn import_file(path: &Path, base: &Path) -> Result<Imported, ImportError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| ImportError::Io {
+        path: path.to_owned(),
+        cause,
+    })?;
+    import_str(&text, path, base)
+}
+
+/// Converts the reference configuration `text` (named `origin` in messages); relative
+/// paths in it (data, checkpoint, network YAML) are taken relative to `base`.
+pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, ImportError> {
+    let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| ImportError::Yaml {
+        path: origin.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let not_reference = |reason: &str| ImportError::NotReference {
+        path: origin.to_owned(),
+        reason: reason.to_owned(),
+    };
+    if !doc.is_mapping() {
+        return Err(not_reference("must be a mapping of sections"));
+    }
+    if doc.get("planner").is_none() && doc.get("simulator").is_none() {
+        return Err(not_reference(
+            "it has neither a `planner` nor a `simulator` section",
+        ));
+    }
+    let layout = detect(&doc);
+    let mut im = Importer::new(doc, layout, base);
+    let stream_on = im.mapper();
+    im.simulator(stream_on);
+    im.planner();
+    let network_file = im
+        .network()
+        .map_err(|(path, reason)| ImportError::NetworkConfig { path, reason })?;
+    im.ignore(&["notifications"], "Telegram/Slack notifications");
+    for key in im.src.leftover() {
+        im.unmapped.push(Dropped {
+            key,
+            why: format!("not a key of the {layout} layout"),
+        });
+    }
+    if !im.unmapped.is_empty() {
+        return Err(ImportError::Unmapped {
+            path: origin.to_owned(),
+            layout,
+            keys: im.unmapped,
+        });
+    }
+    im.notes.push(
+        "evaluation and pretraining keep their defaults (synthetic towns): the reference configuration does not describe them; point evaluation.simulator at held-out Potsdam tiles to test on real data".to_owned(),
+    );
+    let body =
+        serde_yaml_ng::to_string(&Value::Mapping(im.out)).map_err(|e| ImportError::Invalid {
+            cause: AlError::Serialise {
+                what: "the imported configuration",
+                reason: e.to_string(),
+            },
+            from: None,
+        })?;
+    let yaml = format!(
+        "# Imported by `ipp config import` from {} ({layout} layout).\n\
+         # Every key not written here takes its default (configs/paper.yaml).\n{body}",
+        origin.display()
+    );
+    let config = ExperimentConfig::from_yaml(&yaml, origin).map_err(|cause| {
+        let from = imported_from(&cause, &im.origins);
+        ImportError::Invalid { cause, from }
+    })?;
+    Ok(Imported {
+        layout,
+        config,
+        yaml,
+        ignored: im.ignored,
+        not_implemented: im.not_implemented,
+        network_file,
+        notes: im.notes,
+    })
+}
+
+/// The T-RO layout has keys the IROS one lacks; anything else reads as IROS.
+fn detect(doc: &Value) -> Layout {
+    let planner = doc.get("planner");
+    let in_planner = |key: &str| planner.and_then(|p| p.get(key));
+    let tro_planner = ["objective_fn", "score_fn", "informed_map_prior"]
+        .iter()
+        .any(|&k| in_planner(k).is_some())
+        || TRO_PLANNER_GROUPS
+            .iter()
+            .any(|&g| in_planner(g).is_some_and(Value::is_mapping));
+    let tro_simulator = doc
+        .get("simulator")
+        .and_then(Value::as_mapping)
+        .is_some_and(|s| {
+            s.values()
+                .any(|g| g.get("ortho_tile_list").is_some() || g.get("resize_factor").is_some())
+        });
+    let tro_mapper = doc
+        .get("mapper")
+        .and_then(|m| m.get("map_continuous_sensor_stream"))
+        .is_some();
+    if tro_planner || tro_simulator || tro_mapper {
+        Layout::Tro
+    } else {
+        Layout::Iros
+    }
+}
+
+/// The reference key whose value our validation refused, when the import set it.
+fn imported_from(cause: &AlError, origins: &[(String, String)]) -> Option<String> {
+    let text = match cause {
+        AlError::InvalidConfig { cause, .. } => cause.key.clone(),
+        other => other.to_string(),
+    };
+    origins
+        .iter()
+        .filter(|(ours, _)| text.contains(ours.as_str()))
+        .max_by_key(|(ours, _)| ours.len())
+        .map(|(_, theirs)| theirs.clone())
+}
+
+/// A key as written (YAML allows non-string keys).
+fn key_name(k: &Value) -> String {
+    match k {
+        Value::String(s) => s.clone(),
+        other => serde_yaml_ng::to_string(other)
+            .map(|s| s.trim().to_owned())
+            .unwrap_or_default(),
+    }
+}
+
+/// A value as one line for messages.
+fn show(v: &Value) -> String {
+    serde_yaml_ng::to_string(v)
+        .map(|s| s.trim().replace('\n', " "))
+        .unwrap_or_default()
+}
+
+/// `prefix` followed by `rest`, as a key path.
+fn at<'p>(prefix: &[&'p str], rest: &[&'p str]) -> Vec<&'p str> {
+    [prefix, rest].concat()
+}
+
+/// The input document. Every key the mapping reads is removed from it, so what is
+/// left at the end is exactly what could not be mapped.
+struct Source {
+    doc: Value,
+}
+
+impl Source {
+    fn take(&mut self, path: &[&str]) -> Option<Value> {
+        let (last, parents) = path.split_last()?;
+        let mut node = &mut self.doc;
+        for key in parents {
+            node = node.as_mapping_mut()?.get_mut(*key)?;
+        }
+        node.as_mapping_mut()?.shift_remove(*last)
+    }
+
+    fn get(&self, path: &[&str]) -> Option<&Value> {
+        path.iter()
+            .try_fold(&self.doc, |node, key| node.as_mapping()?.get(*key))
+    }
+
+    /// The keys of the mapping at `path` (none when it is not a mapping).
+    fn keys(&self, path: &[&str]) -> Vec<String> {
+        self.get(path)
+            .and_then(Value::as_mapping)
+            .map(|m| m.keys().map(key_name).collect())
+            .unwrap_or_default()
+    }
+
+    /// The dotted path of every value left that is not a mapping.
+    fn leftover(&self) -> Vec<String> {
+        fn walk(v: &Value, prefix: &str, out: &mut Vec<String>) {
+            match v.as_mapping() {
+                Some(m) => {
+                    for (k, v) in m {
+                        let key = key_name(k);
+                        let path = if prefix.is_empty() {
+                            key
+                        } else {
+                            format!("{prefix}.{key}")
+                        };
+                        walk(v, &path, out);
+                    }
+                }
+                None => out.push(prefix.to_owned()),
+            }
+        }
+        let mut out = Vec::new();
+        walk(&self.doc, "", &mut out);
+        out
+    }
+}
+
+/// Builds our YAML from the reference document.
+struct Importer<'a> {
+    src: Source,
+    layout: Layout,
+    base: &'a Path,
+    out: Mapping,
+    /// `(our key, their key)` of every value copied, to name the source of a refused value.
+    origins: Vec<(String, String)>,
+    ignored: Vec<Dropped>,
+    not_implemented: Vec<Dropped>,
+    unmapped: Vec<Dropped>,
+    notes: Vec<String>,
+}
+
+impl<'a> Importer<'a> {
+    fn new(doc: Value, layout: Layout, base: &'a Path) -> Self {
+        Self {
+            src: Source { doc },
+            layout,
+            base,
+            out: Mapping::new(),
+            origins: Vec::new(),
+            ignored: Vec::new(),
+            not_implemented: Vec::new(),
+            unmapped: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// Sets our key `to` (a path of mappings created as needed).
+    fn set(&mut self, to: &[&str], value: Value) {
+        let Some((last, parents)) = to.split_last() else {
+            return;
+        };
+        let mut node = &mut self.out;
+        for key in parents {
+            if !node.contains_key(*key) {
+                node.insert((*key).into(), Value::Mapping(Mapping::new()));
+            }
+            node = match node.get_mut(*key) {
+                Some(Value::Mapping(m)) => m,
+                _ => return,
+            };
+        }
+        node.insert((*last).into(), value);
+    }
+
+    /// Moves their `from` to our `to`, when present.
+    fn copy(&mut self, from: &[&str], to: &[&str]) {
+        if let Some(v) = self.src.take(from) {
+            self.imported(from, to, v);
+        }
+    }
+
+    fn imported(&mut self, from: &[&str], to: &[&str], v: Value) {
+        self.set(to, v);
+        self.origins.push((to.join("."), from.join(".")));
+    }
+
+    /// Moves a path value, made absolute against the base folder.
+    fn copy_path(&mut self, from: &[&str], to: &[&str]) {
+        match self.src.take(from) {
+            None | Some(Value::Null) => {}
+            Some(Value::String(p)) => {
+                let path = self.base.join(p);
+                self.imported(from, to, path.to_string_lossy().into_owned().into());
+            }
+            Some(other) => self.unmappable(from, format!("= {}: expected a path", show(&other))),
+        }
+    }
+
+    fn ignore(&mut self, path: &[&str], why: &str) {
+        if self.src.take(path).is_some() {
+            self.ignored.push(Dropped {
+                key: path.join("."),
+                why: why.to_owned(),
+            });
+        }
+    }
+
+    fn unmappable(&mut self, path: &[&str], why: impl Into<String>) {
+        self.unmapped.push(Dropped {
+            key: path.join("."),
+            why: why.into(),
+        });
+    }
+
+    fn not_implemented(&mut self, path: &[&str], why: String) {
+        self.not_implemented.push(Dropped {
+            key: path.join("."),
+            why,
+        });
+    }
+
+    /// The switch of a feature not implemented yet: dropped and reported as on or off
+    /// (`what` says what it does); whether it was on.
+    fn feature_switch(&mut self, path: &[&str], what: &str) -> bool {
+        match self.src.take(path) {
+            None => false,
+            Some(Value::Bool(on)) => {
+                let state = if on { "on" } else { "off" };
+                self.not_implemented(path, format!("{state}: {what}"));
+                on
+            }
+            Some(other) => {
+                self.unmappable(path, format!("= {}: expected true or false", show(&other)));
+                false
+            }
+        }
+    }
+
+    /// A key that only matters while the feature of `switch` is on.
+    fn feature_setting(&mut self, path: &[&str], on: bool, switch: &str) {
+        if let Some(v) = self.src.take(path) {
+            let state = if on { "on" } else { "off" };
+            self.not_implemented(path, format!("= {}; {switch} is {state}", show(&v)));
+        }
+    }
+
+    /// `mapper`; whether the continuous sensor stream is switched on.
+    fn mapper(&mut self) -> bool {
+        self.ignore(
+            &["mapper", "map_name"],
+            "a name for the reference's output files; ours are named by the run folder",
+        );
+        for key in ["map_boundary", "ground_resolution", "class_number"] {
+            self.copy(&["mapper", key], &["mapper", key]);
+        }
+        self.feature_switch(
+            &["mapper", "map_continuous_sensor_stream"],
+            "mapping unlabelled images taken between waypoints; here only the waypoints' images are mapped",
+        )
+    }
+
+    fn simulator(&mut self, stream_on: bool) {
+        self.ignore(
+            &["simulator", "task"],
+            "the reference's task switch; semantic segmentation is the only task here",
+        );
+        let name = match self.src.take(&["simulator", "name"]) {
+            None => None,
+            Some(Value::String(name)) => Some(name),
+            Some(other) => {
+                self.unmappable(
+                    &["simulator", "name"],
+                    format!("= {}: expected a simulator name", show(&other)),
+                );
+                None
+            }
+        };
+        for group in SIMULATORS {
+            if Some(group) != name.as_deref() {
+                self.ignore(&["simulator", group], "group of an unselected simulator");
+            }
+        }
+        let Some(name) = name else { return };
+        if name != "potsdam" {
+            self.unmappable(
+                &["simulator", "name"],
+                format!("= {name}: no {name} world loader here (potsdam is supported)"),
+            );
+            self.src.take(&["simulator", name.as_str()]);
+            return;
+        }
+        let group = ["simulator", "potsdam"];
+        self.set(&["simulator", "name"], "potsdam".into());
+        self.origins
+            .push(("simulator.name".to_owned(), "simulator.name".to_owned()));
+        for key in ["gsd", "world_range"] {
+            self.copy(&at(&group, &[key]), &["simulator", key]);
+        }
+        for key in ["resolution", "angle"] {
+            self.copy(&at(&group, &["sensor", key]), &["simulator", "sensor", key]);
+        }
+        self.feature_setting(
+            &at(&group, &["sensor", "frequency"]),
+            stream_on,
+            "the continuous sensor stream (mapper.map_continuous_sensor_stream)",
+        );
+        for key in ["path_to_orthomosaic", "path_to_anno"] {
+            self.copy_path(&at(&group, &[key]), &["simulator", "potsdam", key]);
+        }
+        let tiles = match self.layout {
+            Layout::Iros => "orth_tile_list",
+            Layout::Tro => "ortho_tile_list",
+        };
+        self.copy(
+            &at(&group, &[tiles]),
+            &["simulator", "potsdam", "orth_tile_list"],
+        );
+        self.copy(
+            &at(&group, &["resize_flag"]),
+            &["simulator", "potsdam", "resize_flag"],
+        );
+        match self.layout {
+            Layout::Iros => self.copy(
+                &at(&group, &["resize"]),
+                &["simulator", "potsdam", "resize"],
+            ),
+            Layout::Tro => self.resize_factor(&at(&group, &["resize_factor"])),
+        }
+    }
+
+    /// T-RO `resize_factor` f: each 6000 px tile becomes 6000 / f px, our `resize`.
+    fn resize_factor(&mut self, from: &[&str]) {
+        let Some(v) = self.src.take(from) else { return };
+        let side = v
+            .as_f64()
+            .filter(|f| *f > 0.0 && f.is_finite())
+            .map(|f| POTSDAM_TILE_PX / f)
+            .filter(|px| (px - px.round()).abs() < 1e-9 && *px >= 1.0);
+        match side {
+            Some(px) => {
+                let px = Value::from(px.round() as u64);
+                self.imported(
+                    from,
+                    &["simulator", "potsdam", "resize"],
+                    Value::Sequence(vec![px.clone(), px]),
+                );
+            }
+            None => self.unmappable(
+                from,
+                format!(
+                    "= {}: must divide the {POTSDAM_TILE_PX} px tile side into whole pixels",
+                    show(&v)
+                ),
+            ),
+        }
+    }
+
+    fn planner(&mut self) {
+        for key in ["num_missions", "budget", "altitude", "starting_position"] {
+            self.copy(&["planner", key], &["planner", key]);
+        }
+        for key in ["max_v", "max_a"] {
+            let path = ["planner", "uav_specifications", key];
+            self.copy(&path, &path);
+        }
+        let kind = self.planner_type();
+        match self.layout {
+            Layout::Iros => {
+                for key in [
+                    "step_size",
+                    "step_sizes",
+                    "lattice_step_size",
+                    "horizon_length",
+                    "max_iter",
+                    "population_size",
+                    "sigma0",
+                    "edge_width",
+                ] {
+                    self.copy(&["planner", key], &["planner", key]);
+                }
+                self.ignore(&["planner", "frontier_step_size"], FRONTIER_STEP_WHY);
+            }
+            Layout::Tro => {
+                self.tro_features();
+                for group in TRO_PLANNER_GROUPS {
+                    match &kind {
+                        // An unknown type is reported already; its group says nothing more.
+                        Some((name, None)) if name.as_str() == group => {
+                            self.src.take(&["planner", group]);
+                        }
+                        Some((name, Some(_))) if name.as_str() == group => self.tro_group(group),
+                        _ => {
+                            self.ignore(&["planner", group], "group of an unselected planner type")
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// `planner.type` as written (lowercase) and our planner, when there is one.
+    fn planner_type(&mut self) -> Option<(String, Option<PlannerKind>)> {
+        let path = ["planner", "type"];
+        match self.src.take(&path)? {
+            Value::String(name) => {
+                let lower = name.trim().to_ascii_lowercase();
+                match PlannerKind::parse(&name) {
+                    Ok(kind) => {
+                        self.imported(&path, &path, kind.name().into());
+                        Some((lower, Some(kind)))
+                    }
+                    Err(e) => {
+                        self.unmappable(&path, format!("= {name}: {e}"));
+                        Some((lower, None))
+                    }
+                }
+            }
+            other => {
+                self.unmappable(
+                    &path,
+                    format!("= {}: expected a planner name", show(&other)),
+                );
+                None
+            }
+        }
+    }
+
+    /// The T-RO switches of features not implemented yet.
+    fn tro_features(&mut self) {
+        let objective = ["planner", "objective_fn"];
+        let representation = match self.src.take(&objective) {
+            None => false,
+            Some(Value::String(s)) if s == "uncertainty" => false,
+            Some(Value::String(s)) if s == "representation" => {
+                self.not_implemented(
+                    &objective,
+                    "on: novelty of encoder features; the planners here maximise model uncertainty"
+                        .to_owned(),
+                );
+                true
+            }
+            Some(other) => {
+                self.unmappable(
+                    &objective,
+                    format!("= {}: expected uncertainty or representation", show(&other)),
+                );
+                false
+            }
+        };
+        if self.src.take(&["planner", "score_fn"]).is_some() {
+            let state = if representation { "on" } else { "off" };
+            self.not_implemented(
+                &["planner", "score_fn"],
+                format!("the novelty score of objective_fn: representation, which is {state}"),
+            );
+        }
+        self.feature_switch(
+            &["planner", "informed_map_prior"],
+            "replaying earlier images through the retrained network into each new map; every mission here starts from an empty map",
+        );
+    }
+
+    /// The keys of the selected T-RO planner type's group.
+    fn tro_group(&mut self, group: &str) {
+        let g = ["planner", group];
+        let same = |keys: &'static [&'static str]| keys.iter().map(|k| (*k, vec!["planner", *k]));
+        let mapped: Vec<(&str, Vec<&str>)> = match group {
+            "coverage" => same(&["step_sizes"]).collect(),
+            "local_image" => same(&["step_size", "edge_width"]).collect(),
+            "cmaes" => same(&[
+                "lattice_step_size",
+                "horizon_length",
+                "max_iter",
+                "population_size",
+                "sigma0",
+            ])
+            .collect(),
+            "discrete_mcts" => [
+                "discount_factor",
+                "exploration_constant",
+                "eps_greedy_prob",
+                "num_simulations",
+                "step_sizes",
+            ]
+            .iter()
+            .map(|k| (*k, vec!["planner", "mcts", *k]))
+            .chain(same(&["horizon_length"]))
+            .collect(),
+            _ => Vec::new(),
+        };
+        for (key, to) in mapped {
+            self.copy(&at(&g, &[key]), &to);
+        }
+        if group == "frontier" {
+            self.ignore(&at(&g, &["step_size"]), FRONTIER_STEP_WHY);
+        }
+        if group == "global_random" {
+            for key in self.src.keys(&g) {
+                if let Some(v) = self.src.take(&at(&g, &[&key])) {
+                    self.unmappable(
+                        &at(&g, &[&key]),
+                        format!(
+                            "= {}: our random planner draws uniform poses in the flight area (IROS); radius bounds are not implemented",
+                            show(&v)
+                        ),
+                    );
+                }
+            }
+        }
+    }
+
+    /// `network`, and the network YAML it names; `Err((file, reason))` when that file
+    /// exists but cannot be read as YAML.
+    fn network(&mut self) -> Result<Option<NetworkFile>, (PathBuf, String)> {
+        self.copy(
+            &["network", "num_mc_epistemic"],
+            &["network", "num_mc_epistemic"],
+        );
+        let ckpt = ["network", "path_to_checkpoint"];
+        match self.src.take(&ckpt) {
+            None | Some(Value::Null) => {}
+            Some(Value::String(p)) => {
+                let given = self.base.join(&p);
+                let ours = if given.extension().is_some_and(|e| e == "ckpt") {
+                    let converted = given.with_extension("safetensors");
+                    self.notes.push(format!(
+                        "network.path_to_checkpoint: {p} is a PyTorch Lightning checkpoint; convert it with `ipp checkpoint import {} --out {}` before running",
+                        given.display(),
+                        converted.display()
+                    ));
+                    converted
+                } else {
+                    given
+                };
+                self.imported(&ckpt, &ckpt, ours.to_string_lossy().into_owned().into());
+            }
+            Some(other) => self.unmappable(&ckpt, format!("= {}: expected a path", show(&other))),
+        }
+        let aleatoric = ["network", "aleatoric_model"];
+        match self.src.take(&aleatoric) {
+            None => {}
+            Some(Value::Bool(false)) => self.ignored.push(Dropped {
+                key: aleatoric.join("."),
+                why: "false: our network has no aleatoric head either".to_owned(),
+            }),
+            Some(Value::Bool(true)) => self.unmappable(
+                &aleatoric,
+                "= true: the aleatoric (heteroscedastic) head is not implemented",
+            ),
+            Some(other) => self.unmappable(
+                &aleatoric,
+                format!("= {}: expected true or false", show(&other)),
+            ),
+        }
+        let ensemble = self.feature_switch(
+            &["network", "ensemble_model"],
+            "an ensemble of networks fine-tuned from one checkpoint; here one network with MC dropout",
+        );
+        self.feature_setting(
+            &["network", "num_models"],
+            ensemble,
+            "network.ensemble_model",
+        );
+        let config = ["network", "path_to_config"];
+        match self.src.take(&config) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::String(p)) => {
+                let path = self.base.join(p);
+                self.network_yaml(&path).map(Some)
+            }
+            Some(other) => {
+                self.unmappable(&config, format!("= {}: expected a path", show(&other)));
+                Ok(None)
+            }
+        }
+    }
+
+    /// The model and training keys of a bayesian_erfnet YAML; its other keys (data
+    /// paths, transformations, logging) describe its own training runs, not ours.
+    fn network_yaml(&mut self, path: &Path) -> Result<NetworkFile, (PathBuf, String)> {
+        let text = match std::fs::read_to_string(path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Ok(NetworkFile::Missing {
+                    path: path.to_owned(),
+                });
+            }
+            Err(e) => return Err((path.to_owned(), e.to_string())),
+        };
+        let doc: Value =
+            serde_yaml_ng::from_str(&text).map_err(|e| (path.to_owned(), e.to_string()))?;
+        let keys: [(&[&str], &[&str]); 7] = [
+            (&["model", "num_classes"], &["network", "num_classes"]),
+            (
+                &["model", "epistemic_version"],
+                &["network", "epistemic_version"],
+            ),
+            (&["model", "dropout_prob"], &["network", "dropout_prob"]),
+            (&["train", "lr"], &["training", "lr"]),
+            (&["train", "batch_size"], &["training", "batch_size"]),
+            (&["train", "max_epoch"], &["training", "max_epoch"]),
+            (&["train", "patience"], &["training", "patience"]),
+        ];
+        let name = path.display().to_string();
+        let mut taken = Vec::new();
+        for (from, to) in keys {
+            let Some(v) = from
+                .iter()
+                .try_fold(&doc, |node, key| node.as_mapping()?.get(*key))
+            else {
+                continue;
+            };
+            let (theirs, ours) = (from.join("."), to.join("."));
+            self.set(to, v.clone());
+            self.origins
+                .push((ours.clone(), format!("{theirs} of {name}")));
+            taken.push(format!("{theirs} -> {ours}"));
+        }
+        Ok(NetworkFile::Read {
+            path: path.to_owned(),
+            taken,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ipp_plan::{Corner, StartPosition};
+
+    /// The T-RO framework's `config/config.yaml` (Potsdam), every documented key with
+    /// its value; the Potsdam group's gsd, world range and camera are the paper's.
+    fn tro_yaml(network_yaml: &Path) -> String {
+        format!(
+            r#"mapper:
+  map_name: potsdam
+  map_boundary: [6000, 6000]
+  ground_resolution: [0.15, 0.15]
+  class_number: 7
+  map_continuous_sensor_stream: false
+simulator:
+  name: potsdam
+  task: classification
+  potsdam:
+    path_to_orthomosaic: data/potsdam/RGB
+    path_to_anno: data/potsdam/Labels
+    ortho_tile_list: [["2_10", "2_11", "2_12"], ["3_10", "3_11", "3_12"], ["4_10", "4_11", "4_12"]]
+    resize_flag: true
+    resize_factor: 3
+    gsd: 0.15
+    world_range: [6000, 6000]
+    sensor: {{resolution: [400, 400], angle: [45, 45], frequency: 0.2}}
+  flightmare:
+    gsd: 0.08333
+    world_range: [6000, 6000]
+    sensor: {{resolution: [720, 480], angle: [45, 30], frequency: 0.2}}
+  rit18:
+    gsd: 0.047
+    world_range: [3257, 7091]
+    sensor: {{resolution: [480, 360], angle: [47.2, 35.4], frequency: 0.2}}
+network:
+  path_to_config: {}
+  path_to_checkpoint: checkpoints/erfnet_cityscapes.ckpt
+notifications:
+  telegram: {{is_used: false, verbose: false}}
+  slack: {{is_used: false, verbose: false, icon: ":robot_face:"}}
+planner:
+  objective_fn: uncertainty
+  score_fn:
+    name: cosine_distance
+    mode: density
+    params: {{knn_number: 20, distance_based: true}}
+  uav_specifications: {{max_v: 2.0, max_a: 2.0}}
+  informed_map_prior: true
+  num_missions: 10
+  budget: 1800.0
+  altitude: 30.0
+  starting_position: top_left
+  type: discrete_mcts
+  coverage: {{step_sizes: [30, 50, 70]}}
+  local_random: {{step_size: 50}}
+  global_random: {{min_radius: 30, max_radius: 90}}
+  cmaes: {{lattice_step_size: 40, horizon_length: 5, max_iter: 45, population_size: 12, sigma0: [30, 30, 0.01]}}
+  frontier: {{step_size: 100}}
+  local_image: {{step_size: 50, edge_width: 10}}
+  discrete_mcts: {{discount_factor: 0.99, exploration_constant: 4.0, eps_greedy_prob: 0.0, num_simulations: 1000, horizon_length: 5, step_sizes: [30, 70, 120, 180, 250]}}
+"#,
+            network_yaml.display()
+        )
+    }
+
+    /// The IROS paper's `config/config.yaml` (Potsdam), every documented key.
+    const IROS_YAML: &str = r#"mapper:
+  map_name: potsdam
+  map_boundary: [6000, 6000]
+  ground_resolution: [0.15, 0.15]
+  class_number: 7
+simulator:
+  name: potsdam
+  potsdam:
+    path_to_orthomosaic: data/potsdam/RGB
+    path_to_anno: data/potsdam/Labels
+    orth_tile_list: [["2_10", "2_11", "2_12"], ["3_10", "3_11", "3_12"], ["4_10", "4_11", "4_12"]]
+    resize_flag: true
+    resize: [2000, 2000]
+    gsd: 0.15
+    world_range: [6000, 6000]
+    sensor: {resolution: [400, 400], angle: [45, 45]}
+  rit18:
+    gsd: 0.047
+    world_range: [3257, 7091]
+    sensor: {resolution: [480, 360], angle: [47.2, 35.4]}
+  weedmap:
+    gsd: 0.01
+network:
+  path_to_config: config/potsdam.yaml
+  path_to_checkpoint: checkpoints/erfnet_cityscapes.ckpt
+  aleatoric_model: false
+  num_mc_epistemic: 50
+planner:
+  num_missions: 10
+  budget: 1800
+  type: receding_horizon
+  altitude: 30
+  step_size: 50
+  step_sizes: [30, 50, 70]
+  lattice_step_size: 40
+  horizon_length: 5
+  max_iter: 45
+  population_size: 12
+  sigma0: [30, 30, 0.01]
+  edge_width: 10
+  frontier_step_size: 100
+  uav_specifications: {max_v: 2.0, max_a: 2.0}
+"#;
+
+    /// A bayesian_erfnet network YAML with keys the import reads and keys it leaves.
+    const NETWORK_YAML: &str = r#"model:
+  name: erfnet
+  num_classes: 7
+  epistemic_version: center
+  dropout_prob: 0.3
+train:
+  lr: 0.0002
+  batch_size: 4
+  max_epoch: 300
+  patience: 50
+transformations: {resize: [344, 344]}
+"#;
+
+    fn base() -> PathBuf {
+        PathBuf::from("/ref")
+    }
+
+    #[test]
+    fn tro_config_imports_with_its_values_and_an_account_of_the_rest() {
+        let dir = tempfile::tempdir().unwrap();
+        let network = dir.path().join("potsdam.yaml");
+        std::fs::write(&network, NETWORK_YAML).unwrap();
+        let im = import_str(&tro_yaml(&network), Path::new("config.yaml"), &base()).unwrap();
+        assert_eq!(im.layout, Layout::Tro);
+        let c = &im.config;
+        assert_eq!(c.planner.budget, 1800.0);
+        assert_eq!(c.planner.altitude, 30.0);
+        assert_eq!(c.planner.kind, PlannerKind::Mcts);
+        assert_eq!(c.planner.mcts.step_sizes, [30.0, 70.0, 120.0, 180.0, 250.0]);
+        assert_eq!(c.planner.mcts.exploration_constant, 4.0);
+        assert_eq!(
+            c.planner.starting_position,
+            StartPosition::Corner(Corner::TopLeft)
+        );
+        assert_eq!(c.simulator.name, ipp_world::WorldKind::Potsdam);
+        assert_eq!(c.simulator.gsd, 0.15);
+        assert_eq!(
+            c.simulator.potsdam.orth_tile_list[2],
+            ["4_10", "4_11", "4_12"]
+        );
+        assert_eq!(c.simulator.potsdam.resize, [2000, 2000], "6000 px / 3");
+        assert_eq!(
+            c.simulator.potsdam.path_to_orthomosaic,
+            Path::new("/ref/data/potsdam/RGB")
+        );
+        assert_eq!(
+            c.network.path_to_checkpoint.as_deref(),
+            Some(Path::new("/ref/checkpoints/erfnet_cityscapes.safetensors"))
+        );
+        assert!(im.notes.iter().any(|n| n.contains("ipp checkpoint import")));
+        // The network YAML's model and train keys, and nothing else of it.
+        assert_eq!(c.network.epistemic_version, ipp_seg::DropoutVariant::Center);
+        assert_eq!((c.network.dropout_prob, c.training.lr), (0.3, 0.0002));
+        assert_eq!(
+            (
+                c.training.batch_size,
+                c.training.max_epoch,
+                c.training.patience
+            ),
+            (4, 300, 50)
+        );
+        let Some(NetworkFile::Read { taken, .. }) = &im.network_file else {
+            panic!("{:?}", im.network_file)
+        };
+        assert_eq!(taken.len(), 7);
+        assert_eq!(taken[0], "model.num_classes -> network.num_classes");
+
+        let keys = |v: &[Dropped]| v.iter().map(|d| d.key.clone()).collect::<Vec<_>>();
+        let ignored = keys(&im.ignored);
+        for key in [
+            "mapper.map_name",
+            "simulator.task",
+            "simulator.flightmare",
+            "simulator.rit18",
+            "notifications",
+            "planner.coverage",
+            "planner.cmaes",
+            "planner.frontier",
+        ] {
+            assert!(
+                ignored.contains(&key.to_owned()),
+                "{key} not in {ignored:?}"
+            );
+        }
+        let dropped = keys(&im.not_implemented);
+        assert_eq!(
+            dropped,
+            [
+                "mapper.map_continuous_sensor_stream",
+                "simulator.potsdam.sensor.frequency",
+                "planner.score_fn",
+                "planner.informed_map_prior",
+            ]
+        );
+        let why = |key: &str| {
+            im.not_implemented
+                .iter()
+                .find(|d| d.key == key)
+                .map(|d| d.why.clone())
+                .unwrap()
+        };
+        assert!(why("planner.informed_map_prior").starts_with("on:"));
+        assert!(why("mapper.map_continuous_sensor_stream").starts_with("off:"));
+        assert!(why("planner.score_fn").ends_with("which is off"));
+
+        // The output is our config: it reads back to the same values.
+        let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
+        assert_eq!(&again, c);
+    }
+
+    #[test]
+    fn iros_config_imports_and_a_missing_network_yaml_is_reported() {
+        let im = import_str(IROS_YAML, Path::new("config.yaml"), &base()).unwrap();
+        assert_eq!(im.layout, Layout::Iros);
+        let c = &im.config;
+        assert_eq!(c.planner.kind, PlannerKind::FixedHorizon);
+        assert_eq!((c.planner.budget, c.planner.altitude), (1800.0, 30.0));
+        assert_eq!(c.planner.step_sizes, [30.0, 50.0, 70.0]);
+        assert_eq!(c.planner.sigma0, [30.0, 30.0, 0.01]);
+        assert_eq!(c.simulator.gsd, 0.15);
+        assert_eq!(c.simulator.potsdam.resize, [2000, 2000]);
+        assert_eq!(c.simulator.potsdam.orth_tile_list[0][0], "2_10");
+        assert_eq!(c.network.num_mc_epistemic, 50);
+        // The reference's contour-point count is not our metres.
+        assert_eq!(c.planner.frontier_step_size, 15.0);
+        assert!(
+            im.ignored
+                .iter()
+                .any(|d| d.key == "planner.frontier_step_size")
+        );
+        assert!(im.ignored.iter().any(|d| d.key == "simulator.weedmap"));
+        assert!(
+            im.ignored
+                .iter()
+                .any(|d| d.key == "network.aleatoric_model")
+        );
+        assert!(im.not_implemented.is_empty());
+        assert_eq!(
+            im.network_file,
+            Some(NetworkFile::Missing {
+                path: PathBuf::from("/ref/config/potsdam.yaml")
+            })
+        );
+        ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
+    }
+
+    #[test]
+    fn every_unmappable_key_is_listed_with_its_path() {
+        let text = IROS_YAML.replace("planner:\n", "planner:\n  foo: 1\n  bar: {baz: 2}\n")
+            + "extra: true\n";
+        let err = import_str(&text, Path::new("config.yaml"), &base()).unwrap_err();
+        let ImportError::Unmapped { keys, layout, .. } = &err else {
+            panic!("{err}")
+        };
+        assert_eq!(*layout, Layout::Iros);
+        let names: Vec<&str> = keys.iter().map(|d| d.key.as_str()).collect();
+        assert_eq!(names, ["planner.foo", "planner.bar.baz", "extra"]);
+        let msg = err.to_string();
+        assert!(
+            msg.contains("3 key(s) cannot be mapped") && msg.contains("planner.foo"),
+            "{msg}"
+        );
+
+        // Values without a counterpart are listed too, beside unknown keys.
+        let tro = tro_yaml(Path::new("/nowhere.yaml"))
+            .replace("type: discrete_mcts", "type: local_random")
+            .replace("name: potsdam\n  task", "name: rit18\n  task")
+            .replace("planner:\n", "planner:\n  foo: 1\n");
+        let err = import_str(&tro, Path::new("config.yaml"), &base()).unwrap_err();
+        let ImportError::Unmapped { keys, .. } = &err else {
+            panic!("{err}")
+        };
+        let names: Vec<&str> = keys.iter().map(|d| d.key.as_str()).collect();
+        assert_eq!(
+            names,
+            ["simulator.name", "planner.type", "planner.foo"],
+            "{err}"
+        );
+        assert!(keys[0].why.contains("rit18") && keys[1].why.contains("local_random"));
+    }
+
+    #[test]
+    fn global_random_radii_and_switched_on_features() {
+        let tro = tro_yaml(Path::new("/nowhere.yaml"))
+            .replace("type: discrete_mcts", "type: global_random");
+        let err = import_str(&tro, Path::new("c.yaml"), &base()).unwrap_err();
+        let ImportError::Unmapped { keys, .. } = &err else {
+            panic!("{err}")
+        };
+        let names: Vec<&str> = keys.iter().map(|d| d.key.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "planner.global_random.min_radius",
+                "planner.global_random.max_radius"
+            ]
+        );
+
+        let tro = tro_yaml(Path::new("/nowhere.yaml"))
+            .replace(
+                "map_continuous_sensor_stream: false",
+                "map_continuous_sensor_stream: true",
+            )
+            .replace("objective_fn: uncertainty", "objective_fn: representation")
+            .replace(
+                "path_to_checkpoint:",
+                "ensemble_model: false\n  path_to_checkpoint:",
+            );
+        let im = import_str(&tro, Path::new("c.yaml"), &base()).unwrap();
+        let why: Vec<String> = im.not_implemented.iter().map(ToString::to_string).collect();
+        assert!(
+            why[0].starts_with("mapper.map_continuous_sensor_stream (on:"),
+            "{why:?}"
+        );
+        assert!(
+            why[1].contains("= 0.2; the continuous sensor stream") && why[1].ends_with("is on)"),
+            "{why:?}"
+        );
+        assert!(
+            why.iter()
+                .any(|w| w.starts_with("planner.objective_fn (on:")),
+            "{why:?}"
+        );
+        assert!(
+            why.iter()
+                .any(|w| w.starts_with("network.ensemble_model (off:")),
+            "{why:?}"
+        );
+        assert!(matches!(im.network_file, Some(NetworkFile::Missing { .. })));
+    }
+
+    #[test]
+    fn a_refused_value_names_the_reference_key_it_came_from() {
+        let text = IROS_YAML.replace("budget: 1800", "budget: -5");
+        let err = import_str(&text, Path::new("config.yaml"), &base()).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("planner.budget = -5.0")
+                && msg.ends_with("(imported from planner.budget)"),
+            "{msg}"
+        );
+        let err = import_str("just text", Path::new("x.yaml"), &base()).unwrap_err();
+        assert!(matches!(err, ImportError::NotReference { .. }), "{err}");
+        let err = import_str("seed: 1\n", Path::new("x.yaml"), &base()).unwrap_err();
+        assert!(err.to_string().contains("neither"), "{err}");
+    }
+}
