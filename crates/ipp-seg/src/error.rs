@@ -24,6 +24,9 @@ pub enum SegError {
     EmptyDataset(&'static str),
     #[error("checkpoint {path}: {reason}")]
     Checkpoint { path: PathBuf, reason: String },
+    /// A reference checkpoint that could not be converted (`ipp checkpoint import`).
+    #[error("converting {}: {reason}", path.display())]
+    Convert { path: PathBuf, reason: String },
     #[error("checkpoint {path} has no tensor named {name}")]
     MissingTensor { path: PathBuf, name: String },
     #[error("{path}: {cause}")]

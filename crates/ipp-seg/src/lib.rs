@@ -16,6 +16,12 @@
 //!   through `ipp-metrics`.
 //! - [`save_checkpoint`] / [`load_checkpoint`] read and write safetensors files that
 //!   `tools/erfnet_roundtrip.py` loads into a PyTorch ERFNet.
+//! - [`import_lightning_checkpoint`] converts the reference's released PyTorch
+//!   Lightning `.ckpt` weights (`state_dict` keys prefixed `model.`) into such a file
+//!   with `tools/ckpt_to_safetensors.py` (unpickling needs torch) and loads it to check.
+//!   The tensor names are those of `tools/erfnet_torch.py`, which follows
+//!   bayesian_erfnet's module tree, so they are assumed to match the reference's; any
+//!   missing, unexpected or misshaped tensor is refused with its name.
 //!
 //! # The network
 //! GELU activations, BatchNorm eps 1e-3, Dropout2d, the reference's four dropout
@@ -95,7 +101,10 @@ pub use config::{
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
 pub use precision::{Autocast, Precision, cpu_has_native_bf16};
-pub use pytorch::{TORCH_VERSION, check_torch, tools_dir, venv_python};
+pub use pytorch::{
+    LightningImport, TORCH_VERSION, check_torch, import_lightning_checkpoint, tools_dir,
+    venv_python,
+};
 pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.
 pub use tch::Device;
