@@ -1,4 +1,5 @@
-//! `ipp`: the command-line edge of the system. Every command but `ipp bench` reads the
+//! `ipp`: the command-line edge of the system. Every command but `ipp bench` and the
+//! imports (`ipp config import`, `ipp checkpoint import`) reads the
 //! experiment YAML (the embedded demo when `--config` is absent; `run --resume` the
 //! run folder's `config.yaml`), applies its command-line overrides, validates the
 //! result before any long work, and reports errors as one line with a non-zero exit.
@@ -6,6 +7,7 @@
 mod bench;
 mod data;
 mod experiment;
+mod import;
 mod network;
 mod studies;
 mod sweep;
@@ -56,6 +58,12 @@ enum Command {
     /// The paper's network studies: dropout ablation, MC samples.
     #[command(subcommand)]
     Experiment(studies::StudyCommand),
+    /// Experiment configurations: import one of the reference code.
+    #[command(subcommand)]
+    Config(import::ConfigCommand),
+    /// Checkpoints: import the reference's released Lightning weights.
+    #[command(subcommand)]
+    Checkpoint(import::CheckpointCommand),
 }
 
 /// Command-line values that replace configuration keys. They are applied before
@@ -184,6 +192,8 @@ fn main() {
         Command::Predict(a) => network::predict(&a),
         Command::Bench(c) => bench::bench(&c),
         Command::Experiment(c) => studies::study(&c),
+        Command::Config(c) => import::config(&c),
+        Command::Checkpoint(c) => import::checkpoint(&c),
     };
     if let Err(e) = result {
         let stopped = e

@@ -1697,3 +1697,129 @@ fn study_cells_as_sweep_jobs_give_the_tables_of_the_studies() {
     );
     assert!(sweep.join("compare.csv").is_file());
 }
+
+/// A T-RO `config/config.yaml` in short: the keys of the Potsdam file that exercise
+/// each kind of outcome (mapped, ignored, not implemented yet).
+const TRO_CONFIG: &str = r#"mapper: {map_name: potsdam, map_boundary: [6000, 6000], ground_resolution: [0.15, 0.15], class_number: 7, map_continuous_sensor_stream: false}
+simulator:
+  name: potsdam
+  task: classification
+  potsdam:
+    path_to_orthomosaic: data/RGB
+    path_to_anno: data/Labels
+    ortho_tile_list: [["2_10", "2_11", "2_12"], ["3_10", "3_11", "3_12"], ["4_10", "4_11", "4_12"]]
+    resize_flag: true
+    resize_factor: 3
+    gsd: 0.15
+    world_range: [6000, 6000]
+    sensor: {resolution: [400, 400], angle: [45, 45], frequency: 0.2}
+  rit18: {gsd: 0.047, world_range: [3257, 7091], sensor: {resolution: [480, 360], angle: [47.2, 35.4], frequency: 0.2}}
+network: {path_to_checkpoint: erfnet_cityscapes.ckpt}
+notifications: {telegram: {is_used: false, verbose: false}}
+planner:
+  objective_fn: uncertainty
+  uav_specifications: {max_v: 2.0, max_a: 2.0}
+  informed_map_prior: true
+  num_missions: 10
+  budget: 1800.0
+  altitude: 30.0
+  starting_position: top_left
+  type: coverage
+  coverage: {step_sizes: [30, 50, 70]}
+  frontier: {step_size: 100}
+"#;
+
+#[test]
+fn config_import_writes_a_valid_config_and_lists_every_key_it_cannot_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = tmp.path().join("config.yaml");
+    std::fs::write(&reference, TRO_CONFIG).unwrap();
+    let out = tmp.path().join("ours.yaml");
+    let result = Command::new(env!("CARGO_BIN_EXE_ipp"))
+        .args(["config", "import", s(&reference), "--out", s(&out)])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(String::from_utf8_lossy(&result.stdout).contains(&format!("wrote {}", out.display())));
+    for line in [
+        "T-RO (dmar-bonn/ipp-al-framework) layout",
+        "ignored: notifications (",
+        "ignored: simulator.rit18 (group of an unselected simulator)",
+        "ignored: planner.frontier (group of an unselected planner type)",
+        "not implemented yet, dropped: planner.informed_map_prior (on:",
+        "not implemented yet, dropped: mapper.map_continuous_sensor_stream (off:",
+        "ipp checkpoint import",
+    ] {
+        assert!(stderr.contains(line), "'{line}' not in:\n{stderr}");
+    }
+    let cfg = ipp_al_erfnet::ExperimentConfig::from_file(&out).unwrap();
+    assert_eq!(cfg.planner.kind, ipp_plan::PlannerKind::Lawnmower);
+    assert_eq!(cfg.planner.step_sizes, [30.0, 50.0, 70.0]);
+    assert_eq!(cfg.simulator.potsdam.resize, [2000, 2000]);
+    assert_eq!(
+        cfg.simulator.potsdam.path_to_anno,
+        tmp.path().canonicalize().unwrap().join("data/Labels"),
+        "relative to the working directory, written absolute"
+    );
+    assert_eq!(
+        cfg.network.path_to_checkpoint.unwrap().file_name().unwrap(),
+        "erfnet_cityscapes.safetensors"
+    );
+
+    // Without --out the YAML goes to standard output.
+    let printed = ipp(&["config", "import", s(&reference)]);
+    assert!(printed.status.success());
+    assert!(String::from_utf8_lossy(&printed.stdout).contains("type: lawnmower"));
+
+    let bad = tmp.path().join("bad.yaml");
+    std::fs::write(
+        &bad,
+        TRO_CONFIG.replace("planner:\n", "planner:\n  foo: 1\n") + "extra: {x: 1}\n",
+    )
+    .unwrap();
+    let bad_out = tmp.path().join("bad-ours.yaml");
+    let err = fails_with(
+        &["config", "import", s(&bad), "--out", s(&bad_out)],
+        "2 key(s) cannot be mapped",
+    );
+    assert!(
+        err.contains("planner.foo") && err.contains("extra.x"),
+        "{err}"
+    );
+    assert!(!bad_out.exists(), "nothing written");
+    fails_with(
+        &["config", "import", s(&reference), "--out", s(&reference)],
+        "is the input file",
+    );
+}
+
+#[test]
+fn checkpoint_import_of_a_missing_file_fails_with_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("net.safetensors");
+    fails_with(
+        &[
+            "checkpoint",
+            "import",
+            "/nonexistent/net.ckpt",
+            "--out",
+            s(&out),
+        ],
+        "converting /nonexistent/net.ckpt: no such file",
+    );
+    fails_with(
+        &[
+            "checkpoint",
+            "import",
+            "/nonexistent/net.ckpt",
+            "--out",
+            s(&out),
+            "--dropout-prob",
+            "1.5",
+        ],
+        "dropout_prob",
+    );
+    assert!(!out.exists());
+}
