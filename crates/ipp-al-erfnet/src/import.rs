@@ -139,7 +139,8 @@ pub enum ImportError {
         from.as_ref().map(|k| format!(" (imported from {k})")).unwrap_or_default()
     )]
     Invalid {
-        cause: AlError,
+        /// Boxed: the loop's error is large and this one travels in every `Result`.
+        cause: Box<AlError>,
         from: Option<String>,
     },
 }
@@ -199,10 +200,10 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
     );
     let body =
         serde_yaml_ng::to_string(&Value::Mapping(im.out)).map_err(|e| ImportError::Invalid {
-            cause: AlError::Serialise {
+            cause: Box::new(AlError::Serialise {
                 what: "the imported configuration",
                 reason: e.to_string(),
-            },
+            }),
             from: None,
         })?;
     let yaml = format!(
@@ -212,7 +213,10 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
     );
     let config = ExperimentConfig::from_yaml(&yaml, origin).map_err(|cause| {
         let from = imported_from(&cause, &im.origins);
-        ImportError::Invalid { cause, from }
+        ImportError::Invalid {
+            cause: Box::new(cause),
+            from,
+        }
     })?;
     Ok(Imported {
         layout,
