@@ -1137,7 +1137,10 @@ transformations: {resize: [344, 344]}
                 "global_random: {min_radius: 30, max_radius: 90}",
                 "global_random: {min_radius: 31, max_radius: 77}",
             )
-            .replace("local_random: {step_size: 50}", "local_random: {step_size: 45}")
+            .replace(
+                "local_random: {step_size: 50}",
+                "local_random: {step_size: 45}",
+            )
         };
         let defaults = ipp_plan::PlannerConfig::default();
         for planner in ["global_random", "local_random"] {
