@@ -308,19 +308,6 @@ impl Source {
         node.as_mapping_mut()?.shift_remove(*last)
     }
 
-    fn get(&self, path: &[&str]) -> Option<&Value> {
-        path.iter()
-            .try_fold(&self.doc, |node, key| node.as_mapping()?.get(*key))
-    }
-
-    /// The keys of the mapping at `path` (none when it is not a mapping).
-    fn keys(&self, path: &[&str]) -> Vec<String> {
-        self.get(path)
-            .and_then(Value::as_mapping)
-            .map(|m| m.keys().map(key_name).collect())
-            .unwrap_or_default()
-    }
-
     /// The dotted path of every value left that is not a mapping.
     fn leftover(&self) -> Vec<String> {
         fn walk(v: &Value, prefix: &str, out: &mut Vec<String>) {
