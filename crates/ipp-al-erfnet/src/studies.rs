@@ -196,7 +196,7 @@ pub fn ablation_cell(
     dir: &Path,
     progress: &Progress,
 ) -> Result<Vec<AblationRow>, AlError> {
-    let name = format!("{variant:?}").to_lowercase();
+    let name = variant.name();
     let settings = (&name, p, samples, case);
     once(
         dir,
@@ -226,7 +226,7 @@ pub fn ablation_cell(
                 )?;
                 net = Some(back);
                 out.push(AblationRow {
-                    variant: name.clone(),
+                    variant: name.to_owned(),
                     dropout_prob: p,
                     samples: t,
                     accuracy: e.report.accuracy,

@@ -90,15 +90,10 @@ pub enum StudyCommand {
 }
 
 pub(crate) fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
-    match s {
-        "standard" => Ok(DropoutVariant::Standard),
-        "center" => Ok(DropoutVariant::Center),
-        "classifier" => Ok(DropoutVariant::Classifier),
-        "all" => Ok(DropoutVariant::All),
-        other => Err(format!(
-            "unknown dropout variant '{other}' (standard, center, classifier, all)"
-        )),
-    }
+    DropoutVariant::ALL
+        .into_iter()
+        .find(|v| v.name() == s)
+        .ok_or_else(|| format!("unknown dropout variant '{s}' (standard, center, classifier, all)"))
 }
 
 fn setup(

@@ -136,7 +136,7 @@ impl StudyArgs {
         Ok(Some(StudyCells {
             images,
             ablation_variants: if ablation {
-                self.variants.iter().map(|&v| variant_name(v)).collect()
+                self.variants.iter().map(|v| v.name().to_owned()).collect()
             } else {
                 Vec::new()
             },
@@ -150,11 +150,6 @@ impl StudyArgs {
             mc_samples: self.mc_samples.clone(),
         }))
     }
-}
-
-/// A dropout variant's name, as the ablation's rows and the job ids spell it.
-fn variant_name(variant: DropoutVariant) -> String {
-    format!("{variant:?}").to_lowercase()
 }
 
 /// Options of the Slurm backend (sbatch's names).

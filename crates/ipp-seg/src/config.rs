@@ -21,6 +21,20 @@ pub enum DropoutVariant {
 }
 
 impl DropoutVariant {
+    /// Every variant, in the reference's order.
+    pub const ALL: [Self; 4] = [Self::Standard, Self::Center, Self::Classifier, Self::All];
+
+    /// The configuration name (`epistemic_version` value), as serde spells it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Standard => "standard",
+            Self::Center => "center",
+            Self::Classifier => "classifier",
+            Self::All => "all",
+        }
+    }
+
     /// Dropout probabilities `[enc64, enc128 group 1, group 2, dec64, dec16 #1, dec16 #2]`.
     #[must_use]
     pub fn probabilities(self, p: f64) -> [f64; 6] {
@@ -416,6 +430,13 @@ mod tests {
             [0.0, 0.0, 0.0, 0.0, 0.0, 0.5]
         );
         assert_eq!(DropoutVariant::All.probabilities(0.2), [0.2; 6]);
+    }
+
+    #[test]
+    fn variant_names_are_the_config_spellings() {
+        for v in DropoutVariant::ALL {
+            assert_eq!(serde_yaml_ng::to_string(&v).unwrap().trim(), v.name());
+        }
     }
 
     #[test]

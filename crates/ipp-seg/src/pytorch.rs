@@ -105,16 +105,12 @@ pub fn import_lightning_checkpoint(
     if !input.is_file() {
         return Err(failed("no such file".to_owned()));
     }
-    let variant = serde_json::to_value(settings.epistemic_version)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default();
     let mut command = std::process::Command::new(python);
     command
         .arg(tools_dir().join("ckpt_to_safetensors.py"))
         .args([input, output])
         .args(["--width", &settings.width_multiplier.to_string()])
-        .args(["--epistemic-version", &variant])
+        .args(["--epistemic-version", settings.epistemic_version.name()])
         .args(["--dropout-prob", &settings.dropout_prob.to_string()]);
     if settings.allow_pickle {
         command.arg("--allow-pickle");
