@@ -287,6 +287,11 @@ fn show(v: &Value) -> String {
         .unwrap_or_default()
 }
 
+/// A feature switch's state in messages.
+fn on_off(on: bool) -> &'static str {
+    if on { "on" } else { "off" }
+}
+
 /// `prefix` followed by `rest`, as a key path.
 fn at<'p>(prefix: &[&'p str], rest: &[&'p str]) -> Vec<&'p str> {
     [prefix, rest].concat()
@@ -432,8 +437,7 @@ impl<'a> Importer<'a> {
         match self.src.take(path) {
             None => false,
             Some(Value::Bool(on)) => {
-                let state = if on { "on" } else { "off" };
-                self.not_implemented(path, format!("{state}: {what}"));
+                self.not_implemented(path, format!("{}: {what}", on_off(on)));
                 on
             }
             Some(other) => {
@@ -446,7 +450,7 @@ impl<'a> Importer<'a> {
     /// A key that only matters while the feature of `switch` is on.
     fn feature_setting(&mut self, path: &[&str], on: bool, switch: &str) {
         if let Some(v) = self.src.take(path) {
-            let state = if on { "on" } else { "off" };
+            let state = on_off(on);
             self.not_implemented(path, format!("= {}; {switch} is {state}", show(&v)));
         }
     }
@@ -497,9 +501,11 @@ impl<'a> Importer<'a> {
             return;
         }
         let group = ["simulator", "potsdam"];
-        self.set(&["simulator", "name"], "potsdam".into());
-        self.origins
-            .push(("simulator.name".to_owned(), "simulator.name".to_owned()));
+        self.imported(
+            &["simulator", "name"],
+            &["simulator", "name"],
+            "potsdam".into(),
+        );
         for key in ["gsd", "world_range"] {
             self.copy(&at(&group, &[key]), &["simulator", key]);
         }
@@ -655,7 +661,7 @@ impl<'a> Importer<'a> {
             }
         };
         if self.src.take(&["planner", "score_fn"]).is_some() {
-            let state = if representation { "on" } else { "off" };
+            let state = on_off(representation);
             self.not_implemented(
                 &["planner", "score_fn"],
                 format!("the novelty score of objective_fn: representation, which is {state}"),

@@ -102,8 +102,8 @@ pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
 pub use precision::{Autocast, Precision, cpu_has_native_bf16};
 pub use pytorch::{
-    LightningImport, TORCH_VERSION, check_torch, import_lightning_checkpoint, tools_dir,
-    venv_python,
+    ImportedCheckpoint, LightningImport, TORCH_VERSION, check_torch, import_lightning_checkpoint,
+    tools_dir, venv_python,
 };
 pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.
