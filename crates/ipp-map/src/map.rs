@@ -94,14 +94,14 @@ impl FixedMeans {
 pub struct TerrainMap {
     grid: Grid,
     classes: usize,
-    fusion: SemanticFusion,
     prior_mean: f32,
     /// `l0 = ln(p0 / (1 - p0))`, `p0 = 1/K`: the log-odds of the prior.
     log_odds_prior: f64,
     prior_variance: f32,
     prior_precision: f32,
     ntx: usize,
-    /// Kalman fusion only (log-odds keeps its state in `planes`).
+    /// Present exactly under Kalman fusion (log-odds keeps its state in `planes`), so
+    /// it also tells the rule.
     means: Option<FixedMeans>,
     /// Per tile (same slot), all zero at the prior: the fusion's f32 state (Kalman: one
     /// plane of accumulated precision `1/P - 1/P0`; log-odds: `K` planes of `l_k - l0`),
@@ -193,7 +193,6 @@ impl TerrainMap {
         Ok(Self {
             grid,
             classes: k,
-            fusion: config.fusion,
             prior_mean: 1.0 / k as f32,
             log_odds_prior: (p0 / (1.0 - p0)).ln(),
             prior_variance: config.prior_variance,
@@ -221,7 +220,11 @@ impl TerrainMap {
 
     #[must_use]
     pub fn fusion(&self) -> SemanticFusion {
-        self.fusion
+        if self.means.is_some() {
+            SemanticFusion::Kalman
+        } else {
+            SemanticFusion::LogOdds
+        }
     }
 
     #[must_use]
@@ -290,6 +293,7 @@ impl TerrainMap {
         // pass, then its tables), so its records stay in cache between the passes and
         // results do not depend on the thread count.
         let slots: Vec<u32> = ids.iter().map(|&id| self.slots[id]).collect();
+        let rule = self.fusion();
         let mut deltas = vec![0.0; 3 * ids.len() * EDGE];
         let (hits_delta, rest) = deltas.split_at_mut(ids.len() * EDGE);
         let (seen_delta, unc_delta) = rest.split_at_mut(ids.len() * EDGE);
@@ -328,7 +332,7 @@ impl TerrainMap {
             meas: &meas,
             block,
             classes: self.classes,
-            rule: self.fusion,
+            rule,
             prior_mean: self.prior_mean,
             prior_precision: self.prior_precision,
             log_odds_prior: self.log_odds_prior,
@@ -550,7 +554,7 @@ impl TerrainMap {
     /// none, the constant `prior_variance`.
     #[must_use]
     pub fn variance(&self, row: usize, col: usize) -> Option<f32> {
-        match self.fusion {
+        match self.fusion() {
             SemanticFusion::Kalman => {
                 Some(1.0 / (self.prior_precision + self.stored(0, row, col)?))
             }
@@ -577,7 +581,7 @@ impl TerrainMap {
 
     /// One map row of `layer` values into `out` (`grid.width` long).
     pub(crate) fn layer_row(&self, layer: Layer, row: usize, out: &mut [f32]) {
-        if layer == Layer::Variance && self.fusion == SemanticFusion::LogOdds {
+        if layer == Layer::Variance && self.fusion() == SemanticFusion::LogOdds {
             out.fill(self.prior_variance);
             return;
         }
@@ -604,7 +608,7 @@ impl TerrainMap {
             };
             chunk.copy_from_slice(&self.planes.get(slot)[plane * TT + a * TILE..][..chunk.len()]);
         }
-        match (layer, self.fusion) {
+        match (layer, self.fusion()) {
             (Layer::Mean(_), SemanticFusion::Kalman) => {
                 out.iter_mut().for_each(|v| *v += self.prior_mean);
             }
