@@ -41,15 +41,13 @@ pub enum BenchError {
 /// The planners a preset flies: every planner but the T-RO random baselines
 /// (`global-random`, `local-random`), so the default set and its figures stay those of
 /// earlier runs; `ipp bench plan --planners` names any planner.
-pub const PRESET_PLANNERS: [PlannerKind; 7] = [
-    PlannerKind::Lawnmower,
-    PlannerKind::Random,
-    PlannerKind::Image,
-    PlannerKind::ImageGradient,
-    PlannerKind::Frontier,
-    PlannerKind::FixedHorizon,
-    PlannerKind::Mcts,
-];
+#[must_use]
+pub fn preset_planners() -> Vec<PlannerKind> {
+    PlannerKind::ALL
+        .into_iter()
+        .filter(|k| !matches!(k, PlannerKind::GlobalRandom | PlannerKind::LocalRandom))
+        .collect()
+}
 
 /// The two preset sizes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,7 +75,7 @@ pub struct BenchConfig {
 }
 
 impl BenchConfig {
-    /// The preset of `scale` with the [`PRESET_PLANNERS`].
+    /// The preset of `scale` with the [`preset_planners`].
     #[must_use]
     pub fn preset(scale: BenchScale) -> Self {
         let (cells, gsd, pixels, budget) = match scale {
@@ -99,7 +97,7 @@ impl BenchConfig {
                 budget,
                 ..PlannerConfig::default()
             },
-            planners: PRESET_PLANNERS.to_vec(),
+            planners: preset_planners(),
             seed: 0,
             max_steps: 10_000,
         }
@@ -329,7 +327,7 @@ mod tests {
             Ok(())
         })
         .unwrap();
-        assert_eq!(report.planners.len(), PRESET_PLANNERS.len());
+        assert_eq!(report.planners.len(), preset_planners().len());
         let figures: Vec<_> = report
             .planners
             .iter()
