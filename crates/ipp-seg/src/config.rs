@@ -283,7 +283,7 @@ pub struct TrainingConfig {
     pub batch_size: usize,
     /// Images per forward pass of the validation after every epoch. Eval mode makes each
     /// image's output independent of its batch, so this only sets the speed: at the demo's
-    /// 96 px a batch of 32 validates 150 images in 0.3 s against 0.8 s at 8, about a sixth
+    /// 96 px a batch of 32 validates 150 images in about 0.4 s against 0.9 s at 8, a sixth
     /// of every epoch (docs/PERFORMANCE.md).
     pub val_batch_size: usize,
     /// Upper bound on epochs (the reference trains 500 and keeps the best).
