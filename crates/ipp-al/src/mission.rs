@@ -103,7 +103,7 @@ pub fn fly(
             pose,
             remaining_budget: budget,
             mission: spec.mission,
-            prediction: Some(&prediction),
+            image_values: Some(prediction.uncertainty.view()),
             uav: spec.uav,
             camera: spec.camera,
             world: spec.world,

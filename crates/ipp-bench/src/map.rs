@@ -29,10 +29,7 @@ pub fn synthetic_prediction(classes: usize, height: usize, width: usize, seed: u
         }
     }
     let uncertainty = Array2::from_shape_fn((height, width), |_| rng.random::<f32>());
-    Prediction {
-        probabilities: probs,
-        uncertainty,
-    }
+    Prediction::new(probs, uncertainty).expect("both arrays are height x width")
 }
 
 /// Footprints of a boustrophedon sweep with `step` metres between images, rows

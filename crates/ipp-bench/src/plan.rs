@@ -278,7 +278,7 @@ fn fly(
             pose,
             remaining_budget: remaining,
             mission: 0,
-            prediction: Some(&prediction),
+            image_values: Some(prediction.uncertainty.view()),
             uav: &planner_cfg.uav_specifications,
             camera,
             world,

@@ -55,6 +55,11 @@ pub struct Prediction {
     /// `H x W`: BALD mutual information (nats) for Bayesian models, predictive
     /// entropy for a deterministic pass.
     pub uncertainty: Array2<f32>,
+    /// `C x h x w` encoder features (mean over the samples), present when they were
+    /// asked for ([`Segmenter::set_features`]): novelty acquisition compares them with
+    /// the features of the labelled images. Cell `(i, j)` covers the pixels whose
+    /// `(row * h / H, col * w / W)` is `(i, j)`.
+    pub features: Option<Array3<f32>>,
 }
 
 impl Prediction {
@@ -70,7 +75,22 @@ impl Prediction {
         Ok(Self {
             probabilities,
             uncertainty,
+            features: None,
         })
+    }
+
+    /// Attaches encoder features `C x h x w`; their grid must be non-empty and no finer
+    /// than the image.
+    pub fn with_features(mut self, features: Array3<f32>) -> Result<Self, CoreError> {
+        let (c, h, w) = features.dim();
+        let (height, width) = self.dim();
+        if c == 0 || h == 0 || w == 0 || h > height || w > width {
+            return Err(CoreError::Shape(format!(
+                "features are {c}x{h}x{w}, which is no feature grid of a {height}x{width} image"
+            )));
+        }
+        self.features = Some(features);
+        Ok(self)
     }
 
     #[must_use]
@@ -111,6 +131,18 @@ pub trait Segmenter {
     /// mission and step, so a resumed run repeats exactly the masks it would have
     /// drawn. Deterministic segmenters ignore it.
     fn reseed(&mut self, _seed: u64) {}
+
+    /// Asks for [`Prediction::features`] in every following prediction (novelty
+    /// acquisition) or stops asking. A segmenter without features refuses to start.
+    fn set_features(&mut self, enabled: bool) -> Result<(), SegmentError> {
+        if enabled {
+            Err(SegmentError(
+                "this segmenter returns no encoder features (planner.objective_fn: representation needs them)".into(),
+            ))
+        } else {
+            Ok(())
+        }
+    }
 }
 
 #[cfg(test)]
@@ -127,6 +159,19 @@ mod tests {
         p[(2, 1, 1)] = 0.4;
         let pred = Prediction::new(p.clone(), Array2::zeros((2, 2))).unwrap();
         assert_eq!(pred.argmax(), ndarray::arr2(&[[2u8, 1], [0, 1]]));
-        assert!(Prediction::new(p, Array2::zeros((2, 3))).is_err());
+        assert!(Prediction::new(p.clone(), Array2::zeros((2, 3))).is_err());
+        let pred = Prediction::new(p, Array2::zeros((2, 2))).unwrap();
+        assert!(
+            pred.clone()
+                .with_features(Array3::zeros((4, 3, 1)))
+                .is_err()
+        );
+        assert!(
+            pred.clone()
+                .with_features(Array3::zeros((0, 1, 1)))
+                .is_err()
+        );
+        let with = pred.with_features(Array3::ones((4, 1, 2))).unwrap();
+        assert_eq!(with.features.unwrap().dim(), (4, 1, 2));
     }
 }

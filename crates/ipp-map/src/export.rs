@@ -266,11 +266,26 @@ impl TerrainMap {
     }
 
     fn write_layer_npy(&self, path: &Path, layer: Layer) -> Result<(), MapError> {
+        self.write_layer_npy_with(path, layer, |value, _| value)
+    }
+
+    /// `layer` as an `(H, W)` f32 `.npy`, each cell through `cell(value, hits)`.
+    pub(crate) fn write_layer_npy_with(
+        &self,
+        path: &Path,
+        layer: Layer,
+        cell: impl Fn(f32, u32) -> f32,
+    ) -> Result<(), MapError> {
         let (w, h) = self.dims();
         let mut row = vec![0.0f32; w];
+        let mut hits = vec![0u32; w];
         write_npy::<f32>(path, &[h, w], |out| {
             for r in 0..h {
                 self.layer_row(layer, r, &mut row);
+                self.hits_row(r, &mut hits);
+                for (v, &n) in row.iter_mut().zip(&hits) {
+                    *v = cell(*v, n);
+                }
                 out.write_all(&f32_bytes(&row))?;
             }
             Ok(())

@@ -126,12 +126,14 @@ mod prefetch;
 mod projection;
 mod slab;
 mod sums;
+mod value_layer;
 
 pub use config::{MapperConfig, SemanticFusion};
 pub use error::MapError;
 pub use export::{MapFiles, UNOBSERVED_COLOUR, viridis};
 pub use map::{FootprintStats, MemoryUsage, TerrainMap};
 pub use sums::TILE;
+pub use value_layer::ValueLayer;
 
 #[cfg(test)]
 mod tests;

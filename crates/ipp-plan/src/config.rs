@@ -240,6 +240,18 @@ impl LocalRandomConfig {
     }
 }
 
+/// What the planners maximise (T-RO `planner.objective_fn`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// The model uncertainty (BALD mutual information) map: the IROS paper.
+    #[default]
+    Uncertainty,
+    /// The novelty of the encoder features against those of the labelled images (a
+    /// running-mean map of kNN scores, `score_fn`): the T-RO "representation" objective.
+    Representation,
+}
+
 /// The `planner` section (reference key names; defaults = the paper-scale reference config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -274,6 +286,11 @@ pub struct PlannerConfig {
     pub frontier_step_size: f64,
     /// Uncertainty assumed for cells seen neither in reality nor in the simulated future.
     pub unknown_uncertainty: f64,
+    /// The map the planners maximise: `uncertainty` or `representation` (novelty).
+    pub objective_fn: Objective,
+    /// Novelty assumed for never-observed cells under `objective_fn: representation`
+    /// (T-RO's 0.7), in place of `unknown_uncertainty`.
+    pub representation_prior_const: f64,
     /// Kinematic limits of the UAV.
     pub uav_specifications: UavSpec,
     /// Start of every mission.
@@ -305,6 +322,8 @@ impl Default for PlannerConfig {
             edge_width: 10,
             frontier_step_size: 15.0,
             unknown_uncertainty: 0.15,
+            objective_fn: Objective::Uncertainty,
+            representation_prior_const: 0.7,
             uav_specifications: UavSpec::default(),
             starting_position: StartPosition::Position([30.0, 30.0, 30.0]),
             seed: 0,
@@ -326,6 +345,16 @@ fn positive_lengths(key: &str, v: &[f64]) -> Result<(), ConfigError> {
 }
 
 impl PlannerConfig {
+    /// The value of a never-observed cell for the planners that simulate future
+    /// observations: the prior of the map they maximise.
+    #[must_use]
+    pub fn unknown_value(&self) -> f64 {
+        match self.objective_fn {
+            Objective::Uncertainty => self.unknown_uncertainty,
+            Objective::Representation => self.representation_prior_const,
+        }
+    }
+
     /// Checks every value; keys are relative to the section.
     pub fn validate(&self) -> Result<(), ConfigError> {
         at_least("num_missions", self.num_missions, 1)?;
@@ -339,12 +368,20 @@ impl PlannerConfig {
         positive_lengths("sigma0", &self.sigma0)?;
         at_least("edge_width", self.edge_width, 1)?;
         positive("frontier_step_size", self.frontier_step_size)?;
-        ensure(
-            self.unknown_uncertainty >= 0.0 && self.unknown_uncertainty.is_finite(),
-            "unknown_uncertainty",
-            self.unknown_uncertainty,
-            "must be non-negative and finite",
-        )?;
+        for (key, value) in [
+            ("unknown_uncertainty", self.unknown_uncertainty),
+            (
+                "representation_prior_const",
+                self.representation_prior_const,
+            ),
+        ] {
+            ensure(
+                value >= 0.0 && value.is_finite(),
+                key,
+                value,
+                "must be non-negative and finite",
+            )?;
+        }
         self.uav_specifications
             .validate()
             .within("uav_specifications")?;

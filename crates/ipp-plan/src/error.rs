@@ -11,8 +11,8 @@ pub enum PlanError {
         "the world {world} is too small for altitude {altitude} m: no pose keeps the footprint 1 m inside it"
     )]
     WorldTooSmall { world: Rect, altitude: f64 },
-    #[error("planner `{planner}` needs the latest prediction, but the context has none")]
-    MissingPrediction { planner: &'static str },
+    #[error("planner `{planner}` needs the latest image's values, but the context has none")]
+    MissingImageValues { planner: &'static str },
     #[error("planner.edge_width = {edge_width} px exceeds half the {width}x{height} prediction")]
     EdgeWidth {
         edge_width: usize,

@@ -58,10 +58,7 @@ impl FixedHorizonPlanner {
             max_iter: cfg.max_iter,
             population_size: cfg.population_size,
             sigma0: cfg.sigma0,
-            model: RewardModel {
-                unknown_uncertainty: cfg.unknown_uncertainty,
-                budget: cfg.budget,
-            },
+            model: RewardModel::new(cfg),
             rng: MissionRng::new(cfg.seed),
         }
     }

@@ -99,10 +99,9 @@ impl Planner for ImagePlanner {
     }
 
     fn replan(&mut self, ctx: &PlanContext<'_>) -> Result<Option<Pose>, PlanError> {
-        let prediction = ctx.prediction.ok_or(PlanError::MissingPrediction {
+        let u = ctx.image_values.ok_or(PlanError::MissingImageValues {
             planner: self.name(),
         })?;
-        let u = prediction.uncertainty.view();
         let (h, w) = u.dim();
         let e = self.edge_width;
         check_edge_width(e, w, h)?;

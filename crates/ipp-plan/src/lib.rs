@@ -2,12 +2,14 @@
 //!
 //! [`build_planner`] turns a [`PlannerConfig`] (the reference's `planner` section) into a
 //! `Box<dyn Planner>`; each replan gets a [`PlanContext`] (map, pose, remaining budget,
-//! mission index, latest prediction, UAV, camera, world) and returns the next pose or `None`
+//! mission index, latest image's values, UAV, camera, world) and returns the next pose or `None`
 //! when the mission is over. Every answer lies in the valid area (footprint 1 m inside the
 //! world, the reference margin `z tan(angle) + 1`) and within the remaining budget.
 //!
 //! The planners read the map only through [`FootprintSums`]: O(1) block sums of uncertainty,
-//! hits and never-hit cells. The forward-simulated hits of planned-but-not-flown images are
+//! hits and never-hit cells. Under `objective_fn: representation` the same planners read
+//! [`RepresentationView`], whose value sums come from the novelty map, and never-observed
+//! cells are worth `representation_prior_const` instead of `unknown_uncertainty`. The forward-simulated hits of planned-but-not-flown images are
 //! handled exactly by rectangle algebra on those sums ([`reward`]), never with a map-sized
 //! temporary.
 //!
@@ -57,8 +59,8 @@ mod tests;
 mod testutil;
 
 pub use config::{
-    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, PlannerConfig, PlannerKind,
-    StartPosition,
+    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, Objective, PlannerConfig,
+    PlannerKind, StartPosition,
 };
 pub use error::PlanError;
 pub use frontier::FrontierPlanner;
@@ -68,3 +70,4 @@ pub use lawnmower::{LawnmowerPlanner, lawnmower_waypoints};
 pub use mcts::MctsPlanner;
 pub use planner::{FootprintSums, PlanContext, Planner, build_planner};
 pub use random::{GlobalRandomPlanner, LocalRandomPlanner, RandomPlanner};
+pub use terrain::RepresentationView;

@@ -224,10 +224,7 @@ impl MctsPlanner {
             altitude: cfg.altitude,
             horizon: cfg.horizon_length,
             params: cfg.mcts.clone(),
-            model: RewardModel {
-                unknown_uncertainty: cfg.unknown_uncertainty,
-                budget: cfg.budget,
-            },
+            model: RewardModel::new(cfg),
             rng: MissionRng::new(cfg.seed),
         }
     }

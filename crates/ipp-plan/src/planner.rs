@@ -2,7 +2,8 @@ use crate::{
     FixedHorizonPlanner, FrontierPlanner, GlobalRandomPlanner, ImagePlanner, LawnmowerPlanner,
     LocalRandomPlanner, MctsPlanner, PlanError, PlannerConfig, PlannerKind, RandomPlanner,
 };
-use ipp_core::{Camera, CellRect, Grid, Pose, Prediction, Rect, UavSpec};
+use ipp_core::{Camera, CellRect, Grid, Pose, Rect, UavSpec};
+use ndarray::ArrayView2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -29,8 +30,10 @@ pub struct PlanContext<'a> {
     pub remaining_budget: f64,
     /// Index of the mission (0-based): selects the lawnmower pattern and the random stream.
     pub mission: usize,
-    /// The prediction of the image taken at `pose` (the image-based planners need it).
-    pub prediction: Option<&'a Prediction>,
+    /// Per-pixel acquisition values of the image taken at `pose` (its uncertainty, or
+    /// its novelty scores under `objective_fn: representation`): the image-based
+    /// planners step towards the image edge where they are highest.
+    pub image_values: Option<ArrayView2<'a, f32>>,
     pub uav: &'a UavSpec,
     pub camera: &'a Camera,
     /// The world rectangle, m.

@@ -17,7 +17,7 @@
 //! A step's value is `MI / (H + 1) / ((t + 1) / B)` with `t` its flight time and `B` the mission
 //! budget (the greedy criterion); a path's value is the same ratio of the sums over its steps,
 //! with `t` the flight time of the whole path from the current pose (the paper's Eq. for CMA-ES).
-use crate::{FootprintSums, PlanContext};
+use crate::{FootprintSums, PlanContext, PlannerConfig};
 use ipp_core::{CellRect, Pose};
 use std::ops::AddAssign;
 
@@ -75,11 +75,21 @@ pub fn covered_unknown(map: &dyn FootprintSums, base: &CellRect, others: &[CellR
 /// Reward parameters: the prior of unknown cells and the mission budget that normalises time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RewardModel {
+    /// Value of a cell seen neither in reality nor in the simulated future (the
+    /// objective's prior, [`PlannerConfig::unknown_value`]).
     pub unknown_uncertainty: f64,
     pub budget: f64,
 }
 
 impl RewardModel {
+    #[must_use]
+    pub fn new(cfg: &PlannerConfig) -> Self {
+        Self {
+            unknown_uncertainty: cfg.unknown_value(),
+            budget: cfg.budget,
+        }
+    }
+
     /// Terms of observing `cells` (real sums `observed`) after the simulated footprints `earlier`.
     #[must_use]
     pub fn terms(

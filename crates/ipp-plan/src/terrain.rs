@@ -1,7 +1,7 @@
-//! The planners' view of the real terrain map.
+//! The planners' views of the real terrain map.
 use crate::FootprintSums;
 use ipp_core::{CellRect, Grid};
-use ipp_map::TerrainMap;
+use ipp_map::{TerrainMap, ValueLayer};
 
 impl FootprintSums for TerrainMap {
     fn grid(&self) -> Grid {
@@ -15,5 +15,29 @@ impl FootprintSums for TerrainMap {
     }
     fn unknown_count(&self, cells: &CellRect) -> f64 {
         TerrainMap::unknown_count(self, cells) as f64
+    }
+}
+
+/// The terrain map as planners see it under `objective_fn: representation`: the novelty
+/// map in place of the uncertainty map (never-observed cells sum to 0 in both), hits and
+/// never-observed cells from the terrain map.
+#[derive(Debug, Clone, Copy)]
+pub struct RepresentationView<'a> {
+    pub terrain: &'a TerrainMap,
+    pub representation: &'a ValueLayer,
+}
+
+impl FootprintSums for RepresentationView<'_> {
+    fn grid(&self) -> Grid {
+        *self.terrain.grid()
+    }
+    fn uncertainty_sum(&self, cells: &CellRect) -> f64 {
+        self.representation.sum(cells)
+    }
+    fn hit_sum(&self, cells: &CellRect) -> f64 {
+        self.terrain.hits_sum(cells) as f64
+    }
+    fn unknown_count(&self, cells: &CellRect) -> f64 {
+        self.terrain.unknown_count(cells) as f64
     }
 }

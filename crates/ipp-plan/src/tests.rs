@@ -1,8 +1,8 @@
 //! Properties every planner must satisfy, on small random maps.
 use crate::testutil::DenseMap;
 use crate::*;
-use ipp_core::{Camera, CameraConfig, CellRect, Pose, Prediction, Rect, UavSpec};
-use ndarray::{Array2, Array3};
+use ipp_core::{Camera, CameraConfig, CellRect, Pose, Rect, UavSpec};
+use ndarray::Array2;
 use proptest::prelude::*;
 
 /// A 300 m world on a 1.5 m grid (200 x 200 cells), 60 m footprints at 30 m, 40 x 40 px images.
@@ -11,7 +11,7 @@ struct Scene {
     uav: UavSpec,
     world: Rect,
     map: DenseMap,
-    prediction: Prediction,
+    values: Array2<f32>,
 }
 
 fn scene(seed: u64, observed: &[(f64, f64)]) -> Scene {
@@ -35,13 +35,12 @@ fn scene(seed: u64, observed: &[(f64, f64)]) -> Scene {
     let u = Array2::from_shape_fn((40, 40), |(r, c)| {
         ((r * 3 + c * 5 + seed as usize) % 11) as f32 / 11.0
     });
-    let p = Array3::from_elem((2, 40, 40), 0.5f32);
     Scene {
         camera,
         uav: UavSpec::default(),
         world,
         map,
-        prediction: Prediction::new(p, u).unwrap(),
+        values: u,
     }
 }
 
@@ -52,7 +51,7 @@ impl Scene {
             pose,
             remaining_budget: budget,
             mission,
-            prediction: Some(&self.prediction),
+            image_values: Some(self.values.view()),
             uav: &self.uav,
             camera: &self.camera,
             world: self.world,
@@ -181,7 +180,7 @@ fn image_planner_moves_towards_the_uncertain_edge() {
     let mut s = scene(0, &[(150.0, 150.0)]);
     let mut u = Array2::<f32>::zeros((40, 40));
     u.column_mut(39).fill(1.0); // right edge uncertain
-    s.prediction = Prediction::new(Array3::from_elem((2, 40, 40), 0.5), u).unwrap();
+    s.values = u;
     let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 100.0, 0);
     let mut p = build_planner(&small_config(PlannerKind::Image, 0)).unwrap();
     assert_eq!(p.replan(&ctx).unwrap(), Some(Pose::new(200.0, 150.0, 30.0)));
@@ -193,10 +192,10 @@ fn image_planner_moves_towards_the_uncertain_edge() {
     let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 100.0, 0);
     assert_eq!(g.replan(&ctx).unwrap(), Some(Pose::new(200.0, 150.0, 30.0)));
     let mut ctx = ctx;
-    ctx.prediction = None;
+    ctx.image_values = None;
     assert!(matches!(
         p.replan(&ctx),
-        Err(PlanError::MissingPrediction { .. })
+        Err(PlanError::MissingImageValues { .. })
     ));
 }
 
@@ -398,4 +397,57 @@ fn tro_random_planners_replay_their_missions() {
         let again = planner.replan(&s.ctx(start, 600.0, 1)).unwrap();
         assert_eq!(again, Some(first[0]), "{kind}");
     }
+}
+
+#[test]
+fn representation_view_sums_the_novelty_map_and_keeps_the_terrain_hits() {
+    use ipp_map::{MapperConfig, TerrainMap, ValueLayer};
+    let cfg = MapperConfig {
+        map_boundary: [10, 10],
+        ground_resolution: [1.0, 1.0],
+        class_number: 3,
+        ..MapperConfig::default()
+    };
+    let mut terrain = TerrainMap::new(&cfg).unwrap();
+    let mut novelty = ValueLayer::new(&cfg, 0.0).unwrap();
+    let fp = Rect::new(0.0, 0.0, 2.0, 2.0);
+    let probs = ndarray::Array3::from_elem((3, 2, 2), 1.0 / 3.0);
+    let prediction = ipp_core::Prediction::new(probs, Array2::from_elem((2, 2), 0.2f32)).unwrap();
+    terrain.update(&prediction, &fp).unwrap();
+    novelty
+        .update(ndarray::arr2(&[[0.5f32, 1.0], [0.0, 0.5]]).view(), &fp)
+        .unwrap();
+    let view = RepresentationView {
+        terrain: &terrain,
+        representation: &novelty,
+    };
+    let block = CellRect {
+        r0: 0,
+        r1: 3,
+        c0: 0,
+        c1: 3,
+    };
+    assert!((view.uncertainty_sum(&block) - 2.0).abs() < 1e-9);
+    assert!((terrain.uncertainty_sum(&block) - 0.8).abs() < 1e-6);
+    assert_eq!(view.hit_sum(&block), 4.0);
+    assert_eq!(view.unknown_count(&block), 5.0);
+}
+
+#[test]
+fn the_objective_sets_the_value_of_unknown_cells_and_is_validated() {
+    let mut cfg = PlannerConfig::default();
+    assert_eq!(cfg.unknown_value(), 0.15);
+    cfg.objective_fn = Objective::Representation;
+    assert_eq!(cfg.unknown_value(), 0.7);
+    assert_eq!(
+        crate::reward::RewardModel::new(&cfg).unknown_uncertainty,
+        0.7
+    );
+    cfg.representation_prior_const = -1.0;
+    let err = cfg.validate().unwrap_err();
+    assert_eq!(err.key, "representation_prior_const");
+    let yaml = "objective_fn: representation\nrepresentation_prior_const: 0.5\n";
+    let parsed: PlannerConfig = serde_yaml_ng::from_str(yaml).unwrap();
+    assert_eq!(parsed.objective_fn, Objective::Representation);
+    assert!(serde_yaml_ng::from_str::<PlannerConfig>("objective_fn: novelty\n").is_err());
 }

@@ -449,20 +449,41 @@ impl ErfNet {
     /// layers run under autocast and only the logits are cast back, so softmax and the loss
     /// are f32.
     pub fn forward(&self, x: &Tensor, mode: Mode) -> Result<Tensor> {
+        Ok(self.forward_parts(x, mode, false)?.0)
+    }
+
+    /// [`ErfNet::forward`] that also returns the encoder's output, `N x C x H/8 x W/8` f32
+    /// (C = 128 at full width): the per-cell features novelty acquisition compares.
+    pub fn forward_with_features(&self, x: &Tensor, mode: Mode) -> Result<(Tensor, Tensor)> {
+        let (logits, features) = self.forward_parts(x, mode, true)?;
+        Ok((logits, features.expect("requested")))
+    }
+
+    fn forward_parts(
+        &self,
+        x: &Tensor,
+        mode: Mode,
+        keep_features: bool,
+    ) -> Result<(Tensor, Option<Tensor>)> {
         self.check_input(x)?;
         let x = if self.channels_last {
             nhwc(x)?
         } else {
             x.shallow_clone()
         };
-        let logits = maybe_bf16(self.bf16, self.device(), || {
+        let (logits, features) = maybe_bf16(self.bf16, self.device(), || {
             let mut y = self.initial_block.forward(&x, mode)?;
-            for layer in self.encoder.iter().chain(&self.decoder) {
+            for layer in &self.encoder {
                 y = layer.forward(&y, mode)?;
             }
-            self.output_conv.forward(&y)
+            let features = keep_features.then(|| y.shallow_clone());
+            for layer in &self.decoder {
+                y = layer.forward(&y, mode)?;
+            }
+            Ok((self.output_conv.forward(&y)?, features))
         })?;
-        Ok(logits.f_to_kind(Kind::Float)?)
+        let features = features.map(|f| f.f_to_kind(Kind::Float)).transpose()?;
+        Ok((logits.f_to_kind(Kind::Float)?, features))
     }
 }
 

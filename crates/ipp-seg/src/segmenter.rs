@@ -20,6 +20,8 @@ pub struct McDropoutSegmenter {
     samples: usize,
     batch: usize,
     pending_seed: Option<u64>,
+    /// Return the encoder features too ([`Segmenter::set_features`]).
+    features: bool,
 }
 
 impl McDropoutSegmenter {
@@ -33,6 +35,7 @@ impl McDropoutSegmenter {
             samples,
             batch: mc_batch_size,
             pending_seed: None,
+            features: false,
         })
     }
 
@@ -64,14 +67,15 @@ impl McDropoutSegmenter {
         self.samples > 1 && self.net.architecture().dropout_prob > 0.0
     }
 
-    /// Mean probabilities `K x H x W` and uncertainty `H x W` of one image.
+    /// Mean probabilities `K x H x W` and uncertainty `H x W` of one image, and the
+    /// encoder features `C x H/8 x W/8` averaged over the samples when asked for.
     pub fn predict(&mut self, image: &RgbImage) -> Result<Prediction> {
         if let Some(seed) = self.pending_seed.take() {
             tch::manual_seed(seed as i64);
         }
         let x = to_unit_float(&image_u8(image)?.f_unsqueeze(0)?)?.f_to_device(self.net.device())?;
         self.net.check_input(&x)?;
-        let stats = tch::no_grad(|| self.statistics(&x))?;
+        let (stats, features) = tch::no_grad(|| self.statistics(&x))?;
         let uncertainty = if self.is_bayesian() {
             &stats.mutual_information
         } else {
@@ -83,27 +87,56 @@ impl McDropoutSegmenter {
         let uncertainty: Array2<f32> = to_array(uncertainty)?
             .into_dimensionality()
             .map_err(|e| shape_error("uncertainty", uncertainty, e))?;
-        Prediction::new(probabilities, uncertainty).map_err(|e| SegError::Shape {
+        let shape = |e: ipp_core::CoreError| SegError::Shape {
             what: e.to_string(),
             expected: vec![],
             actual: vec![],
-        })
+        };
+        let prediction = Prediction::new(probabilities, uncertainty).map_err(shape)?;
+        match features {
+            Some(f) => {
+                let f: Array3<f32> = to_array(&f)?
+                    .into_dimensionality()
+                    .map_err(|e| shape_error("features", &f, e))?;
+                prediction.with_features(f).map_err(shape)
+            }
+            None => Ok(prediction),
+        }
     }
 
-    fn statistics(&self, x: &Tensor) -> Result<McStatistics> {
+    /// The MC statistics and, when features are on, the sum of the samples' encoder
+    /// outputs divided by T (`C x h x w`).
+    fn statistics(&self, x: &Tensor) -> Result<(McStatistics, Option<Tensor>)> {
         let mut acc = McAccumulator::new();
-        if self.is_bayesian() {
-            while (acc.samples() as usize) < self.samples {
-                let n = self.batch.min(self.samples - acc.samples() as usize) as i64;
-                let batch = x.f_expand([n, -1, -1, -1], false)?;
-                let logits = self.net.forward(&batch, Mode::McDropout)?;
-                acc.add(&logits.f_softmax(1, Kind::Float)?)?;
-            }
+        let mut features: Option<Tensor> = None;
+        let (mode, samples) = if self.is_bayesian() {
+            (Mode::McDropout, self.samples)
         } else {
-            let logits = self.net.forward(x, Mode::Eval)?;
+            (Mode::Eval, 1)
+        };
+        while (acc.samples() as usize) < samples {
+            let n = self.batch.min(samples - acc.samples() as usize) as i64;
+            let batch = x.f_expand([n, -1, -1, -1], false)?;
+            let logits = if self.features {
+                let (logits, f) = self.net.forward_with_features(&batch, mode)?;
+                let sum = f.f_sum_dim_intlist([0i64].as_slice(), false, Kind::Float)?;
+                features = Some(match features.take() {
+                    None => sum,
+                    Some(acc) => acc.f_add(&sum)?,
+                });
+                logits
+            } else {
+                self.net.forward(&batch, mode)?
+            };
             acc.add(&logits.f_softmax(1, Kind::Float)?)?;
         }
-        Ok(acc.finish()?.expect("at least one sample was added"))
+        let features = features
+            .map(|f| f.f_div_scalar(samples as f64))
+            .transpose()?;
+        Ok((
+            acc.finish()?.expect("at least one sample was added"),
+            features,
+        ))
     }
 }
 
@@ -118,6 +151,11 @@ impl Segmenter for McDropoutSegmenter {
 
     fn reseed(&mut self, seed: u64) {
         self.pending_seed = Some(seed);
+    }
+
+    fn set_features(&mut self, enabled: bool) -> Result<(), SegmentError> {
+        self.features = enabled;
+        Ok(())
     }
 }
 
@@ -248,6 +286,42 @@ mod tests {
             .to_owned();
         let h: f32 = p.iter().map(|&q| -q * (q + 1e-8).ln()).sum();
         assert!((a.uncertainty[(0, 0)] - h).abs() < 1e-5);
+    }
+
+    #[test]
+    fn features_are_the_encoder_output_averaged_over_the_samples() {
+        let _torch = crate::torch_test_lock();
+        let mut seg = segmenter(4, 0.5);
+        seg.reseed(3);
+        let plain = seg.segment(&image()).unwrap();
+        assert!(plain.features.is_none());
+        seg.set_features(true).unwrap();
+        seg.reseed(3);
+        let with = seg.segment(&image()).unwrap();
+        assert_eq!(
+            with.probabilities, plain.probabilities,
+            "same masks, same output"
+        );
+        let f = with.features.unwrap();
+        // A quarter-width encoder ends in 32 channels at 1/8 of the 24 x 16 image.
+        assert_eq!(f.dim(), (32, 3, 2));
+        // The mean of the 4 dropout samples drawn with the same masks.
+        assert!(f.iter().all(|v| v.is_finite()) && f.iter().any(|&v| v != 0.0));
+        tch::manual_seed(3);
+        let x = to_unit_float(&image_u8(&image()).unwrap().unsqueeze(0)).unwrap();
+        let (_, samples) = seg
+            .net()
+            .forward_with_features(&x.expand([3, -1, -1, -1], false), Mode::McDropout)
+            .unwrap();
+        let (_, last) = seg
+            .net()
+            .forward_with_features(&x, Mode::McDropout)
+            .unwrap();
+        let mean = (samples.sum_dim_intlist([0i64].as_slice(), false, Kind::Float)
+            + last.squeeze_dim(0))
+            / 4.0;
+        let mean: Array3<f32> = to_array(&mean).unwrap().into_dimensionality().unwrap();
+        assert!(f.iter().zip(&mean).all(|(a, b)| (a - b).abs() < 1e-5));
     }
 
     #[test]
