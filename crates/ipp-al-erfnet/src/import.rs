@@ -757,15 +757,9 @@ impl<'a> Importer<'a> {
                 format!("= {}: expected true or false", show(&other)),
             ),
         }
-        let ensemble = self.feature_switch(
-            &["network", "ensemble_model"],
-            "an ensemble of networks fine-tuned from one checkpoint; here one network with MC dropout",
-        );
-        self.feature_setting(
-            &["network", "num_models"],
-            ensemble,
-            "network.ensemble_model",
-        );
+        for key in ["ensemble_model", "num_models"] {
+            self.copy(&["network", key], &["network", key]);
+        }
         let config = ["network", "path_to_config"];
         match self.src.take(&config) {
             None | Some(Value::Null) => Ok(None),
@@ -1164,7 +1158,7 @@ transformations: {resize: [344, 344]}
             .replace("objective_fn: uncertainty", "objective_fn: representation")
             .replace(
                 "path_to_checkpoint:",
-                "ensemble_model: false\n  path_to_checkpoint:",
+                "ensemble_model: true\n  num_models: 4\n  path_to_checkpoint:",
             );
         let im = import_str(&tro, Path::new("c.yaml"), &base()).unwrap();
         let why: Vec<String> = im.not_implemented.iter().map(ToString::to_string).collect();
@@ -1181,11 +1175,10 @@ transformations: {resize: [344, 344]}
                 .any(|w| w.starts_with("planner.objective_fn (on:")),
             "{why:?}"
         );
-        assert!(
-            why.iter()
-                .any(|w| w.starts_with("network.ensemble_model (off:")),
-            "{why:?}"
-        );
+        assert!(!why.iter().any(|w| w.starts_with("network.")), "{why:?}");
+        let c = &im.config;
+        assert!(c.network.ensemble_model);
+        assert_eq!(c.network.num_models, 4);
         assert!(matches!(im.network_file, Some(NetworkFile::Missing { .. })));
     }
 

@@ -1,13 +1,12 @@
 //! The Bayesian ERFNet of ipp-seg as the loop's [`Learner`]: retraining with the
-//! reference's active-learning weight decay, test-set evaluation with MC dropout,
-//! safetensors checkpoints.
+//! reference's active-learning weight decay, test-set evaluation with MC dropout or the
+//! ensemble, safetensors checkpoints (an ensemble's members beside each other).
 
 use ipp_al::{AlError, Learner, Pair, Retrained};
 use ipp_core::Segmenter;
 use ipp_metrics::SegmentationReport;
 use ipp_seg::{
-    McDropoutSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune, load_checkpoint,
-    save_checkpoint,
+    BayesianSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune_network, load_checkpoint,
 };
 use std::path::{Path, PathBuf};
 
@@ -16,7 +15,7 @@ pub struct ErfnetLearner {
     network: NetworkConfig,
     training: TrainingConfig,
     pretrained: PathBuf,
-    segmenter: McDropoutSegmenter,
+    segmenter: BayesianSegmenter,
     validation: Vec<Pair>,
     test: Vec<Pair>,
 }
@@ -31,7 +30,7 @@ impl ErfnetLearner {
         validation: Vec<Pair>,
         test: Vec<Pair>,
     ) -> Result<Self, AlError> {
-        let segmenter = Self::segmenter_from(network, pretrained)?;
+        let segmenter = Self::pretrained_segmenter(network, pretrained).map_err(boxed)?;
         Ok(Self {
             network: network.clone(),
             training: training.clone(),
@@ -41,10 +40,23 @@ impl ErfnetLearner {
             test,
         })
     }
+}
 
-    fn segmenter_from(network: &NetworkConfig, path: &Path) -> Result<McDropoutSegmenter, AlError> {
-        let net = load_checkpoint(path, &network.backend().map_err(boxed)?).map_err(boxed)?;
-        McDropoutSegmenter::new(net, network.num_mc_epistemic, network.mc_batch_size).map_err(boxed)
+impl ErfnetLearner {
+    /// The pretrained network; an ensemble starts as copies of it, so before the first
+    /// retraining its members agree and the mutual information is 0.
+    fn pretrained_segmenter(
+        network: &NetworkConfig,
+        path: &Path,
+    ) -> ipp_seg::Result<BayesianSegmenter> {
+        if !network.ensemble_model {
+            return BayesianSegmenter::load(network, path);
+        }
+        let backend = network.backend()?;
+        let members = (0..network.num_models)
+            .map(|_| load_checkpoint(path, &backend))
+            .collect::<ipp_seg::Result<Vec<_>>>()?;
+        BayesianSegmenter::ensemble(members)
     }
 }
 
@@ -62,25 +74,21 @@ impl Learner for ErfnetLearner {
             .training
             .for_active_learning(self.network.dropout_prob, pairs.len());
         cfg.seed = seed;
-        let (net, report) = finetune(
+        let (segmenter, reports) = finetune_network(
+            &self.network,
             &self.pretrained,
-            self.network.architecture(),
-            &self.network.backend().map_err(boxed)?,
             pairs,
             &self.validation,
             &cfg,
         )
         .map_err(boxed)?;
-        self.segmenter = McDropoutSegmenter::new(
-            net,
-            self.network.num_mc_epistemic,
-            self.network.mc_batch_size,
-        )
-        .map_err(boxed)?;
+        self.segmenter = segmenter;
+        // An ensemble reports its longest member's epochs, on the plateau only if every
+        // member stopped there.
         Ok(Retrained {
-            best_epoch: report.best_epoch,
-            epochs_run: report.epochs.len(),
-            stopped_on_plateau: report.stopped_early,
+            best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
+            epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
+            stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
         })
     }
 
@@ -93,18 +101,25 @@ impl Learner for ErfnetLearner {
     }
 
     fn save(&self, path: &Path) -> Result<(), AlError> {
-        save_checkpoint(self.segmenter.net(), path).map_err(boxed)
+        self.segmenter.save(path).map_err(boxed)
     }
 
     fn load(&mut self, path: &Path) -> Result<(), AlError> {
-        self.segmenter = Self::segmenter_from(&self.network, path)?;
+        self.segmenter = BayesianSegmenter::load(&self.network, path).map_err(boxed)?;
         Ok(())
     }
 
     fn describe(&self) -> String {
-        format!(
-            "network width {} with T = {} MC samples",
-            self.network.width_multiplier, self.network.num_mc_epistemic
-        )
+        if self.network.ensemble_model {
+            format!(
+                "ensemble of {} networks of width {}",
+                self.network.num_models, self.network.width_multiplier
+            )
+        } else {
+            format!(
+                "network width {} with T = {} MC samples",
+                self.network.width_multiplier, self.network.num_mc_epistemic
+            )
+        }
     }
 }

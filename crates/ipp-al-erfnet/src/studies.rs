@@ -20,7 +20,7 @@ use ipp_al::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_
 use ipp_al::seeds::{Stream, derive};
 use ipp_al::{AlError, ClassLabels, Learner, Pair, Progress, optional_cell, write_class_csv};
 use ipp_core::fsutil::write_atomic;
-use ipp_seg::{DropoutVariant, ErfNet, McDropoutSegmenter, evaluate, pretrain};
+use ipp_seg::{BayesianSegmenter, DropoutVariant, ErfNet, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -136,7 +136,7 @@ fn score(
     test: &[Pair],
     seed: u64,
 ) -> Result<(ErfNet, ipp_seg::Evaluation, f64), AlError> {
-    let mut seg = McDropoutSegmenter::new(net, samples, mc_batch).map_err(seg_error)?;
+    let mut seg = BayesianSegmenter::new(net, samples, mc_batch).map_err(seg_error)?;
     ipp_core::Segmenter::reseed(&mut seg, seed);
     let t = Instant::now();
     let e = evaluate(&mut seg, test, Some(0)).map_err(seg_error)?;

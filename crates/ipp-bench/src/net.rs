@@ -5,7 +5,7 @@
 //! MC-dropout inference of one image against the number of samples T.
 
 use ipp_core::measure::median;
-use ipp_seg::{Architecture, Backend, ErfNet, McDropoutSegmenter, Mode, SegError};
+use ipp_seg::{Architecture, Backend, BayesianSegmenter, ErfNet, Mode, SegError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -279,7 +279,7 @@ pub struct McTiming {
     pub min_ms: f64,
 }
 
-/// Times [`McDropoutSegmenter::predict`] (the forward passes, then mean and BALD MI) of
+/// Times [`BayesianSegmenter::predict`] (the forward passes, then mean and BALD MI) of
 /// one random `image_px`² image for each T in `samples`, `reps` times each after one
 /// untimed call; `mc_batch_size` samples per forward pass, as in a run's config.
 pub fn bench_mc_samples(
@@ -296,10 +296,10 @@ pub fn bench_mc_samples(
             ((x + y) % 256) as u8,
         ])
     });
-    let mut segmenter = McDropoutSegmenter::new(ErfNet::new(arch, &backend)?, 1, mc_batch_size)?;
+    let mut segmenter = BayesianSegmenter::new(ErfNet::new(arch, &backend)?, 1, mc_batch_size)?;
     let mut timings = Vec::with_capacity(samples.len());
     for &t in samples {
-        segmenter = McDropoutSegmenter::new(segmenter.into_net(), t, mc_batch_size)?;
+        segmenter = BayesianSegmenter::new(segmenter.into_net(), t, mc_batch_size)?;
         let warm_once = BenchOptions {
             warmup: 1,
             ..opts.clone()

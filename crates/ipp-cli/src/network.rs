@@ -6,7 +6,7 @@ use image::{GrayImage, Rgb, RgbImage};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_core::fsutil::write_png;
 use ipp_core::{Palette, Segmenter};
-use ipp_seg::{McDropoutSegmenter, evaluate, finetune, load_checkpoint, save_checkpoint};
+use ipp_seg::{BayesianSegmenter, evaluate, finetune_network, save_checkpoint};
 use ipp_world::SimulatorConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -118,7 +118,9 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
         &val,
         &pre.training,
     )?;
-    finish_training("pretrained", &net, &report, train.len(), t, &args.out)
+    save_checkpoint(&net, &args.out)?;
+    finish_training("pretrained", &[report], train.len(), t, &args.out);
+    Ok(())
 }
 
 pub fn train(args: &TrainArgs) -> Result<()> {
@@ -131,37 +133,38 @@ pub fn train(args: &TrainArgs) -> Result<()> {
         split(&args.dataset, "validation_set", &cfg.simulator)?,
     );
     let t = Instant::now();
-    let (net, report) = finetune(
+    let (segmenter, reports) = finetune_network(
+        &cfg.network,
         &args.from,
-        cfg.network.architecture(),
-        &cfg.network.backend()?,
         &train,
         &val,
         // `training` is the retraining of active learning, weight decay included.
         &cfg.training
             .for_active_learning(cfg.network.dropout_prob, train.len()),
     )?;
-    finish_training("trained", &net, &report, train.len(), t, &args.out)
+    segmenter.save(&args.out)?;
+    finish_training("trained", &reports, train.len(), t, &args.out);
+    Ok(())
 }
 
-/// Saves the trained network and prints one line about the training.
+/// Prints one line about the training of the saved network (per ensemble member).
 fn finish_training(
     what: &str,
-    net: &ipp_seg::ErfNet,
-    report: &ipp_seg::TrainReport,
+    reports: &[ipp_seg::TrainReport],
     images: usize,
     started: Instant,
     out: &Path,
-) -> Result<()> {
-    save_checkpoint(net, out)?;
+) {
+    let best: Vec<String> = reports
+        .iter()
+        .map(|r| format!("{} ({:.2} %)", r.best_epoch, 100.0 * r.best_val_miou))
+        .collect();
     println!(
-        "{what} on {images} images in {:.0} s: best epoch {} (validation mIoU {:.2} %) -> {}",
+        "{what} on {images} images in {:.0} s: best epoch (validation mIoU) {} -> {}",
         started.elapsed().as_secs_f64(),
-        report.best_epoch,
-        100.0 * report.best_val_miou,
+        best.join(", "),
         out.display()
     );
-    Ok(())
 }
 
 /// The configuration of `--config` with `--samples` applied, the mission world's
@@ -172,25 +175,23 @@ fn segmenter(
     samples: Option<usize>,
     precision: PrecisionArg,
     checkpoint: &Path,
-) -> Result<(ExperimentConfig, Palette, McDropoutSegmenter)> {
+) -> Result<(ExperimentConfig, Palette, BayesianSegmenter)> {
     let cfg = config.load(&Overrides {
         samples,
         precision: precision.precision,
         ..Overrides::default()
     })?;
     let palette = cfg.simulator.palette()?;
-    let net = &cfg.network;
-    let erfnet = load_checkpoint(checkpoint, &net.backend()?)?;
-    if erfnet.num_classes() != palette.len() {
+    let mut seg = BayesianSegmenter::load(&cfg.network, checkpoint)?;
+    if seg.num_classes() != palette.len() {
         bail!(
             "checkpoint {} has {} classes but the palette of {} (simulator) has {}",
             checkpoint.display(),
-            erfnet.num_classes(),
+            seg.num_classes(),
             config.origin().display(),
             palette.len()
         );
     }
-    let mut seg = McDropoutSegmenter::new(erfnet, net.num_mc_epistemic, net.mc_batch_size)?;
     seg.reseed(0);
     Ok((cfg, palette, seg))
 }
@@ -203,9 +204,13 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     let e = evaluate(&mut seg, &pairs, Some(0))?;
     let r = &e.report;
     println!(
-        "{} images, T = {}: accuracy {:.2} %, mIoU {:.2} %, ECE {:.2} %, macro F1 {:.2} % ({:.1} s)",
+        "{} images, {}: accuracy {:.2} %, mIoU {:.2} %, ECE {:.2} %, macro F1 {:.2} % ({:.1} s)",
         pairs.len(),
-        cfg.network.num_mc_epistemic,
+        if cfg.network.ensemble_model {
+            format!("{} ensemble members", seg.members().len())
+        } else {
+            format!("T = {}", cfg.network.num_mc_epistemic)
+        },
         100.0 * r.accuracy,
         100.0 * r.miou,
         100.0 * r.ece,

@@ -1823,3 +1823,74 @@ fn checkpoint_import_of_a_missing_file_fails_with_one_line() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn an_ensemble_runs_the_loop_and_evaluates_from_its_member_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace(
+            "  mc_batch_size: 2\n",
+            "  mc_batch_size: 2\n  ensemble_model: true\n  num_models: 2\n",
+        )
+    });
+    let cfg = cfg.to_str().unwrap();
+    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_owned();
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        cfg,
+        "--out",
+        &p("run"),
+        "--threads",
+        "1",
+    ]);
+    for f in [
+        "models/mission_01.safetensors",
+        "models/mission_01.member1.safetensors",
+    ] {
+        assert!(tmp.path().join("run").join(f).is_file(), "missing {f}");
+    }
+    assert!(read(&tmp.path().join("run/summary.md")).contains("ensemble of 2 networks"));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&read(&tmp.path().join("run/metrics.json"))).unwrap();
+    assert_eq!(
+        metrics.as_array().map(Vec::len),
+        Some(3),
+        "pretrained + 2 missions"
+    );
+
+    let data = p("data");
+    run_ok(&[
+        "dataset",
+        "generate",
+        "--config",
+        cfg,
+        "--out",
+        &data,
+        "--which",
+        "pretraining",
+    ]);
+    let model = p("run/models/mission_01.safetensors");
+    let eval = [
+        "eval",
+        "--config",
+        cfg,
+        "--checkpoint",
+        &model,
+        "--dataset",
+        &data,
+        "--split",
+        "validation_set",
+    ];
+    let out = ipp(&eval);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("2 ensemble members"));
+    // A member file missing is a clear error, not a single-network fallback.
+    std::fs::remove_file(tmp.path().join("run/models/mission_01.member1.safetensors")).unwrap();
+    fails_with(&eval, "mission_01.member1.safetensors");
+}

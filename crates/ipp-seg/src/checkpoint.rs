@@ -7,13 +7,28 @@ use crate::net::OUTPUT_LAYER;
 use crate::{Architecture, Backend, ErfNet, Result, SegError};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tch::{Device, Kind, Tensor};
 
 /// Metadata key holding the [`Architecture`] as JSON.
 pub const ARCHITECTURE_KEY: &str = "ipp_seg.architecture";
 
 const BATCH_COUNTER: &str = "num_batches_tracked";
+
+/// Where member `m` of an ensemble saved as `path` lives: member 0 at `path` itself (so
+/// it loads as a single network), member `m` at `<stem>.member<m>.<ext>` beside it.
+#[must_use]
+pub fn member_path(path: &Path, member: usize) -> PathBuf {
+    if member == 0 {
+        return path.to_path_buf();
+    }
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.member{member}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.member{member}"),
+    };
+    path.with_file_name(name)
+}
 
 /// Writes `net` to `path` atomically (temp file + rename).
 pub fn save_checkpoint(net: &ErfNet, path: &Path) -> Result<()> {
@@ -102,7 +117,12 @@ pub fn load_checkpoint(path: &Path, backend: &Backend) -> Result<ErfNet> {
 /// dropout settings come from `target`; when `target.num_classes` differs from the
 /// checkpoint's, the output layer stays freshly initialised (as the reference does when it
 /// fine-tunes its Cityscapes-pretrained network). The width must match the checkpoint's.
-pub fn load_for_finetuning(path: &Path, target: Architecture, backend: &Backend) -> Result<ErfNet> {
+pub fn load_for_finetuning(
+    path: &Path,
+    target: Architecture,
+    backend: &Backend,
+    output: OutputLayer,
+) -> Result<ErfNet> {
     let file = CheckpointFile::read(path)?;
     let source = file.architecture(path)?;
     if source.width_multiplier != target.width_multiplier {
@@ -119,9 +139,19 @@ pub fn load_for_finetuning(path: &Path, target: Architecture, backend: &Backend)
         &mut net,
         &file,
         path,
-        source.num_classes != target.num_classes,
+        output == OutputLayer::Fresh || source.num_classes != target.num_classes,
     )?;
     Ok(net)
+}
+
+/// Whether fine-tuning keeps the checkpoint's output layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputLayer {
+    /// Keep it when the class count matches (the single network's fine-tuning).
+    FromCheckpoint,
+    /// A freshly initialised one (seeded by the training seed): the diversity of an
+    /// ensemble's members, as the T-RO members get from their fresh 20-to-K layer.
+    Fresh,
 }
 
 /// Copies every tensor of `file` into `net` by name, checking shapes; `skip_output` leaves the
@@ -234,20 +264,28 @@ mod tests {
         let path = dir.path().join("pre.safetensors");
         let pre = ErfNet::new(tiny(5), &Backend::nchw_cpu()).unwrap();
         save_checkpoint(&pre, &path).unwrap();
-        let fine = load_for_finetuning(&path, tiny(3), &Backend::nchw_cpu()).unwrap();
+        let keep = OutputLayer::FromCheckpoint;
+        let fine = load_for_finetuning(&path, tiny(3), &Backend::nchw_cpu(), keep).unwrap();
         let (p, f) = (pre.var_store().variables(), fine.var_store().variables());
         let w = "decoder.layers.5.conv1x3_2.weight";
         assert!(p[w].allclose(&f[w], 0.0, 0.0, false));
         assert_eq!(f["decoder.output_conv.weight"].size(), [4, 3, 2, 2]);
         // Same class count: everything is copied.
-        let same = load_for_finetuning(&path, tiny(5), &Backend::nchw_cpu()).unwrap();
+        let same = load_for_finetuning(&path, tiny(5), &Backend::nchw_cpu(), keep).unwrap();
         let b = "decoder.output_conv.bias";
         assert!(p[b].allclose(&same.var_store().variables()[b], 0.0, 0.0, false));
+        // An ensemble member asks for a fresh output layer whatever the class count.
+        let fresh =
+            load_for_finetuning(&path, tiny(5), &Backend::nchw_cpu(), OutputLayer::Fresh).unwrap();
+        let fv = fresh.var_store().variables();
+        let o = "decoder.output_conv.weight";
+        assert!(!p[o].allclose(&fv[o], 0.0, 0.0, false));
+        assert!(p[w].allclose(&fv[w], 0.0, 0.0, false));
         let wide = Architecture {
             width_multiplier: 0.5,
             ..tiny(5)
         };
-        assert!(load_for_finetuning(&path, wide, &Backend::nchw_cpu()).is_err());
+        assert!(load_for_finetuning(&path, wide, &Backend::nchw_cpu(), keep).is_err());
     }
 
     #[test]

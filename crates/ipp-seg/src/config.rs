@@ -137,6 +137,12 @@ pub struct NetworkConfig {
     pub device: DeviceChoice,
     /// Arithmetic of the forward passes: `f32`, `bf16` (autocast) or `auto`.
     pub precision: Precision,
+    /// A deep ensemble instead of MC dropout (T-RO): `num_models` networks fine-tuned from
+    /// the same checkpoint, each with a fresh output layer and its own data order, run
+    /// deterministically; their spread gives the mutual information.
+    pub ensemble_model: bool,
+    /// Members of the ensemble (at least 2; read only with `ensemble_model`).
+    pub num_models: usize,
 }
 
 /// Where and how a network computes: fixed when it is built or loaded.
@@ -195,6 +201,8 @@ impl Default for NetworkConfig {
             channels_last: true,
             device: DeviceChoice::Auto,
             precision: Precision::F32,
+            ensemble_model: false,
+            num_models: 3,
         }
     }
 }
@@ -260,6 +268,9 @@ impl NetworkConfig {
         self.architecture().validate()?;
         at_least("num_mc_epistemic", self.num_mc_epistemic, 1)?;
         at_least("mc_batch_size", self.mc_batch_size, 1)?;
+        if self.ensemble_model {
+            at_least("num_models", self.num_models, 2)?;
+        }
         ensure(
             self.num_threads != Some(0),
             "num_threads",

@@ -1,18 +1,20 @@
 //! Bayesian ERFNet on libtorch (through `tch` 0.26 / PyTorch 2.13): the segmentation
-//! network of the system, with MC-dropout inference behind [`ipp_core::Segmenter`],
+//! network of the system, with MC-dropout or ensemble inference behind [`ipp_core::Segmenter`],
 //! training (pretraining and fine-tuning), safetensors checkpoints with PyTorch
 //! `state_dict` names, and a speed benchmark against PyTorch. It is the only crate that
 //! depends on `tch`.
 //!
 //! # Use
 //! - [`NetworkConfig`] is the `network` config section (architecture, T, device,
-//!   precision, threads); [`McDropoutSegmenter::from_config`] builds the network from it
+//!   precision, threads); [`BayesianSegmenter::from_config`] builds the network from it
 //!   (or loads `path_to_checkpoint`), and [`Segmenter::segment`](ipp_core::Segmenter::segment)
 //!   turns an RGB image into the `K x H x W` mean probabilities and the `H x W` BALD
-//!   mutual information of T dropout samples.
+//!   mutual information of T dropout samples, or of the members of a deep ensemble
+//!   (`network.ensemble_model`).
 //! - [`pretrain`] trains a fresh network, [`finetune`] retrains a checkpoint (a fresh
 //!   output layer when the class count differs), both with a [`TrainingConfig`] and
-//!   keeping the weights of the best validation mIoU; [`evaluate`] scores a test set
+//!   keeping the weights of the best validation mIoU; [`finetune_network`] retrains the
+//!   configured network or every ensemble member; [`evaluate`] scores a test set
 //!   through `ipp-metrics`.
 //! - [`save_checkpoint`] / [`load_checkpoint`] read and write safetensors files that
 //!   `tools/erfnet_roundtrip.py` loads into a PyTorch ERFNet.
@@ -79,6 +81,10 @@
 //! - Validation mIoU during training uses one deterministic pass (dropout off), not T samples.
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored
 //!   as float inside the network and as int64 in checkpoints.
+//! - Ensemble members ([`finetune_network`]) always get a fresh output layer; the T-RO
+//!   members get one because their checkpoint has 20 Cityscapes classes. Encoder features
+//!   ([`ipp_core::Segmenter::set_features`]) are the mean over the MC samples or members,
+//!   as the T-RO code averages them.
 
 mod checkpoint;
 mod config;
@@ -92,7 +98,8 @@ mod train;
 mod uncertainty;
 
 pub use checkpoint::{
-    ARCHITECTURE_KEY, load_checkpoint, load_for_finetuning, read_architecture, save_checkpoint,
+    ARCHITECTURE_KEY, OutputLayer, load_checkpoint, load_for_finetuning, member_path,
+    read_architecture, save_checkpoint,
 };
 pub use config::{
     Architecture, Augmentation, Backend, DeviceChoice, DropoutVariant, NetworkConfig,
@@ -105,10 +112,10 @@ pub use pytorch::{
     ImportedCheckpoint, LightningImport, TORCH_VERSION, check_torch, import_lightning_checkpoint,
     tools_dir, venv_python,
 };
-pub use segmenter::{Evaluation, McDropoutSegmenter, evaluate};
+pub use segmenter::{BayesianSegmenter, Evaluation, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.
 pub use tch::Device;
-pub use train::{EpochStats, TrainReport, finetune, pretrain, train};
+pub use train::{EpochStats, TrainReport, finetune, finetune_network, pretrain, train};
 pub use uncertainty::{LOG_EPS, McAccumulator, McStatistics};
 
 /// Taken by every libtorch test: the generator is global, so parallel test threads must not

@@ -1,4 +1,4 @@
-//! MC-dropout inference behind [`ipp_core::Segmenter`].
+//! Bayesian inference behind [`ipp_core::Segmenter`]: MC dropout or a deep ensemble.
 
 use crate::data::{check_pairs, image_u8, to_unit_float};
 use crate::net::Mode;
@@ -9,14 +9,19 @@ use ipp_core::config_error::at_least;
 use ipp_core::{Prediction, SegmentError, Segmenter};
 use ipp_metrics::{Evaluator, SegmentationReport};
 use ndarray::{Array2, Array3, Zip};
+use std::path::Path;
 use tch::{Device, Kind, Tensor};
 
-/// Bayesian ERFNet with T dropout samples per image, run as batches of `mc_batch_size`
-/// copies of the image (BatchNorm in eval, dropout sampling). With T = 1, or a network
-/// without dropout, it is a single deterministic pass whose uncertainty is the entropy.
+/// Bayesian ERFNet. With one network: T dropout samples per image, run as batches of
+/// `mc_batch_size` copies of the image (BatchNorm in eval, dropout sampling); with T = 1,
+/// or a network without dropout, a single deterministic pass whose uncertainty is the
+/// entropy. With an ensemble (T-RO `network.ensemble_model`): one deterministic pass per
+/// member, the members taking the place of the MC samples in the mean, the BALD mutual
+/// information and the features.
 #[derive(Debug)]
-pub struct McDropoutSegmenter {
-    net: ErfNet,
+pub struct BayesianSegmenter {
+    /// One network, or the ensemble's members.
+    members: Vec<ErfNet>,
     samples: usize,
     batch: usize,
     pending_seed: Option<u64>,
@@ -24,14 +29,14 @@ pub struct McDropoutSegmenter {
     features: bool,
 }
 
-impl McDropoutSegmenter {
-    /// `samples` (T) and `mc_batch_size` must be at least 1; the errors name the
-    /// `network` keys they come from.
+impl BayesianSegmenter {
+    /// MC dropout with `samples` (T) per image. `samples` and `mc_batch_size` must be at
+    /// least 1; the errors name the `network` keys they come from.
     pub fn new(net: ErfNet, samples: usize, mc_batch_size: usize) -> Result<Self> {
         at_least("network.num_mc_epistemic", samples, 1)?;
         at_least("network.mc_batch_size", mc_batch_size, 1)?;
         Ok(Self {
-            net,
+            members: vec![net],
             samples,
             batch: mc_batch_size,
             pending_seed: None,
@@ -39,32 +44,97 @@ impl McDropoutSegmenter {
         })
     }
 
+    /// A deep ensemble of at least 2 members of one architecture.
+    pub fn ensemble(members: Vec<ErfNet>) -> Result<Self> {
+        at_least("network.num_models", members.len(), 2)?;
+        if members
+            .iter()
+            .any(|m| m.architecture() != members[0].architecture())
+        {
+            return Err(SegError::Shape {
+                what: "ensemble members of different architectures".into(),
+                expected: vec![],
+                actual: vec![],
+            });
+        }
+        Ok(Self {
+            members,
+            samples: 1,
+            batch: 1,
+            pending_seed: None,
+            features: false,
+        })
+    }
+
+    /// The networks `cfg` describes, loaded from `path` (an ensemble's members from
+    /// [`checkpoint::member_path`]s of it), on `cfg`'s backend.
+    pub fn load(cfg: &NetworkConfig, path: &Path) -> Result<Self> {
+        let backend = cfg.backend()?;
+        if cfg.ensemble_model {
+            let members = (0..cfg.num_models)
+                .map(|m| checkpoint::load_checkpoint(&checkpoint::member_path(path, m), &backend))
+                .collect::<Result<Vec<_>>>()?;
+            Self::ensemble(members)
+        } else {
+            let net = checkpoint::load_checkpoint(path, &backend)?;
+            Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size)
+        }
+    }
+
     /// Builds the network of `cfg` (loading `path_to_checkpoint` when set; the checkpoint's
     /// architecture then wins) on `cfg.device()` and applies `num_threads`.
     pub fn from_config(cfg: &NetworkConfig) -> Result<Self> {
         cfg.validate()?;
         cfg.apply_num_threads();
-        let net = match &cfg.path_to_checkpoint {
-            Some(path) => checkpoint::load_checkpoint(path, &cfg.backend()?)?,
-            None => ErfNet::new(cfg.architecture(), &cfg.backend()?)?,
-        };
-        Self::new(net, cfg.num_mc_epistemic, cfg.mc_batch_size)
+        match &cfg.path_to_checkpoint {
+            Some(path) => Self::load(cfg, path),
+            None if cfg.ensemble_model => Self::ensemble(
+                (0..cfg.num_models)
+                    .map(|_| ErfNet::new(cfg.architecture(), &cfg.backend()?))
+                    .collect::<Result<Vec<_>>>()?,
+            ),
+            None => Self::new(
+                ErfNet::new(cfg.architecture(), &cfg.backend()?)?,
+                cfg.num_mc_epistemic,
+                cfg.mc_batch_size,
+            ),
+        }
     }
 
+    /// The network (an ensemble's first member).
     #[must_use]
     pub fn net(&self) -> &ErfNet {
-        &self.net
+        &self.members[0]
     }
 
+    /// The network, or the ensemble's members in order.
+    #[must_use]
+    pub fn members(&self) -> &[ErfNet] {
+        &self.members
+    }
+
+    /// The network (an ensemble's first member).
     #[must_use]
     pub fn into_net(self) -> ErfNet {
-        self.net
+        self.members
+            .into_iter()
+            .next()
+            .expect("at least one network")
     }
 
-    /// True when the uncertainty is BALD mutual information (T > 1 and some dropout).
+    /// Saves the network to `path`, an ensemble's member `m` to [`checkpoint::member_path`].
+    pub fn save(&self, path: &Path) -> Result<()> {
+        for (m, net) in self.members.iter().enumerate() {
+            checkpoint::save_checkpoint(net, &checkpoint::member_path(path, m))?;
+        }
+        Ok(())
+    }
+
+    /// True when the uncertainty is BALD mutual information: an ensemble, or T > 1 with
+    /// some dropout.
     #[must_use]
     pub fn is_bayesian(&self) -> bool {
-        self.samples > 1 && self.net.architecture().dropout_prob > 0.0
+        self.members.len() > 1 || (self.samples > 1 && self.net().architecture().dropout_prob > 0.0)
     }
 
     /// Mean probabilities `K x H x W` and uncertainty `H x W` of one image, and the
@@ -73,8 +143,9 @@ impl McDropoutSegmenter {
         if let Some(seed) = self.pending_seed.take() {
             tch::manual_seed(seed as i64);
         }
-        let x = to_unit_float(&image_u8(image)?.f_unsqueeze(0)?)?.f_to_device(self.net.device())?;
-        self.net.check_input(&x)?;
+        let x =
+            to_unit_float(&image_u8(image)?.f_unsqueeze(0)?)?.f_to_device(self.net().device())?;
+        self.net().check_input(&x)?;
         let (stats, features) = tch::no_grad(|| self.statistics(&x))?;
         let uncertainty = if self.is_bayesian() {
             &stats.mutual_information
@@ -104,35 +175,39 @@ impl McDropoutSegmenter {
         }
     }
 
-    /// The MC statistics and, when features are on, the sum of the samples' encoder
-    /// outputs divided by T (`C x h x w`).
+    /// The statistics over the samples (MC dropout) or the members (ensemble) and, when
+    /// features are on, their mean encoder output (`C x h x w`).
     fn statistics(&self, x: &Tensor) -> Result<(McStatistics, Option<Tensor>)> {
         let mut acc = McAccumulator::new();
         let mut features: Option<Tensor> = None;
-        let (mode, samples) = if self.is_bayesian() {
+        let mc = self.members.len() == 1 && self.is_bayesian();
+        let (mode, samples) = if mc {
             (Mode::McDropout, self.samples)
         } else {
             (Mode::Eval, 1)
         };
-        while (acc.samples() as usize) < samples {
-            let n = self.batch.min(samples - acc.samples() as usize) as i64;
-            let batch = x.f_expand([n, -1, -1, -1], false)?;
-            let logits = if self.features {
-                let (logits, f) = self.net.forward_with_features(&batch, mode)?;
-                let sum = f.f_sum_dim_intlist([0i64].as_slice(), false, Kind::Float)?;
-                features = Some(match features.take() {
-                    None => sum,
-                    Some(acc) => acc.f_add(&sum)?,
-                });
-                logits
-            } else {
-                self.net.forward(&batch, mode)?
-            };
-            acc.add(&logits.f_softmax(1, Kind::Float)?)?;
+        for net in &self.members {
+            let mut drawn = 0;
+            while drawn < samples {
+                let n = self.batch.min(samples - drawn);
+                let batch = x.f_expand([n as i64, -1, -1, -1], false)?;
+                let logits = if self.features {
+                    let (logits, f) = net.forward_with_features(&batch, mode)?;
+                    let sum = f.f_sum_dim_intlist([0i64].as_slice(), false, Kind::Float)?;
+                    features = Some(match features.take() {
+                        None => sum,
+                        Some(acc) => acc.f_add(&sum)?,
+                    });
+                    logits
+                } else {
+                    net.forward(&batch, mode)?
+                };
+                acc.add(&logits.f_softmax(1, Kind::Float)?)?;
+                drawn += n;
+            }
         }
-        let features = features
-            .map(|f| f.f_div_scalar(samples as f64))
-            .transpose()?;
+        let passes = acc.samples() as f64;
+        let features = features.map(|f| f.f_div_scalar(passes)).transpose()?;
         Ok((
             acc.finish()?.expect("at least one sample was added"),
             features,
@@ -140,9 +215,9 @@ impl McDropoutSegmenter {
     }
 }
 
-impl Segmenter for McDropoutSegmenter {
+impl Segmenter for BayesianSegmenter {
     fn num_classes(&self) -> usize {
-        self.net.num_classes()
+        self.net().num_classes()
     }
 
     fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError> {
@@ -171,7 +246,7 @@ pub struct Evaluation {
 
 /// Runs `segmenter` over `(image, class-index label)` pairs and scores the T-sample mean.
 pub fn evaluate(
-    segmenter: &mut McDropoutSegmenter,
+    segmenter: &mut BayesianSegmenter,
     pairs: &[(RgbImage, GrayImage)],
     ignore_index: Option<u8>,
 ) -> Result<Evaluation> {
@@ -225,7 +300,7 @@ mod tests {
     use super::*;
     use crate::{Architecture, DropoutVariant};
 
-    fn segmenter(samples: usize, dropout_prob: f64) -> McDropoutSegmenter {
+    fn segmenter(samples: usize, dropout_prob: f64) -> BayesianSegmenter {
         tch::manual_seed(11);
         let arch = Architecture {
             num_classes: 3,
@@ -233,7 +308,7 @@ mod tests {
             dropout_prob,
             epistemic_version: DropoutVariant::All,
         };
-        McDropoutSegmenter::new(
+        BayesianSegmenter::new(
             ErfNet::new(arch, &crate::Backend::cpu()).unwrap(),
             samples,
             3,
@@ -325,6 +400,49 @@ mod tests {
     }
 
     #[test]
+    fn an_ensemble_takes_the_members_as_samples() {
+        let _torch = crate::torch_test_lock();
+        let arch = |p| Architecture {
+            num_classes: 3,
+            width_multiplier: 0.25,
+            dropout_prob: p,
+            epistemic_version: DropoutVariant::All,
+        };
+        let net = |seed| {
+            tch::manual_seed(seed);
+            ErfNet::new(arch(0.5), &crate::Backend::cpu()).unwrap()
+        };
+        // Identical members agree: the mean is the member's eval pass, MI is 0.
+        let single = BayesianSegmenter::new(net(1), 1, 1)
+            .unwrap()
+            .predict(&image())
+            .unwrap();
+        let mut same = BayesianSegmenter::ensemble(vec![net(1), net(1)]).unwrap();
+        same.set_features(true).unwrap();
+        let p = same.predict(&image()).unwrap();
+        assert!(
+            p.probabilities
+                .iter()
+                .zip(&single.probabilities)
+                .all(|(a, b)| (a - b).abs() < 1e-6)
+        );
+        assert!(p.uncertainty.iter().all(|&u| u < 1e-5));
+        assert_eq!(p.features.unwrap().dim(), (32, 3, 2));
+        // Different members disagree, deterministically (no dropout sampling at inference).
+        let mut diverse = BayesianSegmenter::ensemble(vec![net(1), net(2)]).unwrap();
+        let a = diverse.predict(&image()).unwrap();
+        assert!(a.uncertainty.iter().any(|&u| u > 1e-4));
+        assert_eq!(diverse.predict(&image()).unwrap(), a);
+        let err = BayesianSegmenter::ensemble(vec![net(1)]).unwrap_err();
+        assert!(err.to_string().contains("network.num_models"), "{err}");
+        let mixed = vec![
+            net(1),
+            ErfNet::new(arch(0.1), &crate::Backend::cpu()).unwrap(),
+        ];
+        assert!(BayesianSegmenter::ensemble(mixed).is_err());
+    }
+
+    #[test]
     fn wrong_size_image_is_a_typed_error() {
         let _torch = crate::torch_test_lock();
         let mut seg = segmenter(2, 0.5);
@@ -336,12 +454,12 @@ mod tests {
     fn zero_samples_is_a_config_error_naming_the_key() {
         let _torch = crate::torch_test_lock();
         let net = || segmenter(2, 0.5).into_net();
-        let err = McDropoutSegmenter::new(net(), 0, 3).unwrap_err();
+        let err = BayesianSegmenter::new(net(), 0, 3).unwrap_err();
         assert_eq!(
             err.to_string(),
             "config error: network.num_mc_epistemic = 0: must be at least 1"
         );
-        let err = McDropoutSegmenter::new(net(), 4, 0).unwrap_err();
+        let err = BayesianSegmenter::new(net(), 4, 0).unwrap_err();
         assert!(
             err.to_string().contains("network.mc_batch_size = 0"),
             "{err}"

@@ -5,7 +5,10 @@
 
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
-use crate::{Architecture, Augmentation, Backend, ErfNet, Result, TrainingConfig, checkpoint};
+use crate::{
+    Architecture, Augmentation, Backend, BayesianSegmenter, ErfNet, NetworkConfig, OutputLayer,
+    Result, TrainingConfig, checkpoint,
+};
 use image::{GrayImage, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use ipp_core::ConfigError;
@@ -366,19 +369,71 @@ pub fn pretrain(
     Ok((net, report))
 }
 
-/// Fine-tuning from a checkpoint (a fresh output layer when the class count differs).
+/// Fine-tuning from a checkpoint (a fresh output layer when the class count differs or
+/// `output` asks for one).
 pub fn finetune(
     checkpoint_path: &Path,
     arch: Architecture,
     backend: &Backend,
+    output: OutputLayer,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
-    let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, backend)?;
+    let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, backend, output)?;
     let report = train(&mut net, train_pairs, val, cfg)?;
     Ok((net, report))
+}
+
+/// Fine-tunes the network `network` describes from `checkpoint_path` with `cfg`: one
+/// network, or every member of an ensemble, member `m` with a fresh output layer and the
+/// seed `cfg.seed + m * 0x9E37_79B9_7F4A_7C15` (its own data order, augmentation and
+/// initialisation). Returns the segmenter and one report per network.
+pub fn finetune_network(
+    network: &NetworkConfig,
+    checkpoint_path: &Path,
+    train_pairs: &[(RgbImage, GrayImage)],
+    val: &[(RgbImage, GrayImage)],
+    cfg: &TrainingConfig,
+) -> Result<(BayesianSegmenter, Vec<TrainReport>)> {
+    let backend = network.backend()?;
+    if !network.ensemble_model {
+        let (net, report) = finetune(
+            checkpoint_path,
+            network.architecture(),
+            &backend,
+            OutputLayer::FromCheckpoint,
+            train_pairs,
+            val,
+            cfg,
+        )?;
+        let segmenter =
+            BayesianSegmenter::new(net, network.num_mc_epistemic, network.mc_batch_size)?;
+        return Ok((segmenter, vec![report]));
+    }
+    let mut members = Vec::with_capacity(network.num_models);
+    let mut reports = Vec::with_capacity(network.num_models);
+    for m in 0..network.num_models {
+        let member_cfg = TrainingConfig {
+            seed: cfg
+                .seed
+                .wrapping_add((m as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            ..cfg.clone()
+        };
+        let (net, report) = finetune(
+            checkpoint_path,
+            network.architecture(),
+            &backend,
+            OutputLayer::Fresh,
+            train_pairs,
+            val,
+            &member_cfg,
+        )?;
+        members.push(net);
+        reports.push(report);
+    }
+    Ok((BayesianSegmenter::ensemble(members)?, reports))
 }
 
 /// mIoU of the deterministic (eval-mode) pass, through ipp-metrics' confusion matrix.
@@ -553,7 +608,7 @@ mod tests {
             ..arch()
         };
         let (net, _) = pretrain(bayesian, &Backend::cpu(), &train, &test, &cfg).unwrap();
-        let mut segmenter = crate::McDropoutSegmenter::new(net, 16, 8).unwrap();
+        let mut segmenter = crate::BayesianSegmenter::new(net, 16, 8).unwrap();
         let eval = crate::evaluate(&mut segmenter, &test, Some(0)).unwrap();
         assert!(
             eval.report.miou > 0.5 && eval.report.accuracy < 1.0,
@@ -594,6 +649,62 @@ mod tests {
         assert_eq!(r.epochs.len(), 3);
         assert_eq!(r.best_epoch, 1);
         assert_eq!(r.steps, 3 * 2, "4 images in batches of 2, 3 epochs");
+    }
+
+    #[test]
+    fn an_ensemble_fine_tunes_diverse_members_that_save_and_load_together() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-3,
+            batch_size: 2,
+            max_epoch: 2,
+            progress: false,
+            seed: 4,
+            ..TrainingConfig::default()
+        };
+        let pairs = toy_pairs(4);
+        let dir = tempfile::tempdir().unwrap();
+        let pre = dir.path().join("pre.safetensors");
+        let (net, _) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
+        checkpoint::save_checkpoint(&net, &pre).unwrap();
+        let network = NetworkConfig {
+            num_classes: 3,
+            width_multiplier: 0.25,
+            dropout_prob: 0.1,
+            epistemic_version: DropoutVariant::All,
+            channels_last: false,
+            device: crate::DeviceChoice::Cpu,
+            ensemble_model: true,
+            num_models: 2,
+            ..NetworkConfig::default()
+        };
+        let (mut seg, reports) = finetune_network(&network, &pre, &pairs, &pairs, &cfg).unwrap();
+        assert_eq!(reports.len(), 2);
+        assert_eq!(seg.members().len(), 2);
+        assert!(seg.is_bayesian());
+        let out = |s: &BayesianSegmenter| s.members()[1].var_store().variables();
+        let o = "decoder.output_conv.weight";
+        let (m0, m1) = (seg.members()[0].var_store().variables(), out(&seg));
+        assert!(!m0[o].allclose(&m1[o], 0.0, 0.0, false), "members differ");
+        let prediction = ipp_core::Segmenter::segment(&mut seg, &pairs[0].0).unwrap();
+        assert!(
+            prediction.uncertainty.iter().any(|&u| u > 0.0),
+            "members disagree somewhere"
+        );
+        let saved = dir.path().join("mission_00.safetensors");
+        seg.save(&saved).unwrap();
+        assert!(dir.path().join("mission_00.member1.safetensors").exists());
+        let mut back = BayesianSegmenter::load(&network, &saved).unwrap();
+        assert_eq!(
+            ipp_core::Segmenter::segment(&mut back, &pairs[0].0).unwrap(),
+            prediction
+        );
+        let single = NetworkConfig {
+            ensemble_model: false,
+            ..network
+        };
+        let (seg, reports) = finetune_network(&single, &pre, &pairs, &pairs, &cfg).unwrap();
+        assert_eq!((seg.members().len(), reports.len()), (1, 1));
     }
 
     #[test]
