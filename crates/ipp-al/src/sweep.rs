@@ -18,7 +18,7 @@
 use crate::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
 use crate::{AlError, RunState, learning_curve};
 use ipp_core::fsutil::write_atomic_bytes;
-use ipp_plan::PlannerKind;
+use ipp_plan::PlannerArm;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -33,7 +33,8 @@ pub const EXIT_STOPPED: i32 = 75;
 /// One run of a sweep: a planner flown with one seed.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunJob {
-    /// Canonical planner name ([`PlannerKind::name`]).
+    /// Canonical name of the planner arm ([`PlannerArm::name`]: the planner, and
+    /// `+objective` when the arm sets one).
     pub planner: String,
     pub seed: u64,
 }
@@ -213,7 +214,7 @@ impl Sweep {
         }
         let planners = planners
             .iter()
-            .map(|p| Ok(PlannerKind::parse(p)?.name().to_owned()))
+            .map(|p| Ok(PlannerArm::parse(p)?.name()))
             .collect::<Result<Vec<_>, AlError>>()?;
         if let Some(p) = first_repeat(&planners) {
             return Err(AlError::Sweep(format!("planner {p} is named twice")));
@@ -340,8 +341,8 @@ impl Sweep {
             Ok(found)
         };
         for (name, path) in entries(root)? {
-            // Folders carry canonical planner names; anything else is not a run's.
-            let Some(kind) = PlannerKind::parse(&name).ok().filter(|k| k.name() == name) else {
+            // Folders carry canonical arm names; anything else is not a run's.
+            let Some(arm) = PlannerArm::parse(&name).ok().filter(|a| a.name() == name) else {
                 continue;
             };
             for (folder, run) in entries(&path)? {
@@ -355,7 +356,7 @@ impl Sweep {
                 let state = RunState::load(&state)?;
                 let trained = state.missions.iter().filter(|m| m.result.is_some()).count();
                 missions = missions.max(trained);
-                let planner = kind.name().to_owned();
+                let planner = arm.name();
                 if !planners.contains(&planner) {
                     planners.push(planner);
                 }
@@ -520,6 +521,22 @@ mod tests {
         let err = sweep.job("4").unwrap_err().to_string();
         assert!(err.contains("no job 4") && err.contains("0..4"), "{err}");
         assert!(sweep.job("run/mcts/seed_3").is_err());
+        let arms = Sweep::new(
+            &["cmaes".into(), "receding_horizon+Representation".into()],
+            &[0],
+            1,
+        )
+        .unwrap();
+        let ids: Vec<String> = arms.runs().iter().map(RunJob::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "run/fixed-horizon/seed_0",
+                "run/fixed-horizon+representation/seed_0"
+            ]
+        );
+        let err = Sweep::new(&["mcts+novelty".into()], &[0], 1).unwrap_err();
+        assert!(err.to_string().contains("novelty"), "{err}");
     }
 
     #[test]
@@ -612,8 +629,10 @@ mod tests {
         };
         journal("random", 2, 2);
         journal("lawnmower", 0, 2);
+        journal("mcts+representation", 0, 2);
         // An alias is not a folder this tool writes.
         journal("coverage", 1, 2);
+        journal("discrete_mcts+representation", 1, 2);
         journal("random", 0, 1);
         std::fs::create_dir_all(tmp.path().join("notes")).unwrap();
         let sweep = Sweep::load_or_discover(tmp.path()).unwrap();
@@ -624,7 +643,12 @@ mod tests {
                 sweep.missions
             ),
             (
-                ["lawnmower".to_owned(), "random".to_owned()].as_slice(),
+                [
+                    "lawnmower".to_owned(),
+                    "mcts+representation".to_owned(),
+                    "random".to_owned()
+                ]
+                .as_slice(),
                 [0, 2].as_slice(),
                 2
             )

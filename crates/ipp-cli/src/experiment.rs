@@ -27,7 +27,7 @@ pub struct RunArgs {
     /// tool created: one holding its `.ipp-output` marker).
     #[arg(long)]
     force: bool,
-    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts, global-random, local-random.
+    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts, global-random, local-random; `NAME+representation` or `NAME+uncertainty` also sets planner.objective_fn.
     #[arg(long)]
     planner: Option<String>,
     /// Run seed (overrides `seed`).
@@ -49,7 +49,8 @@ pub struct RunArgs {
 /// The runs of a comparison or a sweep: every planner with every seed.
 #[derive(Debug, clap::Args)]
 pub struct RunGrid {
-    /// Planners of the runs.
+    /// Planners of the runs; `NAME+representation` / `NAME+uncertainty` also sets the
+    /// objective (planner.objective_fn), so objectives compare like planners.
     #[arg(
         long,
         value_delimiter = ',',

@@ -15,7 +15,7 @@ mod sweep;
 use anyhow::{Result, anyhow};
 use clap::{Parser, Subcommand};
 use ipp_al_erfnet::{DEMO_YAML, ExperimentConfig};
-use ipp_plan::PlannerKind;
+use ipp_plan::PlannerArm;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -70,7 +70,8 @@ enum Command {
 /// validation ([`finish_config`]), so every command checks what it will run.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Overrides<'a> {
-    /// `planner.type`.
+    /// `planner.type`, and `planner.objective_fn` for an arm such as
+    /// `fixed-horizon+representation`.
     pub planner: Option<&'a str>,
     /// `seed`.
     pub seed: Option<u64>,
@@ -93,7 +94,7 @@ pub(crate) fn finish_config(
     overrides: &Overrides<'_>,
 ) -> Result<ExperimentConfig> {
     if let Some(name) = overrides.planner {
-        cfg.planner.kind = PlannerKind::parse(name)?;
+        PlannerArm::parse(name)?.apply(&mut cfg.planner);
     }
     if let Some(seed) = overrides.seed {
         cfg.seed = seed;

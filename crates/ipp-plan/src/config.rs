@@ -252,6 +252,72 @@ pub enum Objective {
     Representation,
 }
 
+impl Objective {
+    /// Both objectives, in canonical order.
+    pub const ALL: [Objective; 2] = [Self::Uncertainty, Self::Representation];
+
+    /// The configuration name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Uncertainty => "uncertainty",
+            Self::Representation => "representation",
+        }
+    }
+}
+
+/// A planner as a comparison names its arm: `fixed-horizon` (the configuration's
+/// objective) or `fixed-horizon+representation` (that objective whatever the
+/// configuration says), so planners and objective functions compare in one sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlannerArm {
+    pub kind: PlannerKind,
+    pub objective: Option<Objective>,
+}
+
+impl PlannerArm {
+    /// Parses `planner[+objective]` (planner names and aliases as [`PlannerKind::parse`]).
+    pub fn parse(name: &str) -> Result<Self, PlanError> {
+        let (planner, objective) = match name.split_once('+') {
+            Some((p, o)) => (p, Some(o)),
+            None => (name, None),
+        };
+        let objective = objective
+            .map(|o| {
+                let wanted = o.trim().to_ascii_lowercase();
+                Objective::ALL
+                    .into_iter()
+                    .find(|x| x.name() == wanted)
+                    .ok_or_else(|| PlanError::UnknownObjective {
+                        name: o.to_owned(),
+                        arm: name.to_owned(),
+                    })
+            })
+            .transpose()?;
+        Ok(Self {
+            kind: PlannerKind::parse(planner)?,
+            objective,
+        })
+    }
+
+    /// The canonical name: the planner's, then `+objective` when one is set.
+    #[must_use]
+    pub fn name(&self) -> String {
+        match self.objective {
+            Some(o) => format!("{}+{}", self.kind.name(), o.name()),
+            None => self.kind.name().to_owned(),
+        }
+    }
+
+    /// Sets the planner type and, when the arm names one, the objective.
+    pub fn apply(&self, cfg: &mut PlannerConfig) {
+        cfg.kind = self.kind;
+        if let Some(o) = self.objective {
+            cfg.objective_fn = o;
+        }
+    }
+}
+
 /// The `planner` section (reference key names; defaults = the paper-scale reference config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

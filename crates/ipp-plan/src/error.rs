@@ -5,6 +5,8 @@ use ipp_core::{ConfigError, CoreError, Rect};
 pub enum PlanError {
     #[error("unknown planner type `{name}`; valid names: {valid}")]
     UnknownPlanner { name: String, valid: String },
+    #[error("unknown objective `{name}` in `{arm}`; valid: uncertainty, representation")]
+    UnknownObjective { name: String, arm: String },
     #[error(transparent)]
     Config(#[from] ConfigError),
     #[error(

@@ -59,8 +59,8 @@ mod tests;
 mod testutil;
 
 pub use config::{
-    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, Objective, PlannerConfig,
-    PlannerKind, StartPosition,
+    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, Objective, PlannerArm,
+    PlannerConfig, PlannerKind, StartPosition,
 };
 pub use error::PlanError;
 pub use frontier::FrontierPlanner;

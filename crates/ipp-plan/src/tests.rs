@@ -451,3 +451,36 @@ fn the_objective_sets_the_value_of_unknown_cells_and_is_validated() {
     assert_eq!(parsed.objective_fn, Objective::Representation);
     assert!(serde_yaml_ng::from_str::<PlannerConfig>("objective_fn: novelty\n").is_err());
 }
+
+#[test]
+fn planner_arms_name_a_planner_and_optionally_its_objective() {
+    let arm = PlannerArm::parse("receding_horizon+Representation").unwrap();
+    assert_eq!(arm.kind, PlannerKind::FixedHorizon);
+    assert_eq!(arm.objective, Some(Objective::Representation));
+    assert_eq!(arm.name(), "fixed-horizon+representation");
+    let plain = PlannerArm::parse("coverage").unwrap();
+    assert_eq!(
+        (plain.name().as_str(), plain.objective),
+        ("lawnmower", None)
+    );
+    let mut cfg = PlannerConfig {
+        objective_fn: Objective::Representation,
+        ..PlannerConfig::default()
+    };
+    plain.apply(&mut cfg);
+    assert_eq!(cfg.kind, PlannerKind::Lawnmower);
+    assert_eq!(cfg.objective_fn, Objective::Representation, "kept");
+    PlannerArm::parse("mcts+uncertainty")
+        .unwrap()
+        .apply(&mut cfg);
+    assert_eq!(
+        (cfg.kind, cfg.objective_fn),
+        (PlannerKind::Mcts, Objective::Uncertainty)
+    );
+    let err = PlannerArm::parse("mcts+novelty").unwrap_err().to_string();
+    assert!(
+        err.contains("`novelty`") && err.contains("mcts+novelty"),
+        "{err}"
+    );
+    assert!(PlannerArm::parse("nope+uncertainty").is_err());
+}
