@@ -30,6 +30,10 @@ pub struct MapperConfig {
     pub prior_variance: f32,
     /// Fusion rule of the semantic map (`kalman` or `log_odds`).
     pub fusion: SemanticFusion,
+    /// Also map the unlabelled images taken between waypoints, at
+    /// `simulator.sensor.frequency` (the T-RO continuous sensor stream). The mission
+    /// loop reads it; the map itself fuses every image alike.
+    pub map_continuous_sensor_stream: bool,
 }
 
 impl Default for MapperConfig {
@@ -40,6 +44,7 @@ impl Default for MapperConfig {
             class_number: 7,
             prior_variance: 0.1,
             fusion: SemanticFusion::Kalman,
+            map_continuous_sensor_stream: false,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! buffer (the `(K, H, W)` f32 mean alone is 1 GB at paper scale). Every file is
 //! written to a hidden temporary beside its target and renamed into place.
 
-use crate::map::Layer;
+use crate::map::{Counts, Layer};
 use crate::{MapError, TerrainMap};
 use ipp_core::Palette;
 use ipp_core::fsutil::write_atomic_with;
@@ -23,6 +23,8 @@ pub struct MapFiles {
     pub variance_npy: PathBuf,
     pub uncertainty_npy: PathBuf,
     pub hits_npy: PathBuf,
+    pub train_count_png: PathBuf,
+    pub train_count_npy: PathBuf,
 }
 
 /// The viridis colormap as a 256-entry LUT, from the degree-6 polynomial fit of
@@ -233,15 +235,24 @@ impl TerrainMap {
 
     /// Hit map as 8-bit grey, linear from 0 (black) to the largest count (white).
     pub fn write_hits_png(&self, path: &Path) -> Result<(), MapError> {
+        self.write_counts_png(path, Counts::Hits)
+    }
+
+    /// Train counts (labelled images per cell) as 8-bit grey, as [`Self::write_hits_png`].
+    pub fn write_train_count_png(&self, path: &Path) -> Result<(), MapError> {
+        self.write_counts_png(path, Counts::Train)
+    }
+
+    fn write_counts_png(&self, path: &Path, counts: Counts) -> Result<(), MapError> {
         let (w, h) = self.dims();
         let mut hits = vec![0u32; w];
         let mut max = 0u32;
         for r in 0..h {
-            self.hits_row(r, &mut hits);
+            self.count_row(counts, r, &mut hits);
             max = hits.iter().fold(max, |m, &v| m.max(v));
         }
         write_png(path, (w, h), png::ColorType::Grayscale, |r, line| {
-            self.hits_row(r, &mut hits);
+            self.count_row(counts, r, &mut hits);
             for (px, &n) in line.iter_mut().zip(&hits) {
                 *px = (u64::from(n) * 255 / u64::from(max.max(1))) as u8;
             }
@@ -290,11 +301,20 @@ impl TerrainMap {
 
     /// Hit counts as an `(H, W)` u32 `.npy`.
     pub fn write_hits_npy(&self, path: &Path) -> Result<(), MapError> {
+        self.write_counts_npy(path, Counts::Hits)
+    }
+
+    /// Train counts (labelled images per cell) as an `(H, W)` u32 `.npy`.
+    pub fn write_train_count_npy(&self, path: &Path) -> Result<(), MapError> {
+        self.write_counts_npy(path, Counts::Train)
+    }
+
+    fn write_counts_npy(&self, path: &Path, counts: Counts) -> Result<(), MapError> {
         let (w, h) = self.dims();
         let mut row = vec![0u32; w];
         write_npy::<u32>(path, &[h, w], |out| {
             for r in 0..h {
-                self.hits_row(r, &mut row);
+                self.count_row(counts, r, &mut row);
                 let bytes: Vec<u8> = row.iter().flat_map(|x| x.to_ne_bytes()).collect();
                 out.write_all(&bytes)?;
             }
@@ -302,22 +322,37 @@ impl TerrainMap {
         })
     }
 
-    /// Writes all seven exports into `dir` (created if missing) under fixed names:
-    /// `semantic.png`, `uncertainty.png`, `hits.png`, `semantic_mean.npy`,
-    /// `variance.npy`, `uncertainty.npy`, `hits.npy`.
+    /// Writes all nine exports into `dir` (created if missing) under fixed names:
+    /// `semantic.png`, `uncertainty.png`, `hits.png`, `train_count.png`,
+    /// `semantic_mean.npy`, `variance.npy`, `uncertainty.npy`, `hits.npy`,
+    /// `train_count.npy`.
     pub fn export(&self, dir: &Path, palette: &Palette) -> Result<MapFiles, MapError> {
+        self.export_with_suffix(dir, palette, "")
+    }
+
+    /// [`Self::export`] with `suffix` appended to every file stem (`semantic_prior.png`
+    /// for `_prior`), so that maps of one mission at two moments sit side by side.
+    pub fn export_with_suffix(
+        &self,
+        dir: &Path,
+        palette: &Palette,
+        suffix: &str,
+    ) -> Result<MapFiles, MapError> {
         std::fs::create_dir_all(dir).map_err(|cause| MapError::Io {
             path: dir.to_owned(),
             cause,
         })?;
+        let name = |stem: &str, ext: &str| dir.join(format!("{stem}{suffix}.{ext}"));
         let files = MapFiles {
-            semantic_png: dir.join("semantic.png"),
-            uncertainty_png: dir.join("uncertainty.png"),
-            hits_png: dir.join("hits.png"),
-            semantic_npy: dir.join("semantic_mean.npy"),
-            variance_npy: dir.join("variance.npy"),
-            uncertainty_npy: dir.join("uncertainty.npy"),
-            hits_npy: dir.join("hits.npy"),
+            semantic_png: name("semantic", "png"),
+            uncertainty_png: name("uncertainty", "png"),
+            hits_png: name("hits", "png"),
+            semantic_npy: name("semantic_mean", "npy"),
+            variance_npy: name("variance", "npy"),
+            uncertainty_npy: name("uncertainty", "npy"),
+            hits_npy: name("hits", "npy"),
+            train_count_png: name("train_count", "png"),
+            train_count_npy: name("train_count", "npy"),
         };
         self.write_semantic_png(&files.semantic_png, palette)?;
         self.write_uncertainty_png(&files.uncertainty_png, None)?;
@@ -326,6 +361,8 @@ impl TerrainMap {
         self.write_variance_npy(&files.variance_npy)?;
         self.write_uncertainty_npy(&files.uncertainty_npy)?;
         self.write_hits_npy(&files.hits_npy)?;
+        self.write_train_count_png(&files.train_count_png)?;
+        self.write_train_count_npy(&files.train_count_npy)?;
         Ok(files)
     }
 }

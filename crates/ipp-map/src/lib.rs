@@ -61,6 +61,14 @@
 //! spare chunks with `MAP_POPULATE` (`slab` and `memory` modules); an update that opens
 //! a chunk takes a resident one.
 //!
+//! # Train counts
+//! [`TerrainMap::add_train_count`] counts a labelled image over its footprint's cells
+//! (the T-RO train-data count layer: labelled images per cell, which the T-RO planner
+//! values divide by). Like the hits it exists only as a tiled summed-area table, so
+//! [`TerrainMap::train_count_sum`] is O(1) and exact; its tables are made with the first
+//! labelled image (a map that never gets one pays nothing) and count in
+//! [`TerrainMap::memory`].
+//!
 //! # Block sums for planners
 //! [`TerrainMap::footprint_stats`] / `uncertainty_sum` / `hits_sum` /
 //! `unknown_count` are O(1) (four prefix lookups of four terms each; see the `sums`
@@ -71,9 +79,10 @@
 //! # Exports
 //! [`TerrainMap::export`] writes `semantic.png` (argmax through a palette,
 //! [`UNOBSERVED_COLOUR`] where never observed), `uncertainty.png` ([`viridis`]),
-//! `hits.png` (grey), and `semantic_mean.npy` (K, H, W) f32 (the Kalman means, or
+//! `hits.png` and `train_count.png` (grey), and `semantic_mean.npy` (K, H, W) f32 (the Kalman means, or
 //! under log-odds the per-class `sigmoid(l_k)`), `variance.npy` (under log-odds the
-//! constant `prior_variance`), `uncertainty.npy` (H, W) f32, `hits.npy` (H, W) u32. Rows are streamed (header
+//! constant `prior_variance`), `uncertainty.npy` (H, W) f32, `hits.npy` and `train_count.npy` (H, W) u32
+//! ([`TerrainMap::export_with_suffix`] appends a suffix to every name). Rows are streamed (header
 //! by `ndarray_npy::write_zeroed_npy`), so no full-size buffer is built; each file
 //! is written to a temporary and renamed.
 //!

@@ -2,7 +2,7 @@ use crate::codec;
 use crate::prefetch::prefetch;
 use crate::projection::{Measurements, Projection, RowView};
 use crate::slab::{NO_SLOT, Slab};
-use crate::sums::{EDGE, TILE, TS, TileRect, TiledSums, rebuild_sat};
+use crate::sums::{EDGE, TILE, TS, TileRect, TiledSums, add_one_over_block, rebuild_sat};
 use crate::{MapError, MapperConfig, SemanticFusion};
 use ipp_core::{CellRect, Grid, Prediction, Rect};
 use multiversion::multiversion;
@@ -33,6 +33,15 @@ pub(crate) enum Layer {
     Uncertainty,
 }
 
+/// A per-cell count layer, for row-wise export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Counts {
+    /// Updates per cell.
+    Hits,
+    /// Labelled images per cell.
+    Train,
+}
+
 /// Sums over one block of cells, the quantities the planners score footprints with.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FootprintStats {
@@ -53,9 +62,10 @@ pub struct MemoryUsage {
     pub tiles: usize,
     /// Class means, variance and uncertainty of the observed tiles.
     pub layers: usize,
-    /// Local summed-area tables of the observed tiles.
+    /// Local summed-area tables of the observed tiles (and of the train counts' tiles).
     pub tables: usize,
-    /// Dense band and coarse tables (resident from init up to about 11 500^2 cells).
+    /// Dense band and coarse tables (resident from init up to about 11 500^2 cells; the
+    /// train counts' from the first labelled image).
     pub index: usize,
 }
 
@@ -116,6 +126,12 @@ pub struct TerrainMap {
     /// Observed-cell counts (hits > 0).
     seen: TiledSums<u16>,
     updates: u64,
+    /// Train counts (labelled images per cell), like the hits only as their SAT. Made
+    /// with the first labelled image, so a map that never gets one (the IROS loop's
+    /// planners do not read it) pays nothing for its dense tables.
+    train: Option<TiledSums<u32>>,
+    /// Labelled images counted in `train`.
+    train_updates: u64,
 }
 
 /// Everything one tile of an update writes: its layer records, its local summed-area
@@ -205,6 +221,8 @@ impl TerrainMap {
             hits: TiledSums::new(nty, ntx),
             seen: TiledSums::new(nty, ntx),
             updates: 0,
+            train: None,
+            train_updates: 0,
         })
     }
 
@@ -369,6 +387,17 @@ impl TerrainMap {
                 uncertainty: prediction.uncertainty.dim().into(),
             });
         }
+        let block = self.check_footprint(footprint)?;
+        if self.updates >= MAX_UPDATES {
+            return Err(MapError::TooManyUpdates {
+                updates: self.updates,
+            });
+        }
+        Ok(block)
+    }
+
+    /// The cells of `footprint`: it must be finite, inside the map and cover a cell centre.
+    fn check_footprint(&self, footprint: &Rect) -> Result<CellRect, MapError> {
         let extent = self.grid.extent();
         let finite = [footprint.x0, footprint.y0, footprint.x1, footprint.y1]
             .iter()
@@ -390,12 +419,65 @@ impl TerrainMap {
                 gsd: self.grid.gsd,
             });
         }
-        if self.updates >= MAX_UPDATES {
+        Ok(block)
+    }
+
+    /// Counts one labelled image taken with ground footprint `footprint` (metres): the
+    /// train count of every cell of `grid.cells_of(footprint)` (the cells
+    /// [`Self::update`] fuses it into) advances by one, and its block sums stay O(1)
+    /// ([`Self::train_count_sum`]). Independent of the semantic layers: the informed
+    /// prior counts the labelled images of earlier missions, which the map never saw.
+    ///
+    /// Fails, leaving the map unchanged, on a footprint outside the map or covering no
+    /// cell centre, when the count tables are full, or when the OS refuses memory.
+    pub fn add_train_count(&mut self, footprint: &Rect) -> Result<CellRect, MapError> {
+        let block = self.check_footprint(footprint)?;
+        if self.train_updates >= MAX_UPDATES {
             return Err(MapError::TooManyUpdates {
-                updates: self.updates,
+                updates: self.train_updates,
             });
         }
+        let tiles = TileRect::of(&block);
+        let ntx = self.ntx;
+        let nty = self.slots.len() / ntx;
+        let train = self.train.get_or_insert_with(|| TiledSums::new(nty, ntx));
+        let ids: Vec<usize> = (tiles.ti0..tiles.ti1)
+            .flat_map(|ti| (tiles.tj0..tiles.tj1).map(move |tj| ti * ntx + tj))
+            .collect();
+        train.reserve(ids.iter().filter(|&&id| train.local(id).is_none()).count())?;
+        let mut delta = vec![0.0; ids.len() * EDGE];
+        for (&id, d) in ids.iter().zip(delta.chunks_mut(EDGE)) {
+            let (ti, tj) = (id / ntx, id % ntx);
+            let (ra, rb) = tile_span(block.r0, block.r1, ti);
+            let (ca, cb) = tile_span(block.c0, block.c1, tj);
+            add_one_over_block(train.local_mut(id), ra..rb, ca..cb, d);
+        }
+        train.shift(tiles, &delta);
+        train.replenish();
+        self.train_updates += 1;
         Ok(block)
+    }
+
+    /// Labelled images counted by [`Self::add_train_count`] so far.
+    #[must_use]
+    pub fn train_updates(&self) -> u64 {
+        self.train_updates
+    }
+
+    /// Sum of train counts (labelled images per cell) over `block` (clamped to the
+    /// map), O(1) and exact.
+    #[must_use]
+    pub fn train_count_sum(&self, block: &CellRect) -> u64 {
+        self.train
+            .as_ref()
+            .map_or(0, |t| t.sum(&self.clamp(block)) as u64)
+    }
+
+    /// Number of labelled images whose footprint covered a cell.
+    #[must_use]
+    pub fn train_count(&self, row: usize, col: usize) -> Option<u32> {
+        let (id, _) = self.locate(row, col)?;
+        Some(Self::count_at(self.train.as_ref(), id, row, col))
     }
 
     /// Allocates the new tiles among `ids` (and their tables) as zeros, the prior. Fails
@@ -572,11 +654,14 @@ impl TerrainMap {
     #[must_use]
     pub fn hits(&self, row: usize, col: usize) -> Option<u32> {
         let (id, _) = self.locate(row, col)?;
-        Some(
-            self.hits
-                .local(id)
-                .map_or(0, |h| hit_at(h, row % TILE, col % TILE)),
-        )
+        Some(Self::count_at(Some(&self.hits), id, row, col))
+    }
+
+    /// A cell's value in the count table `table` (hits, train counts) of tile `id`.
+    fn count_at(table: Option<&TiledSums<u32>>, id: usize, row: usize, col: usize) -> u32 {
+        table
+            .and_then(|t| t.local(id))
+            .map_or(0, |h| hit_at(h, row % TILE, col % TILE))
     }
 
     /// One map row of `layer` values into `out` (`grid.width` long).
@@ -624,9 +709,18 @@ impl TerrainMap {
 
     /// One map row of hit counts into `out` (`grid.width` long).
     pub(crate) fn hits_row(&self, row: usize, out: &mut [u32]) {
+        self.count_row(Counts::Hits, row, out);
+    }
+
+    /// One map row of the count layer `counts` into `out` (`grid.width` long).
+    pub(crate) fn count_row(&self, counts: Counts, row: usize, out: &mut [u32]) {
+        let table = match counts {
+            Counts::Hits => Some(&self.hits),
+            Counts::Train => self.train.as_ref(),
+        };
         let (ti, a) = (row / TILE, row % TILE);
         for (tj, chunk) in out.chunks_mut(TILE).enumerate() {
-            match self.hits.local(ti * self.ntx + tj) {
+            match table.and_then(|t| t.local(ti * self.ntx + tj)) {
                 Some(h) => chunk
                     .iter_mut()
                     .enumerate()
@@ -646,8 +740,14 @@ impl TerrainMap {
                     .means
                     .as_ref()
                     .map_or(0, |m| m.hi.bytes() + m.lo.bytes()),
-            tables: self.unc.local_bytes() + self.hits.local_bytes() + self.seen.local_bytes(),
-            index: self.unc.index_bytes() + self.hits.index_bytes() + self.seen.index_bytes(),
+            tables: self.unc.local_bytes()
+                + self.hits.local_bytes()
+                + self.seen.local_bytes()
+                + self.train.as_ref().map_or(0, TiledSums::local_bytes),
+            index: self.unc.index_bytes()
+                + self.hits.index_bytes()
+                + self.seen.index_bytes()
+                + self.train.as_ref().map_or(0, TiledSums::index_bytes),
         }
     }
 }
@@ -722,30 +822,7 @@ fn fuse_tile_body(t: TileUpdate<'_>, f: &Fusion<'_>) -> bool {
             *u += (mi - *u) / (n as i32 + 1) as f32;
         }
     }
-    // Each row below ra gains min(a - ra, rb - ra) * min(b - ca, len): the
-    // increment row grows by `widths` per block row, then stays (adds only: SSE2
-    // has no 32-bit lane multiply).
-    let mut widths = [0u32; TS];
-    for (b, w) in widths.iter_mut().enumerate().skip(ca + 1) {
-        *w = (b - ca).min(len) as u32;
-    }
-    let mut increment = [0u32; TS];
-    for a in ra + 1..=TILE {
-        if a <= rb {
-            increment
-                .iter_mut()
-                .zip(&widths)
-                .for_each(|(i, &w)| *i += w);
-        }
-        t.hits[a * TS..(a + 1) * TS]
-            .iter_mut()
-            .zip(&increment)
-            .for_each(|(v, &i)| *v += i);
-        t.hits_delta[a] = f64::from(increment[TILE]);
-    }
-    for (d, &i) in t.hits_delta[TS..].iter_mut().zip(&increment) {
-        *d = f64::from(i);
-    }
+    add_one_over_block(t.hits, ra..rb, ca..cb, t.hits_delta);
     if fresh {
         let hits = &*t.hits;
         let observed = |a, b| f64::from(u8::from(hit_at(hits, a, b) > 0));

@@ -278,6 +278,42 @@ pub(crate) fn rebuild_sat<V, F>(
     }
 }
 
+/// Adds 1 to every cell of the tile-local block `rows x cols` of the count SAT `sat`
+/// (hits, train counts), writing the changes of the table's edges to `delta` ([`EDGE`]
+/// values, see there). Each SAT row `a` below the block's first row gains
+/// `min(a - ra, rb - ra) * min(b - ca, len)`: the increment row grows by `widths` per
+/// block row, then stays (adds only: SSE2 has no 32-bit lane multiply).
+#[inline(always)] // so that it is compiled into the AVX2 clone of the update kernel
+pub(crate) fn add_one_over_block(
+    sat: &mut [u32],
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
+    delta: &mut [f64],
+) {
+    let (ra, rb, ca, len) = (rows.start, rows.end, cols.start, cols.len());
+    let mut widths = [0u32; TS];
+    for (b, w) in widths.iter_mut().enumerate().skip(ca + 1) {
+        *w = (b - ca).min(len) as u32;
+    }
+    let mut increment = [0u32; TS];
+    for a in ra + 1..=TILE {
+        if a <= rb {
+            increment
+                .iter_mut()
+                .zip(&widths)
+                .for_each(|(i, &w)| *i += w);
+        }
+        sat[a * TS..(a + 1) * TS]
+            .iter_mut()
+            .zip(&increment)
+            .for_each(|(v, &i)| *v += i);
+        delta[a] = f64::from(increment[TILE]);
+    }
+    for (d, &i) in delta[TS..].iter_mut().zip(&increment) {
+        *d = f64::from(i);
+    }
+}
+
 /// Exact conversion back from the f64 accumulator (integers stay integers).
 pub(crate) trait FromF64 {
     fn from_f64(v: f64) -> Self;

@@ -19,6 +19,7 @@ fn map_fused(w: usize, h: usize, gsd: f64, k: usize, fusion: SemanticFusion) -> 
         class_number: k,
         prior_variance: 0.1,
         fusion,
+        ..MapperConfig::default()
     })
     .unwrap()
 }
@@ -425,7 +426,7 @@ fn export_round_trips(fusion: SemanticFusion) {
     assert_eq!(hits[(70, 45)], 1);
     assert_eq!(hits[(0, 0)], 0);
     // No temporary files are left behind.
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 7);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 9);
     // A folder that cannot be made (its parent is a file) fails with the path.
     let err = m
         .write_hits_npy(&dir.path().join("hits.npy/inside.npy"))
@@ -562,4 +563,64 @@ fn huge_map_tables_stay_lazy() {
         let grown = after.saturating_sub(before);
         assert!(grown < 512 << 20, "RSS grew by {grown} B");
     }
+}
+
+/// Train counts: each labelled footprint adds 1 over its cells, across tiles; block sums
+/// are exact, the semantic layers and hits untouched, exports and memory include them.
+#[test]
+fn train_counts_sum_over_blocks_and_export() {
+    let mut m = map(150, 100, 1.0, 7);
+    assert_eq!(m.train_count_sum(&m.grid().all()), 0);
+    let before = m.memory().total();
+    // Cells 0..4 x 0..4 and, across the tile border at 64, rows 2..6 x cols 60..70.
+    m.add_train_count(&Rect::new(0.0, 0.0, 4.0, 4.0)).unwrap();
+    m.add_train_count(&Rect::new(60.0, 2.0, 70.0, 6.0)).unwrap();
+    m.add_train_count(&Rect::new(2.0, 2.0, 4.0, 4.0)).unwrap();
+    assert_eq!(m.train_updates(), 3);
+    assert_eq!((m.updates(), m.hits_sum(&m.grid().all())), (0, 0));
+    assert_eq!(m.train_count(3, 3), Some(2));
+    assert_eq!(m.train_count(0, 0), Some(1));
+    assert_eq!(m.train_count(5, 65), Some(1));
+    assert_eq!(m.train_count(6, 65), Some(0));
+    assert_eq!(m.train_count(100, 0), None);
+    // 16 + 40 + 4 cells in all; the 3x3 block r 1..4, c 1..4 holds 9 + 4 (the overlap).
+    assert_eq!(m.train_count_sum(&m.grid().all()), 60);
+    let block = CellRect {
+        r0: 1,
+        c0: 1,
+        r1: 4,
+        c1: 4,
+    };
+    assert_eq!(m.train_count_sum(&block), 13);
+    let border = CellRect {
+        r0: 0,
+        c0: 62,
+        r1: 100,
+        c1: 66,
+    };
+    assert_eq!(m.train_count_sum(&border), 16);
+    assert!(m.memory().total() > before);
+    assert!(matches!(
+        m.add_train_count(&Rect::new(140.0, 0.0, 160.0, 4.0)),
+        Err(MapError::FootprintOutside { .. })
+    ));
+    assert_eq!(m.train_updates(), 3);
+
+    let dir = tempfile::tempdir().unwrap();
+    let files = m
+        .export_with_suffix(dir.path(), &ipp_core::Palette::potsdam(), "_prior")
+        .unwrap();
+    assert_eq!(
+        files.train_count_npy,
+        dir.path().join("train_count_prior.npy")
+    );
+    let counts: Array2<u32> = ndarray_npy::read_npy(&files.train_count_npy).unwrap();
+    assert_eq!(counts.dim(), (100, 150));
+    assert_eq!(counts.iter().map(|&v| u64::from(v)).sum::<u64>(), 60);
+    assert_eq!(counts[(3, 3)], 2);
+    let png = image::open(&files.train_count_png).unwrap().to_luma8();
+    assert_eq!(
+        (png.get_pixel(3, 3).0[0], png.get_pixel(0, 0).0[0]),
+        (255, 127)
+    );
 }
