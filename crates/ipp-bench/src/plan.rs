@@ -92,6 +92,7 @@ impl BenchConfig {
             sensor: CameraConfig {
                 resolution: [pixels, pixels],
                 angle: [45.0, 45.0],
+                ..CameraConfig::default()
             },
             planner: PlannerConfig {
                 budget,

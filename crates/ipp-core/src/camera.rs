@@ -1,8 +1,9 @@
-use crate::config_error::ensure;
+use crate::config_error::{ensure, positive};
 use crate::{ConfigError, CoreError, Pose, Rect, Result, WithinSection};
 use serde::{Deserialize, Serialize};
 
-/// Camera as configured (reference key names: `sensor.resolution`, `sensor.angle`).
+/// Camera as configured (reference key names: `sensor.resolution`, `sensor.angle`,
+/// and the T-RO `sensor.frequency`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraConfig {
@@ -11,6 +12,9 @@ pub struct CameraConfig {
     /// Field-of-view HALF angle `[along x, along y]` in degrees, as the reference
     /// uses it: half footprint = z * tan(angle).
     pub angle: [f64; 2],
+    /// Images per second of the continuous sensor stream (T-RO `sensor.frequency`,
+    /// 0.2 Hz), taken between waypoints when `mapper.map_continuous_sensor_stream` is on.
+    pub frequency: f64,
 }
 
 impl Default for CameraConfig {
@@ -18,6 +22,7 @@ impl Default for CameraConfig {
         Self {
             resolution: [400, 400],
             angle: [45.0, 45.0],
+            frequency: 0.2,
         }
     }
 }
@@ -36,7 +41,9 @@ impl CameraConfig {
             "angle",
             self.angle,
             "both must lie in (0, 90) degrees (it is the half angle)",
-        )
+        )?;
+        // Checked whether the stream is on or not: a wrong value is a mistake either way.
+        positive("frequency", self.frequency)
     }
 }
 
@@ -166,8 +173,8 @@ mod tests {
     #[test]
     fn bad_camera_config_is_rejected() {
         let bad = CameraConfig {
-            resolution: [400, 400],
             angle: [90.0, 45.0],
+            ..CameraConfig::default()
         };
         assert_eq!(
             Camera::new(&bad).unwrap_err().to_string(),
@@ -175,12 +182,20 @@ mod tests {
         );
         let bad = CameraConfig {
             resolution: [0, 400],
-            angle: [45.0, 45.0],
+            ..CameraConfig::default()
         };
         let err = bad.validate().unwrap_err();
         assert_eq!(
             (err.key.as_str(), err.value.as_str()),
             ("resolution", "[0, 400]")
+        );
+        let bad = CameraConfig {
+            frequency: f64::NAN,
+            ..CameraConfig::default()
+        };
+        assert_eq!(
+            Camera::new(&bad).unwrap_err().to_string(),
+            "config error: sensor.frequency = NaN: must be positive and finite"
         );
     }
 }

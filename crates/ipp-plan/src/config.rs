@@ -131,6 +131,20 @@ pub enum StartPosition {
     Corner(Corner),
 }
 
+/// How the frontier and MCTS planners value a footprint (`planner.value_rule`; our key,
+/// the reference has no switch: each code base has its own rule).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValueRule {
+    /// The IROS rules: frontier `uncertainty / hits`; MCTS steps
+    /// `MI / (H + 1) / ((t + 1) / B)` and the most visited root child.
+    #[default]
+    Iros,
+    /// The T-RO rules: score (unknown cells at `unknown_uncertainty`) over train counts
+    /// + 1, no flight-time term; MCTS takes the root child of the highest mean return.
+    Tro,
+}
+
 /// Discrete MCTS (T-RO `discrete_mcts` keys). The horizon is the shared `horizon_length`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -286,6 +300,13 @@ pub struct PlannerConfig {
     pub global_random: GlobalRandomConfig,
     /// Local random planner parameters.
     pub local_random: LocalRandomConfig,
+    /// Value rule of the frontier and MCTS planners (`iros` or `tro`); the other
+    /// planners have one rule each and ignore it.
+    pub value_rule: ValueRule,
+    /// Before each mission after the first, replay every earlier measurement through
+    /// the retrained network into the fresh map (T-RO `informed_map_prior`); the
+    /// mission loop does it, the planners only see the map.
+    pub informed_map_prior: bool,
 }
 
 impl Default for PlannerConfig {
@@ -311,6 +332,8 @@ impl Default for PlannerConfig {
             mcts: MctsConfig::default(),
             global_random: GlobalRandomConfig::default(),
             local_random: LocalRandomConfig::default(),
+            value_rule: ValueRule::Iros,
+            informed_map_prior: false,
         }
     }
 }
@@ -437,6 +460,20 @@ mod tests {
         );
         assert_eq!(c.mcts.num_simulations, 10);
         assert_eq!(c.mcts.discount_factor, 0.99);
+        assert_eq!(
+            (c.value_rule, c.informed_map_prior),
+            (ValueRule::Iros, false)
+        );
+        let c: PlannerConfig =
+            serde_yaml_ng::from_str("value_rule: tro\ninformed_map_prior: true").unwrap();
+        assert_eq!((c.value_rule, c.informed_map_prior), (ValueRule::Tro, true));
+        type Doc = std::collections::BTreeMap<String, PlannerConfig>;
+        let err = serde_yaml_ng::from_str::<Doc>("planner:\n  value_rule: rtx\n").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("planner.value_rule: unknown variant `rtx`"),
+            "{err}"
+        );
         let c: PlannerConfig =
             serde_yaml_ng::from_str("type: coverage\nstarting_position: [1, 2, 3]").unwrap();
         assert_eq!(c.kind, PlannerKind::Lawnmower);
@@ -595,6 +632,7 @@ mod tests {
         let cam = Camera::new(&CameraConfig {
             resolution: [32, 32],
             angle: [45.0, 45.0],
+            ..CameraConfig::default()
         })
         .unwrap();
         let world = Rect::new(0.0, 0.0, 120.0, 120.0);

@@ -7,15 +7,20 @@
 //! on their shared edge. Their centres, clipped to the valid area, are the candidates, so
 //! candidates lie within half a block of the boundary and one block apart along it (the paper's
 //! "every 15 m"; the reference code took every 100th OpenCV contour point of the outer contour
-//! only). Value = uncertainty sum / hit sum in the candidate's footprint (reference).
+//! only). Value = uncertainty sum / hit sum in the candidate's footprint (reference); under
+//! [`ValueRule::Tro`] the T-RO value: uncertainty with never-hit cells at
+//! `unknown_uncertainty`, over the footprint's train counts + 1.
 use crate::planner::clamp_to;
-use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
+use crate::reward::{Observed, RewardModel};
+use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind, ValueRule};
 use ipp_core::{CellRect, Pose};
 
 #[derive(Debug, Clone)]
 pub struct FrontierPlanner {
     step: f64,
     altitude: f64,
+    rule: ValueRule,
+    model: RewardModel,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +36,11 @@ impl FrontierPlanner {
         Self {
             step: cfg.frontier_step_size,
             altitude: cfg.altitude,
+            rule: cfg.value_rule,
+            model: RewardModel {
+                unknown_uncertainty: cfg.unknown_uncertainty,
+                budget: cfg.budget,
+            },
         }
     }
 
@@ -103,11 +113,21 @@ impl Planner for FrontierPlanner {
                 continue;
             }
             let cells = ctx.cells(&pose);
-            let hits = ctx.map.hit_sum(&cells);
-            if hits <= 0.0 {
-                continue;
-            }
-            let value = ctx.map.uncertainty_sum(&cells) / hits;
+            let value = match self.rule {
+                ValueRule::Iros => {
+                    let hits = ctx.map.hit_sum(&cells);
+                    if hits <= 0.0 {
+                        continue;
+                    }
+                    ctx.map.uncertainty_sum(&cells) / hits
+                }
+                ValueRule::Tro => {
+                    let observed = Observed::of(ctx.map, &cells);
+                    self.model
+                        .terms(ctx.map, &cells, &observed, &[])
+                        .tro_value()
+                }
+            };
             if best.is_none_or(|(v, _)| value > v) {
                 best = Some((value, pose));
             }

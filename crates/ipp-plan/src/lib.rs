@@ -36,6 +36,13 @@
 //!   direction and length in `[min_radius, max_radius]` from the current pose); before it
 //!   was implemented the name was an alias of the IROS `random` (uniform poses in the valid
 //!   area), which keeps that name only.
+//! - `value_rule: tro` gives the frontier and MCTS planners the T-RO values (score over
+//!   train counts + 1, see [`ValueRule`]); `iros`, the default, keeps the rules above.
+//!   Under `tro` the simulated earlier steps of an MCTS path add to the train counts of
+//!   later steps (they would be labelled), as they add hits under `iros`, and every
+//!   candidate is valued (the IROS frontier skips never-hit footprints, whose
+//!   `uncertainty / hits` is undefined). The T-RO MCTS code raises on every replan
+//!   (it calls a 2-argument method with 3 arguments); ours runs.
 //! - `local_random` ([`LocalRandomPlanner`]) ends the mission when none of its 4 moves is
 //!   in the valid area and the budget; the T-RO code raises an error there.
 
@@ -58,7 +65,7 @@ mod testutil;
 
 pub use config::{
     Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, PlannerConfig, PlannerKind,
-    StartPosition,
+    StartPosition, ValueRule,
 };
 pub use error::PlanError;
 pub use frontier::FrontierPlanner;

@@ -12,9 +12,13 @@
 //! uniformly random (or, with probability `eps_greedy_prob`, greedy) valid actions to the
 //! horizon; backpropagation of the discounted return through every node of the path. The
 //! answer is the root child visited most (ties: higher mean return).
+//!
+//! Under [`ValueRule::Tro`] a step's reward is the T-RO value (score over train counts
+//! + 1, no flight-time term, [`StepTerms::tro_value`](crate::reward::StepTerms::tro_value))
+//! and the answer is the root child of the highest mean return (ties: more visits).
 use crate::planner::{MissionRng, clamp_to};
 use crate::reward::{Observed, RewardModel};
-use crate::{MctsConfig, PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
+use crate::{MctsConfig, PlanContext, PlanError, Planner, PlannerConfig, PlannerKind, ValueRule};
 use ipp_core::{CellRect, Pose, Rect};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -25,6 +29,7 @@ pub struct MctsPlanner {
     horizon: usize,
     params: MctsConfig,
     model: RewardModel,
+    rule: ValueRule,
     rng: MissionRng,
 }
 
@@ -93,9 +98,11 @@ impl Search<'_, '_> {
             &self.path,
         );
         (
-            self.planner
-                .model
-                .value(terms, self.ctx.uav.flight_time(from, to)),
+            self.planner.model.step_value(
+                self.planner.rule,
+                terms,
+                self.ctx.uav.flight_time(from, to),
+            ),
             cells,
         )
     }
@@ -228,6 +235,7 @@ impl MctsPlanner {
                 unknown_uncertainty: cfg.unknown_uncertainty,
                 budget: cfg.budget,
             },
+            rule: cfg.value_rule,
             rng: MissionRng::new(cfg.seed),
         }
     }
@@ -271,7 +279,10 @@ impl Planner for MctsPlanner {
             .children
             .iter()
             .map(|&c| &search.nodes[c])
-            .max_by(|a, b| a.visits.cmp(&b.visits).then(a.mean().total_cmp(&b.mean())))
+            .max_by(|a, b| match self.rule {
+                ValueRule::Iros => a.visits.cmp(&b.visits).then(a.mean().total_cmp(&b.mean())),
+                ValueRule::Tro => a.mean().total_cmp(&b.mean()).then(a.visits.cmp(&b.visits)),
+            })
             .map(|n| n.pose);
         drop(search);
         *self.rng.for_mission(ctx.mission) = rng;

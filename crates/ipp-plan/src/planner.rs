@@ -17,6 +17,9 @@ pub trait FootprintSums {
     fn hit_sum(&self, cells: &CellRect) -> f64;
     /// Number of cells in `cells` never hit.
     fn unknown_count(&self, cells: &CellRect) -> f64;
+    /// Sum of train counts (labelled images per cell) over `cells`: the T-RO values'
+    /// denominator ([`ValueRule::Tro`](crate::ValueRule::Tro)).
+    fn train_count_sum(&self, cells: &CellRect) -> f64;
 }
 
 /// Everything a planner may look at when it replans.

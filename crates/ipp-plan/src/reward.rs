@@ -17,7 +17,12 @@
 //! A step's value is `MI / (H + 1) / ((t + 1) / B)` with `t` its flight time and `B` the mission
 //! budget (the greedy criterion); a path's value is the same ratio of the sums over its steps,
 //! with `t` the flight time of the whole path from the current pose (the paper's Eq. for CMA-ES).
-use crate::{FootprintSums, PlanContext};
+//!
+//! The T-RO rule ([`ValueRule::Tro`], frontier and MCTS) values a step by
+//! `MI / (T + 1)` with `T` the train counts (labelled images per cell) over the footprint
+//! plus the simulated earlier steps' overlaps (each of those images would be labelled):
+//! the same terms, another denominator, no flight-time factor.
+use crate::{FootprintSums, PlanContext, ValueRule};
 use ipp_core::{CellRect, Pose};
 use std::ops::AddAssign;
 
@@ -27,6 +32,8 @@ pub struct Observed {
     pub uncertainty: f64,
     pub hits: f64,
     pub unknown: f64,
+    /// Train counts (labelled images per cell).
+    pub train: f64,
 }
 
 impl Observed {
@@ -36,6 +43,7 @@ impl Observed {
             uncertainty: map.uncertainty_sum(cells),
             hits: map.hit_sum(cells),
             unknown: map.unknown_count(cells),
+            train: map.train_count_sum(cells),
         }
     }
 }
@@ -47,12 +55,23 @@ pub struct StepTerms {
     pub uncertainty: f64,
     /// Real plus simulated hits.
     pub hits: f64,
+    /// Real train counts plus the simulated steps' overlaps (the T-RO denominator).
+    pub train: f64,
 }
 
 impl AddAssign for StepTerms {
     fn add_assign(&mut self, o: Self) {
         self.uncertainty += o.uncertainty;
         self.hits += o.hits;
+        self.train += o.train;
+    }
+}
+
+impl StepTerms {
+    /// The T-RO value `MI / (T + 1)`.
+    #[must_use]
+    pub fn tro_value(&self) -> f64 {
+        self.uncertainty / (self.train + 1.0)
     }
 }
 
@@ -97,6 +116,7 @@ impl RewardModel {
         StepTerms {
             uncertainty: observed.uncertainty + self.unknown_uncertainty * still_unknown,
             hits: observed.hits + simulated_hits,
+            train: observed.train + simulated_hits,
         }
     }
 
@@ -104,6 +124,15 @@ impl RewardModel {
     #[must_use]
     pub fn value(&self, terms: StepTerms, flight_time: f64) -> f64 {
         terms.uncertainty / (terms.hits + 1.0) / ((flight_time + 1.0) / self.budget)
+    }
+
+    /// A step's value under `rule`: [`Self::value`] (IROS) or [`StepTerms::tro_value`].
+    #[must_use]
+    pub fn step_value(&self, rule: ValueRule, terms: StepTerms, flight_time: f64) -> f64 {
+        match rule {
+            ValueRule::Iros => self.value(terms, flight_time),
+            ValueRule::Tro => terms.tro_value(),
+        }
     }
 
     /// Value of flying `path` from `ctx.pose`; 0 when the path exceeds the remaining budget.
@@ -206,5 +235,53 @@ mod tests {
         assert!((t.uncertainty - 0.3).abs() < 1e-12 && t.hits == 2.0);
         // 0.3 / 3 / ((4 + 1) / 10) = 0.2
         assert!((model.value(t, 4.0) - 0.2).abs() < 1e-12);
+        assert!((model.step_value(ValueRule::Iros, t, 4.0) - 0.2).abs() < 1e-12);
+    }
+
+    /// T-RO denominators: train counts + 1 (plus the simulated steps' overlaps), no
+    /// flight-time factor, unknown cells at the prior value.
+    #[test]
+    fn hand_computed_tro_step_value() {
+        // Row 0 observed (uncertainty 0.5, one hit each), rows 1-3 unknown; train
+        // counts 2 on cell (0, 0) and 1 on (1, 1).
+        let row0 = [CellRect {
+            r0: 0,
+            c0: 0,
+            r1: 1,
+            c1: 4,
+        }];
+        let mut train = Array2::zeros((4, 4));
+        train[(0, 0)] = 2.0;
+        train[(1, 1)] = 1.0;
+        let map = DenseMap::observed(4, 4, 1.0, &row0, |_, _| 0.5).with_train(&train);
+        let model = RewardModel {
+            unknown_uncertainty: 0.15,
+            budget: 10.0,
+        };
+        let cells = CellRect {
+            r0: 0,
+            c0: 0,
+            r1: 2,
+            c1: 2,
+        };
+        let observed = Observed::of(&map, &cells);
+        assert_eq!(
+            (observed.train, observed.hits, observed.unknown),
+            (3.0, 2.0, 2.0)
+        );
+        let t = model.terms(&map, &cells, &observed, &[]);
+        // (0.5 + 0.5 + 2 x 0.15) / (3 + 1) = 1.3 / 4
+        assert!((t.tro_value() - 0.325).abs() < 1e-12);
+        assert!((model.step_value(ValueRule::Tro, t, 99.0) - 0.325).abs() < 1e-12);
+        // An earlier simulated step over the left column: 2 more train counts, and its
+        // unknown cell (1, 0) now counts 0: (0.5 + 0.5 + 0.15) / (3 + 2 + 1).
+        let earlier = [CellRect {
+            r0: 0,
+            c0: 0,
+            r1: 4,
+            c1: 1,
+        }];
+        let t = model.terms(&map, &cells, &observed, &earlier);
+        assert!((t.tro_value() - 1.15 / 6.0).abs() < 1e-12);
     }
 }

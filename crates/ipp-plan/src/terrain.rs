@@ -16,4 +16,7 @@ impl FootprintSums for TerrainMap {
     fn unknown_count(&self, cells: &CellRect) -> f64 {
         TerrainMap::unknown_count(self, cells) as f64
     }
+    fn train_count_sum(&self, cells: &CellRect) -> f64 {
+        TerrainMap::train_count_sum(self, cells) as f64
+    }
 }

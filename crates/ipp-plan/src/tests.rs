@@ -18,6 +18,7 @@ fn scene(seed: u64, observed: &[(f64, f64)]) -> Scene {
     let camera = Camera::new(&CameraConfig {
         resolution: [40, 40],
         angle: [45.0, 45.0],
+        ..CameraConfig::default()
     })
     .unwrap();
     let world = Rect::new(0.0, 0.0, 300.0, 300.0);
@@ -206,6 +207,7 @@ fn frontier_goes_to_the_uncertain_side_of_the_boundary() {
     let camera = Camera::new(&CameraConfig {
         resolution: [40, 40],
         angle: [45.0, 45.0],
+        ..CameraConfig::default()
     })
     .unwrap();
     let grid = ipp_core::Grid::new(1.5, 200, 200).unwrap();
@@ -398,4 +400,96 @@ fn tro_random_planners_replay_their_missions() {
         let again = planner.replan(&s.ctx(start, 600.0, 1)).unwrap();
         assert_eq!(again, Some(first[0]), "{kind}");
     }
+}
+
+/// `value_rule: tro` frontier: the IROS rule goes to the more uncertain side, the T-RO
+/// rule away from it when labels cover it (its train counts divide the value).
+#[test]
+fn tro_frontier_avoids_where_labels_exist() {
+    let camera = Camera::new(&CameraConfig {
+        resolution: [40, 40],
+        ..CameraConfig::default()
+    })
+    .unwrap();
+    let grid = ipp_core::Grid::new(1.5, 200, 200).unwrap();
+    let left = grid.cells_of(&camera.footprint(&Pose::new(60.0, 150.0, 30.0)));
+    let right = grid.cells_of(&camera.footprint(&Pose::new(240.0, 150.0, 30.0)));
+    let train = Array2::from_shape_fn((200, 200), |(_, c)| if c > 100 { 50.0 } else { 0.0 });
+    let mut s = scene(0, &[]);
+    s.map = DenseMap::observed(200, 200, 1.5, &[left, right], |_, c| {
+        if c > 100 { 0.9 } else { 0.1 }
+    })
+    .with_train(&train);
+    let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 1000.0, 0);
+    let plan = |rule| {
+        let cfg = PlannerConfig {
+            value_rule: rule,
+            ..small_config(PlannerKind::Frontier, 0)
+        };
+        build_planner(&cfg).unwrap().replan(&ctx).unwrap().unwrap()
+    };
+    assert!(plan(ValueRule::Iros).x > 150.0);
+    assert!(plan(ValueRule::Tro).x < 150.0);
+}
+
+/// `value_rule: tro` MCTS with a horizon of one step: each root child's mean return is
+/// its step reward, so the answer is the move of the highest brute-force T-RO value
+/// `(observed MI + 0.15 x unknown cells) / (train counts + 1)`.
+#[test]
+fn tro_mcts_picks_the_move_of_the_highest_hand_computed_value() {
+    let grid = ipp_core::Grid::new(1.5, 200, 200).unwrap();
+    let mut s = scene(3, &[(150.0, 150.0), (150.0, 90.0)]);
+    // Fewer labels towards the bottom right; the observed cells (uncertainty up to
+    // 16/17) above the start compete with the unknown ones below it.
+    let train = Array2::from_shape_fn((200, 200), |(r, c)| ((400 - r - c) / 40) as f64);
+    let blocks: Vec<CellRect> = [(150.0, 150.0), (150.0, 90.0)]
+        .iter()
+        .map(|&(x, y)| grid.cells_of(&s.camera.footprint(&Pose::new(x, y, 30.0))))
+        .collect();
+    s.map = DenseMap::observed(200, 200, 1.5, &blocks, |r, c| {
+        ((r * 7 + c * 13 + 3) % 17) as f64 / 17.0
+    })
+    .with_train(&train);
+    let start = Pose::new(150.0, 150.0, 30.0);
+    let ctx = s.ctx(start, 1000.0, 0);
+    let hand = |pose: &Pose| {
+        let b = ctx.cells(pose);
+        let (mut score, mut labels) = (0.0, 0.0);
+        for r in b.r0..b.r1 {
+            for c in b.c0..b.c1 {
+                score += if s.map.hits[(r, c)] > 0.0 {
+                    s.map.mi[(r, c)]
+                } else {
+                    0.15
+                };
+                labels += train[(r, c)];
+            }
+        }
+        score / (labels + 1.0)
+    };
+    let moves = [(60.0, 0.0), (-60.0, 0.0), (0.0, 60.0), (0.0, -60.0)]
+        .map(|(dx, dy)| Pose::new(start.x + dx, start.y + dy, 30.0));
+    let best = *moves
+        .iter()
+        .max_by(|a, b| hand(a).total_cmp(&hand(b)))
+        .unwrap();
+    let values = moves.map(|m| hand(&m));
+    let mut sorted = values;
+    sorted.sort_by(f64::total_cmp);
+    assert!(
+        sorted[3] > sorted[2] * 1.01,
+        "a clear best move: {values:?}"
+    );
+    let cfg = PlannerConfig {
+        value_rule: ValueRule::Tro,
+        horizon_length: 1,
+        mcts: MctsConfig {
+            step_sizes: vec![60.0],
+            num_simulations: 40,
+            ..MctsConfig::default()
+        },
+        ..small_config(PlannerKind::Mcts, 0)
+    };
+    let next = build_planner(&cfg).unwrap().replan(&ctx).unwrap().unwrap();
+    assert!(near(next, best), "{next} instead of {best}: {values:?}");
 }

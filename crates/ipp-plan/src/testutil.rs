@@ -12,6 +12,7 @@ pub(crate) struct DenseMap {
     sat_mi: SummedAreaTable,
     sat_hits: SummedAreaTable,
     sat_unknown: SummedAreaTable,
+    sat_train: SummedAreaTable,
 }
 
 impl DenseMap {
@@ -23,9 +24,16 @@ impl DenseMap {
             sat_mi: SummedAreaTable::new(mi.view()),
             sat_hits: SummedAreaTable::new(hits.view()),
             sat_unknown: SummedAreaTable::new(unknown.view()),
+            sat_train: SummedAreaTable::new(Array2::<f64>::zeros((h, w)).view()),
             mi,
             hits,
         }
+    }
+
+    /// The map with train counts `train` (labelled images per cell).
+    pub fn with_train(mut self, train: &Array2<f64>) -> Self {
+        self.sat_train = SummedAreaTable::new(train.view());
+        self
     }
 
     /// About half the cells hit 1-3 times with uncertainty in [0, 1); the rest unknown.
@@ -78,5 +86,8 @@ impl FootprintSums for DenseMap {
     }
     fn unknown_count(&self, cells: &CellRect) -> f64 {
         self.sat_unknown.sum(cells)
+    }
+    fn train_count_sum(&self, cells: &CellRect) -> f64 {
+        self.sat_train.sum(cells)
     }
 }

@@ -217,6 +217,7 @@ mod tests {
         let cfg = CameraConfig {
             resolution: [20, 20],
             angle: [45.0, 45.0],
+            ..CameraConfig::default()
         };
         let cam = SimulatedCamera::new(w.clone(), &cfg).unwrap();
         let cap = cam.render(&Pose::new(3.0, 3.0, 3.0)).unwrap();
@@ -243,6 +244,7 @@ mod tests {
         let cfg = CameraConfig {
             resolution: [8, 8],
             angle: [45.0, 45.0],
+            ..CameraConfig::default()
         };
         let cap = SimulatedCamera::new(w, &cfg)
             .unwrap()
@@ -269,7 +271,7 @@ mod tests {
         #[test]
         fn any_valid_pose_renders_at_sensor_resolution(x in 0.0f64..1.0, y in 0.0f64..1.0, z in 2.0f64..40.0) {
             let w = world(700, 600, 0.15);
-            let cfg = CameraConfig { resolution: [32, 24], angle: [45.0, 30.0] };
+            let cfg = CameraConfig { resolution: [32, 24], angle: [45.0, 30.0], ..CameraConfig::default() };
             let cam = SimulatedCamera::new(w.clone(), &cfg).unwrap();
             let area = cam.camera().valid_positions(&w.extent(), z, 0.0);
             prop_assume!(area.x1 > area.x0 && area.y1 > area.y0);

@@ -305,6 +305,7 @@ mod tests {
         let cfg = CameraConfig {
             resolution: [8, 8],
             angle: [45.0, 45.0],
+            ..CameraConfig::default()
         };
         SimulatedCamera::new(world, &cfg).unwrap()
     }
