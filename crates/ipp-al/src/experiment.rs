@@ -4,7 +4,7 @@
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and
 //! ends with the same result as an uninterrupted one.
 
-use crate::mission::{MissionSpec, MissionStore, fly, write_poses};
+use crate::mission::{MissionSpec, MissionStore, fly, replay_prior, write_poses};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
@@ -70,10 +70,21 @@ impl MissionStore for RunStore<'_> {
     }
 
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
-        let path = self.dir.pair(index).0;
-        Ok(image::open(&path)
-            .map_err(|cause| AlError::Image { path, cause })?
-            .to_rgb8())
+        load_rgb(self.dir.pair(index).0)
+    }
+
+    fn store_stream(
+        &mut self,
+        mission: usize,
+        index: usize,
+        image: &RgbImage,
+    ) -> Result<(), AlError> {
+        let path = self.dir.stream(mission, index);
+        write_png(&path, image).map_err(|e| AlError::io(&path, e))
+    }
+
+    fn load_stream(&self, mission: usize, index: usize) -> Result<RgbImage, AlError> {
+        load_rgb(self.dir.stream(mission, index))
     }
 
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
@@ -87,14 +98,18 @@ impl MissionStore for RunStore<'_> {
     }
 }
 
+fn load_rgb(path: std::path::PathBuf) -> Result<RgbImage, AlError> {
+    Ok(image::open(&path)
+        .map_err(|cause| AlError::Image { path, cause })?
+        .to_rgb8())
+}
+
 /// Loads the stored pairs `0..n`.
 fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
     (0..n)
         .map(|i| {
             let (ip, lp) = dir.pair(i);
-            let image = image::open(&ip)
-                .map_err(|cause| AlError::Image { path: ip, cause })?
-                .to_rgb8();
+            let image = load_rgb(ip)?;
             let label = image::open(&lp)
                 .map_err(|cause| AlError::Image { path: lp, cause })?
                 .to_luma8();
@@ -189,13 +204,28 @@ pub fn run(
                 uav: &cfg.planner.uav_specifications,
                 world,
                 run_seed: cfg.seed,
+                stream_frequency: cfg
+                    .mapper
+                    .map_continuous_sensor_stream
+                    .then_some(cfg.simulator.sensor.frequency),
             };
+            let out = dir.mission(mission);
+            let earlier = state.missions[..mission].to_vec();
             let mut store = RunStore {
                 dir,
                 state: &mut state,
                 progress,
                 stop,
             };
+            if cfg.planner.informed_map_prior && mission > 0 {
+                // Redone in full on a resume: the map is not journaled, the replay is
+                // deterministic.
+                let n = replay_prior(&spec, learner.segmenter(), &mut map, &earlier, &store)?;
+                progress.message(&format!(
+                    "mission {mission}: informed prior from {n} earlier images"
+                ));
+                map.export_with_suffix(&out, palette, "_prior")?;
+            }
             fly(
                 &spec,
                 sensor,
@@ -206,7 +236,6 @@ pub fn run(
                 first_pair,
                 &mut store,
             )?;
-            let out = dir.mission(mission);
             let files = map.export(&out, palette)?;
             write_poses(&out, &log)?;
             write_path_png(&files.semantic_png, &log, map.grid(), &camera)?;

@@ -4,11 +4,18 @@
 //! [`fly`] from its journal: the logged steps are replayed (stored image ->
 //! segment -> map -> replan) and each replanned pose is checked against the one
 //! the journal recorded, then flying goes on live.
-
-use crate::{AlError, MissionLog, StepRecord, seeds};
+//!
+//! With the continuous sensor stream on ([`MissionSpec::stream_frequency`]) every hop
+//! also maps unlabelled images at [`stream_poses`]; they are stored in the run folder
+//! before the journal counts them ([`StepRecord::stream`]), so a resume replays them
+//! from disk and the informed prior ([`replay_prior`]) of later missions can too.
+//!
+//! Every image enters a map through one function, [`map_image`].
+use crate::seeds::{self, Stream};
+use crate::{AlError, MissionLog, StepRecord};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::write_atomic;
-use ipp_core::{Camera, Pose, Rect, Segmenter, Sensor, UavSpec};
+use ipp_core::{Camera, Pose, Prediction, Rect, Segmenter, Sensor, UavSpec};
 use ipp_map::TerrainMap;
 use ipp_plan::{PlanContext, Planner};
 use std::path::Path;
@@ -23,6 +30,9 @@ pub struct MissionSpec<'a> {
     pub uav: &'a UavSpec,
     pub world: Rect,
     pub run_seed: u64,
+    /// Images per second of the continuous sensor stream (`simulator.sensor.frequency`);
+    /// `None` while `mapper.map_continuous_sensor_stream` is off.
+    pub stream_frequency: Option<f64>,
 }
 
 /// Where collected pairs go and how the journal is committed; the experiment
@@ -37,10 +47,87 @@ pub trait MissionStore {
     ) -> Result<(), AlError>;
     /// Loads a stored pair's image, for replay.
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError>;
+    /// Stores stream image number `index` of `mission` durably (before the journal
+    /// counts it).
+    fn store_stream(
+        &mut self,
+        mission: usize,
+        index: usize,
+        image: &RgbImage,
+    ) -> Result<(), AlError>;
+    /// Loads a stored stream image, for replay.
+    fn load_stream(&self, mission: usize, index: usize) -> Result<RgbImage, AlError>;
     /// Durably records the mission log as it now stands.
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError>;
     /// Announces progress (a progress bar); no-op by default.
     fn on_step(&mut self, _log: &MissionLog) {}
+}
+
+/// One image to fuse into a map.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    pub image: &'a RgbImage,
+    /// Where it was taken: its footprint through the mission camera is where it is fused.
+    pub pose: Pose,
+    /// Seed of the network's MC-dropout masks for this image (see [`seeds`]).
+    pub seed: u64,
+    /// A labelled (training) image: it also counts in the map's train-count layer.
+    pub labelled: bool,
+}
+
+/// The one seam through which every image enters a map (live steps, stream images,
+/// journal replay, informed prior): reseed the network, segment, fuse at the
+/// footprint, and count a labelled image's footprint. Returns the prediction, which
+/// the image planners read.
+pub fn map_image(
+    segmenter: &mut dyn Segmenter,
+    map: &mut TerrainMap,
+    camera: &Camera,
+    m: &Measurement<'_>,
+) -> Result<Prediction, AlError> {
+    segmenter.reseed(m.seed);
+    let prediction = segmenter.segment(m.image)?;
+    let footprint = camera.footprint(&m.pose);
+    map.update(&prediction, &footprint)?;
+    if m.labelled {
+        map.add_train_count(&footprint)?;
+    }
+    Ok(prediction)
+}
+
+/// The continuous sensor stream's poses on the hop `from -> to` (T-RO): the hop takes
+/// `n = floor(|to - from| frequency / max_v)` sensor periods, and an image is taken at
+/// the end of each period but the last, which ends at `to` (the waypoint's own image):
+/// `from + (to - from) i / n` for `i = 1..n`, both ends excluded. A 50 m hop at 2 m/s and
+/// 0.2 Hz (5 periods) gives 4 images, every 10 m; a hop shorter than two periods, and a
+/// zero-length one, none.
+#[must_use]
+pub fn stream_poses(from: &Pose, to: &Pose, frequency: f64, max_v: f64) -> Vec<Pose> {
+    let periods = (from.distance(to) * frequency / max_v).floor();
+    // Validated configs give a finite, non-negative count; anything else takes no images.
+    let n = if periods.is_finite() && periods >= 2.0 {
+        periods as usize
+    } else {
+        0
+    };
+    let at = |i: usize| {
+        let t = i as f64 / n as f64;
+        Pose::new(
+            from.x + (to.x - from.x) * t,
+            from.y + (to.y - from.y) * t,
+            from.z + (to.z - from.z) * t,
+        )
+    };
+    (1..n).map(at).collect()
+}
+
+/// The stream poses of the hop to `to` of a mission flown under `spec` (none for the
+/// first pose or with the stream off).
+fn hop(spec: &MissionSpec<'_>, from: Option<&Pose>, to: &Pose) -> Vec<Pose> {
+    match (from, spec.stream_frequency) {
+        (Some(from), Some(f)) => stream_poses(from, to, f, spec.uav.max_v),
+        _ => Vec::new(),
+    }
 }
 
 /// Flies (or continues) the mission in `log` until the planner stops.
@@ -60,10 +147,15 @@ pub fn fly(
 ) -> Result<(), AlError> {
     let replayed = log.steps.len();
     let mut next = Some(spec.start);
+    let mut previous = None;
     let mut budget = spec.budget;
     let mut step = 0;
+    // Stream images of this mission before the current hop's.
+    let mut streamed = 0;
     while let Some(pose) = next {
-        let image = if step < replayed {
+        let replaying = step < replayed;
+        let stream = hop(spec, previous.as_ref(), &pose);
+        if replaying {
             let logged = log.steps[step];
             if !same_pose(&logged.pose, &pose) {
                 return Err(AlError::ResumeMismatch(format!(
@@ -72,8 +164,42 @@ pub fn fly(
                     spec.mission, logged.pose
                 )));
             }
+            if logged.stream != stream.len() {
+                return Err(AlError::ResumeMismatch(format!(
+                    "mission {} step {step}: the journal has {} stream images on the hop but the \
+                     stream gives {}",
+                    spec.mission,
+                    logged.stream,
+                    stream.len()
+                )));
+            }
             budget = logged.budget_left;
-            store.load_image(logged.pair)?
+        }
+        for (i, at) in stream.iter().enumerate() {
+            let index = streamed + i;
+            let image = if replaying {
+                store.load_stream(spec.mission, index)?
+            } else {
+                let image = sensor.capture(at)?.image;
+                store.store_stream(spec.mission, index, &image)?;
+                image
+            };
+            let seed = seeds::derive(spec.run_seed, Stream::SensorStream, spec.mission, index);
+            map_image(
+                segmenter,
+                map,
+                spec.camera,
+                &Measurement {
+                    image: &image,
+                    pose: *at,
+                    seed,
+                    labelled: false,
+                },
+            )?;
+        }
+        streamed += stream.len();
+        let image = if replaying {
+            store.load_image(log.steps[step].pair)?
         } else {
             let capture = sensor.capture(&pose)?;
             let label = sensor.label(&pose)?.ok_or_else(|| {
@@ -85,19 +211,23 @@ pub fn fly(
                 pose,
                 pair,
                 budget_left: budget,
+                stream: stream.len(),
             });
             store.commit(log)?;
             store.on_step(log);
             capture.image
         };
-        segmenter.reseed(seeds::derive(
-            spec.run_seed,
-            seeds::Stream::Inference,
-            spec.mission,
-            step,
-        ));
-        let prediction = segmenter.segment(&image)?;
-        map.update(&prediction, &spec.camera.footprint(&pose))?;
+        let prediction = map_image(
+            segmenter,
+            map,
+            spec.camera,
+            &Measurement {
+                image: &image,
+                pose,
+                seed: seeds::derive(spec.run_seed, Stream::Inference, spec.mission, step),
+                labelled: true,
+            },
+        )?;
         let ctx = PlanContext {
             map: &*map,
             pose,
@@ -112,6 +242,7 @@ pub fn fly(
         if let Some(to) = next {
             budget -= spec.uav.flight_time(&pose, &to);
         }
+        previous = Some(pose);
         step += 1;
     }
     if step < replayed {
@@ -121,6 +252,59 @@ pub fn fly(
         )));
     }
     Ok(())
+}
+
+/// The informed map prior (T-RO) of mission `spec.mission`: replays every earlier
+/// measurement, as journaled in `earlier` (the logs of missions `0..spec.mission`),
+/// through the current network into the fresh `map`: first the stream images of those
+/// missions in order, then their labelled images in order (which also count in the
+/// train-count layer). Each image gets its own MC-mask seed
+/// ([`Stream::Prior`], this mission, its place in the replay), so the replay is
+/// redone identically when a mission is resumed. Returns the number of images replayed.
+pub fn replay_prior(
+    spec: &MissionSpec<'_>,
+    segmenter: &mut dyn Segmenter,
+    map: &mut TerrainMap,
+    earlier: &[MissionLog],
+    store: &dyn MissionStore,
+) -> Result<usize, AlError> {
+    let mut replayed = 0;
+    let mut replay = |image: &RgbImage, pose: Pose, labelled: bool| {
+        let seed = seeds::derive(spec.run_seed, Stream::Prior, spec.mission, replayed);
+        replayed += 1;
+        let m = Measurement {
+            image,
+            pose,
+            seed,
+            labelled,
+        };
+        map_image(segmenter, map, spec.camera, &m).map(drop)
+    };
+    for log in earlier {
+        let mut index = 0;
+        let mut previous = None;
+        for (step, logged) in log.steps.iter().enumerate() {
+            let stream = hop(spec, previous.as_ref(), &logged.pose);
+            if stream.len() != logged.stream {
+                return Err(AlError::ResumeMismatch(format!(
+                    "informed prior: mission {} step {step} has {} stream images in the journal \
+                     but the stream gives {}",
+                    log.mission,
+                    logged.stream,
+                    stream.len()
+                )));
+            }
+            for at in stream {
+                replay(&store.load_stream(log.mission, index)?, at, false)?;
+                index += 1;
+            }
+            previous = Some(logged.pose);
+        }
+    }
+    for logged in earlier.iter().flat_map(|log| &log.steps) {
+        replay(&store.load_image(logged.pair)?, logged.pose, true)?;
+    }
+    Ok(replayed)
 }
 
 fn same_pose(a: &Pose, b: &Pose) -> bool {
@@ -154,4 +338,41 @@ pub fn write_poses(dir: &Path, log: &MissionLog) -> Result<(), AlError> {
         out.flush()
     })
     .map_err(|e| AlError::io(&csv_path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn near(a: &Pose, b: &Pose) -> bool {
+        a.distance(b) < 1e-9
+    }
+
+    /// The T-RO example: 50 m at 2 m/s and 0.2 Hz is 4 images, every 10 m, ends excluded.
+    #[test]
+    fn stream_poses_of_a_hop_are_hand_computed() {
+        let a = Pose::new(10.0, 20.0, 30.0);
+        let poses = stream_poses(&a, &Pose::new(60.0, 20.0, 30.0), 0.2, 2.0);
+        let expected = [20.0, 30.0, 40.0, 50.0].map(|x| Pose::new(x, 20.0, 30.0));
+        assert_eq!(poses.len(), 4);
+        assert!(
+            poses.iter().zip(&expected).all(|(p, e)| near(p, e)),
+            "{poses:?}"
+        );
+        // 49.9 m: floor(4.99) = 4 periods, 3 images spaced 49.9 / 4.
+        let poses = stream_poses(&a, &Pose::new(10.0, 69.9, 30.0), 0.2, 2.0);
+        assert_eq!(poses.len(), 3);
+        assert!(near(&poses[0], &Pose::new(10.0, 20.0 + 49.9 / 4.0, 30.0)));
+        // A climbing hop of 50 m (30 across, 40 up) interpolates the altitude too.
+        let poses = stream_poses(&a, &Pose::new(40.0, 20.0, 70.0), 0.2, 2.0);
+        assert_eq!(poses.len(), 4);
+        assert!(near(&poses[0], &Pose::new(16.0, 20.0, 38.0)), "{poses:?}");
+        // Under two periods of flight, and a zero-length hop: none.
+        assert!(stream_poses(&a, &Pose::new(29.9, 20.0, 30.0), 0.2, 2.0).is_empty());
+        assert_eq!(
+            stream_poses(&a, &Pose::new(30.0, 20.0, 30.0), 0.2, 2.0).len(),
+            1
+        );
+        assert!(stream_poses(&a, &a, 0.2, 2.0).is_empty());
+    }
 }

@@ -7,7 +7,10 @@
 //! training_set/image/rgb_%05d.png  collected images, in the dataset layout
 //! training_set/anno/gt_%05d.png    their oracle labels (class-index PNG)
 //! missions/mission_%02d/           per mission: semantic.png/.npy, uncertainty.png/.npy,
-//!                                  hits.npy, path.png, poses.npy, poses.csv
+//!                                  hits.png/.npy, train_count.png/.npy, path.png,
+//!                                  poses.npy, poses.csv; with the informed prior the
+//!                                  same maps after its replay (`*_prior.*`)
+//! missions/mission_%02d/stream/%04d.png  the continuous sensor stream's images
 //! models/mission_%02d.safetensors  network retrained after each mission
 //! metrics.json, metrics.csv        metrics keyed by number of labelled images
 //! learning_curve.png, summary.md
@@ -98,6 +101,14 @@ impl RunDir {
             .join(format!("mission_{mission:02}"))
     }
 
+    /// Stream image number `index` (counted through the mission) of `mission`.
+    #[must_use]
+    pub fn stream(&self, mission: usize, index: usize) -> PathBuf {
+        self.mission(mission)
+            .join("stream")
+            .join(format!("{index:04}.png"))
+    }
+
     #[must_use]
     pub fn model(&self, mission: usize) -> PathBuf {
         self.root
@@ -135,6 +146,10 @@ mod tests {
         let dir = RunDir::open(&root, OpenMode::Force).unwrap();
         assert!(!dir.config().exists() && root.join(OUTPUT_MARKER).is_file());
         assert_eq!(dir.pair(7).0.file_name().unwrap(), "rgb_00007.png");
+        assert!(
+            dir.stream(2, 13)
+                .ends_with("missions/mission_02/stream/0013.png")
+        );
     }
 
     #[test]

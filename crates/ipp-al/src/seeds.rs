@@ -1,7 +1,9 @@
 //! The run seed (`seed` in the config) drives every random choice of a run: the
 //! planner's generator ([`Stream::Planner`]), the MC-dropout masks of each mission step
 //! ([`Stream::Inference`]), each retraining's shuffling, augmentation and dropout
-//! ([`Stream::Training`]) and each evaluation's masks ([`Stream::Evaluation`]). Each
+//! ([`Stream::Training`]), each evaluation's masks ([`Stream::Evaluation`]), and the masks
+//! of the sensor stream's images ([`Stream::SensorStream`]) and of the informed prior's
+//! replay ([`Stream::Prior`]). Each
 //! consumer draws from its own stream, derived from (run seed, stream, mission, step) by
 //! SplitMix64 mixing, so adding a consumer or resuming a run never shifts another
 //! consumer's numbers.
@@ -22,6 +24,12 @@ pub enum Stream {
     Inference = 5,
     Training = 6,
     Evaluation = 7,
+    /// MC masks of the continuous sensor stream's images (step: the image's number in
+    /// its mission).
+    SensorStream = 8,
+    /// MC masks of the informed prior's replay before a mission (step: the image's
+    /// place in the replay).
+    Prior = 9,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing 64-bit hash.
@@ -54,5 +62,7 @@ mod tests {
         assert_ne!(a, derive(7, Stream::Inference, 1, 0));
         assert_ne!(a, derive(7, Stream::Training, 0, 0));
         assert_ne!(a, derive(8, Stream::Inference, 0, 0));
+        assert_ne!(a, derive(7, Stream::SensorStream, 0, 0));
+        assert_ne!(a, derive(7, Stream::Prior, 0, 0));
     }
 }

@@ -45,6 +45,11 @@ pub struct StepRecord {
     /// Index of the pair in `training_set/{image,anno}`.
     pub pair: usize,
     pub budget_left: f64,
+    /// Unlabelled stream images mapped on the hop that led here (stored in
+    /// `missions/mission_%02d/stream/`, numbered through the mission); 0 in journals
+    /// without the stream.
+    #[serde(default)]
+    pub stream: usize,
 }
 
 /// Test-set evaluation after a training.
@@ -152,6 +157,7 @@ mod tests {
                 pose: Pose::new(30.0, 30.0, 30.0),
                 pair: 0,
                 budget_left: 600.0,
+                stream: 0,
             }],
             flown: false,
             result: None,

@@ -45,6 +45,21 @@ planner:
   max_iter: 4
 ";
 
+/// [`CONFIG`] with the T-RO informed map prior and the continuous sensor stream on (at
+/// 0.3 Hz and 2 m/s a hop of 20 m is 3 sensor periods, 2 stream images).
+fn tro_config() -> String {
+    CONFIG
+        .replace("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }")
+        .replace(
+            "  class_number: 7\n",
+            "  class_number: 7\n  map_continuous_sensor_stream: true\n",
+        )
+        .replace(
+            "  max_iter: 4\n",
+            "  max_iter: 4\n  informed_map_prior: true\n",
+        )
+}
+
 /// Red channel step between classes: the oracle segmenter reads the class back from it.
 const RED_PER_CLASS: u8 = 36;
 
@@ -61,7 +76,11 @@ struct Setup {
 }
 
 fn setup() -> Setup {
-    let cfg: Sections = serde_yaml_ng::from_str(CONFIG).unwrap();
+    setup_with(CONFIG)
+}
+
+fn setup_with(config: &str) -> Setup {
+    let cfg: Sections = serde_yaml_ng::from_str(config).unwrap();
     let [w, h] = cfg.simulator.world_range.map(|n| n as u32);
     let labels = GrayImage::from_fn(w, h, |x, y| Luma([((x / 16 + 2 * (y / 24)) % 7) as u8]));
     let rgb = RgbImage::from_fn(w, h, |x, y| {
@@ -618,6 +637,8 @@ fn resume_refuses_a_journal_the_planner_no_longer_reproduces() {
 #[derive(Default)]
 struct MemoryStore {
     pairs: BTreeMap<usize, Pair>,
+    /// Stream images by (mission, index).
+    streams: BTreeMap<(usize, usize), RgbImage>,
     journal: Option<MissionLog>,
     commits_left: Option<usize>,
     steps_announced: usize,
@@ -638,6 +659,20 @@ impl MissionStore for MemoryStore {
         Ok(self.pairs[&index].0.clone())
     }
 
+    fn store_stream(
+        &mut self,
+        mission: usize,
+        index: usize,
+        image: &RgbImage,
+    ) -> Result<(), AlError> {
+        self.streams.insert((mission, index), image.clone());
+        Ok(())
+    }
+
+    fn load_stream(&self, mission: usize, index: usize) -> Result<RgbImage, AlError> {
+        Ok(self.streams[&(mission, index)].clone())
+    }
+
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
         if let Some(left) = &mut self.commits_left {
             if *left == 0 {
@@ -655,6 +690,33 @@ impl MissionStore for MemoryStore {
     }
 }
 
+/// The mission spec of mission `mission` under `setup`, and the planner config.
+fn with_spec<T>(
+    setup: &Setup,
+    mission: usize,
+    f: impl FnOnce(&MissionSpec<'_>, &PlannerConfig) -> T,
+) -> T {
+    let camera = Camera::new(&setup.cfg.simulator.sensor).unwrap();
+    let world = experiment::world_extent(&setup.cfg.simulator);
+    let mut planner_cfg = setup.cfg.planner.clone();
+    planner_cfg.seed = 9;
+    let spec = MissionSpec {
+        mission,
+        start: planner_cfg.start_pose(&camera, &world).unwrap(),
+        budget: planner_cfg.budget,
+        camera: &camera,
+        uav: &planner_cfg.uav_specifications,
+        world,
+        run_seed: 5,
+        stream_frequency: setup
+            .cfg
+            .mapper
+            .map_continuous_sensor_stream
+            .then_some(setup.cfg.simulator.sensor.frequency),
+    };
+    f(&spec, &planner_cfg)
+}
+
 /// Flies mission 1 of a run whose first mission collected `FIRST_PAIR` pairs,
 /// continuing `log`.
 fn fly_mission(
@@ -662,31 +724,33 @@ fn fly_mission(
     log: &mut MissionLog,
     store: &mut MemoryStore,
 ) -> Result<(), AlError> {
-    let camera = Camera::new(&setup.cfg.simulator.sensor).unwrap();
-    let world = experiment::world_extent(&setup.cfg.simulator);
-    let mut planner_cfg = setup.cfg.planner.clone();
-    planner_cfg.seed = 9;
-    let spec = MissionSpec {
-        mission: 1,
-        start: planner_cfg.start_pose(&camera, &world).unwrap(),
-        budget: planner_cfg.budget,
-        camera: &camera,
-        uav: &planner_cfg.uav_specifications,
-        world,
-        run_seed: 5,
-    };
-    let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
-    let mut planner = build_planner(&planner_cfg).unwrap();
-    fly(
-        &spec,
-        &mut setup.sensor(None),
-        &mut OracleSegmenter,
-        planner.as_mut(),
-        &mut map,
-        log,
-        FIRST_PAIR,
-        store,
-    )
+    fly_mission_number(setup, 1, FIRST_PAIR, log, store).map(drop)
+}
+
+/// Flies mission `mission`, its first pair numbered `first_pair`, continuing `log`;
+/// returns its map.
+fn fly_mission_number(
+    setup: &Setup,
+    mission: usize,
+    first_pair: usize,
+    log: &mut MissionLog,
+    store: &mut MemoryStore,
+) -> Result<TerrainMap, AlError> {
+    with_spec(setup, mission, |spec, planner_cfg| {
+        let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
+        let mut planner = build_planner(planner_cfg).unwrap();
+        fly(
+            spec,
+            &mut setup.sensor(None),
+            &mut OracleSegmenter,
+            planner.as_mut(),
+            &mut map,
+            log,
+            first_pair,
+            store,
+        )?;
+        Ok(map)
+    })
 }
 
 const FIRST_PAIR: usize = 7;
@@ -702,7 +766,26 @@ fn empty_log() -> MissionLog {
 
 #[test]
 fn a_mission_interrupted_at_any_step_continues_from_its_journal() {
-    let setup = setup();
+    mission_continues_from_its_journal(&setup());
+}
+
+/// With the sensor stream on, the stream images are stored, counted in the journal
+/// and replayed from the store on a resume (a crash between storing them and the
+/// commit takes them again, identically).
+#[test]
+fn a_mission_with_the_sensor_stream_continues_from_its_journal() {
+    let setup = setup_with(&tro_config());
+    let streams = mission_continues_from_its_journal(&setup);
+    assert!(streams.len() >= 3, "{} stream images", streams.len());
+    assert!(streams.keys().all(|&(mission, _)| mission == 1));
+    let indices: Vec<usize> = streams.keys().map(|&(_, i)| i).collect();
+    assert_eq!(indices, (0..streams.len()).collect::<Vec<_>>());
+}
+
+/// Flies mission 1, then again interrupted before every commit and continued from the
+/// journal: the same journal and stored images. Returns the stream images.
+fn mission_continues_from_its_journal(setup: &Setup) -> BTreeMap<(usize, usize), RgbImage> {
+    let setup = setup;
     let mut reference_store = MemoryStore::default();
     let mut reference = empty_log();
     fly_mission(&setup, &mut reference, &mut reference_store).unwrap();
@@ -731,7 +814,14 @@ fn a_mission_interrupted_at_any_step_continues_from_its_journal() {
             store.pairs, reference_store.pairs,
             "crash before commit {crash}"
         );
+        assert!(
+            store.streams == reference_store.streams,
+            "crash before commit {crash}"
+        );
     }
+    let counted: usize = reference.steps.iter().map(|s| s.stream).sum();
+    assert_eq!(counted, reference_store.streams.len());
+    reference_store.streams
 }
 
 #[test]
@@ -751,5 +841,176 @@ fn a_journal_longer_than_the_replanned_mission_is_refused() {
             "{reason}"
         ),
         other => panic!("not a resume mismatch: {other}"),
+    }
+}
+
+/// Records what it is asked to segment (and the seed it was given) and answers as the
+/// oracle does.
+#[derive(Default)]
+struct RecordingSegmenter {
+    seen: Vec<(RgbImage, u64)>,
+    seed: u64,
+}
+
+impl Segmenter for RecordingSegmenter {
+    fn num_classes(&self) -> usize {
+        7
+    }
+
+    fn reseed(&mut self, seed: u64) {
+        self.seed = seed;
+    }
+
+    fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError> {
+        self.seen.push((image.clone(), self.seed));
+        OracleSegmenter.segment(image)
+    }
+}
+
+/// The informed prior of mission 2 replays the stream images of missions 0 and 1 in
+/// order, then every labelled image in order, counting only the labelled ones in the
+/// train-count layer, with seeds that repeat on a second replay.
+#[test]
+fn the_informed_prior_replays_stream_images_then_labelled_ones_in_order() {
+    let setup = setup_with(&tro_config());
+    let mut store = MemoryStore::default();
+    let mut logs = Vec::new();
+    let mut first_pair = 0;
+    for mission in 0..2 {
+        let mut log = MissionLog {
+            mission,
+            ..empty_log()
+        };
+        fly_mission_number(&setup, mission, first_pair, &mut log, &mut store).unwrap();
+        first_pair += log.steps.len();
+        logs.push(log);
+    }
+    let stream_counts: Vec<usize> = logs
+        .iter()
+        .map(|l| l.steps.iter().map(|s| s.stream).sum())
+        .collect();
+    assert!(stream_counts.iter().all(|&n| n > 0), "{stream_counts:?}");
+
+    let replay = |segmenter: &mut RecordingSegmenter| {
+        let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
+        let n = with_spec(&setup, 2, |spec, _| {
+            ipp_al::mission::replay_prior(spec, segmenter, &mut map, &logs, &store)
+        })
+        .unwrap();
+        (n, map)
+    };
+    let mut segmenter = RecordingSegmenter::default();
+    let (n, map) = replay(&mut segmenter);
+    // Expected order: the stream store iterates (mission, index) in order, then pairs.
+    let expected: Vec<&RgbImage> = store
+        .streams
+        .values()
+        .chain(store.pairs.values().map(|(image, _)| image))
+        .collect();
+    assert_eq!(n, expected.len());
+    assert_eq!(n, stream_counts.iter().sum::<usize>() + first_pair);
+    let seen: Vec<&RgbImage> = segmenter.seen.iter().map(|(image, _)| image).collect();
+    assert!(seen == expected, "replay order differs");
+    assert_eq!(map.updates(), n as u64);
+    assert_eq!(map.train_updates(), first_pair as u64);
+    // Replayed labelled footprints, counted: the sum over the map is the cells of each.
+    let camera = Camera::new(&setup.cfg.simulator.sensor).unwrap();
+    let cells: u64 = logs
+        .iter()
+        .flat_map(|l| &l.steps)
+        .map(|s| map.cells_of(&camera.footprint(&s.pose)).len() as u64)
+        .sum();
+    assert_eq!(map.train_count_sum(&map.grid().all()), cells);
+    // Deterministic: the same seeds, all distinct, on a second replay.
+    let mut again = RecordingSegmenter::default();
+    replay(&mut again);
+    let seeds: Vec<u64> = segmenter.seen.iter().map(|(_, s)| *s).collect();
+    assert_eq!(
+        seeds,
+        again.seen.iter().map(|(_, s)| *s).collect::<Vec<_>>()
+    );
+    let distinct: std::collections::BTreeSet<u64> = seeds.iter().copied().collect();
+    assert_eq!(distinct.len(), seeds.len());
+}
+
+/// A run with the informed prior and the sensor stream on: stream images and `_prior`
+/// maps in the run folder, the stream journaled, and an interrupted run resumes to the
+/// uninterrupted result.
+#[test]
+fn a_run_with_the_prior_and_the_stream_resumes_to_the_uninterrupted_result() {
+    let config = tro_config();
+    let setup = setup_with(&config);
+    let tmp = tempfile::tempdir().unwrap();
+    let reference_root = tmp.path().join("reference");
+    let reference = setup
+        .run(
+            &reference_root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+    let dir = RunDir::open(&reference_root, OpenMode::Resume).unwrap();
+    let streamed: Vec<usize> = reference
+        .missions
+        .iter()
+        .map(|m| m.steps.iter().map(|s| s.stream).sum())
+        .collect();
+    for (m, &n) in streamed.iter().enumerate() {
+        assert!(n > 0, "mission {m}");
+        assert!(dir.stream(m, n - 1).is_file() && !dir.stream(m, n).exists());
+    }
+    assert!(!dir.mission(0).join("semantic_prior.png").exists());
+    for file in [
+        "semantic_prior.png",
+        "train_count_prior.npy",
+        "hits_prior.npy",
+    ] {
+        assert!(dir.mission(1).join(file).is_file(), "{file}");
+    }
+    // The prior map of mission 1 counts mission 0's labelled images.
+    let counts: ndarray::Array2<u32> =
+        ndarray_npy::read_npy(dir.mission(1).join("train_count_prior.npy")).unwrap();
+    assert!(counts.iter().any(|&c| c > 0));
+    let captures = reference.missions[0].steps.len() + streamed[0];
+    for (case, crash) in [1, captures, captures + 2].into_iter().enumerate() {
+        let root = tmp.path().join(format!("crash-{case}"));
+        let err = setup
+            .run(
+                &root,
+                OpenMode::New,
+                &config,
+                &mut setup.sensor(Some(crash)),
+                &mut RecordingLearner::default(),
+            )
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("simulated crash"),
+            "case {case}: {err}"
+        );
+        let state = setup
+            .run(
+                &root,
+                OpenMode::Resume,
+                &config,
+                &mut setup.sensor(None),
+                &mut RecordingLearner::default(),
+            )
+            .unwrap();
+        assert_eq!(state, reference, "case {case}");
+        for file in [
+            "metrics.csv",
+            "metrics.json",
+            "missions/mission_01/poses.csv",
+            "missions/mission_01/train_count_prior.npy",
+            "missions/mission_01/uncertainty.npy",
+        ] {
+            assert!(
+                std::fs::read(root.join(file)).unwrap()
+                    == std::fs::read(reference_root.join(file)).unwrap(),
+                "case {case}: {file}"
+            );
+        }
     }
 }

@@ -272,6 +272,7 @@ fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Resu
                 pose: s.pose,
                 pair,
                 budget_left: s.budget_left,
+                stream: 0,
             })
             .collect(),
         flown: mission.finished,
