@@ -558,6 +558,29 @@ mod tests {
         assert_eq!(one.planner.max_iter, paper.planner.max_iter);
     }
 
+    /// The T-RO loop keys: defaults off (the IROS loop), read under their sections, and
+    /// a bad stream frequency named by its full key.
+    #[test]
+    fn tro_prior_stream_and_value_rule_keys() {
+        let demo = ExperimentConfig::demo().unwrap();
+        assert!(!demo.planner.informed_map_prior && !demo.mapper.map_continuous_sensor_stream);
+        assert_eq!(demo.planner.value_rule, ipp_plan::ValueRule::Iros);
+        assert_eq!(demo.simulator.sensor.frequency, 0.2);
+        let text = "extends: demo\nmapper: {map_continuous_sensor_stream: true}\n\
+                    planner: {informed_map_prior: true, value_rule: tro}\n";
+        let cfg = ExperimentConfig::from_yaml(text, Path::new("t.yaml")).unwrap();
+        assert!(cfg.planner.informed_map_prior && cfg.mapper.map_continuous_sensor_stream);
+        assert_eq!(cfg.planner.value_rule, ipp_plan::ValueRule::Tro);
+        let text = format!("{text}simulator: {{sensor: {{frequency: -1}}}}\n");
+        let err = ExperimentConfig::from_yaml(&text, Path::new("t.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("simulator.sensor.frequency = -1.0: must be positive and finite"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn extends_merges_the_file_over_its_base() {
         let tmp = tempfile::tempdir().unwrap();

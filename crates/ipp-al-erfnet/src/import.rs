@@ -175,8 +175,8 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
     }
     let layout = detect(&doc);
     let mut im = Importer::new(doc, layout, base);
-    let stream_on = im.mapper();
-    im.simulator(stream_on);
+    im.mapper();
+    im.simulator();
     im.planner();
     let network_file = im
         .network()
@@ -455,22 +455,22 @@ impl<'a> Importer<'a> {
         }
     }
 
-    /// `mapper`; whether the continuous sensor stream is switched on.
-    fn mapper(&mut self) -> bool {
+    fn mapper(&mut self) {
         self.ignore(
             &["mapper", "map_name"],
             "a name for the reference's output files; ours are named by the run folder",
         );
-        for key in ["map_boundary", "ground_resolution", "class_number"] {
+        for key in [
+            "map_boundary",
+            "ground_resolution",
+            "class_number",
+            "map_continuous_sensor_stream",
+        ] {
             self.copy(&["mapper", key], &["mapper", key]);
         }
-        self.feature_switch(
-            &["mapper", "map_continuous_sensor_stream"],
-            "mapping unlabelled images taken between waypoints; here only the waypoints' images are mapped",
-        )
     }
 
-    fn simulator(&mut self, stream_on: bool) {
+    fn simulator(&mut self) {
         self.ignore(
             &["simulator", "task"],
             "the reference's task switch; semantic segmentation is the only task here",
@@ -509,14 +509,9 @@ impl<'a> Importer<'a> {
         for key in ["gsd", "world_range"] {
             self.copy(&at(&group, &[key]), &["simulator", key]);
         }
-        for key in ["resolution", "angle"] {
+        for key in ["resolution", "angle", "frequency"] {
             self.copy(&at(&group, &["sensor", key]), &["simulator", "sensor", key]);
         }
-        self.feature_setting(
-            &at(&group, &["sensor", "frequency"]),
-            stream_on,
-            "the continuous sensor stream (mapper.map_continuous_sensor_stream)",
-        );
         for key in ["path_to_orthomosaic", "path_to_anno"] {
             self.copy_path(&at(&group, &[key]), &["simulator", "potsdam", key]);
         }
@@ -667,9 +662,9 @@ impl<'a> Importer<'a> {
                 format!("the novelty score of objective_fn: representation, which is {state}"),
             );
         }
-        self.feature_switch(
+        self.copy(
             &["planner", "informed_map_prior"],
-            "replaying earlier images through the retrained network into each new map; every mission here starts from an empty map",
+            &["planner", "informed_map_prior"],
         );
     }
 
@@ -1025,15 +1020,10 @@ transformations: {resize: [344, 344]}
             );
         }
         let dropped = keys(&im.not_implemented);
-        assert_eq!(
-            dropped,
-            [
-                "mapper.map_continuous_sensor_stream",
-                "simulator.potsdam.sensor.frequency",
-                "planner.score_fn",
-                "planner.informed_map_prior",
-            ]
-        );
+        assert_eq!(dropped, ["planner.score_fn"]);
+        // The T-RO prior and stream keys are ours now.
+        assert!(c.planner.informed_map_prior && !c.mapper.map_continuous_sensor_stream);
+        assert_eq!(c.simulator.sensor.frequency, 0.2);
         let why = |key: &str| {
             im.not_implemented
                 .iter()
@@ -1041,8 +1031,6 @@ transformations: {resize: [344, 344]}
                 .map(|d| d.why.clone())
                 .unwrap()
         };
-        assert!(why("planner.informed_map_prior").starts_with("on:"));
-        assert!(why("mapper.map_continuous_sensor_stream").starts_with("off:"));
         assert!(why("planner.score_fn").ends_with("which is off"));
 
         // The output is our config: it reads back to the same values.
@@ -1167,15 +1155,8 @@ transformations: {resize: [344, 344]}
                 "ensemble_model: false\n  path_to_checkpoint:",
             );
         let im = import_str(&tro, Path::new("c.yaml"), &base()).unwrap();
+        assert!(im.config.mapper.map_continuous_sensor_stream);
         let why: Vec<String> = im.not_implemented.iter().map(ToString::to_string).collect();
-        assert!(
-            why[0].starts_with("mapper.map_continuous_sensor_stream (on:"),
-            "{why:?}"
-        );
-        assert!(
-            why[1].contains("= 0.2; the continuous sensor stream") && why[1].ends_with("is on)"),
-            "{why:?}"
-        );
         assert!(
             why.iter()
                 .any(|w| w.starts_with("planner.objective_fn (on:")),

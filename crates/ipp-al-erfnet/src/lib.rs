@@ -19,10 +19,14 @@
 //! # Differences from the reference
 //! - An imported reference configuration keeps our `planner.frontier_step_size` (the
 //!   paper's 15 m): the reference's frontier step counts contour points, not metres.
-//! - Its keys of T-RO features not implemented here (informed map prior, continuous
-//!   sensor stream, novelty objective and score, ensembles) are dropped and reported,
+//! - Its keys of T-RO features not implemented here (novelty objective and score,
+//!   ensembles) are dropped and reported,
 //!   with whether the file turns them on; its `.ckpt` checkpoint path is replaced by the
 //!   `.safetensors` that `ipp checkpoint import` makes from it.
+//! - The informed map prior, the continuous sensor stream and its frequency are
+//!   mapped (`planner.informed_map_prior`, `mapper.map_continuous_sensor_stream`,
+//!   `simulator.sensor.frequency`); `planner.value_rule` is left at `iros`, our
+//!   default, so an imported T-RO file plans with the IROS values unless it is set.
 
 mod config;
 pub mod import;

@@ -13,6 +13,23 @@
 //! Every run lives in one folder ([`RunDir`]) with a journal ([`RunState`]) that
 //! is committed atomically after every step and training, so `ipp run --resume`
 //! after a crash or `kill -9` continues with nothing lost or duplicated.
+//!
+//! The T-RO successor's continuous sensor stream (`mapper.map_continuous_sensor_stream`)
+//! and informed map prior (`planner.informed_map_prior`) are part of the mission
+//! ([`mission::fly`], [`mission::replay_prior`]); every image enters a map through
+//! [`mission::map_image`].
+//!
+//! # Differences from the reference
+//! - Stream images of a hop: the T-RO `int(d frequency / max_v)` sensor periods, an image
+//!   at the end of each but the last (both hop ends excluded, evenly spaced: 4 images on
+//!   50 m at 2 m/s and 0.2 Hz), at the interpolated pose (the T-RO code flies the planning
+//!   altitude, which every hop of a constant-altitude planner keeps).
+//! - Labelled images count in the train-count layer as soon as they are taken, those of
+//!   earlier missions through the informed prior.
+//! - The prior's replay draws its MC masks from the run seed (stream `Prior`, the mission,
+//!   the image's place in the replay) and is redone in full on a resume, so a resumed
+//!   mission is the uninterrupted one; stream images are stored in the run folder and
+//!   journaled, so a resume replays them instead of taking them again.
 
 pub mod compare;
 mod error;

@@ -4,6 +4,8 @@
 //! - [`map`]: mapper init and update times on a synthetic sweep (`examples/map_bench.rs`),
 //!   and the seeded synthetic predictions every harness here feeds the map.
 //! - [`plan`]: one network-free mission per planner (`ipp bench plan`).
+//! - [`prior`]: the informed prior's replay cost per image beyond the segmenter
+//!   (`examples/prior_bench.rs`).
 //! - [`growth`]: how each cost grows with its work (`ipp bench growth`).
 //! - `net` (feature `net`, libtorch): the network against PyTorch (`ipp bench net`) and
 //!   MC inference against the number of samples.
@@ -15,3 +17,4 @@ pub mod map;
 #[cfg(feature = "net")]
 pub mod net;
 pub mod plan;
+pub mod prior;

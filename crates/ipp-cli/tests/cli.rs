@@ -286,10 +286,43 @@ fn force_never_deletes_a_folder_this_tool_did_not_make() {
 
 #[test]
 fn kill_9_then_resume_loses_and_duplicates_nothing() {
+    kill_9_then_resume(|t| t.to_owned());
+}
+
+/// The same with the T-RO informed map prior and the continuous sensor stream on: the
+/// stream images and the prior's replay survive the kill as well.
+#[test]
+fn kill_9_then_resume_with_the_prior_and_the_stream() {
+    let killed = kill_9_then_resume(|t| {
+        t.replacen("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }", 1)
+            .replace(
+                "  class_number: 7\n",
+                "  class_number: 7\n  map_continuous_sensor_stream: true\n",
+            )
+            .replace(
+                "  max_iter: 4\n",
+                "  max_iter: 4\n  informed_map_prior: true\n",
+            )
+    });
+    let stream = killed.path().join("killed/missions/mission_00/stream");
+    assert!(std::fs::read_dir(stream).unwrap().count() > 0);
+    assert!(
+        killed
+            .path()
+            .join("killed/missions/mission_01/semantic_prior.png")
+            .is_file()
+    );
+}
+
+/// Runs the tiny experiment (edited by `edit`, with longer missions) whole and again
+/// killed with SIGKILL mid-flight and resumed: the same metrics, images and poses (and
+/// stream images). Returns the folder holding `whole` and `killed`.
+fn kill_9_then_resume(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
     let tmp = tempfile::tempdir().unwrap();
     // Longer missions than the default tiny run so the kill lands mid-flight.
     let cfg = tiny_config(tmp.path(), |t| {
-        t.replace("num_missions: 2", "num_missions: 3")
+        edit(&t)
+            .replace("num_missions: 2", "num_missions: 3")
             .replace("budget: 40.0", "budget: 120.0")
     });
     let cfg = cfg.to_str().unwrap();
@@ -369,7 +402,17 @@ fn kill_9_then_resume_loses_and_duplicates_nothing() {
     for m in 0..3 {
         let poses = format!("missions/mission_{m:02}/poses.csv");
         assert_eq!(read(&whole.join(&poses)), read(&killed.join(&poses)));
+        let stream = |d: &Path| {
+            std::fs::read_dir(d.join(format!("missions/mission_{m:02}/stream")))
+                .map_or(0, Iterator::count)
+        };
+        assert_eq!(
+            stream(&whole),
+            stream(&killed),
+            "mission {m}: stream images"
+        );
     }
+    tmp
 }
 
 #[test]
@@ -1748,13 +1791,13 @@ fn config_import_writes_a_valid_config_and_lists_every_key_it_cannot_map() {
         "ignored: notifications (",
         "ignored: simulator.rit18 (group of an unselected simulator)",
         "ignored: planner.frontier (group of an unselected planner type)",
-        "not implemented yet, dropped: planner.informed_map_prior (on:",
-        "not implemented yet, dropped: mapper.map_continuous_sensor_stream (off:",
         "ipp checkpoint import",
     ] {
         assert!(stderr.contains(line), "'{line}' not in:\n{stderr}");
     }
+    assert!(!stderr.contains("informed_map_prior") && !stderr.contains("frequency"));
     let cfg = ipp_al_erfnet::ExperimentConfig::from_file(&out).unwrap();
+    assert!(cfg.planner.informed_map_prior && !cfg.mapper.map_continuous_sensor_stream);
     assert_eq!(cfg.planner.kind, ipp_plan::PlannerKind::Lawnmower);
     assert_eq!(cfg.planner.step_sizes, [30.0, 50.0, 70.0]);
     assert_eq!(cfg.simulator.potsdam.resize, [2000, 2000]);
