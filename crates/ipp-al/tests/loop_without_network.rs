@@ -785,10 +785,9 @@ fn a_mission_with_the_sensor_stream_continues_from_its_journal() {
 /// Flies mission 1, then again interrupted before every commit and continued from the
 /// journal: the same journal and stored images. Returns the stream images.
 fn mission_continues_from_its_journal(setup: &Setup) -> BTreeMap<(usize, usize), RgbImage> {
-    let setup = setup;
     let mut reference_store = MemoryStore::default();
     let mut reference = empty_log();
-    fly_mission(&setup, &mut reference, &mut reference_store).unwrap();
+    fly_mission(setup, &mut reference, &mut reference_store).unwrap();
     let steps = reference.steps.len();
     assert!(steps >= 3);
     assert_eq!(reference_store.journal.as_ref(), Some(&reference));
@@ -803,12 +802,12 @@ fn mission_continues_from_its_journal(setup: &Setup) -> BTreeMap<(usize, usize),
             ..MemoryStore::default()
         };
         let mut log = empty_log();
-        assert!(fly_mission(&setup, &mut log, &mut store).is_err());
+        assert!(fly_mission(setup, &mut log, &mut store).is_err());
         // The pair of the step in flight may be stored; the journal does not name it.
         let mut journal = store.journal.clone().unwrap_or_else(empty_log);
         assert_eq!(journal.steps.len(), crash);
         store.commits_left = None;
-        fly_mission(&setup, &mut journal, &mut store).unwrap();
+        fly_mission(setup, &mut journal, &mut store).unwrap();
         assert_eq!(journal, reference, "crash before commit {crash}");
         assert_eq!(
             store.pairs, reference_store.pairs,

@@ -140,8 +140,9 @@ pub enum ValueRule {
     /// `MI / (H + 1) / ((t + 1) / B)` and the most visited root child.
     #[default]
     Iros,
-    /// The T-RO rules: score (unknown cells at `unknown_uncertainty`) over train counts
-    /// + 1, no flight-time term; MCTS takes the root child of the highest mean return.
+    /// The T-RO rules: score (unknown cells at `unknown_uncertainty`) over
+    /// `train counts + 1`, no flight-time term; MCTS takes the root child of the highest
+    /// mean return.
     Tro,
 }
 

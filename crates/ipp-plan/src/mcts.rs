@@ -13,8 +13,9 @@
 //! horizon; backpropagation of the discounted return through every node of the path. The
 //! answer is the root child visited most (ties: higher mean return).
 //!
-//! Under [`ValueRule::Tro`] a step's reward is the T-RO value (score over train counts
-//! + 1, no flight-time term, [`StepTerms::tro_value`](crate::reward::StepTerms::tro_value))
+//! Under [`ValueRule::Tro`] a step's reward is the T-RO value (score over
+//! `train counts + 1`, no flight-time term,
+//! [`StepTerms::tro_value`](crate::reward::StepTerms::tro_value))
 //! and the answer is the root child of the highest mean return (ties: more visits).
 use crate::planner::{MissionRng, clamp_to};
 use crate::reward::{Observed, RewardModel};
