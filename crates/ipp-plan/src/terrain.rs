@@ -16,6 +16,9 @@ impl FootprintSums for TerrainMap {
     fn unknown_count(&self, cells: &CellRect) -> f64 {
         TerrainMap::unknown_count(self, cells) as f64
     }
+    fn train_count_sum(&self, cells: &CellRect) -> f64 {
+        TerrainMap::train_count_sum(self, cells) as f64
+    }
 }
 
 /// The terrain map as planners see it under `objective_fn: representation`: the novelty
@@ -39,5 +42,8 @@ impl FootprintSums for RepresentationView<'_> {
     }
     fn unknown_count(&self, cells: &CellRect) -> f64 {
         self.terrain.unknown_count(cells) as f64
+    }
+    fn train_count_sum(&self, cells: &CellRect) -> f64 {
+        self.terrain.train_count_sum(cells) as f64
     }
 }
