@@ -1,0 +1,219 @@
+//! `planner.score_fn`: the T-RO score function's keys (`name`, `mode`, `params.knn_number`,
+//! `params.distance_based`) and ours (`index`).
+
+use ipp_core::config_error::{at_least, ensure};
+use ipp_core::{ConfigError, WithinSection};
+use serde::{Deserialize, Serialize};
+
+/// The pairwise value between a query and a bank vector (T-RO `score_fn.name`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScoreName {
+    /// `1 - q.b / (|q| |b|)`.
+    #[default]
+    CosineDistance,
+    /// `q.b / (|q| |b|)`.
+    CosineSimilarity,
+    /// `|q - b|`.
+    EuclideanDistance,
+}
+
+/// How a query's values against the whole bank become one score (T-RO `score_fn.mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScoreMode {
+    /// Mean of the `k` nearest values (smallest, or largest when `distance_based` is false).
+    #[default]
+    Density,
+    /// Largest value over the bank.
+    Maximum,
+    /// Mean value over the bank.
+    Mean,
+}
+
+/// T-RO `score_fn.params`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScoreParams {
+    /// Neighbours of the density mode (capped at bank size - 1, see [`crate::NoveltyScorer`]).
+    pub knn_number: usize,
+    /// Density keeps the `k` smallest values when true (the value is a distance), the `k`
+    /// largest when false (a similarity).
+    pub distance_based: bool,
+}
+
+impl Default for ScoreParams {
+    fn default() -> Self {
+        Self {
+            knn_number: 20,
+            distance_based: true,
+        }
+    }
+}
+
+impl ScoreParams {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("knn_number", self.knn_number, 1)
+    }
+}
+
+/// How the nearest neighbours of the density mode are found (ours; the T-RO code is exact).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IndexConfig {
+    /// Every bank vector is compared: chunked matrix product with a streaming top-k.
+    #[default]
+    Exact,
+    /// An HNSW graph (usearch) over the unit bank vectors: far faster per query, a build
+    /// cost per bank, and a recall below 1 (`ipp bench novelty` measures both).
+    Approximate(ApproximateConfig),
+}
+
+/// Parameters of the HNSW index (usearch's names).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ApproximateConfig {
+    /// Graph edges per node (HNSW `M`): more = higher recall, more memory and build time.
+    pub connectivity: usize,
+    /// Candidate list size while inserting (HNSW `ef_construction`).
+    pub expansion_add: usize,
+    /// Candidate list size while searching (HNSW `ef`); raised to `knn_number` if smaller.
+    pub expansion_search: usize,
+    /// Scalar type the index stores the vectors in: bf16 halves the memory of f32 and
+    /// uses the CPU's bf16 dot products where it has them.
+    pub quantization: Quantization,
+}
+
+/// Storage type of the approximate index's vectors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantization {
+    F32,
+    Bf16,
+    F16,
+    I8,
+}
+
+impl Default for ApproximateConfig {
+    /// The trade-off measured in docs/PERFORMANCE.md at paper scale.
+    fn default() -> Self {
+        Self {
+            connectivity: 16,
+            expansion_add: 64,
+            expansion_search: 48,
+            quantization: Quantization::Bf16,
+        }
+    }
+}
+
+impl ApproximateConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("connectivity", self.connectivity, 2)?;
+        at_least("expansion_add", self.expansion_add, 1)?;
+        at_least("expansion_search", self.expansion_search, 1)
+    }
+}
+
+/// T-RO `planner.score_fn`, plus our `index`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScoreFnConfig {
+    pub name: ScoreName,
+    pub mode: ScoreMode,
+    pub params: ScoreParams,
+    pub index: IndexConfig,
+}
+
+impl ScoreFnConfig {
+    /// Checks every value. Keys are relative to the section (`params.knn_number`), as every
+    /// `validate` of the workspace; [`crate::NoveltyScorer::new`] reports them under
+    /// `planner.score_fn`, where the T-RO config has this section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.params.validate().within("params")?;
+        if let IndexConfig::Approximate(a) = &self.index {
+            a.validate().within("index.approximate")?;
+            ensure(
+                self.mode == ScoreMode::Density,
+                "index",
+                "approximate",
+                "the approximate index serves only mode density (maximum and mean need every bank vector)",
+            )?;
+            ensure(
+                self.name != ScoreName::EuclideanDistance,
+                "index",
+                "approximate",
+                "the approximate index serves only the cosine names",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_t_ro_ones() {
+        let c = ScoreFnConfig::default();
+        assert_eq!(c.name, ScoreName::CosineDistance);
+        assert_eq!(c.mode, ScoreMode::Density);
+        assert_eq!(c.params.knn_number, 20);
+        assert!(c.params.distance_based);
+        assert_eq!(c.index, IndexConfig::Exact);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn parses_the_t_ro_keys_and_rejects_unknown_ones() {
+        let c: ScoreFnConfig = serde_yaml_ng::from_str(
+            "name: euclidean_distance\nmode: maximum\nparams: {knn_number: 5, distance_based: false}\n",
+        )
+        .unwrap();
+        assert_eq!(c.name, ScoreName::EuclideanDistance);
+        assert_eq!(c.mode, ScoreMode::Maximum);
+        assert_eq!(c.params.knn_number, 5);
+        assert!(!c.params.distance_based);
+        let c: ScoreFnConfig =
+            serde_yaml_ng::from_str("index: !approximate {connectivity: 8}\n").unwrap();
+        assert_eq!(
+            c.index,
+            IndexConfig::Approximate(ApproximateConfig {
+                connectivity: 8,
+                ..ApproximateConfig::default()
+            })
+        );
+        let c: ScoreFnConfig = serde_json::from_str(r#"{"index": "exact"}"#).unwrap();
+        assert_eq!(c.index, IndexConfig::Exact);
+        assert!(serde_yaml_ng::from_str::<ScoreFnConfig>("params: {knn: 3}\n").is_err());
+        assert!(serde_yaml_ng::from_str::<ScoreFnConfig>("name: cosine\n").is_err());
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let mut c = ScoreFnConfig::default();
+        c.params.knn_number = 0;
+        let e = c.validate().within("planner.score_fn").unwrap_err();
+        assert_eq!(e.key, "planner.score_fn.params.knn_number");
+        let mut c = ScoreFnConfig {
+            index: IndexConfig::Approximate(ApproximateConfig {
+                connectivity: 1,
+                ..ApproximateConfig::default()
+            }),
+            ..ScoreFnConfig::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().key,
+            "index.approximate.connectivity"
+        );
+        c.index = IndexConfig::Approximate(ApproximateConfig::default());
+        assert!(c.validate().is_ok());
+        c.mode = ScoreMode::Mean;
+        assert_eq!(c.validate().unwrap_err().key, "index");
+        c.mode = ScoreMode::Density;
+        c.name = ScoreName::EuclideanDistance;
+        assert_eq!(c.validate().unwrap_err().key, "index");
+    }
+}
