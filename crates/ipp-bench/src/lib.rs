@@ -5,6 +5,7 @@
 //!   and the seeded synthetic predictions every harness here feeds the map.
 //! - [`plan`]: one network-free mission per planner (`ipp bench plan`).
 //! - [`growth`]: how each cost grows with its work (`ipp bench growth`).
+//! - [`novelty`]: exact against approximate novelty scoring (`ipp bench novelty`).
 //! - `net` (feature `net`, libtorch): the network against PyTorch (`ipp bench net`) and
 //!   MC inference against the number of samples.
 //!
@@ -14,4 +15,5 @@ pub mod growth;
 pub mod map;
 #[cfg(feature = "net")]
 pub mod net;
+pub mod novelty;
 pub mod plan;

@@ -1,11 +1,12 @@
-//! `ipp bench plan`, `ipp bench net` and `ipp bench growth`: speed figures printed as a
-//! table or JSON (harnesses in the `ipp-bench` crate).
+//! `ipp bench plan`, `ipp bench net`, `ipp bench growth` and `ipp bench novelty`: speed
+//! figures printed as a table or JSON (harnesses in the `ipp-bench` crate).
 
 use anyhow::{Context, Result};
 use clap::Subcommand;
 use ipp_al::{MissionLog, StepRecord, write_path_png};
 use ipp_bench::growth::{GrowthConfig, bench_growth};
 use ipp_bench::net::{BenchOptions, McTiming, bench_mc_samples};
+use ipp_bench::novelty::{NoveltyBenchConfig, bench_novelty};
 use ipp_bench::plan::{BenchConfig, BenchScale, FlownMission, bench_plan_with};
 use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir, write_atomic};
 use ipp_core::{Camera, Palette};
@@ -41,6 +42,42 @@ pub enum BenchCommand {
     /// ERFNet speed (MC forward 8x3x128^2, forward 1x3x400^2, train step 8x3x128^2) in f32
     /// and bf16, side by side with the same net in PyTorch when the venv's torch is importable.
     Net(NetArgs),
+    /// Novelty scoring of one image against a bank of labelled images' features (seeded
+    /// random unit features, paper scale: 50x50 cells x 128-d, 250 images): exact s/image,
+    /// GFLOP/s, memory; the approximate index's build time, ms/image and recall@k.
+    Novelty(NoveltyArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct NoveltyArgs {
+    /// Labelled images in the bank [default: 250, with --quick 8].
+    #[arg(long, value_parser = crate::positive)]
+    bank_images: Option<usize>,
+    /// A small case that runs in about a second (20x20 cells per image, 8 images).
+    #[arg(long)]
+    quick: bool,
+    /// Timed scorings per path (the median counts).
+    #[arg(long, default_value_t = 3, value_parser = crate::positive)]
+    reps: usize,
+    /// Draw the features around N random centres instead of uniformly (an encoder's
+    /// features are clustered; uniform ones are the approximate index's worst case).
+    #[arg(long, value_parser = crate::positive)]
+    clusters: Option<usize>,
+    /// Skip the approximate index.
+    #[arg(long)]
+    no_approximate: bool,
+    /// Graph edges per node of the approximate index (HNSW M).
+    #[arg(long, value_parser = crate::positive)]
+    connectivity: Option<usize>,
+    /// Candidate list while building the index (HNSW ef_construction).
+    #[arg(long, value_parser = crate::positive)]
+    expansion_add: Option<usize>,
+    /// Candidate list while searching (HNSW ef).
+    #[arg(long, value_parser = crate::positive)]
+    expansion_search: Option<usize>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -390,8 +427,37 @@ fn bench_growth_cmd(args: &GrowthArgs) -> Result<()> {
     Ok(())
 }
 
+fn bench_novelty_cmd(args: &NoveltyArgs) -> Result<()> {
+    let mut cfg = if args.quick {
+        NoveltyBenchConfig::quick()
+    } else {
+        NoveltyBenchConfig::paper()
+    };
+    cfg.reps = args.reps;
+    cfg.clusters = args.clusters;
+    if let Some(n) = args.bank_images {
+        cfg.bank_images = n;
+    }
+    if args.no_approximate {
+        cfg.approximate = None;
+    }
+    if let Some(a) = cfg.approximate.as_mut() {
+        a.connectivity = args.connectivity.unwrap_or(a.connectivity);
+        a.expansion_add = args.expansion_add.unwrap_or(a.expansion_add);
+        a.expansion_search = args.expansion_search.unwrap_or(a.expansion_search);
+    }
+    let report = bench_novelty(&cfg)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_markdown());
+    }
+    Ok(())
+}
+
 pub fn bench(cmd: &BenchCommand) -> Result<()> {
     match cmd {
+        BenchCommand::Novelty(args) => bench_novelty_cmd(args),
         BenchCommand::Net(args) => bench_net(args),
         BenchCommand::Growth(args) => bench_growth_cmd(args),
         BenchCommand::Plan {

@@ -41,11 +41,7 @@ impl FeatureBank {
     /// Number of vectors.
     #[must_use]
     pub fn len(&self) -> usize {
-        if self.dim == 0 {
-            0
-        } else {
-            self.rows.len() / self.dim
-        }
+        self.rows.len().checked_div(self.dim).unwrap_or(0)
     }
 
     #[must_use]

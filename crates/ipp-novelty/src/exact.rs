@@ -1,35 +1,35 @@
 //! The exact path: every query against every bank vector, as a chunked matrix product
-//! fused with a per-row reduction, so the `n_queries x n_bank` product never exists whole.
+//! fused with a per-query reduction, so the `n_queries x n_bank` product never exists whole.
 //!
 //! Each rayon task owns a contiguous block of query rows and walks the whole bank in
 //! chunks of [`BANK_CHUNK`] rows; per chunk it multiplies [`QUERY_CHUNK`] queries at a time
-//! into one small buffer that stays in the core's L2 cache, and folds every row of it into
-//! that query's sink (a streaming top-k, or a sum). The bank is thus read from memory once
-//! per task, the product buffer never leaves the cache.
+//! into one buffer that stays in the core's L2 cache, bank-major (the keys of one bank row
+//! against the chunk's queries are contiguous: gemm's faster output layout here), and folds
+//! it into the queries' sinks. The top-k test compares each such row with the queries'
+//! thresholds 16 lanes at a time, so almost every key costs one vector comparison. The bank
+//! is read from memory once per task, the product buffer never leaves the cache.
 //!
 //! Peak extra memory of one call: per rayon thread one product buffer of
-//! `QUERY_CHUNK x BANK_CHUNK` f32 (512 KiB) plus gemm's packing buffers (under 1 MiB),
-//! and per query its sink (`k` f32) and its prepared row (`d` f32): for the paper's 2,500 x
-//! 128 queries and k = 20, about 1.5 MiB + 2 x 1.5 MiB on 2 threads, independent of the
-//! bank size.
+//! `QUERY_CHUNK x BANK_CHUNK` f32 (1 MiB) plus gemm's packing buffers (under 1 MiB), and
+//! per query its sink (`k` f32 and `k` indices) and its prepared row (`d` f32).
 
 use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Query rows per matrix product.
-pub(crate) const QUERY_CHUNK: usize = 128;
+pub(crate) const QUERY_CHUNK: usize = 256;
 /// Bank rows per matrix product (and per pass over one task's queries).
 pub(crate) const BANK_CHUNK: usize = 1024;
 
-/// Folds one row of keys (one query against one bank chunk) into a query's state.
-pub(crate) trait Sink: Send {
-    /// `keys[j] + bias[j]` for every `j` (`bias` is empty when there is none), bank row
-    /// `first + j`.
-    fn consume(&mut self, keys: &[f32], bias: &[f32], first: usize);
+/// One query's running reduction over the bank.
+pub(crate) trait Sink: Send + Sized {
+    /// Folds in the keys of bank rows `first ..`: `product[j * n + i] + bias[j]` is query
+    /// `i`'s key against bank row `first + j` (`n = sinks.len()`; `bias` empty: none).
+    fn consume(sinks: &mut [Self], product: &[f32], bias: &[f32], first: usize);
 }
 
 /// The `k` largest keys seen so far and their bank rows, sorted ascending: `best[0]` is
-/// the threshold a new key must beat, so almost every key costs one comparison.
+/// the threshold a new key must beat.
 #[derive(Debug, Clone)]
 pub(crate) struct TopK {
     pub(crate) best: Vec<f32>,
@@ -57,54 +57,44 @@ impl TopK {
     }
 }
 
-/// Lanes of one threshold test: a block of keys is looked at one by one only when its
-/// largest key beats the threshold.
-const LANES: usize = 16;
+/// Queries per threshold test (four AVX-512 registers: one branch per 64 keys).
+const LANES: usize = 64;
 
-/// The largest `keys[j] + bias[j]` of a block of [`LANES`] (`bias` empty: none).
+/// Whether any `keys[i] + bias > thresholds[i]`.
+#[inline(always)]
+fn any_above(keys: &[f32], bias: f32, thresholds: &[f32]) -> bool {
+    keys.iter()
+        .zip(thresholds)
+        .fold(false, |hit, (&k, &t)| hit | (k + bias > t))
+}
+
 #[multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
-fn block_max(keys: &[f32], bias: &[f32]) -> f32 {
-    let mut m = [f32::NEG_INFINITY; LANES];
-    if bias.is_empty() {
-        for block in keys.chunks_exact(LANES) {
-            for (m, &k) in m.iter_mut().zip(block) {
-                *m = if k > *m { k } else { *m };
+fn top_k_consume(sinks: &mut [TopK], product: &[f32], bias: &[f32], first: usize) {
+    let mut thresholds: Vec<f32> = sinks.iter().map(|s| s.best[0]).collect();
+    for (j, keys) in product.chunks_exact(sinks.len()).enumerate() {
+        let b = bias.get(j).copied().unwrap_or(0.0);
+        for (l, (keys, thr)) in keys
+            .chunks(LANES)
+            .zip(thresholds.chunks_mut(LANES))
+            .enumerate()
+        {
+            if !any_above(keys, b, thr) {
+                continue;
             }
-        }
-    } else {
-        for (block, bias) in keys.chunks_exact(LANES).zip(bias.chunks_exact(LANES)) {
-            for ((m, &k), &b) in m.iter_mut().zip(block).zip(bias) {
-                let v = k + b;
-                *m = if v > *m { v } else { *m };
+            for (i, (&k, t)) in keys.iter().zip(thr.iter_mut()).enumerate() {
+                if k + b > *t {
+                    let sink = &mut sinks[l * LANES + i];
+                    sink.insert(k + b, first + j);
+                    *t = sink.best[0];
+                }
             }
         }
     }
-    m.into_iter().fold(f32::NEG_INFINITY, f32::max)
 }
 
 impl Sink for TopK {
-    fn consume(&mut self, keys: &[f32], bias: &[f32], first: usize) {
-        // Blocks of 4 x LANES: one reduction per 64 keys keeps the test cheap.
-        const BLOCK: usize = 4 * LANES;
-        for (i, block) in keys.chunks(BLOCK).enumerate() {
-            let bias = if bias.is_empty() {
-                bias
-            } else {
-                &bias[i * BLOCK..i * BLOCK + block.len()]
-            };
-            let full = block.len() - block.len() % LANES;
-            let max = block_max(
-                &block[..full],
-                if bias.is_empty() { bias } else { &bias[..full] },
-            );
-            let start = if max > self.best[0] { 0 } else { full };
-            for (j, &k) in block.iter().enumerate().skip(start) {
-                self.insert(
-                    k + bias.get(j).copied().unwrap_or(0.0),
-                    first + i * BLOCK + j,
-                );
-            }
-        }
+    fn consume(sinks: &mut [Self], product: &[f32], bias: &[f32], first: usize) {
+        top_k_consume(sinks, product, bias, first);
     }
 }
 
@@ -117,22 +107,28 @@ pub(crate) struct SqrtSum {
 }
 
 #[multiversion(targets("x86_64+avx512f+avx512vl", "x86_64+avx2+fma"))]
-fn sqrt_sum(offset: f32, keys: &[f32], bias: &[f32]) -> f64 {
-    // f32 lanes per chunk, accumulated in f64 across chunks: 625,000 terms stay exact enough.
-    keys.iter()
-        .zip(bias)
-        .map(|(&k, &b)| (offset + k + b).max(0.0).sqrt())
-        .sum::<f32>() as f64
-}
-
-impl Sink for SqrtSum {
-    fn consume(&mut self, keys: &[f32], bias: &[f32], _first: usize) {
-        self.sum += sqrt_sum(self.offset, keys, bias);
+fn sqrt_sum_consume(sinks: &mut [SqrtSum], product: &[f32], bias: &[f32]) {
+    // f32 sums over one chunk's rows, added into the f64 totals once per chunk.
+    let offsets: Vec<f32> = sinks.iter().map(|s| s.offset).collect();
+    let mut sums = vec![0.0_f32; sinks.len()];
+    for (keys, &b) in product.chunks_exact(sinks.len()).zip(bias) {
+        for ((s, &k), &o) in sums.iter_mut().zip(keys).zip(&offsets) {
+            *s += (o + k + b).max(0.0).sqrt();
+        }
+    }
+    for (sink, s) in sinks.iter_mut().zip(sums) {
+        sink.sum += f64::from(s);
     }
 }
 
-/// The product `queries (n x d) . bank^T (d x m)` folded row by row into `sinks` (one per
-/// query): `bias` (empty, or one value per bank row) is added to each product column.
+impl Sink for SqrtSum {
+    fn consume(sinks: &mut [Self], product: &[f32], bias: &[f32], _first: usize) {
+        sqrt_sum_consume(sinks, product, bias);
+    }
+}
+
+/// The product `queries (n x d) . bank^T (d x m)` folded into `sinks` (one per query):
+/// `bias` (empty, or one value per bank row) is added to each bank row's keys.
 ///
 /// Panics if the slices' lengths disagree with `d` (internal invariant).
 pub(crate) fn stream<S: Sink>(
@@ -143,7 +139,7 @@ pub(crate) fn stream<S: Sink>(
     sinks: &mut [S],
 ) {
     let n = sinks.len();
-    assert!(d > 0 && queries.len() == n * d && bank.len() % d == 0);
+    assert!(d > 0 && queries.len() == n * d && bank.len().is_multiple_of(d));
     assert!(bias.is_empty() || bias.len() == bank.len() / d);
     if n == 0 || bank.is_empty() {
         return;
@@ -171,18 +167,19 @@ fn stream_serial<S: Sink>(queries: &[f32], bank: &[f32], bias: &[f32], d: usize,
             .zip(sinks.chunks_mut(QUERY_CHUNK))
         {
             let rows = q.len() / d;
-            // SAFETY: the three matrices are in bounds: q is rows x d row-major (row stride
-            // d), chunk is m x d row-major and read as its transpose d x m (row stride 1,
-            // column stride d), product holds rows x m row-major (row stride m) within its
-            // QUERY_CHUNK x BANK_CHUNK elements; nothing aliases.
+            // SAFETY: the three matrices are in bounds and do not alias: q is rows x d
+            // row-major (row stride d), chunk is m x d row-major read as its transpose
+            // d x m (row stride 1, column stride d), and the product rows x m is stored
+            // bank-major (row stride 1, column stride rows) in rows * m <= QUERY_CHUNK *
+            // BANK_CHUNK elements.
             unsafe {
                 gemm::gemm(
                     rows,
                     m,
                     d,
                     product.as_mut_ptr(),
+                    rows as isize,
                     1,
-                    m as isize,
                     false,
                     q.as_ptr(),
                     1,
@@ -198,9 +195,7 @@ fn stream_serial<S: Sink>(queries: &[f32], bank: &[f32], bias: &[f32], d: usize,
                     gemm::Parallelism::None,
                 );
             }
-            for (row, sink) in product.chunks_exact(m).zip(s.iter_mut()) {
-                sink.consume(row, bias, c * BANK_CHUNK);
-            }
+            S::consume(s, &product[..rows * m], bias, c * BANK_CHUNK);
         }
     }
 }
@@ -211,12 +206,23 @@ mod tests {
 
     #[test]
     fn top_k_keeps_the_largest_sorted() {
-        let mut t = TopK::new(3);
-        t.consume(&[0.5, -1.0, 2.0, 0.7, 0.1, 3.0], &[], 10);
-        assert_eq!((t.best, t.rows), (vec![0.7, 2.0, 3.0], vec![13, 12, 15]));
-        let mut t = TopK::new(2);
-        t.consume(&[1.0, 1.0, 0.0], &[0.0, 0.5, 4.0], 0);
-        assert_eq!((t.best, t.rows), (vec![1.5, 4.0], vec![1, 2]));
+        // One query: the product is one key per bank row.
+        let mut t = [TopK::new(3)];
+        TopK::consume(&mut t, &[0.5, -1.0, 2.0, 0.7, 0.1, 3.0], &[], 10);
+        assert_eq!(t[0].best, vec![0.7, 2.0, 3.0]);
+        assert_eq!(t[0].rows, vec![13, 12, 15]);
+        // Two queries, three bank rows (bank-major): query 0 sees 1, 1, 0 and query 1
+        // sees 0, 2, 1, plus the bias 0, 0.5, 4.
+        let mut t = [TopK::new(2), TopK::new(2)];
+        TopK::consume(&mut t, &[1.0, 0.0, 1.0, 2.0, 0.0, 1.0], &[0.0, 0.5, 4.0], 0);
+        assert_eq!(
+            (t[0].best.clone(), t[0].rows.clone()),
+            (vec![1.5, 4.0], vec![1, 2])
+        );
+        assert_eq!(
+            (t[1].best.clone(), t[1].rows.clone()),
+            (vec![2.5, 5.0], vec![1, 2])
+        );
     }
 
     #[test]

@@ -180,8 +180,8 @@ impl NoveltyScorer {
     ///
     /// The exact path's peak extra memory is bounded whatever the bank size: the prepared
     /// queries (`n x d` f32), one top-k per query (`k` f32 + `k` indices), and per rayon
-    /// thread one `128 x 1024` f32 product buffer (512 KiB) and gemm's packing buffers:
-    /// about 5 MiB for the paper's 2,500 queries on 2 threads.
+    /// thread one `256 x 1024` f32 product buffer (1 MiB) and gemm's packing buffers:
+    /// about 6 MiB for the paper's 2,500 queries on 2 threads.
     pub fn score(&self, queries: ArrayView2<f32>) -> Result<Array1<f32>, NoveltyError> {
         let n = queries.nrows();
         let (q, q_n2) = self.prepare(queries)?;

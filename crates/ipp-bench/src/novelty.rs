@@ -1,0 +1,355 @@
+//! Novelty scoring speed (behind `ipp bench novelty`): the exact path against the
+//! approximate index, side by side on the same seeded random unit features.
+//!
+//! The bank holds `bank_images` images of `cells` feature vectors each (the paper: 250
+//! images of 50 x 50 cells, 128-d, = 625,000 vectors); the query is one more such image.
+//! Features are uniform draws in `[-1, 1)^d` scaled to unit length, or with `clusters`
+//! draws around that many random centres. Uniform features are the hard case for an
+//! approximate index: in 128 dimensions their distances concentrate (every vector is about
+//! equally far from every other), so a graph search finds few true neighbours; clustered
+//! ones, closer to an encoder's, reach a far higher recall at the same settings.
+//!
+//! Exact: the median over `reps` scorings of the query image, its GFLOP/s (`2 n m d`
+//! FLOP), the bank's memory and the peak extra RSS of one scoring. Approximate: the index
+//! build time, the median search time per image, and recall@k against the exact k nearest.
+
+use ipp_core::measure::{median, peak_rss_bytes, reset_peak_rss, rss_bytes};
+use ipp_novelty::{
+    ApproximateConfig, FeatureBank, IndexConfig, NoveltyError, NoveltyScorer, ScoreFnConfig,
+};
+use ndarray::{Array2, Array3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// What to measure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoveltyBenchConfig {
+    /// Labelled images in the bank.
+    pub bank_images: usize,
+    /// Feature map side: `side x side` cells per image (50 for a 400 px image).
+    pub side: usize,
+    /// Feature dimension (ERFNet's encoder: 128).
+    pub dim: usize,
+    /// Timed scorings per path (their median counts).
+    pub reps: usize,
+    /// The score function; its `index` is ignored (both paths are measured).
+    pub score_fn: ScoreFnConfig,
+    /// The approximate path's index; `None` skips it.
+    pub approximate: Option<ApproximateConfig>,
+    /// Draw the features around this many random unit centres (see [`unit_rows`]) instead
+    /// of uniformly: closer to an encoder's clustered features than uniform noise.
+    pub clusters: Option<usize>,
+    pub seed: u64,
+}
+
+impl NoveltyBenchConfig {
+    /// Paper scale: 250 images of 50 x 50 cells, 128-d; 3 reps.
+    #[must_use]
+    pub fn paper() -> Self {
+        Self {
+            bank_images: 250,
+            side: 50,
+            dim: 128,
+            reps: 3,
+            score_fn: ScoreFnConfig::default(),
+            approximate: Some(ApproximateConfig::default()),
+            clusters: None,
+            seed: 0,
+        }
+    }
+
+    /// A case that runs in well under a second: 8 images of 20 x 20 cells, 128-d.
+    #[must_use]
+    pub fn quick() -> Self {
+        Self {
+            bank_images: 8,
+            side: 20,
+            ..Self::paper()
+        }
+    }
+}
+
+/// The measured figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct NoveltyBenchReport {
+    pub bank_vectors: usize,
+    /// Feature clusters (None: uniform features).
+    pub clusters: Option<usize>,
+    pub queries: usize,
+    pub dim: usize,
+    pub knn: usize,
+    pub threads: usize,
+    pub bank_memory_bytes: usize,
+    /// Median seconds of one exact scoring of the query image.
+    pub exact_s: f64,
+    /// Every exact timing, seconds.
+    pub exact_samples_s: Vec<f64>,
+    /// `2 n m d / exact_s` in GFLOP/s.
+    pub exact_gflops: f64,
+    /// Median CPU seconds (all threads) of one exact scoring: on a loaded machine
+    /// `exact_cpu_s / threads` is what the scoring takes with its cores to itself.
+    pub exact_cpu_s: Option<f64>,
+    /// Peak RSS during one exact scoring above the RSS before it, bytes (None where the
+    /// OS does not report it or refuses the peak reset).
+    pub exact_peak_extra_bytes: Option<u64>,
+    pub approximate: Option<ApproximateReport>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ApproximateReport {
+    pub config: ApproximateConfigReport,
+    pub build_s: f64,
+    pub index_memory_bytes: usize,
+    /// Median milliseconds of one search of the query image.
+    pub ms_per_image: f64,
+    /// Share of the exact `knn` nearest found, over all queries.
+    pub recall: f64,
+}
+
+/// The index parameters as printed.
+#[derive(Debug, Clone, Serialize)]
+pub struct ApproximateConfigReport {
+    pub connectivity: usize,
+    pub expansion_add: usize,
+    pub expansion_search: usize,
+    pub quantization: String,
+}
+
+/// Spread of a clustered feature around its centre, per component (centres have
+/// components of about `1 / sqrt(3)`): cosine distances to the centre of about 0.1.
+const CLUSTER_SPREAD: f32 = 0.3;
+
+/// `n` random unit rows of dimension `d`: uniform draws in `[-1, 1)^d`, or with `centres`
+/// (rows `d`-wide) a uniformly chosen centre plus uniform noise of [`CLUSTER_SPREAD`];
+/// scaled to unit length.
+fn unit_rows(
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    d: usize,
+    centres: Option<&Array2<f32>>,
+) -> Array2<f32> {
+    let mut rows = Array2::from_shape_fn((n, d), |_| rng.random_range(-1.0_f32..1.0));
+    if let Some(c) = centres {
+        for mut row in rows.rows_mut() {
+            let centre = c.row(rng.random_range(0..c.nrows()));
+            row.zip_mut_with(&centre, |v, &m| *v = m + CLUSTER_SPREAD * *v);
+        }
+    }
+    for mut row in rows.rows_mut() {
+        let norm = row.iter().map(|v| v * v).sum::<f32>().sqrt();
+        row.mapv_inplace(|v| v / norm);
+    }
+    rows
+}
+
+/// CPU seconds (user + system, all threads) this process used so far, from
+/// `/proc/self/stat` (Linux; its clock ticks are `USER_HZ` = 100 on x86-64 and arm64).
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let mut fields = rest.split_whitespace().skip(11);
+    let utime: f64 = fields.next()?.parse().ok()?;
+    let stime: f64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// Timings of `reps` runs of `f`: wall-clock median and samples, and the median CPU seconds
+/// (all threads) per run where the OS reports them.
+struct Timed {
+    median_s: f64,
+    samples_s: Vec<f64>,
+    cpu_s: Option<f64>,
+}
+
+fn timed(
+    mut f: impl FnMut() -> Result<(), NoveltyError>,
+    reps: usize,
+) -> Result<Timed, NoveltyError> {
+    let mut samples_s = Vec::with_capacity(reps);
+    let mut cpu = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
+        let (t, c) = (Instant::now(), process_cpu_s());
+        f()?;
+        samples_s.push(t.elapsed().as_secs_f64());
+        if let (Some(c0), Some(c1)) = (c, process_cpu_s()) {
+            cpu.push(c1 - c0);
+        }
+    }
+    Ok(Timed {
+        median_s: median(&samples_s).unwrap_or(f64::NAN),
+        cpu_s: median(&cpu),
+        samples_s,
+    })
+}
+
+/// Runs the benchmark.
+pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, NoveltyError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let cells = cfg.side * cfg.side;
+    let centres = cfg
+        .clusters
+        .map(|n| unit_rows(&mut rng, n.max(1), cfg.dim, None));
+    let mut bank = FeatureBank::new(cfg.dim);
+    for _ in 0..cfg.bank_images {
+        bank.push_rows(unit_rows(&mut rng, cells, cfg.dim, centres.as_ref()).view())?;
+    }
+    // The query image as the segmenter returns it: C x h x w.
+    let query = unit_rows(&mut rng, cells, cfg.dim, centres.as_ref())
+        .reversed_axes()
+        .as_standard_layout()
+        .into_shape_with_order((cfg.dim, cfg.side, cfg.side))
+        .expect("d x side^2 reshapes to d x side x side")
+        .to_owned();
+    let query: Array3<f32> = query;
+    let bank_vectors = bank.len();
+    let bank_memory_bytes = bank.memory_bytes();
+    let exact_cfg = ScoreFnConfig {
+        index: IndexConfig::Exact,
+        ..cfg.score_fn.clone()
+    };
+    let approx_bank = cfg.approximate.as_ref().map(|_| bank.clone());
+    let exact = NoveltyScorer::new(&exact_cfg, bank)?;
+
+    let before = rss_bytes();
+    let reset = reset_peak_rss();
+    exact.score_image(query.view())?;
+    let exact_peak_extra_bytes = match (reset, before, peak_rss_bytes()) {
+        (true, Some(b), Some(p)) => Some(p.saturating_sub(b)),
+        _ => None,
+    };
+    let exact_t = timed(|| exact.score_image(query.view()).map(drop), cfg.reps)?;
+    let flop = 2.0 * cells as f64 * bank_vectors as f64 * cfg.dim as f64;
+
+    let approximate = match (&cfg.approximate, approx_bank) {
+        (Some(a), Some(bank)) => {
+            let approx_cfg = ScoreFnConfig {
+                index: IndexConfig::Approximate(a.clone()),
+                ..cfg.score_fn.clone()
+            };
+            let t = Instant::now();
+            let approx = NoveltyScorer::new(&approx_cfg, bank)?;
+            let build_s = t.elapsed().as_secs_f64();
+            let ms = timed(|| approx.score_image(query.view()).map(drop), cfg.reps)?.median_s;
+            let queries = query
+                .view()
+                .into_shape_with_order((cfg.dim, cells))
+                .expect("standard layout")
+                .reversed_axes();
+            let truth = exact.neighbours(queries)?;
+            let found = approx.neighbours(queries)?;
+            let hits: usize = truth
+                .iter()
+                .zip(&found)
+                .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
+                .sum();
+            let wanted: usize = truth.iter().map(Vec::len).sum();
+            Some(ApproximateReport {
+                config: ApproximateConfigReport {
+                    connectivity: a.connectivity,
+                    expansion_add: a.expansion_add,
+                    expansion_search: a.expansion_search,
+                    quantization: format!("{:?}", a.quantization).to_lowercase(),
+                },
+                build_s,
+                index_memory_bytes: approx.memory_bytes(),
+                ms_per_image: ms * 1e3,
+                recall: hits as f64 / wanted.max(1) as f64,
+            })
+        }
+        _ => None,
+    };
+    Ok(NoveltyBenchReport {
+        bank_vectors,
+        clusters: cfg.clusters,
+        queries: cells,
+        dim: cfg.dim,
+        knn: exact.knn(),
+        threads: rayon::current_num_threads(),
+        bank_memory_bytes,
+        exact_s: exact_t.median_s,
+        exact_gflops: flop / exact_t.median_s / 1e9,
+        exact_cpu_s: exact_t.cpu_s,
+        exact_samples_s: exact_t.samples_s,
+        exact_peak_extra_bytes,
+        approximate,
+    })
+}
+
+const MIB: f64 = 1024.0 * 1024.0;
+
+impl NoveltyBenchReport {
+    /// The figures as a Markdown table.
+    #[must_use]
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!(
+            "{} queries x {}-d against {} bank vectors ({:.0} MiB, {}), k = {}, {} threads\n\n\
+             | path | per image | GFLOP/s | CPU s per image | build [s] | memory [MiB] | recall@{} |\n|---|---|---|---|---|---|---|\n",
+            self.queries,
+            self.dim,
+            self.bank_vectors,
+            self.bank_memory_bytes as f64 / MIB,
+            self.clusters.map_or("uniform features".into(), |c| format!(
+                "features in {c} clusters"
+            )),
+            self.knn,
+            self.threads,
+            self.knn,
+        );
+        s += &format!(
+            "| exact | {:.3} s | {:.1} | {} | - | {} extra | 1 |\n",
+            self.exact_s,
+            self.exact_gflops,
+            self.exact_cpu_s.map_or("-".into(), |c| format!("{c:.2}")),
+            self.exact_peak_extra_bytes
+                .map_or("-".into(), |b| format!("{:.1}", b as f64 / MIB)),
+        );
+        if let Some(a) = &self.approximate {
+            s += &format!(
+                "| approximate (M {}, ef_add {}, ef {}, {}) | {:.1} ms | - | - | {:.2} | {:.0} index | {:.3} |\n",
+                a.config.connectivity,
+                a.config.expansion_add,
+                a.config.expansion_search,
+                a.config.quantization,
+                a.ms_per_image,
+                a.build_s,
+                a.index_memory_bytes as f64 / MIB,
+                a.recall,
+            );
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quick_case_measures_both_paths() {
+        let cfg = NoveltyBenchConfig {
+            reps: 1,
+            ..NoveltyBenchConfig::quick()
+        };
+        let r = bench_novelty(&cfg).unwrap();
+        assert_eq!(
+            (r.bank_vectors, r.queries, r.dim, r.knn),
+            (3200, 400, 128, 20)
+        );
+        assert_eq!(r.bank_memory_bytes, 3200 * 128 * 4);
+        assert!(r.exact_s > 0.0 && r.exact_gflops > 0.0);
+        let a = r.approximate.as_ref().unwrap();
+        assert!(a.recall > 0.5 && a.recall <= 1.0, "recall {}", a.recall);
+        assert!(r.to_markdown().contains("| exact |"));
+        // Clustered features are the easier case for the index.
+        let clustered = bench_novelty(&NoveltyBenchConfig {
+            clusters: Some(16),
+            ..cfg
+        })
+        .unwrap();
+        let c = clustered.approximate.unwrap();
+        assert!(c.recall > a.recall, "{} vs uniform {}", c.recall, a.recall);
+    }
+}
