@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! cargo run --release -p ipp-bench --example novelty_bench -- [--quick] [--bank-images N]
-//!     [--reps N] [--clusters N] [--no-approximate] [--connectivity M] [--expansion-add E] [--expansion-search E] [--json]
+//!     [--reps N] [--clusters N] [--no-approximate] [--connectivity M] [--expansion-add E] [--expansion-search E]
+//!     [--quantization f32|bf16|f16|i8] [--json]
 //! ```
 
 use ipp_bench::novelty::{NoveltyBenchConfig, bench_novelty};
@@ -35,6 +36,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         a.connectivity = value("--connectivity")?.unwrap_or(a.connectivity);
         a.expansion_add = value("--expansion-add")?.unwrap_or(a.expansion_add);
         a.expansion_search = value("--expansion-search")?.unwrap_or(a.expansion_search);
+        if let Some(i) = args.iter().position(|a| a == "--quantization") {
+            let q = args.get(i + 1).ok_or("--quantization needs a value")?;
+            a.quantization = serde_json::from_value(serde_json::Value::String(q.clone()))
+                .map_err(|e| format!("--quantization {q}: {e}"))?;
+        }
     }
     let report = bench_novelty(&cfg)?;
     if flag("--json") {

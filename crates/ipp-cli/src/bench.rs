@@ -75,6 +75,9 @@ pub struct NoveltyArgs {
     /// Candidate list while searching (HNSW ef).
     #[arg(long, value_parser = crate::positive)]
     expansion_search: Option<usize>,
+    /// Storage of the index's vectors: f32, bf16, f16 or i8.
+    #[arg(long)]
+    quantization: Option<String>,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -445,6 +448,10 @@ fn bench_novelty_cmd(args: &NoveltyArgs) -> Result<()> {
         a.connectivity = args.connectivity.unwrap_or(a.connectivity);
         a.expansion_add = args.expansion_add.unwrap_or(a.expansion_add);
         a.expansion_search = args.expansion_search.unwrap_or(a.expansion_search);
+        if let Some(q) = &args.quantization {
+            a.quantization = serde_json::from_value(serde_json::Value::String(q.clone()))
+                .with_context(|| format!("--quantization {q}: f32, bf16, f16 or i8"))?;
+        }
     }
     let report = bench_novelty(&cfg)?;
     if args.json {

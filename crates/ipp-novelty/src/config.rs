@@ -96,7 +96,8 @@ pub enum Quantization {
 }
 
 impl Default for ApproximateConfig {
-    /// The trade-off measured in docs/PERFORMANCE.md at paper scale.
+    /// The middle row of docs/PERFORMANCE.md's measured trade-off (recall@20 0.87 on
+    /// clustered features, 62,500 vectors).
     fn default() -> Self {
         Self {
             connectivity: 16,
