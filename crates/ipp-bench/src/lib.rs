@@ -7,6 +7,7 @@
 //! - [`prior`]: the informed prior's replay cost per image beyond the segmenter
 //!   (`examples/prior_bench.rs`).
 //! - [`growth`]: how each cost grows with its work (`ipp bench growth`).
+//! - [`novelty`]: exact against approximate novelty scoring (`ipp bench novelty`).
 //! - `net` (feature `net`, libtorch): the network against PyTorch (`ipp bench net`) and
 //!   MC inference against the number of samples.
 //!
@@ -16,5 +17,6 @@ pub mod growth;
 pub mod map;
 #[cfg(feature = "net")]
 pub mod net;
+pub mod novelty;
 pub mod plan;
 pub mod prior;
