@@ -1063,6 +1063,32 @@ fn real_labels_with_a_few_stray_colours_run_and_too_many_are_refused() {
     );
 }
 
+/// `ipp bench novelty --quick` measures both paths in seconds; bad index options are a
+/// config error naming the key, and an unknown quantization names the option.
+#[test]
+fn bench_novelty_quick_reports_both_paths() {
+    let run = ipp(&["bench", "novelty", "--quick", "--reps", "1", "--json"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["bank_vectors"], 3200);
+    assert_eq!(report["queries"], 400);
+    assert!(report["exact_s"].as_f64().unwrap() > 0.0);
+    let recall = report["approximate"]["recall"].as_f64().unwrap();
+    assert!(recall > 0.0 && recall <= 1.0, "{recall}");
+    fails_with(
+        &["bench", "novelty", "--quick", "--connectivity", "1"],
+        "planner.score_fn.index.approximate.connectivity",
+    );
+    fails_with(
+        &["bench", "novelty", "--quick", "--quantization", "f64"],
+        "--quantization f64",
+    );
+}
+
 /// `ipp bench plan --out` writes each planner's flight like a run's mission folder, and
 /// guards the folder like `ipp run --out`.
 #[test]
