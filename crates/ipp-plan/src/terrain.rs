@@ -22,8 +22,8 @@ impl FootprintSums for TerrainMap {
 }
 
 /// The terrain map as planners see it under `objective_fn: representation`: the novelty
-/// map in place of the uncertainty map (never-observed cells sum to 0 in both), hits and
-/// never-observed cells from the terrain map.
+/// map in place of the uncertainty map (never-observed cells sum to 0 in both), hits,
+/// never-observed cells and train counts from the terrain map.
 #[derive(Debug, Clone, Copy)]
 pub struct RepresentationView<'a> {
     pub terrain: &'a TerrainMap,
