@@ -4,9 +4,8 @@
 //!
 //! Every key of the input is accounted for, so nothing a user set is lost silently:
 //! it is mapped onto our key, dropped as meaningless here (*ignored*: notifications,
-//! the groups of unselected simulators and planner types, `task`, `map_name`),
-//! dropped as a feature not implemented yet (reported with whether the file turns it
-//! on), or it cannot be mapped. Any key that cannot be mapped fails the import with
+//! the groups of unselected simulators and planner types, `task`, `map_name`), or it
+//! cannot be mapped. Any key that cannot be mapped fails the import with
 //! every such key listed, so a user fixes them all at once. The result is validated
 //! as `ipp run` validates its configuration before anything is written.
 //!
@@ -96,8 +95,6 @@ pub struct Imported {
     pub yaml: String,
     /// Keys with no meaning here.
     pub ignored: Vec<Dropped>,
-    /// Keys of features not implemented yet; `why` says whether the file turns them on.
-    pub not_implemented: Vec<Dropped>,
     /// The network YAML, when `network.path_to_config` names one.
     pub network_file: Option<NetworkFile>,
     /// What the user should know about the result (a checkpoint to convert, sections
@@ -223,7 +220,6 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
         config,
         yaml,
         ignored: im.ignored,
-        not_implemented: im.not_implemented,
         network_file,
         notes: im.notes,
     })
@@ -287,11 +283,6 @@ fn show(v: &Value) -> String {
         .unwrap_or_default()
 }
 
-/// A feature switch's state in messages.
-fn on_off(on: bool) -> &'static str {
-    if on { "on" } else { "off" }
-}
-
 /// `prefix` followed by `rest`, as a key path.
 fn at<'p>(prefix: &[&'p str], rest: &[&'p str]) -> Vec<&'p str> {
     [prefix, rest].concat()
@@ -346,7 +337,6 @@ struct Importer<'a> {
     /// `(our key, their key)` of every value copied, to name the source of a refused value.
     origins: Vec<(String, String)>,
     ignored: Vec<Dropped>,
-    not_implemented: Vec<Dropped>,
     unmapped: Vec<Dropped>,
     notes: Vec<String>,
 }
@@ -360,7 +350,6 @@ impl<'a> Importer<'a> {
             out: Mapping::new(),
             origins: Vec::new(),
             ignored: Vec::new(),
-            not_implemented: Vec::new(),
             unmapped: Vec::new(),
             notes: Vec::new(),
         }
@@ -421,13 +410,6 @@ impl<'a> Importer<'a> {
         self.unmapped.push(Dropped {
             key: path.join("."),
             why: why.into(),
-        });
-    }
-
-    fn not_implemented(&mut self, path: &[&str], why: String) {
-        self.not_implemented.push(Dropped {
-            key: path.join("."),
-            why,
         });
     }
 
@@ -609,39 +591,11 @@ impl<'a> Importer<'a> {
         }
     }
 
-    /// The T-RO switches of features not implemented yet.
+    /// The T-RO planner switches: objective, score function, informed prior.
     fn tro_features(&mut self) {
-        let objective = ["planner", "objective_fn"];
-        let representation = match self.src.take(&objective) {
-            None => false,
-            Some(Value::String(s)) if s == "uncertainty" => false,
-            Some(Value::String(s)) if s == "representation" => {
-                self.not_implemented(
-                    &objective,
-                    "on: novelty of encoder features; the planners here maximise model uncertainty"
-                        .to_owned(),
-                );
-                true
-            }
-            Some(other) => {
-                self.unmappable(
-                    &objective,
-                    format!("= {}: expected uncertainty or representation", show(&other)),
-                );
-                false
-            }
-        };
-        if self.src.take(&["planner", "score_fn"]).is_some() {
-            let state = on_off(representation);
-            self.not_implemented(
-                &["planner", "score_fn"],
-                format!("the novelty score of objective_fn: representation, which is {state}"),
-            );
+        for key in ["objective_fn", "score_fn", "informed_map_prior"] {
+            self.copy(&["planner", key], &["planner", key]);
         }
-        self.copy(
-            &["planner", "informed_map_prior"],
-            &["planner", "informed_map_prior"],
-        );
     }
 
     /// The keys of the selected T-RO planner type's group.
@@ -989,19 +943,14 @@ transformations: {resize: [344, 344]}
                 "{key} not in {ignored:?}"
             );
         }
-        let dropped = keys(&im.not_implemented);
-        assert_eq!(dropped, ["planner.score_fn"]);
-        // The T-RO prior and stream keys are ours now.
+        // The T-RO prior, stream and novelty keys are ours.
         assert!(c.planner.informed_map_prior && !c.mapper.map_continuous_sensor_stream);
         assert_eq!(c.simulator.sensor.frequency, 0.2);
-        let why = |key: &str| {
-            im.not_implemented
-                .iter()
-                .find(|d| d.key == key)
-                .map(|d| d.why.clone())
-                .unwrap()
-        };
-        assert!(why("planner.score_fn").ends_with("which is off"));
+        assert_eq!(c.planner.objective_fn, ipp_plan::Objective::Uncertainty);
+        assert_eq!(
+            c.planner.score_fn,
+            ipp_plan::PlannerConfig::default().score_fn
+        );
 
         // The output is our config: it reads back to the same values.
         let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
@@ -1034,7 +983,6 @@ transformations: {resize: [344, 344]}
                 .iter()
                 .any(|d| d.key == "network.aleatoric_model")
         );
-        assert!(im.not_implemented.is_empty());
         assert_eq!(
             im.network_file,
             Some(NetworkFile::Missing {
@@ -1126,14 +1074,8 @@ transformations: {resize: [344, 344]}
             );
         let im = import_str(&tro, Path::new("c.yaml"), &base()).unwrap();
         assert!(im.config.mapper.map_continuous_sensor_stream);
-        let why: Vec<String> = im.not_implemented.iter().map(ToString::to_string).collect();
-        assert!(
-            why.iter()
-                .any(|w| w.starts_with("planner.objective_fn (on:")),
-            "{why:?}"
-        );
-        assert!(!why.iter().any(|w| w.starts_with("network.")), "{why:?}");
         let c = &im.config;
+        assert_eq!(c.planner.objective_fn, ipp_plan::Objective::Representation);
         assert!(c.network.ensemble_model);
         assert_eq!(c.network.num_models, 4);
         assert!(matches!(im.network_file, Some(NetworkFile::Missing { .. })));

@@ -53,6 +53,8 @@ pub enum AlError {
     Map(#[from] ipp_map::MapError),
     #[error(transparent)]
     Plan(#[from] ipp_plan::PlanError),
+    #[error("novelty: {0}")]
+    Novelty(#[from] ipp_novelty::NoveltyError),
     #[error(transparent)]
     Metrics(#[from] ipp_metrics::MetricsError),
     #[error(transparent)]

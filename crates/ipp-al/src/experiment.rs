@@ -4,7 +4,8 @@
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and
 //! ends with the same result as an uninterrupted one.
 
-use crate::mission::{MissionSpec, MissionStore, fly, replay_prior, write_poses};
+use crate::mission::{MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses};
+use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
@@ -12,9 +13,10 @@ use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RunDir, RunState
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, Palette, Rect, Sensor};
-use ipp_map::{MapperConfig, TerrainMap};
-use ipp_plan::{PlannerConfig, build_planner};
+use ipp_map::{MapFiles, MapperConfig, TerrainMap};
+use ipp_plan::{Objective, PlannerConfig, build_planner};
 use ipp_world::SimulatorConfig;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the loop reads of the experiment's configuration: the run seed, the
@@ -194,7 +196,6 @@ pub fn run(
         });
         if !log.flown {
             progress.start_mission(mission, cfg.planner.budget);
-            let mut map = TerrainMap::new(cfg.mapper)?;
             let mut planner = build_planner(&planner_cfg)?;
             let spec = MissionSpec {
                 mission,
@@ -217,28 +218,49 @@ pub fn run(
                 progress,
                 stop,
             };
+            // Like the prior, the bank is rebuilt in full on a resume: from the same
+            // network and images, with the same seeds.
+            let novelty = match cfg.planner.objective_fn {
+                Objective::Uncertainty => None,
+                Objective::Representation => {
+                    let segmenter = learner.segmenter();
+                    segmenter.set_features(true)?;
+                    if first_pair > 0 {
+                        progress.message(&format!(
+                            "mission {mission}: novelty bank of {first_pair} labelled images"
+                        ));
+                    }
+                    let images = (0..first_pair).map(|i| store.load_image(i));
+                    let bank = feature_bank(segmenter, images, cfg.seed, mission)?;
+                    Some(NoveltyMap::new(&cfg.planner.score_fn, bank, cfg.mapper)?)
+                }
+            };
+            let mut maps = MissionMaps {
+                terrain: TerrainMap::new(cfg.mapper)?,
+                novelty,
+            };
             if cfg.planner.informed_map_prior && mission > 0 {
                 // Redone in full on a resume: the map is not journaled, the replay is
                 // deterministic.
-                let n = replay_prior(&spec, learner.segmenter(), &mut map, &earlier, &store)?;
+                let n = replay_prior(&spec, learner.segmenter(), &mut maps, &earlier, &store)?;
                 progress.message(&format!(
                     "mission {mission}: informed prior from {n} earlier images"
                 ));
-                map.export_with_suffix(&out, palette, "_prior")?;
+                export_maps(&maps, &out, palette, "_prior")?;
             }
             fly(
                 &spec,
                 sensor,
                 learner.segmenter(),
                 planner.as_mut(),
-                &mut map,
+                &mut maps,
                 &mut log,
                 first_pair,
                 &mut store,
             )?;
-            let files = map.export(&out, palette)?;
+            let files = export_maps(&maps, &out, palette, "")?;
             write_poses(&out, &log)?;
-            write_path_png(&files.semantic_png, &log, map.grid(), &camera)?;
+            write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
             log.flown = true;
             store.commit(&log)?;
         }
@@ -269,6 +291,21 @@ pub fn run(
     }
     progress.done();
     Ok(state)
+}
+
+/// Writes the mission's maps into `dir`, each file name ending in `suffix`
+/// (`semantic{suffix}.png`, ..., `representation{suffix}.npy`).
+fn export_maps(
+    maps: &MissionMaps,
+    dir: &Path,
+    palette: &Palette,
+    suffix: &str,
+) -> Result<MapFiles, AlError> {
+    let files = maps.terrain.export_with_suffix(dir, palette, suffix)?;
+    if let Some(n) = &maps.novelty {
+        n.export(dir, suffix)?;
+    }
+    Ok(files)
 }
 
 /// Training and evaluation seeds of the retraining after `mission` in a run seeded

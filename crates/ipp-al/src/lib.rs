@@ -36,6 +36,7 @@ mod error;
 pub mod experiment;
 mod learner;
 pub mod mission;
+pub mod novelty;
 mod outputs;
 pub mod plots;
 mod progress;

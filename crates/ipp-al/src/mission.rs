@@ -10,14 +10,17 @@
 //! before the journal counts them ([`StepRecord::stream`]), so a resume replays them
 //! from disk and the informed prior ([`replay_prior`]) of later missions can too.
 //!
-//! Every image enters a map through one function, [`map_image`].
+//! Every image enters the maps through one function, [`map_image`]: the terrain map and,
+//! under novelty acquisition, the representation map ([`MissionMaps`]).
+use crate::novelty::NoveltyMap;
 use crate::seeds::{self, Stream};
 use crate::{AlError, MissionLog, StepRecord};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::write_atomic;
 use ipp_core::{Camera, Pose, Prediction, Rect, Segmenter, Sensor, UavSpec};
 use ipp_map::TerrainMap;
-use ipp_plan::{PlanContext, Planner};
+use ipp_plan::{FootprintSums, PlanContext, Planner, RepresentationView};
+use ndarray::{Array2, ArrayView2};
 use std::path::Path;
 
 /// What a mission needs besides the sensor, the network, the map and the planner.
@@ -75,24 +78,85 @@ pub struct Measurement<'a> {
     pub labelled: bool,
 }
 
-/// The one seam through which every image enters a map (live steps, stream images,
+/// The maps one mission builds.
+pub struct MissionMaps {
+    pub terrain: TerrainMap,
+    /// The representation map and its scorer, under `objective_fn: representation`.
+    pub novelty: Option<NoveltyMap>,
+}
+
+impl MissionMaps {
+    /// What the planners read: the terrain map, or its view with the representation map
+    /// in place of the uncertainty map.
+    #[must_use]
+    pub fn planning_view(&self) -> PlanningView<'_> {
+        match &self.novelty {
+            Some(n) => PlanningView::Novelty(RepresentationView {
+                terrain: &self.terrain,
+                representation: n.layer(),
+            }),
+            None => PlanningView::Uncertainty(&self.terrain),
+        }
+    }
+}
+
+/// [`MissionMaps::planning_view`].
+pub enum PlanningView<'a> {
+    Uncertainty(&'a TerrainMap),
+    Novelty(RepresentationView<'a>),
+}
+
+impl PlanningView<'_> {
+    #[must_use]
+    pub fn sums(&self) -> &dyn FootprintSums {
+        match self {
+            Self::Uncertainty(m) => *m,
+            Self::Novelty(v) => v,
+        }
+    }
+}
+
+/// One image as it entered the maps.
+pub struct Mapped {
+    pub prediction: Prediction,
+    /// Its per-pixel novelty scores, under novelty acquisition.
+    pub novelty: Option<Array2<f32>>,
+}
+
+impl Mapped {
+    /// The per-pixel values the image planners maximise: novelty, else uncertainty.
+    #[must_use]
+    pub fn values(&self) -> ArrayView2<'_, f32> {
+        self.novelty
+            .as_ref()
+            .map_or(self.prediction.uncertainty.view(), Array2::view)
+    }
+}
+
+/// The one seam through which every image enters the maps (live steps, stream images,
 /// journal replay, informed prior): reseed the network, segment, fuse at the
-/// footprint, and count a labelled image's footprint. Returns the prediction, which
-/// the image planners read.
+/// footprint (the novelty scores too), and count a labelled image's footprint.
 pub fn map_image(
     segmenter: &mut dyn Segmenter,
-    map: &mut TerrainMap,
+    maps: &mut MissionMaps,
     camera: &Camera,
     m: &Measurement<'_>,
-) -> Result<Prediction, AlError> {
+) -> Result<Mapped, AlError> {
     segmenter.reseed(m.seed);
     let prediction = segmenter.segment(m.image)?;
     let footprint = camera.footprint(&m.pose);
-    map.update(&prediction, &footprint)?;
+    maps.terrain.update(&prediction, &footprint)?;
     if m.labelled {
-        map.add_train_count(&footprint)?;
+        maps.terrain.add_train_count(&footprint)?;
     }
-    Ok(prediction)
+    let novelty = match &mut maps.novelty {
+        Some(n) => Some(n.fuse(&prediction, &footprint)?),
+        None => None,
+    };
+    Ok(Mapped {
+        prediction,
+        novelty,
+    })
 }
 
 /// The continuous sensor stream's poses on the hop `from -> to` (T-RO): the hop takes
@@ -132,7 +196,7 @@ fn hop(spec: &MissionSpec<'_>, from: Option<&Pose>, to: &Pose) -> Vec<Pose> {
 
 /// Flies (or continues) the mission in `log` until the planner stops.
 /// `first_pair` is the index the mission's first pair gets in the collected set.
-/// On return `map` holds the mission's map; the caller exports it and marks the
+/// On return `maps` hold the mission's maps; the caller exports them and marks the
 /// log flown.
 #[allow(clippy::too_many_arguments)]
 pub fn fly(
@@ -140,7 +204,7 @@ pub fn fly(
     sensor: &mut dyn Sensor,
     segmenter: &mut dyn Segmenter,
     planner: &mut dyn Planner,
-    map: &mut TerrainMap,
+    maps: &mut MissionMaps,
     log: &mut MissionLog,
     first_pair: usize,
     store: &mut dyn MissionStore,
@@ -187,7 +251,7 @@ pub fn fly(
             let seed = seeds::derive(spec.run_seed, Stream::SensorStream, spec.mission, index);
             map_image(
                 segmenter,
-                map,
+                maps,
                 spec.camera,
                 &Measurement {
                     image: &image,
@@ -217,9 +281,9 @@ pub fn fly(
             store.on_step(log);
             capture.image
         };
-        let prediction = map_image(
+        let mapped = map_image(
             segmenter,
-            map,
+            maps,
             spec.camera,
             &Measurement {
                 image: &image,
@@ -228,12 +292,13 @@ pub fn fly(
                 labelled: true,
             },
         )?;
+        let view = maps.planning_view();
         let ctx = PlanContext {
-            map: &*map,
+            map: view.sums(),
             pose,
             remaining_budget: budget,
             mission: spec.mission,
-            image_values: Some(prediction.uncertainty.view()),
+            image_values: Some(mapped.values()),
             uav: spec.uav,
             camera: spec.camera,
             world: spec.world,
@@ -256,7 +321,7 @@ pub fn fly(
 
 /// The informed map prior (T-RO) of mission `spec.mission`: replays every earlier
 /// measurement, as journaled in `earlier` (the logs of missions `0..spec.mission`),
-/// through the current network into the fresh `map`: first the stream images of those
+/// through the current network into the fresh `maps`: first the stream images of those
 /// missions in order, then their labelled images in order (which also count in the
 /// train-count layer). Each image gets its own MC-mask seed
 /// ([`Stream::Prior`], this mission, its place in the replay), so the replay is
@@ -264,7 +329,7 @@ pub fn fly(
 pub fn replay_prior(
     spec: &MissionSpec<'_>,
     segmenter: &mut dyn Segmenter,
-    map: &mut TerrainMap,
+    maps: &mut MissionMaps,
     earlier: &[MissionLog],
     store: &dyn MissionStore,
 ) -> Result<usize, AlError> {
@@ -278,7 +343,7 @@ pub fn replay_prior(
             seed,
             labelled,
         };
-        map_image(segmenter, map, spec.camera, &m).map(drop)
+        map_image(segmenter, maps, spec.camera, &m).map(drop)
     };
     for log in earlier {
         let mut index = 0;

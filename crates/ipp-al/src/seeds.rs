@@ -3,7 +3,7 @@
 //! ([`Stream::Inference`]), each retraining's shuffling, augmentation and dropout
 //! ([`Stream::Training`]), each evaluation's masks ([`Stream::Evaluation`]), and the masks
 //! of the sensor stream's images ([`Stream::SensorStream`]) and of the informed prior's
-//! replay ([`Stream::Prior`]). Each
+//! replay ([`Stream::Prior`]), and of the novelty bank's images ([`Stream::FeatureBank`]). Each
 //! consumer draws from its own stream, derived from (run seed, stream, mission, step) by
 //! SplitMix64 mixing, so adding a consumer or resuming a run never shifts another
 //! consumer's numbers.
@@ -30,6 +30,9 @@ pub enum Stream {
     /// MC masks of the informed prior's replay before a mission (step: the image's
     /// place in the replay).
     Prior = 9,
+    /// MC masks of the labelled images whose features fill a mission's novelty bank
+    /// (step: the image's number).
+    FeatureBank = 10,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing 64-bit hash.

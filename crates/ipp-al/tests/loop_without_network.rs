@@ -4,7 +4,7 @@
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::compare::CompareOptions;
-use ipp_al::mission::{MissionSpec, MissionStore, fly};
+use ipp_al::mission::{MissionMaps, MissionSpec, MissionStore, fly};
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
     AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress, Retrained, RunDir,
@@ -737,19 +737,22 @@ fn fly_mission_number(
     store: &mut MemoryStore,
 ) -> Result<TerrainMap, AlError> {
     with_spec(setup, mission, |spec, planner_cfg| {
-        let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
+        let mut maps = MissionMaps {
+            terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
+            novelty: None,
+        };
         let mut planner = build_planner(planner_cfg).unwrap();
         fly(
             spec,
             &mut setup.sensor(None),
             &mut OracleSegmenter,
             planner.as_mut(),
-            &mut map,
+            &mut maps,
             log,
             first_pair,
             store,
         )?;
-        Ok(map)
+        Ok(maps.terrain)
     })
 }
 
@@ -891,12 +894,15 @@ fn the_informed_prior_replays_stream_images_then_labelled_ones_in_order() {
     assert!(stream_counts.iter().all(|&n| n > 0), "{stream_counts:?}");
 
     let replay = |segmenter: &mut RecordingSegmenter| {
-        let mut map = TerrainMap::new(&setup.cfg.mapper).unwrap();
+        let mut maps = MissionMaps {
+            terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
+            novelty: None,
+        };
         let n = with_spec(&setup, 2, |spec, _| {
-            ipp_al::mission::replay_prior(spec, segmenter, &mut map, &logs, &store)
+            ipp_al::mission::replay_prior(spec, segmenter, &mut maps, &logs, &store)
         })
         .unwrap();
-        (n, map)
+        (n, maps.terrain)
     };
     let mut segmenter = RecordingSegmenter::default();
     let (n, map) = replay(&mut segmenter);

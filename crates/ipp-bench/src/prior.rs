@@ -7,7 +7,7 @@
 
 use crate::map::{Timing, synthetic_prediction};
 use image::RgbImage;
-use ipp_al::mission::{MissionSpec, MissionStore, replay_prior, stream_poses};
+use ipp_al::mission::{MissionMaps, MissionSpec, MissionStore, replay_prior, stream_poses};
 use ipp_al::{AlError, MissionLog, StepRecord};
 use ipp_core::{Camera, CameraConfig, Pose, Prediction, SegmentError, Segmenter, UavSpec};
 use ipp_map::{MapperConfig, TerrainMap};
@@ -177,10 +177,13 @@ pub fn bench_prior_replay(
     };
     let mut per_image = Vec::with_capacity(repeats);
     for _ in 0..repeats {
-        let mut map = TerrainMap::new(config)?;
+        let mut maps = MissionMaps {
+            terrain: TerrainMap::new(config)?,
+            novelty: None,
+        };
         segmenter.spent = Duration::ZERO;
         let t = Instant::now();
-        let n = replay_prior(&spec, &mut segmenter, &mut map, &earlier, &store)?;
+        let n = replay_prior(&spec, &mut segmenter, &mut maps, &earlier, &store)?;
         let beyond = t.elapsed().saturating_sub(segmenter.spent);
         per_image.push(beyond.as_secs_f64() * 1e3 / n as f64);
     }

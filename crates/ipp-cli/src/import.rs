@@ -59,9 +59,6 @@ pub fn config(command: &ConfigCommand) -> Result<()> {
     for d in &im.ignored {
         eprintln!("ignored: {d}");
     }
-    for d in &im.not_implemented {
-        eprintln!("not implemented yet, dropped: {d}");
-    }
     match &im.network_file {
         Some(NetworkFile::Read { path, taken }) if taken.is_empty() => eprintln!(
             "network config {}: none of its model/train keys is set",

@@ -314,6 +314,45 @@ fn kill_9_then_resume_with_the_prior_and_the_stream() {
     );
 }
 
+/// Novelty acquisition (T-RO `objective_fn: representation`) with the prior and the
+/// stream: the bank is rebuilt on the resume, and the representation maps are written.
+#[test]
+fn kill_9_then_resume_with_novelty_acquisition() {
+    let killed = kill_9_then_resume(|t| {
+        t.replacen("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }", 1)
+            .replace(
+                "  class_number: 7\n",
+                "  class_number: 7\n  map_continuous_sensor_stream: true\n",
+            )
+            .replace(
+                "  max_iter: 4\n",
+                "  max_iter: 4\n  informed_map_prior: true\n  objective_fn: representation\n  score_fn: { params: { knn_number: 5 } }\n",
+            )
+    });
+    let mission = |m: usize, file: &str| {
+        killed
+            .path()
+            .join(format!("killed/missions/mission_{m:02}/{file}"))
+    };
+    let read = |path: &Path| -> ndarray::Array2<f32> { ndarray_npy::read_npy(path).unwrap() };
+    // Mission 0 has an empty bank: every score 0. Later missions score against the
+    // labelled images, and their prior maps already hold novelty.
+    assert!(
+        read(&mission(0, "representation.npy"))
+            .iter()
+            .all(|&v| v == 0.0)
+    );
+    for m in [1, 2] {
+        assert!(mission(m, "representation.png").is_file());
+        let prior = read(&mission(m, "representation_prior.npy"));
+        assert!(prior.iter().any(|&v| v > 0.0), "mission {m}");
+        assert!(
+            prior.iter().all(|&v| (0.0..=2.0).contains(&v)),
+            "cosine distances"
+        );
+    }
+}
+
 /// Runs the tiny experiment (edited by `edit`, with longer missions) whole and again
 /// killed with SIGKILL mid-flight and resumed: the same metrics, images and poses (and
 /// stream images). Returns the folder holding `whole` and `killed`.

@@ -2,6 +2,7 @@ use crate::PlanError;
 use ipp_core::config_error::{at_least, ensure, positive};
 use ipp_core::{Camera, Pose, Rect, UavSpec};
 use ipp_core::{ConfigError, WithinSection};
+use ipp_novelty::ScoreFnConfig;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -372,6 +373,8 @@ pub struct PlannerConfig {
     /// Novelty assumed for never-observed cells under `objective_fn: representation`
     /// (T-RO's 0.7), in place of `unknown_uncertainty`.
     pub representation_prior_const: f64,
+    /// The novelty score of `objective_fn: representation` (T-RO `score_fn`).
+    pub score_fn: ScoreFnConfig,
     /// Kinematic limits of the UAV.
     pub uav_specifications: UavSpec,
     /// Start of every mission.
@@ -412,6 +415,7 @@ impl Default for PlannerConfig {
             unknown_uncertainty: 0.15,
             objective_fn: Objective::Uncertainty,
             representation_prior_const: 0.7,
+            score_fn: ScoreFnConfig::default(),
             uav_specifications: UavSpec::default(),
             starting_position: StartPosition::Position([30.0, 30.0, 30.0]),
             seed: 0,
@@ -483,6 +487,7 @@ impl PlannerConfig {
                 "must be finite with a positive altitude",
             )?;
         }
+        self.score_fn.validate().within("score_fn")?;
         self.mcts.validate().within("mcts")?;
         self.global_random.validate().within("global_random")?;
         self.local_random.validate().within("local_random")
