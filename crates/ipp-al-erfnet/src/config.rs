@@ -538,6 +538,27 @@ mod tests {
             (coarse.training.lr, coarse.simulator.gsd),
             "the rest is the coarse demo's"
         );
+        // The T-RO configs: the demo or paper scale with every T-RO switch on.
+        for (file, base) in [("tro-demo.yaml", &demo), ("tro.yaml", &paper)] {
+            let tro = ExperimentConfig::from_file(
+                &Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../../configs")
+                    .join(file),
+            )
+            .unwrap();
+            assert_eq!(
+                tro.planner.objective_fn,
+                ipp_plan::Objective::Representation
+            );
+            assert!(tro.planner.informed_map_prior && tro.mapper.map_continuous_sensor_stream);
+            assert_eq!(tro.mapper.fusion, ipp_map::SemanticFusion::LogOdds);
+            assert_eq!(tro.planner.value_rule, ipp_plan::ValueRule::Tro);
+            assert_eq!(
+                tro.simulator.world_range, base.simulator.world_range,
+                "{file}"
+            );
+            assert_eq!(tro.network, base.network, "{file}");
+        }
         // The YAML written to a run folder reads back to the same configuration.
         let again =
             ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();
