@@ -289,21 +289,25 @@ fn kill_9_then_resume_loses_and_duplicates_nothing() {
     kill_9_then_resume(|t| t.to_owned());
 }
 
+/// The tiny config `t` with the T-RO informed map prior and the sensor stream (0.3 Hz)
+/// on, and the further planner keys `planner` (YAML lines).
+fn with_prior_and_stream(t: &str, planner: &str) -> String {
+    t.replacen("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }", 1)
+        .replace(
+            "  class_number: 7\n",
+            "  class_number: 7\n  map_continuous_sensor_stream: true\n",
+        )
+        .replace(
+            "  max_iter: 4\n",
+            &format!("  max_iter: 4\n  informed_map_prior: true\n{planner}"),
+        )
+}
+
 /// The same with the T-RO informed map prior and the continuous sensor stream on: the
 /// stream images and the prior's replay survive the kill as well.
 #[test]
 fn kill_9_then_resume_with_the_prior_and_the_stream() {
-    let killed = kill_9_then_resume(|t| {
-        t.replacen("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }", 1)
-            .replace(
-                "  class_number: 7\n",
-                "  class_number: 7\n  map_continuous_sensor_stream: true\n",
-            )
-            .replace(
-                "  max_iter: 4\n",
-                "  max_iter: 4\n  informed_map_prior: true\n",
-            )
-    });
+    let killed = kill_9_then_resume(|t| with_prior_and_stream(t, ""));
     let stream = killed.path().join("killed/missions/mission_00/stream");
     assert!(std::fs::read_dir(stream).unwrap().count() > 0);
     assert!(
@@ -319,15 +323,10 @@ fn kill_9_then_resume_with_the_prior_and_the_stream() {
 #[test]
 fn kill_9_then_resume_with_novelty_acquisition() {
     let killed = kill_9_then_resume(|t| {
-        t.replacen("angle: [45, 45] }", "angle: [45, 45], frequency: 0.3 }", 1)
-            .replace(
-                "  class_number: 7\n",
-                "  class_number: 7\n  map_continuous_sensor_stream: true\n",
-            )
-            .replace(
-                "  max_iter: 4\n",
-                "  max_iter: 4\n  informed_map_prior: true\n  objective_fn: representation\n  score_fn: { params: { knn_number: 5 } }\n",
-            )
+        with_prior_and_stream(
+            t,
+            "  objective_fn: representation\n  score_fn: { params: { knn_number: 5 } }\n",
+        )
     });
     let mission = |m: usize, file: &str| {
         killed
