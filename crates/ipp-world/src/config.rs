@@ -74,10 +74,11 @@ impl SimulatorConfig {
         }
     }
 
-    /// This configuration with the sections of the unselected world sources at their
-    /// defaults: what decides the world's pixels, so cache keys built from it do not
-    /// change with paths that are never read (relative paths resolve against the config
-    /// file's folder, so the same world configured from two folders differed).
+    /// This configuration with the sections of the unselected world sources and the
+    /// sensor stream's frequency at their defaults: what decides the world's and the
+    /// images' pixels, so cache keys built from it do not change with paths that are never
+    /// read (relative paths resolve against the config file's folder, so the same world
+    /// configured from two folders differed) or with when the stream takes its images.
     #[must_use]
     pub fn selected_source_only(&self) -> Self {
         let defaults = Self::default();
@@ -96,6 +97,10 @@ impl SimulatorConfig {
                 self.synthetic
             } else {
                 defaults.synthetic
+            },
+            sensor: CameraConfig {
+                frequency: CameraConfig::default().frequency,
+                ..self.sensor.clone()
             },
             ..self.clone()
         }
@@ -447,6 +452,12 @@ mod tests {
         assert_ne!(
             synthetic.selected_source_only(),
             other_town.selected_source_only()
+        );
+        let mut streaming = synthetic.clone();
+        streaming.sensor.frequency = 1.0;
+        assert_eq!(
+            synthetic.selected_source_only(),
+            streaming.selected_source_only()
         );
         // A Potsdam world keeps its paths.
         let potsdam = SimulatorConfig {
