@@ -642,10 +642,9 @@ impl<'a> Importer<'a> {
     /// `network`, and the network YAML it names; `Err((file, reason))` when that file
     /// exists but cannot be read as YAML.
     fn network(&mut self) -> Result<Option<NetworkFile>, (PathBuf, String)> {
-        self.copy(
-            &["network", "num_mc_epistemic"],
-            &["network", "num_mc_epistemic"],
-        );
+        for key in ["num_mc_epistemic", "ensemble_model", "num_models"] {
+            self.copy(&["network", key], &["network", key]);
+        }
         let ckpt = ["network", "path_to_checkpoint"];
         match self.src.take(&ckpt) {
             None | Some(Value::Null) => {}
@@ -681,9 +680,6 @@ impl<'a> Importer<'a> {
                 &aleatoric,
                 format!("= {}: expected true or false", show(&other)),
             ),
-        }
-        for key in ["ensemble_model", "num_models"] {
-            self.copy(&["network", key], &["network", key]);
         }
         let config = ["network", "path_to_config"];
         match self.src.take(&config) {

@@ -10,7 +10,7 @@ use crate::seeds::{self, Stream};
 use image::RgbImage;
 use ipp_core::{Prediction, Rect, Segmenter};
 use ipp_map::{MapperConfig, ValueLayer};
-use ipp_novelty::{FeatureBank, NoveltyScorer, ScoreFnConfig, ScoreName};
+use ipp_novelty::{FeatureBank, NoveltyScorer, ScoreFnConfig};
 use ndarray::Array2;
 use std::path::Path;
 
@@ -63,14 +63,10 @@ impl NoveltyMap {
         bank: Option<FeatureBank>,
         mapper: &MapperConfig,
     ) -> Result<Self, AlError> {
-        let lower_bound = match score_fn.name {
-            ScoreName::CosineSimilarity => -1.0,
-            ScoreName::CosineDistance | ScoreName::EuclideanDistance => 0.0,
-        };
         let scorer = bank.map(|b| NoveltyScorer::new(score_fn, b)).transpose()?;
         Ok(Self {
             scorer,
-            layer: ValueLayer::new(mapper, lower_bound)?,
+            layer: ValueLayer::new(mapper, score_fn.name.lowest_score())?,
         })
     }
 

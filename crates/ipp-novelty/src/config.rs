@@ -18,6 +18,18 @@ pub enum ScoreName {
     EuclideanDistance,
 }
 
+impl ScoreName {
+    /// The smallest score the name can give (a map of scores needs its range): 0 for
+    /// the distances, -1 for the cosine similarity.
+    #[must_use]
+    pub fn lowest_score(self) -> f32 {
+        match self {
+            Self::CosineSimilarity => -1.0,
+            Self::CosineDistance | Self::EuclideanDistance => 0.0,
+        }
+    }
+}
+
 /// How a query's values against the whole bank become one score (T-RO `score_fn.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -165,6 +177,30 @@ mod tests {
         assert!(c.params.distance_based);
         assert_eq!(c.index, IndexConfig::Exact);
         assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn the_lowest_score_bounds_an_opposite_vector() {
+        let mut bank = crate::FeatureBank::new(2);
+        bank.push_rows(ndarray::arr2(&[[1.0f32, 0.0]]).view())
+            .unwrap();
+        for name in [
+            ScoreName::CosineSimilarity,
+            ScoreName::CosineDistance,
+            ScoreName::EuclideanDistance,
+        ] {
+            let cfg = ScoreFnConfig {
+                name,
+                mode: ScoreMode::Maximum,
+                ..ScoreFnConfig::default()
+            };
+            let scorer = crate::NoveltyScorer::new(&cfg, bank.clone()).unwrap();
+            let score = scorer
+                .score(ndarray::arr2(&[[-1.0f32, 0.0]]).view())
+                .unwrap()[0];
+            assert!(score >= name.lowest_score(), "{name:?}: {score}");
+        }
+        assert_eq!(ScoreName::CosineSimilarity.lowest_score(), -1.0);
     }
 
     #[test]
