@@ -379,6 +379,14 @@ impl ExperimentConfig {
         serde_yaml_ng::to_string(&doc).map_err(serialise)
     }
 
+    /// `text` (a configuration this or an earlier version wrote with
+    /// [`Self::to_yaml`]) as this version writes it: keys added since then appear
+    /// with their defaults, so two texts of the same configuration compare equal.
+    /// `path` names the text in errors.
+    pub fn canonical_yaml(text: &str, path: &Path) -> Result<String, AlError> {
+        Self::parse(text, path)?.to_yaml()
+    }
+
     /// The mission world's rectangle in metres, origin top-left.
     #[must_use]
     pub fn world_extent(&self) -> ipp_core::Rect {
@@ -563,6 +571,34 @@ mod tests {
         let again =
             ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();
         assert_eq!(again, demo);
+    }
+
+    /// A run folder's text from before a key existed reads as this version's text,
+    /// and a real difference stays one.
+    #[test]
+    fn canonical_yaml_fills_keys_added_since() {
+        let current = ExperimentConfig::demo().unwrap().to_yaml().unwrap();
+        let mut doc: Value = serde_yaml_ng::from_str(&current).unwrap();
+        let Some(Value::Mapping(sensor)) =
+            doc.get_mut("simulator").and_then(|s| s.get_mut("sensor"))
+        else {
+            panic!("the demo's text has simulator.sensor");
+        };
+        assert!(sensor.remove("frequency").is_some());
+        let older = serde_yaml_ng::to_string(&doc).unwrap();
+        assert_ne!(older, current);
+        let origin = Path::new("run/config.yaml");
+        assert_eq!(
+            ExperimentConfig::canonical_yaml(&older, origin).unwrap(),
+            current
+        );
+        let other = current.replace("budget: 1200.0", "budget: 900.0");
+        assert_ne!(other, current, "the demo's text holds its budget");
+        assert_ne!(
+            ExperimentConfig::canonical_yaml(&other, origin).unwrap(),
+            current
+        );
+        assert!(ExperimentConfig::canonical_yaml("planner: {no_such_key: 1}", origin).is_err());
     }
 
     #[test]

@@ -141,6 +141,9 @@ pub(crate) fn run_one(
         prepared.test.clone(),
     )?;
     let yaml = cfg.to_yaml()?;
+    if mode == OpenMode::Resume {
+        adopt_journaled_config(dir, &yaml)?;
+    }
     Ok(ipp_al::experiment::run(
         &cfg.loop_config(&yaml),
         dir,
@@ -151,6 +154,28 @@ pub(crate) fn run_one(
         progress,
         stop,
     )?)
+}
+
+/// A journal that an earlier version wrote holds the configuration as that version
+/// wrote it. When it is the same configuration in this version's words (keys added
+/// since, at their defaults), the journal and `config.yaml` take the current text, so
+/// the loop's exact check accepts the resume; any other difference is left for the
+/// loop to refuse.
+fn adopt_journaled_config(dir: &RunDir, yaml: &str) -> Result<()> {
+    let path = dir.state();
+    let mut state = RunState::load(&path)?;
+    if state.config_yaml == yaml
+        || ExperimentConfig::canonical_yaml(&state.config_yaml, &dir.config())
+            .is_ok_and(|journaled| journaled == yaml)
+    {
+        if state.config_yaml != yaml {
+            ipp_core::fsutil::write_atomic_bytes(&dir.config(), yaml.as_bytes())
+                .with_context(|| format!("writing {}", dir.config().display()))?;
+            state.config_yaml = yaml.to_owned();
+            state.commit(&path)?;
+        }
+    }
+    Ok(())
 }
 
 /// Warns about label pixels the mission world's loader mapped to ignore.

@@ -401,21 +401,30 @@ fn check_device(cfg: &ExperimentConfig, slurm: &SlurmOptions) -> Result<()> {
 }
 
 /// Writes `sweep.json` and the base `config.yaml`; a folder holding another
-/// sweep or configuration is refused.
+/// sweep or configuration is refused. A configuration an earlier version wrote
+/// counts as the same when it reads as `yaml` with this version's defaults (see
+/// [`ExperimentConfig::canonical_yaml`]), and takes the current text.
 fn write_sweep(out: &Path, sweep: &Sweep, yaml: &str) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let path = out.join(SWEEP_CONFIG);
-    match std::fs::read_to_string(&path) {
-        Ok(existing) if existing != yaml => bail!(
+    let write = match std::fs::read_to_string(&path) {
+        Ok(existing) if existing == yaml => false,
+        Ok(existing)
+            if ExperimentConfig::canonical_yaml(&existing, &path)
+                .is_ok_and(|existing| existing == yaml) =>
+        {
+            true
+        }
+        Ok(_) => bail!(
             "{} holds another configuration: continue that sweep with its own options, or choose another folder",
             path.display()
         ),
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            ipp_core::fsutil::write_atomic_bytes(&path, yaml.as_bytes())
-                .with_context(|| format!("writing {}", path.display()))?;
-        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
         Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    if write {
+        ipp_core::fsutil::write_atomic_bytes(&path, yaml.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(sweep.save(out)?)
 }

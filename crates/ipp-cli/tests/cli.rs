@@ -1289,8 +1289,31 @@ fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     assert!(err.contains("stopped") && err.contains("resume"), "{err}");
     assert!(!stopped.join("missions/mission_01/poses.csv").exists());
 
+    // A journal of another configuration is refused; one that an earlier version
+    // wrote (the same configuration before `sensor.frequency` existed) resumes.
+    let journal = stopped.join("state.json");
+    let journal_config = |yaml: &str| {
+        let mut state: serde_json::Value = serde_json::from_str(&read(&journal)).unwrap();
+        state["config_yaml"] = yaml.into();
+        std::fs::write(&journal, state.to_string()).unwrap();
+    };
+    let current = read(&stopped.join("config.yaml"));
+    journal_config(&current.replace("budget: 120.0", "budget: 100.0"));
+    fails_with(
+        &["run", "-q", "--resume", s(&stopped)],
+        "started with another configuration",
+    );
+    let older: Vec<&str> = current
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("frequency:"))
+        .collect();
+    assert!(older.len() < current.lines().count());
+    let older = older.join("\n") + "\n";
+    journal_config(&older);
+    std::fs::write(stopped.join("config.yaml"), &older).unwrap();
     run_ok(&["run", "-q", "--resume", s(&stopped), "--threads", "1"]);
     assert_same_run(&whole, &stopped);
+    assert_eq!(read(&stopped.join("config.yaml")), current);
 }
 
 /// `ipp sweep run` of the tiny config for 2 planners x 2 seeds, one mission.
@@ -1402,6 +1425,17 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
         "run/fixed-horizon/seed_1\tpending\n"
     );
     assert!(read(&sweep.join("compare.csv")).contains("fixed-horizon"));
+    // The same sweep's configuration as an earlier version wrote it (before
+    // `sensor.frequency` existed) is accepted and takes the current text.
+    let base = sweep.join("config.yaml");
+    let current = read(&base);
+    let older: Vec<&str> = current
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("frequency:"))
+        .collect();
+    std::fs::write(&base, older.join("\n") + "\n").unwrap();
+    run_ok(&sweep_args(&cfg, &sweep, &[]));
+    assert_eq!(read(&base), current);
     // A second sweep with another configuration into the same folder is refused.
     let other = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 50.0"));
     fails_with(
