@@ -12,7 +12,7 @@
 
 use ipp_al::{AlError, ClassLabels, LoopConfig};
 use ipp_core::config_error::{at_least, ensure};
-use ipp_core::{ConfigError, WithinSection};
+use ipp_core::{ConfigError, Palette, WithinSection};
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
@@ -393,14 +393,16 @@ impl ExperimentConfig {
         ipp_al::experiment::world_extent(&self.simulator)
     }
 
-    /// The sections the active-learning loop reads; `yaml` is [`Self::to_yaml`].
+    /// The sections the active-learning loop reads; `yaml` is [`Self::to_yaml`],
+    /// `palette` the mission world's.
     #[must_use]
-    pub fn loop_config<'a>(&'a self, yaml: &'a str) -> LoopConfig<'a> {
+    pub fn loop_config<'a>(&'a self, yaml: &'a str, palette: &'a Palette) -> LoopConfig<'a> {
         LoopConfig {
             seed: self.seed,
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,
+            palette,
             yaml,
         }
     }

@@ -5,9 +5,7 @@
 use ipp_al::{AlError, Learner, Pair, Retrained};
 use ipp_core::Segmenter;
 use ipp_metrics::SegmentationReport;
-use ipp_seg::{
-    BayesianSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune_network, load_checkpoint,
-};
+use ipp_seg::{BayesianSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune_network};
 use std::path::{Path, PathBuf};
 
 /// The Bayesian ERFNet of ipp-seg as a [`Learner`].
@@ -30,7 +28,8 @@ impl ErfnetLearner {
         validation: Vec<Pair>,
         test: Vec<Pair>,
     ) -> Result<Self, AlError> {
-        let segmenter = Self::pretrained_segmenter(network, pretrained).map_err(boxed)?;
+        // An ensemble starts as copies of the pretrained network.
+        let segmenter = BayesianSegmenter::load_copies(network, pretrained).map_err(boxed)?;
         Ok(Self {
             network: network.clone(),
             training: training.clone(),
@@ -39,24 +38,6 @@ impl ErfnetLearner {
             validation,
             test,
         })
-    }
-}
-
-impl ErfnetLearner {
-    /// The pretrained network; an ensemble starts as copies of it, so before the first
-    /// retraining its members agree and the mutual information is 0.
-    fn pretrained_segmenter(
-        network: &NetworkConfig,
-        path: &Path,
-    ) -> ipp_seg::Result<BayesianSegmenter> {
-        if !network.ensemble_model {
-            return BayesianSegmenter::load(network, path);
-        }
-        let backend = network.backend()?;
-        let members = (0..network.num_models)
-            .map(|_| load_checkpoint(path, &backend))
-            .collect::<ipp_seg::Result<Vec<_>>>()?;
-        BayesianSegmenter::ensemble(members)
     }
 }
 

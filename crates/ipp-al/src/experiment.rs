@@ -20,8 +20,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the loop reads of the experiment's configuration: the run seed, the
-/// mission world and camera, the mapper and the planner. The network and its
-/// training belong to the [`Learner`].
+/// mission world and camera, its classes' palette, the mapper and the planner. The
+/// network and its training belong to the [`Learner`].
 #[derive(Debug, Clone, Copy)]
 pub struct LoopConfig<'a> {
     /// The one seed of the run (see [`seeds`](crate::seeds)).
@@ -29,6 +29,8 @@ pub struct LoopConfig<'a> {
     pub simulator: &'a SimulatorConfig,
     pub mapper: &'a MapperConfig,
     pub planner: &'a PlannerConfig,
+    /// The mission world's classes, in which the maps are drawn.
+    pub palette: &'a Palette,
     /// The whole resolved configuration as `config.yaml` holds it: the journal
     /// keeps it, and a resume must find it unchanged.
     pub yaml: &'a str,
@@ -123,13 +125,11 @@ fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
 /// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`. Once
 /// `stop` is set (a SIGTERM handler sets it when the cluster is about to kill the
 /// job) the run ends with [`AlError::Stopped`] after its next journal commit.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
     cfg: &LoopConfig<'_>,
     dir: &RunDir,
     mode: OpenMode,
     sensor: &mut dyn Sensor,
-    palette: &Palette,
     learner: &mut dyn Learner,
     progress: &Progress,
     stop: &AtomicBool,
@@ -246,7 +246,7 @@ pub fn run(
                 progress.message(&format!(
                     "mission {mission}: informed prior from {n} earlier images"
                 ));
-                export_maps(&maps, &out, palette, "_prior")?;
+                export_maps(&maps, &out, cfg.palette, "_prior")?;
             }
             fly(
                 &spec,
@@ -258,7 +258,7 @@ pub fn run(
                 first_pair,
                 &mut store,
             )?;
-            let files = export_maps(&maps, &out, palette, "")?;
+            let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
             write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
             log.flown = true;

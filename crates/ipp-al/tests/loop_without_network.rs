@@ -101,6 +101,7 @@ impl Setup {
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
+            palette: self.world.palette(),
             yaml,
         }
     }
@@ -141,7 +142,6 @@ impl Setup {
             &dir,
             mode,
             sensor,
-            self.world.palette(),
             learner,
             &Progress::new(true),
             stop,
@@ -587,7 +587,6 @@ fn resume_error(setup: &Setup, root: &Path, loop_config: &LoopConfig<'_>) -> Str
         &dir,
         OpenMode::Resume,
         &mut setup.sensor(None),
-        setup.world.palette(),
         &mut RecordingLearner::default(),
         &Progress::new(true),
         &AtomicBool::new(false),

@@ -145,11 +145,10 @@ pub(crate) fn run_one(
         adopt_journaled_config(dir, &yaml)?;
     }
     Ok(ipp_al::experiment::run(
-        &cfg.loop_config(&yaml),
+        &cfg.loop_config(&yaml, prepared.world.palette()),
         dir,
         mode,
         &mut sensor,
-        prepared.world.palette(),
         &mut learner,
         progress,
         stop,
@@ -164,16 +163,14 @@ pub(crate) fn run_one(
 fn adopt_journaled_config(dir: &RunDir, yaml: &str) -> Result<()> {
     let path = dir.state();
     let mut state = RunState::load(&path)?;
-    if state.config_yaml == yaml
-        || ExperimentConfig::canonical_yaml(&state.config_yaml, &dir.config())
+    if state.config_yaml != yaml
+        && ExperimentConfig::canonical_yaml(&state.config_yaml, &dir.config())
             .is_ok_and(|journaled| journaled == yaml)
     {
-        if state.config_yaml != yaml {
-            ipp_core::fsutil::write_atomic_bytes(&dir.config(), yaml.as_bytes())
-                .with_context(|| format!("writing {}", dir.config().display()))?;
-            state.config_yaml = yaml.to_owned();
-            state.commit(&path)?;
-        }
+        ipp_core::fsutil::write_atomic_bytes(&dir.config(), yaml.as_bytes())
+            .with_context(|| format!("writing {}", dir.config().display()))?;
+        state.config_yaml = yaml.to_owned();
+        state.commit(&path)?;
     }
     Ok(())
 }

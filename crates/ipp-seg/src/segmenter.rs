@@ -9,7 +9,7 @@ use ipp_core::config_error::at_least;
 use ipp_core::{Prediction, SegmentError, Segmenter};
 use ipp_metrics::{Evaluator, SegmentationReport};
 use ndarray::{Array2, Array3, Zip};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tch::{Device, Kind, Tensor};
 
 /// Bayesian ERFNet. With one network: T dropout samples per image, run as batches of
@@ -69,10 +69,25 @@ impl BayesianSegmenter {
     /// The networks `cfg` describes, loaded from `path` (an ensemble's members from
     /// [`checkpoint::member_path`]s of it), on `cfg`'s backend.
     pub fn load(cfg: &NetworkConfig, path: &Path) -> Result<Self> {
+        Self::load_members(cfg, path, |m| checkpoint::member_path(path, m))
+    }
+
+    /// [`Self::load`] from one network's checkpoint: an ensemble starts as copies of
+    /// it (so its members agree and the mutual information is 0 until they are
+    /// retrained apart).
+    pub fn load_copies(cfg: &NetworkConfig, path: &Path) -> Result<Self> {
+        Self::load_members(cfg, path, |_| path.to_path_buf())
+    }
+
+    fn load_members(
+        cfg: &NetworkConfig,
+        path: &Path,
+        member: impl Fn(usize) -> PathBuf,
+    ) -> Result<Self> {
         let backend = cfg.backend()?;
         if cfg.ensemble_model {
             let members = (0..cfg.num_models)
-                .map(|m| checkpoint::load_checkpoint(&checkpoint::member_path(path, m), &backend))
+                .map(|m| checkpoint::load_checkpoint(&member(m), &backend))
                 .collect::<Result<Vec<_>>>()?;
             Self::ensemble(members)
         } else {
