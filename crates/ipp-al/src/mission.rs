@@ -326,25 +326,88 @@ pub fn fly(
 /// train-count layer). Each image gets its own MC-mask seed
 /// ([`Stream::Prior`], this mission, its place in the replay), so the replay is
 /// redone identically when a mission is resumed. Returns the number of images replayed.
+///
+/// A second thread loads (decodes) the next stored images while the current one is
+/// segmented and mapped, so the replay costs the segmenter's time and the map
+/// updates, not the PNG decoding (1.3 ms per 400 x 400 image; docs/PERFORMANCE.md).
 pub fn replay_prior(
     spec: &MissionSpec<'_>,
     segmenter: &mut dyn Segmenter,
     maps: &mut MissionMaps,
     earlier: &[MissionLog],
-    store: &dyn MissionStore,
+    store: &(dyn MissionStore + Sync),
 ) -> Result<usize, AlError> {
-    let mut replayed = 0;
-    let mut replay = |image: &RgbImage, pose: Pose, labelled: bool| {
-        let seed = seeds::derive(spec.run_seed, Stream::Prior, spec.mission, replayed);
-        replayed += 1;
-        let m = Measurement {
-            image,
-            pose,
-            seed,
-            labelled,
-        };
-        map_image(segmenter, maps, spec.camera, &m).map(drop)
-    };
+    let order = prior_order(spec, earlier)?;
+    std::thread::scope(|scope| {
+        let (loaded, images) = std::sync::mpsc::sync_channel(PRIOR_LOAD_AHEAD);
+        let order_ref = &order;
+        scope.spawn(move || {
+            for stored in order_ref {
+                let image = stored.load(store);
+                let failed = image.is_err();
+                // A closed channel means the replay stopped on an error of its own.
+                if loaded.send(image).is_err() || failed {
+                    break;
+                }
+            }
+        });
+        for (replayed, (stored, image)) in order.iter().zip(images).enumerate() {
+            let m = Measurement {
+                image: &image?,
+                pose: stored.pose(),
+                seed: seeds::derive(spec.run_seed, Stream::Prior, spec.mission, replayed),
+                labelled: stored.labelled(),
+            };
+            map_image(segmenter, maps, spec.camera, &m)?;
+        }
+        Ok(order.len())
+    })
+}
+
+/// Images the loading thread of [`replay_prior`] may hold ready: one in hand and one
+/// decoding hides the decoding; more would only hold memory.
+const PRIOR_LOAD_AHEAD: usize = 2;
+
+/// One stored earlier measurement of the informed prior.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum StoredImage {
+    Stream {
+        mission: usize,
+        index: usize,
+        pose: Pose,
+    },
+    Labelled {
+        pair: usize,
+        pose: Pose,
+    },
+}
+
+impl StoredImage {
+    fn load(&self, store: &dyn MissionStore) -> Result<RgbImage, AlError> {
+        match *self {
+            Self::Stream { mission, index, .. } => store.load_stream(mission, index),
+            Self::Labelled { pair, .. } => store.load_image(pair),
+        }
+    }
+
+    const fn pose(&self) -> Pose {
+        match *self {
+            Self::Stream { pose, .. } | Self::Labelled { pose, .. } => pose,
+        }
+    }
+
+    const fn labelled(&self) -> bool {
+        matches!(self, Self::Labelled { .. })
+    }
+}
+
+/// The replay order of [`replay_prior`]; the stream poses are recomputed from the
+/// journaled ones and must give the journaled counts.
+fn prior_order(
+    spec: &MissionSpec<'_>,
+    earlier: &[MissionLog],
+) -> Result<Vec<StoredImage>, AlError> {
+    let mut order = Vec::new();
     for log in earlier {
         let mut index = 0;
         let mut previous = None;
@@ -359,17 +422,27 @@ pub fn replay_prior(
                     stream.len()
                 )));
             }
-            for at in stream {
-                replay(&store.load_stream(log.mission, index)?, at, false)?;
+            for pose in stream {
+                order.push(StoredImage::Stream {
+                    mission: log.mission,
+                    index,
+                    pose,
+                });
                 index += 1;
             }
             previous = Some(logged.pose);
         }
     }
-    for logged in earlier.iter().flat_map(|log| &log.steps) {
-        replay(&store.load_image(logged.pair)?, logged.pose, true)?;
-    }
-    Ok(replayed)
+    order.extend(
+        earlier
+            .iter()
+            .flat_map(|log| &log.steps)
+            .map(|logged| StoredImage::Labelled {
+                pair: logged.pair,
+                pose: logged.pose,
+            }),
+    );
+    Ok(order)
 }
 
 fn same_pose(a: &Pose, b: &Pose) -> bool {

@@ -669,7 +669,13 @@ impl MissionStore for MemoryStore {
     }
 
     fn load_stream(&self, mission: usize, index: usize) -> Result<RgbImage, AlError> {
-        Ok(self.streams[&(mission, index)].clone())
+        self.streams.get(&(mission, index)).cloned().ok_or_else(|| {
+            let missing = std::io::Error::from(std::io::ErrorKind::NotFound);
+            AlError::io(
+                Path::new(&format!("<memory>/stream/{mission}/{index}")),
+                missing,
+            )
+        })
     }
 
     fn commit(&mut self, log: &MissionLog) -> Result<(), AlError> {
@@ -935,6 +941,22 @@ fn the_informed_prior_replays_stream_images_then_labelled_ones_in_order() {
     );
     let distinct: std::collections::BTreeSet<u64> = seeds.iter().copied().collect();
     assert_eq!(distinct.len(), seeds.len());
+
+    // An image that cannot be loaded ends the replay with its error, after the
+    // images before it (the loading thread runs ahead of the mapping).
+    let (&lost, _) = store.streams.iter().nth(3).unwrap();
+    store.streams.remove(&lost);
+    let mut cut = RecordingSegmenter::default();
+    let mut maps = MissionMaps {
+        terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
+        novelty: None,
+    };
+    let err = with_spec(&setup, 2, |spec, _| {
+        ipp_al::mission::replay_prior(spec, &mut cut, &mut maps, &logs, &store)
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("<memory>/stream/"), "{err}");
+    assert_eq!(cut.seen.len(), 3);
 }
 
 /// A run with the informed prior and the sensor stream on: stream images and `_prior`
