@@ -16,6 +16,11 @@ pub enum AlError {
     RunExists(PathBuf),
     #[error("{0} holds no state.json: nothing to resume")]
     NothingToResume(PathBuf),
+    /// Another process has the run folder open (its lock file is held).
+    #[error(
+        "run folder {0} is in use by another ipp process (it holds {0}'s lock file): wait for it to end or stop it first"
+    )]
+    RunInUse(PathBuf),
     #[error("journal {path}: {reason}")]
     Journal { path: PathBuf, reason: String },
     /// A configuration file that cannot be read as one (YAML, `extends`, keys).

@@ -1,4 +1,5 @@
-//! One folder per run. Layout (all paths relative to the run folder):
+//! One folder per run, written by one process at a time (see [`RunDir`]). Layout (all
+//! paths relative to the run folder):
 //!
 //! ```text
 //! .ipp-output                      marker: this tool made the folder (`--force` may replace it)
@@ -17,9 +18,11 @@
 //! ```
 
 use crate::AlError;
+use fs4::fs_std::FileExt;
 use ipp_core::fsutil::{create_output_dir, remove_output_dir};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// How to treat an existing run folder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,15 +36,40 @@ pub enum OpenMode {
     Resume,
 }
 
-/// Paths of a run folder.
+/// Paths of a run folder, held open: while a `RunDir` (or a clone) lives, this
+/// process holds the exclusive lock on the folder's hidden sibling `.<name>.lock`, so
+/// a second process (a duplicate sweep job, a resume while the run still goes on)
+/// cannot write the same run.
 #[derive(Debug, Clone)]
 pub struct RunDir {
     root: PathBuf,
+    _lock: Arc<fs::File>,
+}
+
+/// Takes the lock of run folder `root` without waiting.
+fn lock_run(root: &Path) -> Result<fs::File, AlError> {
+    let name = root.file_name().unwrap_or_default().to_string_lossy();
+    let path = root.with_file_name(format!(".{name}.lock"));
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+    }
+    let file = fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| AlError::io(&path, e))?;
+    match file.try_lock_exclusive() {
+        Ok(true) => Ok(file),
+        Ok(false) => Err(AlError::RunInUse(root.to_path_buf())),
+        Err(e) => Err(AlError::io(&path, e)),
+    }
 }
 
 impl RunDir {
-    /// Opens `root` according to `mode`; see [`OpenMode`].
+    /// Opens `root` according to `mode`, taking its lock first; see [`OpenMode`].
     pub fn open(root: &Path, mode: OpenMode) -> Result<Self, AlError> {
+        let lock = lock_run(root)?;
         let non_empty = root.is_dir()
             && fs::read_dir(root)
                 .map_err(|e| AlError::io(root, e))?
@@ -61,6 +89,7 @@ impl RunDir {
         }
         Ok(Self {
             root: root.to_path_buf(),
+            _lock: Arc::new(lock),
         })
     }
 
@@ -131,8 +160,11 @@ mod tests {
     fn refuses_to_clobber_and_resumes_only_with_state() {
         let tmp = tempfile::tempdir().unwrap();
         let root = tmp.path().join("run");
-        let dir = RunDir::open(&root, OpenMode::New).unwrap();
-        fs::write(dir.config(), "x").unwrap();
+        let (config, state) = {
+            let dir = RunDir::open(&root, OpenMode::New).unwrap();
+            (dir.config(), dir.state())
+        };
+        fs::write(&config, "x").unwrap();
         assert!(matches!(
             RunDir::open(&root, OpenMode::New),
             Err(AlError::RunExists(_))
@@ -141,7 +173,7 @@ mod tests {
             RunDir::open(&root, OpenMode::Resume),
             Err(AlError::NothingToResume(_))
         ));
-        fs::write(dir.state(), "{}").unwrap();
+        fs::write(&state, "{}").unwrap();
         assert!(RunDir::open(&root, OpenMode::Resume).is_ok());
         let dir = RunDir::open(&root, OpenMode::Force).unwrap();
         assert!(!dir.config().exists() && root.join(OUTPUT_MARKER).is_file());
@@ -150,6 +182,27 @@ mod tests {
             dir.stream(2, 13)
                 .ends_with("missions/mission_02/stream/0013.png")
         );
+    }
+
+    /// While one handle (or its clone) is alive, no second one opens the folder, in
+    /// any mode; the folder is left as it was.
+    #[test]
+    fn one_process_at_a_time_writes_a_run() {
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path().join("run");
+        let dir = RunDir::open(&root, OpenMode::New).unwrap();
+        fs::write(dir.state(), "{}").unwrap();
+        let clone = dir.clone();
+        drop(dir);
+        for mode in [OpenMode::New, OpenMode::Force, OpenMode::Resume] {
+            let err = RunDir::open(&root, mode).unwrap_err();
+            assert!(matches!(err, AlError::RunInUse(_)), "{mode:?}: {err}");
+            assert!(err.to_string().contains("in use by another ipp process"));
+        }
+        assert!(clone.state().is_file(), "Force deleted nothing");
+        drop(clone);
+        assert!(RunDir::open(&root, OpenMode::Resume).is_ok());
+        assert!(tmp.path().join(".run.lock").is_file());
     }
 
     #[test]
