@@ -23,7 +23,8 @@ use ipp_world::SplitCounts;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 #[derive(Subcommand, Debug)]
 pub enum SweepCommand {
@@ -435,6 +436,9 @@ fn job_log(out: &Path, job: &Job) -> PathBuf {
 }
 
 /// Prepares the cache here, then runs `jobs` job processes at a time and collects.
+/// A SIGTERM is passed on to the running jobs, which stop after their next journaled
+/// step (as on Slurm); no further job starts, and the sweep exits with
+/// [`EXIT_STOPPED`] once they have, so running it again continues every job.
 fn run_local(
     out: &Path,
     sweep: &Sweep,
@@ -446,6 +450,9 @@ fn run_local(
     let exe = std::env::current_exe().context("locating the ipp binary")?;
     let all = sweep.jobs();
     let next = AtomicUsize::new(0);
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))
+        .context("cannot install the SIGTERM handler")?;
     let launch = |job: &Job| -> Result<std::process::ExitStatus> {
         let log_path = job_log(out, job);
         if let Some(parent) = log_path.parent() {
@@ -453,19 +460,35 @@ fn run_local(
         }
         let log = std::fs::File::create(&log_path)
             .with_context(|| format!("creating {}", log_path.display()))?;
-        Command::new(&exe)
+        let mut child = Command::new(&exe)
             .args(["sweep", "job", "--quiet"])
             .arg(out)
             .arg(job.id())
             .stdout(log.try_clone()?)
             .stderr(log)
-            .status()
-            .with_context(|| format!("starting {}", exe.display()))
+            .spawn()
+            .with_context(|| format!("starting {}", exe.display()))?;
+        let mut passed_on = false;
+        loop {
+            if let Some(status) = child.try_wait()? {
+                return Ok(status);
+            }
+            if stop.load(Ordering::Relaxed) && !passed_on {
+                let pid = rustix::process::Pid::from_child(&child);
+                rustix::process::kill_process(pid, rustix::process::Signal::TERM)
+                    .with_context(|| format!("passing SIGTERM on to {}", job.id()))?;
+                passed_on = true;
+            }
+            std::thread::sleep(JOB_POLL);
+        }
     };
     std::thread::scope(|scope| {
         for _ in 0..jobs.min(all.len()) {
             scope.spawn(|| {
-                while let Some(job) = all.get(next.fetch_add(1, Ordering::Relaxed)) {
+                while let Some(job) = (!stop.load(Ordering::Relaxed))
+                    .then(|| all.get(next.fetch_add(1, Ordering::Relaxed)))
+                    .flatten()
+                {
                     let outcome = match launch(job) {
                         Ok(status) if status.success() => "done".to_owned(),
                         Ok(status) => format!("{status}, see {}", job_log(out, job).display()),
@@ -479,6 +502,13 @@ fn run_local(
         }
     });
     let missing = collect_sweep(out, sweep, None)?;
+    if stop.load(Ordering::Relaxed) {
+        // main reports a stop with its own exit status.
+        return Err(anyhow::Error::new(AlError::Stopped).context(format!(
+            "{missing} of {} jobs not finished; the same `ipp sweep run` continues them",
+            all.len()
+        )));
+    }
     if missing > 0 {
         bail!(
             "{missing} of {} jobs did not finish (listed in {}; logs in {})",
@@ -489,6 +519,9 @@ fn run_local(
     }
     Ok(())
 }
+
+/// How often a local sweep looks at its running jobs (exit, SIGTERM to pass on).
+const JOB_POLL: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// One job of the sweep in `dir`; its exit status is recorded for `ipp sweep status`.
 fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {

@@ -1444,6 +1444,45 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
     );
 }
 
+/// SIGTERM to a local sweep reaches its running jobs: they stop at a journaled step
+/// (exit status 75, not a failure), no further job starts, the sweep exits with 75,
+/// and the same command finishes every job.
+#[test]
+fn sigterm_stops_a_local_sweep_with_its_jobs_and_the_same_command_continues() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    let sweep = tmp.path().join("sweep");
+    let args = sweep_args(&cfg, &sweep, &["--jobs", "2"]);
+    let child = spawn_ipp(&args);
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while journaled_steps(&sweep.join("lawnmower/seed_0")) < 2 {
+        assert!(Instant::now() < deadline, "no progress within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(75), "{err}");
+    assert!(err.contains("jobs not finished"), "{err}");
+    assert_eq!(
+        read(&sweep.join("jobs/run/lawnmower/seed_0.exit")).trim(),
+        "75"
+    );
+    let status = String::from_utf8_lossy(&ipp(&["sweep", "status", s(&sweep)]).stdout).into_owned();
+    assert!(
+        !status.contains("failed") && !status.contains("4 done"),
+        "{status}"
+    );
+
+    run_ok(&args);
+    let status = String::from_utf8_lossy(&ipp(&["sweep", "status", s(&sweep)]).stdout).into_owned();
+    assert!(status.contains("4 jobs: 4 done"), "{status}");
+}
+
 #[test]
 fn slurm_dry_run_prints_the_scripts_and_bad_options_fail_before_anything_is_written() {
     let tmp = tempfile::tempdir().unwrap();
