@@ -8,7 +8,8 @@
 //! **AUC.** Runs end at different label counts (each planner collects as many
 //! images as its budget allows), so the area is taken over a range common to all
 //! runs of the comparison: with L = the smallest final labelled-image count of any
-//! run, AUC = (1/L) ∫₀ᴸ mIoU(n) dn, integrated over the (labelled images, mIoU)
+//! run (or the L asked for in [`CompareOptions::auc_labels`]; a run that ends before it
+//! has no AUC), AUC = (1/L) ∫₀ᴸ mIoU(n) dn, integrated over the (labelled images, mIoU)
 //! evaluations by the trapezoid rule, the curve interpolated linearly at L. It
 //! reads as "mean mIoU over the first L labels", in the units of mIoU. The
 //! **paired** comparison takes, per seed, AUC(planner) - AUC(lawnmower), then the
@@ -44,6 +45,10 @@ pub struct PlannerRuns {
 pub struct CompareOptions {
     /// Target mIoU (fraction) for "labels to reach"; `None`: the lawnmower's final mIoU.
     pub target: Option<f64>,
+    /// The AUC's range L in labelled images; `None`: the smallest final count of any
+    /// run. Runs that end before L have no AUC (a planner that collects few images is
+    /// then left out of the AUC columns instead of shortening them for all).
+    pub auc_labels: Option<f64>,
     /// Columns of the per-class table.
     pub classes: ClassLabels,
 }
@@ -275,13 +280,14 @@ pub fn write_comparison(
 ) -> Result<String, AlError> {
     check_complete(runs)?;
     let baseline = PlannerKind::Lawnmower.name();
-    let labels = runs
-        .iter()
-        .flat_map(|p| &p.runs)
-        .filter_map(|r| r.curve.last())
-        .map(|p| p.labelled_images)
-        .min()
-        .map(|l| l as f64);
+    let labels = options.auc_labels.or_else(|| {
+        runs.iter()
+            .flat_map(|p| &p.runs)
+            .filter_map(|r| r.curve.last())
+            .map(|p| p.labelled_images)
+            .min()
+            .map(|l| l as f64)
+    });
     let mut summaries = Vec::new();
     for r in runs {
         let per_run = summarise(r, labels);
@@ -325,7 +331,7 @@ pub fn write_comparison(
         "target_miou": target,
         "auc_labels": labels,
         "retrainings": all_retrainings,
-        "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = the smallest final labelled-image count of all runs",
+        "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = --auc-labels, else the smallest final labelled-image count of all runs; a run that ends before auc_labels has no auc",
         "planners": summaries,
     });
     let path = dir.join("compare.json");
@@ -434,11 +440,16 @@ fn markdown(
     }
     let _ = writeln!(
         md,
-        "\nAUC: mean mIoU over the first L = {} labelled images, L being the smallest final \
-         labelled-image count of all runs: the trapezoid-rule area under (labelled images, mIoU) \
-         on [0, L], the curve interpolated linearly at L, divided by L. ± is the population \
-         standard deviation over seeds; every run's numbers are in [compare.csv](compare.csv).",
-        labels.map_or("-".into(), |l| format!("{l:.0}"))
+        "\nAUC: mean mIoU over the first L = {} labelled images, {}: the trapezoid-rule area \
+         under (labelled images, mIoU) on [0, L], the curve interpolated linearly at L, divided \
+         by L. ± is the population standard deviation over seeds; every run's numbers are in \
+         [compare.csv](compare.csv).",
+        labels.map_or("-".into(), |l| format!("{l:.0}")),
+        if options.auc_labels.is_some() {
+            "as asked for (`--auc-labels`); runs that end before L have none"
+        } else {
+            "L being the smallest final labelled-image count of all runs"
+        }
     );
 
     let baseline = PlannerKind::Lawnmower.name();
@@ -704,6 +715,7 @@ mod tests {
         ];
         let options = CompareOptions {
             target: None,
+            auc_labels: None,
             classes: ClassLabels {
                 names: vec!["ignore".into(), "road".into(), "roof".into()],
                 ignore_index: Some(0),
@@ -766,5 +778,41 @@ mod tests {
             page.contains("| all | 0 | 0 | 0 | 0 | 0 | 0 | 0 | 0 |"),
             "no retraining recorded in these curves: {page}"
         );
+
+        // A range beyond some runs' ends: the lawnmower's two runs reach L = 10
+        // (AUCs .3 and .2 + .05 * 10 / 12), fixed-horizon's end at 8 and 9 and have none.
+        let longer = CompareOptions {
+            auc_labels: Some(10.0),
+            ..options
+        };
+        let md = write_comparison(tmp.path(), &runs, &longer).unwrap();
+        assert!(md.contains("L = 10 labelled images, as asked for"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("compare.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["auc_labels"], 10.0);
+        let lawnmower: Vec<f64> = json["planners"][0]["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["auc"].as_f64().unwrap())
+            .collect();
+        assert!((lawnmower[0] - 0.3).abs() < 1e-12);
+        assert!((lawnmower[1] - (0.2 + 0.05 * 10.0 / 12.0)).abs() < 1e-12);
+        let fh = &json["planners"][1];
+        assert!(
+            fh["runs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|r| r["auc"].is_null())
+        );
+        assert!(fh["paired_vs_lawnmower"].is_null());
+        let row = md
+            .lines()
+            .find(|l| l.starts_with("| fixed-horizon | 2 |"))
+            .unwrap();
+        assert!(row.contains("| - |"), "no AUC: {row}");
     }
 }

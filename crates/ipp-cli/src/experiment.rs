@@ -46,6 +46,36 @@ pub struct RunArgs {
     quiet: bool,
 }
 
+/// How a comparison reads its runs (`ipp compare`, `ipp sweep collect`).
+#[derive(Debug, Default, clap::Args)]
+pub struct Readout {
+    /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
+    #[arg(long)]
+    target: Option<f64>,
+    /// The AUC's range in labelled images [default: the smallest final count of any
+    /// run]; runs that end before it get no AUC.
+    #[arg(long, value_parser = positive_f64)]
+    auc_labels: Option<f64>,
+}
+
+impl Readout {
+    pub(crate) fn options(&self, classes: ipp_al::ClassLabels) -> CompareOptions {
+        CompareOptions {
+            target: self.target.map(|t| t / 100.0),
+            auc_labels: self.auc_labels,
+            classes,
+        }
+    }
+}
+
+fn positive_f64(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err("must be a positive number of labelled images".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// The runs of a comparison or a sweep: every planner with every seed.
 #[derive(Debug, clap::Args)]
 pub struct RunGrid {
@@ -85,9 +115,8 @@ pub struct CompareArgs {
     out: PathBuf,
     #[command(flatten)]
     grid: RunGrid,
-    /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
-    #[arg(long)]
-    target: Option<f64>,
+    #[command(flatten)]
+    readout: Readout,
     /// Delete earlier runs instead of continuing them (only folders this tool created).
     #[arg(long)]
     force: bool,
@@ -318,10 +347,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         let dir = RunDir::open(&root, mode)?;
         run_one(&run_cfg, &dir, mode, &prepared, &progress, &stop)?;
     }
-    let options = CompareOptions {
-        target: args.target.map(|t| t / 100.0),
-        classes: cfg.class_labels()?,
-    };
+    let options = args.readout.options(cfg.class_labels()?);
     // Every run has just finished: nothing is missing.
     collect_and_print(&args.out, &sweep, &options)?;
     println!("{:.0} s", started.elapsed().as_secs_f64());

@@ -3,12 +3,12 @@
 //! local processes or by Slurm.
 
 use crate::experiment::{
-    RunGrid, absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm, warn_prepared,
+    Readout, RunGrid, absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm,
+    warn_prepared,
 };
 use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, positive};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
-use ipp_al::compare::CompareOptions;
 use ipp_al::slurm::{SlurmOptions, requests_gpu, scripts};
 use ipp_al::sweep::{EXIT_STOPPED, Job, JobStatus, StudyCells, Sweep};
 use ipp_al::{AlError, OpenMode, Progress, RunDir};
@@ -50,9 +50,8 @@ pub enum SweepCommand {
     /// studies whose cells are all done; list the unfinished jobs in missing.txt.
     Collect {
         dir: PathBuf,
-        /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
-        #[arg(long)]
-        target: Option<f64>,
+        #[command(flatten)]
+        readout: Readout,
     },
     /// Each job's state: pending, started, done or failed, with Slurm's where it was submitted.
     Status { dir: PathBuf },
@@ -219,9 +218,9 @@ pub fn sweep(cmd: &SweepCommand) -> Result<()> {
             prepare_all(&cfg, &Sweep::load(dir)?, &Progress::new(*quiet))
         }
         SweepCommand::Job { dir, job, quiet } => run_job(dir, job, *quiet),
-        SweepCommand::Collect { dir, target } => {
+        SweepCommand::Collect { dir, readout } => {
             let sweep = Sweep::load_or_discover(dir)?;
-            collect_sweep(dir, &sweep, target.map(|t| t / 100.0)).map(|_| ())
+            collect_sweep(dir, &sweep, readout).map(|_| ())
         }
         SweepCommand::Status { dir } => status(dir),
     }
@@ -264,7 +263,7 @@ fn parse_variants(names: &[String]) -> Result<Vec<DropoutVariant>> {
 
 /// The runs' comparison, and the tables of every study whose cells are all done
 /// (their kept rows: nothing is trained); returns the number of unfinished jobs.
-fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize> {
+fn collect_sweep(dir: &Path, sweep: &Sweep, readout: &Readout) -> Result<usize> {
     let cfg = if dir.join(SWEEP_CONFIG).is_file() {
         sweep_config(dir)?
     } else {
@@ -284,10 +283,7 @@ fn collect_sweep(dir: &Path, sweep: &Sweep, target: Option<f64>) -> Result<usize
         let cfg = ExperimentConfig::read_file(&path)?;
         finish_config(cfg, &path, &Overrides::default())?
     };
-    let options = CompareOptions {
-        target,
-        classes: cfg.class_labels()?,
-    };
+    let options = readout.options(cfg.class_labels()?);
     let missing = collect_and_print(dir, sweep, &options)?;
     let Some(cells) = &sweep.studies else {
         return Ok(missing);
@@ -501,7 +497,7 @@ fn run_local(
             });
         }
     });
-    let missing = collect_sweep(out, sweep, None)?;
+    let missing = collect_sweep(out, sweep, &Readout::default())?;
     if stop.load(Ordering::Relaxed) {
         // main reports a stop with its own exit status.
         return Err(anyhow::Error::new(AlError::Stopped).context(format!(

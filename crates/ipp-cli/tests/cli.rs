@@ -1425,6 +1425,14 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
         "run/fixed-horizon/seed_1\tpending\n"
     );
     assert!(read(&sweep.join("compare.csv")).contains("fixed-horizon"));
+    // The AUC over a range of labels asked for.
+    let auc = ipp(&["sweep", "collect", s(&sweep), "--auc-labels", "3"]);
+    assert!(auc.status.success(), "{}", String::from_utf8_lossy(&auc.stderr));
+    assert!(read(&sweep.join("compare.md")).contains("L = 3 labelled images, as asked for"));
+    fails_with(
+        &["sweep", "collect", s(&sweep), "--auc-labels", "0"],
+        "must be a positive number of labelled images",
+    );
     // The same sweep's configuration as an earlier version wrote it (before
     // `sensor.frequency` existed) is accepted and takes the current text.
     let base = sweep.join("config.yaml");
