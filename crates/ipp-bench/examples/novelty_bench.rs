@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! cargo run --release -p ipp-bench --example novelty_bench -- [--quick] [--bank-images N]
-//!     [--reps N] [--clusters N] [--no-approximate] [--connectivity M] [--expansion-add E] [--expansion-search E]
+//!     [--reps N] [--clusters N] [--no-approximate] [--connectivity M] [--expansion-add E]
+//!     [--expansion-search E[,E...]]
 //!     [--quantization f32|bf16|f16|i8] [--json]
 //! ```
 
@@ -35,12 +36,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(a) = cfg.approximate.as_mut() {
         a.connectivity = value("--connectivity")?.unwrap_or(a.connectivity);
         a.expansion_add = value("--expansion-add")?.unwrap_or(a.expansion_add);
-        a.expansion_search = value("--expansion-search")?.unwrap_or(a.expansion_search);
         if let Some(i) = args.iter().position(|a| a == "--quantization") {
             let q = args.get(i + 1).ok_or("--quantization needs a value")?;
             a.quantization = serde_json::from_value(serde_json::Value::String(q.clone()))
                 .map_err(|e| format!("--quantization {q}: {e}"))?;
         }
+    }
+    if let Some(i) = args.iter().position(|a| a == "--expansion-search") {
+        let list = args.get(i + 1).ok_or("--expansion-search needs a value")?;
+        cfg.expansion_searches = list
+            .split(',')
+            .map(|v| {
+                v.parse()
+                    .map_err(|e| format!("--expansion-search {v}: {e}"))
+            })
+            .collect::<Result<_, _>>()?;
     }
     let report = bench_novelty(&cfg)?;
     if flag("--json") {

@@ -38,6 +38,9 @@ pub struct NoveltyBenchConfig {
     pub score_fn: ScoreFnConfig,
     /// The approximate path's index; `None` skips it.
     pub approximate: Option<ApproximateConfig>,
+    /// Search breadths (HNSW ef) to measure the one built index at, in order; empty:
+    /// the index config's `expansion_search` alone.
+    pub expansion_searches: Vec<usize>,
     /// Draw the features around this many random unit centres (see [`unit_rows`]) instead
     /// of uniformly: closer to an encoder's clustered features than uniform noise.
     pub clusters: Option<usize>,
@@ -55,6 +58,7 @@ impl NoveltyBenchConfig {
             reps: 3,
             score_fn: ScoreFnConfig::default(),
             approximate: Some(ApproximateConfig::default()),
+            expansion_searches: Vec::new(),
             clusters: None,
             seed: 0,
         }
@@ -102,7 +106,15 @@ pub struct ApproximateReport {
     pub config: ApproximateConfigReport,
     pub build_s: f64,
     pub index_memory_bytes: usize,
-    /// Median milliseconds of one search of the query image.
+    /// One row per search breadth, in the order measured.
+    pub searches: Vec<SearchReport>,
+}
+
+/// The built index searched at one breadth.
+#[derive(Debug, Clone, Serialize)]
+pub struct SearchReport {
+    pub expansion_search: usize,
+    /// Median milliseconds of one scoring of the query image.
     pub ms_per_image: f64,
     /// Share of the exact `knn` nearest found, over all queries.
     pub recall: f64,
@@ -113,7 +125,6 @@ pub struct ApproximateReport {
 pub struct ApproximateConfigReport {
     pub connectivity: usize,
     pub expansion_add: usize,
-    pub expansion_search: usize,
     pub quantization: String,
 }
 
@@ -232,31 +243,43 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
             let t = Instant::now();
             let approx = NoveltyScorer::new(&approx_cfg, bank)?;
             let build_s = t.elapsed().as_secs_f64();
-            let ms = timed(|| approx.score_image(query.view()).map(drop), cfg.reps)?.median_s;
             let queries = query
                 .view()
                 .into_shape_with_order((cfg.dim, cells))
                 .expect("standard layout")
                 .reversed_axes();
             let truth = exact.neighbours(queries)?;
-            let found = approx.neighbours(queries)?;
-            let hits: usize = truth
-                .iter()
-                .zip(&found)
-                .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
-                .sum();
             let wanted: usize = truth.iter().map(Vec::len).sum();
+            let breadths = if cfg.expansion_searches.is_empty() {
+                vec![a.expansion_search]
+            } else {
+                cfg.expansion_searches.clone()
+            };
+            let mut searches = Vec::with_capacity(breadths.len());
+            for expansion_search in breadths {
+                approx.set_expansion_search(expansion_search);
+                let ms = timed(|| approx.score_image(query.view()).map(drop), cfg.reps)?.median_s;
+                let found = approx.neighbours(queries)?;
+                let hits: usize = truth
+                    .iter()
+                    .zip(&found)
+                    .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
+                    .sum();
+                searches.push(SearchReport {
+                    expansion_search: expansion_search.max(exact.knn()),
+                    ms_per_image: ms * 1e3,
+                    recall: hits as f64 / wanted.max(1) as f64,
+                });
+            }
             Some(ApproximateReport {
                 config: ApproximateConfigReport {
                     connectivity: a.connectivity,
                     expansion_add: a.expansion_add,
-                    expansion_search: a.expansion_search,
                     quantization: format!("{:?}", a.quantization).to_lowercase(),
                 },
                 build_s,
                 index_memory_bytes: approx.memory_bytes(),
-                ms_per_image: ms * 1e3,
-                recall: hits as f64 / wanted.max(1) as f64,
+                searches,
             })
         }
         _ => None,
@@ -307,17 +330,19 @@ impl NoveltyBenchReport {
                 .map_or("-".into(), |b| format!("{:.1}", b as f64 / MIB)),
         );
         if let Some(a) = &self.approximate {
-            s += &format!(
-                "| approximate (M {}, ef_add {}, ef {}, {}) | {:.1} ms | - | - | {:.2} | {:.0} index | {:.3} |\n",
-                a.config.connectivity,
-                a.config.expansion_add,
-                a.config.expansion_search,
-                a.config.quantization,
-                a.ms_per_image,
-                a.build_s,
-                a.index_memory_bytes as f64 / MIB,
-                a.recall,
-            );
+            for search in &a.searches {
+                s += &format!(
+                    "| approximate (M {}, ef_add {}, ef {}, {}) | {:.1} ms | - | - | {:.2} | {:.0} index | {:.3} |\n",
+                    a.config.connectivity,
+                    a.config.expansion_add,
+                    search.expansion_search,
+                    a.config.quantization,
+                    search.ms_per_image,
+                    a.build_s,
+                    a.index_memory_bytes as f64 / MIB,
+                    search.recall,
+                );
+            }
         }
         s
     }
@@ -340,16 +365,31 @@ mod tests {
         );
         assert_eq!(r.bank_memory_bytes, 3200 * 128 * 4);
         assert!(r.exact_s > 0.0 && r.exact_gflops > 0.0);
-        let a = r.approximate.as_ref().unwrap();
+        let a = &r.approximate.as_ref().unwrap().searches[0];
         assert!(a.recall > 0.5 && a.recall <= 1.0, "recall {}", a.recall);
         assert!(r.to_markdown().contains("| exact |"));
-        // Clustered features are the easier case for the index.
+        // Clustered features are the easier case for the index; a broader search of the
+        // same index finds more of the true neighbours.
         let clustered = bench_novelty(&NoveltyBenchConfig {
             clusters: Some(16),
+            expansion_searches: vec![20, 200],
             ..cfg
         })
         .unwrap();
-        let c = clustered.approximate.unwrap();
-        assert!(c.recall > a.recall, "{} vs uniform {}", c.recall, a.recall);
+        let searches = clustered.approximate.unwrap().searches;
+        let (narrow, broad) = (&searches[0], &searches[1]);
+        assert_eq!((narrow.expansion_search, broad.expansion_search), (20, 200));
+        assert!(
+            narrow.recall > a.recall,
+            "{} vs uniform {}",
+            narrow.recall,
+            a.recall
+        );
+        assert!(
+            broad.recall > narrow.recall,
+            "{} vs {}",
+            broad.recall,
+            narrow.recall
+        );
     }
 }

@@ -72,9 +72,10 @@ pub struct NoveltyArgs {
     /// Candidate list while building the index (HNSW ef_construction).
     #[arg(long, value_parser = crate::positive)]
     expansion_add: Option<usize>,
-    /// Candidate list while searching (HNSW ef).
-    #[arg(long, value_parser = crate::positive)]
-    expansion_search: Option<usize>,
+    /// Candidate lists while searching (HNSW ef): the one built index is measured at
+    /// each, e.g. `--expansion-search 48,128` [default: the index config's].
+    #[arg(long, value_delimiter = ',', value_parser = crate::positive)]
+    expansion_search: Vec<usize>,
     /// Storage of the index's vectors: f32, bf16, f16 or i8.
     #[arg(long)]
     quantization: Option<String>,
@@ -448,12 +449,12 @@ fn bench_novelty_cmd(args: &NoveltyArgs) -> Result<()> {
     if let Some(a) = cfg.approximate.as_mut() {
         a.connectivity = args.connectivity.unwrap_or(a.connectivity);
         a.expansion_add = args.expansion_add.unwrap_or(a.expansion_add);
-        a.expansion_search = args.expansion_search.unwrap_or(a.expansion_search);
         if let Some(q) = &args.quantization {
             a.quantization = serde_json::from_value(serde_json::Value::String(q.clone()))
                 .with_context(|| format!("--quantization {q}: f32, bf16, f16 or i8"))?;
         }
     }
+    cfg.expansion_searches.clone_from(&args.expansion_search);
     let report = bench_novelty(&cfg)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

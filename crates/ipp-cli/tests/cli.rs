@@ -1148,7 +1148,16 @@ fn real_labels_with_a_few_stray_colours_run_and_too_many_are_refused() {
 /// config error naming the key, and an unknown quantization names the option.
 #[test]
 fn bench_novelty_quick_reports_both_paths() {
-    let run = ipp(&["bench", "novelty", "--quick", "--reps", "1", "--json"]);
+    let run = ipp(&[
+        "bench",
+        "novelty",
+        "--quick",
+        "--reps",
+        "1",
+        "--expansion-search",
+        "24,64",
+        "--json",
+    ]);
     assert!(
         run.status.success(),
         "{}",
@@ -1158,8 +1167,13 @@ fn bench_novelty_quick_reports_both_paths() {
     assert_eq!(report["bank_vectors"], 3200);
     assert_eq!(report["queries"], 400);
     assert!(report["exact_s"].as_f64().unwrap() > 0.0);
-    let recall = report["approximate"]["recall"].as_f64().unwrap();
-    assert!(recall > 0.0 && recall <= 1.0, "{recall}");
+    let searches = report["approximate"]["searches"].as_array().unwrap();
+    assert_eq!(searches.len(), 2, "one row per breadth");
+    for (search, ef) in searches.iter().zip([24, 64]) {
+        assert_eq!(search["expansion_search"], ef);
+        let recall = search["recall"].as_f64().unwrap();
+        assert!(recall > 0.0 && recall <= 1.0, "{recall}");
+    }
     fails_with(
         &["bench", "novelty", "--quick", "--connectivity", "1"],
         "planner.score_fn.index.approximate.connectivity",
@@ -1427,7 +1441,11 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
     assert!(read(&sweep.join("compare.csv")).contains("fixed-horizon"));
     // The AUC over a range of labels asked for.
     let auc = ipp(&["sweep", "collect", s(&sweep), "--auc-labels", "3"]);
-    assert!(auc.status.success(), "{}", String::from_utf8_lossy(&auc.stderr));
+    assert!(
+        auc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&auc.stderr)
+    );
     assert!(read(&sweep.join("compare.md")).contains("L = 3 labelled images, as asked for"));
     fails_with(
         &["sweep", "collect", s(&sweep), "--auc-labels", "0"],

@@ -89,6 +89,11 @@ impl ApproxIndex {
             .collect()
     }
 
+    /// The search breadth from now on (at least `k`); the graph stays as built.
+    pub(crate) fn set_expansion_search(&self, expansion: usize, k: usize) {
+        self.index.change_expansion_search(expansion.max(k));
+    }
+
     pub(crate) fn memory_bytes(&self) -> usize {
         self.index.memory_usage()
     }

@@ -164,6 +164,14 @@ impl NoveltyScorer {
         self.k
     }
 
+    /// Sets the approximate index's search breadth (`expansion_search`, at least k)
+    /// without rebuilding it, to trade recall for time; the exact path ignores it.
+    pub fn set_expansion_search(&self, expansion: usize) {
+        if let Engine::Approximate(index) = &self.engine {
+            index.set_expansion_search(expansion, self.k);
+        }
+    }
+
     /// Bytes held: the prepared bank rows and norms, or the approximate index.
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
