@@ -1266,6 +1266,25 @@ fn journaled_steps(run: &Path) -> usize {
         })
 }
 
+/// Sends SIGTERM to `child` once the run in `run` has journaled `steps` steps, and
+/// returns its stderr after checking it exited with the stop status 75.
+fn sigterm_after_steps(child: std::process::Child, run: &Path, steps: usize) -> String {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while journaled_steps(run) < steps {
+        assert!(Instant::now() < deadline, "no progress within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(75), "{err}");
+    err
+}
+
 #[test]
 fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1287,19 +1306,7 @@ fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     run_ok(&run(&whole).each_ref().map(String::as_str));
 
     let child = spawn_ipp(&run(&stopped).each_ref().map(String::as_str));
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while journaled_steps(&stopped) < 3 {
-        assert!(Instant::now() < deadline, "no progress within 120 s");
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let term = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(term.success());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(75), "{err}");
+    let err = sigterm_after_steps(child, &stopped, 3);
     assert!(err.contains("stopped") && err.contains("resume"), "{err}");
     assert!(!stopped.join("missions/mission_01/poses.csv").exists());
 
@@ -1479,20 +1486,7 @@ fn sigterm_stops_a_local_sweep_with_its_jobs_and_the_same_command_continues() {
     let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
     let sweep = tmp.path().join("sweep");
     let args = sweep_args(&cfg, &sweep, &["--jobs", "2"]);
-    let child = spawn_ipp(&args);
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while journaled_steps(&sweep.join("lawnmower/seed_0")) < 2 {
-        assert!(Instant::now() < deadline, "no progress within 120 s");
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let term = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(term.success());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(75), "{err}");
+    let err = sigterm_after_steps(spawn_ipp(&args), &sweep.join("lawnmower/seed_0"), 2);
     assert!(err.contains("jobs not finished"), "{err}");
     assert_eq!(
         read(&sweep.join("jobs/run/lawnmower/seed_0.exit")).trim(),
