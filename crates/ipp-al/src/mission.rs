@@ -149,10 +149,11 @@ pub fn map_image(
     if m.labelled {
         maps.terrain.add_train_count(&footprint)?;
     }
-    let novelty = match &mut maps.novelty {
-        Some(n) => Some(n.fuse(&prediction, &footprint)?),
-        None => None,
-    };
+    let novelty = maps
+        .novelty
+        .as_mut()
+        .map(|n| n.fuse(&prediction, &footprint))
+        .transpose()?;
     Ok(Mapped {
         prediction,
         novelty,
@@ -194,6 +195,27 @@ fn hop(spec: &MissionSpec<'_>, from: Option<&Pose>, to: &Pose) -> Vec<Pose> {
     }
 }
 
+/// The stream poses of journaled step `step` of `mission` (flown from `from`), which
+/// must be as many as the journal counted when the step was flown.
+fn journaled_hop(
+    spec: &MissionSpec<'_>,
+    mission: usize,
+    step: usize,
+    from: Option<&Pose>,
+    logged: &StepRecord,
+) -> Result<Vec<Pose>, AlError> {
+    let stream = hop(spec, from, &logged.pose);
+    if stream.len() != logged.stream {
+        return Err(AlError::ResumeMismatch(format!(
+            "mission {mission} step {step}: the journal has {} stream images on the hop but the \
+             stream gives {}",
+            logged.stream,
+            stream.len()
+        )));
+    }
+    Ok(stream)
+}
+
 /// Flies (or continues) the mission in `log` until the planner stops.
 /// `first_pair` is the index the mission's first pair gets in the collected set.
 /// On return `maps` hold the mission's maps; the caller exports them and marks the
@@ -218,8 +240,7 @@ pub fn fly(
     let mut streamed = 0;
     while let Some(pose) = next {
         let replaying = step < replayed;
-        let stream = hop(spec, previous.as_ref(), &pose);
-        if replaying {
+        let stream = if replaying {
             let logged = log.steps[step];
             if !same_pose(&logged.pose, &pose) {
                 return Err(AlError::ResumeMismatch(format!(
@@ -228,17 +249,11 @@ pub fn fly(
                     spec.mission, logged.pose
                 )));
             }
-            if logged.stream != stream.len() {
-                return Err(AlError::ResumeMismatch(format!(
-                    "mission {} step {step}: the journal has {} stream images on the hop but the \
-                     stream gives {}",
-                    spec.mission,
-                    logged.stream,
-                    stream.len()
-                )));
-            }
             budget = logged.budget_left;
-        }
+            journaled_hop(spec, spec.mission, step, previous.as_ref(), &logged)?
+        } else {
+            hop(spec, previous.as_ref(), &pose)
+        };
         for (i, at) in stream.iter().enumerate() {
             let index = streamed + i;
             let image = if replaying {
@@ -340,9 +355,9 @@ pub fn replay_prior(
     let order = prior_order(spec, earlier)?;
     std::thread::scope(|scope| {
         let (loaded, images) = std::sync::mpsc::sync_channel(PRIOR_LOAD_AHEAD);
-        let order_ref = &order;
+        let to_load = &order;
         scope.spawn(move || {
-            for stored in order_ref {
+            for stored in to_load {
                 let image = stored.load(store);
                 let failed = image.is_err();
                 // A closed channel means the replay stopped on an error of its own.
@@ -402,7 +417,7 @@ impl StoredImage {
 }
 
 /// The replay order of [`replay_prior`]; the stream poses are recomputed from the
-/// journaled ones and must give the journaled counts.
+/// journaled ones (see [`journaled_hop`]).
 fn prior_order(
     spec: &MissionSpec<'_>,
     earlier: &[MissionLog],
@@ -412,17 +427,7 @@ fn prior_order(
         let mut index = 0;
         let mut previous = None;
         for (step, logged) in log.steps.iter().enumerate() {
-            let stream = hop(spec, previous.as_ref(), &logged.pose);
-            if stream.len() != logged.stream {
-                return Err(AlError::ResumeMismatch(format!(
-                    "informed prior: mission {} step {step} has {} stream images in the journal \
-                     but the stream gives {}",
-                    log.mission,
-                    logged.stream,
-                    stream.len()
-                )));
-            }
-            for pose in stream {
+            for pose in journaled_hop(spec, log.mission, step, previous.as_ref(), logged)? {
                 order.push(StoredImage::Stream {
                     mission: log.mission,
                     index,
