@@ -17,6 +17,10 @@ use std::path::Path;
 pub struct ValueLayer {
     map: TerrainMap,
     lower_bound: f32,
+    /// The constant-class prediction of the last update, kept while the image size stays
+    /// the same: each update overwrites only its value channel instead of building a
+    /// `2 x H x W` class array and a shifted copy of the values for every image.
+    scratch: Option<Prediction>,
 }
 
 impl ValueLayer {
@@ -31,6 +35,7 @@ impl ValueLayer {
         Ok(Self {
             map: TerrainMap::new(&one_class)?,
             lower_bound,
+            scratch: None,
         })
     }
 
@@ -56,17 +61,27 @@ impl ValueLayer {
                 expected: "a finite value at or above the layer's lower bound",
             });
         }
-        let shifted = values.mapv(|v| v - self.lower_bound);
-        let constant_class =
-            Array3::from_shape_fn(
-                (2, height, width),
-                |(k, _, _)| {
-                    if k == 0 { 1.0 } else { 0.0 }
-                },
-            );
-        let prediction = Prediction::new(constant_class, shifted)
-            .map_err(|_| MapError::EmptyPrediction { height, width })?;
-        self.map.update(&prediction, footprint)
+        let mut scratch = match self.scratch.take() {
+            Some(p) if p.uncertainty.dim() == (height, width) => p,
+            _ => {
+                let constant_class =
+                    Array3::from_shape_fn(
+                        (2, height, width),
+                        |(k, _, _)| {
+                            if k == 0 { 1.0 } else { 0.0 }
+                        },
+                    );
+                Prediction::new(constant_class, Array2::zeros((height, width)))
+                    .map_err(|_| MapError::EmptyPrediction { height, width })?
+            }
+        };
+        let lower_bound = self.lower_bound;
+        scratch
+            .uncertainty
+            .zip_mut_with(&values, |shifted, &v| *shifted = v - lower_bound);
+        let updated = self.map.update(&scratch, footprint);
+        self.scratch = Some(scratch);
+        updated
     }
 
     /// Sum of the layer over the observed cells of `block`, O(1).
@@ -138,6 +153,26 @@ mod tests {
             ..MapperConfig::default()
         };
         ValueLayer::new(&cfg, lower_bound).unwrap()
+    }
+
+    /// An image of another size than the one before (the kept prediction is rebuilt)
+    /// fuses into the running mean like any other.
+    #[test]
+    fn images_of_changing_size_fuse_alike() {
+        let mut l = layer(0.0);
+        let footprint = Rect::new(0.0, 0.0, 4.0, 4.0);
+        // 2 x 2 pixels of 0.25 over 4 x 4 cells, then one pixel per cell.
+        l.update(Array2::from_elem((2, 2), 0.25f32).view(), &footprint)
+            .unwrap();
+        let large = Array2::from_shape_fn((4, 4), |(r, c)| (r * 4 + c) as f32 / 16.0);
+        l.update(large.view(), &footprint).unwrap();
+        for (r, c) in [(0, 0), (1, 2), (3, 3)] {
+            let expected = (0.25 + large[(r, c)]) / 2.0;
+            assert!(
+                (l.value(r, c).unwrap() - expected).abs() < 1e-6,
+                "cell ({r}, {c})"
+            );
+        }
     }
 
     #[test]
