@@ -104,6 +104,19 @@ fn once<T: Serialize + DeserializeOwned>(
     Ok(rows)
 }
 
+/// How one study network's training ended, kept in its rows: a best epoch at the
+/// cap says the network was still improving.
+#[derive(Debug, Clone, Copy)]
+struct Trained {
+    best_epoch: usize,
+    epochs_run: usize,
+    stopped_on_plateau: bool,
+}
+
+/// Part of the kept rows' key of the ablation and the MC-samples study: rows kept
+/// before they held the test loss and the training's end are computed again.
+const ROWS_WITH_LOSS: &str = "rows with test loss and epochs run";
+
 /// Trains one network of the study from scratch.
 fn train_variant(
     cfg: &ExperimentConfig,
@@ -111,7 +124,7 @@ fn train_variant(
     variant: DropoutVariant,
     p: f64,
     seed: u64,
-) -> Result<(ErfNet, usize), AlError> {
+) -> Result<(ErfNet, Trained), AlError> {
     let mut arch = cfg.network.architecture();
     arch.epistemic_version = variant;
     arch.dropout_prob = p;
@@ -125,7 +138,12 @@ fn train_variant(
         &training,
     )
     .map_err(seg_error)?;
-    Ok((net, report.best_epoch))
+    let trained = Trained {
+        best_epoch: report.best_epoch,
+        epochs_run: report.epochs.len(),
+        stopped_on_plateau: report.stopped_early,
+    };
+    Ok((net, trained))
 }
 
 /// Scores `net` with `samples` MC samples; returns it with the evaluation and ms per image.
@@ -156,7 +174,12 @@ pub struct AblationRow {
     pub ece: f64,
     pub mean_mi_correct: f64,
     pub mean_mi_wrong: f64,
+    /// Test loss: mean cross-entropy of the evaluated distribution (nats).
+    pub loss: Option<f64>,
     pub best_epoch: usize,
+    pub epochs_run: usize,
+    /// The plateau rule stopped the training, not the epoch cap.
+    pub stopped_on_plateau: bool,
 }
 
 /// Table I: every variant x p, evaluated with `samples` MC samples; the standard
@@ -197,7 +220,7 @@ pub fn ablation_cell(
     progress: &Progress,
 ) -> Result<Vec<AblationRow>, AlError> {
     let name = variant.name();
-    let settings = (&name, p, samples, case);
+    let settings = (&name, p, samples, case, ROWS_WITH_LOSS);
     once(
         dir,
         &format!("ablation-{name}-p{p}"),
@@ -207,7 +230,7 @@ pub fn ablation_cell(
         || {
             progress.message(&format!("ablation: training {name} p = {p}"));
             let seed = derive(cfg.seed, Stream::Training, case, 0);
-            let (net, best_epoch) = train_variant(cfg, data, variant, p, seed)?;
+            let (net, trained) = train_variant(cfg, data, variant, p, seed)?;
             let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
             let passes: &[usize] = if variant == DropoutVariant::Standard {
                 &[samples, 1]
@@ -234,7 +257,10 @@ pub fn ablation_cell(
                     ece: e.report.ece,
                     mean_mi_correct: e.mean_uncertainty_correct,
                     mean_mi_wrong: e.mean_uncertainty_wrong,
-                    best_epoch,
+                    loss: e.report.loss,
+                    best_epoch: trained.best_epoch,
+                    epochs_run: trained.epochs_run,
+                    stopped_on_plateau: trained.stopped_on_plateau,
                 });
             }
             Ok(out)
@@ -245,12 +271,12 @@ pub fn ablation_cell(
 /// Writes `ablation.md` and `ablation.csv`; returns the Markdown table.
 pub fn write_ablation(dir: &Path, rows: &[AblationRow]) -> Result<String, AlError> {
     let mut md = String::from(
-        "| variant | p | T | accuracy [%] | mIoU [%] | ECE [%] | mean uncertainty right / wrong |\n|---|---|---|---|---|---|---|\n",
+        "| variant | p | T | accuracy [%] | mIoU [%] | ECE [%] | test loss | mean uncertainty right / wrong | best epoch / run |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             md,
-            "| {}{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.4} / {:.4} |",
+            "| {}{} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {:.4} / {:.4} | {} / {}{} |",
             r.variant,
             if r.samples == 1 {
                 " (non-Bayesian)"
@@ -262,8 +288,12 @@ pub fn write_ablation(dir: &Path, rows: &[AblationRow]) -> Result<String, AlErro
             100.0 * r.accuracy,
             100.0 * r.miou,
             100.0 * r.ece,
+            r.loss.map_or("-".into(), |l| format!("{l:.4}")),
             r.mean_mi_correct,
-            r.mean_mi_wrong
+            r.mean_mi_wrong,
+            r.best_epoch,
+            r.epochs_run,
+            if r.stopped_on_plateau { "" } else { " (cap)" },
         );
     }
     write_csv(&dir.join("ablation.csv"), rows)?;
@@ -293,7 +323,12 @@ pub struct SamplesRow {
     pub samples: usize,
     pub miou: f64,
     pub ece: f64,
+    /// Test loss: mean cross-entropy of the evaluated distribution (nats).
+    pub loss: Option<f64>,
     pub ms_per_image: f64,
+    /// The training's kept epoch and length, the same for every row of a seed.
+    pub best_epoch: usize,
+    pub epochs_run: usize,
 }
 
 /// Fig. 5: per seed, trains the Bayesian "all" network (p = `network.dropout_prob`)
@@ -327,7 +362,12 @@ pub fn mc_samples_seed(
     let p = cfg.network.dropout_prob;
     // The baseline's definition is part of the key: rows computed with an earlier
     // baseline (a separately trained standard network) are not reused.
-    let settings = (seed, samples, "non-bayesian: all network, T = 1");
+    let settings = (
+        seed,
+        samples,
+        "non-bayesian: all network, T = 1",
+        ROWS_WITH_LOSS,
+    );
     once(
         dir,
         &format!("mc-samples-seed{seed}"),
@@ -336,7 +376,7 @@ pub fn mc_samples_seed(
         &settings,
         || {
             progress.message(&format!("MC samples: training seed {seed}"));
-            let (mut net, _) = train_variant(
+            let (mut net, trained) = train_variant(
                 cfg,
                 data,
                 DropoutVariant::All,
@@ -359,7 +399,10 @@ pub fn mc_samples_seed(
                     samples: t,
                     miou: e.report.miou,
                     ece: e.report.ece,
+                    loss: e.report.loss,
                     ms_per_image: ms,
+                    best_epoch: trained.best_epoch,
+                    epochs_run: trained.epochs_run,
                 });
             }
             let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
@@ -369,7 +412,10 @@ pub fn mc_samples_seed(
                 samples: t,
                 miou: e.report.miou,
                 ece: e.report.ece,
+                loss: e.report.loss,
                 ms_per_image: ms,
+                best_epoch: trained.best_epoch,
+                epochs_run: trained.epochs_run,
             }));
             Ok(out)
         },
@@ -428,16 +474,18 @@ pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlErr
             },
         ],
     )?;
-    let mut md =
-        String::from("| model | T | mIoU [%] | ECE [%] | ms per image |\n|---|---|---|---|---|\n");
+    let mut md = String::from(
+        "| model | T | mIoU [%] | ECE [%] | test loss | ms per image |\n|---|---|---|---|---|---|\n",
+    );
     for m in &models {
         for &t in &ts {
             let (mi, ms) = stat(m, t, |r| r.miou);
             let (ece, es) = stat(m, t, |r| r.ece);
+            let (loss, ls) = stat(m, t, |r| r.loss.unwrap_or(f64::NAN));
             let (time, _) = stat(m, t, |r| r.ms_per_image);
             let _ = writeln!(
                 md,
-                "| {m} | {t} | {:.2} ± {:.2} | {:.2} ± {:.2} | {time:.1} |",
+                "| {m} | {t} | {:.2} ± {:.2} | {:.2} ± {:.2} | {loss:.4} ± {ls:.4} | {time:.1} |",
                 100.0 * mi,
                 100.0 * ms,
                 100.0 * ece,

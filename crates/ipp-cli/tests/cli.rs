@@ -675,7 +675,21 @@ fn network_studies_write_their_tables() {
     let md = read(&out.join("ablation.md"));
     assert!(md.contains("| standard (non-Bayesian) | 0.5 | 1 |"), "{md}");
     assert!(md.contains("| all | 0.5 | 2 |"), "{md}");
-    assert_eq!(read(&out.join("ablation.csv")).lines().count(), 1 + 3);
+    let csv = read(&out.join("ablation.csv"));
+    assert_eq!(csv.lines().count(), 1 + 3);
+    // Every row holds the test loss and how its network's training ended.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    for row in csv.lines().skip(1) {
+        let cells: Vec<&str> = row.split(',').collect();
+        let loss: f64 = cells[column("loss")].parse().unwrap();
+        assert!(loss.is_finite() && loss > 0.0, "{csv}");
+        let run: usize = cells[column("epochs_run")].parse().unwrap();
+        let best: usize = cells[column("best_epoch")].parse().unwrap();
+        assert!(best <= run && run >= 1, "{csv}");
+        cells[column("stopped_on_plateau")].parse::<bool>().unwrap();
+    }
+    assert!(md.contains(" / "), "best epoch / epochs run: {md}");
 
     // Every trained network's rows are kept: a rerun reuses them (shown by a
     // planted mIoU) instead of training again.
@@ -730,6 +744,10 @@ fn network_studies_write_their_tables() {
     }
     let csv = read(&out.join("mc_samples.csv"));
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2);
+    assert!(
+        csv.starts_with("model,seed,samples,miou,ece,loss,ms_per_image,best_epoch,epochs_run\n"),
+        "{csv}"
+    );
     // The non-Bayesian baseline is the "all" network's deterministic pass, so it equals
     // that network at T = 1 (model,seed,samples,miou,...).
     for seed in ["0", "1"] {
@@ -1885,10 +1903,22 @@ fn study_cells_as_sweep_jobs_give_the_tables_of_the_studies() {
         read(&sweep.join("ablation/ablation.csv")),
         read(&alone.join("ablation/ablation.csv"))
     );
-    // model, seed, T, mIoU, ECE: all but the time per image.
+    // Every column but the time per image.
     let without_time = |csv: String| -> Vec<String> {
+        let time = csv
+            .lines()
+            .next()
+            .and_then(|h| h.split(',').position(|c| c == "ms_per_image"))
+            .expect("an ms_per_image column");
         csv.lines()
-            .map(|l| l.split(',').take(5).collect::<Vec<_>>().join(","))
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|&(i, _)| i != time)
+                    .map(|(_, c)| c)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
             .collect()
     };
     assert_eq!(
