@@ -4,8 +4,8 @@
 //! ```text
 //! cargo run --release -p ipp-bench --example novelty_bench -- [--quick] [--bank-images N]
 //!     [--reps N] [--clusters N] [--no-approximate] [--connectivity M] [--expansion-add E]
-//!     [--expansion-search E[,E...]]
-//!     [--quantization f32|bf16|f16|i8] [--json]
+//!     [--expansion-search E[,E...]] [--quantization f32|bf16|f16|i8]
+//!     [--no-inverted-file] [--lists L] [--probes P[,P...]] [--json]
 //! ```
 
 use ipp_bench::novelty::{NoveltyBenchConfig, bench_novelty};
@@ -42,16 +42,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .map_err(|e| format!("--quantization {q}: {e}"))?;
         }
     }
-    if let Some(i) = args.iter().position(|a| a == "--expansion-search") {
-        let list = args.get(i + 1).ok_or("--expansion-search needs a value")?;
-        cfg.expansion_searches = list
-            .split(',')
-            .map(|v| {
-                v.parse()
-                    .map_err(|e| format!("--expansion-search {v}: {e}"))
-            })
-            .collect::<Result<_, _>>()?;
+    let list = |name: &str| -> Result<Vec<usize>, Box<dyn std::error::Error>> {
+        match args.iter().position(|a| a == name) {
+            None => Ok(Vec::new()),
+            Some(i) => {
+                let list = args.get(i + 1).ok_or(format!("{name} needs a value"))?;
+                Ok(list
+                    .split(',')
+                    .map(|v| v.parse().map_err(|e| format!("{name} {v}: {e}")))
+                    .collect::<Result<_, _>>()?)
+            }
+        }
+    };
+    cfg.expansion_searches = list("--expansion-search")?;
+    if flag("--no-inverted-file") {
+        cfg.inverted_file = None;
     }
+    if let (Some(f), Some(lists)) = (cfg.inverted_file.as_mut(), value("--lists")?) {
+        f.lists = lists;
+    }
+    cfg.probes = list("--probes")?;
     let report = bench_novelty(&cfg)?;
     if flag("--json") {
         println!("{}", serde_json::to_string_pretty(&report)?);

@@ -1,5 +1,6 @@
-//! Novelty scoring speed (behind `ipp bench novelty`): the exact path against the
-//! approximate index, side by side on the same seeded random unit features.
+//! Novelty scoring speed (behind `ipp bench novelty`): the exact path against the two
+//! approximate indexes (HNSW graph, inverted file), side by side on the same seeded
+//! random unit features.
 //!
 //! The bank holds `bank_images` images of `cells` feature vectors each (the paper: 250
 //! images of 50 x 50 cells, 128-d, = 625,000 vectors); the query is one more such image.
@@ -10,12 +11,13 @@
 //! ones, closer to an encoder's, reach a far higher recall at the same settings.
 //!
 //! Exact: the median over `reps` scorings of the query image, its GFLOP/s (`2 n m d`
-//! FLOP), the bank's memory and the peak extra RSS of one scoring. Approximate: the index
+//! FLOP), the bank's memory and the peak extra RSS of one scoring. Approximate: each index's
 //! build time, the median search time per image, and recall@k against the exact k nearest.
 
 use ipp_core::measure::{median, peak_rss_bytes, reset_peak_rss, rss_bytes};
 use ipp_novelty::{
-    ApproximateConfig, FeatureBank, IndexConfig, NoveltyError, NoveltyScorer, ScoreFnConfig,
+    ApproximateConfig, FeatureBank, IndexConfig, InvertedFileConfig, NoveltyError, NoveltyScorer,
+    ScoreFnConfig,
 };
 use ndarray::{Array2, Array3};
 use rand::{Rng, SeedableRng};
@@ -41,6 +43,11 @@ pub struct NoveltyBenchConfig {
     /// Search breadths (HNSW ef) to measure the one built index at, in order; empty:
     /// the index config's `expansion_search` alone.
     pub expansion_searches: Vec<usize>,
+    /// The inverted file; `None` skips it.
+    pub inverted_file: Option<InvertedFileConfig>,
+    /// Lists probed per query to measure the one built inverted file at, in order;
+    /// empty: the config's `probes` alone.
+    pub probes: Vec<usize>,
     /// Draw the features around this many random unit centres (see [`unit_rows`]) instead
     /// of uniformly: closer to an encoder's clustered features than uniform noise.
     pub clusters: Option<usize>,
@@ -59,6 +66,8 @@ impl NoveltyBenchConfig {
             score_fn: ScoreFnConfig::default(),
             approximate: Some(ApproximateConfig::default()),
             expansion_searches: Vec::new(),
+            inverted_file: Some(InvertedFileConfig::default()),
+            probes: Vec::new(),
             clusters: None,
             seed: 0,
         }
@@ -99,6 +108,26 @@ pub struct NoveltyBenchReport {
     /// OS does not report it or refuses the peak reset).
     pub exact_peak_extra_bytes: Option<u64>,
     pub approximate: Option<ApproximateReport>,
+    pub inverted_file: Option<InvertedFileReport>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct InvertedFileReport {
+    pub lists: usize,
+    pub build_s: f64,
+    pub index_memory_bytes: usize,
+    /// One row per probe count, in the order measured.
+    pub searches: Vec<ProbeReport>,
+}
+
+/// The built inverted file searched with one probe count.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbeReport {
+    pub probes: usize,
+    /// Median milliseconds of one scoring of the query image.
+    pub ms_per_image: f64,
+    /// Share of the exact `knn` nearest found, over all queries.
+    pub recall: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -221,8 +250,7 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
         index: IndexConfig::Exact,
         ..cfg.score_fn.clone()
     };
-    let approx_bank = cfg.approximate.as_ref().map(|_| bank.clone());
-    let exact = NoveltyScorer::new(&exact_cfg, bank)?;
+    let exact = NoveltyScorer::new(&exact_cfg, bank.clone())?;
 
     let before = rss_bytes();
     let reset = reset_peak_rss();
@@ -234,22 +262,43 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
     let exact_t = timed(|| exact.score_image(query.view()).map(drop), cfg.reps)?;
     let flop = 2.0 * cells as f64 * bank_vectors as f64 * cfg.dim as f64;
 
-    let approximate = match (&cfg.approximate, approx_bank) {
-        (Some(a), Some(bank)) => {
-            let approx_cfg = ScoreFnConfig {
-                index: IndexConfig::Approximate(a.clone()),
+    let queries = query
+        .view()
+        .into_shape_with_order((cfg.dim, cells))
+        .expect("standard layout")
+        .reversed_axes();
+    let truth = if cfg.approximate.is_some() || cfg.inverted_file.is_some() {
+        exact.neighbours(queries)?
+    } else {
+        Vec::new()
+    };
+    let wanted: usize = truth.iter().map(Vec::len).sum();
+    // Median ms per image and recall@k of an approximate scorer at its current setting.
+    let measure = |scorer: &NoveltyScorer| -> Result<(f64, f64), NoveltyError> {
+        let s = timed(|| scorer.score_image(query.view()).map(drop), cfg.reps)?.median_s;
+        let found = scorer.neighbours(queries)?;
+        let hits: usize = truth
+            .iter()
+            .zip(&found)
+            .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
+            .sum();
+        Ok((s * 1e3, hits as f64 / wanted.max(1) as f64))
+    };
+    let build = |index: IndexConfig, bank: FeatureBank| {
+        let t = Instant::now();
+        let scorer = NoveltyScorer::new(
+            &ScoreFnConfig {
+                index,
                 ..cfg.score_fn.clone()
-            };
-            let t = Instant::now();
-            let approx = NoveltyScorer::new(&approx_cfg, bank)?;
-            let build_s = t.elapsed().as_secs_f64();
-            let queries = query
-                .view()
-                .into_shape_with_order((cfg.dim, cells))
-                .expect("standard layout")
-                .reversed_axes();
-            let truth = exact.neighbours(queries)?;
-            let wanted: usize = truth.iter().map(Vec::len).sum();
+            },
+            bank,
+        )?;
+        Ok::<_, NoveltyError>((scorer, t.elapsed().as_secs_f64()))
+    };
+
+    let approximate = match &cfg.approximate {
+        Some(a) => {
+            let (approx, build_s) = build(IndexConfig::Approximate(a.clone()), bank.clone())?;
             let breadths = if cfg.expansion_searches.is_empty() {
                 vec![a.expansion_search]
             } else {
@@ -258,17 +307,11 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
             let mut searches = Vec::with_capacity(breadths.len());
             for expansion_search in breadths {
                 approx.set_expansion_search(expansion_search);
-                let ms = timed(|| approx.score_image(query.view()).map(drop), cfg.reps)?.median_s;
-                let found = approx.neighbours(queries)?;
-                let hits: usize = truth
-                    .iter()
-                    .zip(&found)
-                    .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
-                    .sum();
+                let (ms_per_image, recall) = measure(&approx)?;
                 searches.push(SearchReport {
                     expansion_search: expansion_search.max(exact.knn()),
-                    ms_per_image: ms * 1e3,
-                    recall: hits as f64 / wanted.max(1) as f64,
+                    ms_per_image,
+                    recall,
                 });
             }
             Some(ApproximateReport {
@@ -282,7 +325,35 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
                 searches,
             })
         }
-        _ => None,
+        None => None,
+    };
+    let inverted_file = match &cfg.inverted_file {
+        Some(f) => {
+            let (index, build_s) = build(IndexConfig::InvertedFile(f.clone()), bank)?;
+            let lists = index.lists().unwrap_or(0);
+            let probe_counts = if cfg.probes.is_empty() {
+                vec![f.probes]
+            } else {
+                cfg.probes.clone()
+            };
+            let mut searches = Vec::with_capacity(probe_counts.len());
+            for probes in probe_counts {
+                index.set_probes(probes);
+                let (ms_per_image, recall) = measure(&index)?;
+                searches.push(ProbeReport {
+                    probes: probes.clamp(1, lists),
+                    ms_per_image,
+                    recall,
+                });
+            }
+            Some(InvertedFileReport {
+                lists,
+                build_s,
+                index_memory_bytes: index.memory_bytes(),
+                searches,
+            })
+        }
+        None => None,
     };
     Ok(NoveltyBenchReport {
         bank_vectors,
@@ -298,6 +369,7 @@ pub fn bench_novelty(cfg: &NoveltyBenchConfig) -> Result<NoveltyBenchReport, Nov
         exact_samples_s: exact_t.samples_s,
         exact_peak_extra_bytes,
         approximate,
+        inverted_file,
     })
 }
 
@@ -344,6 +416,19 @@ impl NoveltyBenchReport {
                 );
             }
         }
+        if let Some(f) = &self.inverted_file {
+            for search in &f.searches {
+                s += &format!(
+                    "| inverted file ({} lists, {} probed) | {:.1} ms | - | - | {:.2} | {:.0} index | {:.3} |\n",
+                    f.lists,
+                    search.probes,
+                    search.ms_per_image,
+                    f.build_s,
+                    f.index_memory_bytes as f64 / MIB,
+                    search.recall,
+                );
+            }
+        }
         s
     }
 }
@@ -373,9 +458,21 @@ mod tests {
         let clustered = bench_novelty(&NoveltyBenchConfig {
             clusters: Some(16),
             expansion_searches: vec![20, 200],
+            probes: vec![1, 16, usize::MAX],
             ..cfg
         })
         .unwrap();
+        // The inverted file: more probed lists find more; all of them is the exact search.
+        let f = clustered.inverted_file.as_ref().unwrap();
+        assert_eq!(f.lists, 57, "round(sqrt(3200))");
+        let recalls: Vec<f64> = f.searches.iter().map(|s| s.recall).collect();
+        assert_eq!(f.searches[2].probes, 57);
+        assert!(recalls[0] < recalls[1] && recalls[2] == 1.0, "{recalls:?}");
+        assert!(
+            clustered
+                .to_markdown()
+                .contains("| inverted file (57 lists, 16 probed) |")
+        );
         let searches = clustered.approximate.unwrap().searches;
         let (narrow, broad) = (&searches[0], &searches[1]);
         assert_eq!((narrow.expansion_search, broad.expansion_search), (20, 200));

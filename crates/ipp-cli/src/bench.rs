@@ -44,7 +44,7 @@ pub enum BenchCommand {
     Net(NetArgs),
     /// Novelty scoring of one image against a bank of labelled images' features (seeded
     /// random unit features, paper scale: 50x50 cells x 128-d, 250 images): exact s/image,
-    /// GFLOP/s, memory; the approximate index's build time, ms/image and recall@k.
+    /// GFLOP/s, memory; each approximate index's build time, ms/image and recall@k.
     Novelty(NoveltyArgs),
 }
 
@@ -79,6 +79,16 @@ pub struct NoveltyArgs {
     /// Storage of the index's vectors: f32, bf16, f16 or i8.
     #[arg(long)]
     quantization: Option<String>,
+    /// Skip the inverted file.
+    #[arg(long)]
+    no_inverted_file: bool,
+    /// Lists of the inverted file [default: the square root of the bank size].
+    #[arg(long, value_parser = crate::positive)]
+    lists: Option<usize>,
+    /// Lists probed per query: the one built inverted file is measured at each, e.g.
+    /// `--probes 8,16,32` [default: the index config's].
+    #[arg(long, value_delimiter = ',', value_parser = crate::positive)]
+    probes: Vec<usize>,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -455,6 +465,13 @@ fn bench_novelty_cmd(args: &NoveltyArgs) -> Result<()> {
         }
     }
     cfg.expansion_searches.clone_from(&args.expansion_search);
+    if args.no_inverted_file {
+        cfg.inverted_file = None;
+    }
+    if let (Some(f), Some(lists)) = (cfg.inverted_file.as_mut(), args.lists) {
+        f.lists = lists;
+    }
+    cfg.probes.clone_from(&args.probes);
     let report = bench_novelty(&cfg)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

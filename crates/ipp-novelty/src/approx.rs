@@ -4,14 +4,9 @@
 
 use crate::NoveltyError;
 use crate::config::{ApproximateConfig, Quantization};
+use crate::scorer::Found;
 use rayon::prelude::*;
 use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
-
-/// The neighbours of one query, best (largest key) first.
-pub(crate) struct Found {
-    pub(crate) keys: Vec<f32>,
-    pub(crate) rows: Vec<usize>,
-}
 
 /// A built HNSW index of the bank's unit rows (keys = row numbers).
 pub(crate) struct ApproxIndex {

@@ -80,6 +80,49 @@ pub enum IndexConfig {
     /// An HNSW graph (usearch) over the unit bank vectors: far faster per query, a build
     /// cost per bank, and a recall below 1 (`ipp bench novelty` measures both).
     Approximate(ApproximateConfig),
+    /// The bank split into lists by k-means; each query is scored exactly against the
+    /// rows of its `probes` nearest lists only: a second's build, a recall below 1.
+    InvertedFile(InvertedFileConfig),
+}
+
+/// Parameters of the inverted-file index.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InvertedFileConfig {
+    /// Lists (k-means centroids) the bank is split into; 0: the square root of the bank's
+    /// size (791 lists of about 790 rows at paper scale).
+    pub lists: usize,
+    /// Lists searched per query: recall and time both grow with it.
+    pub probes: usize,
+}
+
+impl Default for InvertedFileConfig {
+    /// The setting docs/PERFORMANCE.md measures at paper scale.
+    fn default() -> Self {
+        Self {
+            lists: 0,
+            probes: 16,
+        }
+    }
+}
+
+impl InvertedFileConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("probes", self.probes, 1)
+    }
+
+    /// The lists a bank of `n > 0` rows is split into: `lists`, or `round(sqrt(n))`
+    /// for 0, at most `n`.
+    #[must_use]
+    pub fn lists_for(&self, n: usize) -> usize {
+        let lists = if self.lists == 0 {
+            (n as f64).sqrt().round() as usize
+        } else {
+            self.lists
+        };
+        lists.clamp(1, n.max(1))
+    }
 }
 
 /// Parameters of the HNSW index (usearch's names).
@@ -145,22 +188,29 @@ impl ScoreFnConfig {
     /// `planner.score_fn`, where the T-RO config has this section.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.params.validate().within("params")?;
-        if let IndexConfig::Approximate(a) = &self.index {
-            a.validate().within("index.approximate")?;
-            ensure(
-                self.mode == ScoreMode::Density,
-                "index",
-                "approximate",
-                "the approximate index serves only mode density (maximum and mean need every bank vector)",
-            )?;
-            ensure(
-                self.name != ScoreName::EuclideanDistance,
-                "index",
-                "approximate",
-                "the approximate index serves only the cosine names",
-            )?;
-        }
-        Ok(())
+        let index = match &self.index {
+            IndexConfig::Exact => return Ok(()),
+            IndexConfig::Approximate(a) => {
+                a.validate().within("index.approximate")?;
+                "approximate"
+            }
+            IndexConfig::InvertedFile(f) => {
+                f.validate().within("index.inverted_file")?;
+                "inverted_file"
+            }
+        };
+        ensure(
+            self.mode == ScoreMode::Density,
+            "index",
+            index,
+            "the approximate indexes serve only mode density (maximum and mean need every bank vector)",
+        )?;
+        ensure(
+            self.name != ScoreName::EuclideanDistance,
+            "index",
+            index,
+            "the approximate indexes serve only the cosine names",
+        )
     }
 }
 
@@ -222,6 +272,18 @@ mod tests {
                 ..ApproximateConfig::default()
             })
         );
+        let c: ScoreFnConfig =
+            serde_yaml_ng::from_str("index: !inverted_file {probes: 4}\n").unwrap();
+        assert_eq!(
+            c.index,
+            IndexConfig::InvertedFile(InvertedFileConfig {
+                lists: 0,
+                probes: 4
+            })
+        );
+        assert!(
+            serde_yaml_ng::from_str::<ScoreFnConfig>("index: !inverted_file {list: 4}\n").is_err()
+        );
         let c: ScoreFnConfig = serde_json::from_str(r#"{"index": "exact"}"#).unwrap();
         assert_eq!(c.index, IndexConfig::Exact);
         assert!(serde_yaml_ng::from_str::<ScoreFnConfig>("params: {knn: 3}\n").is_err());
@@ -252,5 +314,31 @@ mod tests {
         c.mode = ScoreMode::Density;
         c.name = ScoreName::EuclideanDistance;
         assert_eq!(c.validate().unwrap_err().key, "index");
+        c.name = ScoreName::CosineDistance;
+        c.index = IndexConfig::InvertedFile(InvertedFileConfig {
+            probes: 0,
+            ..InvertedFileConfig::default()
+        });
+        assert_eq!(c.validate().unwrap_err().key, "index.inverted_file.probes");
+        c.index = IndexConfig::InvertedFile(InvertedFileConfig::default());
+        assert!(c.validate().is_ok());
+        c.mode = ScoreMode::Maximum;
+        let e = c.validate().unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.value.as_str()),
+            ("index", "\"inverted_file\"")
+        );
+    }
+
+    #[test]
+    fn inverted_file_lists_default_to_the_square_root_of_the_bank() {
+        let auto = InvertedFileConfig::default();
+        assert_eq!(auto.lists_for(625_000), 791);
+        assert_eq!(auto.lists_for(1), 1);
+        let fixed = InvertedFileConfig {
+            lists: 64,
+            probes: 1,
+        };
+        assert_eq!((fixed.lists_for(1000), fixed.lists_for(10)), (64, 10));
     }
 }

@@ -44,6 +44,26 @@ impl TopK {
         }
     }
 
+    /// A placeholder that holds nothing, for a sink moved out of its slot for a while.
+    pub(crate) fn taken() -> Self {
+        Self {
+            best: Vec::new(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// The keys found (not the unfilled slots) and their rows, largest first; `row_id` maps
+    /// a recorded row to the one reported.
+    pub(crate) fn into_found(self, row_id: impl Fn(usize) -> usize) -> (Vec<f32>, Vec<usize>) {
+        self.best
+            .into_iter()
+            .zip(self.rows)
+            .rev()
+            .filter(|&(_, row)| row != usize::MAX)
+            .map(|(key, row)| (key, row_id(row)))
+            .unzip()
+    }
+
     fn insert(&mut self, key: f32, row: usize) {
         if key <= self.best[0] {
             return;
@@ -150,11 +170,25 @@ pub(crate) fn stream<S: Sink>(
     queries
         .par_chunks(per_task * d)
         .zip(sinks.par_chunks_mut(per_task))
-        .for_each(|(q, s)| stream_serial(q, bank, bias, d, s));
+        .for_each(|(q, s)| stream_serial(q, bank, bias, d, s, 0, &mut Vec::new()));
 }
 
-fn stream_serial<S: Sink>(queries: &[f32], bank: &[f32], bias: &[f32], d: usize, sinks: &mut [S]) {
-    let mut product = vec![0.0_f32; QUERY_CHUNK * BANK_CHUNK];
+/// [`stream`] on the calling thread, over a bank that is rows `first ..` of a larger one
+/// (the rows the sinks record), with `product` as the scratch buffer (grown as needed, so
+/// many small calls allocate it once).
+pub(crate) fn stream_serial<S: Sink>(
+    queries: &[f32],
+    bank: &[f32],
+    bias: &[f32],
+    d: usize,
+    sinks: &mut [S],
+    first: usize,
+    product: &mut Vec<f32>,
+) {
+    let needed = sinks.len().min(QUERY_CHUNK) * (bank.len() / d).min(BANK_CHUNK);
+    if product.len() < needed {
+        product.resize(needed, 0.0);
+    }
     for (c, chunk) in bank.chunks(BANK_CHUNK * d).enumerate() {
         let m = chunk.len() / d;
         let bias = if bias.is_empty() {
@@ -170,8 +204,8 @@ fn stream_serial<S: Sink>(queries: &[f32], bank: &[f32], bias: &[f32], d: usize,
             // SAFETY: the three matrices are in bounds and do not alias: q is rows x d
             // row-major (row stride d), chunk is m x d row-major read as its transpose
             // d x m (row stride 1, column stride d), and the product rows x m is stored
-            // bank-major (row stride 1, column stride rows) in rows * m <= QUERY_CHUNK *
-            // BANK_CHUNK elements.
+            // bank-major (row stride 1, column stride rows) in rows * m <= product.len()
+            // elements (rows <= min(n, QUERY_CHUNK), m <= min(bank rows, BANK_CHUNK)).
             unsafe {
                 gemm::gemm(
                     rows,
@@ -195,7 +229,7 @@ fn stream_serial<S: Sink>(queries: &[f32], bank: &[f32], bias: &[f32], d: usize,
                     gemm::Parallelism::None,
                 );
             }
-            S::consume(s, &product[..rows * m], bias, c * BANK_CHUNK);
+            S::consume(s, &product[..rows * m], bias, first + c * BANK_CHUNK);
         }
     }
 }

@@ -16,8 +16,9 @@
 //! with `gemm`'s AVX-512 kernels (feature `x86-v4`, picked at run time; AVX2 + FMA or
 //! scalar elsewhere) and folds each product row into a streaming top-k whose threshold
 //! test is vectorised, so the full product never exists ([`NoveltyScorer::score`] states the memory
-//! bound). The approximate option (`index: !approximate {..}`) is an HNSW graph from
-//! `usearch`. docs/PERFORMANCE.md has the measured figures.
+//! bound). Two approximate options trade recall for time: `index: !approximate {..}`, an
+//! HNSW graph from `usearch`, and `index: !inverted_file {..}`, k-means lists whose probed
+//! rows go through the exact path's kernel. docs/PERFORMANCE.md has the measured figures.
 //!
 //! # Differences from the reference
 //! - A bank of one vector scores against that vector (`k` = 1): the reference's `k =
@@ -30,17 +31,19 @@
 //! - Mode `mean` of the cosine names uses `mean(q^.b^) = q^.mean(b^)`: equal in exact
 //!   arithmetic, O(d) per query instead of O(|B| d).
 //! - `distance_based` acts only in mode density; `maximum` is always the largest value.
-//! - `index` (exact or approximate) is ours; the reference is exact (in f64).
+//! - `index` (exact, approximate or inverted file) is ours; the reference is exact (in f64).
 
 mod approx;
 mod bank;
 mod config;
 mod exact;
+mod ivf;
 mod scorer;
 
 pub use bank::FeatureBank;
 pub use config::{
-    ApproximateConfig, IndexConfig, Quantization, ScoreFnConfig, ScoreMode, ScoreName, ScoreParams,
+    ApproximateConfig, IndexConfig, InvertedFileConfig, Quantization, ScoreFnConfig, ScoreMode,
+    ScoreName, ScoreParams,
 };
 pub use scorer::NoveltyScorer;
 

@@ -6,14 +6,21 @@
 //! constant `|q|^2`). The sign makes the wanted values the largest keys, so one kernel
 //! serves the `k` nearest, the `k` farthest and the maximum.
 
-use crate::approx::{ApproxIndex, Found};
+use crate::approx::ApproxIndex;
 use crate::bank::{check_rows, image_rows};
 use crate::exact::{SqrtSum, TopK, stream};
+use crate::ivf::InvertedFile;
 use crate::{FeatureBank, IndexConfig, NoveltyError, ScoreFnConfig, ScoreMode, ScoreName};
 use ipp_core::WithinSection;
 use ndarray::{Array1, Array2, ArrayView2, ArrayView3, Axis};
 
-/// Bank + score function, ready to score (the approximate index is built here).
+/// The neighbours of one query, best (largest key) first.
+pub(crate) struct Found {
+    pub(crate) keys: Vec<f32>,
+    pub(crate) rows: Vec<usize>,
+}
+
+/// Bank + score function, ready to score (an approximate index is built here).
 #[derive(Debug)]
 pub struct NoveltyScorer {
     name: ScoreName,
@@ -40,6 +47,7 @@ enum Engine {
     /// Mode mean of a cosine name: the mean over the bank of `q^.b^` is `q^ . mean(b^)`.
     MeanDirection(Vec<f32>),
     Approximate(ApproxIndex),
+    InvertedFile(InvertedFile),
 }
 
 /// Scales each `d`-row of `rows` to unit length in place; a zero row stays zero, so its
@@ -124,6 +132,9 @@ impl NoveltyScorer {
                 (IndexConfig::Approximate(a), _) => {
                     Engine::Approximate(ApproxIndex::build(a, &rows, dim, k)?)
                 }
+                (IndexConfig::InvertedFile(f), _) => {
+                    Engine::InvertedFile(InvertedFile::build(f, rows, dim))
+                }
                 (IndexConfig::Exact, _) => Engine::Exact {
                     rows,
                     bias: Vec::new(),
@@ -172,6 +183,23 @@ impl NoveltyScorer {
         }
     }
 
+    /// Sets the inverted file's lists searched per query (at least 1, at most all lists)
+    /// without rebuilding it; the other engines ignore it.
+    pub fn set_probes(&self, probes: usize) {
+        if let Engine::InvertedFile(index) = &self.engine {
+            index.set_probes(probes);
+        }
+    }
+
+    /// The inverted file's number of lists (None for the other engines).
+    #[must_use]
+    pub fn lists(&self) -> Option<usize> {
+        match &self.engine {
+            Engine::InvertedFile(index) => Some(index.lists()),
+            _ => None,
+        }
+    }
+
     /// Bytes held: the prepared bank rows and norms, or the approximate index.
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
@@ -180,6 +208,7 @@ impl NoveltyScorer {
             Engine::Exact { rows, bias } => (rows.len() + bias.len()) * size_of::<f32>(),
             Engine::MeanDirection(mean) => mean.len() * size_of::<f32>(),
             Engine::Approximate(index) => index.memory_bytes(),
+            Engine::InvertedFile(index) => index.memory_bytes(),
         }
     }
 
@@ -266,17 +295,14 @@ impl NoveltyScorer {
                 stream(q, rows, bias, self.dim, &mut sinks);
                 Ok(sinks
                     .into_iter()
-                    .map(|mut s| {
-                        s.best.reverse();
-                        s.rows.reverse();
-                        Found {
-                            keys: s.best,
-                            rows: s.rows,
-                        }
+                    .map(|s| {
+                        let (keys, rows) = s.into_found(|row| row);
+                        Found { keys, rows }
                     })
                     .collect())
             }
             Engine::Approximate(index) => index.search(q, self.dim, self.k),
+            Engine::InvertedFile(index) => Ok(index.search(q, self.k)),
             Engine::Empty | Engine::MeanDirection(_) => Err(NoveltyError::NoNeighbours),
         }
     }
@@ -317,7 +343,7 @@ fn mean(values: impl ExactSizeIterator<Item = f32>) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{ApproximateConfig, ScoreParams};
+    use crate::{ApproximateConfig, InvertedFileConfig, ScoreParams};
     use ndarray::{Array2, Array3, array};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -600,28 +626,79 @@ mod tests {
             .unwrap();
         let q = random_rows(&mut rng, 100, d);
         let exact = config(ScoreName::CosineDistance, ScoreMode::Density, k, true);
-        let approx = ScoreFnConfig {
-            index: IndexConfig::Approximate(ApproximateConfig::default()),
-            ..exact.clone()
+        let exact_scorer = NoveltyScorer::new(&exact, bank.clone()).unwrap();
+        let truth = exact_scorer.neighbours(q.view()).unwrap();
+        let exact_scores = exact_scorer.score(q.view()).unwrap();
+        // 55 lists of about 55 rows, 24 of them probed.
+        let inverted_file = InvertedFileConfig {
+            lists: 0,
+            probes: 24,
         };
-        let exact = NoveltyScorer::new(&exact, bank.clone()).unwrap();
-        let approx = NoveltyScorer::new(&approx, bank).unwrap();
-        let truth = exact.neighbours(q.view()).unwrap();
-        let found = approx.neighbours(q.view()).unwrap();
-        let hits: usize = truth
-            .iter()
-            .zip(&found)
-            .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
-            .sum();
-        let recall = hits as f64 / (k * q.nrows()) as f64;
-        assert!(recall >= 0.95, "recall {recall}");
-        // Its scores follow: found neighbours can only be farther than the true ones.
-        let (e, a) = (
-            exact.score(q.view()).unwrap(),
-            approx.score(q.view()).unwrap(),
-        );
-        for (e, a) in e.iter().zip(&a) {
-            assert!(a + 1e-2 >= *e && a - e < 0.05, "{a} vs exact {e}");
+        for index in [
+            IndexConfig::Approximate(ApproximateConfig::default()),
+            IndexConfig::InvertedFile(inverted_file),
+        ] {
+            let approx = ScoreFnConfig {
+                index: index.clone(),
+                ..exact.clone()
+            };
+            let approx = NoveltyScorer::new(&approx, bank.clone()).unwrap();
+            let found = approx.neighbours(q.view()).unwrap();
+            let hits: usize = truth
+                .iter()
+                .zip(&found)
+                .map(|(t, f)| f.iter().filter(|r| t.contains(r)).count())
+                .sum();
+            let recall = hits as f64 / (k * q.nrows()) as f64;
+            assert!(recall >= 0.95, "{index:?}: recall {recall}");
+            // Its scores follow: found neighbours can only be farther than the true ones.
+            for (e, a) in exact_scores.iter().zip(&approx.score(q.view()).unwrap()) {
+                assert!(
+                    a + 1e-2 >= *e && a - e < 0.05,
+                    "{index:?}: {a} vs exact {e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_inverted_file_probing_every_list_scores_exactly() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let d = 8;
+        let bank_rows = random_rows(&mut rng, 700, d);
+        let q = random_rows(&mut rng, 60, d);
+        let mut bank = FeatureBank::new(d);
+        bank.push_rows(bank_rows.view()).unwrap();
+        for name in [ScoreName::CosineDistance, ScoreName::CosineSimilarity] {
+            // The k nearest and the k farthest: the probe follows the signed query.
+            for distance_based in [true, false] {
+                let c = ScoreFnConfig {
+                    index: IndexConfig::InvertedFile(InvertedFileConfig {
+                        lists: 10,
+                        probes: 10,
+                    }),
+                    ..config(name, ScoreMode::Density, 4, distance_based)
+                };
+                let scorer = NoveltyScorer::new(&c, bank.clone()).unwrap();
+                assert_eq!(scorer.lists(), Some(10));
+                let got = scorer.score(q.view()).unwrap().to_vec();
+                let want = naive(name, distance_based, 4, &bank_rows, &q);
+                for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        (g - w).abs() < 1e-4,
+                        "{name:?} {distance_based} query {i}: {g} vs {w}"
+                    );
+                }
+                // One probe finds fewer true neighbours, never more.
+                scorer.set_probes(1);
+                for (g, w) in scorer.score(q.view()).unwrap().iter().zip(&want) {
+                    assert!(if distance_based {
+                        g + 1e-4 >= *w
+                    } else {
+                        g <= &(w + 1e-4)
+                    });
+                }
+            }
         }
     }
 }
