@@ -75,6 +75,28 @@ fn once<T: Serialize + DeserializeOwned>(
     settings: &impl Serialize,
     compute: impl FnOnce() -> Result<Vec<T>, AlError>,
 ) -> Result<Vec<T>, AlError> {
+    let path = kept_path(dir, name, cfg, data_key, settings)?;
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        return serde_json::from_str(&text).map_err(|e| AlError::io(&path, e.into()));
+    }
+    let rows = compute()?;
+    let parent = path.parent().unwrap_or(dir);
+    std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+    write_atomic(&path, |w| {
+        serde_json::to_writer_pretty(w, &rows).map_err(Into::into)
+    })
+    .map_err(|e| AlError::io(&path, e))?;
+    Ok(rows)
+}
+
+/// Where [`once`] keeps the rows of `name` computed with these inputs.
+fn kept_path(
+    dir: &Path,
+    name: &str,
+    cfg: &ExperimentConfig,
+    data_key: &impl Serialize,
+    settings: &impl Serialize,
+) -> Result<PathBuf, AlError> {
     // What cannot change the rows stays out of the key, as in the cache's keys: the
     // progress switch, the cache folder and the paths of unselected world sources.
     let mut key_cfg = cfg.clone();
@@ -87,21 +109,10 @@ fn once<T: Serialize + DeserializeOwned>(
     ] {
         *sim = sim.selected_source_only();
     }
-    let path = dir.join("partial").join(format!(
+    Ok(dir.join("partial").join(format!(
         "{name}-{}.json",
         digest(&(key_cfg, data_key, settings))?
-    ));
-    if let Ok(text) = std::fs::read_to_string(&path) {
-        return serde_json::from_str(&text).map_err(|e| AlError::io(&path, e.into()));
-    }
-    let rows = compute()?;
-    let parent = path.parent().unwrap_or(dir);
-    std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
-    write_atomic(&path, |w| {
-        serde_json::to_writer_pretty(w, &rows).map_err(Into::into)
-    })
-    .map_err(|e| AlError::io(&path, e))?;
-    Ok(rows)
+    )))
 }
 
 /// How one study network's training ended, kept in its rows: a best epoch at the
@@ -220,52 +231,74 @@ pub fn ablation_cell(
     progress: &Progress,
 ) -> Result<Vec<AblationRow>, AlError> {
     let name = variant.name();
-    let settings = (&name, p, samples, case, ROWS_WITH_LOSS);
-    once(
-        dir,
-        &format!("ablation-{name}-p{p}"),
-        cfg,
-        &data.counts,
-        &settings,
-        || {
-            progress.message(&format!("ablation: training {name} p = {p}"));
-            let seed = derive(cfg.seed, Stream::Training, case, 0);
-            let (net, trained) = train_variant(cfg, data, variant, p, seed)?;
-            let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
-            let passes: &[usize] = if variant == DropoutVariant::Standard {
-                &[samples, 1]
-            } else {
-                &[samples]
-            };
-            let mut net = Some(net);
-            let mut out = Vec::new();
-            for &t in passes {
-                let (back, e, _) = score(
-                    net.take().expect("net returned"),
-                    t,
-                    cfg.network.mc_batch_size,
-                    &data.test,
-                    eval_seed,
-                )?;
-                net = Some(back);
-                out.push(AblationRow {
-                    variant: name.to_owned(),
-                    dropout_prob: p,
-                    samples: t,
-                    accuracy: e.report.accuracy,
-                    miou: e.report.miou,
-                    ece: e.report.ece,
-                    mean_mi_correct: e.mean_uncertainty_correct,
-                    mean_mi_wrong: e.mean_uncertainty_wrong,
-                    loss: e.report.loss,
-                    best_epoch: trained.best_epoch,
-                    epochs_run: trained.epochs_run,
-                    stopped_on_plateau: trained.stopped_on_plateau,
-                });
-            }
-            Ok(out)
-        },
+    let (kept_name, settings) = ablation_key(variant, p, case, samples);
+    once(dir, &kept_name, cfg, &data.counts, &settings, || {
+        progress.message(&format!("ablation: training {name} p = {p}"));
+        let seed = derive(cfg.seed, Stream::Training, case, 0);
+        let (net, trained) = train_variant(cfg, data, variant, p, seed)?;
+        let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
+        let passes: &[usize] = if variant == DropoutVariant::Standard {
+            &[samples, 1]
+        } else {
+            &[samples]
+        };
+        let mut net = Some(net);
+        let mut out = Vec::new();
+        for &t in passes {
+            let (back, e, _) = score(
+                net.take().expect("net returned"),
+                t,
+                cfg.network.mc_batch_size,
+                &data.test,
+                eval_seed,
+            )?;
+            net = Some(back);
+            out.push(AblationRow {
+                variant: name.to_owned(),
+                dropout_prob: p,
+                samples: t,
+                accuracy: e.report.accuracy,
+                miou: e.report.miou,
+                ece: e.report.ece,
+                mean_mi_correct: e.mean_uncertainty_correct,
+                mean_mi_wrong: e.mean_uncertainty_wrong,
+                loss: e.report.loss,
+                best_epoch: trained.best_epoch,
+                epochs_run: trained.epochs_run,
+                stopped_on_plateau: trained.stopped_on_plateau,
+            });
+        }
+        Ok(out)
+    })
+}
+
+/// The name and settings an ablation cell's rows are kept under.
+fn ablation_key(
+    variant: DropoutVariant,
+    p: f64,
+    case: usize,
+    samples: usize,
+) -> (String, impl Serialize) {
+    let name = variant.name();
+    (
+        format!("ablation-{name}-p{p}"),
+        (name, p, samples, case, ROWS_WITH_LOSS),
     )
+}
+
+/// Whether [`ablation_cell`]'s rows for these inputs are kept under `dir`: a cell
+/// finished by a version whose rows differ counts as not done.
+pub fn ablation_cell_kept(
+    cfg: &ExperimentConfig,
+    counts: &SplitCounts,
+    variant: DropoutVariant,
+    p: f64,
+    case: usize,
+    samples: usize,
+    dir: &Path,
+) -> Result<bool, AlError> {
+    let (name, settings) = ablation_key(variant, p, case, samples);
+    Ok(kept_path(dir, &name, cfg, counts, &settings)?.is_file())
 }
 
 /// Writes `ablation.md` and `ablation.csv`; returns the Markdown table.
@@ -360,54 +393,28 @@ pub fn mc_samples_seed(
     progress: &Progress,
 ) -> Result<Vec<SamplesRow>, AlError> {
     let p = cfg.network.dropout_prob;
-    // The baseline's definition is part of the key: rows computed with an earlier
-    // baseline (a separately trained standard network) are not reused.
-    let settings = (
-        seed,
-        samples,
-        "non-bayesian: all network, T = 1",
-        ROWS_WITH_LOSS,
-    );
-    once(
-        dir,
-        &format!("mc-samples-seed{seed}"),
-        cfg,
-        &data.counts,
-        &settings,
-        || {
-            progress.message(&format!("MC samples: training seed {seed}"));
-            let (mut net, trained) = train_variant(
-                cfg,
-                data,
-                DropoutVariant::All,
-                p,
-                derive(seed, Stream::Training, 0, 0),
+    let (name, settings) = mc_samples_key(seed, samples);
+    once(dir, &name, cfg, &data.counts, &settings, || {
+        progress.message(&format!("MC samples: training seed {seed}"));
+        let (mut net, trained) = train_variant(
+            cfg,
+            data,
+            DropoutVariant::All,
+            p,
+            derive(seed, Stream::Training, 0, 0),
+        )?;
+        let mut out = Vec::new();
+        for &t in samples {
+            let (back, e, ms) = score(
+                net,
+                t,
+                cfg.network.mc_batch_size,
+                &data.test,
+                derive(seed, Stream::Evaluation, t, 0),
             )?;
-            let mut out = Vec::new();
-            for &t in samples {
-                let (back, e, ms) = score(
-                    net,
-                    t,
-                    cfg.network.mc_batch_size,
-                    &data.test,
-                    derive(seed, Stream::Evaluation, t, 0),
-                )?;
-                net = back;
-                out.push(SamplesRow {
-                    model: "bayesian-all".into(),
-                    seed,
-                    samples: t,
-                    miou: e.report.miou,
-                    ece: e.report.ece,
-                    loss: e.report.loss,
-                    ms_per_image: ms,
-                    best_epoch: trained.best_epoch,
-                    epochs_run: trained.epochs_run,
-                });
-            }
-            let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
-            out.extend(samples.iter().map(|&t| SamplesRow {
-                model: "non-bayesian".into(),
+            net = back;
+            out.push(SamplesRow {
+                model: "bayesian-all".into(),
                 seed,
                 samples: t,
                 miou: e.report.miou,
@@ -416,10 +423,49 @@ pub fn mc_samples_seed(
                 ms_per_image: ms,
                 best_epoch: trained.best_epoch,
                 epochs_run: trained.epochs_run,
-            }));
-            Ok(out)
-        },
+            });
+        }
+        let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
+        out.extend(samples.iter().map(|&t| SamplesRow {
+            model: "non-bayesian".into(),
+            seed,
+            samples: t,
+            miou: e.report.miou,
+            ece: e.report.ece,
+            loss: e.report.loss,
+            ms_per_image: ms,
+            best_epoch: trained.best_epoch,
+            epochs_run: trained.epochs_run,
+        }));
+        Ok(out)
+    })
+}
+
+/// The name and settings an MC-samples seed's rows are kept under. The baseline's
+/// definition is part of the key: rows computed with an earlier baseline (a separately
+/// trained standard network) are not reused.
+fn mc_samples_key(seed: u64, samples: &[usize]) -> (String, impl Serialize + '_) {
+    (
+        format!("mc-samples-seed{seed}"),
+        (
+            seed,
+            samples,
+            "non-bayesian: all network, T = 1",
+            ROWS_WITH_LOSS,
+        ),
     )
+}
+
+/// Whether [`mc_samples_seed`]'s rows for these inputs are kept under `dir`.
+pub fn mc_samples_seed_kept(
+    cfg: &ExperimentConfig,
+    counts: &SplitCounts,
+    seed: u64,
+    samples: &[usize],
+    dir: &Path,
+) -> Result<bool, AlError> {
+    let (name, settings) = mc_samples_key(seed, samples);
+    Ok(kept_path(dir, &name, cfg, counts, &settings)?.is_file())
 }
 
 /// Writes `mc_samples.csv`, `mc_samples.md` and `mc_samples.png` (mean ± std over seeds).

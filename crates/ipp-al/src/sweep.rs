@@ -437,13 +437,20 @@ pub struct Collected {
 }
 
 /// Writes the comparison of the finished runs of the sweep in `root` and lists the
-/// unfinished jobs in `missing.txt` (removed when every job has finished). The
-/// studies' tables need the network: the caller writes them once their cells are done.
-pub fn collect(root: &Path, sweep: &Sweep, options: &CompareOptions) -> Result<Collected, AlError> {
+/// unfinished jobs in `missing.txt` (removed when every job has finished). `status`
+/// tells each job's state: [`Sweep::status`], or a caller's that also checks what only
+/// it can (a study cell's kept rows). The studies' tables need the network: the caller
+/// writes them once their cells are done.
+pub fn collect(
+    root: &Path,
+    sweep: &Sweep,
+    options: &CompareOptions,
+    status: impl Fn(&Job) -> Result<JobStatus, AlError>,
+) -> Result<Collected, AlError> {
     let mut planners: Vec<PlannerRuns> = Vec::new();
     let mut missing = Vec::new();
     for job in sweep.jobs() {
-        let status = sweep.status(root, &job)?;
+        let status = status(&job)?;
         let Job::Run(job) = job else {
             if status != JobStatus::Done {
                 missing.push((job, status));

@@ -536,7 +536,7 @@ fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
     ));
 
     let options = CompareOptions::default();
-    let collected = collect(root, &sweep, &options).unwrap();
+    let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
     assert_eq!(
         collected.missing,
         [(
@@ -559,7 +559,7 @@ fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
     assert!(collected.markdown.unwrap().contains("fixed-horizon"));
 
     run(&stopped, OpenMode::Resume, false).unwrap();
-    let collected = collect(root, &sweep, &options).unwrap();
+    let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
     assert!(collected.missing.is_empty());
     assert!(!root.join("missing.txt").exists());
     assert!(read(&root.join("compare.csv")).contains("lawnmower"));

@@ -3,8 +3,8 @@
 use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, warn_off_palette};
 use anyhow::{Context, Result};
 use ipp_al::compare::CompareOptions;
-use ipp_al::sweep::{RunJob, Sweep, collect};
-use ipp_al::{OpenMode, Progress, RunDir, RunState, results_table};
+use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
+use ipp_al::{AlError, OpenMode, Progress, RunDir, RunState, results_table};
 use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
 use ipp_world::SimulatedCamera;
@@ -295,8 +295,9 @@ pub(crate) fn collect_and_print(
     root: &Path,
     sweep: &Sweep,
     options: &CompareOptions,
+    status: impl Fn(&Job) -> Result<JobStatus, AlError>,
 ) -> Result<usize> {
-    let collected = collect(root, sweep, options)?;
+    let collected = collect(root, sweep, options, status)?;
     if let Some(md) = &collected.markdown {
         println!("\n{md}");
         println!(
@@ -349,7 +350,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     }
     let options = args.readout.options(cfg.class_labels()?);
     // Every run has just finished: nothing is missing.
-    collect_and_print(&args.out, &sweep, &options)?;
+    collect_and_print(&args.out, &sweep, &options, |j| sweep.status(&args.out, j))?;
     println!("{:.0} s", started.elapsed().as_secs_f64());
     Ok(())
 }

@@ -15,8 +15,8 @@ use ipp_al::{AlError, OpenMode, Progress, RunDir};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_al_erfnet::prepare::prepare;
 use ipp_al_erfnet::studies::{
-    StudyData, ablation, ablation_cell, mc_samples, mc_samples_seed, study_data, write_ablation,
-    write_mc_samples,
+    StudyData, ablation, ablation_cell, ablation_cell_kept, mc_samples, mc_samples_seed,
+    mc_samples_seed_kept, study_data, write_ablation, write_mc_samples,
 };
 use ipp_seg::{DeviceChoice, DropoutVariant};
 use ipp_world::SplitCounts;
@@ -245,13 +245,52 @@ fn prepare_all(cfg: &ExperimentConfig, sweep: &Sweep, progress: &Progress) -> Re
 
 /// The studies' dataset (rendered once, cached).
 fn study_dataset(cfg: &ExperimentConfig, cells: &StudyCells) -> Result<StudyData> {
+    Ok(study_data(cfg, study_counts(cells))?)
+}
+
+fn study_counts(cells: &StudyCells) -> SplitCounts {
     let [training_set, validation_set, test_set] = cells.images;
-    let counts = SplitCounts {
+    SplitCounts {
         training_set,
         validation_set,
         test_set,
+    }
+}
+
+/// `job`'s status, where a study cell is done only while its rows for `cfg` are kept:
+/// a cell finished by a version that kept other rows is pending again (its exit file
+/// alone would call it done).
+fn job_status(
+    dir: &Path,
+    sweep: &Sweep,
+    cfg: &ExperimentConfig,
+    job: &Job,
+) -> Result<JobStatus, AlError> {
+    let status = sweep.status(dir, job)?;
+    let Some(cells) = sweep.studies.as_ref().filter(|_| status == JobStatus::Done) else {
+        return Ok(status);
     };
-    Ok(study_data(cfg, counts)?)
+    let counts = study_counts(cells);
+    let kept = match job {
+        Job::Run(_) => true,
+        Job::Ablation { variant, p, case } => ablation_cell_kept(
+            cfg,
+            &counts,
+            crate::studies::parse_variant(variant).map_err(AlError::Sweep)?,
+            *p,
+            *case,
+            cells.ablation_samples,
+            &dir.join("ablation"),
+        )?,
+        Job::McSamples { seed } => mc_samples_seed_kept(
+            cfg,
+            &counts,
+            *seed,
+            &cells.mc_samples,
+            &dir.join("mc-samples"),
+        )?,
+    };
+    Ok(if kept { status } else { JobStatus::Pending })
 }
 
 fn parse_variants(names: &[String]) -> Result<Vec<DropoutVariant>> {
@@ -284,7 +323,7 @@ fn collect_sweep(dir: &Path, sweep: &Sweep, readout: &Readout) -> Result<usize> 
         finish_config(cfg, &path, &Overrides::default())?
     };
     let options = readout.options(cfg.class_labels()?);
-    let missing = collect_and_print(dir, sweep, &options)?;
+    let missing = collect_and_print(dir, sweep, &options, |j| job_status(dir, sweep, &cfg, j))?;
     let Some(cells) = &sweep.studies else {
         return Ok(missing);
     };
@@ -293,7 +332,7 @@ fn collect_sweep(dir: &Path, sweep: &Sweep, readout: &Readout) -> Result<usize> 
         Ok(!jobs.is_empty()
             && jobs
                 .iter()
-                .map(|j| sweep.status(dir, j))
+                .map(|j| job_status(dir, sweep, &cfg, j))
                 .collect::<Result<Vec<_>, _>>()?
                 .iter()
                 .all(|s| *s == JobStatus::Done))
@@ -523,14 +562,14 @@ const JOB_POLL: std::time::Duration = std::time::Duration::from_millis(100);
 fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
     let sweep = Sweep::load(dir)?;
     let job = sweep.job(id)?;
-    if sweep.status(dir, &job)? == JobStatus::Done {
+    let base = sweep_config(dir)?;
+    if job_status(dir, &sweep, &base, &job)? == JobStatus::Done {
         if !quiet {
             println!("{}: finished already", job.id());
         }
         return Ok(());
     }
     let result = (|| {
-        let base = sweep_config(dir)?;
         let run = match &job {
             Job::Run(run) => run,
             cell => {
@@ -733,9 +772,17 @@ fn status(dir: &Path) -> Result<()> {
     let submitted: Option<Submitted> = std::fs::read_to_string(dir.join("slurm/submitted.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
+    // Only a sweep with study cells needs its configuration to tell their status.
+    let cfg = match &sweep.studies {
+        Some(_) => Some(sweep_config(dir)?),
+        None => None,
+    };
     let mut counts = BTreeMap::<&str, usize>::new();
     for (index, job) in sweep.jobs().iter().enumerate() {
-        let state = sweep.status(dir, job)?;
+        let state = match &cfg {
+            Some(cfg) => job_status(dir, &sweep, cfg, job)?,
+            None => sweep.status(dir, job)?,
+        };
         *counts
             .entry(match state {
                 JobStatus::Pending => "pending",

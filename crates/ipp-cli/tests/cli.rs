@@ -1926,6 +1926,20 @@ fn study_cells_as_sweep_jobs_give_the_tables_of_the_studies() {
         without_time(read(&alone.join("mc-samples/mc_samples.csv")))
     );
     assert!(sweep.join("compare.csv").is_file());
+
+    // A cell whose exit file says done but whose rows for this configuration are not kept
+    // (as after an upgrade that changed the rows' key) is pending, and its job trains it.
+    let kept: Vec<PathBuf> = std::fs::read_dir(sweep.join("mc-samples/partial"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    std::fs::remove_file(&kept[0]).unwrap();
+    let status = ipp(&["sweep", "status", s(&sweep)]);
+    let text = String::from_utf8_lossy(&status.stdout);
+    assert!(text.contains("mc-samples/seed_0\tpending"), "{text}");
+    run_ok(&["sweep", "job", "-q", s(&sweep), "mc-samples/seed_0"]);
+    assert!(kept[0].is_file());
 }
 
 /// A T-RO `config/config.yaml` in short: the keys of the Potsdam file that exercise
