@@ -64,7 +64,7 @@ impl TopK {
             .unzip()
     }
 
-    fn insert(&mut self, key: f32, row: usize) {
+    pub(crate) fn insert(&mut self, key: f32, row: usize) {
         if key <= self.best[0] {
             return;
         }

@@ -138,19 +138,39 @@ impl InvertedFile {
 
     /// The (up to) `k` largest inner products of each prepared query row (`n x d`) with
     /// the rows of its probed lists, largest first, as bank row numbers.
+    ///
+    /// Each thread takes a share of the lists (balanced by their work, rows times probing
+    /// queries) and keeps a top-k per query; the shares' top-k are merged at the end. A
+    /// list is thus read from memory once per search. The queries of an image probe
+    /// nearly every list, so with each thread walking all lists for its own block of
+    /// queries instead, the bank was streamed once per thread: at paper scale (2
+    /// threads, 16 probes) 115-129 ms per image against 92 ms this way.
     pub(crate) fn search(&self, queries: &[f32], k: usize) -> Vec<Found> {
         let d = self.d;
         let n = queries.len() / d;
         let mut probed = vec![TopK::new(self.probes()); n];
         stream(queries, &self.centroids, &[], d, &mut probed);
-        let mut sinks = vec![TopK::new(k); n];
-        // One contiguous block of queries per thread, as the exact path.
-        let per_task = n.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        queries
-            .par_chunks(per_task * d)
-            .zip(sinks.par_chunks_mut(per_task))
-            .zip(probed.par_chunks(per_task))
-            .for_each(|((q, s), p)| self.search_block(q, s, p));
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); self.lists()];
+        for (i, p) in probed.iter().enumerate() {
+            for &l in p.rows.iter().filter(|&&l| l != usize::MAX) {
+                members[l].push(i);
+            }
+        }
+        let shares = self.shares(&members, rayon::current_num_threads().max(1));
+        let mut found: Vec<Vec<TopK>> = shares
+            .par_iter()
+            .map(|lists| self.search_lists(queries, k, lists.clone(), &members))
+            .collect();
+        let mut sinks = found.pop().unwrap_or_else(|| vec![TopK::new(k); n]);
+        for share in found {
+            for (sink, other) in sinks.iter_mut().zip(share) {
+                for (&key, &row) in other.best.iter().zip(&other.rows) {
+                    if row != usize::MAX {
+                        sink.insert(key, row);
+                    }
+                }
+            }
+        }
         sinks
             .into_iter()
             .map(|s| {
@@ -160,18 +180,41 @@ impl InvertedFile {
             .collect()
     }
 
-    /// Scores one block of queries list by list: the block's queries that probe a list
-    /// are gathered and multiplied with its rows at once.
-    fn search_block(&self, queries: &[f32], sinks: &mut [TopK], probed: &[TopK]) {
-        let d = self.d;
-        let mut members: Vec<Vec<usize>> = vec![Vec::new(); self.lists()];
-        for (i, p) in probed.iter().enumerate() {
-            for &l in p.rows.iter().filter(|&&l| l != usize::MAX) {
-                members[l].push(i);
+    /// `tasks` contiguous ranges of lists of about equal work (rows x probing queries).
+    fn shares(&self, members: &[Vec<usize>], tasks: usize) -> Vec<std::ops::Range<usize>> {
+        let work = |l: usize| (self.offsets[l + 1] - self.offsets[l]) * members[l].len();
+        let total: usize = (0..members.len()).map(work).sum();
+        let mut shares = Vec::with_capacity(tasks);
+        let (mut start, mut done) = (0, 0);
+        for l in 0..members.len() {
+            done += work(l);
+            if done * tasks >= total * (shares.len() + 1) && shares.len() + 1 < tasks {
+                shares.push(start..l + 1);
+                start = l + 1;
             }
         }
+        shares.push(start..members.len());
+        shares
+    }
+
+    /// The top-k of every query over the lists `lists` (queries probing none of them keep
+    /// an empty top-k): the queries probing a list are gathered and multiplied with its
+    /// rows at once.
+    fn search_lists(
+        &self,
+        queries: &[f32],
+        k: usize,
+        lists: std::ops::Range<usize>,
+        members: &[Vec<usize>],
+    ) -> Vec<TopK> {
+        let d = self.d;
+        let mut sinks = vec![TopK::new(k); queries.len() / d];
         let (mut block, mut local, mut product) = (Vec::new(), Vec::new(), Vec::new());
-        for (l, members) in members.iter().enumerate().filter(|(_, m)| !m.is_empty()) {
+        for l in lists {
+            let members = &members[l];
+            if members.is_empty() {
+                continue;
+            }
             block.clear();
             local.clear();
             for &i in members {
@@ -192,6 +235,7 @@ impl InvertedFile {
                 sinks[i] = sink;
             }
         }
+        sinks
     }
 }
 
@@ -255,6 +299,27 @@ mod tests {
                 assert!((got - want).abs() < 1e-5, "query {i}: {got} vs {want}");
             }
             assert_eq!(f.rows.len(), 5);
+        }
+    }
+
+    #[test]
+    fn the_threads_shares_cover_every_list_once() {
+        let d = 8;
+        let index = InvertedFile::build(
+            &InvertedFileConfig {
+                lists: 4,
+                probes: 1,
+            },
+            clustered(4, d),
+            d,
+        );
+        // Lists 0 and 3 probed by no query: no work, still covered.
+        let members = vec![vec![], vec![0, 1, 2], vec![3], vec![]];
+        for tasks in 1..=6 {
+            let shares = index.shares(&members, tasks);
+            assert!(shares.len() <= tasks, "{tasks}: {shares:?}");
+            let covered: Vec<usize> = shares.into_iter().flatten().collect();
+            assert_eq!(covered, vec![0, 1, 2, 3], "{tasks} tasks");
         }
     }
 
