@@ -81,7 +81,7 @@ pub enum IndexConfig {
     /// cost per bank, and a recall below 1 (`ipp bench novelty` measures both).
     Approximate(ApproximateConfig),
     /// The bank split into lists by k-means; each query is scored exactly against the
-    /// rows of its `probes` nearest lists only: a second's build, a recall below 1.
+    /// rows of its `probes` nearest lists only: a build of seconds, a recall below 1.
     InvertedFile(InvertedFileConfig),
 }
 
