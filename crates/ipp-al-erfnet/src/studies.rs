@@ -403,6 +403,17 @@ pub fn mc_samples_seed(
             p,
             derive(seed, Stream::Training, 0, 0),
         )?;
+        let row = |model: &str, t: usize, e: &ipp_seg::Evaluation, ms: f64| SamplesRow {
+            model: model.into(),
+            seed,
+            samples: t,
+            miou: e.report.miou,
+            ece: e.report.ece,
+            loss: e.report.loss,
+            ms_per_image: ms,
+            best_epoch: trained.best_epoch,
+            epochs_run: trained.epochs_run,
+        };
         let mut out = Vec::new();
         for &t in samples {
             let (back, e, ms) = score(
@@ -413,30 +424,10 @@ pub fn mc_samples_seed(
                 derive(seed, Stream::Evaluation, t, 0),
             )?;
             net = back;
-            out.push(SamplesRow {
-                model: "bayesian-all".into(),
-                seed,
-                samples: t,
-                miou: e.report.miou,
-                ece: e.report.ece,
-                loss: e.report.loss,
-                ms_per_image: ms,
-                best_epoch: trained.best_epoch,
-                epochs_run: trained.epochs_run,
-            });
+            out.push(row("bayesian-all", t, &e, ms));
         }
         let (_, e, ms) = score(net, 1, cfg.network.mc_batch_size, &data.test, 0)?;
-        out.extend(samples.iter().map(|&t| SamplesRow {
-            model: "non-bayesian".into(),
-            seed,
-            samples: t,
-            miou: e.report.miou,
-            ece: e.report.ece,
-            loss: e.report.loss,
-            ms_per_image: ms,
-            best_epoch: trained.best_epoch,
-            epochs_run: trained.epochs_run,
-        }));
+        out.extend(samples.iter().map(|&t| row("non-bayesian", t, &e, ms)));
         Ok(out)
     })
 }

@@ -258,16 +258,21 @@ mod tests {
         rows
     }
 
+    /// The index of `clustered(4, 8)` in 4 lists, one probed.
+    fn four_lists() -> InvertedFile {
+        let config = InvertedFileConfig {
+            lists: 4,
+            probes: 1,
+        };
+        InvertedFile::build(&config, clustered(4, 8), 8)
+    }
+
     #[test]
     fn lists_partition_the_bank_and_a_full_probe_is_exact() {
         let d = 8;
         let rows = clustered(4, d);
         let n = rows.len() / d;
-        let config = InvertedFileConfig {
-            lists: 4,
-            probes: 1,
-        };
-        let index = InvertedFile::build(&config, rows.clone(), d);
+        let index = four_lists();
         // Every bank row is in exactly one list, stored as it was.
         let mut ids = index.ids.clone();
         ids.sort_unstable();
@@ -304,15 +309,7 @@ mod tests {
 
     #[test]
     fn the_threads_shares_cover_every_list_once() {
-        let d = 8;
-        let index = InvertedFile::build(
-            &InvertedFileConfig {
-                lists: 4,
-                probes: 1,
-            },
-            clustered(4, d),
-            d,
-        );
+        let index = four_lists();
         // Lists 0 and 3 probed by no query: no work, still covered.
         let members = vec![vec![], vec![0, 1, 2], vec![3], vec![]];
         for tasks in 1..=6 {
@@ -325,16 +322,8 @@ mod tests {
 
     #[test]
     fn fewer_rows_than_k_in_the_probed_lists_return_what_there_is() {
-        let d = 8;
-        let index = InvertedFile::build(
-            &InvertedFileConfig {
-                lists: 4,
-                probes: 1,
-            },
-            clustered(4, d),
-            d,
-        );
-        let found = index.search(&clustered(1, d)[..d], 10);
+        let index = four_lists();
+        let found = index.search(&clustered(1, 8)[..8], 10);
         assert_eq!(found[0].rows.len(), 3, "one list of 3 rows probed");
         assert!(found[0].keys.windows(2).all(|w| w[0] >= w[1]));
     }
