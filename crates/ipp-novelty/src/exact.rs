@@ -13,6 +13,7 @@
 //! `QUERY_CHUNK x BANK_CHUNK` f32 (1 MiB) plus gemm's packing buffers (under 1 MiB), and
 //! per query its sink (`k` f32 and `k` indices) and its prepared row (`d` f32).
 
+use crate::scorer::Found;
 use multiversion::multiversion;
 use rayon::prelude::*;
 
@@ -54,14 +55,16 @@ impl TopK {
 
     /// The keys found (not the unfilled slots) and their rows, largest first; `row_id` maps
     /// a recorded row to the one reported.
-    pub(crate) fn into_found(self, row_id: impl Fn(usize) -> usize) -> (Vec<f32>, Vec<usize>) {
-        self.best
+    pub(crate) fn into_found(self, row_id: impl Fn(usize) -> usize) -> Found {
+        let (keys, rows) = self
+            .best
             .into_iter()
             .zip(self.rows)
             .rev()
             .filter(|&(_, row)| row != usize::MAX)
             .map(|(key, row)| (key, row_id(row)))
-            .unzip()
+            .unzip();
+        Found { keys, rows }
     }
 
     pub(crate) fn insert(&mut self, key: f32, row: usize) {

@@ -158,8 +158,8 @@ impl InvertedFile {
         }
         let shares = self.shares(&members, rayon::current_num_threads().max(1));
         let mut found: Vec<Vec<TopK>> = shares
-            .par_iter()
-            .map(|lists| self.search_lists(queries, k, lists.clone(), &members))
+            .into_par_iter()
+            .map(|lists| self.search_lists(queries, k, lists, &members))
             .collect();
         let mut sinks = found.pop().unwrap_or_else(|| vec![TopK::new(k); n]);
         for share in found {
@@ -173,10 +173,7 @@ impl InvertedFile {
         }
         sinks
             .into_iter()
-            .map(|s| {
-                let (keys, rows) = s.into_found(|row| self.ids[row]);
-                Found { keys, rows }
-            })
+            .map(|s| s.into_found(|row| self.ids[row]))
             .collect()
     }
 

@@ -293,13 +293,7 @@ impl NoveltyScorer {
             Engine::Exact { rows, bias } => {
                 let mut sinks = vec![TopK::new(self.k); q.len() / self.dim];
                 stream(q, rows, bias, self.dim, &mut sinks);
-                Ok(sinks
-                    .into_iter()
-                    .map(|s| {
-                        let (keys, rows) = s.into_found(|row| row);
-                        Found { keys, rows }
-                    })
-                    .collect())
+                Ok(sinks.into_iter().map(|s| s.into_found(|row| row)).collect())
             }
             Engine::Approximate(index) => index.search(q, self.dim, self.k),
             Engine::InvertedFile(index) => Ok(index.search(q, self.k)),
