@@ -5,7 +5,9 @@
 use ipp_al::{AlError, Learner, Pair, Retrained};
 use ipp_core::Segmenter;
 use ipp_metrics::SegmentationReport;
-use ipp_seg::{BayesianSegmenter, NetworkConfig, TrainingConfig, evaluate, finetune_network};
+use ipp_seg::{
+    BayesianSegmenter, NetworkConfig, TrainReport, TrainingConfig, evaluate, finetune_network,
+};
 use std::path::{Path, PathBuf};
 
 /// The Bayesian ERFNet of ipp-seg as a [`Learner`].
@@ -16,6 +18,16 @@ pub struct ErfnetLearner {
     segmenter: BayesianSegmenter,
     validation: Vec<Pair>,
     test: Vec<Pair>,
+}
+
+/// How the training of one network (or of an ensemble's members) ended: an ensemble
+/// reports its longest member's epochs, on the plateau only if every member stopped there.
+pub(crate) fn how_training_ended(reports: &[TrainReport]) -> Retrained {
+    Retrained {
+        best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
+        epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
+        stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
+    }
 }
 
 impl ErfnetLearner {
@@ -64,13 +76,7 @@ impl Learner for ErfnetLearner {
         )
         .map_err(boxed)?;
         self.segmenter = segmenter;
-        // An ensemble reports its longest member's epochs, on the plateau only if every
-        // member stopped there.
-        Ok(Retrained {
-            best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
-            epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
-            stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
-        })
+        Ok(how_training_ended(&reports))
     }
 
     fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError> {

@@ -14,11 +14,14 @@
 //! study resumes where it stopped.
 
 use crate::ExperimentConfig;
+use crate::learner::how_training_ended;
 use crate::prepare::{digest, load, obtain_dataset, short_hex};
 use ipp_al::experiment::retraining_seeds;
 use ipp_al::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_al::seeds::{Stream, derive};
-use ipp_al::{AlError, ClassLabels, Learner, Pair, Progress, optional_cell, write_class_csv};
+use ipp_al::{
+    AlError, ClassLabels, Learner, Pair, Progress, Retrained, optional_cell, write_class_csv,
+};
 use ipp_core::fsutil::write_atomic;
 use ipp_seg::{BayesianSegmenter, DropoutVariant, ErfNet, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
@@ -115,27 +118,19 @@ fn kept_path(
     )))
 }
 
-/// How one study network's training ended, kept in its rows: a best epoch at the
-/// cap says the network was still improving.
-#[derive(Debug, Clone, Copy)]
-struct Trained {
-    best_epoch: usize,
-    epochs_run: usize,
-    stopped_on_plateau: bool,
-}
-
 /// Part of the kept rows' key of the ablation and the MC-samples study: rows kept
 /// before they held the test loss and the training's end are computed again.
 const ROWS_WITH_LOSS: &str = "rows with test loss and epochs run";
 
-/// Trains one network of the study from scratch.
+/// Trains one network of the study from scratch; returns it with how its training ended
+/// (kept in its rows: a best epoch at the cap says the network was still improving).
 fn train_variant(
     cfg: &ExperimentConfig,
     data: &StudyData,
     variant: DropoutVariant,
     p: f64,
     seed: u64,
-) -> Result<(ErfNet, Trained), AlError> {
+) -> Result<(ErfNet, Retrained), AlError> {
     let mut arch = cfg.network.architecture();
     arch.epistemic_version = variant;
     arch.dropout_prob = p;
@@ -149,12 +144,7 @@ fn train_variant(
         &training,
     )
     .map_err(seg_error)?;
-    let trained = Trained {
-        best_epoch: report.best_epoch,
-        epochs_run: report.epochs.len(),
-        stopped_on_plateau: report.stopped_early,
-    };
-    Ok((net, trained))
+    Ok((net, how_training_ended(std::slice::from_ref(&report))))
 }
 
 /// Scores `net` with `samples` MC samples; returns it with the evaluation and ms per image.
@@ -754,7 +744,6 @@ pub fn write_retrain_noise(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ipp_al::Retrained;
     use ipp_metrics::{Evaluator, SegmentationReport};
 
     /// A learner whose test mIoU is set by the seed it was last retrained with.

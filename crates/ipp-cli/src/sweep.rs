@@ -562,14 +562,21 @@ const JOB_POLL: std::time::Duration = std::time::Duration::from_millis(100);
 fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
     let sweep = Sweep::load(dir)?;
     let job = sweep.job(id)?;
-    let base = sweep_config(dir)?;
-    if job_status(dir, &sweep, &base, &job)? == JobStatus::Done {
+    // A configuration that does not read is the job's failure, recorded in its exit file
+    // below; only a job whose exit file says done needs it to be told finished.
+    let finished = sweep.status(dir, &job)? == JobStatus::Done
+        && match sweep_config(dir) {
+            Ok(cfg) => job_status(dir, &sweep, &cfg, &job)? == JobStatus::Done,
+            Err(_) => false,
+        };
+    if finished {
         if !quiet {
             println!("{}: finished already", job.id());
         }
         return Ok(());
     }
     let result = (|| {
+        let base = sweep_config(dir)?;
         let run = match &job {
             Job::Run(run) => run,
             cell => {
