@@ -3,13 +3,16 @@ JSON (BenchReport) so `ipp bench net` can time both engines in one run and print
 
 Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400x400
 (eval, no_grad), train_step_8x3x128x128 (train mode, cross-entropy ignoring class 0,
-AdamW lr 1e-4 wd 1e-3).
+AdamW lr 1e-4 wd 1e-3); --paper-scale adds fwd_mc_50x3x400x400 (T = 50 samples of one
+400 px image) and train_step_8x3x400x400.
 
 --bf16 runs every forward under torch.autocast(device, torch.bfloat16) (the loss on the
-f32-cast logits), as ipp-seg's `network.precision: bf16`.
+f32-cast logits), as ipp-seg's `network.precision: bf16`. --device cuda runs on the first GPU
+and waits for its kernels after every repetition.
 
 Usage: python tools/bench_erfnet.py [--reps 7] [--warmup 2] [--threads N] [--channels-last]
-                                    [--bf16] [--classes 7] [--width 1.0]"""
+                                    [--bf16] [--classes 7] [--width 1.0] [--device cpu|cuda]
+                                    [--paper-scale]"""
 
 import argparse
 import json
@@ -23,16 +26,22 @@ import torch.nn.functional as F
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from erfnet_torch import ERFNet  # noqa: E402
 
-CASES = ["fwd_mc_8x3x128x128", "fwd_eval_1x3x400x400", "train_step_8x3x128x128"]
+# (work, batch, pixels), in ipp-bench's order (net::CASES, net::PAPER_CASES).
+CASES = [("fwd_mc", 8, 128), ("fwd_eval", 1, 400), ("train_step", 8, 128)]
+PAPER_CASES = [("fwd_mc", 50, 400), ("train_step", 8, 400)]
 
 
-def timed(fn, reps, warmup):
-    for _ in range(warmup):
+def timed(fn, reps, warmup, sync):
+    def run():
         fn()
+        sync()
+
+    for _ in range(warmup):
+        run()
     ms = []
     for _ in range(max(1, reps)):
         start = time.perf_counter()
-        fn()
+        run()
         ms.append((time.perf_counter() - start) * 1e3)
     ms.sort()
     return {"median_ms": ms[len(ms) // 2], "min_ms": ms[0], "max_ms": ms[-1]}
@@ -55,43 +64,56 @@ def main():
     ap.add_argument("--bf16", action="store_true")
     ap.add_argument("--classes", type=int, default=7)
     ap.add_argument("--width", type=float, default=1.0)
+    ap.add_argument("--device", choices=["cpu", "cuda"], default="cpu")
+    ap.add_argument("--paper-scale", action="store_true")
     args = ap.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     torch.manual_seed(0)
+    device = torch.device(args.device)
+    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
     fmt = torch.channels_last if args.channels_last else torch.contiguous_format
-    net = ERFNet(num_classes=args.classes, width_multiplier=args.width).to(memory_format=fmt)
-    small = torch.rand(8, 3, 128, 128).contiguous(memory_format=fmt)
-    large = torch.rand(1, 3, 400, 400).contiguous(memory_format=fmt)
-    labels = torch.randint(0, args.classes, (8, 128, 128))
+    net = ERFNet(num_classes=args.classes, width_multiplier=args.width).to(device, memory_format=fmt)
     opt = torch.optim.AdamW(net.parameters(), lr=1e-4, weight_decay=1e-3)
 
     def autocast():
-        return torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.bf16)
+        return torch.autocast(device.type, dtype=torch.bfloat16, enabled=args.bf16)
 
-    def fwd_mc():
-        mc_mode(net)
-        with torch.no_grad(), autocast():
-            net(small).float()
+    def case_fn(work, batch, px):
+        x = torch.rand(batch, 3, px, px, device=device).contiguous(memory_format=fmt)
+        if work == "train_step":
+            labels = torch.randint(0, args.classes, (batch, px, px), device=device)
 
-    def fwd_eval():
-        net.eval()
-        with torch.no_grad(), autocast():
-            net(large).float()
+            def train_step():
+                net.train()
+                with autocast():
+                    logits = net(x).float()
+                loss = F.cross_entropy(logits, labels, ignore_index=0)
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
 
-    def train_step():
-        net.train()
-        with autocast():
-            logits = net(small).float()
-        loss = F.cross_entropy(logits, labels, ignore_index=0)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+            return train_step
 
-    cases = [dict(name=n, **timed(f, args.reps, args.warmup)) for n, f in zip(CASES, [fwd_mc, fwd_eval, train_step])]
+        def forward():
+            if work == "fwd_mc":
+                mc_mode(net)
+            else:
+                net.eval()
+            with torch.no_grad(), autocast():
+                net(x).float()
+
+        return forward
+
+    specs = CASES + (PAPER_CASES if args.paper_scale else [])
+    cases = [
+        dict(name=f"{work}_{batch}x3x{px}x{px}", **timed(case_fn(work, batch, px), args.reps, args.warmup, sync))
+        for work, batch, px in specs
+    ]
     print(json.dumps({
         "engine": "pytorch",
         "torch_version": torch.__version__.split("+")[0],
+        "device": device.type,
         "num_threads": torch.get_num_threads(),
         "channels_last": args.channels_last,
         "bf16": args.bf16,

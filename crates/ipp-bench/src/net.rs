@@ -1,11 +1,13 @@
-//! Speed of the network against PyTorch on the same machine, f32 or bf16 autocast:
-//! an 8-image MC-dropout forward at 128², a single 400² forward and an AdamW training step
-//! on 8 images at 128². `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the
+//! Speed of the network against PyTorch on the same machine and device (CPU or GPU), f32 or
+//! bf16 autocast: an 8-image MC-dropout forward at 128², a single 400² forward and an AdamW
+//! training step on 8 images at 128² ([`CASES`]); with `paper_scale` also the paper's MC
+//! forward of T = 50 samples of one 400² image and a training step of 8 images at 400²
+//! ([`PAPER_CASES`]). `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the
 //! same JSON, so one command can time both and report the ratio. [`bench_mc_samples`] times
 //! MC-dropout inference of one image against the number of samples T.
 
 use ipp_core::measure::median;
-use ipp_seg::{Architecture, Backend, BayesianSegmenter, ErfNet, Mode, SegError};
+use ipp_seg::{Architecture, Backend, BayesianSegmenter, DeviceChoice, ErfNet, Mode, SegError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -49,6 +51,10 @@ pub struct BenchOptions {
     pub bf16: bool,
     pub num_classes: usize,
     pub width_multiplier: f64,
+    /// Where both engines run (`auto`: the GPU when libtorch sees one).
+    pub device: DeviceChoice,
+    /// Add [`PAPER_CASES`] (seconds per repetition on a CPU).
+    pub paper_scale: bool,
 }
 
 impl Default for BenchOptions {
@@ -62,6 +68,8 @@ impl Default for BenchOptions {
             bf16: false,
             num_classes: 7,
             width_multiplier: 1.0,
+            device: DeviceChoice::Cpu,
+            paper_scale: false,
         }
     }
 }
@@ -81,6 +89,9 @@ pub struct BenchReport {
     /// "ipp-seg (tch)" or "pytorch".
     pub engine: String,
     pub torch_version: String,
+    /// "cpu" or "cuda".
+    #[serde(default = "cpu")]
+    pub device: String,
     pub num_threads: usize,
     pub channels_last: bool,
     #[serde(default)]
@@ -96,19 +107,89 @@ pub struct BenchComparison {
     pub pytorch: BenchReport,
     /// `(case, ours / pytorch)` of those best medians.
     pub ratios: Vec<(String, f64)>,
-    /// Every round's medians `[ours, pytorch]` per case, in [`CASES`] order: the noise.
+    /// Every round's medians `[ours, pytorch]` per case, in [`cases`] order: the noise.
     pub round_medians_ms: Vec<[Vec<f64>; 2]>,
 }
 
-/// The case names, in order, shared with `tools/bench_erfnet.py`.
-pub const CASES: [&str; 3] = [
-    "fwd_mc_8x3x128x128",
-    "fwd_eval_1x3x400x400",
-    "train_step_8x3x128x128",
+fn cpu() -> String {
+    "cpu".into()
+}
+
+/// What a case times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Work {
+    /// BatchNorm in eval, dropout sampling, no gradients.
+    McForward,
+    /// Eval mode, no gradients.
+    EvalForward,
+    /// Train mode, cross-entropy ignoring class 0, backward, one AdamW step.
+    TrainStep,
+}
+
+/// One timed case: `batch` images of `px`² pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Case {
+    pub work: Work,
+    pub batch: i64,
+    pub px: i64,
+}
+
+impl Case {
+    /// The name shared with `tools/bench_erfnet.py`, e.g. `fwd_mc_8x3x128x128`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        let work = match self.work {
+            Work::McForward => "fwd_mc",
+            Work::EvalForward => "fwd_eval",
+            Work::TrainStep => "train_step",
+        };
+        format!("{work}_{}x3x{}x{}", self.batch, self.px, self.px)
+    }
+}
+
+/// The standard cases, in order; `tools/bench_erfnet.py` has the same list.
+pub const CASES: [Case; 3] = [
+    Case {
+        work: Work::McForward,
+        batch: 8,
+        px: 128,
+    },
+    Case {
+        work: Work::EvalForward,
+        batch: 1,
+        px: 400,
+    },
+    Case {
+        work: Work::TrainStep,
+        batch: 8,
+        px: 128,
+    },
 ];
 
+/// The paper's workloads: T = 50 dropout samples of one 400² image in one batch, and a
+/// training step of the paper's batch of 8 at 400².
+pub const PAPER_CASES: [Case; 2] = [
+    Case {
+        work: Work::McForward,
+        batch: 50,
+        px: 400,
+    },
+    Case {
+        work: Work::TrainStep,
+        batch: 8,
+        px: 400,
+    },
+];
+
+/// The cases `opts` asks for, in order.
+#[must_use]
+pub fn cases(opts: &BenchOptions) -> Vec<Case> {
+    let paper: &[Case] = if opts.paper_scale { &PAPER_CASES } else { &[] };
+    CASES.iter().chain(paper).copied().collect()
+}
+
 /// Applies the thread count and seed of `opts` and returns the network it asks for.
-fn setup(opts: &BenchOptions) -> (Architecture, Backend) {
+fn setup(opts: &BenchOptions) -> Result<(Architecture, Backend)> {
     if let Some(n) = opts.num_threads {
         tch::set_num_threads(n as i32);
     }
@@ -119,59 +200,70 @@ fn setup(opts: &BenchOptions) -> (Architecture, Backend) {
         ..Architecture::default()
     };
     let backend = Backend {
+        device: opts.device.resolve()?,
         channels_last: opts.channels_last,
         bf16: opts.bf16,
-        ..Backend::cpu()
     };
-    (arch, backend)
+    Ok((arch, backend))
 }
 
-/// Times the three cases with this crate's network.
+/// Times [`cases`] with this crate's network.
 pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
-    let (arch, backend) = setup(opts);
+    let (arch, backend) = setup(opts)?;
+    let device = backend.device;
     let net = ErfNet::new(arch, &backend)?;
-    let opt_cpu = (Kind::Float, Device::Cpu);
-    let small = Tensor::f_rand([8, 3, 128, 128], opt_cpu)?;
-    let large = Tensor::f_rand([1, 3, 400, 400], opt_cpu)?;
-    let labels = Tensor::f_randint(
-        opts.num_classes as i64,
-        [8, 128, 128],
-        (Kind::Int64, Device::Cpu),
-    )?;
     let mut adamw = tch::nn::AdamW {
         wd: 1e-3,
         ..tch::nn::AdamW::default()
     }
     .build(net.var_store(), 1e-4)?;
-    let fwd_mc = time(opts, || {
-        drop(tch::no_grad(|| net.forward(&small, Mode::McDropout))?);
-        Ok(())
-    })?;
-    let fwd_eval = time(opts, || {
-        drop(tch::no_grad(|| net.forward(&large, Mode::Eval))?);
-        Ok(())
-    })?;
-    let step = time(opts, || {
-        let loss = net
-            .forward(&small, Mode::Train)?
-            .f_cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, 0.0)?;
-        adamw.zero_grad();
-        loss.f_backward()?;
-        adamw.step();
-        Ok(())
-    })?;
+    let mut timed = Vec::new();
+    for case in cases(opts) {
+        let x = Tensor::f_rand([case.batch, 3, case.px, case.px], (Kind::Float, device))?;
+        let timing = match case.work {
+            Work::McForward | Work::EvalForward => {
+                let mode = if case.work == Work::McForward {
+                    Mode::McDropout
+                } else {
+                    Mode::Eval
+                };
+                time(opts, device, || {
+                    drop(tch::no_grad(|| net.forward(&x, mode))?);
+                    Ok(())
+                })?
+            }
+            Work::TrainStep => {
+                let labels = Tensor::f_randint(
+                    opts.num_classes as i64,
+                    [case.batch, case.px, case.px],
+                    (Kind::Int64, device),
+                )?;
+                time(opts, device, || {
+                    let loss = net
+                        .forward(&x, Mode::Train)?
+                        .f_cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, 0.0)?;
+                    adamw.zero_grad();
+                    loss.f_backward()?;
+                    adamw.step();
+                    Ok(())
+                })?
+            }
+        };
+        timed.push(timing.named(&case.name()));
+    }
     Ok(BenchReport {
         engine: "ipp-seg (tch)".into(),
         torch_version: ipp_seg::TORCH_VERSION.into(),
+        device: device_name(device).into(),
         num_threads: tch::get_num_threads() as usize,
         channels_last: opts.channels_last,
         bf16: opts.bf16,
-        cases: [fwd_mc, fwd_eval, step]
-            .into_iter()
-            .zip(CASES)
-            .map(|(t, name)| t.named(name))
-            .collect(),
+        cases: timed,
     })
+}
+
+fn device_name(device: Device) -> &'static str {
+    if device.is_cuda() { "cuda" } else { "cpu" }
 }
 
 /// Runs `tools/bench_erfnet.py` with `python` and the same options.
@@ -196,6 +288,10 @@ pub fn bench_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchReport> 
     if opts.bf16 {
         cmd.arg("--bf16");
     }
+    if opts.paper_scale {
+        cmd.arg("--paper-scale");
+    }
+    cmd.args(["--device", device_name(opts.device.resolve()?)]);
     let out = cmd.output().map_err(|cause| NetBenchError::Spawn {
         python: python.to_owned(),
         cause,
@@ -288,7 +384,8 @@ pub fn bench_mc_samples(
     samples: &[usize],
     mc_batch_size: usize,
 ) -> Result<Vec<McTiming>> {
-    let (arch, backend) = setup(opts);
+    let (arch, backend) = setup(opts)?;
+    let device = backend.device;
     let image = image::RgbImage::from_fn(image_px, image_px, |x, y| {
         image::Rgb([
             (x * 7 % 256) as u8,
@@ -304,7 +401,7 @@ pub fn bench_mc_samples(
             warmup: 1,
             ..opts.clone()
         };
-        let case = time(&warm_once, || {
+        let case = time(&warm_once, device, || {
             segmenter.predict(&image)?;
             Ok(())
         })?
@@ -318,14 +415,23 @@ pub fn bench_mc_samples(
     Ok(timings)
 }
 
-fn time(opts: &BenchOptions, mut f: impl FnMut() -> Result<()>) -> Result<Timing> {
-    for _ in 0..opts.warmup {
+/// `f`'s wall time; on a GPU each repetition waits for its kernels, which run
+/// asynchronously.
+fn time(opts: &BenchOptions, device: Device, mut f: impl FnMut() -> Result<()>) -> Result<Timing> {
+    let mut run = || {
         f()?;
+        if let Device::Cuda(index) = device {
+            tch::Cuda::synchronize(index as i64);
+        }
+        Ok::<_, NetBenchError>(())
+    };
+    for _ in 0..opts.warmup {
+        run()?;
     }
     let mut ms = Vec::with_capacity(opts.reps.max(1));
     for _ in 0..opts.reps.max(1) {
         let start = Instant::now();
-        f()?;
+        run()?;
         ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
     Ok(Timing(ms))
@@ -350,8 +456,15 @@ mod tests {
             })
             .unwrap();
             assert_eq!(report.bf16, bf16);
-            let names: Vec<_> = report.cases.iter().map(|c| c.name.as_str()).collect();
-            assert_eq!(names, CASES);
+            let names: Vec<_> = report.cases.iter().map(|c| c.name.clone()).collect();
+            assert_eq!(
+                names,
+                [
+                    "fwd_mc_8x3x128x128",
+                    "fwd_eval_1x3x400x400",
+                    "train_step_8x3x128x128"
+                ]
+            );
             assert!(
                 report
                     .cases
@@ -359,6 +472,15 @@ mod tests {
                     .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms)
             );
         }
+        let paper = BenchOptions {
+            paper_scale: true,
+            ..opts.clone()
+        };
+        let names: Vec<_> = cases(&paper).iter().map(Case::name).collect();
+        assert_eq!(
+            names[3..],
+            ["fwd_mc_50x3x400x400", "train_step_8x3x400x400"]
+        );
         let mc = bench_mc_samples(&opts, 32, &[1, 3], 2).unwrap();
         let samples: Vec<_> = mc.iter().map(|m| m.samples).collect();
         assert_eq!(samples, [1, 3]);

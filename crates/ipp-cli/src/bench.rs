@@ -114,12 +114,36 @@ pub struct NetArgs {
     /// Channel multiplier of the network (1 = the paper's ERFNet; the demo uses 0.5).
     #[arg(long, default_value_t = 1.0)]
     width: f64,
+    /// Where both engines run: auto (the GPU when libtorch sees one), cpu or cuda.
+    #[arg(long, value_enum, default_value = "auto")]
+    device: BenchDevice,
+    /// Also time the paper's workloads: the MC forward of T = 50 samples of one 400 px
+    /// image and a training step of 8 images at 400 px (seconds per repetition on a CPU).
+    #[arg(long)]
+    paper_scale: bool,
     /// Time only our network.
     #[arg(long)]
     no_pytorch: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum BenchDevice {
+    Auto,
+    Cpu,
+    Cuda,
+}
+
+impl From<BenchDevice> for ipp_seg::DeviceChoice {
+    fn from(d: BenchDevice) -> Self {
+        match d {
+            BenchDevice::Auto => Self::Auto,
+            BenchDevice::Cpu => Self::Cpu,
+            BenchDevice::Cuda => Self::Cuda,
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -207,6 +231,8 @@ fn bench_net(args: &NetArgs) -> Result<()> {
             channels_last: !args.nchw,
             bf16: precision == BenchPrecision::Bf16,
             width_multiplier: args.width,
+            device: args.device.into(),
+            paper_scale: args.paper_scale,
             ..BenchOptions::default()
         };
         runs.push(match pytorch {
@@ -233,8 +259,9 @@ fn bench_net(args: &NetArgs) -> Result<()> {
         anyhow::bail!("--precision names no precision");
     };
     println!(
-        "torch {}, {} threads, {}, width {}; best-round medians over {} rounds of {}",
+        "torch {} on {}, {} threads, {}, width {}; best-round medians over {} rounds of {}",
         first.ours.torch_version,
+        first.ours.device,
         first.ours.num_threads,
         if first.ours.channels_last {
             "channels-last"

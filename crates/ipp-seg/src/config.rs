@@ -186,6 +186,25 @@ pub enum DeviceChoice {
     Cuda,
 }
 
+impl DeviceChoice {
+    /// The libtorch device; `cuda` without a visible GPU is an error. A GPU is only
+    /// visible with the full CUDA install (`TORCH_ENV_MODE=full scripts/torch-env.sh`) and
+    /// an NVIDIA driver ([`crate::cuda`]); otherwise `auto` answers CPU.
+    pub fn resolve(self) -> Result<tch::Device> {
+        match self {
+            Self::Cpu => Ok(tch::Device::Cpu),
+            Self::Auto => Ok(crate::cuda::device_if_available()),
+            Self::Cuda if crate::cuda::is_available() => Ok(tch::Device::Cuda(0)),
+            Self::Cuda => Err(ConfigError::new(
+                "network.device",
+                self,
+                "libtorch sees no CUDA device (CPU install, or no GPU): use auto or cpu",
+            )
+            .into()),
+        }
+    }
+}
+
 impl Default for NetworkConfig {
     fn default() -> Self {
         let arch = Architecture::default();
@@ -218,22 +237,9 @@ impl NetworkConfig {
         }
     }
 
-    /// The libtorch device of `device`; `cuda` without a visible GPU is an error.
-    /// A GPU is only visible with the full CUDA install (`TORCH_ENV_MODE=full
-    /// scripts/torch-env.sh`) in a binary that keeps `libtorch_cuda.so` linked (as
-    /// `crates/ipp-cli/build.rs` does for `ipp`); otherwise `auto` answers CPU.
+    /// The libtorch device of `device` ([`DeviceChoice::resolve`]).
     pub fn device(&self) -> Result<tch::Device> {
-        match self.device {
-            DeviceChoice::Cpu => Ok(tch::Device::Cpu),
-            DeviceChoice::Auto => Ok(tch::Device::cuda_if_available()),
-            DeviceChoice::Cuda if tch::Cuda::is_available() => Ok(tch::Device::Cuda(0)),
-            DeviceChoice::Cuda => Err(ConfigError::new(
-                "network.device",
-                self.device,
-                "libtorch sees no CUDA device (CPU install, or no GPU): use auto or cpu",
-            )
-            .into()),
-        }
+        self.device.resolve()
     }
 
     /// The resolved device, layout and precision.
@@ -538,12 +544,12 @@ mod device_tests {
         };
         assert_eq!(cfg.device().unwrap(), tch::Device::Cpu);
         cfg.device = DeviceChoice::Auto;
-        assert_eq!(cfg.device().unwrap(), tch::Device::cuda_if_available());
+        assert_eq!(cfg.device().unwrap(), crate::cuda::device_if_available());
         cfg.device = DeviceChoice::Cuda;
         match cfg.device() {
-            Ok(d) => assert!(tch::Cuda::is_available() && d == tch::Device::Cuda(0)),
+            Ok(d) => assert!(crate::cuda::is_available() && d == tch::Device::Cuda(0)),
             Err(e) => {
-                assert!(!tch::Cuda::is_available());
+                assert!(!crate::cuda::is_available());
                 assert!(e.to_string().contains("device"), "{e}");
             }
         }

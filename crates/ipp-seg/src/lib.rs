@@ -44,11 +44,11 @@
 //!
 //! The code is device-generic: `network.device` ([`DeviceChoice`]: `auto`, `cpu`, `cuda`)
 //! selects the libtorch device every network, training and inference of this crate runs
-//! on. libtorch sees a GPU only with the CUDA build and only in a binary that keeps
-//! `libtorch_cuda.so` linked, which rustc's `--as-needed` linking drops because nothing
-//! references it directly. The `ipp` binary keeps it (`crates/ipp-cli/build.rs`; another
-//! binary needs the same link arguments); this crate's tests and examples do not, so they
-//! run on the CPU. The CUDA path is untested: every test and figure ran on the CPU.
+//! on. libtorch sees a GPU only with the CUDA build, the NVIDIA driver, and
+//! `libtorch_cuda.so` loaded: rustc's `--as-needed` linking drops that library from every
+//! binary because nothing references it directly, so [`cuda::is_available`] loads it at
+//! run time. Every binary, test and example therefore uses a GPU where one is visible;
+//! the tests in `tests/cuda.rs` run there and skip, saying so, where none is.
 //!
 //! # Speed
 //! `ipp bench net` (crate `ipp-bench`) times three cases with this network and in PyTorch
@@ -88,6 +88,7 @@
 
 mod checkpoint;
 mod config;
+pub mod cuda;
 mod data;
 mod error;
 mod net;

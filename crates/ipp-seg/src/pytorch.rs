@@ -3,18 +3,22 @@
 use crate::{Architecture, Backend, DropoutVariant, ErfNet, Result, SegError, load_checkpoint};
 use std::path::{Path, PathBuf};
 
-/// The libtorch version `tch` 0.26 is built for (and torch-env.sh installs).
-pub const TORCH_VERSION: &str = "2.13.0";
+/// The version of the libtorch headers this crate was compiled against: 2.13.0 (the one
+/// `tch` 0.26 is built for, which torch-env.sh installs) unless `LIBTORCH` named another.
+pub const TORCH_VERSION: &str = env!("IPP_LIBTORCH_VERSION");
 
 /// The repository root this crate was built in.
 fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// `tools/` with the PyTorch twins of the network (`erfnet_torch.py`, ...).
+/// `tools/` with the PyTorch twins of the network (`erfnet_torch.py`, ...): `$IPP_TOOLS_DIR`
+/// (for a binary run outside the checkout it was built in), else the checkout's.
 #[must_use]
 pub fn tools_dir() -> PathBuf {
-    repo_root().join("tools")
+    std::env::var_os("IPP_TOOLS_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join("tools"))
 }
 
 /// The Python to run the tools with: `$IPP_PYTHON`, else the repository's `.venv`.

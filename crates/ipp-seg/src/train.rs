@@ -17,6 +17,7 @@ use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
+use std::time::Instant;
 use tch::nn::OptimizerConfig;
 use tch::{Device, Kind, Reduction, Tensor};
 
@@ -32,6 +33,12 @@ pub struct EpochStats {
     /// Learning rate of the epoch's last step.
     #[serde(default)]
     pub lr: f64,
+    /// Wall seconds of the epoch's optimiser steps and of its validation pass: what a
+    /// schedule's cost scales with (training images, validation images).
+    #[serde(default)]
+    pub train_s: f64,
+    #[serde(default)]
+    pub validation_s: f64,
 }
 
 /// What a training run did; the network ends with the weights of `best_epoch`.
@@ -150,6 +157,7 @@ pub fn train(
         bar.reset();
         let order = epoch_order(n, epoch_len, cfg.train_shuffle)?;
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
+        let epoch_start = Instant::now();
         for b in 0..batches {
             let idx = order.f_narrow(0, b * bs, bs.min(epoch_len - b * bs))?;
             let (x, y) = train_set.batch(&idx, device)?;
@@ -182,10 +190,13 @@ pub fn train(
                 plateau_progress(cfg, &report, epoch),
             ));
         }
+        let train_s = epoch_start.elapsed().as_secs_f64();
+        let validation_start = Instant::now();
         let val_miou = match &val_set {
             Some(v) => validation_miou(net, v, cfg)?,
             None => f64::NAN,
         };
+        let validation_s = validation_start.elapsed().as_secs_f64();
         report.epochs.push(EpochStats {
             epoch,
             train_loss: if loss_batches == 0 {
@@ -195,6 +206,8 @@ pub fn train(
             },
             val_miou,
             lr: lr.at(report.steps.saturating_sub(1)),
+            train_s,
+            validation_s,
         });
         if val_set.is_none() || val_miou > report.best_val_miou {
             report.best_epoch = epoch;
@@ -637,7 +650,15 @@ mod tests {
         let pairs = toy_pairs(4);
         let (_, a) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
         let (_, b) = pretrain(arch(), &Backend::nchw_cpu(), &pairs, &pairs, &cfg).unwrap();
-        assert_eq!(a, b);
+        // Everything but the wall times, which differ between identical runs.
+        let figures = |mut r: TrainReport| {
+            for e in &mut r.epochs {
+                assert!(e.train_s > 0.0 && e.validation_s > 0.0, "{e:?}");
+                (e.train_s, e.validation_s) = (0.0, 0.0);
+            }
+            r
+        };
+        assert_eq!(figures(a), figures(b));
         let stop = TrainingConfig {
             lr: 1e-12, // nothing changes, so nothing improves after epoch 1
             max_epoch: 10,
