@@ -569,6 +569,35 @@ mod tests {
             );
             assert_eq!(tro.network, base.network, "{file}");
         }
+        // The paper-scale timing run: the paper's network and images, shorter everywhere.
+        let timing = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper-timing.yaml"),
+        )
+        .unwrap();
+        assert_eq!(timing.network, paper.network);
+        assert_eq!(timing.simulator, paper.simulator);
+        assert_eq!(timing.planner.budget, paper.planner.budget);
+        assert_eq!(
+            (timing.planner.num_missions, timing.training.max_epoch),
+            (1, 1)
+        );
+        let paper_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.yaml");
+        assert!(
+            crate::wall_time::estimate(
+                crate::wall_time::UnitCosts {
+                    flight_s: 1.0,
+                    images_per_mission: 1.0,
+                    train_image_s: 1.0,
+                    validation_image_s: 1.0,
+                    test_image_s: 1.0,
+                },
+                &timing,
+                &paper,
+                &paper_path
+            )
+            .is_ok(),
+            "paper-timing.yaml times what paper.yaml runs"
+        );
         // The YAML written to a run folder reads back to the same configuration.
         let again =
             ExperimentConfig::from_yaml(&demo.to_yaml().unwrap(), Path::new("again")).unwrap();

@@ -27,6 +27,16 @@ pub(crate) fn how_training_ended(reports: &[TrainReport]) -> Retrained {
         best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
         epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
         stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
+        train_s: reports
+            .iter()
+            .flat_map(|r| &r.epochs)
+            .map(|e| e.train_s)
+            .sum(),
+        validation_s: reports
+            .iter()
+            .flat_map(|r| &r.epochs)
+            .map(|e| e.validation_s)
+            .sum(),
     }
 }
 

@@ -9,6 +9,8 @@
 //! - [`ErfnetLearner`]: the network as the loop's [`Learner`](ipp_al::Learner).
 //! - [`studies`]: the paper's network studies (dropout ablation, MC samples) and
 //!   the retraining noise floor.
+//! - [`wall_time`]: the wall time of a long experiment from the `timings.csv` of a
+//!   short one on the same machine (`ipp experiment wall-time`).
 //! - [`import`]: a configuration of the reference code (IROS or T-RO layout) as our
 //!   experiment YAML, every key accounted for (`ipp config import`).
 //!
@@ -33,6 +35,7 @@ pub mod import;
 mod learner;
 pub mod prepare;
 pub mod studies;
+pub mod wall_time;
 
 pub use config::{DEMO_YAML, EvaluationConfig, ExperimentConfig, PretrainingConfig};
 pub use learner::ErfnetLearner;

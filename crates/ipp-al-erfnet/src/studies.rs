@@ -777,6 +777,7 @@ mod tests {
                 best_epoch: 3,
                 epochs_run: 5,
                 stopped_on_plateau: true,
+                ..Retrained::default()
             })
         }
 

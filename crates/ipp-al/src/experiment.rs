@@ -9,6 +9,7 @@ use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
+use crate::timings::Timings;
 use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RunDir, RunState};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
@@ -18,6 +19,7 @@ use ipp_plan::{Objective, PlannerConfig, build_planner};
 use ipp_world::SimulatorConfig;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// What the loop reads of the experiment's configuration: the run seed, the
 /// mission world and camera, its classes' palette, the mapper and the planner. The
@@ -154,9 +156,12 @@ pub fn run(
         state
     };
 
+    let timings = Timings::new(dir);
     if state.pretrained.is_none() {
         progress.message("evaluating the pretrained network");
+        let started = Instant::now();
         let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, 0, 0))?;
+        timings.evaluation(None, 0, started)?;
         state.pretrained = Some(EvalRecord::pretrained(report));
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg, &about_learner)?;
@@ -196,6 +201,8 @@ pub fn run(
         });
         if !log.flown {
             progress.start_mission(mission, cfg.planner.budget);
+            // The flight's row counts the novelty bank and the informed prior too.
+            let started = Instant::now();
             let mut planner = build_planner(&planner_cfg)?;
             let spec = MissionSpec {
                 mission,
@@ -258,6 +265,7 @@ pub fn run(
                 first_pair,
                 &mut store,
             )?;
+            timings.flight(mission, first_pair + log.steps.len(), started)?;
             let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
             write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
@@ -272,8 +280,11 @@ pub fn run(
         let pairs = load_pairs(dir, labelled)?;
         let (train_seed, eval_seed) = retraining_seeds(cfg.seed, mission);
         let retrained = learner.retrain(&pairs, train_seed)?;
+        timings.retraining(mission, labelled, &retrained)?;
         learner.save(&dir.model(mission))?;
+        let started = Instant::now();
         let report = learner.evaluate(eval_seed)?;
+        timings.evaluation(Some(mission), labelled, started)?;
         progress.finish_mission(mission, labelled, &retrained, &report);
         log.result = Some(EvalRecord {
             labelled_images: labelled,

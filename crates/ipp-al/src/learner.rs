@@ -34,11 +34,15 @@ pub trait Learner {
 }
 
 /// How a retraining ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Retrained {
     /// Epoch whose weights were kept (best validation mIoU).
     pub best_epoch: usize,
     pub epochs_run: usize,
     /// The plateau rule stopped it before the epoch cap.
     pub stopped_on_plateau: bool,
+    /// Wall seconds of all epochs' optimiser steps and of their validation passes (every
+    /// member's, for an ensemble): the run's `timings.csv`.
+    pub train_s: f64,
+    pub validation_s: f64,
 }

@@ -46,6 +46,7 @@ pub mod seeds;
 pub mod slurm;
 mod state;
 pub mod sweep;
+mod timings;
 
 pub use error::AlError;
 pub use experiment::LoopConfig;

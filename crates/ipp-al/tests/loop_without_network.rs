@@ -237,6 +237,7 @@ impl Learner for RecordingLearner {
             best_epoch: pairs.len() % 3,
             epochs_run: 3,
             stopped_on_plateau: pairs.len().is_multiple_of(2),
+            ..Retrained::default()
         })
     }
 

@@ -11,6 +11,7 @@ use ipp_al_erfnet::studies::{
     ablation, mc_samples, retrain_noise, study_data, write_ablation, write_mc_samples,
     write_retrain_noise,
 };
+use ipp_al_erfnet::wall_time::{estimate, unit_costs};
 use ipp_seg::DropoutVariant;
 use ipp_world::SplitCounts;
 use std::path::PathBuf;
@@ -87,6 +88,19 @@ pub enum StudyCommand {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// The wall time of the `--config` experiment on this machine, from the timings.csv of
+    /// a short run of the same network and images here (configs/paper-timing.yaml for
+    /// configs/paper.yaml): pretraining, flights, retrainings (to the epoch cap), evaluations.
+    WallTime {
+        /// The finished short run's folder.
+        #[arg(long)]
+        timed: PathBuf,
+        #[command(flatten)]
+        config: ConfigArg,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub(crate) fn parse_variant(s: &str) -> Result<DropoutVariant, String> {
@@ -129,6 +143,14 @@ fn setup(
 }
 
 pub fn study(cmd: &StudyCommand) -> Result<()> {
+    if let StudyCommand::WallTime {
+        timed,
+        config,
+        json,
+    } = cmd
+    {
+        return wall_time(timed, config, *json);
+    }
     let started = Instant::now();
     let (md, out) = match cmd {
         StudyCommand::Ablation {
@@ -168,6 +190,7 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
             noise(config, dataset, seeds, out, *threads, *precision, *quiet)?,
             out,
         ),
+        StudyCommand::WallTime { .. } => unreachable!("answered above"),
     };
     println!("{md}");
     println!(
@@ -224,4 +247,41 @@ fn noise(
     )?;
     let rows = retrain_noise(&cfg, &mut learner, &pairs, seeds, out, &progress)?;
     Ok(write_retrain_noise(out, &rows, &cfg.class_labels()?)?)
+}
+
+/// `ipp experiment wall-time`.
+fn wall_time(timed: &std::path::Path, config: &ConfigArg, json: bool) -> Result<()> {
+    let (unit, short) = unit_costs(timed)?;
+    let target = config.load(&Overrides::default())?;
+    let w = estimate(unit, &short, &target, config.origin())?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&w)?);
+        return Ok(());
+    }
+    let hours = |s: f64| format!("{:.1} h", s / 3600.0);
+    println!(
+        "Measured by {}: a flight {:.1} s ({:.0} images), per image {:.2} ms of training \
+         steps, {:.2} ms of validation, {:.1} ms of test evaluation.\n",
+        timed.display(),
+        unit.flight_s,
+        unit.images_per_mission,
+        unit.train_image_s * 1e3,
+        unit.validation_image_s * 1e3,
+        unit.test_image_s * 1e3
+    );
+    println!("| {} | wall time |\n|---|---|", config.origin().display());
+    for (phase, s) in [
+        ("pretraining", w.pretraining_s),
+        ("flights", w.flights_s),
+        ("retrainings (to the epoch cap)", w.retraining_s),
+        ("test evaluations", w.evaluations_s),
+    ] {
+        println!("| {phase} | {} |", hours(s));
+    }
+    println!(
+        "| **total** | **{} = {:.1} days** |",
+        hours(w.total_s),
+        w.total_s / 86_400.0
+    );
+    Ok(())
 }

@@ -162,6 +162,49 @@ fn tiny_experiment_writes_every_output_and_repeats_exactly() {
         read(&b.join("missions/mission_01/poses.csv"))
     );
 
+    // The wall time of each piece of work, and the estimate built from it.
+    let timings = read(&a.join("timings.csv"));
+    let phases: Vec<_> = timings
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        phases,
+        [
+            "evaluation",
+            "flight",
+            "retraining_steps",
+            "retraining_validation",
+            "evaluation",
+            "flight",
+            "retraining_steps",
+            "retraining_validation",
+            "evaluation"
+        ],
+        "{timings}"
+    );
+    let out = ipp(&[
+        "experiment",
+        "wall-time",
+        "--timed",
+        s(&a),
+        "--config",
+        cfg,
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let part = |k: &str| w[k].as_f64().unwrap();
+    assert!(part("flights_s") > 0.0 && part("retraining_s") > 0.0, "{w}");
+    let sum =
+        part("pretraining_s") + part("flights_s") + part("retraining_s") + part("evaluations_s");
+    assert!((part("total_s") - sum).abs() < 1e-6 * sum, "{w}");
+
     // --force replaces a run folder this tool made, whatever was added to it.
     std::fs::write(a.join("notes.txt"), "scratch").unwrap();
     run_ok(&[
