@@ -13,6 +13,8 @@
 //! Every run lives in one folder ([`RunDir`]) with a journal ([`RunState`]) that
 //! is committed atomically after every step and training, so `ipp run --resume`
 //! after a crash or `kill -9` continues with nothing lost or duplicated.
+//! Beside it, `timings.csv` records the wall time of each evaluation, flight and
+//! retraining as it happened; it is the one file a resume does not reproduce.
 //!
 //! The T-RO successor's continuous sensor stream (`mapper.map_continuous_sensor_stream`)
 //! and informed map prior (`planner.informed_map_prior`) are part of the mission

@@ -143,14 +143,6 @@ fn setup(
 }
 
 pub fn study(cmd: &StudyCommand) -> Result<()> {
-    if let StudyCommand::WallTime {
-        timed,
-        config,
-        json,
-    } = cmd
-    {
-        return wall_time(timed, config, *json);
-    }
     let started = Instant::now();
     let (md, out) = match cmd {
         StudyCommand::Ablation {
@@ -190,7 +182,11 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
             noise(config, dataset, seeds, out, *threads, *precision, *quiet)?,
             out,
         ),
-        StudyCommand::WallTime { .. } => unreachable!("answered above"),
+        StudyCommand::WallTime {
+            timed,
+            config,
+            json,
+        } => return wall_time(timed, config, *json),
     };
     println!("{md}");
     println!(

@@ -121,11 +121,22 @@ fn gpu_mc_dropout_is_seeded_normalised_and_bounded() {
         a.uncertainty.iter().any(|&u| u > 0.0),
         "dropout samples differ"
     );
+    // Same seed, same dropout masks; some cuDNN kernels (the transposed convolutions) may
+    // sum in another order from call to call, hence a tolerance.
+    let max_diff = |b: &ipp_core::Prediction| {
+        let p = (&a.probabilities - &b.probabilities).mapv(f32::abs);
+        let u = (&a.uncertainty - &b.uncertainty).mapv(f32::abs);
+        p.iter().chain(u.iter()).fold(0f32, |m, &d| m.max(d))
+    };
     seg.reseed(9);
-    assert_eq!(
-        seg.segment(&image).unwrap(),
-        a,
-        "same seed, same dropout masks"
+    let again = max_diff(&seg.segment(&image).unwrap());
+    seg.reseed(10);
+    let other = max_diff(&seg.segment(&image).unwrap());
+    eprintln!("MC on the GPU: same seed max |d| {again:.2e}, another seed {other:.2e}");
+    assert!(again < 1e-5, "same seed: max |d| {again}");
+    assert!(
+        other > 1e-4,
+        "another seed draws other masks: max |d| {other}"
     );
 }
 
