@@ -23,20 +23,15 @@ pub struct ErfnetLearner {
 /// How the training of one network (or of an ensemble's members) ended: an ensemble
 /// reports its longest member's epochs, on the plateau only if every member stopped there.
 pub(crate) fn how_training_ended(reports: &[TrainReport]) -> Retrained {
+    let total = |seconds: fn(&ipp_seg::EpochStats) -> f64| -> f64 {
+        reports.iter().flat_map(|r| &r.epochs).map(seconds).sum()
+    };
     Retrained {
         best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
         epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
         stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
-        train_s: reports
-            .iter()
-            .flat_map(|r| &r.epochs)
-            .map(|e| e.train_s)
-            .sum(),
-        validation_s: reports
-            .iter()
-            .flat_map(|r| &r.epochs)
-            .map(|e| e.validation_s)
-            .sum(),
+        train_s: total(|e| e.train_s),
+        validation_s: total(|e| e.validation_s),
     }
 }
 

@@ -7,7 +7,7 @@
 //! the short run's first one did and to add as many labelled images.
 
 use crate::ExperimentConfig;
-use ipp_al::AlError;
+use ipp_al::{AlError, Phase, TIMINGS_CSV, read_timings};
 use serde::Serialize;
 use std::path::Path;
 
@@ -46,42 +46,30 @@ fn bad(path: &Path, why: impl std::fmt::Display) -> AlError {
 /// The unit costs of the run in `run_dir` (its `timings.csv` and `config.yaml`).
 pub fn unit_costs(run_dir: &Path) -> Result<(UnitCosts, ExperimentConfig), AlError> {
     let cfg = ExperimentConfig::from_file(&run_dir.join("config.yaml"))?;
-    let path = run_dir.join("timings.csv");
-    let mut rows =
-        csv::Reader::from_path(&path).map_err(|e| bad(&path, format!("unreadable ({e})")))?;
+    let path = run_dir.join(TIMINGS_CSV);
     // (seconds, units) summed per phase.
     let (mut flight, mut steps, mut validation, mut test) =
         ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
     let mut images_per_mission = None;
     let counts = &cfg.evaluation.dataset.counts;
-    for row in rows.deserialize() {
-        let (phase, mission, labelled, epochs, seconds): (
-            String,
-            Option<usize>,
-            usize,
-            usize,
-            f64,
-        ) = row.map_err(|e| bad(&path, format!("bad row ({e})")))?;
-        let epochs = epochs as f64;
-        let add = |acc: &mut [f64; 2], units: f64| {
-            acc[0] += seconds;
-            acc[1] += units;
-        };
-        match phase.as_str() {
-            "flight" => {
-                add(&mut flight, 1.0);
-                if mission == Some(0) {
-                    images_per_mission = Some(labelled as f64);
+    for row in read_timings(&path)? {
+        let epochs = row.epochs as f64;
+        let (acc, units) = match row.phase {
+            Phase::Flight => {
+                if row.mission == Some(0) {
+                    images_per_mission = Some(row.labelled_images as f64);
                 }
+                (&mut flight, 1.0)
             }
-            "retraining_steps" => {
-                let draws = labelled.max(cfg.training.min_epoch_images) as f64;
-                add(&mut steps, epochs * draws);
+            Phase::RetrainingSteps => {
+                let draws = row.labelled_images.max(cfg.training.min_epoch_images);
+                (&mut steps, epochs * draws as f64)
             }
-            "retraining_validation" => add(&mut validation, epochs * counts.validation_set as f64),
-            "evaluation" => add(&mut test, counts.test_set as f64),
-            other => return Err(bad(&path, format!("unknown phase '{other}'"))),
-        }
+            Phase::RetrainingValidation => (&mut validation, epochs * counts.validation_set as f64),
+            Phase::Evaluation => (&mut test, counts.test_set as f64),
+        };
+        acc[0] += row.seconds;
+        acc[1] += units;
     }
     let per = |acc: [f64; 2], what: &str| {
         if acc[1] > 0.0 {

@@ -61,3 +61,4 @@ pub use records::{
 };
 pub use run_dir::{OpenMode, RunDir};
 pub use state::{EvalRecord, MissionLog, RunState, StepRecord};
+pub use timings::{Phase, TIMINGS_CSV, TimingRow, read_timings};

@@ -126,6 +126,17 @@ pub enum Work {
     TrainStep,
 }
 
+impl Work {
+    /// The network mode of a forward-only case.
+    fn forward_mode(self) -> Option<Mode> {
+        match self {
+            Self::McForward => Some(Mode::McDropout),
+            Self::EvalForward => Some(Mode::Eval),
+            Self::TrainStep => None,
+        }
+    }
+}
+
 /// One timed case: `batch` images of `px`² pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Case {
@@ -220,19 +231,12 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
     let mut timed = Vec::new();
     for case in cases(opts) {
         let x = Tensor::f_rand([case.batch, 3, case.px, case.px], (Kind::Float, device))?;
-        let timing = match case.work {
-            Work::McForward | Work::EvalForward => {
-                let mode = if case.work == Work::McForward {
-                    Mode::McDropout
-                } else {
-                    Mode::Eval
-                };
-                time(opts, device, || {
-                    drop(tch::no_grad(|| net.forward(&x, mode))?);
-                    Ok(())
-                })?
-            }
-            Work::TrainStep => {
+        let timing = match case.work.forward_mode() {
+            Some(mode) => time(opts, device, || {
+                drop(tch::no_grad(|| net.forward(&x, mode))?);
+                Ok(())
+            })?,
+            None => {
                 let labels = Tensor::f_randint(
                     opts.num_classes as i64,
                     [case.batch, case.px, case.px],

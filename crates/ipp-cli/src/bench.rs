@@ -115,8 +115,8 @@ pub struct NetArgs {
     #[arg(long, default_value_t = 1.0)]
     width: f64,
     /// Where both engines run: auto (the GPU when libtorch sees one), cpu or cuda.
-    #[arg(long, value_enum, default_value = "auto")]
-    device: BenchDevice,
+    #[arg(long, default_value = "auto", value_parser = crate::parse_device)]
+    device: ipp_seg::DeviceChoice,
     /// Also time the paper's workloads: the MC forward of T = 50 samples of one 400 px
     /// image and a training step of 8 images at 400 px (seconds per repetition on a CPU).
     #[arg(long)]
@@ -127,23 +127,6 @@ pub struct NetArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-enum BenchDevice {
-    Auto,
-    Cpu,
-    Cuda,
-}
-
-impl From<BenchDevice> for ipp_seg::DeviceChoice {
-    fn from(d: BenchDevice) -> Self {
-        match d {
-            BenchDevice::Auto => Self::Auto,
-            BenchDevice::Cpu => Self::Cpu,
-            BenchDevice::Cuda => Self::Cuda,
-        }
-    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -231,7 +214,7 @@ fn bench_net(args: &NetArgs) -> Result<()> {
             channels_last: !args.nchw,
             bf16: precision == BenchPrecision::Bf16,
             width_multiplier: args.width,
-            device: args.device.into(),
+            device: args.device,
             paper_scale: args.paper_scale,
             ..BenchOptions::default()
         };

@@ -170,6 +170,16 @@ fn parse_precision(s: &str) -> Result<ipp_seg::Precision, String> {
     }
 }
 
+/// `clap` parser for `--device`, with `network.device`'s names.
+pub(crate) fn parse_device(s: &str) -> Result<ipp_seg::DeviceChoice, String> {
+    match s {
+        "auto" => Ok(ipp_seg::DeviceChoice::Auto),
+        "cpu" => Ok(ipp_seg::DeviceChoice::Cpu),
+        "cuda" => Ok(ipp_seg::DeviceChoice::Cuda),
+        _ => Err("expected auto, cpu or cuda".to_owned()),
+    }
+}
+
 /// `clap` parser for counts that must be at least 1 (threads, repetitions, samples).
 pub(crate) fn positive(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {

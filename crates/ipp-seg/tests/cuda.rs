@@ -56,16 +56,27 @@ fn eval_probabilities(net: &ErfNet, x: &Tensor) -> Tensor {
         .to_device(Device::Cpu)
 }
 
-/// Largest absolute difference and the share of pixels whose arg-max class agrees.
-fn compare(a: &Tensor, b: &Tensor) -> (f64, f64) {
-    let max_diff = (a - b).abs().max().double_value(&[]);
-    let agree = a
+/// Asserts that `net`'s eval probabilities of `x` lie within `max_diff` of `reference`
+/// and agree with it on the arg-max class of more than `min_agree` of the pixels.
+fn assert_close(
+    what: &str,
+    reference: &Tensor,
+    net: &ErfNet,
+    x: &Tensor,
+    max_diff: f64,
+    min_agree: f64,
+) {
+    let probabilities = eval_probabilities(net, x);
+    let diff = (reference - &probabilities).abs().max().double_value(&[]);
+    let agree = reference
         .argmax(1, false)
-        .eq_tensor(&b.argmax(1, false))
+        .eq_tensor(&probabilities.argmax(1, false))
         .to_kind(Kind::Float)
         .mean(Kind::Float)
         .double_value(&[]);
-    (max_diff, agree)
+    eprintln!("{what}: max |dp| {diff:.2e}, arg-max agreement {agree:.4}");
+    assert!(diff < max_diff, "{what}: max |dp| {diff}");
+    assert!(agree > min_agree, "{what}: arg-max agreement {agree}");
 }
 
 #[test]
@@ -76,26 +87,14 @@ fn gpu_forward_matches_the_cpu() {
     let dir = tempfile::tempdir().unwrap();
     let (cpu, on_gpu) = twins(&gpu, &dir);
     let x = Tensor::rand([2, 3, 64, 48], (Kind::Float, Device::Cpu));
-    let (max_diff, agree) = compare(
-        &eval_probabilities(&cpu, &x),
-        &eval_probabilities(&on_gpu, &x),
-    );
-    eprintln!("f32 GPU vs CPU: max |dp| {max_diff:.2e}, arg-max agreement {agree:.4}");
-    assert!(max_diff < 1e-2, "max |dp| {max_diff}");
-    assert!(agree > 0.99, "arg-max agreement {agree}");
-
+    let reference = eval_probabilities(&cpu, &x);
+    assert_close("f32 GPU vs CPU", &reference, &on_gpu, &x, 1e-2, 0.99);
     let bf16 = load_checkpoint(
         &dir.path().join("twin.safetensors"),
         &Backend { bf16: true, ..gpu },
     )
     .unwrap();
-    let (max_diff, agree) = compare(
-        &eval_probabilities(&cpu, &x),
-        &eval_probabilities(&bf16, &x),
-    );
-    eprintln!("bf16 GPU vs f32 CPU: max |dp| {max_diff:.2e}, arg-max agreement {agree:.4}");
-    assert!(max_diff < 5e-2, "max |dp| {max_diff}");
-    assert!(agree > 0.95, "arg-max agreement {agree}");
+    assert_close("bf16 GPU vs f32 CPU", &reference, &bf16, &x, 5e-2, 0.95);
 }
 
 #[test]
@@ -191,13 +190,14 @@ fn gpu_training_learns_and_its_checkpoint_runs_on_the_cpu() {
         save_checkpoint(&net, &path).unwrap();
         let on_cpu = load_checkpoint(&path, &Backend::cpu()).unwrap();
         let x = Tensor::rand([1, 3, 32, 32], (Kind::Float, Device::Cpu));
-        let (max_diff, agree) = compare(
+        let what = format!("bf16 {bf16}: trained on the GPU, run on the CPU");
+        assert_close(
+            &what,
             &eval_probabilities(&net, &x),
-            &eval_probabilities(&on_cpu, &x),
-        );
-        assert!(
-            agree > 0.95,
-            "bf16 {bf16}: arg-max agreement {agree}, max |dp| {max_diff}"
+            &on_cpu,
+            &x,
+            f64::INFINITY,
+            0.95,
         );
     }
 }
