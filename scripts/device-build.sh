@@ -56,7 +56,7 @@ if [[ -z "$registry_src" ]]; then
     registry_src=$(ls -d "${CARGO_HOME:-$HOME/.cargo}"/registry/src/*/torch-sys-0.26.0 | head -1)
 fi
 if [[ ! -f "$work/torch-sys/.done-$version" ]]; then
-    log "checking tch's C++ wrapper against libtorch $version (a few minutes)"
+    log "checking tch's C++ wrapper against libtorch $version (one compile per pass)"
     log "$("$py" "$root/tools/torch_sys_for.py" "$registry_src" "$work/torch-sys" "$torch/libtorch/include")"
     touch "$work/torch-sys/.done-$version"
 fi
