@@ -43,7 +43,7 @@ network:
   num_mc_epistemic: 10
   mc_batch_size: 10
   channels_last: true
-  precision: f32          # at quarter width bf16 saves 20 % of a train step, nothing in inference (docs/PERFORMANCE.md)
+  precision: auto          # bf16 where the CPU computes it natively, else f32 (docs/PERFORMANCE.md)
 
 # Retraining after every mission, from the pretrained checkpoint.
 training:

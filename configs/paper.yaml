@@ -46,7 +46,7 @@ network:
   num_mc_epistemic: 50
   mc_batch_size: 10
   channels_last: true
-  precision: f32          # the reference; auto = bf16 on CUDA and AMX/AVX512-BF16 CPUs: half the time (docs/PERFORMANCE.md)
+  precision: auto         # bf16 on CUDA and AVX512-BF16/AMX CPUs (half the time of the reference's f32), else f32
 
 training:
   lr: 0.0001

@@ -114,4 +114,9 @@ impl Learner for ErfnetLearner {
             )
         }
     }
+
+    fn precision(&self) -> String {
+        let bf16 = self.segmenter.net().backend().bf16;
+        if bf16 { "bf16" } else { "f32" }.to_owned()
+    }
 }

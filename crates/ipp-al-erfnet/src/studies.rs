@@ -805,6 +805,10 @@ mod tests {
         fn describe(&self) -> String {
             "a learner scored by its training seed".into()
         }
+
+        fn precision(&self) -> String {
+            "none".into()
+        }
     }
 
     #[test]

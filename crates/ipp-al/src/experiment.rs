@@ -156,7 +156,7 @@ pub fn run(
         state
     };
 
-    let timings = Timings::new(dir);
+    let timings = Timings::new(dir, learner.precision());
     if state.pretrained.is_none() {
         progress.message("evaluating the pretrained network");
         let started = Instant::now();

@@ -31,6 +31,10 @@ pub trait Learner {
     /// The learner as the run summary (`summary.md`) names it: one phrase, such as
     /// the network's size.
     fn describe(&self) -> String;
+
+    /// The arithmetic the network actually runs in on this machine (such as `f32` or
+    /// `bf16`), recorded beside every wall time in `timings.csv`.
+    fn precision(&self) -> String;
 }
 
 /// How a retraining ended.

@@ -2,9 +2,12 @@
 //! retraining steps and validation passes), to size a schedule on other hardware. It is
 //! kept apart from the metrics and the journal, which a resumed run reproduces byte for
 //! byte: each process appends the rows of the work it did, so a resumed run has the rows of
-//! both processes and a flight interrupted midway has a row for each part.
+//! both processes and a flight interrupted midway has a row for each part. Every row names
+//! the CPU and the network arithmetic it was measured with, since a resume may run on
+//! another machine and the same step differs several-fold between CPUs.
 
 use crate::{AlError, Retrained, RunDir};
+use ipp_core::CpuInfo;
 use ipp_core::fsutil::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -12,7 +15,6 @@ use std::time::Instant;
 
 /// The file's name in a run folder.
 pub const TIMINGS_CSV: &str = "timings.csv";
-const HEADER: &str = "phase,mission,labelled_images,epochs,seconds\n";
 
 /// What a row times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -29,17 +31,6 @@ pub enum Phase {
     RetrainingValidation,
 }
 
-impl Phase {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Evaluation => "evaluation",
-            Self::Flight => "flight",
-            Self::RetrainingSteps => "retraining_steps",
-            Self::RetrainingValidation => "retraining_validation",
-        }
-    }
-}
-
 /// One row of `timings.csv`; the field names are its columns.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimingRow {
@@ -50,6 +41,12 @@ pub struct TimingRow {
     /// Epochs of a retraining's rows, else 0.
     pub epochs: usize,
     pub seconds: f64,
+    /// The CPU, as [`CpuInfo::summary`] writes it (empty in files of older versions).
+    #[serde(default)]
+    pub cpu: String,
+    /// The network's arithmetic ([`crate::Learner::precision`]).
+    #[serde(default)]
+    pub precision: String,
 }
 
 /// Reads a `timings.csv`.
@@ -69,12 +66,36 @@ pub fn read_timings(path: &Path) -> Result<Vec<TimingRow>, AlError> {
 #[derive(Debug)]
 pub(crate) struct Timings {
     path: PathBuf,
+    cpu: String,
+    precision: String,
 }
 
 impl Timings {
-    pub(crate) fn new(dir: &RunDir) -> Self {
+    /// Rows measured on this machine's CPU with the network arithmetic `precision`.
+    pub(crate) fn new(dir: &RunDir, precision: String) -> Self {
         Self {
             path: dir.file(TIMINGS_CSV),
+            cpu: CpuInfo::this_machine().summary(),
+            precision,
+        }
+    }
+
+    fn row(
+        &self,
+        phase: Phase,
+        mission: Option<usize>,
+        labelled: usize,
+        epochs: usize,
+        seconds: f64,
+    ) -> TimingRow {
+        TimingRow {
+            phase,
+            mission,
+            labelled_images: labelled,
+            epochs,
+            seconds,
+            cpu: self.cpu.clone(),
+            precision: self.precision.clone(),
         }
     }
 
@@ -85,13 +106,13 @@ impl Timings {
         labelled: usize,
         since: Instant,
     ) -> Result<(), AlError> {
-        self.add(&[TimingRow {
-            phase: Phase::Evaluation,
+        self.add(&[self.row(
+            Phase::Evaluation,
             mission,
-            labelled_images: labelled,
-            epochs: 0,
-            seconds: since.elapsed().as_secs_f64(),
-        }])
+            labelled,
+            0,
+            since.elapsed().as_secs_f64(),
+        )])
     }
 
     /// The flight of `mission`.
@@ -101,13 +122,13 @@ impl Timings {
         labelled: usize,
         since: Instant,
     ) -> Result<(), AlError> {
-        self.add(&[TimingRow {
-            phase: Phase::Flight,
-            mission: Some(mission),
-            labelled_images: labelled,
-            epochs: 0,
-            seconds: since.elapsed().as_secs_f64(),
-        }])
+        self.add(&[self.row(
+            Phase::Flight,
+            Some(mission),
+            labelled,
+            0,
+            since.elapsed().as_secs_f64(),
+        )])
     }
 
     /// The retraining after `mission`: its optimiser steps and its validation passes.
@@ -117,13 +138,7 @@ impl Timings {
         labelled: usize,
         r: &Retrained,
     ) -> Result<(), AlError> {
-        let row = |phase, seconds| TimingRow {
-            phase,
-            mission: Some(mission),
-            labelled_images: labelled,
-            epochs: r.epochs_run,
-            seconds,
-        };
+        let row = |phase, seconds| self.row(phase, Some(mission), labelled, r.epochs_run, seconds);
         self.add(&[
             row(Phase::RetrainingSteps, r.train_s),
             row(Phase::RetrainingValidation, r.validation_s),
@@ -131,30 +146,26 @@ impl Timings {
     }
 
     /// Rewrites the file with `rows` added, atomically like every file of a run folder
-    /// (it holds a few rows per mission).
+    /// (it holds a few rows per mission). The rows already there are read and written
+    /// again, so a file of an older version gains the machine columns.
     fn add(&self, rows: &[TimingRow]) -> Result<(), AlError> {
-        let io = |e| AlError::io(&self.path, e);
-        let old = match std::fs::read_to_string(&self.path) {
-            Ok(text) => text,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => HEADER.to_owned(),
-            Err(e) => return Err(io(e)),
+        let mut all = if self.path.exists() {
+            read_timings(&self.path)?
+        } else {
+            Vec::new()
         };
+        all.extend(rows.iter().cloned().map(|mut r| {
+            r.seconds = (r.seconds * 1e3).round() / 1e3;
+            r
+        }));
         write_atomic(&self.path, |w| {
-            w.write_all(old.as_bytes())?;
-            for r in rows {
-                let mission = r.mission.map_or(String::new(), |m| m.to_string());
-                writeln!(
-                    w,
-                    "{},{mission},{},{},{:.3}",
-                    r.phase.name(),
-                    r.labelled_images,
-                    r.epochs,
-                    r.seconds
-                )?;
+            let mut csv = csv::Writer::from_writer(w);
+            for r in &all {
+                csv.serialize(r)?;
             }
-            Ok(())
+            csv.flush()
         })
-        .map_err(io)
+        .map_err(|e| AlError::io(&self.path, e))
     }
 }
 
@@ -166,7 +177,12 @@ mod tests {
     fn rows_append_under_one_header() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = RunDir::open(&tmp.path().join("run"), crate::OpenMode::New).unwrap();
-        let t = Timings::new(&dir);
+        std::fs::write(
+            dir.file(TIMINGS_CSV),
+            "phase,mission,labelled_images,epochs,seconds\nflight,0,0,0,1.500\n",
+        )
+        .unwrap();
+        let t = Timings::new(&dir, "bf16".into());
         t.evaluation(None, 0, Instant::now()).unwrap();
         let r = Retrained {
             epochs_run: 4,
@@ -177,20 +193,29 @@ mod tests {
         t.retraining(0, 17, &r).unwrap();
         let text = std::fs::read_to_string(dir.file(TIMINGS_CSV)).unwrap();
         let lines: Vec<_> = text.lines().collect();
-        assert_eq!(lines[0], HEADER.trim_end());
-        assert!(lines[1].starts_with("evaluation,,0,0,"), "{}", lines[1]);
         assert_eq!(
-            lines[2..],
+            lines[0],
+            "phase,mission,labelled_images,epochs,seconds,cpu,precision"
+        );
+        assert_eq!(
+            lines[1], "flight,0,0,0,1.5,,",
+            "an older file's row is kept"
+        );
+        let cpu = CpuInfo::this_machine().summary();
+        assert!(lines[2].starts_with("evaluation,,0,0,"), "{}", lines[2]);
+        assert_eq!(
+            lines[3..],
             [
-                "retraining_steps,0,17,4,2.500",
-                "retraining_validation,0,17,4,0.250"
+                format!("retraining_steps,0,17,4,2.5,{cpu},bf16"),
+                format!("retraining_validation,0,17,4,0.25,{cpu},bf16")
             ]
         );
         let rows = read_timings(&dir.file(TIMINGS_CSV)).unwrap();
-        assert_eq!(rows.len(), 3);
+        assert_eq!(rows.len(), 4);
         assert_eq!(
-            (rows[1].phase, rows[1].seconds),
-            (Phase::RetrainingSteps, 2.5)
+            (rows[2].phase, rows[2].seconds, rows[2].precision.as_str()),
+            (Phase::RetrainingSteps, 2.5, "bf16")
         );
+        assert_eq!(rows[2].cpu, cpu);
     }
 }

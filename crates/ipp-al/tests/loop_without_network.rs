@@ -269,6 +269,10 @@ impl Learner for RecordingLearner {
     fn describe(&self) -> String {
         "an oracle that records its retrainings".into()
     }
+
+    fn precision(&self) -> String {
+        "none".into()
+    }
 }
 
 /// Each label is its own image's: the class painted into the image agrees with it

@@ -28,6 +28,7 @@
 
 mod camera;
 pub mod config_error;
+mod cpu;
 mod error;
 mod flight;
 pub mod fsutil;
@@ -40,6 +41,7 @@ mod sensing;
 
 pub use camera::{Camera, CameraConfig};
 pub use config_error::{ConfigError, WithinSection};
+pub use cpu::CpuInfo;
 pub use error::{CoreError, Result};
 pub use flight::UavSpec;
 pub use geometry::{Pose, Rect};

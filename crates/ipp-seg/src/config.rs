@@ -135,7 +135,8 @@ pub struct NetworkConfig {
     pub channels_last: bool,
     /// Where the network runs: `auto` (CUDA when libtorch sees a GPU, else CPU), `cpu` or `cuda`.
     pub device: DeviceChoice,
-    /// Arithmetic of the forward passes: `f32`, `bf16` (autocast) or `auto`.
+    /// Arithmetic of the forward passes: `f32`, `bf16` (autocast) or `auto` (the default:
+    /// bf16 where the device computes it natively, else f32).
     pub precision: Precision,
     /// A deep ensemble instead of MC dropout (T-RO): `num_models` networks fine-tuned from
     /// the same checkpoint, each with a fresh output layer and its own data order, run
@@ -219,7 +220,7 @@ impl Default for NetworkConfig {
             num_threads: None,
             channels_last: true,
             device: DeviceChoice::Auto,
-            precision: Precision::F32,
+            precision: Precision::Auto,
             ensemble_model: false,
             num_models: 3,
         }

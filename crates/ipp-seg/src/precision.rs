@@ -10,6 +10,7 @@
 )]
 
 use crate::{Result, SegError};
+use ipp_core::CpuInfo;
 use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
 use tch::Device;
@@ -19,38 +20,52 @@ use tch::Device;
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     /// Everything in f32, as the reference.
-    #[default]
     F32,
     /// bf16 autocast (f32 weights, loss and BatchNorm statistics).
     Bf16,
-    /// bf16 on CUDA and on CPUs with native bf16 arithmetic (`avx512_bf16`, which every
-    /// AMX CPU has), else f32.
+    /// bf16 on CUDA and on CPUs with native bf16 arithmetic (AVX512-BF16, which every AMX
+    /// CPU has), else f32: the default, because forced bf16 is emulated on other CPUs at
+    /// 6-15x the f32 time (docs/PERFORMANCE.md).
+    #[default]
     Auto,
 }
 
 impl Precision {
-    /// Whether forward passes on `device` run under bf16 autocast.
+    /// Whether forward passes on `device` run under bf16 autocast on this machine.
     #[must_use]
     pub fn uses_bf16(self, device: Device) -> bool {
+        self.uses_bf16_with(device, cpu_has_native_bf16())
+    }
+
+    /// The rule of [`Precision::uses_bf16`] for a CPU that has (or lacks) native bf16.
+    #[must_use]
+    pub fn uses_bf16_with(self, device: Device, native_bf16_cpu: bool) -> bool {
         match self {
             Self::F32 => false,
             Self::Bf16 => true,
-            Self::Auto => device.is_cuda() || cpu_has_native_bf16(),
+            Self::Auto => device.is_cuda() || native_bf16_cpu,
         }
+    }
+
+    /// The one-line warning for bf16 forced on a CPU that emulates it, naming `auto`;
+    /// `None` where the choice is sound. `cpu` names the machine in the message.
+    #[must_use]
+    pub fn emulation_warning(self, device: Device, cpu: &CpuInfo) -> Option<String> {
+        (self == Self::Bf16 && !device.is_cuda() && !cpu.has_native_bf16()).then(|| {
+            format!(
+                "warning: network.precision: bf16 is emulated on this CPU ({}: no AVX512-BF16 or AMX) \
+                 and runs several times slower than f32; use precision: auto (f32 here, bf16 where the \
+                 hardware has it)",
+                cpu.summary()
+            )
+        })
     }
 }
 
 /// The CPU executes bf16 dot products natively (oneDNN then uses AVX512-BF16 or AMX).
 #[must_use]
 pub fn cpu_has_native_bf16() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx512bf16")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    CpuInfo::this_machine().has_native_bf16()
 }
 
 unsafe extern "C" {
@@ -152,16 +167,40 @@ mod tests {
     }
 
     #[test]
-    fn precision_resolves_per_device() {
-        assert!(!Precision::F32.uses_bf16(Device::Cpu));
-        assert!(Precision::Bf16.uses_bf16(Device::Cpu));
-        assert!(Precision::Auto.uses_bf16(Device::Cuda(0)));
+    fn precision_resolves_per_device_and_kind_of_cpu() {
+        for native in [false, true] {
+            assert!(!Precision::F32.uses_bf16_with(Device::Cpu, native));
+            assert!(Precision::Bf16.uses_bf16_with(Device::Cpu, native));
+            assert!(Precision::Auto.uses_bf16_with(Device::Cuda(0), native));
+            assert_eq!(Precision::Auto.uses_bf16_with(Device::Cpu, native), native);
+        }
         assert_eq!(
             Precision::Auto.uses_bf16(Device::Cpu),
             cpu_has_native_bf16()
         );
+        assert_eq!(Precision::default(), Precision::Auto);
         let parsed: Precision = serde_yaml_ng::from_str("bf16").unwrap();
         assert_eq!(parsed, Precision::Bf16);
         assert!(serde_yaml_ng::from_str::<Precision>("fp8").is_err());
+    }
+
+    #[test]
+    fn forced_bf16_warns_only_where_it_is_emulated() {
+        let avx2 = CpuInfo::from_cpuinfo("model name : AMD EPYC 7B13\nflags : avx2 fma\n");
+        let amx = CpuInfo::from_cpuinfo("model name : Xeon\nflags : avx2 avx512_bf16 amx_bf16\n");
+        let warning = Precision::Bf16
+            .emulation_warning(Device::Cpu, &avx2)
+            .expect("bf16 on an AVX2-only CPU is emulated");
+        assert!(warning.starts_with("warning: "), "{warning}");
+        assert!(warning.contains("AMD EPYC 7B13") && warning.contains("precision: auto"));
+        assert_eq!(warning.lines().count(), 1);
+        assert_eq!(Precision::Bf16.emulation_warning(Device::Cpu, &amx), None);
+        assert_eq!(
+            Precision::Bf16.emulation_warning(Device::Cuda(0), &avx2),
+            None
+        );
+        for quiet in [Precision::F32, Precision::Auto] {
+            assert_eq!(quiet.emulation_warning(Device::Cpu, &avx2), None);
+        }
     }
 }
