@@ -1,12 +1,13 @@
-//! Compiles `csrc/autocast.cpp`, the CPU autocast switch that tch does not wrap, against the
-//! libtorch that torch-sys links (its `links = "tch"` metadata gives the lib folder; the
-//! headers sit beside it), with torch-sys's own compiler flags, and records those headers'
+//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp`, the CPU autocast switch and the
+//! fused AdamW kernel that tch does not wrap, against the libtorch that torch-sys links (its
+//! `links = "tch"` metadata gives the lib folder; the headers sit beside it), with torch-sys's own compiler flags, and records those headers'
 //! version for reports (`IPP_LIBTORCH_VERSION`).
 
 use std::path::{Path, PathBuf};
 
 fn main() {
     println!("cargo:rerun-if-changed=csrc/autocast.cpp");
+    println!("cargo:rerun-if-changed=csrc/fused_adamw.cpp");
     let lib = PathBuf::from(
         std::env::var("DEP_TCH_LIBTORCH_LIB")
             .expect("torch-sys reports its libtorch lib folder (links = \"tch\")"),
@@ -25,7 +26,8 @@ fn main() {
         .flag("-std=c++17")
         .flag(format!("-D_GLIBCXX_USE_CXX11_ABI={abi}"))
         .file("csrc/autocast.cpp")
-        .compile("ipp_autocast");
+        .file("csrc/fused_adamw.cpp")
+        .compile("ipp_torch_shim");
 }
 
 /// `MAJOR.MINOR.PATCH` from libtorch's version header (its place moved in PyTorch 2.10).

@@ -114,7 +114,20 @@ pub(crate) fn finish_config(
     cfg.validate()
         .map_err(|e| anyhow!("{}: {e}", origin.display()))?;
     cfg.network.pin_num_threads();
+    warn_emulated_bf16(&cfg.network)?;
     Ok(cfg)
+}
+
+/// Says once per process that a forced `precision: bf16` is emulated on this CPU.
+fn warn_emulated_bf16(network: &ipp_seg::NetworkConfig) -> Result<()> {
+    static WARNED: std::sync::Once = std::sync::Once::new();
+    let warning = network
+        .precision
+        .emulation_warning(network.device()?, ipp_core::CpuInfo::this_machine());
+    if let Some(warning) = warning {
+        WARNED.call_once(|| eprintln!("{warning}"));
+    }
+    Ok(())
 }
 
 /// Shared `--config` option.
@@ -190,6 +203,7 @@ pub(crate) fn positive(s: &str) -> Result<usize, String> {
 }
 
 fn main() {
+    ipp_seg::allocator::keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => experiment::run(&a),

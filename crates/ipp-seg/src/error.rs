@@ -38,6 +38,8 @@ pub enum SegError {
     Metrics(#[from] ipp_metrics::MetricsError),
     #[error("autocast: {0}")]
     Autocast(String),
+    #[error("fused AdamW: {0}")]
+    Optimizer(String),
     #[error("libtorch: {0}")]
     Torch(tch::TchError),
 }

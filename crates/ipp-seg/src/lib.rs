@@ -86,12 +86,14 @@
 //!   ([`ipp_core::Segmenter::set_features`]) are the mean over the MC samples or members,
 //!   as the T-RO code averages them.
 
+pub mod allocator;
 mod checkpoint;
 mod config;
 pub mod cuda;
 mod data;
 mod error;
 mod net;
+mod optim;
 mod precision;
 mod pytorch;
 mod segmenter;
@@ -108,6 +110,7 @@ pub use config::{
 };
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
+pub use optim::AdamW;
 pub use precision::{Autocast, Precision, cpu_has_native_bf16};
 pub use pytorch::{
     ImportedCheckpoint, LightningImport, TORCH_VERSION, check_torch, import_lightning_checkpoint,

@@ -6,8 +6,8 @@
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
 use crate::{
-    Architecture, Augmentation, Backend, BayesianSegmenter, ErfNet, NetworkConfig, OutputLayer,
-    Result, TrainingConfig, checkpoint,
+    AdamW, Architecture, Augmentation, Backend, BayesianSegmenter, ErfNet, NetworkConfig,
+    OutputLayer, Result, TrainingConfig, checkpoint,
 };
 use image::{GrayImage, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -18,7 +18,6 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
 use std::time::Instant;
-use tch::nn::OptimizerConfig;
 use tch::{Device, Kind, Reduction, Tensor};
 
 /// One epoch's figures.
@@ -132,11 +131,7 @@ pub fn train(
         Some(Stacked::new(val, k)?)
     };
     let device = net.device();
-    let mut opt = tch::nn::AdamW {
-        wd: cfg.weight_decay,
-        ..tch::nn::AdamW::default()
-    }
-    .build(net.var_store(), cfg.lr)?;
+    let mut opt = AdamW::new(net.var_store(), cfg.lr, cfg.weight_decay)?;
 
     let n = train_set.len();
     let epoch_len = n.max(cfg.min_epoch_images as i64);
@@ -175,9 +170,9 @@ pub fn train(
                 0.0,
             )?;
             opt.set_lr(lr.at(report.steps));
-            opt.zero_grad();
+            opt.zero_grad()?;
             loss.f_backward()?;
-            opt.step();
+            opt.step()?;
             report.steps += 1;
             loss_sum += loss.f_double_value(&[])?;
             loss_batches += 1;
