@@ -3,7 +3,8 @@ JSON (BenchReport) so `ipp bench net` can time both engines in one run and print
 
 Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400x400
 (eval, no_grad), train_step_8x3x128x128 (train mode, cross-entropy ignoring class 0,
-AdamW lr 1e-4 wd 1e-3); --paper-scale adds fwd_mc_50x3x400x400 (T = 50 samples of one
+fused AdamW lr 1e-4 wd 1e-3, as ipp_seg::AdamW), then the demo's demo_fwd_mc_10x3x96x96 and demo_train_step_16x3x96x96
+at the demo's width (DEMO_WIDTH); --paper-scale adds fwd_mc_50x3x400x400 (T = 50 samples of one
 400 px image) and train_step_8x3x400x400.
 
 --bf16 runs every forward under torch.autocast(device, torch.bfloat16) (the loss on the
@@ -26,9 +27,11 @@ import torch.nn.functional as F
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from erfnet_torch import ERFNet  # noqa: E402
 
-# (work, batch, pixels), in ipp-bench's order (net::CASES, net::PAPER_CASES).
-CASES = [("fwd_mc", 8, 128), ("fwd_eval", 1, 400), ("train_step", 8, 128)]
-PAPER_CASES = [("fwd_mc", 50, 400), ("train_step", 8, 400)]
+# (work, batch, pixels, demo width), in ipp-bench's order (net::CASES, DEMO_CASES, PAPER_CASES).
+CASES = [("fwd_mc", 8, 128, False), ("fwd_eval", 1, 400, False), ("train_step", 8, 128, False)]
+DEMO_CASES = [("fwd_mc", 10, 96, True), ("train_step", 16, 96, True)]
+PAPER_CASES = [("fwd_mc", 50, 400, False), ("train_step", 8, 400, False)]
+DEMO_WIDTH = 0.5  # ipp_bench::net::DEMO_WIDTH, configs/demo.yaml's network.width_multiplier
 
 
 def timed(fn, reps, warmup, sync):
@@ -73,13 +76,21 @@ def main():
     device = torch.device(args.device)
     sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
     fmt = torch.channels_last if args.channels_last else torch.contiguous_format
-    net = ERFNet(num_classes=args.classes, width_multiplier=args.width).to(device, memory_format=fmt)
-    opt = torch.optim.AdamW(net.parameters(), lr=1e-4, weight_decay=1e-3)
+    nets = {}
+
+    def net_for(width):
+        # One network and optimiser per width, built when a case first needs it (as ours).
+        if width not in nets:
+            torch.manual_seed(0)
+            net = ERFNet(num_classes=args.classes, width_multiplier=width).to(device, memory_format=fmt)
+            nets[width] = (net, torch.optim.AdamW(net.parameters(), lr=1e-4, weight_decay=1e-3, fused=True))
+        return nets[width]
 
     def autocast():
         return torch.autocast(device.type, dtype=torch.bfloat16, enabled=args.bf16)
 
-    def case_fn(work, batch, px):
+    def case_fn(work, batch, px, demo):
+        net, opt = net_for(DEMO_WIDTH if demo else args.width)
         x = torch.rand(batch, 3, px, px, device=device).contiguous(memory_format=fmt)
         if work == "train_step":
             labels = torch.randint(0, args.classes, (batch, px, px), device=device)
@@ -105,10 +116,13 @@ def main():
 
         return forward
 
-    specs = CASES + (PAPER_CASES if args.paper_scale else [])
+    specs = CASES + DEMO_CASES + (PAPER_CASES if args.paper_scale else [])
     cases = [
-        dict(name=f"{work}_{batch}x3x{px}x{px}", **timed(case_fn(work, batch, px), args.reps, args.warmup, sync))
-        for work, batch, px in specs
+        dict(
+            name=f"{'demo_' if demo else ''}{work}_{batch}x3x{px}x{px}",
+            **timed(case_fn(work, batch, px, demo), args.reps, args.warmup, sync),
+        )
+        for work, batch, px, demo in specs
     ]
     print(json.dumps({
         "engine": "pytorch",

@@ -2,16 +2,21 @@
 //! bf16 autocast: an 8-image MC-dropout forward at 128², a single 400² forward and an AdamW
 //! training step on 8 images at 128² ([`CASES`]); with `paper_scale` also the paper's MC
 //! forward of T = 50 samples of one 400² image and a training step of 8 images at 400²
-//! ([`PAPER_CASES`]). `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the
-//! same JSON, so one command can time both and report the ratio. [`bench_mc_samples`] times
+//! ([`PAPER_CASES`]), and the demo's own two workloads at the demo's width ([`DEMO_CASES`]).
+//! `tools/bench_erfnet.py` runs the same cases in PyTorch and prints the same JSON, so one
+//! command can time both and report the ratio. Each case also reports its convolution
+//! GFLOP/s against a GEMM probe run in the same process and precision ([`gemm_peak_gflops`]),
+//! so a figure reads as a fraction of this machine's peak. [`bench_mc_samples`] times
 //! MC-dropout inference of one image against the number of samples T.
 
+use ipp_core::CpuInfo;
 use ipp_core::measure::median;
-use ipp_seg::{Architecture, Backend, BayesianSegmenter, DeviceChoice, ErfNet, Mode, SegError};
+use ipp_seg::{
+    AdamW, Architecture, Backend, BayesianSegmenter, DeviceChoice, ErfNet, Mode, SegError,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tch::nn::OptimizerConfig;
 use tch::{Device, Kind, Reduction, Tensor};
 
 /// Failures of the network benchmarks.
@@ -81,6 +86,18 @@ pub struct BenchCase {
     pub median_ms: f64,
     pub min_ms: f64,
     pub max_ms: f64,
+    /// Convolution GFLOP of one repetition ([`Case::gflop`]; the PyTorch twin's cases get
+    /// ours, the networks being the same).
+    #[serde(default)]
+    pub gflop: f64,
+}
+
+impl BenchCase {
+    /// Achieved convolution GFLOP/s at the median.
+    #[must_use]
+    pub fn gflops(&self) -> f64 {
+        self.gflop / (self.median_ms * 1e-3)
+    }
 }
 
 /// One engine's timings.
@@ -97,6 +114,12 @@ pub struct BenchReport {
     #[serde(default)]
     pub bf16: bool,
     pub cases: Vec<BenchCase>,
+    /// The CPU ([`CpuInfo::summary`]), also for GPU runs (the host).
+    #[serde(default)]
+    pub cpu: String,
+    /// The GEMM probe's GFLOP/s in this report's precision (ours only).
+    #[serde(default)]
+    pub gemm_peak_gflops: Option<f64>,
 }
 
 /// Both engines and ours / PyTorch per case.
@@ -143,7 +166,12 @@ pub struct Case {
     pub work: Work,
     pub batch: i64,
     pub px: i64,
+    /// Runs the demo's network ([`DEMO_WIDTH`]) whatever the bench's width.
+    pub demo: bool,
 }
+
+/// `network.width_multiplier` of configs/demo.yaml (a CLI test checks they agree).
+pub const DEMO_WIDTH: f64 = 0.5;
 
 impl Case {
     /// The name shared with `tools/bench_erfnet.py`, e.g. `fwd_mc_8x3x128x128`.
@@ -154,7 +182,29 @@ impl Case {
             Work::EvalForward => "fwd_eval",
             Work::TrainStep => "train_step",
         };
-        format!("{work}_{}x3x{}x{}", self.batch, self.px, self.px)
+        let prefix = if self.demo { "demo_" } else { "" };
+        format!("{prefix}{work}_{}x3x{}x{}", self.batch, self.px, self.px)
+    }
+
+    /// The network width this case runs at.
+    #[must_use]
+    pub fn width(&self, opts: &BenchOptions) -> f64 {
+        if self.demo {
+            DEMO_WIDTH
+        } else {
+            opts.width_multiplier
+        }
+    }
+
+    /// Convolution GFLOP of one repetition of `net`: forward passes, and for a training
+    /// step the backward's input and weight gradients too (3 x the forward).
+    #[must_use]
+    pub fn gflop(&self, net: &ErfNet) -> f64 {
+        let passes = match self.work {
+            Work::TrainStep => 3.0,
+            Work::McForward | Work::EvalForward => 1.0,
+        };
+        passes * self.batch as f64 * net.forward_flops(self.px, self.px) * 1e-9
     }
 }
 
@@ -164,16 +214,36 @@ pub const CASES: [Case; 3] = [
         work: Work::McForward,
         batch: 8,
         px: 128,
+        demo: false,
     },
     Case {
         work: Work::EvalForward,
         batch: 1,
         px: 400,
+        demo: false,
     },
     Case {
         work: Work::TrainStep,
         batch: 8,
         px: 128,
+        demo: false,
+    },
+];
+
+/// The demo's workloads at its width: the MC inference of one 96² image (T = 10 samples in
+/// one batch of `mc_batch_size` 10) and a training step of its batch of 16 at 96².
+pub const DEMO_CASES: [Case; 2] = [
+    Case {
+        work: Work::McForward,
+        batch: 10,
+        px: 96,
+        demo: true,
+    },
+    Case {
+        work: Work::TrainStep,
+        batch: 16,
+        px: 96,
+        demo: true,
     },
 ];
 
@@ -184,11 +254,13 @@ pub const PAPER_CASES: [Case; 2] = [
         work: Work::McForward,
         batch: 50,
         px: 400,
+        demo: false,
     },
     Case {
         work: Work::TrainStep,
         batch: 8,
         px: 400,
+        demo: false,
     },
 ];
 
@@ -196,18 +268,28 @@ pub const PAPER_CASES: [Case; 2] = [
 #[must_use]
 pub fn cases(opts: &BenchOptions) -> Vec<Case> {
     let paper: &[Case] = if opts.paper_scale { &PAPER_CASES } else { &[] };
-    CASES.iter().chain(paper).copied().collect()
+    CASES
+        .iter()
+        .chain(&DEMO_CASES)
+        .chain(paper)
+        .copied()
+        .collect()
 }
 
 /// Applies the thread count and seed of `opts` and returns the network it asks for.
 fn setup(opts: &BenchOptions) -> Result<(Architecture, Backend)> {
+    setup_width(opts, opts.width_multiplier)
+}
+
+/// [`setup`] at another width.
+fn setup_width(opts: &BenchOptions, width_multiplier: f64) -> Result<(Architecture, Backend)> {
     if let Some(n) = opts.num_threads {
         tch::set_num_threads(n as i32);
     }
     tch::manual_seed(0);
     let arch = Architecture {
         num_classes: opts.num_classes,
-        width_multiplier: opts.width_multiplier,
+        width_multiplier,
         ..Architecture::default()
     };
     let backend = Backend {
@@ -218,18 +300,26 @@ fn setup(opts: &BenchOptions) -> Result<(Architecture, Backend)> {
     Ok((arch, backend))
 }
 
-/// Times [`cases`] with this crate's network.
+/// Times [`cases`] with this crate's network, then the GEMM probe.
 pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
-    let (arch, backend) = setup(opts)?;
-    let device = backend.device;
-    let net = ErfNet::new(arch, &backend)?;
-    let mut adamw = tch::nn::AdamW {
-        wd: 1e-3,
-        ..tch::nn::AdamW::default()
-    }
-    .build(net.var_store(), 1e-4)?;
     let mut timed = Vec::new();
+    let mut device = Device::Cpu;
+    // One network (and optimiser) per width, built when a case first needs it.
+    let mut nets: Vec<(f64, ErfNet, AdamW)> = Vec::new();
     for case in cases(opts) {
+        let width = case.width(opts);
+        let slot = match nets.iter().position(|(w, ..)| *w == width) {
+            Some(slot) => slot,
+            None => {
+                let (arch, backend) = setup_width(opts, width)?;
+                device = backend.device;
+                let net = ErfNet::new(arch, &backend)?;
+                let adamw = AdamW::new(net.var_store(), 1e-4, 1e-3)?;
+                nets.push((width, net, adamw));
+                nets.len() - 1
+            }
+        };
+        let (_, net, adamw) = &mut nets[slot];
         let x = Tensor::f_rand([case.batch, 3, case.px, case.px], (Kind::Float, device))?;
         let timing = match case.work.forward_mode() {
             Some(mode) => time(opts, device, || {
@@ -246,14 +336,16 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
                     let loss = net
                         .forward(&x, Mode::Train)?
                         .f_cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, 0.0)?;
-                    adamw.zero_grad();
+                    adamw.zero_grad()?;
                     loss.f_backward()?;
-                    adamw.step();
+                    adamw.step()?;
                     Ok(())
                 })?
             }
         };
-        timed.push(timing.named(&case.name()));
+        let mut named = timing.named(&case.name());
+        named.gflop = case.gflop(net);
+        timed.push(named);
     }
     Ok(BenchReport {
         engine: "ipp-seg (tch)".into(),
@@ -263,7 +355,58 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
         channels_last: opts.channels_last,
         bf16: opts.bf16,
         cases: timed,
+        cpu: CpuInfo::this_machine().summary(),
+        gemm_peak_gflops: Some(gemm_peak_gflops(opts)?),
     })
+}
+
+/// The GEMM probe: the best GFLOP/s of a square GEMM (1024 channels in and out over
+/// 32² pixels on a CPU, 4096 over 64² on a GPU) run as a channels-last 1x1 convolution, so it
+/// goes through the same oneDNN (or cuDNN) kernels as the network's convolutions, in `opts`'
+/// precision and thread count. libtorch's `matmul` would measure MKL instead, which runs
+/// AVX2 code on AMD CPUs: 230 against oneDNN's 470 GFLOP/s on the AMD EPYC (Zen 5) of
+/// docs/PERFORMANCE.md. The bf16 probe multiplies bf16 tensors, which oneDNN runs on AMX or
+/// AVX512-BF16 where the CPU has them and emulates elsewhere.
+pub fn gemm_peak_gflops(opts: &BenchOptions) -> Result<f64> {
+    if let Some(n) = opts.num_threads {
+        tch::set_num_threads(n as i32);
+    }
+    let device = opts.device.resolve()?;
+    let (channels, px): (i64, i64) = if device.is_cuda() {
+        (4096, 64)
+    } else {
+        (1024, 32)
+    };
+    let kind = if opts.bf16 {
+        Kind::BFloat16
+    } else {
+        Kind::Float
+    };
+    let channels_last = |t: Tensor| -> Result<Tensor> {
+        Ok(t.f_to_kind(kind)?
+            .f_permute([0, 2, 3, 1])?
+            .f_contiguous()?
+            .f_permute([0, 3, 1, 2])?)
+    };
+    let x = channels_last(Tensor::f_rand(
+        [1, channels, px, px],
+        (Kind::Float, device),
+    )?)?;
+    let w = channels_last(Tensor::f_rand(
+        [channels, channels, 1, 1],
+        (Kind::Float, device),
+    )?)?;
+    let probe = BenchOptions {
+        warmup: 2,
+        reps: 5,
+        ..opts.clone()
+    };
+    let timing = time(&probe, device, || {
+        drop(tch::no_grad(|| x.f_conv2d::<Tensor>(&w, None, 1, 0, 1, 1))?);
+        Ok(())
+    })?;
+    let best_s = timing.0.iter().copied().fold(f64::INFINITY, f64::min) * 1e-3;
+    Ok(2.0 * (channels * channels * px * px) as f64 * 1e-9 / best_s)
 }
 
 fn device_name(device: Device) -> &'static str {
@@ -329,7 +472,12 @@ pub fn compare_with_pytorch(python: &Path, opts: &BenchOptions) -> Result<BenchC
             Some((a, b)) => (keep_faster(a, ours), keep_faster(b, theirs)),
         });
     }
-    let (ours, pytorch) = best.expect("at least one round");
+    let (ours, mut pytorch) = best.expect("at least one round");
+    for theirs in &mut pytorch.cases {
+        if let Some(c) = ours.cases.iter().find(|c| c.name == theirs.name) {
+            theirs.gflop = c.gflop;
+        }
+    }
     let ratios = ours
         .cases
         .iter()
@@ -367,6 +515,7 @@ impl Timing {
             median_ms: median(v).unwrap_or(0.0),
             min_ms: v.iter().copied().fold(f64::INFINITY, f64::min),
             max_ms: v.iter().copied().fold(0.0, f64::max),
+            gflop: 0.0,
         }
     }
 }
@@ -466,15 +615,25 @@ mod tests {
                 [
                     "fwd_mc_8x3x128x128",
                     "fwd_eval_1x3x400x400",
-                    "train_step_8x3x128x128"
+                    "train_step_8x3x128x128",
+                    "demo_fwd_mc_10x3x96x96",
+                    "demo_train_step_16x3x96x96"
                 ]
             );
             assert!(
                 report
                     .cases
                     .iter()
-                    .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms)
+                    .all(|c| c.min_ms > 0.0 && c.min_ms <= c.median_ms && c.gflops() > 0.0)
             );
+            // A training step is 3 forward passes' work; the demo's net is wider than the
+            // quarter-width one of the other cases.
+            let gflop = |i: usize| report.cases[i].gflop;
+            let per_image_128 = gflop(0) / 8.0;
+            assert!((gflop(2) - 3.0 * 8.0 * per_image_128).abs() < 1e-9);
+            assert!(gflop(4) / 16.0 / (96.0f64 * 96.0) > per_image_128 / (128.0 * 128.0));
+            assert!(report.gemm_peak_gflops.is_some_and(|g| g > 0.0));
+            assert!(!report.cpu.is_empty());
         }
         let paper = BenchOptions {
             paper_scale: true,
@@ -482,7 +641,7 @@ mod tests {
         };
         let names: Vec<_> = cases(&paper).iter().map(Case::name).collect();
         assert_eq!(
-            names[3..],
+            names[5..],
             ["fwd_mc_50x3x400x400", "train_step_8x3x400x400"]
         );
         let mc = bench_mc_samples(&opts, 32, &[1, 3], 2).unwrap();

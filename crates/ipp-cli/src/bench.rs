@@ -242,7 +242,7 @@ fn bench_net(args: &NetArgs) -> Result<()> {
         anyhow::bail!("--precision names no precision");
     };
     println!(
-        "torch {} on {}, {} threads, {}, width {}; best-round medians over {} rounds of {}",
+        "torch {} on {}, {} threads, {}, width {} (demo_ cases: {}); best-round medians over {} rounds of {}",
         first.ours.torch_version,
         first.ours.device,
         first.ours.num_threads,
@@ -252,11 +252,18 @@ fn bench_net(args: &NetArgs) -> Result<()> {
             "NCHW"
         },
         args.width,
+        ipp_bench::net::DEMO_WIDTH,
         args.rounds,
         args.reps
     );
+    println!("CPU: {}", first.ours.cpu);
+    for run in &runs {
+        if let Some(peak) = run.ours.gemm_peak_gflops {
+            println!("GEMM peak {}: {peak:.0} GFLOP/s", run.label());
+        }
+    }
     println!(
-        "| case | precision | ours [ms] | PyTorch [ms] | ours / PyTorch |\n|---|---|---|---|---|"
+        "\n| case | precision | ours [ms] | PyTorch [ms] | ours / PyTorch | ours GFLOP/s | of GEMM peak |\n|---|---|---|---|---|---|---|"
     );
     for run in &runs {
         for (i, ours) in run.ours.cases.iter().enumerate() {
@@ -267,11 +274,15 @@ fn bench_net(args: &NetArgs) -> Result<()> {
                 ),
                 None => ("-".into(), "-".into()),
             };
+            let of_peak = run.ours.gemm_peak_gflops.map_or("-".into(), |peak| {
+                format!("{:.1} %", 100.0 * ours.gflops() / peak)
+            });
             println!(
-                "| {} | {} | {:.1} | {theirs} | {ratio} |",
+                "| {} | {} | {:.1} | {theirs} | {ratio} | {:.1} | {of_peak} |",
                 ours.name,
                 run.label(),
-                ours.median_ms
+                ours.median_ms,
+                ours.gflops()
             );
         }
     }

@@ -96,6 +96,33 @@ impl Conv {
         self
     }
 
+    /// Multiply-adds x 2 of one image's pass through this layer at input size `hw`, and the
+    /// output size: a convolution does `weight.numel()` multiply-adds per output pixel, a
+    /// transposed one per input pixel.
+    fn flops(&self, [h, w]: [i64; 2]) -> (f64, [i64; 2]) {
+        let size = self.weight.size();
+        let (kernel, weights) = ([size[2], size[3]], size.iter().product::<i64>());
+        let out = |i: usize, input: i64| match self.transposed {
+            None => {
+                (input + 2 * self.padding[i] - self.dilation[i] * (kernel[i] - 1) - 1)
+                    / self.stride[i]
+                    + 1
+            }
+            Some(out_pad) => {
+                (input - 1) * self.stride[i] - 2 * self.padding[i]
+                    + self.dilation[i] * (kernel[i] - 1)
+                    + out_pad[i]
+                    + 1
+            }
+        };
+        let out_hw = [out(0, h), out(1, w)];
+        let pixels = match self.transposed {
+            None => out_hw[0] * out_hw[1],
+            Some(_) => h * w,
+        };
+        (2.0 * (weights * pixels) as f64, out_hw)
+    }
+
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
         Ok(match self.transposed {
             None => x.f_conv2d(
@@ -267,6 +294,21 @@ enum Layer {
 }
 
 impl Layer {
+    /// The convolutions' FLOPs of one image at input size `hw`, and the output size.
+    fn flops(&self, hw: [i64; 2]) -> (f64, [i64; 2]) {
+        match self {
+            Self::Down(l) => l.conv.flops(hw),
+            Self::Up(l) => l.conv.flops(hw),
+            Self::Block(l) => {
+                let convs = [&l.conv3x1_1, &l.conv1x3_1, &l.conv3x1_2, &l.conv1x3_2];
+                convs.iter().fold((0.0, hw), |(total, hw), conv| {
+                    let (flops, out) = conv.flops(hw);
+                    (total + flops, out)
+                })
+            }
+        }
+    }
+
     fn forward(&self, x: &Tensor, mode: Mode) -> Result<Tensor> {
         match self {
             Self::Down(l) => l.forward(x, mode),
@@ -425,6 +467,24 @@ impl ErfNet {
             .sum::<usize>() as i64
     }
 
+    /// Floating-point operations of the convolutions in one forward pass of one
+    /// `height x width` image (2 per multiply-add; BatchNorm, GELU and the other
+    /// element-wise work are not counted). A training step's backward pass computes the
+    /// input and the weight gradients of every convolution, about twice this again.
+    #[must_use]
+    pub fn forward_flops(&self, height: i64, width: i64) -> f64 {
+        let (initial, hw) = self.initial_block.conv.flops([height, width]);
+        let (body, hw) =
+            self.encoder
+                .iter()
+                .chain(&self.decoder)
+                .fold((initial, hw), |(total, hw), layer| {
+                    let (flops, out) = layer.flops(hw);
+                    (total + flops, out)
+                });
+        body + self.output_conv.flops(hw).0
+    }
+
     /// Checks an `N x 3 x H x W` input: H and W divisible by 8.
     pub fn check_input(&self, x: &Tensor) -> Result<()> {
         let size = x.size();
@@ -513,6 +573,31 @@ pub(crate) fn tiny(k: usize) -> Architecture {
 mod tests {
     use super::*;
     use crate::DropoutVariant;
+
+    #[test]
+    fn forward_flops_add_up_the_layer_shapes() {
+        let _torch = crate::torch_test_lock();
+        let net = ErfNet::new(Architecture::default(), &Backend::nchw_cpu()).unwrap();
+        // By hand at 128 x 128, full width: the initial 3x3 stride-2 conv (13 filters of
+        // 3 x 3 x 3 at 64 x 64), the first downsampler (48 filters of 16 x 3 x 3 at 32 x 32),
+        // and 5 blocks of four 64-channel 3-tap convs at 32 x 32 ...
+        let initial = 2.0 * (13 * 3 * 9 * 64 * 64) as f64;
+        let down1 = 2.0 * (48 * 16 * 9 * 32 * 32) as f64;
+        let blocks1 = 5.0 * 4.0 * 2.0 * (64 * 64 * 3 * 32 * 32) as f64;
+        let down2 = 2.0 * (64 * 64 * 9 * 16 * 16) as f64;
+        let blocks2 = 8.0 * 4.0 * 2.0 * (128 * 128 * 3 * 16 * 16) as f64;
+        // ... the decoder's transposed convs per input pixel, its blocks and the output.
+        let up1 = 2.0 * (128 * 64 * 9 * 16 * 16) as f64;
+        let blocks3 = 2.0 * 4.0 * 2.0 * (64 * 64 * 3 * 32 * 32) as f64;
+        let up2 = 2.0 * (64 * 16 * 9 * 32 * 32) as f64;
+        let blocks4 = 2.0 * 4.0 * 2.0 * (16 * 16 * 3 * 64 * 64) as f64;
+        let output = 2.0 * (16 * 7 * 4 * 64 * 64) as f64;
+        let expected =
+            initial + down1 + blocks1 + down2 + blocks2 + up1 + blocks3 + up2 + blocks4 + output;
+        assert_eq!(net.forward_flops(128, 128), expected);
+        // Linear in the pixels.
+        assert_eq!(net.forward_flops(256, 128), 2.0 * expected);
+    }
 
     #[test]
     fn paper_parameter_count_and_names() {
