@@ -7,7 +7,7 @@ setup:
 	bash scripts/torch-env.sh
 
 # The main job: the embedded demo experiment end to end (world, datasets,
-# pretraining, fixed-horizon active learning), outputs under runs/demo.
+# pretraining, fixed-horizon active learning), outputs under runs/<planner>-seed<seed>.
 run: setup
 	cargo run --release -p ipp-cli -- run
 

@@ -13,7 +13,8 @@
 #   5.6 % clutter pixels; of seeds 1-12 at this size 1, 2, 4, 7, 11 and 12 have under 1 %);
 #   10 missions of 600 s stay within 180 m of the start corner, where clutter IoU swung
 #   between 0 and 31 % from mission to mission;
-# - a half-width ERFNet (dropout p = 0.2) in bf16 autocast, T = 10 MC samples;
+# - a half-width ERFNet (dropout p = 0.2), T = 10 MC samples, in bf16 autocast where
+#   the CPU computes bf16 natively and in f32 elsewhere (precision: auto);
 # - retraining after every mission from the pretrained checkpoint (as the paper) with a
 #   schedule that converges on a CPU: it stops on a validation plateau counted in
 #   optimiser steps, with warm-up, learning-rate cuts and flip / 90-degree rotation
@@ -68,19 +69,24 @@ network:
   num_mc_epistemic: 10
   mc_batch_size: 10
   channels_last: true
-  precision: bf16          # 0.6-0.7x the f32 time at half width (docs/PERFORMANCE.md)
+  precision: auto          # bf16 where the CPU has AVX512-BF16 or AMX, else f32 (docs/PERFORMANCE.md)
 
 # Retraining after every mission, from the pretrained checkpoint.
+# Batches of 16 at sqrt(2) x the learning rate of batch 8, an epoch (and its validation)
+# every 400 drawn images and the fused optimiser make a retraining cost 0.68 of the time
+# per image of batches of 8 validated every 200; the gain pays for a plateau twice as long
+# in images (3,200 after the best validation mIoU, 8 validations), which stops fewer
+# retrainings at a local plateau (docs/PERFORMANCE.md, docs/RESULTS.md section 4).
 training:
-  lr: 0.001
-  batch_size: 8
+  lr: 0.0014
+  batch_size: 16
   max_epoch: 100           # a cap that rarely binds: the plateau rule stops the run
-  patience_steps: 200      # stop 200 optimiser steps after the best validation mIoU
-  warmup_steps: 25
+  patience_steps: 200      # stop 200 optimiser steps (3,200 images) after the best validation mIoU
+  warmup_steps: 13
   plateau_lr_factor: 0.5   # halve the learning rate after 100 steps without improvement
   plateau_lr_patience_steps: 100
   augmentation: dihedral   # the 8 flips and rotations of a square, image and label alike
-  min_epoch_images: 200    # >= 25 steps per epoch however few images are labelled
+  min_epoch_images: 400    # an epoch (and its validation) every 400 drawn images, >= 25 steps
   progress: true
 
 # Validation and test images: another town of the same style (disjoint from the
