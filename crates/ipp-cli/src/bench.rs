@@ -97,7 +97,7 @@ pub struct NoveltyArgs {
 #[derive(clap::Args, Debug)]
 pub struct NetArgs {
     /// Intra-op threads for both engines [default: libtorch's].
-    #[arg(long, value_parser = crate::positive)]
+    #[arg(long, value_parser = crate::thread_count)]
     threads: Option<usize>,
     /// Timed repetitions per case and round.
     #[arg(long, default_value_t = 7, value_parser = crate::positive)]
@@ -156,7 +156,7 @@ pub struct GrowthArgs {
     #[arg(long, default_value_t = 0.25)]
     mc_width: f64,
     /// Intra-op threads of libtorch [default: libtorch's].
-    #[arg(long, value_parser = crate::positive)]
+    #[arg(long, value_parser = crate::thread_count)]
     threads: Option<usize>,
     /// Write sizes.csv, replans.csv and mc.csv to this folder (absent or empty).
     #[arg(long, value_name = "DIR")]

@@ -193,6 +193,18 @@ pub(crate) fn parse_device(s: &str) -> Result<ipp_seg::DeviceChoice, String> {
     }
 }
 
+/// `clap` parser for a thread count on this machine: 1 to [`ipp_seg::max_num_threads`].
+pub(crate) fn thread_count(s: &str) -> Result<usize, String> {
+    let n = positive(s)?;
+    let most = ipp_seg::max_num_threads();
+    if n > most {
+        return Err(format!(
+            "must be at most {most}, 4 x this machine's logical CPUs"
+        ));
+    }
+    Ok(n)
+}
+
 /// `clap` parser for counts that must be at least 1 (threads, repetitions, samples).
 pub(crate) fn positive(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {

@@ -1013,6 +1013,35 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     );
 }
 
+/// A thread count far above the machine's CPUs is refused before any thread starts (100,000
+/// spawned threads up to the system limit, then aborted inside rayon), in the config and in
+/// the bench.
+#[test]
+fn absurd_thread_counts_are_refused_with_the_bound() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| t);
+    let out = tmp.path().join("out");
+    let err = fails_with(
+        &[
+            "run",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+            "--threads",
+            "100000",
+        ],
+        "network.num_threads = 100000: must be at most",
+    );
+    assert!(err.contains("logical CPUs"), "{err}");
+    assert!(!out.exists(), "nothing is written for a refused config");
+    fails_with(&["bench", "net", "--threads", "100000"], "must be at most");
+    fails_with(
+        &["bench", "growth", "--threads", "100000"],
+        "must be at most",
+    );
+}
+
 #[test]
 fn zero_threads_or_samples_are_config_errors_in_every_command() {
     let tmp = tempfile::tempdir().unwrap();

@@ -110,6 +110,14 @@ impl Architecture {
     }
 }
 
+/// The most intra-op threads a network may be given: 4 x this machine's logical CPUs. More
+/// only oversubscribes the cores, and a count like 100,000 exhausts the process's thread
+/// limit inside the thread pools, which then abort.
+#[must_use]
+pub fn max_num_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+}
+
 /// The network as the system uses it (YAML section `network`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -283,7 +291,16 @@ impl NetworkConfig {
             "num_threads",
             0,
             "must be at least 1 or unset",
-        )
+        )?;
+        let most = max_num_threads();
+        match self.num_threads {
+            Some(n) if n > most => Err(ConfigError::new(
+                "num_threads",
+                n,
+                format!("must be at most {most}, 4 x this machine's logical CPUs"),
+            )),
+            _ => Ok(()),
+        }
     }
 }
 

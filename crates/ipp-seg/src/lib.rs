@@ -106,7 +106,7 @@ pub use checkpoint::{
 };
 pub use config::{
     Architecture, Augmentation, Backend, DeviceChoice, DropoutVariant, NetworkConfig,
-    TrainingConfig,
+    TrainingConfig, max_num_threads,
 };
 pub use error::{Result, SegError};
 pub use net::{ErfNet, Mode};
