@@ -1,8 +1,8 @@
 // One call of libtorch's fused AdamW kernel (`at::_fused_adamw_`, PyTorch's
 // `torch.optim.AdamW(fused=True)`) over every parameter, which tch 0.26 does not wrap. The
 // C++ `torch::optim::AdamW` that tch's optimiser uses runs about ten small ops per parameter
-// tensor; ERFNet has 226 of them, so at the demo's size that loop was a third of a training
-// step (docs/PERFORMANCE.md).
+// tensor; for ERFNet's 226 tensors that update takes 3.4 ms of a 45 ms demo training step on
+// an AMD EPYC (Zen 5), the fused one 1.3 ms (docs/PERFORMANCE.md).
 #include <ATen/ATen.h>
 #include <c10/core/GradMode.h>
 #include <ATen/ops/_fused_adamw.h>
@@ -20,6 +20,21 @@ std::vector<at::Tensor> list(void* const* handles, int n) {
 }
 
 thread_local std::string last_error;
+
+// Runs `body`, turning any C++ exception into -1 and its message into `last_error`.
+template <typename Body>
+int guarded(Body&& body) {
+  try {
+    body();
+    return 0;
+  } catch (const std::exception& e) {
+    last_error = e.what();
+    return -1;
+  } catch (...) {
+    last_error = "unknown C++ exception";
+    return -1;
+  }
+}
 }  // namespace
 
 extern "C" {
@@ -31,34 +46,20 @@ extern "C" {
 int ipp_fused_adamw(void* const* params, void* const* grads, void* const* exp_avgs,
                     void* const* exp_avg_sqs, void* const* steps, int n, double lr, double beta1,
                     double beta2, double weight_decay, double eps) {
-  try {
+  return guarded([&] {
     c10::NoGradGuard no_grad;
     at::_fused_adamw_(list(params, n), list(grads, n), list(exp_avgs, n), list(exp_avg_sqs, n),
                       {}, list(steps, n), lr, beta1, beta2, weight_decay, eps,
                       /*amsgrad=*/false, /*maximize=*/false);
-    return 0;
-  } catch (const std::exception& e) {
-    last_error = e.what();
-    return -1;
-  } catch (...) {
-    last_error = "unknown C++ exception";
-    return -1;
-  }
+  });
 }
 
 // Drops the gradients of `n` tensors (`zero_grad(set_to_none=True)`), so the next backward
 // pass writes fresh ones instead of adding into zeroed buffers. Returns 0, or -1 as above.
 int ipp_clear_grads(void* const* tensors, int n) {
-  try {
+  return guarded([&] {
     for (int i = 0; i < n; ++i) static_cast<at::Tensor*>(tensors[i])->mutable_grad().reset();
-    return 0;
-  } catch (const std::exception& e) {
-    last_error = e.what();
-    return -1;
-  } catch (...) {
-    last_error = "unknown C++ exception";
-    return -1;
-  }
+  });
 }
 
 // The message of this thread's last failed call.

@@ -1,10 +1,10 @@
 //! glibc's allocator as libtorch's allocation pattern wants it. A training step allocates
 //! and frees the same few hundred activation and gradient buffers every time, many above
 //! glibc's default mmap threshold, so each step maps them afresh and the kernel zero-fills
-//! their pages again. Fixed thresholds keep them in the heap: a demo training epoch's
-//! optimiser steps take about 10 % less time (docs/PERFORMANCE.md). The `ipp` binary calls
-//! [`keep_freed_memory`] first thing; libtorch's `malloc` calls reach glibc's heap, so no
-//! allocator needs to be linked in.
+//! their pages again: page faults were 12-14 % of a demo training step's `perf` samples on an
+//! AMD EPYC (Zen 5). Fixed thresholds keep the buffers in the heap (0.7 % after;
+//! docs/PERFORMANCE.md). The `ipp` binary calls [`keep_freed_memory`] first thing;
+//! libtorch's `malloc` calls reach glibc's heap, so no allocator needs to be linked in.
 #![allow(
     unsafe_code,
     reason = "mallopt is a plain C call with integer arguments"

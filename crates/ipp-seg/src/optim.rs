@@ -1,7 +1,8 @@
 //! AdamW as one fused libtorch kernel over every parameter (`csrc/fused_adamw.cpp`), the
 //! update of PyTorch's `torch.optim.AdamW(fused=True)`. tch's optimiser wraps the C++
 //! `torch::optim::AdamW`, which runs about ten small ops per parameter tensor: for ERFNet's
-//! 226 tensors at the demo's size that was a third of a training step (docs/PERFORMANCE.md).
+//! 226 tensors 3.4 ms of a 45 ms demo training step on an AMD EPYC (Zen 5) against 1.3 ms
+//! fused (docs/PERFORMANCE.md).
 #![allow(
     unsafe_code,
     reason = "the fused kernel is a C++ call through the shim; each unsafe block states its contract"
