@@ -50,6 +50,28 @@ fn assert_same_run(a: &Path, b: &Path) {
             .count()
     };
     assert_eq!(count(a), count(b), "no image lost or duplicated");
+    // The checkpoints are the same files byte for byte (their metadata included).
+    let models = |d: &Path| {
+        let mut files: Vec<_> = std::fs::read_dir(d.join("models"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "safetensors"))
+            .collect();
+        files.sort();
+        files
+    };
+    let (ma, mb) = (models(a), models(b));
+    assert_eq!(ma.len(), mb.len());
+    assert!(!ma.is_empty());
+    for (x, y) in ma.iter().zip(&mb) {
+        assert_eq!(x.file_name(), y.file_name());
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{} differs from {}",
+            x.display(),
+            y.display()
+        );
+    }
 }
 
 fn metrics_without_timing(run: &Path) -> String {

@@ -61,7 +61,39 @@ pub fn save_checkpoint(net: &ErfNet, path: &Path) -> Result<()> {
     ]);
     let bytes =
         safetensors::serialize(views, Some(metadata)).map_err(|e| SegError::checkpoint(path, e))?;
+    let bytes = with_sorted_header(bytes).map_err(|reason| SegError::checkpoint(path, reason))?;
     ipp_core::fsutil::write_atomic_bytes(path, &bytes).map_err(|e| SegError::io(path, e))
+}
+
+/// The same safetensors bytes with the header's keys in sorted order, so that identical
+/// weights give identical files: `safetensors::serialize` takes the metadata as a `HashMap`
+/// and writes it in that map's per-process random order. The header keeps its length (the
+/// same keys and values, compact JSON, space-padded as before).
+fn with_sorted_header(mut bytes: Vec<u8>) -> std::result::Result<Vec<u8>, String> {
+    use std::collections::BTreeMap;
+    let size: [u8; 8] = bytes
+        .get(..8)
+        .and_then(|b| b.try_into().ok())
+        .ok_or("no header length")?;
+    let end = usize::try_from(u64::from_le_bytes(size))
+        .ok()
+        .and_then(|n| n.checked_add(8))
+        .filter(|&end| end <= bytes.len())
+        .ok_or("header length beyond the file")?;
+    let mut header: BTreeMap<String, serde_json::Value> =
+        serde_json::from_slice(&bytes[8..end]).map_err(|e| e.to_string())?;
+    if let Some(meta) = header.get_mut("__metadata__") {
+        let sorted: BTreeMap<String, String> =
+            serde_json::from_value(meta.take()).map_err(|e| e.to_string())?;
+        *meta = serde_json::to_value(sorted).map_err(|e| e.to_string())?;
+    }
+    let text = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
+    if text.len() > end - 8 {
+        return Err("the sorted header is longer than the original".into());
+    }
+    bytes[8..8 + text.len()].copy_from_slice(&text);
+    bytes[8 + text.len()..end].fill(b' ');
+    Ok(bytes)
 }
 
 /// A checkpoint file read into memory.
@@ -229,6 +261,28 @@ fn to_tensor(view: &TensorView<'_>, path: &Path, name: &str) -> Result<Tensor> {
 mod tests {
     use super::*;
     use crate::net::{FLOAT, Mode, tiny};
+
+    /// The metadata map's random order no longer shows in the file.
+    #[test]
+    fn identical_weights_give_identical_files() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(7);
+        let dir = tempfile::tempdir().unwrap();
+        let net = ErfNet::new(tiny(4), &Backend::cpu()).unwrap();
+        let files: Vec<Vec<u8>> = (0..8)
+            .map(|i| {
+                let path = dir.path().join(format!("net{i}.safetensors"));
+                save_checkpoint(&net, &path).unwrap();
+                std::fs::read(&path).unwrap()
+            })
+            .collect();
+        assert!(files.windows(2).all(|w| w[0] == w[1]));
+        let (_, meta) = SafeTensors::read_metadata(&files[0]).unwrap();
+        let keys: Vec<_> = meta.metadata().as_ref().unwrap().keys().cloned().collect();
+        assert_eq!(keys.len(), 2);
+        let loaded = load_checkpoint(&dir.path().join("net0.safetensors"), &Backend::cpu());
+        assert!(loaded.is_ok(), "the rewritten header still loads");
+    }
 
     #[test]
     fn round_trip_keeps_outputs_and_buffers() {
