@@ -984,6 +984,34 @@ fn world_dataset_pretrain_train_eval_predict_commands() {
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.safetensors"));
 
+    // Weights with a NaN (the file's last f32, which the header leaves in place) are refused
+    // by predict as by eval, and predict writes nothing.
+    let mut bytes = std::fs::read(tmp.path().join("ft.safetensors")).unwrap();
+    let n = bytes.len();
+    bytes[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(tmp.path().join("nan.safetensors"), bytes).unwrap();
+    let mut args = predict_in("f32", "pred-nan");
+    args[4] = p("nan.safetensors");
+    fails_with(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "the weights are broken",
+    );
+    assert!(!tmp.path().join("pred-nan/uncertainty.npy").exists());
+    fails_with(
+        &[
+            "eval",
+            "--config",
+            cfg,
+            "--checkpoint",
+            &p("nan.safetensors"),
+            "--dataset",
+            &p("data"),
+            "--out",
+            &p("eval-nan"),
+        ],
+        "the weights are broken",
+    );
+
     // The palette comes from --config: seven classes in colours Potsdam does not use.
     let colours: Vec<[u8; 3]> = (0..7u8).map(|k| [10 + k, 20 + k, 30 + k]).collect();
     let entries: Vec<String> = colours

@@ -232,12 +232,21 @@ fn to_tensor(view: &TensorView<'_>, path: &Path, name: &str) -> Result<Tensor> {
     let shape: Vec<i64> = view.shape().iter().map(|&d| d as i64).collect();
     let data = view.data();
     let t = match view.dtype() {
-        Dtype::F32 => Tensor::f_from_slice(
-            &data
+        Dtype::F32 => {
+            let values: Vec<f32> = data
                 .chunks_exact(4)
                 .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect::<Vec<_>>(),
-        )?,
+                .collect();
+            // Every command that loads a checkpoint refuses broken weights here, before a
+            // NaN can reach a prediction, a map or a metric.
+            if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
+                return Err(SegError::checkpoint(
+                    path,
+                    format!("tensor '{name}' holds {bad} values: the weights are broken"),
+                ));
+            }
+            Tensor::f_from_slice(&values)?
+        }
         Dtype::I64 => Tensor::f_from_slice(
             &data
                 .chunks_exact(8)
@@ -261,6 +270,26 @@ fn to_tensor(view: &TensorView<'_>, path: &Path, name: &str) -> Result<Tensor> {
 mod tests {
     use super::*;
     use crate::net::{FLOAT, Mode, tiny};
+
+    /// A checkpoint with a NaN or infinite weight is refused on loading, naming the tensor.
+    #[test]
+    fn non_finite_weights_are_refused_on_loading() {
+        let _torch = crate::torch_test_lock();
+        let dir = tempfile::tempdir().unwrap();
+        let net = ErfNet::new(tiny(4), &Backend::cpu()).unwrap();
+        let name = "decoder.output_conv.bias";
+        for bad in [f64::NAN, f64::INFINITY] {
+            tch::no_grad(|| {
+                let _ = net.var_store().variables()[name].shallow_clone().fill_(bad);
+            });
+            let path = dir.path().join("broken.safetensors");
+            save_checkpoint(&net, &path).unwrap();
+            let err = load_checkpoint(&path, &Backend::cpu())
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(name) && err.contains("broken"), "{err}");
+        }
+    }
 
     /// The metadata map's random order no longer shows in the file.
     #[test]
