@@ -124,6 +124,48 @@ fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
         .collect()
 }
 
+/// The first key (dotted path, in document order) whose value differs between two
+/// configurations, with its value in `then` and in `now`, each cut to a readable length.
+fn first_difference(then: &str, now: &str) -> Option<(String, String, String)> {
+    use serde_yaml_ng::Value;
+    fn walk(path: &str, a: &Value, b: &Value) -> Option<(String, String, String)> {
+        if a == b {
+            return None;
+        }
+        if let (Value::Mapping(ma), Value::Mapping(mb)) = (a, b) {
+            let keys = ma.keys().chain(mb.keys().filter(|k| !ma.contains_key(*k)));
+            for key in keys {
+                let name = key
+                    .as_str()
+                    .map_or_else(|| format!("{key:?}"), str::to_owned);
+                let child = if path.is_empty() {
+                    name
+                } else {
+                    format!("{path}.{name}")
+                };
+                let (va, vb) = (
+                    ma.get(key).unwrap_or(&Value::Null),
+                    mb.get(key).unwrap_or(&Value::Null),
+                );
+                if let Some(found) = walk(&child, va, vb) {
+                    return Some(found);
+                }
+            }
+            return None;
+        }
+        let show = |v: &Value| {
+            let text = serde_yaml_ng::to_string(v)
+                .unwrap_or_default()
+                .trim()
+                .replace('\n', " ");
+            ipp_core::ConfigError::shorten(&text)
+        };
+        Some((path.to_owned(), show(a), show(b)))
+    }
+    let parse = |text: &str| serde_yaml_ng::from_str::<Value>(text).ok();
+    walk("", &parse(then)?, &parse(now)?)
+}
+
 /// Runs (or, with [`OpenMode::Resume`], continues) the experiment in `dir`. Once
 /// `stop` is set (a SIGTERM handler sets it when the cluster is about to kill the
 /// job) the run ends with [`AlError::Stopped`] after its next journal commit.
@@ -141,8 +183,12 @@ pub fn run(
     let mut state = if mode == OpenMode::Resume {
         let state = RunState::load(&dir.state())?;
         if state.config_yaml != yaml {
+            let what = first_difference(&state.config_yaml, yaml).map_or_else(
+                || "another configuration".to_owned(),
+                |(key, then, now)| format!("{key} = {then}, where this resume has {now}"),
+            );
             return Err(AlError::ResumeMismatch(format!(
-                "{} was started with another configuration than {}",
+                "{} was started with {what} (from {} and this command's options)",
                 dir.state().display(),
                 dir.config().display()
             )));

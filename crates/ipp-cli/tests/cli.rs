@@ -1462,7 +1462,13 @@ fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     journal_config(&current.replace("budget: 120.0", "budget: 100.0"));
     fails_with(
         &["run", "-q", "--resume", s(&stopped)],
-        "started with another configuration",
+        "started with planner.budget = 100.0, where this resume has 120.0",
+    );
+    // An option that changes the configuration is named with both values.
+    journal_config(&current);
+    fails_with(
+        &["run", "-q", "--resume", s(&stopped), "--threads", "2"],
+        "network.num_threads = 1, where this resume has 2",
     );
     let older: Vec<&str> = current
         .lines()

@@ -12,7 +12,8 @@ use std::fmt::Debug;
 pub struct ConfigError {
     /// Dotted key path, e.g. `training.lr`.
     pub key: String,
-    /// The offending value as written in Rust debug notation (`-1.0`, `[0, 96]`).
+    /// The offending value as written in Rust debug notation (`-1.0`, `[0, 96]`), cut to
+    /// [`ConfigError::shorten`]'s length.
     pub value: String,
     /// What the value must satisfy.
     pub reason: String,
@@ -22,8 +23,24 @@ impl ConfigError {
     pub fn new(key: impl Into<String>, value: impl Debug, reason: impl Into<String>) -> Self {
         Self {
             key: key.into(),
-            value: format!("{value:?}"),
+            value: Self::shorten(&format!("{value:?}")),
             reason: reason.into(),
+        }
+    }
+
+    /// `text` as an error message quotes it: whole up to 80 characters, else its first 60
+    /// and how long it is, so a pasted blob or a 100,000-digit number does not flood the
+    /// terminal.
+    #[must_use]
+    pub fn shorten(text: &str) -> String {
+        const WHOLE: usize = 80;
+        const KEPT: usize = 60;
+        let length = text.chars().count();
+        if length <= WHOLE {
+            text.to_owned()
+        } else {
+            let kept: String = text.chars().take(KEPT).collect();
+            format!("{kept}... ({length} characters)")
         }
     }
 
@@ -83,6 +100,15 @@ impl<T> WithinSection<T> for Result<T, ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_values_are_cut_in_messages() {
+        let digits = "9".repeat(100_000);
+        let err = ConfigError::new("seed", &digits, "too large");
+        assert!(err.to_string().len() < 200, "{err}");
+        assert!(err.value.ends_with("(100002 characters)"), "{}", err.value);
+        assert_eq!(ConfigError::shorten("[0, 96]"), "[0, 96]");
+    }
 
     #[test]
     fn message_names_the_full_path_and_the_value() {
