@@ -188,7 +188,7 @@ pub fn run(
                 |(key, then, now)| format!("{key} = {then}, where this resume has {now}"),
             );
             return Err(AlError::ResumeMismatch(format!(
-                "{} was started with {what} (from {} and this command's options)",
+                "{} was started with {what} (this resume: {} with its overrides)",
                 dir.state().display(),
                 dir.config().display()
             )));

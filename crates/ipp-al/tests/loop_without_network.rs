@@ -611,7 +611,10 @@ fn resume_refuses_another_configuration_and_leaves_the_journal_alone() {
     let journal = crashed_run(&setup, &root, 2);
     let changed = CONFIG.replace("budget: 40.0", "budget: 50.0");
     let reason = resume_error(&setup, &root, &setup.loop_config(&changed));
-    assert!(reason.contains("another configuration"), "{reason}");
+    assert!(
+        reason.contains("planner.budget = 40.0, where this resume has 50.0"),
+        "{reason}"
+    );
     assert_eq!(read(&root.join("state.json")), journal);
 }
 
