@@ -1629,7 +1629,9 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
 #[test]
 fn sigterm_stops_a_local_sweep_with_its_jobs_and_the_same_command_continues() {
     let tmp = tempfile::tempdir().unwrap();
-    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 120.0"));
+    // Missions long enough that a job signalled after its second step still has steps left
+    // to stop at (with 120 s a job could finish its run before the signal reached it).
+    let cfg = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: 400.0"));
     let sweep = tmp.path().join("sweep");
     let args = sweep_args(&cfg, &sweep, &["--jobs", "2"]);
     let err = sigterm_after_steps(spawn_ipp(&args), &sweep.join("lawnmower/seed_0"), 2);
