@@ -368,10 +368,7 @@ pub fn bench_net(opts: &BenchOptions) -> Result<BenchReport> {
 /// docs/PERFORMANCE.md. The bf16 probe multiplies bf16 tensors, which oneDNN runs on AMX or
 /// AVX512-BF16 where the CPU has them and emulates elsewhere.
 pub fn gemm_peak_gflops(opts: &BenchOptions) -> Result<f64> {
-    if let Some(n) = opts.num_threads {
-        tch::set_num_threads(n as i32);
-    }
-    let device = opts.device.resolve()?;
+    let device = setup(opts)?.1.device;
     let (channels, px): (i64, i64) = if device.is_cuda() {
         (4096, 64)
     } else {
@@ -405,7 +402,7 @@ pub fn gemm_peak_gflops(opts: &BenchOptions) -> Result<f64> {
         drop(tch::no_grad(|| x.f_conv2d::<Tensor>(&w, None, 1, 0, 1, 1))?);
         Ok(())
     })?;
-    let best_s = timing.0.iter().copied().fold(f64::INFINITY, f64::min) * 1e-3;
+    let best_s = timing.named("gemm probe").min_ms * 1e-3;
     Ok(2.0 * (channels * channels * px * px) as f64 * 1e-9 / best_s)
 }
 
