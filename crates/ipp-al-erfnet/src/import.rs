@@ -22,6 +22,10 @@ use serde_yaml_ng::{Mapping, Value};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// The start of every YAML that `ipp config import` writes: how a later import
+/// tells its own earlier output (which `--force` may replace) from a user's file.
+pub const IMPORT_HEADER: &str = "# Imported by `ipp config import`";
+
 /// Side of an original ISPRS Potsdam tile in pixels: the T-RO `resize_factor` divides it.
 const POTSDAM_TILE_PX: f64 = 6000.0;
 
@@ -204,7 +208,7 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
             from: None,
         })?;
     let yaml = format!(
-        "# Imported by `ipp config import` from {} ({layout} layout).\n\
+        "{IMPORT_HEADER} from {} ({layout} layout).\n\
          # Every key not written here takes its default (configs/paper.yaml).\n{body}",
         origin.display()
     );

@@ -9,9 +9,8 @@
 //! others wait for it and then use it.
 
 use crate::ExperimentConfig;
-use fs4::fs_std::FileExt;
 use ipp_al::{AlError, Pair, Progress};
-use ipp_core::fsutil::{OutputDirError, create_output_dir, remove_output_dir};
+use ipp_core::fsutil::{OutputDirError, OutputLock, create_output_dir, remove_output_dir};
 use ipp_seg::save_checkpoint;
 use ipp_world::{
     LabelledSplit, SimulatedCamera, SimulatorConfig, World, WorldKind, generate_dataset, load_split,
@@ -45,24 +44,6 @@ pub(crate) fn short_hex(hash: &[u8]) -> String {
     hash.iter().take(6).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Holds the exclusive lock on `dir`'s hidden sibling `.<entry>.lock` (created if
-/// absent) until dropped, waiting while another process holds it.
-fn lock_entry(dir: &Path) -> Result<std::fs::File, AlError> {
-    let name = dir.file_name().unwrap_or_default().to_string_lossy();
-    let path = dir.with_file_name(format!(".{name}.lock"));
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
-    }
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(|e| AlError::io(&path, e))?;
-    file.lock_exclusive().map_err(|e| AlError::io(&path, e))?;
-    Ok(file)
-}
-
 /// Builds `dir` with `build` into a sibling temporary folder, then renames it, under
 /// the entry's lock. Both are marked output folders, so only folders this tool made
 /// are ever replaced.
@@ -74,7 +55,7 @@ fn build_once(
     if dir.join(marker).exists() {
         return Ok(());
     }
-    let _lock = lock_entry(dir)?;
+    let _lock = OutputLock::acquire(dir).map_err(|e| AlError::io(dir, e))?;
     // The process that held the lock before may have built it.
     if dir.join(marker).exists() {
         return Ok(());
@@ -83,7 +64,10 @@ fn build_once(
     let tmp = dir.with_extension(format!("tmp{}", std::process::id()));
     remove_output_dir(&tmp)?;
     create_output_dir(&tmp, "cache")?;
-    build(&tmp)?;
+    if let Err(e) = build(&tmp) {
+        let _ = remove_output_dir(&tmp);
+        return Err(e);
+    }
     // A process that does not take the lock (an older build of this tool, a
     // filesystem without locks) may have finished first: keep its entry, which a
     // reader may be using, and drop ours.

@@ -18,8 +18,9 @@
 //! ```
 
 use crate::AlError;
-use fs4::fs_std::FileExt;
-use ipp_core::fsutil::{create_output_dir, remove_output_dir};
+use ipp_core::fsutil::{
+    OutputLock, check_removable, create_output_dir, remove_abandoned_temps, remove_output_dir,
+};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -37,55 +38,59 @@ pub enum OpenMode {
 }
 
 /// Paths of a run folder, held open: while a `RunDir` (or a clone) lives, this
-/// process holds the exclusive lock on the folder's hidden sibling `.<name>.lock`, so
-/// a second process (a duplicate sweep job, a resume while the run still goes on)
-/// cannot write the same run.
+/// process holds the folder's [`OutputLock`] (keyed on its canonical path, so a
+/// symbolic link to it is the same run), and a second process (a duplicate sweep
+/// job, a resume while the run still goes on) cannot write the same run.
 #[derive(Debug, Clone)]
 pub struct RunDir {
     root: PathBuf,
-    _lock: Arc<fs::File>,
+    _lock: Arc<OutputLock>,
 }
 
-/// Takes the lock of run folder `root` without waiting.
-fn lock_run(root: &Path) -> Result<fs::File, AlError> {
-    let name = root.file_name().unwrap_or_default().to_string_lossy();
-    let path = root.with_file_name(format!(".{name}.lock"));
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent).map_err(|e| AlError::io(parent, e))?;
+/// Why `root` cannot be opened in `mode`, judged from the folder as it is now.
+fn refusal(root: &Path, mode: OpenMode) -> Result<(), AlError> {
+    match mode {
+        OpenMode::New => {
+            let non_empty = root.is_dir()
+                && fs::read_dir(root)
+                    .map_err(|e| AlError::io(root, e))?
+                    .next()
+                    .is_some();
+            if non_empty || (root.exists() && !root.is_dir()) {
+                return Err(AlError::RunExists(root.to_path_buf()));
+            }
+        }
+        OpenMode::Force => {
+            check_removable(root)?;
+        }
+        OpenMode::Resume if !root.join("state.json").is_file() => {
+            return Err(AlError::NothingToResume(root.to_path_buf()));
+        }
+        OpenMode::Resume => {}
     }
-    let file = fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(|e| AlError::io(&path, e))?;
-    match file.try_lock_exclusive() {
-        Ok(true) => Ok(file),
-        Ok(false) => Err(AlError::RunInUse(root.to_path_buf())),
-        Err(e) => Err(AlError::io(&path, e)),
-    }
+    Ok(())
 }
 
 impl RunDir {
-    /// Opens `root` according to `mode`, taking its lock first; see [`OpenMode`].
+    /// Opens `root` according to `mode`, under its lock; see [`OpenMode`]. A refused
+    /// folder is left as it was, without a lock file beside it. Resuming removes the
+    /// temporary files that a killed writer of the run left.
     pub fn open(root: &Path, mode: OpenMode) -> Result<Self, AlError> {
-        let lock = lock_run(root)?;
-        let non_empty = root.is_dir()
-            && fs::read_dir(root)
-                .map_err(|e| AlError::io(root, e))?
-                .next()
-                .is_some();
+        refusal(root, mode)?;
+        let lock = OutputLock::try_acquire(root)
+            .map_err(|e| AlError::io(root, e))?
+            .ok_or_else(|| AlError::RunInUse(root.to_path_buf()))?;
+        // The process that held the lock may have changed the folder meanwhile.
+        refusal(root, mode)?;
         match mode {
-            OpenMode::New if non_empty => return Err(AlError::RunExists(root.to_path_buf())),
             OpenMode::New => create_output_dir(root, "run")?,
             OpenMode::Force => {
                 remove_output_dir(root)?;
                 create_output_dir(root, "run")?;
             }
-            OpenMode::Resume if !root.join("state.json").is_file() => {
-                return Err(AlError::NothingToResume(root.to_path_buf()));
+            OpenMode::Resume => {
+                remove_abandoned_temps(root).map_err(|e| AlError::io(root, e))?;
             }
-            OpenMode::Resume => {}
         }
         Ok(Self {
             root: root.to_path_buf(),
@@ -194,15 +199,47 @@ mod tests {
         fs::write(dir.state(), "{}").unwrap();
         let clone = dir.clone();
         drop(dir);
-        for mode in [OpenMode::New, OpenMode::Force, OpenMode::Resume] {
+        for mode in [OpenMode::Force, OpenMode::Resume] {
             let err = RunDir::open(&root, mode).unwrap_err();
             assert!(matches!(err, AlError::RunInUse(_)), "{mode:?}: {err}");
             assert!(err.to_string().contains("in use by another ipp process"));
         }
+        // Through a symbolic link it is the same run.
+        let link = tmp.path().join("link");
+        std::os::unix::fs::symlink(&root, &link).unwrap();
+        let err = RunDir::open(&link, OpenMode::Resume).unwrap_err();
+        assert!(matches!(err, AlError::RunInUse(_)), "{err}");
         assert!(clone.state().is_file(), "Force deleted nothing");
         drop(clone);
-        assert!(RunDir::open(&root, OpenMode::Resume).is_ok());
-        assert!(tmp.path().join(".run.lock").is_file());
+        assert!(RunDir::open(&link, OpenMode::Resume).is_ok());
+        assert!(tmp.path().join(".run.lock").is_file() && !tmp.path().join(".link.lock").exists());
+    }
+
+    #[test]
+    fn a_refused_folder_gets_no_lock_and_resume_clears_temporaries() {
+        let tmp = tempfile::tempdir().unwrap();
+        let absent = tmp.path().join("absent");
+        assert!(RunDir::open(&absent, OpenMode::Resume).is_err());
+        let users = tmp.path().join("users");
+        fs::create_dir_all(&users).unwrap();
+        fs::write(users.join("data.csv"), "1").unwrap();
+        assert!(RunDir::open(&users, OpenMode::New).is_err());
+        assert!(RunDir::open(&users, OpenMode::Force).is_err());
+        let names: Vec<_> = fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["users"], "no lock file, no folder");
+
+        let root = tmp.path().join("run");
+        let dir = RunDir::open(&root, OpenMode::New).unwrap();
+        fs::write(dir.state(), "{}").unwrap();
+        let killed = dir.mission(0).join(".poses.npy.tmp4242");
+        fs::create_dir_all(killed.parent().unwrap()).unwrap();
+        fs::write(&killed, "half").unwrap();
+        drop(dir);
+        RunDir::open(&root, OpenMode::Resume).unwrap();
+        assert!(!killed.exists() && root.join("state.json").is_file());
     }
 
     #[test]

@@ -8,7 +8,7 @@ use ipp_bench::growth::{GrowthConfig, bench_growth};
 use ipp_bench::net::{BenchOptions, McTiming, bench_mc_samples};
 use ipp_bench::novelty::{NoveltyBenchConfig, bench_novelty};
 use ipp_bench::plan::{BenchConfig, BenchScale, FlownMission, bench_plan_with};
-use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir, write_atomic};
+use ipp_core::fsutil::{open_output_dir, write_atomic};
 use ipp_core::{Camera, Palette};
 use std::path::{Path, PathBuf};
 
@@ -308,29 +308,6 @@ fn bench_net(args: &NetArgs) -> Result<()> {
     Ok(())
 }
 
-/// Makes `dir` a fresh output folder of kind `kind`, as `ipp run --out` does: absent or
-/// empty, or with `force` a folder this tool made (anything else is refused). Checked
-/// before any work.
-fn open_output(dir: &Path, kind: &str, force: bool) -> Result<()> {
-    let non_empty = dir.is_dir()
-        && std::fs::read_dir(dir)
-            .with_context(|| format!("cannot read {}", dir.display()))?
-            .next()
-            .is_some();
-    if non_empty && !force {
-        anyhow::bail!(
-            "{} is not empty: choose another folder, or pass --force to replace an earlier output of this tool there",
-            dir.display()
-        );
-    }
-    if force {
-        check_removable(dir)?;
-        remove_output_dir(dir)?;
-    }
-    create_output_dir(dir, kind)?;
-    Ok(())
-}
-
 /// Writes one planner's flight as a run's mission folder: maps, poses, path plot.
 fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Result<()> {
     let dir = out.join(mission.planner.name());
@@ -358,7 +335,7 @@ fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Resu
 
 fn bench_plan(cfg: &BenchConfig, json: bool, out: Option<&Path>, force: bool) -> Result<()> {
     if let Some(out) = out {
-        open_output(out, "bench", force)?;
+        open_output_dir(out, "bench", force)?;
     }
     let camera = Camera::new(&cfg.sensor)?;
     let report = bench_plan_with(cfg, |mission| -> Result<()> {
@@ -402,7 +379,7 @@ fn bench_growth_cmd(args: &GrowthArgs) -> Result<()> {
         anyhow::bail!("--populations: {p} is too small (CMA-ES needs at least 2)");
     }
     if let Some(out) = &args.out {
-        open_output(out, "bench", args.force)?;
+        open_output_dir(out, "bench", args.force)?;
     }
     let report = bench_growth(&cfg)?;
     let opts = BenchOptions {

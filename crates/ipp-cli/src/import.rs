@@ -1,9 +1,11 @@
 //! `ipp config import` and `ipp checkpoint import`: the reference's configurations and
 //! released weights in our formats.
 
+use crate::network::claim_checkpoint_out;
 use crate::studies::parse_variant;
 use anyhow::{Context, Result, bail};
-use ipp_al_erfnet::import::{NetworkFile, import_file};
+use ipp_al_erfnet::import::{IMPORT_HEADER, NetworkFile, import_file};
+use ipp_core::fsutil::claim_output_file;
 use ipp_seg::{DropoutVariant, LightningImport, import_lightning_checkpoint, venv_python};
 use std::path::{Path, PathBuf};
 
@@ -18,6 +20,9 @@ pub enum ConfigCommand {
         /// Where to write our YAML (default: standard output).
         #[arg(long, short)]
         out: Option<PathBuf>,
+        /// Replace an earlier import at --out (never a file this tool did not write).
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -32,6 +37,9 @@ pub enum CheckpointCommand {
         /// Where to write the safetensors checkpoint.
         #[arg(long, short)]
         out: PathBuf,
+        /// Replace an earlier checkpoint of this tool at --out (never another file).
+        #[arg(long)]
+        force: bool,
         /// Channel multiplier of the network in the file (1.0 = the paper's ERFNet).
         #[arg(long, default_value_t = 1.0)]
         width: f64,
@@ -49,9 +57,19 @@ pub enum CheckpointCommand {
 }
 
 pub fn config(command: &ConfigCommand) -> Result<()> {
-    let ConfigCommand::Import { file, out } = command;
-    if out.as_deref().is_some_and(|o| same_file(o, file)) {
-        bail!("--out {} is the input file: choose another", file.display());
+    let ConfigCommand::Import { file, out, force } = command;
+    if let Some(out) = out {
+        if same_file(out, file) {
+            bail!("--out {} is the input file: choose another", file.display());
+        }
+        claim_output_file(out, *force, |p| {
+            let text = std::fs::read_to_string(p).unwrap_or_default();
+            if text.starts_with(IMPORT_HEADER) {
+                Ok(())
+            } else {
+                Err(format!("its first line is not '{IMPORT_HEADER} ...'"))
+            }
+        })?;
     }
     let cwd = std::env::current_dir().context("the working directory")?;
     let im = import_file(file, &cwd)?;
@@ -100,11 +118,13 @@ pub fn checkpoint(command: &CheckpointCommand) -> Result<()> {
     let CheckpointCommand::Import {
         file,
         out,
+        force,
         width,
         epistemic_version,
         dropout_prob,
         allow_pickle,
     } = command;
+    claim_checkpoint_out(out, *force)?;
     let settings = LightningImport {
         width_multiplier: *width,
         epistemic_version: *epistemic_version,

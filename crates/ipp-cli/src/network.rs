@@ -4,7 +4,7 @@ use crate::{ConfigArg, Overrides, PrecisionArg, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use image::{GrayImage, Rgb, RgbImage};
 use ipp_al_erfnet::ExperimentConfig;
-use ipp_core::fsutil::write_png;
+use ipp_core::fsutil::{claim_output_dir, claim_output_file, open_output_dir, write_png};
 use ipp_core::{Palette, Segmenter};
 use ipp_seg::{BayesianSegmenter, evaluate, finetune_network, save_checkpoint};
 use ipp_world::SimulatorConfig;
@@ -20,6 +20,9 @@ pub struct PretrainArgs {
     /// Where to write the checkpoint (safetensors).
     #[arg(long, short)]
     out: PathBuf,
+    /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -37,6 +40,9 @@ pub struct TrainArgs {
     /// Where to write the fine-tuned checkpoint.
     #[arg(long, short)]
     out: PathBuf,
+    /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -61,6 +67,9 @@ pub struct EvalArgs {
     /// Folder for metrics.json and confusion.png.
     #[arg(long, short)]
     out: Option<PathBuf>,
+    /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -82,6 +91,9 @@ pub struct PredictArgs {
     /// Output folder: segmentation.png, uncertainty.png, uncertainty.npy.
     #[arg(long, short)]
     out: PathBuf,
+    /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
+    #[arg(long)]
+    force: bool,
 }
 
 /// A split of `dataset`, its label colours read with the palette of `world`; label
@@ -98,7 +110,22 @@ fn split(
     Ok(loaded.pairs)
 }
 
+/// Refuses `path` as the `--out` of a command that writes a checkpoint unless it is
+/// absent or, with `force`, a checkpoint this tool wrote; checked before any work.
+pub(crate) fn claim_checkpoint_out(path: &Path, force: bool) -> Result<()> {
+    claim_output_file(path, force, |p| {
+        ipp_seg::read_architecture(p).map(drop).map_err(|_| {
+            format!(
+                "it is not a checkpoint of this tool (no '{}' entry in a safetensors header)",
+                ipp_seg::ARCHITECTURE_KEY
+            )
+        })
+    })?;
+    Ok(())
+}
+
 pub fn pretrain(args: &PretrainArgs) -> Result<()> {
+    claim_checkpoint_out(&args.out, args.force)?;
     let cfg = args.config.load(&Overrides {
         precision: args.precision.precision,
         ..Overrides::default()
@@ -124,6 +151,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
 }
 
 pub fn train(args: &TrainArgs) -> Result<()> {
+    claim_checkpoint_out(&args.out, args.force)?;
     let cfg = args.config.load(&Overrides {
         precision: args.precision.precision,
         ..Overrides::default()
@@ -197,6 +225,9 @@ fn segmenter(
 }
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
+    if let Some(out) = &args.out {
+        claim_output_dir(out, args.force)?;
+    }
     let (cfg, palette, mut seg) =
         segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
     let pairs = split(&args.dataset, &args.split, &cfg.simulator)?;
@@ -222,7 +253,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         e.mean_uncertainty_correct, e.mean_uncertainty_wrong
     );
     if let Some(out) = &args.out {
-        std::fs::create_dir_all(out)?;
+        open_output_dir(out, "eval", args.force)?;
         r.write_json(&out.join("metrics.json"))?;
         let names: Vec<String> = palette.entries().iter().map(|e| e.name.clone()).collect();
         ipp_metrics::plot::write_confusion_png(
@@ -236,13 +267,14 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
 }
 
 pub fn predict(args: &PredictArgs) -> Result<()> {
+    claim_output_dir(&args.out, args.force)?;
     let (_, palette, mut seg) =
         segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
     let image = image::open(&args.image)
         .with_context(|| format!("reading {}", args.image.display()))?
         .to_rgb8();
     let pred = seg.segment(&image)?;
-    std::fs::create_dir_all(&args.out)?;
+    open_output_dir(&args.out, "prediction", args.force)?;
     let classes = pred.argmax();
     let (h, w) = pred.dim();
     let classes = GrayImage::from_fn(w as u32, h as u32, |x, y| {

@@ -35,6 +35,7 @@ pub mod fsutil;
 mod geometry;
 mod grid;
 pub mod measure;
+pub mod memory;
 mod palette;
 mod sat;
 mod sensing;

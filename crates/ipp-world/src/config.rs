@@ -21,6 +21,9 @@ pub enum WorldKind {
     Synthetic,
 }
 
+/// The longest side, in pixels, of a world and of any image this tool reads.
+pub const MAX_IMAGE_SIDE: u32 = 1 << 16;
+
 /// The `simulator` section (reference keys `name`, `gsd`, `world_range`, `sensor`,
 /// `potsdam.*`). Unlike the reference, `gsd`, `world_range` and `sensor` sit once at
 /// this level instead of inside each world's section.
@@ -111,7 +114,9 @@ impl SimulatorConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("gsd", self.gsd)?;
         ensure(
-            self.world_range.iter().all(|v| (1..=1 << 16).contains(v)),
+            self.world_range
+                .iter()
+                .all(|&v| (1..=MAX_IMAGE_SIDE as usize).contains(&v)),
             "world_range",
             self.world_range,
             "both sizes must lie in 1..=65536 px",

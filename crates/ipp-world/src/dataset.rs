@@ -10,7 +10,10 @@ use crate::config::{DatasetConfig, SplitAxis};
 use crate::image_io::{read_labels_any, read_rgb, write_png_rgb};
 use crate::{Result, SimulatedCamera, WorldError};
 use image::{GrayImage, RgbImage};
-use ipp_core::fsutil::{check_removable, create_output_dir, remove_output_dir, write_atomic_bytes};
+use ipp_core::fsutil::{
+    claim_output_dir, create_output_dir, remove_output_dir, write_atomic_bytes,
+};
+use ipp_core::memory::check_fits_in_memory;
 use ipp_core::{ConfigError, Palette, Pose, Rect, WithinSection};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -114,6 +117,39 @@ pub fn split_areas(
     Ok(out)
 }
 
+/// Refuses counts that cannot make a dataset: more images in a split than its band has
+/// distinct camera positions at the world's resolution, or more pairs than fit in the
+/// memory available now (training and evaluation load a dataset whole).
+fn check_counts(camera: &SimulatedCamera, cfg: &DatasetConfig, splits: &[SplitArea]) -> Result<()> {
+    let gsd = camera.world().gsd();
+    for split in splits {
+        let valid = camera
+            .camera()
+            .valid_positions(&split.area, cfg.altitude, 0.0);
+        let along = |len: f64| (len.max(0.0) / gsd).floor() as u128 + 1;
+        let positions = along(valid.x1 - valid.x0) * along(valid.y1 - valid.y0);
+        if split.count as u128 > positions {
+            return Err(ConfigError::new(
+                format!("dataset.counts.{}", split.name),
+                split.count,
+                format!(
+                    "its band holds only {positions} distinct camera positions at the world's {gsd} m/px"
+                ),
+            )
+            .into());
+        }
+    }
+    let [w, h] = camera.camera().resolution();
+    let images: usize = splits.iter().map(|s| s.count).sum();
+    // An RGB image and its one-channel label.
+    let bytes = images as u64 * (w * h * 4) as u64;
+    check_fits_in_memory(
+        &format!("loading {images} image pairs of {w} x {h} px"),
+        bytes,
+    )
+    .map_err(|reason| ConfigError::new("dataset.counts", images, reason).into())
+}
+
 /// Renders the dataset into `out_dir`. Poses are uniform over the positions whose
 /// footprint stays inside the split's band. Refuses a non-empty `out_dir` unless
 /// `force`, and even then replaces only a folder this tool created (see
@@ -128,18 +164,9 @@ pub fn generate_dataset(
 ) -> Result<SplitSummary> {
     let world = camera.world();
     let splits = split_areas(&world.extent(), camera.camera(), cfg)?;
-    let non_empty = out_dir.exists()
-        && std::fs::read_dir(out_dir)
-            .map_err(WorldError::io(out_dir))?
-            .next()
-            .is_some();
-    if non_empty && !force {
-        return Err(WorldError::NotEmpty {
-            path: out_dir.to_owned(),
-        });
-    }
+    check_counts(camera, cfg, &splits)?;
     // Refuse a folder that is not ours before rendering anything.
-    check_removable(out_dir)?;
+    claim_output_dir(out_dir, force)?;
     let tmp = temp_sibling(out_dir);
     remove_output_dir(&tmp)?;
     create_output_dir(&tmp, "dataset")?;
@@ -294,14 +321,19 @@ mod tests {
     use crate::config::{SplitCounts, SplitFractions};
     use image::{Luma, Rgb};
     use ipp_core::CameraConfig;
+    use ipp_core::fsutil::OutputDirError;
     use std::sync::Arc;
 
     /// 120 m x 30 m world at 0.5 m/px whose red channel encodes the column, so
     /// each image reveals which band it came from.
-    fn camera() -> SimulatedCamera {
+    fn world() -> Arc<World> {
         let rgb = RgbImage::from_fn(240, 60, |x, _| Rgb([x as u8, 0, 0]));
         let labels = GrayImage::from_fn(240, 60, |x, _| Luma([1 + (x / 80) as u8]));
-        let world = Arc::new(World::new(rgb, labels, 0.5, Palette::potsdam()).unwrap());
+        Arc::new(World::new(rgb, labels, 0.5, Palette::potsdam()).unwrap())
+    }
+
+    fn camera() -> SimulatedCamera {
+        let world = world();
         let cfg = CameraConfig {
             resolution: [8, 8],
             angle: [45.0, 45.0],
@@ -400,6 +432,48 @@ mod tests {
     }
 
     #[test]
+    fn counts_beyond_the_band_or_the_memory_are_refused_before_any_file() {
+        let cam = camera();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("ds");
+        let mut huge = cfg();
+        huge.counts.test_set = 1_000_000_000_000;
+        let err = generate_dataset(&cam, &huge, &out, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("dataset.counts.test_set") && err.contains("distinct camera positions"),
+            "{err}"
+        );
+        // The test world's bands hold few positions, so the memory check is seen with
+        // a camera whose images are large.
+        let big = SimulatedCamera::new(
+            world(),
+            &CameraConfig {
+                resolution: [8192, 8192],
+                angle: [45.0, 45.0],
+                ..CameraConfig::default()
+            },
+        )
+        .unwrap();
+        let mut many = cfg();
+        many.altitude = 1e-3;
+        many.counts.training_set = 5_000;
+        let err = generate_dataset(&big, &many, &out, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("loading 5008 image pairs of 8192 x 8192 px needs"),
+            "{err}"
+        );
+        assert_eq!(
+            std::fs::read_dir(tmp.path()).unwrap().count(),
+            0,
+            "nothing written"
+        );
+    }
+
+    #[test]
     fn force_replaces_only_a_dataset_this_tool_wrote() {
         let cam = camera();
         let tmp = tempfile::tempdir().unwrap();
@@ -407,7 +481,10 @@ mod tests {
         std::fs::create_dir_all(&out).unwrap();
         std::fs::write(out.join("keep.txt"), "x").unwrap();
         let err = generate_dataset(&cam, &cfg(), &out, false).unwrap_err();
-        assert!(matches!(err, WorldError::NotEmpty { .. }), "{err}");
+        assert!(
+            matches!(err, WorldError::OutputDir(OutputDirError::NotEmpty { .. })),
+            "{err}"
+        );
         let err = generate_dataset(&cam, &cfg(), &out, true).unwrap_err();
         assert!(err.to_string().contains("refusing to delete"), "{err}");
         assert!(

@@ -10,6 +10,8 @@ use std::path::PathBuf;
 pub enum WorldError {
     #[error("{what} not found: {}", path.display())]
     MissingFile { what: &'static str, path: PathBuf },
+    #[error("{}: {reason}", path.display())]
+    TooLarge { path: PathBuf, reason: String },
     #[error("cannot access {}: {cause}", path.display())]
     Io {
         path: PathBuf,
@@ -54,8 +56,6 @@ pub enum WorldError {
         path: PathBuf,
         cause: serde_yaml_ng::Error,
     },
-    #[error("output folder {} is not empty (pass force to overwrite it)", path.display())]
-    NotEmpty { path: PathBuf },
     #[error(transparent)]
     OutputDir(#[from] OutputDirError),
     #[error(transparent)]

@@ -1,14 +1,18 @@
 //! Reading and writing the images of worlds and datasets: RGB images, label images
 //! (palette colours or class indices) and fast PNGs.
 
-use crate::config::AnnoFormat;
+use crate::config::{AnnoFormat, MAX_IMAGE_SIDE};
 use crate::{Result, WorldError};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
-use image::{GrayImage, ImageEncoder, RgbImage};
+use image::{GrayImage, ImageDecoder, ImageEncoder, RgbImage};
 use ipp_core::Palette;
 use ipp_core::fsutil::write_atomic_with;
+use ipp_core::memory::check_fits_in_memory;
 use std::path::Path;
 
+/// Decodes an image of up to [`MAX_IMAGE_SIDE`] px a side, as large as the memory
+/// available now allows (the image crate's default 512 MiB cap would refuse a valid
+/// 14,000 px orthomosaic); a larger one is refused before decoding, naming its size.
 pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::DynamicImage> {
     if !path.is_file() {
         return Err(WorldError::MissingFile {
@@ -16,12 +20,28 @@ pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::Dynam
             path: path.to_owned(),
         });
     }
-    image::ImageReader::open(path)
+    let mut reader = image::ImageReader::open(path)
         .map_err(WorldError::io(path))?
         .with_guessed_format()
-        .map_err(WorldError::io(path))?
-        .decode()
-        .map_err(WorldError::image(path))
+        .map_err(WorldError::io(path))?;
+    reader.no_limits();
+    let decoder = reader.into_decoder().map_err(WorldError::image(path))?;
+    let (width, height) = decoder.dimensions();
+    let too_large = |reason: String| WorldError::TooLarge {
+        path: path.to_owned(),
+        reason,
+    };
+    if width.max(height) > MAX_IMAGE_SIDE {
+        return Err(too_large(format!(
+            "{width} x {height} px: a side exceeds the {MAX_IMAGE_SIDE} px this tool reads"
+        )));
+    }
+    check_fits_in_memory(
+        &format!("decoding this {width} x {height} px {what}"),
+        decoder.total_bytes(),
+    )
+    .map_err(too_large)?;
+    image::DynamicImage::from_decoder(decoder).map_err(WorldError::image(path))
 }
 
 pub(crate) fn read_rgb(path: &Path, what: &'static str) -> Result<RgbImage> {
@@ -146,5 +166,36 @@ mod tests {
         assert_eq!(small.as_raw(), &vec![0, 5, 0, 5, 0, 5]);
         let big = resize_nearest(&src, 12, 1);
         assert!(big.as_raw().iter().all(|v| *v == 0 || *v == 5));
+    }
+
+    /// Above the image crate's default 512 MiB cap but within `world_range`: decoded.
+    /// Over the side limit: refused from the header, naming the size.
+    #[test]
+    fn large_images_decode_up_to_the_side_limit() {
+        let tmp = tempfile::tempdir().unwrap();
+        let big = tmp.path().join("ortho.png");
+        let side = 24_000; // 576 MB as 8-bit grey
+        let fast = |path: &Path, img: &GrayImage| {
+            let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+            PngEncoder::new_with_quality(file, CompressionType::Fast, PngFilter::NoFilter)
+                .write_image(
+                    img.as_raw(),
+                    img.width(),
+                    img.height(),
+                    image::ExtendedColorType::L8,
+                )
+                .unwrap();
+        };
+        fast(&big, &GrayImage::new(side, side));
+        let img = open_image(&big, "orthomosaic").unwrap();
+        assert_eq!((img.width(), img.height()), (side, side));
+        drop(img);
+        let wide = tmp.path().join("wide.png");
+        fast(&wide, &GrayImage::new(MAX_IMAGE_SIDE + 1, 1));
+        let err = open_image(&wide, "orthomosaic").unwrap_err().to_string();
+        assert!(
+            err.contains("wide.png") && err.contains("65537 x 1 px") && err.contains("65536"),
+            "{err}"
+        );
     }
 }

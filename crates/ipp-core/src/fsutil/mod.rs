@@ -3,6 +3,10 @@
 //! every folder the tool may later delete (`--force`, stale temporary folders) is
 //! created and removed through here, so it only ever deletes folders it made.
 
+mod lock;
+
+pub use lock::{OutputLock, remove_abandoned_temps};
+
 use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -19,7 +23,21 @@ pub enum OutputDirError {
         path.display()
     )]
     NotOurs { path: PathBuf },
-    #[error("cannot remove or create output folder {}: {cause}", path.display())]
+    #[error(
+        "{} is not empty: choose another folder, or pass --force to replace an earlier output of this tool there",
+        path.display()
+    )]
+    NotEmpty { path: PathBuf },
+    #[error(
+        "{} already exists: choose another path, or pass --force to replace an earlier output of this tool",
+        path.display()
+    )]
+    FileExists { path: PathBuf },
+    #[error("refusing to replace {}: {what}, so this tool did not write it", path.display())]
+    FileNotOurs { path: PathBuf, what: String },
+    #[error("{} is a folder: give the path of a file", path.display())]
+    NotAFile { path: PathBuf },
+    #[error("cannot read, create or remove output {}: {cause}", path.display())]
     Io { path: PathBuf, cause: io::Error },
 }
 
@@ -66,6 +84,64 @@ pub fn check_removable(dir: &Path) -> Result<bool, OutputDirError> {
             path: dir.to_owned(),
         })
     }
+}
+
+/// Refuses `dir` as the output folder of a command unless it is absent or empty, or,
+/// with `force`, a folder [`remove_output_dir`] may replace: the rule of every command
+/// that writes a folder, checked before any work. Creates nothing.
+pub fn claim_output_dir(dir: &Path, force: bool) -> Result<(), OutputDirError> {
+    if force {
+        check_removable(dir)?;
+        return Ok(());
+    }
+    let non_empty = dir.is_dir()
+        && fs::read_dir(dir)
+            .map_err(OutputDirError::io(dir))?
+            .next()
+            .is_some();
+    if non_empty || (dir.exists() && !dir.is_dir()) {
+        return Err(OutputDirError::NotEmpty {
+            path: dir.to_owned(),
+        });
+    }
+    Ok(())
+}
+
+/// [`claim_output_dir`], then makes `dir` a fresh, empty output folder of `kind`
+/// (an earlier output of this tool there is deleted).
+pub fn open_output_dir(dir: &Path, kind: &str, force: bool) -> Result<(), OutputDirError> {
+    claim_output_dir(dir, force)?;
+    remove_output_dir(dir)?;
+    create_output_dir(dir, kind)
+}
+
+/// Refuses `path` as an output file unless it is absent or, with `force`, a file
+/// this tool wrote: `written_here` says why it is not one (`Err(what it is)`), e.g.
+/// by the header a checkpoint or an imported YAML of this tool carries. Checked
+/// before any work; the file is then written with [`write_atomic`].
+pub fn claim_output_file(
+    path: &Path,
+    force: bool,
+    written_here: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), OutputDirError> {
+    let meta = match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        other => other.map_err(OutputDirError::io(path))?,
+    };
+    if meta.is_dir() {
+        return Err(OutputDirError::NotAFile {
+            path: path.to_owned(),
+        });
+    }
+    if !force {
+        return Err(OutputDirError::FileExists {
+            path: path.to_owned(),
+        });
+    }
+    written_here(path).map_err(|what| OutputDirError::FileNotOurs {
+        path: path.to_owned(),
+        what,
+    })
 }
 
 /// Deletes `dir` with everything in it, but only when it is empty or marked by
