@@ -115,6 +115,10 @@ impl Learner for ErfnetLearner {
         }
     }
 
+    fn ignore_class(&self) -> Option<u8> {
+        Some(self.training.ignore_index)
+    }
+
     fn precision(&self) -> String {
         let bf16 = self.segmenter.net().backend().bf16;
         if bf16 { "bf16" } else { "f32" }.to_owned()

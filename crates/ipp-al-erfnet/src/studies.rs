@@ -806,6 +806,10 @@ mod tests {
             "a learner scored by its training seed".into()
         }
 
+        fn ignore_class(&self) -> Option<u8> {
+            Some(0)
+        }
+
         fn precision(&self) -> String {
             "none".into()
         }

@@ -63,6 +63,40 @@ struct RunStore<'a> {
     stop: &'a AtomicBool,
 }
 
+impl RunStore<'_> {
+    /// Adds the digest of `path`, just written, to the journal's next commit.
+    fn record(&mut self, path: &Path) -> Result<(), AlError> {
+        record_file(self.state, self.dir, path)
+    }
+}
+
+/// Records the digest of the run folder's file `path` in `state` (see
+/// [`RunState::files`]).
+fn record_file(state: &mut RunState, dir: &RunDir, path: &Path) -> Result<(), AlError> {
+    let relative = path.strip_prefix(dir.root()).unwrap_or(path);
+    state.record_file(&relative.to_string_lossy(), path)
+}
+
+/// Records the digests of the checkpoint files of `mission` (an ensemble writes one
+/// per member beside the first).
+fn record_models(state: &mut RunState, dir: &RunDir, mission: usize) -> Result<(), AlError> {
+    let model = dir.model(mission);
+    let folder = model.parent().unwrap_or(dir.root());
+    let stem = format!("mission_{mission:02}.");
+    let entries = std::fs::read_dir(folder).map_err(|e| AlError::io(folder, e))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| AlError::io(folder, e))?;
+        let name = entry.file_name();
+        let ours = name
+            .to_str()
+            .is_some_and(|n| n.starts_with(&stem) && n.ends_with(".safetensors"));
+        if ours {
+            record_file(state, dir, &entry.path())?;
+        }
+    }
+    Ok(())
+}
+
 impl MissionStore for RunStore<'_> {
     fn store_pair(
         &mut self,
@@ -72,7 +106,9 @@ impl MissionStore for RunStore<'_> {
     ) -> Result<(), AlError> {
         let (image_path, label_path) = self.dir.pair(index);
         write_png(&image_path, image).map_err(|e| AlError::io(&image_path, e))?;
-        write_png(&label_path, label).map_err(|e| AlError::io(&label_path, e))
+        write_png(&label_path, label).map_err(|e| AlError::io(&label_path, e))?;
+        self.record(&image_path)?;
+        self.record(&label_path)
     }
 
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
@@ -86,7 +122,8 @@ impl MissionStore for RunStore<'_> {
         image: &RgbImage,
     ) -> Result<(), AlError> {
         let path = self.dir.stream(mission, index);
-        write_png(&path, image).map_err(|e| AlError::io(&path, e))
+        write_png(&path, image).map_err(|e| AlError::io(&path, e))?;
+        self.record(&path)
     }
 
     fn load_stream(&self, mission: usize, index: usize) -> Result<RgbImage, AlError> {
@@ -181,7 +218,7 @@ pub fn run(
     let yaml = cfg.yaml;
     let about_learner = learner.describe();
     let mut state = if mode == OpenMode::Resume {
-        let state = RunState::load(&dir.state())?;
+        let state = RunState::load_unsealed(&dir.state())?;
         if state.config_yaml != yaml {
             let what = first_difference(&state.config_yaml, yaml).map_or_else(
                 || "another configuration".to_owned(),
@@ -193,11 +230,14 @@ pub fn run(
                 dir.config().display()
             )));
         }
+        state.check_budgets(cfg.planner.budget, &cfg.planner.uav_specifications)?;
+        state.check_seal(&dir.state())?;
+        state.verify_files(dir.root())?;
         state
     } else {
         write_atomic(&dir.config(), |w| w.write_all(yaml.as_bytes()))
             .map_err(|e| AlError::io(&dir.config(), e))?;
-        let state = RunState::new(yaml.to_owned());
+        let mut state = RunState::new(yaml.to_owned());
         state.commit(&dir.state())?;
         state
     };
@@ -324,10 +364,20 @@ pub fn run(
             "mission {mission}: retraining on {labelled} labelled images"
         ));
         let pairs = load_pairs(dir, labelled)?;
+        if let Some(ignore) = learner.ignore_class() {
+            let trainable = |(_, label): &crate::Pair| label.iter().any(|&c| c != ignore);
+            if !pairs[first_pair..].iter().any(trainable) {
+                progress.warn(&format!(
+                    "mission {mission}: its {} labels hold no trainable pixel (all class {ignore}, which training ignores): this retraining learns nothing new",
+                    labelled - first_pair
+                ));
+            }
+        }
         let (train_seed, eval_seed) = retraining_seeds(cfg.seed, mission);
         let retrained = learner.retrain(&pairs, train_seed)?;
         timings.retraining(mission, labelled, &retrained)?;
         learner.save(&dir.model(mission))?;
+        record_models(&mut state, dir, mission)?;
         let started = Instant::now();
         let report = learner.evaluate(eval_seed)?;
         timings.evaluation(Some(mission), labelled, started)?;

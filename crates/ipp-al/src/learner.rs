@@ -32,6 +32,10 @@ pub trait Learner {
     /// the network's size.
     fn describe(&self) -> String;
 
+    /// The label value that training skips (no loss, no gradient), if any: a mission
+    /// whose labels hold nothing else teaches the network nothing.
+    fn ignore_class(&self) -> Option<u8>;
+
     /// The arithmetic the network actually runs in on this machine (such as `f32` or
     /// `bf16`), recorded beside every wall time in `timings.csv`.
     fn precision(&self) -> String;

@@ -249,6 +249,8 @@ pub fn fly(
                     spec.mission, logged.pose
                 )));
             }
+            // Checked against the poses and the UAV model on loading
+            // (`RunState::check_budgets`).
             budget = logged.budget_left;
             journaled_hop(spec, spec.mission, step, previous.as_ref(), &logged)?
         } else {

@@ -73,6 +73,17 @@ impl Progress {
         self.log(text);
     }
 
+    /// A `warning:` line, on the terminal above the bars or as a plain line; printed
+    /// even when quiet, as a warning is not progress.
+    pub fn warn(&self, text: &str) {
+        let line = format!("warning: {text}");
+        if self.missions.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            let _ = self.multi.println(line);
+        }
+    }
+
     /// Without a terminal the bars are hidden: coarse events still go to stderr as lines.
     fn log(&self, line: &str) {
         if !self.quiet && self.missions.is_hidden() {

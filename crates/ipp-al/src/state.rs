@@ -3,12 +3,19 @@
 //! training, so a kill at any moment loses at most the step in flight, which the
 //! resumed run repeats identically (all randomness is derived from the run seed,
 //! the mission and the step).
+//!
+//! A resume trusts nothing it cannot check: the journal carries the SHA-256 of every
+//! file it refers to (collected pairs, stream images, models) and a seal, the digest
+//! of each of its own sections, so a hand-edited journal or a swapped file is refused
+//! with the section or file named instead of being trained on or reported.
 
 use crate::AlError;
-use ipp_core::Pose;
 use ipp_core::fsutil::write_atomic_bytes;
+use ipp_core::{Pose, UavSpec};
 use ipp_metrics::SegmentationReport;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Journal format version, bumped on incompatible changes.
@@ -23,6 +30,14 @@ pub struct RunState {
     /// Test metrics of the pretrained network, before any labelled image.
     pub pretrained: Option<EvalRecord>,
     pub missions: Vec<MissionLog>,
+    /// SHA-256 (hex) of every file of the run folder that the journal refers to,
+    /// keyed by its path relative to the folder.
+    #[serde(default)]
+    pub files: BTreeMap<String, String>,
+    /// Digest of each section above as this tool wrote it (see [`RunState::commit`]);
+    /// empty in journals older than the seal, which are not checked.
+    #[serde(default)]
+    pub seal: BTreeMap<String, String>,
 }
 
 /// One mission: the poses flown so far and, once trained, the evaluation.
@@ -90,7 +105,67 @@ impl RunState {
             config_yaml,
             pretrained: None,
             missions: Vec::new(),
+            files: BTreeMap::new(),
+            seal: BTreeMap::new(),
         }
+    }
+
+    /// Records the digest of `path`, the file `relative` of the run folder, which the
+    /// journal now refers to.
+    pub fn record_file(&mut self, relative: &str, path: &Path) -> Result<(), AlError> {
+        self.files.insert(relative.to_owned(), file_digest(path)?);
+        Ok(())
+    }
+
+    /// Checks every journaled file under `root` against its recorded digest: a missing
+    /// or changed file is an error naming it.
+    pub fn verify_files(&self, root: &Path) -> Result<(), AlError> {
+        for (relative, digest) in &self.files {
+            let path = root.join(relative);
+            if !path.is_file() {
+                return Err(AlError::ResumeMismatch(format!(
+                    "{} is missing: the journal refers to it (restore it, or start the run anew)",
+                    path.display()
+                )));
+            }
+            if file_digest(&path)? != *digest {
+                return Err(AlError::ResumeMismatch(format!(
+                    "{} differs from the file this run wrote (its SHA-256 is not the journal's): \
+                     restore it, or start the run anew",
+                    path.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The digest of each section of the journal but the seal, by section name.
+    fn sections(&self) -> Result<BTreeMap<String, String>, serde_json::Error> {
+        let mut out = BTreeMap::new();
+        out.insert("version".to_owned(), section_digest(&self.version)?);
+        out.insert("config_yaml".to_owned(), section_digest(&self.config_yaml)?);
+        out.insert("pretrained".to_owned(), section_digest(&self.pretrained)?);
+        out.insert("missions".to_owned(), section_digest(&self.missions.len())?);
+        for (i, m) in self.missions.iter().enumerate() {
+            out.insert(format!("missions[{i}]"), section_digest(m)?);
+        }
+        out.insert("files".to_owned(), section_digest(&self.files)?);
+        Ok(out)
+    }
+
+    /// The first section whose digest is not the seal's: the part of the journal that
+    /// was changed by something other than this tool.
+    fn broken_seal(&self) -> Result<Option<String>, serde_json::Error> {
+        if self.seal.is_empty() {
+            return Ok(None);
+        }
+        let now = self.sections()?;
+        let changed = now
+            .iter()
+            .find(|(name, digest)| self.seal.get(*name) != Some(digest))
+            .map(|(name, _)| name.clone())
+            .or_else(|| self.seal.keys().find(|k| !now.contains_key(*k)).cloned());
+        Ok(changed)
     }
 
     /// Puts `log` in its mission's place; later missions' logs cannot exist yet.
@@ -114,7 +189,57 @@ impl RunState {
         )
     }
 
+    /// Checks that every step's `budget_left` is what its mission's poses leave of
+    /// `budget` under the UAV model `uav`, as the mission computed it: a journal that
+    /// says otherwise was edited and would fly more (or less) than the budget.
+    pub fn check_budgets(&self, budget: f64, uav: &UavSpec) -> Result<(), AlError> {
+        for m in &self.missions {
+            let mut left = budget;
+            for (i, step) in m.steps.iter().enumerate() {
+                if i > 0 {
+                    left -= uav.flight_time(&m.steps[i - 1].pose, &step.pose);
+                }
+                if (step.budget_left - left).abs() > 1e-6 * left.abs().max(1.0) {
+                    return Err(AlError::ResumeMismatch(format!(
+                        "the journal's missions[{}].steps[{i}].budget_left = {} but the poses \
+                         flown and the UAV model leave {left}: the journal was edited",
+                        m.mission, step.budget_left
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the journal at `path` and checks its seal ([`RunState::check_seal`]).
     pub fn load(path: &Path) -> Result<Self, AlError> {
+        let state = Self::load_unsealed(path)?;
+        state.check_seal(path)?;
+        Ok(state)
+    }
+
+    /// Refuses a journal whose sections are not what this tool wrote, naming the
+    /// first that differs; `path` is the journal's, for the message.
+    pub fn check_seal(&self, path: &Path) -> Result<(), AlError> {
+        let journal_error = |reason: String| AlError::Journal {
+            path: path.to_path_buf(),
+            reason,
+        };
+        match self
+            .broken_seal()
+            .map_err(|e| journal_error(e.to_string()))?
+        {
+            Some(section) => Err(journal_error(format!(
+                "its section '{section}' is not what this tool wrote (its digest differs from the seal): \
+                 the journal was edited; restore it, or start the run anew"
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// Reads the journal at `path` without checking its seal: a resume first checks
+    /// what it can name more precisely ([`RunState::check_budgets`]).
+    pub fn load_unsealed(path: &Path) -> Result<Self, AlError> {
         let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
         let state: Self = serde_json::from_str(&text).map_err(|e| AlError::Journal {
             path: path.to_path_buf(),
@@ -132,14 +257,32 @@ impl RunState {
         Ok(state)
     }
 
-    /// Atomically replaces the journal at `path`.
-    pub fn commit(&self, path: &Path) -> Result<(), AlError> {
-        let json = serde_json::to_vec_pretty(self).map_err(|e| AlError::Journal {
+    /// Seals the journal (see [`RunState::seal`]) and atomically replaces the file at
+    /// `path` with it.
+    pub fn commit(&mut self, path: &Path) -> Result<(), AlError> {
+        let journal_error = |e: serde_json::Error| AlError::Journal {
             path: path.to_path_buf(),
             reason: e.to_string(),
-        })?;
+        };
+        self.seal = self.sections().map_err(journal_error)?;
+        let json = serde_json::to_vec_pretty(self).map_err(journal_error)?;
         write_atomic_bytes(path, &json).map_err(|e| AlError::io(path, e))
     }
+}
+
+/// SHA-256 of a file's bytes, as hex.
+fn file_digest(path: &Path) -> Result<String, AlError> {
+    let bytes = std::fs::read(path).map_err(|e| AlError::io(path, e))?;
+    Ok(hex(&Sha256::digest(&bytes)))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// SHA-256 of a journal section's JSON, as hex.
+fn section_digest<T: Serialize + ?Sized>(value: &T) -> Result<String, serde_json::Error> {
+    Ok(hex(&Sha256::digest(serde_json::to_vec(value)?)))
 }
 
 #[cfg(test)]
@@ -182,6 +325,71 @@ mod tests {
             Err(AlError::Journal { .. })
         ));
     }
+    /// The seal names the edited section, the budget check the edited step, the file
+    /// check the changed file.
+    #[test]
+    fn edits_of_the_journal_or_its_files_are_named() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("state.json");
+        let uav = UavSpec::default();
+        let poses = [Pose::new(30.0, 30.0, 30.0), Pose::new(60.0, 30.0, 30.0)];
+        let mut state = RunState::new("seed: 1\n".into());
+        let image = tmp.path().join("rgb_00000.png");
+        std::fs::write(&image, "pixels").unwrap();
+        state.record_file("rgb_00000.png", &image).unwrap();
+        state.missions.push(MissionLog {
+            mission: 0,
+            steps: vec![
+                StepRecord {
+                    pose: poses[0],
+                    pair: 0,
+                    budget_left: 100.0,
+                    stream: 0,
+                },
+                StepRecord {
+                    pose: poses[1],
+                    pair: 1,
+                    budget_left: 100.0 - uav.flight_time(&poses[0], &poses[1]),
+                    stream: 0,
+                },
+            ],
+            flown: true,
+            result: None,
+        });
+        state.commit(&path).unwrap();
+        let back = RunState::load(&path).unwrap();
+        back.check_budgets(100.0, &uav).unwrap();
+        back.verify_files(tmp.path()).unwrap();
+
+        let err = back.check_budgets(120.0, &uav).unwrap_err().to_string();
+        assert!(
+            err.contains("missions[0].steps[0].budget_left = 100"),
+            "{err}"
+        );
+        let mut edited = back.clone();
+        edited.missions[0].steps[1].budget_left += 300.0;
+        let err = edited.check_budgets(100.0, &uav).unwrap_err().to_string();
+        assert!(err.contains("missions[0].steps[1].budget_left"), "{err}");
+        let err = edited.check_seal(&path).unwrap_err().to_string();
+        assert!(err.contains("'missions[0]'"), "{err}");
+        let mut forged = back.clone();
+        forged.files.clear();
+        assert!(
+            forged
+                .check_seal(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("'files'")
+        );
+
+        std::fs::write(&image, "other pixels").unwrap();
+        let err = back.verify_files(tmp.path()).unwrap_err().to_string();
+        assert!(err.contains("rgb_00000.png differs"), "{err}");
+        std::fs::remove_file(&image).unwrap();
+        let err = back.verify_files(tmp.path()).unwrap_err().to_string();
+        assert!(err.contains("rgb_00000.png is missing"), "{err}");
+    }
+
     #[test]
     fn journal_written_before_the_test_loss_still_resumes() {
         let mut eval = ipp_metrics::Evaluator::new(3).unwrap();

@@ -270,6 +270,10 @@ impl Learner for RecordingLearner {
         "an oracle that records its retrainings".into()
     }
 
+    fn ignore_class(&self) -> Option<u8> {
+        Some(0)
+    }
+
     fn precision(&self) -> String {
         "none".into()
     }

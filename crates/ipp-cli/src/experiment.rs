@@ -41,7 +41,8 @@ pub struct RunArgs {
     threads: Option<usize>,
     #[command(flatten)]
     precision: PrecisionArg,
-    /// No progress output.
+    /// No progress output of the run (the network's training shows its own progress
+    /// unless `training.progress: false`).
     #[arg(long, short)]
     quiet: bool,
 }
@@ -56,6 +57,10 @@ pub struct Readout {
     /// run]; runs that end before it get no AUC.
     #[arg(long, value_parser = positive_f64)]
     auc_labels: Option<f64>,
+    /// Start of the second AUC's range, in labelled images [default: the largest
+    /// first-mission count of the compared runs, so every run has measured points there].
+    #[arg(long, value_parser = positive_f64)]
+    auc_from: Option<f64>,
 }
 
 impl Readout {
@@ -63,6 +68,7 @@ impl Readout {
         CompareOptions {
             target: self.target.map(|t| t / 100.0),
             auc_labels: self.auc_labels,
+            auc_from: self.auc_from,
             classes,
         }
     }
@@ -191,11 +197,14 @@ pub(crate) fn run_one(
 /// loop to refuse.
 fn adopt_journaled_config(dir: &RunDir, yaml: &str) -> Result<()> {
     let path = dir.state();
-    let mut state = RunState::load(&path)?;
+    // The loop checks the journal in full; only a journal about to be re-sealed here
+    // is checked first.
+    let mut state = RunState::load_unsealed(&path)?;
     if state.config_yaml != yaml
         && ExperimentConfig::canonical_yaml(&state.config_yaml, &dir.config())
             .is_ok_and(|journaled| journaled == yaml)
     {
+        state.check_seal(&path)?;
         ipp_core::fsutil::write_atomic_bytes(&dir.config(), yaml.as_bytes())
             .with_context(|| format!("writing {}", dir.config().display()))?;
         state.config_yaml = yaml.to_owned();
