@@ -16,6 +16,16 @@
 //! mean ± std of these differences and the number of seeds the planner wins: the
 //! seed fixes the retraining's randomness for both, so pairing removes part of it.
 //! Every ± is the population standard deviation over seeds.
+//!
+//! **Fair ranges.** The AUC from 0 rewards retraining sooner: a planner whose first
+//! mission collects 74 images has no point before 74 labels, so its area there is a
+//! straight line up from the pretrained score, while one with 33 images per mission
+//! is measured at 33. The comparison therefore also reports the AUC over [F, L], F =
+//! the largest first-mission label count of the compared runs
+//! ([`CompareOptions::auc_from`]), where every run has measured points, and the mIoU
+//! of each planner at equal label counts in that range (F, the middle, L). Claims
+//! about data efficiency rest on those two; the AUC from 0 adds how early the first
+//! retraining comes.
 
 use crate::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use crate::records::write_class_csv;
@@ -49,6 +59,9 @@ pub struct CompareOptions {
     /// run. Runs that end before L have no AUC (a planner that collects few images is
     /// then left out of the AUC columns instead of shortening them for all).
     pub auc_labels: Option<f64>,
+    /// Start F of the second AUC's range [F, L] in labelled images; `None`: the largest
+    /// first-mission count of any run.
+    pub auc_from: Option<f64>,
     /// Columns of the per-class table.
     pub classes: ClassLabels,
 }
@@ -122,32 +135,54 @@ pub fn labels_to_reach(curve: &[AggregatePoint], target: f64) -> Option<f64> {
     })
 }
 
-/// Mean mIoU over the first `labels` labelled images: the trapezoid-rule area under
-/// (labelled images, mIoU) on [0, `labels`], the curve interpolated linearly at
-/// `labels`, divided by `labels` (see the module doc). `None` unless the curve starts
-/// at 0 labels, reaches `labels`, and `labels` is positive.
+/// Mean mIoU over the first `labels` labelled images: [`auc_between`] from 0 to
+/// `labels`. `None` unless the curve starts at 0 labels (the pretrained network),
+/// reaches `labels`, and `labels` is positive.
 #[must_use]
 pub fn auc(curve: &[CurvePoint], labels: f64) -> Option<f64> {
+    auc_between(curve, 0.0, labels)
+}
+
+/// Mean mIoU from `from` to `to` labelled images: the trapezoid-rule area under
+/// (labelled images, mIoU), the curve interpolated linearly at both ends, divided by
+/// `to - from`. `None` unless `from < to` and the curve's evaluations cover the range.
+#[must_use]
+pub fn auc_between(curve: &[CurvePoint], from: f64, to: f64) -> Option<f64> {
     let (first, last) = (curve.first()?, curve.last()?);
-    if first.labelled_images != 0 || labels <= 0.0 || (last.labelled_images as f64) < labels {
+    if from >= to || first.labelled_images as f64 > from || (last.labelled_images as f64) < to {
         return None;
     }
     let mut area = 0.0;
     for w in curve.windows(2) {
         let (x0, y0) = (w[0].labelled_images as f64, w[0].miou);
         let (x1, y1) = (w[1].labelled_images as f64, w[1].miou);
-        if x0 >= labels {
-            break;
+        let (a, b) = (x0.max(from), x1.min(to));
+        if b <= a {
+            continue;
         }
-        // x0 < labels < x1 here, so the segment has positive width.
-        let (x1, y1) = if x1 > labels {
-            (labels, y0 + (y1 - y0) * (labels - x0) / (x1 - x0))
-        } else {
-            (x1, y1)
-        };
-        area += 0.5 * (y0 + y1) * (x1 - x0);
+        // x0 <= a < b <= x1 here, so the segment has positive width.
+        let at = |x: f64| y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+        area += 0.5 * (at(a) + at(b)) * (b - a);
     }
-    Some(area / labels)
+    Some(area / (to - from))
+}
+
+/// The curve's mIoU at `labels` labelled images, interpolated linearly between
+/// evaluations; `None` outside the evaluated range.
+#[must_use]
+pub fn miou_at(curve: &[CurvePoint], labels: f64) -> Option<f64> {
+    let (first, last) = (curve.first()?, curve.last()?);
+    if labels < first.labelled_images as f64 || labels > last.labelled_images as f64 {
+        return None;
+    }
+    curve
+        .windows(2)
+        .find_map(|w| {
+            let (x0, x1) = (w[0].labelled_images as f64, w[1].labelled_images as f64);
+            (labels >= x0 && labels <= x1 && x1 > x0)
+                .then(|| w[0].miou + (w[1].miou - w[0].miou) * (labels - x0) / (x1 - x0))
+        })
+        .or_else(|| (labels == first.labelled_images as f64).then_some(first.miou))
 }
 
 /// The end of one run, as a row of `compare.csv`.
@@ -158,6 +193,8 @@ pub struct RunSummary {
     pub final_miou: f64,
     /// See [`auc`]; `None` where it is undefined.
     pub auc: Option<f64>,
+    /// [`auc_between`] F and L (see [`CompareOptions::auc_from`]).
+    pub auc_from: Option<f64>,
     pub per_class_iou: Vec<f64>,
 }
 
@@ -173,14 +210,20 @@ pub struct PairedAuc {
     pub wins: usize,
 }
 
-/// Pairs `runs` with `baseline` by seed; `None` when no seed has both AUCs.
+/// Pairs `runs` with `baseline` by seed on the AUC that `area` picks ([`RunSummary::auc`]
+/// or [`RunSummary::auc_from`]); `None` when no seed has both.
 #[must_use]
-pub fn paired_auc(baseline: &str, base: &[RunSummary], runs: &[RunSummary]) -> Option<PairedAuc> {
+pub fn paired_auc(
+    baseline: &str,
+    base: &[RunSummary],
+    runs: &[RunSummary],
+    area: fn(&RunSummary) -> Option<f64>,
+) -> Option<PairedAuc> {
     let (seeds, differences): (Vec<u64>, Vec<f64>) = runs
         .iter()
         .filter_map(|r| {
             let b = base.iter().find(|b| b.seed == r.seed)?;
-            Some((r.seed, r.auc? - b.auc?))
+            Some((r.seed, area(r)? - area(b)?))
         })
         .unzip();
     if seeds.is_empty() {
@@ -204,10 +247,35 @@ struct PlannerSummary {
     curve: Vec<AggregatePoint>,
     labels_to_reach_target: Option<f64>,
     auc: (f64, f64),
+    auc_from: (f64, f64),
+    /// Mean ± std over seeds of the mIoU at each of the equal label counts.
+    miou_at_equal_labels: Vec<(f64, f64)>,
     final_per_class_iou: Vec<(f64, f64)>,
     runs: Vec<RunSummary>,
     paired_vs_lawnmower: Option<PairedAuc>,
+    paired_vs_lawnmower_from: Option<PairedAuc>,
     retrainings: RetrainingEnds,
+}
+
+/// The ranges a comparison reads its curves over.
+#[derive(Debug, Clone, Copy)]
+struct Ranges {
+    /// L: the end of both AUCs.
+    labels: Option<f64>,
+    /// F: the start of the second AUC.
+    from: Option<f64>,
+}
+
+impl Ranges {
+    /// The equal label counts at which every planner's mIoU is compared: F, the
+    /// middle of [F, L] and L.
+    fn equal_labels(&self) -> Vec<f64> {
+        match (self.from, self.labels) {
+            (Some(f), Some(l)) if f < l => vec![f, 0.5 * (f + l), l],
+            (_, Some(l)) => vec![l],
+            _ => Vec::new(),
+        }
+    }
 }
 
 /// Upper edges of the first classes of best epoch / epochs run in [`RetrainingEnds`];
@@ -254,7 +322,7 @@ impl RetrainingEnds {
     }
 }
 
-fn summarise(runs: &PlannerRuns, labels: Option<f64>) -> Vec<RunSummary> {
+fn summarise(runs: &PlannerRuns, ranges: Ranges) -> Vec<RunSummary> {
     runs.runs
         .iter()
         .filter_map(|r| {
@@ -263,7 +331,11 @@ fn summarise(runs: &PlannerRuns, labels: Option<f64>) -> Vec<RunSummary> {
                 seed: r.seed,
                 final_labelled_images: last.labelled_images,
                 final_miou: last.miou,
-                auc: labels.and_then(|l| auc(&r.curve, l)),
+                auc: ranges.labels.and_then(|l| auc(&r.curve, l)),
+                auc_from: ranges
+                    .from
+                    .zip(ranges.labels)
+                    .and_then(|(f, l)| auc_between(&r.curve, f, l)),
                 per_class_iou: last.per_class_iou.clone(),
             })
         })
@@ -288,19 +360,45 @@ pub fn write_comparison(
             .min()
             .map(|l| l as f64)
     });
+    // The first mission's evaluation is each curve's second point.
+    let from = options.auc_from.or_else(|| {
+        runs.iter()
+            .flat_map(|p| &p.runs)
+            .filter_map(|r| r.curve.get(1))
+            .map(|p| p.labelled_images)
+            .max()
+            .map(|l| l as f64)
+    });
+    let ranges = Ranges { labels, from };
+    let equal_labels = ranges.equal_labels();
     let mut summaries = Vec::new();
     for r in runs {
-        let per_run = summarise(r, labels);
+        let per_run = summarise(r, ranges);
         let aucs: Vec<f64> = per_run.iter().filter_map(|s| s.auc).collect();
+        let aucs_from: Vec<f64> = per_run.iter().filter_map(|s| s.auc_from).collect();
         let ious: Vec<&[f64]> = per_run.iter().map(|s| s.per_class_iou.as_slice()).collect();
+        let miou_at_equal_labels = equal_labels
+            .iter()
+            .map(|&n| {
+                let at: Vec<f64> = r
+                    .runs
+                    .iter()
+                    .filter_map(|run| miou_at(&run.curve, n))
+                    .collect();
+                mean_std(&at)
+            })
+            .collect();
         summaries.push(PlannerSummary {
             planner: r.planner.clone(),
             curve: aggregate(r)?,
             labels_to_reach_target: None,
             auc: mean_std(&aucs),
+            auc_from: mean_std(&aucs_from),
+            miou_at_equal_labels,
             final_per_class_iou: mean_std_columns(&ious),
             runs: per_run,
             paired_vs_lawnmower: None,
+            paired_vs_lawnmower_from: None,
             retrainings: RetrainingEnds::of(r.runs.iter().flat_map(|run| &run.curve)),
         });
     }
@@ -316,20 +414,22 @@ pub fn write_comparison(
         .map(|s| s.runs.clone());
     for s in &mut summaries {
         s.labels_to_reach_target = target.and_then(|t| labels_to_reach(&s.curve, t));
-        if s.planner != baseline {
-            s.paired_vs_lawnmower = base_runs
-                .as_ref()
-                .and_then(|base| paired_auc(baseline, base, &s.runs));
+        if let Some(base) = base_runs.as_ref().filter(|_| s.planner != baseline) {
+            s.paired_vs_lawnmower = paired_auc(baseline, base, &s.runs, |r| r.auc);
+            s.paired_vs_lawnmower_from = paired_auc(baseline, base, &s.runs, |r| r.auc_from);
         }
     }
 
     plot(dir, &summaries, runs)?;
     let all_retrainings =
         RetrainingEnds::of(runs.iter().flat_map(|p| &p.runs).flat_map(|r| &r.curve));
-    let md = markdown(&summaries, &all_retrainings, target, labels, options);
+    let md = markdown(&summaries, &all_retrainings, target, ranges, options);
     let doc = serde_json::json!({
         "target_miou": target,
         "auc_labels": labels,
+        "auc_from": from,
+        "equal_labels": equal_labels,
+        "auc_from_definition": "mean mIoU over [auc_from, auc_labels] labelled images (trapezoid rule, interpolated at both ends); auc_from = --auc-from, else the largest first-mission labelled-image count of all runs, so every run has measured points in the range",
         "retrainings": all_retrainings,
         "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = --auc-labels, else the smallest final labelled-image count of all runs; a run that ends before auc_labels has no auc",
         "planners": summaries,
@@ -349,6 +449,7 @@ pub fn write_comparison(
                     r.final_labelled_images.to_string(),
                     r.final_miou.to_string(),
                     crate::records::optional_cell(r.auc),
+                    crate::records::optional_cell(r.auc_from),
                 ];
                 (fixed, r.per_class_iou.clone())
             })
@@ -362,6 +463,7 @@ pub fn write_comparison(
             "final_labelled_images",
             "final_miou",
             "auc",
+            "auc_from",
         ],
         &rows,
     )?;
@@ -408,20 +510,23 @@ fn markdown(
     summaries: &[PlannerSummary],
     all_retrainings: &RetrainingEnds,
     target: Option<f64>,
-    labels: Option<f64>,
+    ranges: Ranges,
     options: &CompareOptions,
 ) -> String {
+    let labels = ranges.labels;
     let auc_header = labels.map_or("AUC [%]".into(), |l| {
         format!("AUC, first {l:.0} labels [%]")
     });
+    let count = |n: Option<f64>| n.map_or("-".into(), |n| format!("{n:.0}"));
+    let from_header = format!("AUC, labels {}-{} [%]", count(ranges.from), count(labels));
     let mut md = format!(
-        "| planner | seeds | final labelled images | final mIoU [%] | final accuracy [%] | {auc_header} | labels to reach target |\n|---|---|---|---|---|---|---|\n"
+        "| planner | seeds | final labelled images | final mIoU [%] | final accuracy [%] | {auc_header} | {from_header} | labels to reach target |\n|---|---|---|---|---|---|---|---|\n"
     );
     for s in summaries {
         let last = s.curve.last();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             s.planner,
             s.runs.len(),
             last.map_or("-".into(), |p| format!(
@@ -431,6 +536,7 @@ fn markdown(
             last.map_or("-".into(), |p| percent_pm(p.miou)),
             last.map_or("-".into(), |p| percent_pm(p.accuracy)),
             percent_pm(s.auc),
+            percent_pm(s.auc_from),
             s.labels_to_reach_target
                 .map_or("not reached".into(), |x| format!("{x:.0}")),
         );
@@ -451,6 +557,45 @@ fn markdown(
             "L being the smallest final labelled-image count of all runs"
         }
     );
+    let _ = writeln!(
+        md,
+        "\nThe AUC from 0 also rewards retraining sooner: a planner whose first mission \
+         collects many images has no point before them, and its curve there is a straight \
+         line up from the pretrained score. The AUC over labels F-L, F = {} ({}), compares \
+         only where every run has measured points; so does the mIoU at equal label counts \
+         below. Claims about which planner learns more from the same number of labels rest \
+         on these two.",
+        count(ranges.from),
+        if options.auc_from.is_some() {
+            "as asked for, `--auc-from`"
+        } else {
+            "the largest first-mission labelled-image count of all runs"
+        }
+    );
+    let equal_labels = ranges.equal_labels();
+    if !equal_labels.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n## mIoU at equal label counts [%]\n\n| planner |{}\n|---|{}",
+            equal_labels
+                .iter()
+                .map(|n| format!(" {n:.0} labels |"))
+                .collect::<String>(),
+            "---|".repeat(equal_labels.len())
+        );
+        for s in summaries {
+            let cells: String = s
+                .miou_at_equal_labels
+                .iter()
+                .map(|&m| format!(" {} |", percent_pm(m)))
+                .collect();
+            let _ = writeln!(md, "| {} |{cells}", s.planner);
+        }
+        let _ = writeln!(
+            md,
+            "\nEach run's curve interpolated linearly between its evaluations; mean ± std over seeds."
+        );
+    }
 
     let baseline = PlannerKind::Lawnmower.name();
     let _ = writeln!(md, "\n## Paired with the {baseline} over the same seeds\n");
@@ -459,27 +604,38 @@ fn markdown(
     } else {
         let _ = writeln!(
             md,
-            "| planner | seeds | AUC - {baseline} AUC [points] | wins |\n|---|---|---|---|"
+            "| planner | seeds | AUC - {baseline} AUC [points] | wins | AUC over labels {}-{} - {baseline}'s [points] | wins |\n|---|---|---|---|---|---|",
+            count(ranges.from),
+            count(labels)
         );
     }
-    for s in summaries {
-        if let Some(p) = &s.paired_vs_lawnmower {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {:+.2} ± {:.2} | {} of {} |",
-                s.planner,
-                p.seeds.len(),
+    let paired = |p: Option<&PairedAuc>| {
+        p.map_or(" - | - |".into(), |p| {
+            format!(
+                " {:+.2} ± {:.2} | {} of {} |",
                 100.0 * p.mean,
                 100.0 * p.std,
                 p.wins,
                 p.seeds.len()
+            )
+        })
+    };
+    for s in summaries {
+        if let Some(p) = &s.paired_vs_lawnmower {
+            let _ = writeln!(
+                md,
+                "| {} | {} |{}{}",
+                s.planner,
+                p.seeds.len(),
+                paired(Some(p)),
+                paired(s.paired_vs_lawnmower_from.as_ref())
             );
         }
     }
     let _ = writeln!(
         md,
-        "\nPer seed, the planner's AUC minus the {baseline}'s; mean ± std of these differences \
-         and the seeds where the planner's is higher. Read every difference against the \
+        "\nPer seed, the planner's AUC minus the {baseline}'s (from 0, and over labels F-L); \
+         mean ± std of these differences and the seeds where the planner's is higher. Read every difference against the \
          retraining noise floor: `ipp experiment retrain-noise` retrains one fixed labelled set \
          with different seeds, and a difference within its mIoU spread is not a planner effect."
     );
@@ -675,12 +831,14 @@ mod tests {
             final_labelled_images: 10,
             final_miou: 0.0,
             auc: Some(auc),
+            auc_from: None,
             per_class_iou: vec![],
         };
         let base = [run(0, 0.50), run(1, 0.40), run(2, 0.45)];
         // Seed 3 has no baseline run and is left out.
         let other = [run(2, 0.55), run(0, 0.52), run(1, 0.36), run(3, 0.9)];
-        let p = paired_auc("lawnmower", &base, &other).unwrap();
+        let p = paired_auc("lawnmower", &base, &other, |r| r.auc).unwrap();
+        assert_eq!(paired_auc("lawnmower", &base, &other, |r| r.auc_from), None);
         assert_eq!(p.seeds, vec![2, 0, 1]);
         let expected = [0.10, 0.02, -0.04];
         for (d, e) in p.differences.iter().zip(expected) {
@@ -691,7 +849,60 @@ mod tests {
         let var = expected.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / 3.0;
         assert!((p.mean - mean).abs() < 1e-12 && (p.std - var.sqrt()).abs() < 1e-12);
         assert_eq!(p.wins, 2);
-        assert_eq!(paired_auc("lawnmower", &base, &[run(7, 0.5)]), None);
+        assert_eq!(
+            paired_auc("lawnmower", &base, &[run(7, 0.5)], |r| r.auc),
+            None
+        );
+    }
+
+    /// The lawnmower's first mission ends at 4 labels, fixed-horizon's at 6: the second
+    /// AUC and the equal-count mIoU read both curves on [6, 8] only.
+    #[test]
+    fn the_second_auc_starts_where_every_run_has_points() {
+        let lawnmower = vec![point(0, 0.1), point(4, 0.3), point(8, 0.5)];
+        let fixed_horizon = vec![point(0, 0.1), point(6, 0.5), point(12, 0.6)];
+        assert!((auc_between(&lawnmower, 6.0, 8.0).unwrap() - 0.45).abs() < 1e-12);
+        let fh = (0.5 + 0.5 + 0.1 * 2.0 / 6.0) / 2.0;
+        assert!((auc_between(&fixed_horizon, 6.0, 8.0).unwrap() - fh).abs() < 1e-12);
+        assert_eq!(auc_between(&lawnmower, 6.0, 9.0), None, "beyond the curve");
+        assert_eq!(auc_between(&lawnmower, 8.0, 6.0), None);
+        assert_eq!(miou_at(&lawnmower, 6.0), Some(0.4));
+        assert_eq!(miou_at(&lawnmower, 0.0), Some(0.1));
+        assert_eq!(miou_at(&lawnmower, 9.0), None);
+
+        let tmp = tempfile::tempdir().unwrap();
+        let runs = [
+            planner("lawnmower", vec![lawnmower]),
+            planner("fixed-horizon", vec![fixed_horizon]),
+        ];
+        let md = write_comparison(tmp.path(), &runs, &CompareOptions::default()).unwrap();
+        assert!(md.contains("AUC, labels 6-8 [%]"), "{md}");
+        assert!(md.contains("F = 6 (the largest first-mission"), "{md}");
+        assert!(
+            md.contains("| planner | 6 labels | 7 labels | 8 labels |"),
+            "{md}"
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("compare.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["auc_from"], 6.0);
+        let fh_json = &json["planners"][1];
+        assert!((fh_json["auc_from"][0].as_f64().unwrap() - fh).abs() < 1e-12);
+        let at = fh_json["miou_at_equal_labels"].as_array().unwrap();
+        assert!((at[0][0].as_f64().unwrap() - 0.5).abs() < 1e-12);
+        assert!((at[2][0].as_f64().unwrap() - (0.5 + 0.1 / 3.0)).abs() < 1e-12);
+        let diff = fh_json["paired_vs_lawnmower_from"]["differences"][0]
+            .as_f64()
+            .unwrap();
+        assert!((diff - (fh - 0.45)).abs() < 1e-12);
+        // Asked for explicitly, F is said to be.
+        let asked = CompareOptions {
+            auc_from: Some(7.0),
+            ..CompareOptions::default()
+        };
+        let md = write_comparison(tmp.path(), &runs, &asked).unwrap();
+        assert!(md.contains("F = 7 (as asked for, `--auc-from`)"), "{md}");
     }
 
     #[test]
@@ -716,6 +927,7 @@ mod tests {
         let options = CompareOptions {
             target: None,
             auc_labels: None,
+            auc_from: None,
             classes: ClassLabels {
                 names: vec!["ignore".into(), "road".into(), "roof".into()],
                 ignore_index: Some(0),
@@ -763,7 +975,7 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(
             lines[0],
-            "planner,seed,final_labelled_images,final_miou,auc,iou_0,iou_1,iou_2"
+            "planner,seed,final_labelled_images,final_miou,auc,auc_from,iou_0,iou_1,iou_2"
         );
         assert_eq!(lines.len(), 1 + 4);
         assert!(lines[3].starts_with("fixed-horizon,0,8,0.5,0.35"), "{csv}");
