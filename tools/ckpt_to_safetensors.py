@@ -22,6 +22,7 @@ import os
 import pathlib
 import pickle
 import sys
+import zipfile
 
 import torch
 from safetensors.torch import save_file
@@ -47,21 +48,47 @@ def listed(names):
     return ", ".join(names[:MAX_LISTED]) + (f" and {more} more" if more > 0 else "")
 
 
-def load(path, allow_pickle):
-    """The checkpoint's `state_dict` and the whole dict."""
+def container(path):
+    """What `path` holds on disk, refusing what no PyTorch checkpoint is: `zip` for
+    torch.save's archive (a zip with a `data.pkl`), `pickle` for the legacy format."""
     try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=not allow_pickle)
+        with open(path, "rb") as f:
+            head = f.read(4)
     except FileNotFoundError:
         raise ConversionError(f"{path}: no such file")
+    if head == b"PK\x03\x04":
+        try:
+            names = zipfile.ZipFile(path).namelist()
+        except zipfile.BadZipFile as e:
+            raise ConversionError(f"{path}: a broken zip archive ({e}), not a PyTorch checkpoint")
+        if not any(n == "data.pkl" or n.endswith("/data.pkl") for n in names):
+            raise ConversionError(f"{path}: a zip archive without data.pkl, not a PyTorch checkpoint")
+        return "zip"
+    # Pickle protocol 2 and later start with the PROTO opcode.
+    if head[:1] == b"\x80":
+        return "pickle"
+    raise ConversionError(f"{path}: neither a zip archive nor a pickle, so not a PyTorch checkpoint")
+
+
+def load(path, allow_pickle):
+    """The checkpoint's `state_dict` and the whole dict."""
+    container(path)
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=not allow_pickle)
     except pickle.UnpicklingError as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        if allow_pickle:
+            raise ConversionError(f"{path}: its pickle cannot be read ({first}): not a PyTorch checkpoint")
+        # Only here is the flag the answer: a real checkpoint whose pickle holds objects
+        # beyond tensors and containers.
         raise ConversionError(
             f"{path}: torch's weights-only loader refuses it ({first}); pass --allow-pickle if you trust the file"
         )
     except Exception as e:  # torch raises many types for a file that is not a checkpoint
-        raise ConversionError(f"{path}: not a PyTorch checkpoint: {e}")
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ConversionError(f"{path}: not a PyTorch checkpoint: {first}")
     if not isinstance(ckpt, dict) or not isinstance(ckpt.get("state_dict"), dict):
-        raise ConversionError(f"{path}: no `state_dict` entry: not a PyTorch Lightning checkpoint")
+        raise ConversionError(f"{path}: a PyTorch file without a `state_dict` entry: not a PyTorch Lightning checkpoint")
     return ckpt
 
 

@@ -760,7 +760,7 @@ mod tests {
         for (yaml, message) in [
             (
                 "training: {lr: -1}",
-                "training.lr = -1.0: must be positive and finite",
+                "training.lr = -1.0: must lie in (0, 1] (AdamW moves each weight by about lr per step; typical: 1e-4 to 1e-3)",
             ),
             (
                 "evaluation: {simulator: {sensor: {resolution: [0, 96]}}}",

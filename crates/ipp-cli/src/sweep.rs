@@ -18,6 +18,7 @@ use ipp_al_erfnet::studies::{
     StudyData, ablation, ablation_cell, ablation_cell_kept, mc_samples, mc_samples_seed,
     mc_samples_seed_kept, study_data, write_ablation, write_mc_samples,
 };
+use ipp_core::fsutil::write_atomic_bytes;
 use ipp_seg::{DeviceChoice, DropoutVariant};
 use ipp_world::SplitCounts;
 use std::collections::BTreeMap;
@@ -661,6 +662,10 @@ fn run_cell(
     Ok(())
 }
 
+/// The reason of the last failed `ipp sweep submit`, in `<out>/slurm/`, while no
+/// submission succeeded after it.
+const NOT_SUBMITTED: &str = "not-submitted.txt";
+
 /// File names of the three scripts in `<out>/slurm/`.
 const SCRIPTS: [&str; 3] = ["prepare.sbatch", "runs.sbatch", "collect.sbatch"];
 
@@ -727,17 +732,39 @@ fn submit(out: &Path, sweep: &Sweep, slurm: &SlurmOptions) -> Result<()> {
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
         paths.push(path.display().to_string());
     }
-    let prepare = sbatch(std::slice::from_ref(&paths[0]))?;
-    let runs = sbatch(&[format!("--dependency=afterok:{prepare}"), paths[1].clone()])?;
-    let collect = sbatch(&[format!("--dependency=afterany:{runs}"), paths[2].clone()])?;
-    let submitted = Submitted {
-        prepare,
-        runs,
-        collect,
+    let failed = dir.join(NOT_SUBMITTED);
+    let mut ids: Vec<String> = Vec::new();
+    let chain = (|| -> Result<Submitted> {
+        ids.push(sbatch(std::slice::from_ref(&paths[0]))?);
+        let runs = sbatch(&[format!("--dependency=afterok:{}", ids[0]), paths[1].clone()])?;
+        ids.push(runs.clone());
+        let collect = sbatch(&[format!("--dependency=afterany:{runs}"), paths[2].clone()])?;
+        Ok(Submitted {
+            prepare: ids[0].clone(),
+            runs,
+            collect,
+        })
+    })();
+    let submitted = match chain {
+        Ok(submitted) => submitted,
+        Err(e) => {
+            // `ipp sweep status` says why the jobs never reached the queue.
+            let queued = if ids.is_empty() {
+                String::new()
+            } else {
+                format!(" (already queued, cancel with scancel: {})", ids.join(" "))
+            };
+            write_atomic_bytes(&failed, format!("{e:#}{queued}\n").as_bytes())
+                .with_context(|| format!("writing {}", failed.display()))?;
+            return Err(e.context(format!("submitting the sweep{queued}")));
+        }
     };
     let path = dir.join("submitted.json");
-    std::fs::write(&path, serde_json::to_vec_pretty(&submitted)?)
+    write_atomic_bytes(&path, &serde_json::to_vec_pretty(&submitted)?)
         .with_context(|| format!("writing {}", path.display()))?;
+    if failed.exists() {
+        std::fs::remove_file(&failed).with_context(|| format!("removing {}", failed.display()))?;
+    }
     println!(
         "submitted: prepare {}, jobs {} (array of {}), collect {}; `ipp sweep status {}` follows them",
         submitted.prepare,
@@ -779,6 +806,9 @@ fn status(dir: &Path) -> Result<()> {
     let submitted: Option<Submitted> = std::fs::read_to_string(dir.join("slurm/submitted.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
+    let not_submitted = std::fs::read_to_string(dir.join("slurm").join(NOT_SUBMITTED))
+        .ok()
+        .map(|reason| reason.trim().to_owned());
     // Only a sweep with study cells needs its configuration to tell their status.
     let cfg = match &sweep.studies {
         Some(_) => Some(sweep_config(dir)?),
@@ -790,6 +820,11 @@ fn status(dir: &Path) -> Result<()> {
             Some(cfg) => job_status(dir, &sweep, cfg, job)?,
             None => sweep.status(dir, job)?,
         };
+        if let (JobStatus::Pending, Some(reason)) = (&state, &not_submitted) {
+            *counts.entry("not submitted").or_default() += 1;
+            println!("{}\tnot submitted: {reason}", job.id());
+            continue;
+        }
         *counts
             .entry(match state {
                 JobStatus::Pending => "pending",

@@ -1,6 +1,6 @@
 use crate::{Precision, Result};
 use ipp_core::ConfigError;
-use ipp_core::config_error::{at_least, ensure, positive};
+use ipp_core::config_error::{at_least, ensure};
 
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -403,12 +403,23 @@ impl TrainingConfig {
 
     /// Checks every value; keys are relative to the section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("lr", self.lr)?;
+        // AdamW's step is about `lr` per weight whatever the gradient's scale: at 1
+        // and above every weight jumps by its own size each step and the run ends
+        // in NaN after its first retraining; the schedules here use 1e-4 to 1e-3.
         ensure(
-            self.weight_decay >= 0.0 && self.weight_decay.is_finite(),
+            self.lr > 0.0 && self.lr <= 1.0,
+            "lr",
+            self.lr,
+            "must lie in (0, 1] (AdamW moves each weight by about lr per step; typical: 1e-4 to 1e-3)",
+        )?;
+        // Decoupled decay multiplies every weight by 1 - lr * weight_decay per step.
+        ensure(
+            self.weight_decay >= 0.0
+                && self.weight_decay.is_finite()
+                && self.lr * self.weight_decay < 1.0,
             "weight_decay",
             self.weight_decay,
-            "must be non-negative and finite",
+            "must be non-negative with lr x weight_decay below 1 (each step scales the weights by 1 - lr x weight_decay)",
         )?;
         at_least("batch_size", self.batch_size, 1)?;
         at_least("val_batch_size", self.val_batch_size, 1)?;
@@ -529,6 +540,19 @@ mod tests {
                 .to_string()
                 .contains("val_batch_size = 0")
         );
+        for (lr, weight_decay, says) in [
+            (1e30, 0.0, "lr = 1e30"),
+            (0.0, 0.0, "lr = 0"),
+            (0.5, 2.0, "weight_decay = 2"),
+        ] {
+            let cfg = TrainingConfig {
+                lr,
+                weight_decay,
+                ..TrainingConfig::default()
+            };
+            let err = cfg.validate().unwrap_err().to_string();
+            assert!(err.contains(says), "{err}");
+        }
         NetworkConfig::default().validate().unwrap();
         TrainingConfig::default().validate().unwrap();
     }

@@ -218,7 +218,7 @@ mod tests {
     /// it (a Lightning `.ckpt`), an input and PyTorch's eval-mode output on it, and the
     /// same checkpoint without one tensor.
     const LIGHTNING_CKPTS: &str = r#"
-import sys, numpy as np, torch
+import argparse, sys, numpy as np, torch
 sys.path.insert(0, sys.argv[1])
 from erfnet_torch import ERFNet
 out = sys.argv[2]
@@ -236,6 +236,8 @@ state = {"model." + k: v for k, v in net.state_dict().items()}
 state["criterion.weight"] = torch.ones(20)
 meta = {"epoch": 3, "pytorch-lightning_version": "1.5.10"}
 torch.save({"state_dict": state, **meta}, f"{out}/net.ckpt")
+# Lightning stores hyper-parameters as objects that the weights-only loader refuses.
+torch.save({"state_dict": state, "hparams": argparse.Namespace(lr=0.1), **meta}, f"{out}/hparams.ckpt")
 del state["model.encoder.layers.3.bn1.running_var"]
 torch.save({"state_dict": state, **meta}, f"{out}/broken.ckpt")
 "#;
@@ -302,5 +304,39 @@ torch.save({"state_dict": state, **meta}, f"{out}/broken.ckpt")
             "{err}"
         );
         assert!(!broken.exists(), "nothing written for a broken checkpoint");
+
+        // Only a real checkpoint that the weights-only loader refuses gets the hint.
+        let hparams = dir.path().join("hparams.ckpt");
+        let err = import_lightning_checkpoint(&python, &hparams, &broken, &settings)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("pass --allow-pickle"), "{err}");
+        let trusted = LightningImport {
+            allow_pickle: true,
+            ..settings
+        };
+        import_lightning_checkpoint(&python, &hparams, &broken, &trusted).unwrap();
+        let garbage = dir.path().join("garbage.ckpt");
+        std::fs::write(&garbage, b"\x89 not a checkpoint at all").unwrap();
+        let zip_without_pickle = dir.path().join("photos.ckpt");
+        std::fs::write(&zip_without_pickle, b"PK\x03\x04 truncated").unwrap();
+        for (file, says) in [
+            (&garbage, "neither a zip archive nor a pickle"),
+            (&zip_without_pickle, "a broken zip archive"),
+        ] {
+            for allow_pickle in [false, true] {
+                let settings = LightningImport {
+                    allow_pickle,
+                    ..settings
+                };
+                let err = import_lightning_checkpoint(&python, file, &broken, &settings)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    err.contains(says) && !err.contains("--allow-pickle"),
+                    "{err}"
+                );
+            }
+        }
     }
 }

@@ -204,6 +204,22 @@ pub fn train(
             train_s,
             validation_s,
         });
+        if cfg.progress && bar.is_hidden() {
+            // No terminal (a log file, a Slurm job): a plain line per epoch instead.
+            eprintln!(
+                "epoch {epoch}/{}: loss {:.4}, validation mIoU {:.3} (best {:.3}, epoch {}), {:.0} s",
+                cfg.max_epoch,
+                loss_sum / f64::from(loss_batches.max(1)),
+                val_miou,
+                val_miou.max(report.best_val_miou).max(0.0),
+                if val_miou > report.best_val_miou {
+                    epoch
+                } else {
+                    report.best_epoch
+                },
+                train_s + validation_s,
+            );
+        }
         if val_set.is_none() || val_miou > report.best_val_miou {
             report.best_epoch = epoch;
             report.best_step = report.steps;
