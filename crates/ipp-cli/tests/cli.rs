@@ -361,7 +361,6 @@ fn kill_9_then_resume(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
         ])
         .spawn()
         .unwrap();
-    let state = killed.join("state.json");
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
         assert!(
@@ -369,17 +368,7 @@ fn kill_9_then_resume(edit: impl Fn(&str) -> String) -> tempfile::TempDir {
             "the run ended before it could be killed"
         );
         assert!(Instant::now() < deadline, "no progress within 120 s");
-        let steps = std::fs::read_to_string(&state)
-            .ok()
-            .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-            .map_or(0, |v| {
-                v["missions"].as_array().map_or(0, |m| {
-                    m.iter()
-                        .map(|m| m["steps"].as_array().map_or(0, Vec::len))
-                        .sum()
-                })
-            });
-        if steps >= 4 {
+        if journaled_steps(&killed) >= 4 {
             break;
         }
         std::thread::sleep(Duration::from_millis(2));
