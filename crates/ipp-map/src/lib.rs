@@ -54,8 +54,9 @@
 //! add 0.75 B per map cell (27 MB at paper scale), resident from init up to maps of
 //! about 11 500 x 11 500 cells (larger maps fault them in when written).
 //!
-//! Fresh pages cost 1-2 us each to fault in on this VM, and an image over all-new ground
-//! needs about 2700 of them (11 MB of chunks) plus about 600 band-table pages. So the
+//! Fresh pages cost 1-2 us each to fault in (on a 2-core Intel Xeon VM,
+//! docs/PERFORMANCE.md), and an image over all-new ground needs about 2700 of them
+//! (11 MB of chunks) plus about 600 band-table pages. So the
 //! map faults them in where it chooses: the band tables at init (6-11 ms at paper
 //! scale), the chunks on a background thread after each update, which maps the next
 //! spare chunks with `MAP_POPULATE` (`slab` and `memory` modules); an update that opens
