@@ -76,7 +76,11 @@ impl Progress {
     /// A `warning:` line, on the terminal above the bars or as a plain line; printed
     /// even when quiet, as a warning is not progress.
     pub fn warn(&self, text: &str) {
-        let line = format!("warning: {text}");
+        self.line(format!("warning: {text}"));
+    }
+
+    /// `line` above the bars on a terminal, else as a plain line on stderr.
+    fn line(&self, line: String) {
         if self.missions.is_hidden() {
             eprintln!("{line}");
         } else {
@@ -112,10 +116,8 @@ impl Progress {
                 "ran to the epoch cap"
             }
         );
-        if self.missions.is_hidden() {
-            self.log(&line);
-        } else {
-            let _ = self.multi.println(line);
+        if !self.quiet {
+            self.line(line);
         }
     }
 

@@ -19,9 +19,9 @@
 
 use crate::AlError;
 use ipp_core::fsutil::{
-    OutputLock, check_removable, create_output_dir, remove_abandoned_temps, remove_output_dir,
+    OutputDirError, OutputLock, claim_output_dir, create_output_dir, remove_abandoned_temps,
+    remove_output_dir,
 };
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -50,18 +50,11 @@ pub struct RunDir {
 /// Why `root` cannot be opened in `mode`, judged from the folder as it is now.
 fn refusal(root: &Path, mode: OpenMode) -> Result<(), AlError> {
     match mode {
-        OpenMode::New => {
-            let non_empty = root.is_dir()
-                && fs::read_dir(root)
-                    .map_err(|e| AlError::io(root, e))?
-                    .next()
-                    .is_some();
-            if non_empty || (root.exists() && !root.is_dir()) {
-                return Err(AlError::RunExists(root.to_path_buf()));
-            }
-        }
-        OpenMode::Force => {
-            check_removable(root)?;
+        OpenMode::New | OpenMode::Force => {
+            claim_output_dir(root, mode == OpenMode::Force).map_err(|e| match e {
+                OutputDirError::NotEmpty { .. } => AlError::RunExists(root.to_path_buf()),
+                e => e.into(),
+            })?;
         }
         OpenMode::Resume if !root.join("state.json").is_file() => {
             return Err(AlError::NothingToResume(root.to_path_buf()));
@@ -160,6 +153,7 @@ impl RunDir {
 mod tests {
     use super::*;
     use ipp_core::fsutil::OUTPUT_MARKER;
+    use std::fs;
 
     #[test]
     fn refuses_to_clobber_and_resumes_only_with_state() {

@@ -145,7 +145,6 @@ impl RunState {
         out.insert("version".to_owned(), section_digest(&self.version)?);
         out.insert("config_yaml".to_owned(), section_digest(&self.config_yaml)?);
         out.insert("pretrained".to_owned(), section_digest(&self.pretrained)?);
-        out.insert("missions".to_owned(), section_digest(&self.missions.len())?);
         for (i, m) in self.missions.iter().enumerate() {
             out.insert(format!("missions[{i}]"), section_digest(m)?);
         }
