@@ -10,7 +10,7 @@
 //! anywhere are rejected with the key named; [`ExperimentConfig::validate`] checks
 //! every section and the consistency between them before any long work starts.
 
-use ipp_al::{AlError, ClassLabels, LoopConfig};
+use ipp_al::{ActiveLearningConfig, AlError, ClassLabels, LoopConfig};
 use ipp_core::config_error::{at_least, ensure};
 use ipp_core::{ConfigError, Palette, WithinSection};
 use ipp_map::MapperConfig;
@@ -56,6 +56,8 @@ pub struct ExperimentConfig {
     pub simulator: SimulatorConfig,
     pub mapper: MapperConfig,
     pub planner: PlannerConfig,
+    /// The loop's own choices: from which weights each retraining starts.
+    pub active_learning: ActiveLearningConfig,
     pub network: NetworkConfig,
     /// Retraining after every mission (weight decay is replaced by `(1-p)/(2N)`).
     pub training: TrainingConfig,
@@ -95,6 +97,7 @@ impl Default for ExperimentConfig {
             simulator: SimulatorConfig::default(),
             mapper: MapperConfig::default(),
             planner: PlannerConfig::default(),
+            active_learning: ActiveLearningConfig::default(),
             network: NetworkConfig::default(),
             training: TrainingConfig::default(),
             evaluation: EvaluationConfig::default(),
@@ -399,6 +402,7 @@ impl ExperimentConfig {
     pub fn loop_config<'a>(&'a self, yaml: &'a str, palette: &'a Palette) -> LoopConfig<'a> {
         LoopConfig {
             seed: self.seed,
+            active_learning: &self.active_learning,
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,

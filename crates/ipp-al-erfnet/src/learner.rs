@@ -2,11 +2,12 @@
 //! reference's active-learning weight decay, test-set evaluation with MC dropout or the
 //! ensemble, safetensors checkpoints (an ensemble's members beside each other).
 
-use ipp_al::{AlError, Learner, Pair, Retrained};
-use ipp_core::Segmenter;
+use ipp_al::{AlError, Learner, Pair, Retrained, StartWeights};
+use ipp_core::{Segmenter, TrainingEnd};
 use ipp_metrics::SegmentationReport;
 use ipp_seg::{
-    BayesianSegmenter, NetworkConfig, TrainReport, TrainingConfig, evaluate, finetune_network,
+    BayesianSegmenter, FinetuneFrom, NetworkConfig, TrainReport, TrainingConfig, evaluate,
+    finetune_network,
 };
 use std::path::{Path, PathBuf};
 
@@ -27,9 +28,11 @@ pub(crate) fn how_training_ended(reports: &[TrainReport]) -> Retrained {
         reports.iter().flat_map(|r| &r.epochs).map(seconds).sum()
     };
     Retrained {
-        best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
-        epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
-        stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
+        end: TrainingEnd {
+            best_epoch: reports.iter().map(|r| r.best_epoch).max().unwrap_or(0),
+            epochs_run: reports.iter().map(|r| r.epochs.len()).max().unwrap_or(0),
+            stopped_on_plateau: reports.iter().all(|r| r.stopped_early),
+        },
         train_s: total(|e| e.train_s),
         validation_s: total(|e| e.validation_s),
     }
@@ -67,19 +70,22 @@ impl Learner for ErfnetLearner {
         &mut self.segmenter
     }
 
-    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<Retrained, AlError> {
+    fn retrain(
+        &mut self,
+        pairs: &[Pair],
+        seed: u64,
+        start: StartWeights<'_>,
+    ) -> Result<Retrained, AlError> {
         let mut cfg = self
             .training
             .for_active_learning(self.network.dropout_prob, pairs.len());
         cfg.seed = seed;
-        let (segmenter, reports) = finetune_network(
-            &self.network,
-            &self.pretrained,
-            pairs,
-            &self.validation,
-            &cfg,
-        )
-        .map_err(boxed)?;
+        let from = match start {
+            StartWeights::Pretrained => FinetuneFrom::Checkpoint(&self.pretrained),
+            StartWeights::Saved(path) => FinetuneFrom::Saved(path),
+        };
+        let (segmenter, reports) =
+            finetune_network(&self.network, from, pairs, &self.validation, &cfg).map_err(boxed)?;
         self.segmenter = segmenter;
         Ok(how_training_ended(&reports))
     }

@@ -207,10 +207,11 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
             let cpu_threads = (backend.device == ipp_seg::Device::Cpu)
                 .then_some(cfg.network.num_threads)
                 .flatten();
+            // A progress bar does not change the weights.
             let key = digest(&(
                 pre.simulator.selected_source_only(),
                 &pre.dataset,
-                &pre.training,
+                &pre.training.with_progress(false),
                 &arch,
                 backend.bf16,
                 cpu_threads,
@@ -222,7 +223,8 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
                 let train = load_generated(&data, "training_set", &pre.simulator)?;
                 let val = load_generated(&data, "validation_set", &pre.simulator)?;
                 progress.message(&format!("pretraining on {} source images", train.len()));
-                let (net, report) = ipp_seg::pretrain(arch, &backend, &train, &val, &pre.training)
+                let training = pre.training.with_progress(!progress.is_quiet());
+                let (net, report) = ipp_seg::pretrain(arch, &backend, &train, &val, &training)
                     .map_err(|e| AlError::Learner(Box::new(e)))?;
                 save_checkpoint(&net, &tmp.join("model.safetensors"))
                     .map_err(|e| AlError::Learner(Box::new(e)))?;

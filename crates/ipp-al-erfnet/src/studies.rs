@@ -20,8 +20,10 @@ use ipp_al::experiment::retraining_seeds;
 use ipp_al::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_al::seeds::{Stream, derive};
 use ipp_al::{
-    AlError, ClassLabels, Learner, Pair, Progress, Retrained, optional_cell, write_class_csv,
+    AlError, ClassLabels, Learner, Pair, Progress, Retrained, StartWeights, optional_cell,
+    write_class_csv,
 };
+use ipp_core::TrainingEnd;
 use ipp_core::fsutil::write_atomic;
 use ipp_seg::{BayesianSegmenter, DropoutVariant, ErfNet, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
@@ -130,11 +132,12 @@ fn train_variant(
     variant: DropoutVariant,
     p: f64,
     seed: u64,
+    progress: &Progress,
 ) -> Result<(ErfNet, Retrained), AlError> {
     let mut arch = cfg.network.architecture();
     arch.epistemic_version = variant;
     arch.dropout_prob = p;
-    let mut training = cfg.pretraining.training.clone();
+    let mut training = cfg.pretraining.training.with_progress(!progress.is_quiet());
     training.seed = seed;
     let (net, report) = pretrain(
         arch,
@@ -177,11 +180,25 @@ pub struct AblationRow {
     pub mean_mi_wrong: f64,
     /// Test loss: mean cross-entropy of the evaluated distribution (nats).
     pub loss: Option<f64>,
-    pub best_epoch: usize,
-    pub epochs_run: usize,
-    /// The plateau rule stopped the training, not the epoch cap.
-    pub stopped_on_plateau: bool,
+    #[serde(flatten)]
+    pub training: TrainingEnd,
 }
+
+/// The columns of `ablation.csv`, [`AblationRow`]'s fields in order.
+const ABLATION_COLUMNS: [&str; 12] = [
+    "variant",
+    "dropout_prob",
+    "samples",
+    "accuracy",
+    "miou",
+    "ece",
+    "mean_mi_correct",
+    "mean_mi_wrong",
+    "loss",
+    TrainingEnd::COLUMNS[0],
+    TrainingEnd::COLUMNS[1],
+    TrainingEnd::COLUMNS[2],
+];
 
 /// Table I: every variant x p, evaluated with `samples` MC samples; the standard
 /// variant is also evaluated with one deterministic pass ("non-Bayesian").
@@ -225,7 +242,7 @@ pub fn ablation_cell(
     once(dir, &kept_name, cfg, &data.counts, &settings, || {
         progress.message(&format!("ablation: training {name} p = {p}"));
         let seed = derive(cfg.seed, Stream::Training, case, 0);
-        let (net, trained) = train_variant(cfg, data, variant, p, seed)?;
+        let (net, trained) = train_variant(cfg, data, variant, p, seed, progress)?;
         let eval_seed = derive(cfg.seed, Stream::Evaluation, case, 0);
         let passes: &[usize] = if variant == DropoutVariant::Standard {
             &[samples, 1]
@@ -253,9 +270,7 @@ pub fn ablation_cell(
                 mean_mi_correct: e.mean_uncertainty_correct,
                 mean_mi_wrong: e.mean_uncertainty_wrong,
                 loss: e.report.loss,
-                best_epoch: trained.best_epoch,
-                epochs_run: trained.epochs_run,
-                stopped_on_plateau: trained.stopped_on_plateau,
+                training: trained.end,
             });
         }
         Ok(out)
@@ -299,7 +314,7 @@ pub fn write_ablation(dir: &Path, rows: &[AblationRow]) -> Result<String, AlErro
     for r in rows {
         let _ = writeln!(
             md,
-            "| {}{} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {:.4} / {:.4} | {} / {}{} |",
+            "| {}{} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {:.4} / {:.4} | {} |",
             r.variant,
             if r.samples == 1 {
                 " (non-Bayesian)"
@@ -314,22 +329,45 @@ pub fn write_ablation(dir: &Path, rows: &[AblationRow]) -> Result<String, AlErro
             r.loss.map_or("-".into(), |l| format!("{l:.4}")),
             r.mean_mi_correct,
             r.mean_mi_wrong,
-            r.best_epoch,
-            r.epochs_run,
-            if r.stopped_on_plateau { "" } else { " (cap)" },
+            r.training.kept_of_run(),
         );
     }
-    write_csv(&dir.join("ablation.csv"), rows)?;
+    write_csv(&dir.join("ablation.csv"), &ABLATION_COLUMNS, rows)?;
     let path = dir.join("ablation.md");
     write_atomic(&path, |w| w.write_all(md.as_bytes())).map_err(|e| AlError::io(&path, e))?;
     Ok(md)
 }
 
-fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<(), AlError> {
+/// Writes `rows` as CSV with the columns `header`, in that order. Each row is taken
+/// as the JSON object it serialises to (the csv crate cannot write the flattened
+/// [`TrainingEnd`]); a row whose fields are not exactly the header's is an error, so a
+/// column cannot go missing or slip in unnoticed.
+fn write_csv<T: Serialize>(path: &Path, header: &[&str], rows: &[T]) -> Result<(), AlError> {
+    use serde_json::Value;
+    let other = |text: String| std::io::Error::other(text);
+    let cells = |row: &T| -> std::io::Result<Vec<String>> {
+        let Value::Object(fields) = serde_json::to_value(row)? else {
+            return Err(other("a CSV row must be a struct".into()));
+        };
+        if fields.len() != header.len() {
+            let names: Vec<_> = fields.keys().collect();
+            return Err(other(format!(
+                "a row has the fields {names:?}, the header the columns {header:?}"
+            )));
+        }
+        let cell = |name: &&str| match fields.get(*name) {
+            Some(Value::Null) => Ok(String::new()),
+            Some(Value::String(s)) => Ok(s.clone()),
+            Some(v @ (Value::Number(_) | Value::Bool(_))) => Ok(v.to_string()),
+            _ => Err(other(format!("a row has no scalar field `{name}`"))),
+        };
+        header.iter().map(cell).collect()
+    };
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
+        out.write_record(header)?;
         for r in rows {
-            out.serialize(r).map_err(std::io::Error::other)?;
+            out.write_record(cells(r)?)?;
         }
         out.flush()
     })
@@ -349,10 +387,24 @@ pub struct SamplesRow {
     /// Test loss: mean cross-entropy of the evaluated distribution (nats).
     pub loss: Option<f64>,
     pub ms_per_image: f64,
-    /// The training's kept epoch and length, the same for every row of a seed.
-    pub best_epoch: usize,
-    pub epochs_run: usize,
+    /// How the seed's training ended, the same for every row of a seed.
+    #[serde(flatten)]
+    pub training: TrainingEnd,
 }
+
+/// The columns of `mc_samples.csv`, [`SamplesRow`]'s fields in order.
+const SAMPLES_COLUMNS: [&str; 10] = [
+    "model",
+    "seed",
+    "samples",
+    "miou",
+    "ece",
+    "loss",
+    "ms_per_image",
+    TrainingEnd::COLUMNS[0],
+    TrainingEnd::COLUMNS[1],
+    TrainingEnd::COLUMNS[2],
+];
 
 /// Fig. 5: per seed, trains the Bayesian "all" network (p = `network.dropout_prob`)
 /// and evaluates it for every T, and once more with one deterministic pass (T = 1,
@@ -392,6 +444,7 @@ pub fn mc_samples_seed(
             DropoutVariant::All,
             p,
             derive(seed, Stream::Training, 0, 0),
+            progress,
         )?;
         let row = |model: &str, t: usize, e: &ipp_seg::Evaluation, ms: f64| SamplesRow {
             model: model.into(),
@@ -401,8 +454,7 @@ pub fn mc_samples_seed(
             ece: e.report.ece,
             loss: e.report.loss,
             ms_per_image: ms,
-            best_epoch: trained.best_epoch,
-            epochs_run: trained.epochs_run,
+            training: trained.end,
         };
         let mut out = Vec::new();
         for &t in samples {
@@ -520,7 +572,7 @@ pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlErr
             );
         }
     }
-    write_csv(&dir.join("mc_samples.csv"), rows)?;
+    write_csv(&dir.join("mc_samples.csv"), &SAMPLES_COLUMNS, rows)?;
     let path = dir.join("mc_samples.md");
     write_atomic(&path, |w| w.write_all(md.as_bytes())).map_err(|e| AlError::io(&path, e))?;
     Ok(md)
@@ -532,12 +584,8 @@ pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlErr
 pub struct RetrainRow {
     pub seed: u64,
     pub labelled_images: usize,
-    pub best_epoch: usize,
-    #[serde(default)]
-    pub epochs_run: usize,
-    /// The plateau rule stopped the retraining, not the epoch cap.
-    #[serde(default)]
-    pub stopped_on_plateau: bool,
+    #[serde(flatten)]
+    pub training: TrainingEnd,
     pub miou: f64,
     pub accuracy: f64,
     pub ece: f64,
@@ -589,14 +637,12 @@ pub fn retrain_noise(
                     pairs.len()
                 ));
                 let (train_seed, eval_seed) = retraining_seeds(seed, 0);
-                let retrained = learner.retrain(pairs, train_seed)?;
+                let retrained = learner.retrain(pairs, train_seed, StartWeights::Pretrained)?;
                 let r = learner.evaluate(eval_seed)?;
                 Ok(vec![RetrainRow {
                     seed,
                     labelled_images: pairs.len(),
-                    best_epoch: retrained.best_epoch,
-                    epochs_run: retrained.epochs_run,
-                    stopped_on_plateau: retrained.stopped_on_plateau,
+                    training: retrained.end,
                     miou: r.miou,
                     accuracy: r.accuracy,
                     ece: r.ece,
@@ -674,9 +720,9 @@ pub fn write_retrain_noise(
             md,
             "| {} | {} / {} | {} | {:.2} | {:.2} | {:.2} | {} |{cells}",
             r.seed,
-            r.best_epoch,
-            r.epochs_run,
-            if r.stopped_on_plateau {
+            r.training.best_epoch,
+            r.training.epochs_run,
+            if r.training.stopped_on_plateau {
                 "plateau"
             } else {
                 "cap"
@@ -694,9 +740,9 @@ pub fn write_retrain_noise(
             let fixed = vec![
                 r.seed.to_string(),
                 r.labelled_images.to_string(),
-                r.best_epoch.to_string(),
-                r.epochs_run.to_string(),
-                r.stopped_on_plateau.to_string(),
+                r.training.best_epoch.to_string(),
+                r.training.epochs_run.to_string(),
+                r.training.stopped_on_plateau.to_string(),
                 r.miou.to_string(),
                 r.accuracy.to_string(),
                 r.ece.to_string(),
@@ -710,9 +756,9 @@ pub fn write_retrain_noise(
         &[
             "seed",
             "labelled_images",
-            "best_epoch",
-            "epochs_run",
-            "stopped_on_plateau",
+            TrainingEnd::COLUMNS[0],
+            TrainingEnd::COLUMNS[1],
+            TrainingEnd::COLUMNS[2],
             "miou",
             "accuracy",
             "ece",
@@ -770,13 +816,20 @@ mod tests {
             self
         }
 
-        fn retrain(&mut self, _: &[Pair], seed: u64) -> Result<Retrained, AlError> {
+        fn retrain(
+            &mut self,
+            _: &[Pair],
+            seed: u64,
+            _: StartWeights<'_>,
+        ) -> Result<Retrained, AlError> {
             self.trained_with = Some(seed);
             self.retrainings += 1;
             Ok(Retrained {
-                best_epoch: 3,
-                epochs_run: 5,
-                stopped_on_plateau: true,
+                end: TrainingEnd {
+                    best_epoch: 3,
+                    epochs_run: 5,
+                    stopped_on_plateau: true,
+                },
                 ..Retrained::default()
             })
         }
@@ -813,6 +866,40 @@ mod tests {
         fn precision(&self) -> String {
             "none".into()
         }
+    }
+
+    #[test]
+    fn study_rows_write_their_columns_and_older_kept_rows_still_read() {
+        let row = SamplesRow {
+            model: "bayesian-all".into(),
+            seed: 3,
+            samples: 10,
+            miou: 0.5,
+            ece: 0.25,
+            loss: None,
+            ms_per_image: 1.5,
+            training: TrainingEnd {
+                best_epoch: 7,
+                epochs_run: 9,
+                stopped_on_plateau: true,
+            },
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("rows.csv");
+        write_csv(&path, &SAMPLES_COLUMNS, std::slice::from_ref(&row)).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "model,seed,samples,miou,ece,loss,ms_per_image,best_epoch,epochs_run,stopped_on_plateau\n\
+             bayesian-all,3,10,0.5,0.25,,1.5,7,9,true\n"
+        );
+        // A header that does not name every field is refused, not written short.
+        assert!(write_csv(&path, &SAMPLES_COLUMNS[..9], std::slice::from_ref(&row)).is_err());
+        // Rows kept before the plateau flag was recorded read with it off.
+        let kept = r#"[{"model":"bayesian-all","seed":3,"samples":10,"miou":0.5,"ece":0.25,
+            "loss":null,"ms_per_image":1.5,"best_epoch":7,"epochs_run":9}]"#;
+        let back: Vec<SamplesRow> = serde_json::from_str(kept).unwrap();
+        assert!(!back[0].training.stopped_on_plateau);
+        assert_eq!(back[0].training.best_epoch, 7);
     }
 
     #[test]

@@ -698,7 +698,7 @@ fn markdown(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::RetrainingEnd;
+    use ipp_core::TrainingEnd;
 
     fn point(labelled: usize, miou: f64) -> CurvePoint {
         CurvePoint {
@@ -717,7 +717,7 @@ mod tests {
     #[test]
     fn retraining_ends_by_plateau_and_best_epoch_share() {
         let ended = |best_epoch, epochs_run, stopped_on_plateau| CurvePoint {
-            retraining: Some(RetrainingEnd {
+            retraining: Some(TrainingEnd {
                 best_epoch,
                 epochs_run,
                 stopped_on_plateau,

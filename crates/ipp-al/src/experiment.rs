@@ -1,33 +1,46 @@
 //! The active-learning loop of the paper: N missions, each on a fresh map;
-//! after each, retrain from the pretrained checkpoint on everything collected so
-//! far and evaluate on the test set. Every step and every training is journaled
+//! after each, retrain on everything collected so far (from the pretrained
+//! checkpoint as the paper, or from the previous mission's network: [`RetrainFrom`])
+//! and evaluate on the test set. Every step and every training is journaled
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and
 //! ends with the same result as an uninterrupted one.
 
-use crate::mission::{MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses};
+use crate::mission::{
+    Crew, MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses,
+};
 use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
 use crate::timings::Timings;
-use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RunDir, RunState};
+use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RetrainFrom, RunDir, RunState};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, Palette, Rect, Sensor};
 use ipp_map::{MapFiles, MapperConfig, TerrainMap};
 use ipp_plan::{Objective, PlannerConfig, build_planner};
 use ipp_world::SimulatorConfig;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// The loop's own section of the configuration (YAML `active_learning`).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActiveLearningConfig {
+    /// From which weights each retraining starts.
+    pub retrain_from: RetrainFrom,
+}
+
 /// What the loop reads of the experiment's configuration: the run seed, the
-/// mission world and camera, its classes' palette, the mapper and the planner. The
-/// network and its training belong to the [`Learner`].
+/// mission world and camera, its classes' palette, the mapper, the planner and the
+/// retraining policy. The network and its training belong to the [`Learner`].
 #[derive(Debug, Clone, Copy)]
 pub struct LoopConfig<'a> {
     /// The one seed of the run (see [`seeds`](crate::seeds)).
     pub seed: u64,
+    pub active_learning: &'a ActiveLearningConfig,
     pub simulator: &'a SimulatorConfig,
     pub mapper: &'a MapperConfig,
     pub planner: &'a PlannerConfig,
@@ -298,6 +311,7 @@ pub fn run(
                 uav: &cfg.planner.uav_specifications,
                 world,
                 run_seed: cfg.seed,
+                first_pair,
                 stream_frequency: cfg
                     .mapper
                     .map_continuous_sensor_stream
@@ -341,16 +355,13 @@ pub fn run(
                 ));
                 export_maps(&maps, &out, cfg.palette, "_prior")?;
             }
-            fly(
-                &spec,
+            let crew = Crew {
                 sensor,
-                learner.segmenter(),
-                planner.as_mut(),
-                &mut maps,
-                &mut log,
-                first_pair,
-                &mut store,
-            )?;
+                segmenter: learner.segmenter(),
+                planner: planner.as_mut(),
+                store: &mut store,
+            };
+            fly(&spec, crew, &mut maps, &mut log)?;
             timings.flight(mission, first_pair + log.steps.len(), started)?;
             let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
@@ -374,7 +385,11 @@ pub fn run(
             }
         }
         let (train_seed, eval_seed) = retraining_seeds(cfg.seed, mission);
-        let retrained = learner.retrain(&pairs, train_seed)?;
+        // The previous mission's network is journaled with its digest, which the resume
+        // checked.
+        let previous = mission.checked_sub(1).map(|m| dir.model(m));
+        let start = cfg.active_learning.retrain_from.start(previous.as_deref());
+        let retrained = learner.retrain(&pairs, train_seed, start)?;
         timings.retraining(mission, labelled, &retrained)?;
         learner.save(&dir.model(mission))?;
         record_models(&mut state, dir, mission)?;
@@ -384,9 +399,7 @@ pub fn run(
         progress.finish_mission(mission, labelled, &retrained, &report);
         log.result = Some(EvalRecord {
             labelled_images: labelled,
-            best_epoch: retrained.best_epoch,
-            epochs_run: retrained.epochs_run,
-            stopped_on_plateau: retrained.stopped_on_plateau,
+            training: retrained.end,
             report,
         });
         state.set_mission(log);

@@ -1,12 +1,13 @@
-//! The learning side of the loop: retrain from the pretrained checkpoint on all
+//! The learning side of the loop: retrain (from the pretrained checkpoint, or the
+//! previous mission's network, see [`RetrainFrom`](crate::RetrainFrom)) on all
 //! labelled pairs, evaluate on the test set, persist weights. The missions see
 //! the network only as a [`Segmenter`]; this trait is what the experiment needs
 //! on top, so the loop needs no deep-learning framework and tests drive it with a
 //! cheap stand-in.
 
-use crate::AlError;
+use crate::{AlError, StartWeights};
 use image::{GrayImage, RgbImage};
-use ipp_core::Segmenter;
+use ipp_core::{Segmenter, TrainingEnd};
 use ipp_metrics::SegmentationReport;
 use std::path::Path;
 
@@ -17,9 +18,14 @@ pub trait Learner {
     /// The current network, as missions use it.
     fn segmenter(&mut self) -> &mut dyn Segmenter;
 
-    /// Retrains from the pretrained weights on `pairs` (everything labelled so far);
-    /// afterwards [`Learner::segmenter`] uses the new weights.
-    fn retrain(&mut self, pairs: &[Pair], seed: u64) -> Result<Retrained, AlError>;
+    /// Retrains from `start` on `pairs` (everything labelled so far); afterwards
+    /// [`Learner::segmenter`] uses the new weights.
+    fn retrain(
+        &mut self,
+        pairs: &[Pair],
+        seed: u64,
+        start: StartWeights<'_>,
+    ) -> Result<Retrained, AlError>;
 
     /// Scores the current network on the held-out test set.
     fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError>;
@@ -41,14 +47,10 @@ pub trait Learner {
     fn precision(&self) -> String;
 }
 
-/// How a retraining ended.
+/// How a retraining ended, and what it cost.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Retrained {
-    /// Epoch whose weights were kept (best validation mIoU).
-    pub best_epoch: usize,
-    pub epochs_run: usize,
-    /// The plateau rule stopped it before the epoch cap.
-    pub stopped_on_plateau: bool,
+    pub end: TrainingEnd,
     /// Wall seconds of all epochs' optimiser steps and of their validation passes (every
     /// member's, for an ensemble): the run's `timings.csv`.
     pub train_s: f64,

@@ -43,6 +43,7 @@ mod outputs;
 pub mod plots;
 mod progress;
 mod records;
+pub mod retraining;
 mod run_dir;
 pub mod seeds;
 pub mod slurm;
@@ -51,14 +52,14 @@ pub mod sweep;
 mod timings;
 
 pub use error::AlError;
-pub use experiment::LoopConfig;
+pub use experiment::{ActiveLearningConfig, LoopConfig};
 pub use learner::{Learner, Pair, Retrained};
 pub use outputs::{results_table, write_path_png};
 pub use progress::Progress;
 pub use records::{
-    ClassLabels, CurvePoint, RetrainingEnd, learning_curve, optional_cell, write_class_csv,
-    write_metrics,
+    ClassLabels, CurvePoint, learning_curve, optional_cell, write_class_csv, write_metrics,
 };
+pub use retraining::{RetrainFrom, StartWeights};
 pub use run_dir::{OpenMode, RunDir};
 pub use state::{EvalRecord, MissionLog, RunState, StepRecord};
 pub use timings::{Phase, TIMINGS_CSV, TimingRow, read_timings};

@@ -33,6 +33,9 @@ pub struct MissionSpec<'a> {
     pub uav: &'a UavSpec,
     pub world: Rect,
     pub run_seed: u64,
+    /// The index the mission's first pair gets in the collected set (the pairs of the
+    /// earlier missions come first).
+    pub first_pair: usize,
     /// Images per second of the continuous sensor stream (`simulator.sensor.frequency`);
     /// `None` while `mapper.map_continuous_sensor_stream` is off.
     pub stream_frequency: Option<f64>,
@@ -216,21 +219,30 @@ fn journaled_hop(
     Ok(stream)
 }
 
+/// What a mission flies with: the camera (with its oracle), the network, the planner and
+/// the store that journals every step.
+pub struct Crew<'a> {
+    pub sensor: &'a mut dyn Sensor,
+    pub segmenter: &'a mut dyn Segmenter,
+    pub planner: &'a mut dyn Planner,
+    pub store: &'a mut dyn MissionStore,
+}
+
 /// Flies (or continues) the mission in `log` until the planner stops.
-/// `first_pair` is the index the mission's first pair gets in the collected set.
 /// On return `maps` hold the mission's maps; the caller exports them and marks the
 /// log flown.
-#[allow(clippy::too_many_arguments)]
 pub fn fly(
     spec: &MissionSpec<'_>,
-    sensor: &mut dyn Sensor,
-    segmenter: &mut dyn Segmenter,
-    planner: &mut dyn Planner,
+    crew: Crew<'_>,
     maps: &mut MissionMaps,
     log: &mut MissionLog,
-    first_pair: usize,
-    store: &mut dyn MissionStore,
 ) -> Result<(), AlError> {
+    let Crew {
+        sensor,
+        segmenter,
+        planner,
+        store,
+    } = crew;
     let replayed = log.steps.len();
     let mut next = Some(spec.start);
     let mut previous = None;
@@ -286,7 +298,7 @@ pub fn fly(
             let label = sensor.label(&pose)?.ok_or_else(|| {
                 AlError::Learner("the sensor has no oracle: labels are needed for learning".into())
             })?;
-            let pair = first_pair + step;
+            let pair = spec.first_pair + step;
             store.store_pair(pair, &capture.image, &label)?;
             log.steps.push(StepRecord {
                 pose,

@@ -3,7 +3,7 @@
 
 use crate::plots::{Panel, Series, plot_curves};
 use crate::records::{learning_curve, write_metrics};
-use crate::{AlError, LoopConfig, MissionLog, RunDir, RunState};
+use crate::{AlError, LoopConfig, MissionLog, RetrainFrom, RunDir, RunState};
 use image::{Rgb, RgbImage, imageops};
 use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect as PixelRect;
@@ -129,14 +129,18 @@ pub fn results_table(state: &RunState) -> String {
 
 fn summary_markdown(state: &RunState, cfg: &LoopConfig<'_>, about_learner: &str) -> String {
     let mut s = format!(
-        "# Active-learning run\n\nPlanner `{}`, seed {}, {} missions of {:.0} s; world {}x{} px at {} m/px; \
-         {about_learner}. Full configuration: [config.yaml](config.yaml).\n\n\
+        "# Active-learning run\n\nPlanner `{}`, seed {}, {} missions of {:.0} s, each followed by a retraining \
+         from {}; world {}x{} px at {} m/px; {about_learner}. Full configuration: [config.yaml](config.yaml).\n\n\
          ![learning curve](learning_curve.png)\n\n{}\n\
          Metrics per evaluation: [metrics.csv](metrics.csv), [metrics.json](metrics.json).\n\n## Missions\n\n",
         cfg.planner.kind.name(),
         cfg.seed,
         cfg.planner.num_missions,
         cfg.planner.budget,
+        match cfg.active_learning.retrain_from {
+            RetrainFrom::Pretrained => "the pretrained network",
+            RetrainFrom::PreviousMission => "the previous mission's network",
+        },
         cfg.simulator.world_range[0],
         cfg.simulator.world_range[1],
         cfg.simulator.gsd,

@@ -39,6 +39,12 @@ impl Progress {
         }
     }
 
+    /// Whether everything is silenced: a learner then hides its training's bars too.
+    #[must_use]
+    pub fn is_quiet(&self) -> bool {
+        self.quiet
+    }
+
     pub fn missions(&self, total: usize, done: usize) {
         self.missions.set_length(total as u64);
         self.missions.set_position(done as u64);
@@ -108,9 +114,9 @@ impl Progress {
             100.0 * report.miou,
             100.0 * report.accuracy,
             100.0 * report.ece,
-            retrained.best_epoch,
-            retrained.epochs_run,
-            if retrained.stopped_on_plateau {
+            retrained.end.best_epoch,
+            retrained.end.epochs_run,
+            if retrained.end.stopped_on_plateau {
                 "stopped on the plateau"
             } else {
                 "ran to the epoch cap"

@@ -3,6 +3,7 @@
 
 use crate::AlError;
 use crate::state::RunState;
+use ipp_core::TrainingEnd;
 use ipp_core::fsutil::write_atomic;
 use serde::Serialize;
 use std::path::Path;
@@ -22,17 +23,7 @@ pub struct CurvePoint {
     pub per_class_iou: Vec<f64>,
     /// How the retraining behind this evaluation ended (`None` for the pretrained network
     /// and in journals that predate the record).
-    pub retraining: Option<RetrainingEnd>,
-}
-
-/// Where a retraining kept its best checkpoint and why it stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct RetrainingEnd {
-    /// Epoch of the kept checkpoint (best validation mIoU), from 1.
-    pub best_epoch: usize,
-    pub epochs_run: usize,
-    /// The plateau rule ended it, not the epoch cap.
-    pub stopped_on_plateau: bool,
+    pub retraining: Option<TrainingEnd>,
 }
 
 /// The learning curve of a run, in evaluation order.
@@ -49,11 +40,7 @@ pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
             macro_f1: r.report.macro_f1,
             loss: r.report.loss,
             per_class_iou: r.report.per_class_iou.clone(),
-            retraining: (r.epochs_run > 0).then_some(RetrainingEnd {
-                best_epoch: r.best_epoch,
-                epochs_run: r.epochs_run,
-                stopped_on_plateau: r.stopped_on_plateau,
-            }),
+            retraining: r.training.ran().then_some(r.training),
         })
         .collect()
 }
@@ -67,9 +54,9 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
             serde_json::json!({
                 "mission": mission,
                 "labelled_images": r.labelled_images,
-                "best_epoch": r.best_epoch,
-                "epochs_run": r.epochs_run,
-                "stopped_on_plateau": r.stopped_on_plateau,
+                "best_epoch": r.training.best_epoch,
+                "epochs_run": r.training.epochs_run,
+                "stopped_on_plateau": r.training.stopped_on_plateau,
                 "report": r.report,
             })
         })

@@ -11,7 +11,7 @@
 
 use crate::AlError;
 use ipp_core::fsutil::write_atomic_bytes;
-use ipp_core::{Pose, UavSpec};
+use ipp_core::{Pose, TrainingEnd, UavSpec};
 use ipp_metrics::SegmentationReport;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -67,19 +67,14 @@ pub struct StepRecord {
     pub stream: usize,
 }
 
-/// Test-set evaluation after a training.
+/// Test-set evaluation after a training. The journal spells it flat
+/// (`labelled_images`, `best_epoch`, `epochs_run`, `stopped_on_plateau`, `report`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "EvalRecordFields", into = "EvalRecordFields")]
 pub struct EvalRecord {
     pub labelled_images: usize,
-    /// Epoch whose checkpoint was kept (best validation mIoU); 0 for the pretrained net.
-    pub best_epoch: usize,
-    /// Epochs the retraining ran (0 for the pretrained net and in journals that predate it).
-    #[serde(default)]
-    pub epochs_run: usize,
-    /// The plateau rule ended the retraining, not the epoch cap: it converged.
-    #[serde(default)]
-    pub stopped_on_plateau: bool,
+    /// How the training behind it ended ([`TrainingEnd::default`] for the pretrained net).
+    pub training: TrainingEnd,
     pub report: SegmentationReport,
 }
 
@@ -89,10 +84,49 @@ impl EvalRecord {
     pub fn pretrained(report: SegmentationReport) -> Self {
         Self {
             labelled_images: 0,
-            best_epoch: 0,
-            epochs_run: 0,
-            stopped_on_plateau: false,
+            training: TrainingEnd::default(),
             report,
+        }
+    }
+}
+
+/// [`EvalRecord`] as the journal spells it: serde cannot flatten a field into a struct
+/// that refuses unknown keys, and a journal with a key this tool does not write is refused.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EvalRecordFields {
+    labelled_images: usize,
+    best_epoch: usize,
+    /// 0 in journals written before it was recorded.
+    #[serde(default)]
+    epochs_run: usize,
+    #[serde(default)]
+    stopped_on_plateau: bool,
+    report: SegmentationReport,
+}
+
+impl From<EvalRecordFields> for EvalRecord {
+    fn from(f: EvalRecordFields) -> Self {
+        Self {
+            labelled_images: f.labelled_images,
+            training: TrainingEnd {
+                best_epoch: f.best_epoch,
+                epochs_run: f.epochs_run,
+                stopped_on_plateau: f.stopped_on_plateau,
+            },
+            report: f.report,
+        }
+    }
+}
+
+impl From<EvalRecord> for EvalRecordFields {
+    fn from(r: EvalRecord) -> Self {
+        Self {
+            labelled_images: r.labelled_images,
+            best_epoch: r.training.best_epoch,
+            epochs_run: r.training.epochs_run,
+            stopped_on_plateau: r.training.stopped_on_plateau,
+            report: r.report,
         }
     }
 }
@@ -414,6 +448,9 @@ mod tests {
         let back = RunState::load(&path).unwrap();
         let back = back.pretrained.unwrap();
         assert_eq!(back.report.loss, None);
-        assert_eq!((back.epochs_run, back.stopped_on_plateau), (0, false));
+        assert_eq!(
+            (back.training.epochs_run, back.training.stopped_on_plateau),
+            (0, false)
+        );
     }
 }

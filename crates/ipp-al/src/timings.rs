@@ -138,7 +138,8 @@ impl Timings {
         labelled: usize,
         r: &Retrained,
     ) -> Result<(), AlError> {
-        let row = |phase, seconds| self.row(phase, Some(mission), labelled, r.epochs_run, seconds);
+        let row =
+            |phase, seconds| self.row(phase, Some(mission), labelled, r.end.epochs_run, seconds);
         self.add(&[
             row(Phase::RetrainingSteps, r.train_s),
             row(Phase::RetrainingValidation, r.validation_s),
@@ -185,10 +186,12 @@ mod tests {
         let t = Timings::new(&dir, "bf16".into());
         t.evaluation(None, 0, Instant::now()).unwrap();
         let r = Retrained {
-            epochs_run: 4,
+            end: ipp_core::TrainingEnd {
+                epochs_run: 4,
+                ..ipp_core::TrainingEnd::default()
+            },
             train_s: 2.5,
             validation_s: 0.25,
-            ..Retrained::default()
         };
         t.retraining(0, 17, &r).unwrap();
         let text = std::fs::read_to_string(dir.file(TIMINGS_CSV)).unwrap();

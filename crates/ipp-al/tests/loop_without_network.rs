@@ -4,14 +4,15 @@
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::compare::CompareOptions;
-use ipp_al::mission::{MissionMaps, MissionSpec, MissionStore, fly};
+use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, fly};
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
-    AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress, Retrained, RunDir,
-    RunState, experiment,
+    ActiveLearningConfig, AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress,
+    Retrained, RunDir, RunState, StartWeights, experiment,
 };
 use ipp_core::{
     Camera, Capture, Palette, Pose, Prediction, SegmentError, Segmenter, Sensor, SensorError,
+    TrainingEnd,
 };
 use ipp_map::{MapperConfig, TerrainMap};
 use ipp_metrics::{Evaluator, SegmentationReport};
@@ -19,7 +20,7 @@ use ipp_plan::{PlannerConfig, PlannerKind, build_planner};
 use ipp_world::{SimulatedCamera, SimulatorConfig, World};
 use ndarray::{Array2, Array3};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
@@ -68,6 +69,8 @@ struct Sections {
     simulator: SimulatorConfig,
     mapper: MapperConfig,
     planner: PlannerConfig,
+    #[serde(default)]
+    active_learning: ActiveLearningConfig,
 }
 
 struct Setup {
@@ -98,6 +101,7 @@ impl Setup {
     fn loop_config<'a>(&'a self, yaml: &'a str) -> LoopConfig<'a> {
         LoopConfig {
             seed: 5,
+            active_learning: &self.cfg.active_learning,
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
@@ -204,6 +208,8 @@ struct RecordingLearner {
     trained_on: usize,
     /// `trained_on` of every checkpoint loaded.
     loaded: Vec<usize>,
+    /// The saved network each retraining started from (`None`: the pretrained one).
+    starts: Vec<Option<PathBuf>>,
     /// Retraining number at which it fails (a crash).
     crash_at: Option<usize>,
 }
@@ -227,16 +233,27 @@ impl Learner for RecordingLearner {
         &mut self.segmenter
     }
 
-    fn retrain(&mut self, pairs: &[Pair], _seed: u64) -> Result<Retrained, AlError> {
+    fn retrain(
+        &mut self,
+        pairs: &[Pair],
+        _seed: u64,
+        start: StartWeights<'_>,
+    ) -> Result<Retrained, AlError> {
         if self.crash_at == Some(self.retrainings.len()) {
             return Err(AlError::Learner("simulated crash".into()));
         }
+        self.starts.push(match start {
+            StartWeights::Pretrained => None,
+            StartWeights::Saved(path) => Some(path.to_path_buf()),
+        });
         self.retrainings.push(pairs.to_vec());
         self.trained_on = pairs.len();
         Ok(Retrained {
-            best_epoch: pairs.len() % 3,
-            epochs_run: 3,
-            stopped_on_plateau: pairs.len().is_multiple_of(2),
+            end: TrainingEnd {
+                best_epoch: pairs.len() % 3,
+                epochs_run: 3,
+                stopped_on_plateau: pairs.len().is_multiple_of(2),
+            },
             ..Retrained::default()
         })
     }
@@ -383,6 +400,26 @@ fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() 
         }
     }
     assert!(dir.file("learning_curve.png").is_file());
+}
+
+#[test]
+fn each_retraining_starts_from_the_weights_the_policy_names() {
+    let previous_mission = format!("{CONFIG}active_learning:\n  retrain_from: previous_mission\n");
+    for (config, continues) in [(CONFIG.to_owned(), false), (previous_mission, true)] {
+        let setup = setup_with(&config);
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path().join("run");
+        let mut learner = RecordingLearner::default();
+        let mut sensor = setup.sensor(None);
+        setup
+            .run(&root, OpenMode::New, &config, &mut sensor, &mut learner)
+            .unwrap();
+        let dir = RunDir::open(&root, OpenMode::Resume).unwrap();
+        // The paper's policy starts every retraining from the pretrained network; the
+        // other continues from the network saved after the mission before.
+        let expected = [None, continues.then(|| dir.model(0))];
+        assert_eq!(learner.starts, expected, "continues: {continues}");
+    }
 }
 
 #[test]
@@ -707,10 +744,12 @@ impl MissionStore for MemoryStore {
     }
 }
 
-/// The mission spec of mission `mission` under `setup`, and the planner config.
+/// The mission spec of mission `mission` under `setup`, its first pair numbered
+/// `first_pair`, and the planner config.
 fn with_spec<T>(
     setup: &Setup,
     mission: usize,
+    first_pair: usize,
     f: impl FnOnce(&MissionSpec<'_>, &PlannerConfig) -> T,
 ) -> T {
     let camera = Camera::new(&setup.cfg.simulator.sensor).unwrap();
@@ -725,6 +764,7 @@ fn with_spec<T>(
         uav: &planner_cfg.uav_specifications,
         world,
         run_seed: 5,
+        first_pair,
         stream_frequency: setup
             .cfg
             .mapper
@@ -753,22 +793,19 @@ fn fly_mission_number(
     log: &mut MissionLog,
     store: &mut MemoryStore,
 ) -> Result<TerrainMap, AlError> {
-    with_spec(setup, mission, |spec, planner_cfg| {
+    with_spec(setup, mission, first_pair, |spec, planner_cfg| {
         let mut maps = MissionMaps {
             terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
             novelty: None,
         };
         let mut planner = build_planner(planner_cfg).unwrap();
-        fly(
-            spec,
-            &mut setup.sensor(None),
-            &mut OracleSegmenter,
-            planner.as_mut(),
-            &mut maps,
-            log,
-            first_pair,
+        let crew = Crew {
+            sensor: &mut setup.sensor(None),
+            segmenter: &mut OracleSegmenter,
+            planner: planner.as_mut(),
             store,
-        )?;
+        };
+        fly(spec, crew, &mut maps, log)?;
         Ok(maps.terrain)
     })
 }
@@ -915,7 +952,7 @@ fn the_informed_prior_replays_stream_images_then_labelled_ones_in_order() {
             terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
             novelty: None,
         };
-        let n = with_spec(&setup, 2, |spec, _| {
+        let n = with_spec(&setup, 2, 0, |spec, _| {
             ipp_al::mission::replay_prior(spec, segmenter, &mut maps, &logs, &store)
         })
         .unwrap();
@@ -963,7 +1000,7 @@ fn the_informed_prior_replays_stream_images_then_labelled_ones_in_order() {
         terrain: TerrainMap::new(&setup.cfg.mapper).unwrap(),
         novelty: None,
     };
-    let err = with_spec(&setup, 2, |spec, _| {
+    let err = with_spec(&setup, 2, 0, |spec, _| {
         ipp_al::mission::replay_prior(spec, &mut cut, &mut maps, &logs, &store)
     })
     .unwrap_err();

@@ -168,6 +168,7 @@ pub fn bench_prior_replay(
         uav,
         world: extent,
         run_seed: 0,
+        first_pair: 0,
         stream_frequency: Some(frequency),
     };
     let mut segmenter = TimedSegmenter {

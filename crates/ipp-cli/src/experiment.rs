@@ -1,6 +1,6 @@
 //! `ipp run` and `ipp compare`.
 
-use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, warn_off_palette};
+use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, warn_off_palette};
 use anyhow::{Context, Result};
 use ipp_al::compare::CompareOptions;
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
@@ -36,15 +36,8 @@ pub struct RunArgs {
     /// Number of missions (overrides planner.num_missions).
     #[arg(long)]
     missions: Option<usize>,
-    /// CPU threads for the network (overrides network.num_threads).
-    #[arg(long)]
-    threads: Option<usize>,
     #[command(flatten)]
-    precision: PrecisionArg,
-    /// No progress output of the run (the network's training shows its own progress
-    /// unless `training.progress: false`).
-    #[arg(long, short)]
-    quiet: bool,
+    runner: RunnerArgs,
 }
 
 /// How a comparison reads its runs (`ipp compare`, `ipp sweep collect`).
@@ -126,13 +119,8 @@ pub struct CompareArgs {
     /// Delete earlier runs instead of continuing them (only folders this tool created).
     #[arg(long)]
     force: bool,
-    /// CPU threads for the network.
-    #[arg(long)]
-    threads: Option<usize>,
     #[command(flatten)]
-    precision: PrecisionArg,
-    #[arg(long, short)]
-    quiet: bool,
+    runner: RunnerArgs,
 }
 
 /// A flag that SIGTERM sets: the run stops after its next journaled step (see
@@ -168,9 +156,11 @@ pub(crate) fn run_one(
     stop: &AtomicBool,
 ) -> Result<RunState> {
     let mut sensor = SimulatedCamera::new(prepared.world.clone(), &cfg.simulator.sensor)?;
+    // The journaled configuration keeps `training.progress`: a resume with or without
+    // `--quiet` is the same run.
     let mut learner = ErfnetLearner::new(
         &cfg.network,
-        &cfg.training,
+        &cfg.training.with_progress(!progress.is_quiet()),
         &prepared.pretrained,
         prepared.validation.clone(),
         prepared.test.clone(),
@@ -224,7 +214,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(dir) => {
             let path = dir.join("config.yaml");
             let overrides = Overrides {
-                threads: args.threads,
+                threads: args.runner.threads,
                 ..Overrides::default()
             };
             let cfg = ExperimentConfig::read_file(&path)
@@ -238,9 +228,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 planner: args.planner.as_deref(),
                 seed: args.seed,
                 missions: args.missions,
-                threads: args.threads,
-                samples: None,
-                precision: args.precision.precision,
+                ..args.runner.overrides()
             })?;
             absolute_cache(&mut cfg)?;
             let root = args.out.clone().unwrap_or_else(|| {
@@ -255,12 +243,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
     };
     let dir = RunDir::open(&root, mode)?;
-    let progress = Progress::new(args.quiet);
+    let progress = Progress::new(args.runner.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
     let stop = stop_on_sigterm()?;
     let state = run_one(&cfg, &dir, mode, &prepared, &progress, &stop)?;
-    if !args.quiet {
+    if !args.runner.quiet {
         println!("\n{}", results_table(&state));
         println!(
             "run folder: {} (summary.md, learning_curve.png, metrics.csv); {:.0} s",
@@ -324,9 +312,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     let started = Instant::now();
     let mut cfg = args.config.load(&Overrides {
         missions: args.grid.missions,
-        threads: args.threads,
-        precision: args.precision.precision,
-        ..Overrides::default()
+        ..args.runner.overrides()
     })?;
     absolute_cache(&mut cfg)?;
     let sweep = args.grid.sweep(&cfg)?;
@@ -339,14 +325,14 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     sweep.replace(&args.out)?;
-    let progress = Progress::new(args.quiet);
+    let progress = Progress::new(args.runner.quiet);
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
     let stop = stop_on_sigterm()?;
     for (run_cfg, job) in plan {
         let root = job.folder(&args.out);
         let mode = job_mode(&root, args.force);
-        if !args.quiet {
+        if !args.runner.quiet {
             eprintln!(
                 "== {}, seed {} -> {}",
                 job.planner,

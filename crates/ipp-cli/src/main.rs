@@ -166,12 +166,39 @@ pub(crate) fn warn_off_palette(what: &str, pixels: u64) {
     }
 }
 
-/// `--precision` of the commands that run the network.
+/// How a command that runs the network runs it: the same three options, with the same
+/// meaning, in every such command.
 #[derive(clap::Args, Debug, Clone, Copy, Default)]
-pub(crate) struct PrecisionArg {
+pub(crate) struct RunnerArgs {
+    /// CPU threads for the network (overrides network.num_threads; `ipp sweep run`: of
+    /// each job, by default the CPUs / --jobs locally and --cpus-per-task on Slurm).
+    #[arg(long, value_parser = thread_count)]
+    pub threads: Option<usize>,
     /// Network arithmetic: f32, bf16 (autocast) or auto (overrides network.precision).
     #[arg(long, value_parser = parse_precision)]
     pub precision: Option<ipp_seg::Precision>,
+    /// No progress bars or progress lines, the network's training's included; warnings
+    /// and errors are still printed.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl RunnerArgs {
+    /// The configuration keys these options replace.
+    pub(crate) fn overrides(&self) -> Overrides<'static> {
+        Overrides {
+            threads: self.threads,
+            precision: self.precision,
+            ..Overrides::default()
+        }
+    }
+
+    /// `training` as this command runs it: without its progress bar under `--quiet`.
+    /// The configuration itself keeps the key, so a run resumed with or without
+    /// `--quiet` is the same run.
+    pub(crate) fn training(&self, training: &ipp_seg::TrainingConfig) -> ipp_seg::TrainingConfig {
+        training.with_progress(!self.quiet)
+    }
 }
 
 fn parse_precision(s: &str) -> Result<ipp_seg::Precision, String> {

@@ -1,12 +1,12 @@
 //! `ipp pretrain`, `ipp train`, `ipp eval`, `ipp predict`.
 
-use crate::{ConfigArg, Overrides, PrecisionArg, warn_off_palette};
+use crate::{ConfigArg, Overrides, RunnerArgs, warn_off_palette};
 use anyhow::{Context, Result, bail};
 use image::{GrayImage, Rgb, RgbImage};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_core::fsutil::{claim_output_dir, claim_output_file, open_output_dir, write_png};
 use ipp_core::{Palette, Segmenter};
-use ipp_seg::{BayesianSegmenter, evaluate, finetune_network, save_checkpoint};
+use ipp_seg::{BayesianSegmenter, FinetuneFrom, evaluate, finetune_network, save_checkpoint};
 use ipp_world::SimulatorConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,7 +16,7 @@ pub struct PretrainArgs {
     #[command(flatten)]
     config: ConfigArg,
     #[command(flatten)]
-    precision: PrecisionArg,
+    runner: RunnerArgs,
     /// Where to write the checkpoint (safetensors).
     #[arg(long, short)]
     out: PathBuf,
@@ -30,7 +30,7 @@ pub struct TrainArgs {
     #[command(flatten)]
     config: ConfigArg,
     #[command(flatten)]
-    precision: PrecisionArg,
+    runner: RunnerArgs,
     /// Dataset folder with training_set/ and validation_set/.
     #[arg(long)]
     dataset: PathBuf,
@@ -45,55 +45,50 @@ pub struct TrainArgs {
     force: bool,
 }
 
+/// What `ipp eval` and `ipp predict` share: the network to run and how.
 #[derive(clap::Args, Debug)]
-pub struct EvalArgs {
+pub struct CheckpointArgs {
     // Palette and class count (`simulator`), device, T and MC batch size (`network`).
     #[command(flatten)]
     config: ConfigArg,
     #[command(flatten)]
-    precision: PrecisionArg,
+    runner: RunnerArgs,
     /// Checkpoint (safetensors).
     #[arg(long)]
     checkpoint: PathBuf,
-    /// Dataset folder.
-    #[arg(long)]
-    dataset: PathBuf,
-    /// Split to score.
-    #[arg(long, default_value = "test_set")]
-    split: String,
     /// MC-dropout samples T, 1 = deterministic pass (overrides network.num_mc_epistemic).
     #[arg(long)]
     samples: Option<usize>,
-    /// Folder for metrics.json and confusion.png.
-    #[arg(long, short)]
-    out: Option<PathBuf>,
     /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
     #[arg(long)]
     force: bool,
 }
 
 #[derive(clap::Args, Debug)]
-pub struct PredictArgs {
-    // Palette and class count (`simulator`), device, T and MC batch size (`network`).
+pub struct EvalArgs {
     #[command(flatten)]
-    config: ConfigArg,
-    #[command(flatten)]
-    precision: PrecisionArg,
-    /// Checkpoint (safetensors).
+    network: CheckpointArgs,
+    /// Dataset folder.
     #[arg(long)]
-    checkpoint: PathBuf,
+    dataset: PathBuf,
+    /// Split to score.
+    #[arg(long, default_value = "test_set")]
+    split: String,
+    /// Folder for metrics.json and confusion.png.
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PredictArgs {
+    #[command(flatten)]
+    network: CheckpointArgs,
     /// RGB image; its sides must be divisible by 8.
     #[arg(long)]
     image: PathBuf,
-    /// MC-dropout samples T, 1 = deterministic pass (overrides network.num_mc_epistemic).
-    #[arg(long)]
-    samples: Option<usize>,
     /// Output folder: segmentation.png, uncertainty.png, uncertainty.npy.
     #[arg(long, short)]
     out: PathBuf,
-    /// Replace an earlier output of this tool at --out (never a file or folder it did not write).
-    #[arg(long)]
-    force: bool,
 }
 
 /// A split of `dataset`, its label colours read with the palette of `world`; label
@@ -126,10 +121,7 @@ pub(crate) fn claim_checkpoint_out(path: &Path, force: bool) -> Result<()> {
 
 pub fn pretrain(args: &PretrainArgs) -> Result<()> {
     claim_checkpoint_out(&args.out, args.force)?;
-    let cfg = args.config.load(&Overrides {
-        precision: args.precision.precision,
-        ..Overrides::default()
-    })?;
+    let cfg = args.config.load(&args.runner.overrides())?;
     let pre = &cfg.pretraining;
     let data =
         ipp_al_erfnet::prepare::obtain_dataset(&pre.simulator, &pre.dataset, &cfg.cache_dir)?;
@@ -143,7 +135,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
         &cfg.network.backend()?,
         &train,
         &val,
-        &pre.training,
+        &args.runner.training(&pre.training),
     )?;
     save_checkpoint(&net, &args.out)?;
     finish_training("pretrained", &[report], train.len(), t, &args.out);
@@ -152,10 +144,7 @@ pub fn pretrain(args: &PretrainArgs) -> Result<()> {
 
 pub fn train(args: &TrainArgs) -> Result<()> {
     claim_checkpoint_out(&args.out, args.force)?;
-    let cfg = args.config.load(&Overrides {
-        precision: args.precision.precision,
-        ..Overrides::default()
-    })?;
+    let cfg = args.config.load(&args.runner.overrides())?;
     let (train, val) = (
         split(&args.dataset, "training_set", &cfg.simulator)?,
         split(&args.dataset, "validation_set", &cfg.simulator)?,
@@ -163,11 +152,13 @@ pub fn train(args: &TrainArgs) -> Result<()> {
     let t = Instant::now();
     let (segmenter, reports) = finetune_network(
         &cfg.network,
-        &args.from,
+        FinetuneFrom::Checkpoint(&args.from),
         &train,
         &val,
         // `training` is the retraining of active learning, weight decay included.
-        &cfg.training
+        &args
+            .runner
+            .training(&cfg.training)
             .for_active_learning(cfg.network.dropout_prob, train.len()),
     )?;
     segmenter.save(&args.out)?;
@@ -198,16 +189,13 @@ fn finish_training(
 /// The configuration of `--config` with `--samples` applied, the mission world's
 /// palette, and the checkpoint as a segmenter on the configured device; a checkpoint
 /// whose class count differs from the palette's is refused.
-fn segmenter(
-    config: &ConfigArg,
-    samples: Option<usize>,
-    precision: PrecisionArg,
-    checkpoint: &Path,
-) -> Result<(ExperimentConfig, Palette, BayesianSegmenter)> {
+fn segmenter(args: &CheckpointArgs) -> Result<(ExperimentConfig, Palette, BayesianSegmenter)> {
+    let CheckpointArgs {
+        config, checkpoint, ..
+    } = args;
     let cfg = config.load(&Overrides {
-        samples,
-        precision: precision.precision,
-        ..Overrides::default()
+        samples: args.samples,
+        ..args.runner.overrides()
     })?;
     let palette = cfg.simulator.palette()?;
     let mut seg = BayesianSegmenter::load(&cfg.network, checkpoint)?;
@@ -226,10 +214,9 @@ fn segmenter(
 
 pub fn eval(args: &EvalArgs) -> Result<()> {
     if let Some(out) = &args.out {
-        claim_output_dir(out, args.force)?;
+        claim_output_dir(out, args.network.force)?;
     }
-    let (cfg, palette, mut seg) =
-        segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
+    let (cfg, palette, mut seg) = segmenter(&args.network)?;
     let pairs = split(&args.dataset, &args.split, &cfg.simulator)?;
     let t = Instant::now();
     let e = evaluate(&mut seg, &pairs, Some(0))?;
@@ -253,7 +240,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         e.mean_uncertainty_correct, e.mean_uncertainty_wrong
     );
     if let Some(out) = &args.out {
-        open_output_dir(out, "eval", args.force)?;
+        open_output_dir(out, "eval", args.network.force)?;
         r.write_json(&out.join("metrics.json"))?;
         let names: Vec<String> = palette.entries().iter().map(|e| e.name.clone()).collect();
         ipp_metrics::plot::write_confusion_png(
@@ -267,14 +254,13 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
 }
 
 pub fn predict(args: &PredictArgs) -> Result<()> {
-    claim_output_dir(&args.out, args.force)?;
-    let (_, palette, mut seg) =
-        segmenter(&args.config, args.samples, args.precision, &args.checkpoint)?;
+    claim_output_dir(&args.out, args.network.force)?;
+    let (_, palette, mut seg) = segmenter(&args.network)?;
     let image = image::open(&args.image)
         .with_context(|| format!("reading {}", args.image.display()))?
         .to_rgb8();
     let pred = seg.segment(&image)?;
-    open_output_dir(&args.out, "prediction", args.force)?;
+    open_output_dir(&args.out, "prediction", args.network.force)?;
     let classes = pred.argmax();
     let (h, w) = pred.dim();
     let classes = GrayImage::from_fn(w as u32, h as u32, |x, y| {

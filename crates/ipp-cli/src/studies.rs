@@ -2,7 +2,7 @@
 //! studies (Table I, Fig. 5) on a dataset of the configured mission world;
 //! `ipp experiment retrain-noise`: the retraining noise floor of planner comparisons.
 
-use crate::{ConfigArg, Overrides, PrecisionArg};
+use crate::{ConfigArg, Overrides, RunnerArgs};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use ipp_al::Progress;
@@ -27,13 +27,8 @@ pub struct StudyArgs {
     /// Training / validation / test images rendered from the mission world's disjoint bands.
     #[arg(long, value_delimiter = ',', default_value = "400,60,150")]
     images: Vec<usize>,
-    /// CPU threads for the network.
-    #[arg(long)]
-    threads: Option<usize>,
     #[command(flatten)]
-    precision: PrecisionArg,
-    #[arg(long, short)]
-    quiet: bool,
+    runner: RunnerArgs,
 }
 
 #[derive(Subcommand, Debug)]
@@ -80,13 +75,8 @@ pub enum StudyCommand {
         /// Output folder: retrain_noise.md, .csv, .json.
         #[arg(long, short)]
         out: PathBuf,
-        /// CPU threads for the network.
-        #[arg(long)]
-        threads: Option<usize>,
         #[command(flatten)]
-        precision: PrecisionArg,
-        #[arg(long, short)]
-        quiet: bool,
+        runner: RunnerArgs,
     },
     /// The wall time of the `--config` experiment on this machine, from the timings.csv of
     /// a short run of the same network and images here (configs/paper-timing.yaml for
@@ -126,13 +116,9 @@ fn setup(
     if train == 0 || val == 0 || test == 0 {
         bail!("--images counts must all be positive (got {train},{val},{test})");
     }
-    let cfg = args.config.load(&Overrides {
-        threads: args.threads,
-        precision: args.precision.precision,
-        ..Overrides::default()
-    })?;
+    let cfg = args.config.load(&args.runner.overrides())?;
     std::fs::create_dir_all(&args.out)?;
-    let progress = Progress::new(args.quiet);
+    let progress = Progress::new(args.runner.quiet);
     let counts = SplitCounts {
         training_set: train,
         validation_set: val,
@@ -175,13 +161,8 @@ pub fn study(cmd: &StudyCommand) -> Result<()> {
             dataset,
             seeds,
             out,
-            threads,
-            precision,
-            quiet,
-        } => (
-            noise(config, dataset, seeds, out, *threads, *precision, *quiet)?,
-            out,
-        ),
+            runner,
+        } => (noise(config, dataset, seeds, out, runner)?, out),
         StudyCommand::WallTime {
             timed,
             config,
@@ -204,9 +185,7 @@ fn noise(
     dataset: &std::path::Path,
     seeds: &[u64],
     out: &std::path::Path,
-    threads: Option<usize>,
-    precision: PrecisionArg,
-    quiet: bool,
+    runner: &RunnerArgs,
 ) -> Result<String> {
     if seeds.is_empty() {
         bail!("--seeds must name at least one seed");
@@ -218,11 +197,7 @@ fn noise(
     {
         bail!("--seeds names seed {s} twice");
     }
-    let cfg = config.load(&Overrides {
-        threads,
-        precision: precision.precision,
-        ..Overrides::default()
-    })?;
+    let cfg = config.load(&runner.overrides())?;
     let split = dataset.join("training_set");
     let loaded = ipp_al_erfnet::prepare::load(dataset, "training_set", &cfg.simulator)
         .with_context(|| format!("loading {}", split.display()))?;
@@ -232,11 +207,11 @@ fn noise(
         bail!("{} holds no labelled images", split.display());
     }
     std::fs::create_dir_all(out)?;
-    let progress = Progress::new(quiet);
+    let progress = Progress::new(runner.quiet);
     let prepared = ipp_al_erfnet::prepare::prepare(&cfg, &progress)?;
     let mut learner = ErfnetLearner::new(
         &cfg.network,
-        &cfg.training,
+        &runner.training(&cfg.training),
         &prepared.pretrained,
         prepared.validation,
         prepared.test,

@@ -6,7 +6,7 @@ use crate::experiment::{
     Readout, RunGrid, absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm,
     warn_prepared,
 };
-use crate::{ConfigArg, Overrides, PrecisionArg, finish_config, positive};
+use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, positive};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use ipp_al::slurm::{SlurmOptions, requests_gpu, scripts};
@@ -75,11 +75,8 @@ pub struct SweepRunArgs {
     out: PathBuf,
     #[command(flatten)]
     grid: RunGrid,
-    /// Network threads of each job [default: local: the CPUs / --jobs; slurm: --cpus-per-task].
-    #[arg(long, value_parser = positive)]
-    threads: Option<usize>,
     #[command(flatten)]
-    precision: PrecisionArg,
+    runner: RunnerArgs,
     #[arg(long, value_enum, default_value_t = Backend::Local)]
     backend: Backend,
     /// Local backend: jobs run at once.
@@ -89,8 +86,6 @@ pub struct SweepRunArgs {
     studies: StudyArgs,
     #[command(flatten)]
     slurm: SlurmArgs,
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// The network studies a sweep runs as jobs, one per trained network (the options
@@ -375,7 +370,7 @@ fn run(args: &SweepRunArgs) -> Result<()> {
         bail!("--dry-run prints the Slurm scripts: it needs --backend slurm");
     }
     let slurm = args.slurm.options();
-    let threads = args.threads.unwrap_or(match args.backend {
+    let threads = args.runner.threads.unwrap_or(match args.backend {
         Backend::Local => {
             let cpus = std::thread::available_parallelism().map_or(1, usize::from);
             (cpus / args.jobs).max(1)
@@ -385,8 +380,7 @@ fn run(args: &SweepRunArgs) -> Result<()> {
     let mut cfg = args.config.load(&Overrides {
         missions: args.grid.missions,
         threads: Some(threads),
-        precision: args.precision.precision,
-        ..Overrides::default()
+        ..args.runner.overrides()
     })?;
     absolute_cache(&mut cfg)?;
     let mut sweep = args.grid.sweep(&cfg)?;
@@ -408,7 +402,7 @@ fn run(args: &SweepRunArgs) -> Result<()> {
     }
     write_sweep(&out, &sweep, &yaml)?;
     match args.backend {
-        Backend::Local => run_local(&out, &sweep, &cfg, args.jobs, args.quiet),
+        Backend::Local => run_local(&out, &sweep, &cfg, args.jobs, args.runner.quiet),
         Backend::Slurm => submit(&out, &sweep, &slurm),
     }
 }

@@ -706,7 +706,7 @@ fn network_studies_write_their_tables() {
     let csv = read(&out.join("mc_samples.csv"));
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2);
     assert!(
-        csv.starts_with("model,seed,samples,miou,ece,loss,ms_per_image,best_epoch,epochs_run\n"),
+        csv.starts_with("model,seed,samples,miou,ece,loss,ms_per_image,best_epoch,epochs_run,stopped_on_plateau\n"),
         "{csv}"
     );
     // The non-Bayesian baseline is the "all" network's deterministic pass, so it equals
@@ -977,9 +977,18 @@ fn absurd_thread_counts_are_refused_with_the_bound() {
             "--threads",
             "100000",
         ],
-        "network.num_threads = 100000: must be at most",
+        "'--threads <THREADS>': must be at most",
     );
     assert!(err.contains("logical CPUs"), "{err}");
+    assert!(!out.exists(), "nothing is written for a refused option");
+    // The same bound holds for the configuration key.
+    let yaml = tiny_config(tmp.path(), |t| {
+        t.replace("network:\n", "network:\n  num_threads: 100000\n")
+    });
+    fails_with(
+        &["run", "--config", s(&yaml), "--out", s(&out)],
+        "network.num_threads = 100000: must be at most",
+    );
     assert!(!out.exists(), "nothing is written for a refused config");
     fails_with(&["bench", "net", "--threads", "100000"], "must be at most");
     fails_with(
@@ -1030,8 +1039,15 @@ fn zero_threads_or_samples_are_config_errors_in_every_command() {
             "0",
         ],
     ] {
-        fails_with(args, "num_threads");
+        fails_with(args, "'--threads <THREADS>': must be at least 1");
     }
+    let zero = tiny_config(tmp.path(), |t| {
+        t.replace("network:\n", "network:\n  num_threads: 0\n")
+    });
+    fails_with(
+        &["run", "--config", s(&zero), "--out", out],
+        "network.num_threads",
+    );
     fails_with(&["bench", "net", "--threads", "0"], "must be at least 1");
     let samples = "config error: network.num_mc_epistemic = 0: must be at least 1";
     fails_with(

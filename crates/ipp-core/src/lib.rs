@@ -39,6 +39,7 @@ pub mod memory;
 mod palette;
 mod sat;
 mod sensing;
+mod training;
 
 pub use camera::{Camera, CameraConfig};
 pub use config_error::{ConfigError, WithinSection};
@@ -50,3 +51,4 @@ pub use grid::{CellRect, Grid};
 pub use palette::{OffPalette, Palette, PaletteEntry, UnknownClass};
 pub use sat::SummedAreaTable;
 pub use sensing::{Capture, Prediction, SegmentError, Segmenter, Sensor, SensorError};
+pub use training::TrainingEnd;

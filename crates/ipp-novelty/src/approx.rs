@@ -4,7 +4,7 @@
 
 use crate::NoveltyError;
 use crate::config::{ApproximateConfig, Quantization};
-use crate::scorer::Found;
+use crate::found::Found;
 use rayon::prelude::*;
 use usearch::{Index, IndexOptions, MetricKind, ScalarKind};
 

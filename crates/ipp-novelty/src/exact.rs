@@ -13,7 +13,7 @@
 //! `QUERY_CHUNK x BANK_CHUNK` f32 (1 MiB) plus gemm's packing buffers (under 1 MiB), and
 //! per query its sink (`k` f32 and `k` indices) and its prepared row (`d` f32).
 
-use crate::scorer::Found;
+use crate::found::Found;
 use multiversion::multiversion;
 use rayon::prelude::*;
 

@@ -14,7 +14,7 @@
 
 use crate::config::InvertedFileConfig;
 use crate::exact::{TopK, stream, stream_serial};
-use crate::scorer::Found;
+use crate::found::Found;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 

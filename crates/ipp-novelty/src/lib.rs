@@ -37,6 +37,7 @@ mod approx;
 mod bank;
 mod config;
 mod exact;
+mod found;
 mod ivf;
 mod scorer;
 

@@ -9,16 +9,11 @@
 use crate::approx::ApproxIndex;
 use crate::bank::{check_rows, image_rows};
 use crate::exact::{SqrtSum, TopK, stream};
+use crate::found::Found;
 use crate::ivf::InvertedFile;
 use crate::{FeatureBank, IndexConfig, NoveltyError, ScoreFnConfig, ScoreMode, ScoreName};
 use ipp_core::WithinSection;
 use ndarray::{Array1, Array2, ArrayView2, ArrayView3, Axis};
-
-/// The neighbours of one query, best (largest key) first.
-pub(crate) struct Found {
-    pub(crate) keys: Vec<f32>,
-    pub(crate) rows: Vec<usize>,
-}
 
 /// Bank + score function, ready to score (an approximate index is built here).
 #[derive(Debug)]

@@ -383,6 +383,17 @@ impl Default for TrainingConfig {
 }
 
 impl TrainingConfig {
+    /// This schedule with its progress bar only where `shown` allows it (a command's
+    /// `--quiet`). The bar changes nothing the training computes, so cache keys take
+    /// `with_progress(false)`.
+    #[must_use]
+    pub fn with_progress(&self, shown: bool) -> Self {
+        Self {
+            progress: self.progress && shown,
+            ..self.clone()
+        }
+    }
+
     /// The paper's weight decay for active-learning retraining: `(1 - p) / (2 N)` for
     /// dropout probability `p` and `N` labelled images. (The IROS code restores `N = 1`
     /// from the pretraining checkpoint, so every retraining there uses `(1 - p) / 2`.)

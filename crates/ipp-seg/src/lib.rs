@@ -81,8 +81,9 @@
 //! - Validation mIoU during training uses one deterministic pass (dropout off), not T samples.
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored
 //!   as float inside the network and as int64 in checkpoints.
-//! - Ensemble members ([`finetune_network`]) always get a fresh output layer; the T-RO
-//!   members get one because their checkpoint has 20 Cityscapes classes. Encoder features
+//! - Ensemble members fine-tuned from one checkpoint ([`FinetuneFrom::Checkpoint`]) always
+//!   get a fresh output layer; the T-RO members get one because their checkpoint has 20
+//!   Cityscapes classes. Encoder features
 //!   ([`ipp_core::Segmenter::set_features`]) are the mean over the MC samples or members,
 //!   as the T-RO code averages them.
 
@@ -119,7 +120,9 @@ pub use pytorch::{
 pub use segmenter::{BayesianSegmenter, Evaluation, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.
 pub use tch::Device;
-pub use train::{EpochStats, TrainReport, finetune, finetune_network, pretrain, train};
+pub use train::{
+    EpochStats, FinetuneFrom, TrainReport, finetune, finetune_network, pretrain, train,
+};
 pub use uncertainty::{LOG_EPS, McAccumulator, McStatistics};
 
 /// Taken by every libtorch test: the generator is global, so parallel test threads must not

@@ -7,7 +7,7 @@ use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
 use crate::{
     AdamW, Architecture, Augmentation, Backend, BayesianSegmenter, ErfNet, NetworkConfig,
-    OutputLayer, Result, TrainingConfig, checkpoint,
+    OutputLayer, Result, TrainingConfig, checkpoint, member_path,
 };
 use image::{GrayImage, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -410,21 +410,33 @@ pub fn finetune(
     Ok((net, report))
 }
 
-/// Fine-tunes the network `network` describes from `checkpoint_path` with `cfg`: one
-/// network, or every member of an ensemble, member `m` with a fresh output layer and the
-/// seed `cfg.seed + m * 0x9E37_79B9_7F4A_7C15` (its own data order, augmentation and
-/// initialisation). Returns the segmenter and one report per network.
+/// The weights a fine-tuning ([`finetune_network`]) starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FinetuneFrom<'a> {
+    /// One network's checkpoint, such as the pretrained one: every member of an ensemble
+    /// starts from it with a fresh output layer.
+    Checkpoint(&'a Path),
+    /// A segmenter as [`BayesianSegmenter::save`] wrote it: every member of an ensemble
+    /// continues from its own file, output layer included.
+    Saved(&'a Path),
+}
+
+/// Fine-tunes the network `network` describes from `from` with `cfg`: one network, or
+/// every member of an ensemble, member `m` with the seed `cfg.seed + m *
+/// 0x9E37_79B9_7F4A_7C15` (its own data order, augmentation and, from a shared
+/// checkpoint, output layer). Returns the segmenter and one report per network.
 pub fn finetune_network(
     network: &NetworkConfig,
-    checkpoint_path: &Path,
+    from: FinetuneFrom<'_>,
     train_pairs: &[(RgbImage, GrayImage)],
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(BayesianSegmenter, Vec<TrainReport>)> {
     let backend = network.backend()?;
     if !network.ensemble_model {
+        let (FinetuneFrom::Checkpoint(path) | FinetuneFrom::Saved(path)) = from;
         let (net, report) = finetune(
-            checkpoint_path,
+            path,
             network.architecture(),
             &backend,
             OutputLayer::FromCheckpoint,
@@ -445,11 +457,15 @@ pub fn finetune_network(
                 .wrapping_add((m as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
             ..cfg.clone()
         };
+        let (path, output) = match from {
+            FinetuneFrom::Checkpoint(path) => (path.to_path_buf(), OutputLayer::Fresh),
+            FinetuneFrom::Saved(path) => (member_path(path, m), OutputLayer::FromCheckpoint),
+        };
         let (net, report) = finetune(
-            checkpoint_path,
+            &path,
             network.architecture(),
             &backend,
-            OutputLayer::Fresh,
+            output,
             train_pairs,
             val,
             &member_cfg,
@@ -712,7 +728,14 @@ mod tests {
             num_models: 2,
             ..NetworkConfig::default()
         };
-        let (mut seg, reports) = finetune_network(&network, &pre, &pairs, &pairs, &cfg).unwrap();
+        let (mut seg, reports) = finetune_network(
+            &network,
+            FinetuneFrom::Checkpoint(&pre),
+            &pairs,
+            &pairs,
+            &cfg,
+        )
+        .unwrap();
         assert_eq!(reports.len(), 2);
         assert_eq!(seg.members().len(), 2);
         assert!(seg.is_bayesian());
@@ -733,11 +756,45 @@ mod tests {
             ipp_core::Segmenter::segment(&mut back, &pairs[0].0).unwrap(),
             prediction
         );
+        // Continuing the saved ensemble: each member starts from its own file, output
+        // layer included (a vanishing learning rate leaves the weights where they start).
+        let still = TrainingConfig {
+            lr: 1e-12,
+            ..cfg.clone()
+        };
+        let (continued, _) = finetune_network(
+            &network,
+            FinetuneFrom::Saved(&saved),
+            &pairs,
+            &pairs,
+            &still,
+        )
+        .unwrap();
+        for m in 0..2 {
+            let (was, now) = (
+                seg.members()[m].var_store().variables(),
+                continued.members()[m].var_store().variables(),
+            );
+            assert!(was[o].allclose(&now[o], 1e-5, 1e-6, false), "member {m}");
+        }
+        let lost = dir.path().join("lost.safetensors");
+        std::fs::copy(&saved, &lost).unwrap();
+        assert!(
+            finetune_network(&network, FinetuneFrom::Saved(&lost), &pairs, &pairs, &still).is_err(),
+            "member 1 of a saved ensemble has no file beside `lost`"
+        );
         let single = NetworkConfig {
             ensemble_model: false,
             ..network
         };
-        let (seg, reports) = finetune_network(&single, &pre, &pairs, &pairs, &cfg).unwrap();
+        let (seg, reports) = finetune_network(
+            &single,
+            FinetuneFrom::Checkpoint(&pre),
+            &pairs,
+            &pairs,
+            &cfg,
+        )
+        .unwrap();
         assert_eq!((seg.members().len(), reports.len()), (1, 1));
     }
 
