@@ -197,6 +197,51 @@ fn absurd_numbers_are_refused_before_any_work() {
     );
 }
 
+/// Writes a `side` x `side` RGB PNG of one colour row by row: the test does not hold
+/// an image of that size.
+fn write_plain_png(path: &Path, side: u32, colour: [u8; 3]) {
+    use std::io::Write as _;
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut encoder = png::Encoder::new(file, side, side);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    let mut writer = encoder.write_header().unwrap();
+    let mut rows = writer.stream_writer().unwrap();
+    let row = colour.repeat(side as usize);
+    for _ in 0..side {
+        rows.write_all(&row).unwrap();
+    }
+    rows.finish().unwrap();
+}
+
+/// An orthomosaic within `world_range` but larger than the image decoder's default
+/// memory limit (14,000 px a side: 588 MB of RGB against 512 MiB) is read, not refused
+/// with a bare "Memory limit exceeded".
+#[test]
+fn a_large_orthomosaic_within_the_world_range_is_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    tiny_config(tmp.path(), |t| t);
+    let side = 14_000;
+    write_plain_png(&tmp.path().join("rgb.png"), side, [90, 90, 90]);
+    // Potsdam's building colour everywhere.
+    write_plain_png(&tmp.path().join("labels.png"), side, [0, 0, 255]);
+    let cfg = tmp.path().join("large.yaml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "extends: tiny.yaml\npretraining:\n  simulator:\n    name: generic\n    world_range: [{side}, {side}]\n    generic: {{ path_to_orthomosaic: rgb.png, path_to_anno: labels.png }}\n"
+        ),
+    )
+    .unwrap();
+    let out = tmp.path().join("data");
+    run_ok(&["dataset", "generate", "--config", s(&cfg), "--out", s(&out)]);
+    let images = std::fs::read_dir(out.join("training_set/image"))
+        .unwrap()
+        .count();
+    assert_eq!(images, 8, "tiny.yaml's pretraining count");
+}
+
 /// A resume checks the journal against itself and the files it names: an edited
 /// budget, a forged result, a swapped label and a lost image are each refused with
 /// the field or file named; an untouched copy resumes. A killed writer's temporary
