@@ -90,7 +90,7 @@
 //! # Parallel update
 //! Tiles are independent, so an update is one task per tile, taken from a shared queue
 //! by the calling thread and the other rayon pool threads at once (the caller is awake
-//! at once, pool workers may resume late on this VM), each done start to finish while
+//! at once, pool workers may resume late on a virtual machine), each done start to finish while
 //! the tile's records are in cache: the Kalman (or log-odds) and
 //! running-mean pass over the block's rows in the tile (prefetching a few rows ahead,
 //! see the `prefetch` module), then the tile's hit, observed-count and uncertainty

@@ -288,7 +288,7 @@ impl TerrainMap {
         kernel: TileKernel,
     ) -> Result<CellRect, MapError> {
         // Wakes a pool worker now, a few hundred microseconds before the tile tasks:
-        // after idle time a vCPU of this VM takes about 2 ms to resume a woken thread,
+        // after idle time a virtual machine's vCPU can take about 2 ms to resume a woken thread,
         // and the tasks would run on one thread until then. Measured with and without
         // in docs/PERFORMANCE.md (about 1 ms per update after a pause).
         rayon::spawn(|| ());
@@ -908,7 +908,7 @@ fn log_odds_row(state: &mut [f32], view: &RowView<'_>, f: &Fusion<'_>, at: usize
 /// call returned `true`.
 ///
 /// Why not `par_iter`: called from outside the pool, it parks the calling thread and
-/// waits for pool workers, and after idle time a vCPU of this VM takes about 2 ms to
+/// waits for pool workers, and after idle time a virtual machine's vCPU can take about 2 ms to
 /// resume a woken worker, so in missions one thread often did every tile. The calling
 /// thread is awake: it starts at once and the workers join when they resume. Mission
 /// map-update medians (`plan_bench paper`, three interleaved runs each): fixed-horizon
