@@ -27,6 +27,7 @@
 //! crate's outputs go through.
 
 mod camera;
+mod colour_table;
 pub mod config_error;
 mod cpu;
 mod error;
@@ -42,6 +43,7 @@ mod sensing;
 mod training;
 
 pub use camera::{Camera, CameraConfig};
+pub use colour_table::{ColourTable, UnknownLabels, remap_labels};
 pub use config_error::{ConfigError, WithinSection};
 pub use cpu::CpuInfo;
 pub use error::{CoreError, Result};

@@ -1,6 +1,6 @@
-use image::{GrayImage, Luma, Rgb, RgbImage};
+use crate::ColourTable;
+use image::{GrayImage, Rgb, RgbImage};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::fmt;
 
 /// One semantic class: its name and the colour that encodes it in label images.
@@ -137,31 +137,18 @@ impl Palette {
     /// no entry become class 0 (ignore) and are counted in the returned [`OffPalette`].
     #[must_use]
     pub fn decode(&self, labels: &RgbImage) -> (GrayImage, OffPalette) {
-        let lookup: HashMap<[u8; 3], u8> = self
+        self.colour_table().decode(labels)
+    }
+
+    /// The palette as a [`ColourTable`]: each class's colour to its index.
+    #[must_use]
+    pub fn colour_table(&self) -> ColourTable {
+        let rows = self
             .entries
             .iter()
             .enumerate()
-            .map(|(i, e)| (e.colour, i as u8))
-            .collect();
-        let mut unknown: HashMap<[u8; 3], u64> = HashMap::new();
-        let out = GrayImage::from_fn(labels.width(), labels.height(), |x, y| {
-            let c = labels.get_pixel(x, y).0;
-            match lookup.get(&c) {
-                Some(&i) => Luma([i]),
-                None => {
-                    *unknown.entry(c).or_default() += 1;
-                    Luma([0])
-                }
-            }
-        });
-        let mut examples: Vec<_> = unknown.into_iter().collect();
-        examples.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        let off = OffPalette {
-            pixels: examples.iter().map(|e| e.1).sum(),
-            total: u64::from(labels.width()) * u64::from(labels.height()),
-            examples: examples.into_iter().take(5).collect(),
-        };
-        (out, off)
+            .map(|(i, e)| (e.colour, i as u8));
+        ColourTable::of_palette(rows, self.entries.len())
     }
 
     /// Class-index image -> colour label image; an index past the palette is an error.
@@ -188,6 +175,7 @@ impl Palette {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use image::Luma;
 
     #[test]
     fn round_trip_and_off_palette_colours_become_ignore_and_are_counted() {
