@@ -196,9 +196,11 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
             keys: im.unmapped,
         });
     }
-    im.notes.push(
-        "evaluation and pretraining keep their defaults (synthetic towns): the reference configuration does not describe them; point evaluation.simulator at held-out Potsdam tiles to test on real data".to_owned(),
+    let note = format!(
+        "evaluation and pretraining keep their defaults (synthetic towns): the reference configuration does not describe them; point evaluation.simulator at {} to test on real data",
+        im.held_out
     );
+    im.notes.push(note);
     let body =
         serde_yaml_ng::to_string(&Value::Mapping(im.out)).map_err(|e| ImportError::Invalid {
             cause: Box::new(AlError::Serialise {
@@ -308,6 +310,13 @@ impl Source {
         node.as_mapping_mut()?.shift_remove(*last)
     }
 
+    /// Whether `path` holds a value other than null.
+    fn has(&self, path: &[&str]) -> bool {
+        path.iter()
+            .try_fold(&self.doc, |node, key| node.as_mapping()?.get(*key))
+            .is_some_and(|v| !v.is_null())
+    }
+
     /// The dotted path of every value left that is not a mapping.
     fn leftover(&self) -> Vec<String> {
         fn walk(v: &Value, prefix: &str, out: &mut Vec<String>) {
@@ -343,6 +352,8 @@ struct Importer<'a> {
     ignored: Vec<Dropped>,
     unmapped: Vec<Dropped>,
     notes: Vec<String>,
+    /// What the evaluation should be pointed at: real data of the selected world.
+    held_out: &'static str,
 }
 
 impl<'a> Importer<'a> {
@@ -356,6 +367,7 @@ impl<'a> Importer<'a> {
             ignored: Vec::new(),
             unmapped: Vec::new(),
             notes: Vec::new(),
+            held_out: "held-out Potsdam tiles",
         }
     }
 
@@ -377,10 +389,14 @@ impl<'a> Importer<'a> {
         node.insert((*last).into(), value);
     }
 
-    /// Moves their `from` to our `to`, when present.
-    fn copy(&mut self, from: &[&str], to: &[&str]) {
-        if let Some(v) = self.src.take(from) {
-            self.imported(from, to, v);
+    /// Moves their `from` to our `to`, when present; whether it was.
+    fn copy(&mut self, from: &[&str], to: &[&str]) -> bool {
+        match self.src.take(from) {
+            Some(v) => {
+                self.imported(from, to, v);
+                true
+            }
+            None => false,
         }
     }
 
@@ -454,26 +470,46 @@ impl<'a> Importer<'a> {
             }
         }
         let Some(name) = name else { return };
-        if name != "potsdam" {
-            self.unmappable(
-                &["simulator", "name"],
-                format!("= {name}: no {name} world loader here (potsdam is supported)"),
-            );
-            self.src.take(&["simulator", name.as_str()]);
-            return;
+        match (name.as_str(), self.layout) {
+            ("potsdam", _) => self.potsdam(),
+            ("rit18", Layout::Tro) => self.rit18(),
+            (name, _) => {
+                let why = if name == "rit18" {
+                    "the IROS rit18 group names no label image: import the T-RO framework's config/config_rit18.yaml".to_owned()
+                } else {
+                    format!("no {name} world loader here (potsdam, and T-RO rit18, are supported)")
+                };
+                self.unmappable(&["simulator", "name"], format!("= {name}: {why}"));
+                self.src.take(&["simulator", name]);
+            }
         }
+    }
+
+    /// The selected group's `gsd`, `world_range` and camera, which sit once under our
+    /// `simulator`; returns the keys taken.
+    fn world_keys(&mut self, group: &[&str]) -> Vec<String> {
+        let mut taken = Vec::new();
+        for key in ["gsd", "world_range"] {
+            if self.copy(&at(group, &[key]), &["simulator", key]) {
+                taken.push(format!("{key} -> simulator.{key}"));
+            }
+        }
+        for key in ["resolution", "angle", "frequency"] {
+            if self.copy(&at(group, &["sensor", key]), &["simulator", "sensor", key]) {
+                taken.push(format!("sensor.{key} -> simulator.sensor.{key}"));
+            }
+        }
+        taken
+    }
+
+    fn potsdam(&mut self) {
         let group = ["simulator", "potsdam"];
         self.imported(
             &["simulator", "name"],
             &["simulator", "name"],
             "potsdam".into(),
         );
-        for key in ["gsd", "world_range"] {
-            self.copy(&at(&group, &[key]), &["simulator", key]);
-        }
-        for key in ["resolution", "angle", "frequency"] {
-            self.copy(&at(&group, &["sensor", key]), &["simulator", "sensor", key]);
-        }
+        self.world_keys(&group);
         for key in ["path_to_orthomosaic", "path_to_anno"] {
             self.copy_path(&at(&group, &[key]), &["simulator", "potsdam", key]);
         }
@@ -490,12 +526,81 @@ impl<'a> Importer<'a> {
             &["simulator", "potsdam", "resize_flag"],
         );
         match self.layout {
-            Layout::Iros => self.copy(
-                &at(&group, &["resize"]),
-                &["simulator", "potsdam", "resize"],
-            ),
+            Layout::Iros => {
+                self.copy(
+                    &at(&group, &["resize"]),
+                    &["simulator", "potsdam", "resize"],
+                );
+            }
             Layout::Tro => self.resize_factor(&at(&group, &["resize_factor"])),
         }
+    }
+
+    /// The T-RO `rit18` group (one orthomosaic and a grey label image of RIT-18's 19
+    /// label values) onto our generic loader: index labels through the merge into 6
+    /// classes that the T-RO training applies (`ipp_world::rit18_class_merge`), with
+    /// their palette. What it took and set is a note, which the CLI prints.
+    fn rit18(&mut self) {
+        let group = ["simulator", "rit18"];
+        let name = ["simulator", "name"];
+        self.imported(&name, &name, "generic".into());
+        let mut taken = self.world_keys(&group);
+        for key in ["path_to_orthomosaic", "path_to_anno"] {
+            let from = at(&group, &[key]);
+            if self.src.has(&from) {
+                self.copy_path(&from, &["simulator", "generic", key]);
+                taken.push(format!("{key} -> simulator.generic.{key}"));
+            } else {
+                self.src.take(&from);
+                self.unmappable(
+                    &from,
+                    "missing: the rit18 world is this image pair (config_rit18.yaml names worlds/rit18/rgb_ortho.png and anno_ortho.png)",
+                );
+            }
+        }
+        let (flag, factor) = (at(&group, &["resize_flag"]), at(&group, &["resize_factor"]));
+        match self.src.take(&flag) {
+            None => self.ignore(&factor, "unused without resize_flag"),
+            Some(Value::Bool(false)) => {
+                self.ignored.push(Dropped {
+                    key: flag.join("."),
+                    why: "false: the images are read at their size, as here".to_owned(),
+                });
+                self.ignore(&factor, "unused while resize_flag is false");
+            }
+            Some(other) => {
+                self.unmappable(
+                    &flag,
+                    format!(
+                        "= {}: the generic loader reads the images at their size; resize both beforehand and set world_range",
+                        show(&other)
+                    ),
+                );
+                self.src.take(&factor);
+            }
+        }
+        let generic = |key| ["simulator", "generic", key];
+        self.imported(&name, &generic("anno_format"), "index".into());
+        for (key, value) in [
+            (
+                "palette",
+                serde_yaml_ng::to_value(ipp_world::rit18_palette()),
+            ),
+            (
+                "class_merge",
+                serde_yaml_ng::to_value(ipp_world::rit18_class_merge()),
+            ),
+        ] {
+            match value {
+                Ok(v) => self.imported(&name, &generic(key), v),
+                Err(e) => self.unmappable(&name, format!("= rit18: cannot write {key}: {e}")),
+            }
+        }
+        self.held_out = "held-out RIT-18 data (another orthomosaic with the same simulator.generic palette and class_merge; the synthetic towns have the 7 Potsdam classes, not these 6)";
+        self.notes.push(format!(
+            "simulator.rit18 -> simulator.generic: took {}; set anno_format: index, the 6 merged RIT-18 classes as palette and class_merge (the T-RO training's merge of the 19 RIT-18 label values; unlisted values load as ignore); the orthomosaic's first three bands are its RGB (set simulator.generic.bands for a multispectral TIFF)",
+            taken.join(", ")
+        ));
     }
 
     /// T-RO `resize_factor` f: each 6000 px tile becomes 6000 / f px, our `resize`.
@@ -735,6 +840,14 @@ impl<'a> Importer<'a> {
                 continue;
             };
             let (theirs, ours) = (from.join("."), to.join("."));
+            // bayesian_erfnet's RIT-18 YAML gives `train.lr` as a one-cycle schedule.
+            if v.is_mapping() || v.is_sequence() {
+                self.notes.push(format!(
+                    "{theirs} of {name} = {} is not one value: {ours} keeps its default",
+                    show(v)
+                ));
+                continue;
+            }
             self.set(to, v.clone());
             self.origins
                 .push((ours.clone(), format!("{theirs} of {name}")));
@@ -1012,7 +1125,7 @@ transformations: {resize: [344, 344]}
         // Values without a counterpart are listed too, beside unknown keys.
         let tro = tro_yaml(Path::new("/nowhere.yaml"))
             .replace("type: discrete_mcts", "type: hover_in_place")
-            .replace("name: potsdam\n  task", "name: rit18\n  task")
+            .replace("name: potsdam\n  task", "name: flightmare\n  task")
             .replace("planner:\n", "planner:\n  foo: 1\n");
         let err = import_str(&tro, Path::new("config.yaml"), &base()).unwrap_err();
         let ImportError::Unmapped { keys, .. } = &err else {
@@ -1024,7 +1137,7 @@ transformations: {resize: [344, 344]}
             ["simulator.name", "planner.type", "planner.foo"],
             "{err}"
         );
-        assert!(keys[0].why.contains("rit18") && keys[1].why.contains("hover_in_place"));
+        assert!(keys[0].why.contains("flightmare") && keys[1].why.contains("hover_in_place"));
     }
 
     #[test]
@@ -1095,5 +1208,199 @@ transformations: {resize: [344, 344]}
         assert!(matches!(err, ImportError::NotReference { .. }), "{err}");
         let err = import_str("seed: 1\n", Path::new("x.yaml"), &base()).unwrap_err();
         assert!(err.to_string().contains("neither"), "{err}");
+    }
+
+    /// The T-RO framework's `config/config_rit18.yaml`, every key with its value (its
+    /// `rit18` group: gsd 0.08, 400 x 400 px at 45 degrees; the potsdam and flightmare
+    /// groups beside it are left unselected).
+    fn tro_rit18_yaml(network_yaml: &Path) -> String {
+        format!(
+            r#"mapper:
+  map_name: rit18
+  map_boundary: [3257, 7091]
+  ground_resolution: [0.08, 0.08]
+  class_number: 6
+  map_continuous_sensor_stream: false
+simulator:
+  name: rit18
+  task: classification
+  potsdam:
+    path_to_orthomosaic: worlds/potsdam/RGB
+    path_to_anno: worlds/potsdam/Labels/semantic_segmentation
+    ortho_tile_list: [["2_10", "2_11", "2_12"], ["3_10", "3_11", "3_12"], ["4_10", "4_11", "4_12"]]
+    resize_flag: true
+    resize_factor: 3
+    gsd: 0.15
+    world_range: [6000, 6000]
+    sensor: {{resolution: [400, 400], angle: [45, 45], frequency: 0.2}}
+  flightmare:
+    gsd: 0.08333
+    world_range: [6000, 6000]
+    sensor: {{resolution: [720, 480], angle: [45, 30], frequency: 0.2}}
+  rit18:
+    path_to_orthomosaic: worlds/rit18/rgb_ortho.png
+    path_to_anno: worlds/rit18/anno_ortho.png
+    resize_flag: false
+    resize_factor: 1
+    gsd: 0.08
+    world_range: [3257, 7091]
+    sensor: {{resolution: [400, 400], angle: [45, 45], frequency: 0.2}}
+network:
+  path_to_config: {}
+  path_to_checkpoint: bayesian_erfnet/agri_semantics/models/pretrained/erfnet_all_05_cityscapes.ckpt
+notifications:
+  telegram: {{is_used: false, verbose: true}}
+  slack: {{is_used: true, verbose: true, icon: ":robot_face:"}}
+planner:
+  objective_fn: uncertainty
+  score_fn:
+    name: cosine_distance
+    mode: density
+    params: {{knn_number: 20, distance_based: true}}
+  uav_specifications: {{max_v: 2.0, max_a: 2.0}}
+  informed_map_prior: true
+  num_missions: 10
+  budget: 400.0
+  altitude: 15.0
+  starting_position: top_left
+  type: coverage
+  coverage: {{step_sizes: [15.0, 30.0, 45.0]}}
+  local_random: {{step_size: 25.0}}
+  global_random: {{min_radius: 15.0, max_radius: 45.0}}
+  cmaes: {{lattice_step_size: 10.0, horizon_length: 5, max_iter: 45, population_size: 12, sigma0: [7.5, 7.5, 0.01]}}
+  frontier: {{step_size: 50}}
+  local_image: {{step_size: 25.0, edge_width: 10}}
+  discrete_mcts: {{discount_factor: 0.99, exploration_constant: 4.0, eps_greedy_prob: 0.0, num_simulations: 1000, horizon_length: 5, step_sizes: [20.0, 45.0, 85.0, 110.0, 150.0]}}
+"#,
+            network_yaml.display()
+        )
+    }
+
+    /// bayesian_erfnet's `rit_merged.yaml` keys the import reads: a learning-rate
+    /// schedule where our `training.lr` is one rate.
+    const RIT_NETWORK_YAML: &str = r#"data: {name: rit18, merge: true, batch_size: {total: 8, human: 2, pseudo: 6}}
+train:
+  lr: {scheduler: true, init_lr: 0.00001, max_lr: 0.05, final_lr: 0.0001, anneal_epoch: 20}
+  max_epoch: 100
+  patience: 100
+model: {name: erfnet, num_classes: 6, epistemic_version: all, dropout_prob: 0.5}
+"#;
+
+    #[test]
+    fn tro_rit18_config_imports_onto_the_generic_loader_with_the_merge() {
+        let dir = tempfile::tempdir().unwrap();
+        let network = dir.path().join("rit_merged.yaml");
+        std::fs::write(&network, RIT_NETWORK_YAML).unwrap();
+        let im = import_str(
+            &tro_rit18_yaml(&network),
+            Path::new("config_rit18.yaml"),
+            dir.path(),
+        )
+        .unwrap();
+        assert_eq!(im.layout, Layout::Tro);
+        let c = &im.config;
+        let sim = &c.simulator;
+        assert_eq!(sim.name, ipp_world::WorldKind::Generic);
+        assert_eq!((sim.gsd, sim.world_range), (0.08, [3257, 7091]));
+        assert_eq!(
+            (sim.sensor.resolution, sim.sensor.angle),
+            ([400, 400], [45.0, 45.0])
+        );
+        assert_eq!(sim.sensor.frequency, 0.2);
+        let g = &sim.generic;
+        assert_eq!(
+            g.path_to_orthomosaic,
+            dir.path().join("worlds/rit18/rgb_ortho.png")
+        );
+        assert_eq!(
+            g.path_to_anno,
+            dir.path().join("worlds/rit18/anno_ortho.png")
+        );
+        assert_eq!(g.anno_format, ipp_world::AnnoFormat::Index);
+        assert_eq!(g.palette.as_deref(), Some(&ipp_world::rit18_palette()[..]));
+        assert_eq!(g.class_merge, Some(ipp_world::rit18_class_merge()));
+        assert_eq!(g.bands, None);
+        assert_eq!((c.mapper.class_number, c.network.num_classes), (6, 6));
+        assert_eq!(c.planner.kind, PlannerKind::Lawnmower);
+        assert_eq!(c.planner.step_sizes, [15.0, 30.0, 45.0]);
+        assert_eq!((c.planner.budget, c.planner.altitude), (400.0, 15.0));
+        // The one-cycle schedule is not one rate: ours keeps its default, with a note.
+        assert_eq!(
+            c.training.lr,
+            crate::ExperimentConfig::default().training.lr
+        );
+        assert_eq!(c.training.max_epoch, 100);
+        let notes = im.notes.join("\n");
+        for needle in [
+            "train.lr of",
+            "keeps its default",
+            "simulator.rit18 -> simulator.generic: took gsd -> simulator.gsd",
+            "sensor.frequency -> simulator.sensor.frequency",
+            "path_to_anno -> simulator.generic.path_to_anno",
+            "held-out RIT-18 data",
+        ] {
+            assert!(notes.contains(needle), "'{needle}' not in: {notes}");
+        }
+        let ignored: Vec<&str> = im.ignored.iter().map(|d| d.key.as_str()).collect();
+        for key in [
+            "simulator.rit18.resize_flag",
+            "simulator.rit18.resize_factor",
+            "simulator.potsdam",
+            "simulator.flightmare",
+            "mapper.map_name",
+        ] {
+            assert!(ignored.contains(&key), "{key} not in {ignored:?}");
+        }
+        let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
+        assert_eq!(&again, c);
+
+        // The imported section loads a RIT-18 pair: every label value merged as the
+        // T-RO training merges it (a 20 x 1 px world instead of 3257 x 7091).
+        let rit = dir.path().join("worlds/rit18");
+        std::fs::create_dir_all(&rit).unwrap();
+        let values: [u8; 20] = [
+            0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 255,
+        ];
+        image::GrayImage::from_fn(20, 1, |x, _| image::Luma([values[x as usize]]))
+            .save(rit.join("anno_ortho.png"))
+            .unwrap();
+        image::RgbImage::from_pixel(20, 1, image::Rgb([9, 8, 7]))
+            .save(rit.join("rgb_ortho.png"))
+            .unwrap();
+        let small = ipp_world::SimulatorConfig {
+            world_range: [20, 1],
+            ..sim.clone()
+        };
+        let world = ipp_world::World::load(&small).unwrap();
+        assert_eq!(
+            world.labels().as_raw(),
+            &[0, 1, 2, 3, 1, 0, 0, 0, 0, 0, 0, 0, 4, 2, 2, 4, 5, 5, 1, 0]
+        );
+        assert_eq!(world.off_palette_pixels(), 0);
+    }
+
+    #[test]
+    fn rit18_configs_the_generic_loader_cannot_take_are_refused() {
+        let base_yaml = tro_rit18_yaml(Path::new("/nowhere.yaml"));
+        let unmapped = |text: &str| match import_str(text, Path::new("c.yaml"), &base()) {
+            Err(ImportError::Unmapped { keys, .. }) => keys,
+            other => panic!("{other:?}"),
+        };
+        let keys = unmapped(&base_yaml.replace(
+            "resize_flag: false\n    resize_factor: 1",
+            "resize_flag: true\n    resize_factor: 2",
+        ));
+        assert_eq!(keys.len(), 1, "{keys:?}");
+        assert_eq!(keys[0].key, "simulator.rit18.resize_flag");
+        assert!(keys[0].why.contains("at their size"), "{}", keys[0].why);
+        let keys =
+            unmapped(&base_yaml.replace("    path_to_anno: worlds/rit18/anno_ortho.png\n", ""));
+        assert_eq!(keys[0].key, "simulator.rit18.path_to_anno");
+        assert!(keys[0].why.contains("missing"), "{}", keys[0].why);
+        // The IROS file's rit18 group has no label image.
+        let iros = IROS_YAML.replace("name: potsdam", "name: rit18");
+        let keys = unmapped(&iros);
+        assert_eq!(keys[0].key, "simulator.name");
+        assert!(keys[0].why.contains("IROS rit18 group"), "{}", keys[0].why);
     }
 }

@@ -1,6 +1,7 @@
 //! Configuration of the simulator (`simulator` section) and of dataset generation.
 //! Defaults are the paper-scale reference values.
 
+use crate::merge::MergeTable;
 use crate::{Result, WorldError};
 use ipp_core::config_error::{ensure, positive};
 use ipp_core::{CameraConfig, ConfigError, Palette, PaletteEntry, WithinSection};
@@ -255,11 +256,39 @@ pub enum AnnoFormat {
     Index,
 }
 
-/// Any RGB orthomosaic with a label image of the same size (`simulator.generic`).
+impl AnnoFormat {
+    /// The name as the configuration writes it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Colour => "colour",
+            Self::Index => "index",
+        }
+    }
+}
+
+/// One row of `simulator.generic.class_merge`: the labels of the source label image that
+/// become our class `class`, so a dataset with more (or other) classes than the palette
+/// (RIT-18's 19) loads onto the palette's classes. An index label image lists `values`
+/// (8- or 16-bit grey values), a colour one `colours`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassMerge {
+    /// Our class index into the palette (0 = ignore).
+    pub class: u8,
+    /// Grey values of an `index` label image.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub values: Vec<u16>,
+    /// RGB colours of a `colour` label image.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub colours: Vec<[u8; 3]>,
+}
+
+/// Any orthomosaic with a label image of the same size (`simulator.generic`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GenericConfig {
-    /// RGB image file (PNG or TIFF).
+    /// Image file (PNG or TIFF; a TIFF may have any number of 8- or 16-bit bands).
     pub path_to_orthomosaic: PathBuf,
     /// Label image file of the same size.
     pub path_to_anno: PathBuf,
@@ -267,6 +296,17 @@ pub struct GenericConfig {
     pub anno_format: AnnoFormat,
     /// Classes and label colours, class 0 = ignore; the Potsdam palette when absent.
     pub palette: Option<Vec<PaletteEntry>>,
+    /// The orthomosaic's bands (0-based) that become red, green and blue, for a
+    /// multispectral image whose bands are not RGB in that order. Absent: the first three
+    /// (a grey image's one band three times). Left out of the YAML when absent, so the
+    /// cache keys of existing configurations do not change.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bands: Option<[usize; 3]>,
+    /// Source label -> class rows; absent: the labels are palette colours or class
+    /// indices themselves. With a table, labels in no row become class 0 (ignore) and
+    /// count against `simulator.max_off_palette_fraction`, as off-palette colours do.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub class_merge: Option<Vec<ClassMerge>>,
 }
 
 impl Default for GenericConfig {
@@ -276,12 +316,15 @@ impl Default for GenericConfig {
             path_to_anno: PathBuf::new(),
             anno_format: AnnoFormat::Colour,
             palette: None,
+            bands: None,
+            class_merge: None,
         }
     }
 }
 
 impl GenericConfig {
-    /// Checks the image paths and the palette; keys relative to this section.
+    /// Checks the image paths, the palette and the merge table; keys relative to this
+    /// section. Band indices are checked against the image when it is read.
     fn validate(&self) -> Result<(), ConfigError> {
         for (key, p) in [
             ("path_to_orthomosaic", &self.path_to_orthomosaic),
@@ -289,7 +332,17 @@ impl GenericConfig {
         ] {
             ensure(!p.as_os_str().is_empty(), key, p, "must name an image file")?;
         }
-        self.palette().map(|_| ())
+        let palette = self.palette()?;
+        self.merge_table(&palette).map(|_| ())
+    }
+
+    /// The configured merge table checked against the label format and `palette`
+    /// (keys relative to this section); `None` without one.
+    pub(crate) fn merge_table(&self, palette: &Palette) -> Result<Option<MergeTable>, ConfigError> {
+        self.class_merge
+            .as_deref()
+            .map(|rows| MergeTable::new(rows, self.anno_format, palette))
+            .transpose()
     }
 
     /// The configured palette, validated.

@@ -1,3 +1,4 @@
+use crate::merge::Unmerged;
 use ipp_core::fsutil::OutputDirError;
 use ipp_core::{ConfigError, CoreError, OffPalette, UnknownClass};
 use std::path::PathBuf;
@@ -30,6 +31,34 @@ pub enum WorldError {
     OffPalette {
         path: PathBuf,
         found: OffPalette,
+        limit: f64,
+    },
+    #[error("cannot read TIFF {}: {cause}", path.display())]
+    Tiff {
+        path: PathBuf,
+        cause: tiff::TiffError,
+    },
+    /// A pixel layout the band reader does not take (float or 32-bit samples, ...).
+    #[error("{}: {reason}", path.display())]
+    Samples { path: PathBuf, reason: String },
+    #[error(
+        "orthomosaic {}: band {band} of `simulator.generic.bands` does not exist: the image has {count} band(s), 0..={}",
+        path.display(),
+        count.saturating_sub(1)
+    )]
+    BandOutOfRange {
+        path: PathBuf,
+        band: usize,
+        count: usize,
+    },
+    #[error(
+        "label image {}: {found}, more than the {:.2} % that `simulator.max_off_palette_fraction` = {limit} allows (those pixels count as class 0, ignore)",
+        path.display(),
+        100.0 * limit
+    )]
+    Unmerged {
+        path: PathBuf,
+        found: Unmerged,
         limit: f64,
     },
     #[error(
@@ -75,6 +104,11 @@ impl WorldError {
     pub(crate) fn yaml(path: impl Into<PathBuf>) -> impl FnOnce(serde_yaml_ng::Error) -> Self {
         let path = path.into();
         move |cause| Self::Yaml { path, cause }
+    }
+
+    pub(crate) fn tiff(path: impl Into<PathBuf>) -> impl FnOnce(tiff::TiffError) -> Self {
+        let path = path.into();
+        move |cause| Self::Tiff { path, cause }
     }
 
     pub(crate) fn image(path: impl Into<PathBuf>) -> impl FnOnce(image::ImageError) -> Self {

@@ -4,29 +4,53 @@
 use crate::config::{AnnoFormat, MAX_IMAGE_SIDE};
 use crate::{Result, WorldError};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
-use image::{GrayImage, ImageDecoder, ImageEncoder, RgbImage};
+use image::{GrayImage, ImageDecoder, ImageEncoder, Rgb, RgbImage};
 use ipp_core::Palette;
 use ipp_core::fsutil::write_atomic_with;
 use ipp_core::memory::check_fits_in_memory;
+use std::fs::File;
 use std::path::Path;
 
 /// Decodes an image of up to [`MAX_IMAGE_SIDE`] px a side, as large as the memory
 /// available now allows (the image crate's default 512 MiB cap would refuse a valid
 /// 14,000 px orthomosaic); a larger one is refused before decoding, naming its size.
 pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::DynamicImage> {
+    decode_image(image_reader(path, what)?, path, what)
+}
+
+/// [`open_image`] with the reader already made.
+fn decode_image(
+    mut reader: image::ImageReader<std::io::BufReader<File>>,
+    path: &Path,
+    what: &'static str,
+) -> Result<image::DynamicImage> {
+    reader.no_limits();
+    let decoder = reader.into_decoder().map_err(WorldError::image(path))?;
+    let (width, height) = decoder.dimensions();
+    check_size(path, what, width, height, decoder.total_bytes())?;
+    image::DynamicImage::from_decoder(decoder).map_err(WorldError::image(path))
+}
+
+/// A reader of the image at `path` that knows its format, or why there is none.
+fn image_reader(
+    path: &Path,
+    what: &'static str,
+) -> Result<image::ImageReader<std::io::BufReader<File>>> {
     if !path.is_file() {
         return Err(WorldError::MissingFile {
             what,
             path: path.to_owned(),
         });
     }
-    let mut reader = image::ImageReader::open(path)
+    image::ImageReader::open(path)
         .map_err(WorldError::io(path))?
         .with_guessed_format()
-        .map_err(WorldError::io(path))?;
-    reader.no_limits();
-    let decoder = reader.into_decoder().map_err(WorldError::image(path))?;
-    let (width, height) = decoder.dimensions();
+        .map_err(WorldError::io(path))
+}
+
+/// Refuses an image of `width` x `height` px needing `bytes` to decode when a side
+/// exceeds [`MAX_IMAGE_SIDE`] or the memory available now cannot hold it.
+fn check_size(path: &Path, what: &str, width: u32, height: u32, bytes: u64) -> Result<()> {
     let too_large = |reason: String| WorldError::TooLarge {
         path: path.to_owned(),
         reason,
@@ -38,10 +62,200 @@ pub(crate) fn open_image(path: &Path, what: &'static str) -> Result<image::Dynam
     }
     check_fits_in_memory(
         &format!("decoding this {width} x {height} px {what}"),
-        decoder.total_bytes(),
+        bytes,
     )
-    .map_err(too_large)?;
-    image::DynamicImage::from_decoder(decoder).map_err(WorldError::image(path))
+    .map_err(too_large)
+}
+
+/// Reads an orthomosaic and makes `bands` (0-based; default the first three, a grey
+/// image's one band three times) its red, green and blue. A TIFF of bands the image
+/// crate has no colour type for (grey with extra bands: a multispectral mosaic) is
+/// read with the tiff crate. 16-bit samples become 8-bit as round(v / 257), the image
+/// crate's own 16-to-8-bit scale: the full 16-bit range onto 0..=255.
+pub(crate) fn read_orthomosaic(path: &Path, bands: Option<[usize; 3]>) -> Result<RgbImage> {
+    let reader = image_reader(path, "orthomosaic")?;
+    let raster = if reader.format() == Some(image::ImageFormat::Tiff) && needs_band_reader(path)? {
+        read_tiff_bands(path)?
+    } else {
+        Bands::from_image(decode_image(reader, path, "orthomosaic")?, path)?
+    };
+    raster.into_rgb(bands, path)
+}
+
+/// The samples of an orthomosaic, `count` bands per pixel.
+struct Bands {
+    width: u32,
+    height: u32,
+    count: usize,
+    /// One plane per band (a planar TIFF) instead of the bands of a pixel side by side.
+    planar: bool,
+    samples: Samples,
+}
+
+enum Samples {
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+}
+
+impl Bands {
+    /// Checks that `samples` holds `count` bands of every pixel, so indexing cannot fail.
+    fn new(
+        width: u32,
+        height: u32,
+        count: usize,
+        planar: bool,
+        samples: Samples,
+        path: &Path,
+    ) -> Result<Self> {
+        let expected = width as usize * height as usize * count;
+        let found = match &samples {
+            Samples::U8(v) => v.len(),
+            Samples::U16(v) => v.len(),
+        };
+        if found != expected || count == 0 {
+            return Err(WorldError::Samples {
+                path: path.to_owned(),
+                reason: format!(
+                    "decoded {found} samples where {width} x {height} px of {count} band(s) are {expected}"
+                ),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            count,
+            planar,
+            samples,
+        })
+    }
+
+    /// The channels of an image the image crate decoded; float images through its own
+    /// conversion to 8-bit RGB.
+    fn from_image(img: image::DynamicImage, path: &Path) -> Result<Self> {
+        use image::DynamicImage as D;
+        let (width, height) = (img.width(), img.height());
+        let count = usize::from(img.color().channel_count());
+        let (count, samples) = match img {
+            D::ImageLuma8(i) => (count, Samples::U8(i.into_raw())),
+            D::ImageLumaA8(i) => (count, Samples::U8(i.into_raw())),
+            D::ImageRgb8(i) => (count, Samples::U8(i.into_raw())),
+            D::ImageRgba8(i) => (count, Samples::U8(i.into_raw())),
+            D::ImageLuma16(i) => (count, Samples::U16(i.into_raw())),
+            D::ImageLumaA16(i) => (count, Samples::U16(i.into_raw())),
+            D::ImageRgb16(i) => (count, Samples::U16(i.into_raw())),
+            D::ImageRgba16(i) => (count, Samples::U16(i.into_raw())),
+            other => (3, Samples::U8(other.into_rgb8().into_raw())),
+        };
+        Self::new(width, height, count, false, samples, path)
+    }
+
+    /// The three `bands` as an RGB image; a band the image lacks names the file.
+    fn into_rgb(self, bands: Option<[usize; 3]>, path: &Path) -> Result<RgbImage> {
+        let Self {
+            width,
+            height,
+            count,
+            planar,
+            samples,
+        } = self;
+        let chosen = bands.unwrap_or(if count >= 3 { [0, 1, 2] } else { [0; 3] });
+        if let Some(&band) = chosen.iter().find(|&&b| b >= count) {
+            return Err(WorldError::BandOutOfRange {
+                path: path.to_owned(),
+                band,
+                count,
+            });
+        }
+        let pixels = width as usize * height as usize;
+        let at = |px: usize, band: usize| {
+            if planar {
+                band * pixels + px
+            } else {
+                px * count + band
+            }
+        };
+        let pick = |x: u32, y: u32| y as usize * width as usize + x as usize;
+        match samples {
+            // An RGB image read as it is: no copy.
+            Samples::U8(v) if count == 3 && !planar && chosen == [0, 1, 2] => {
+                RgbImage::from_raw(width, height, v).ok_or_else(|| WorldError::Samples {
+                    path: path.to_owned(),
+                    reason: "RGB samples do not fill the image".to_owned(),
+                })
+            }
+            Samples::U8(v) => Ok(RgbImage::from_fn(width, height, |x, y| {
+                Rgb(chosen.map(|b| v[at(pick(x, y), b)]))
+            })),
+            Samples::U16(v) => Ok(RgbImage::from_fn(width, height, |x, y| {
+                Rgb(chosen.map(|b| to_8_bit(v[at(pick(x, y), b)])))
+            })),
+        }
+    }
+}
+
+/// round(v / 257): 65535 -> 255, with the image crate's rounding.
+fn to_8_bit(v: u16) -> u8 {
+    ((u32::from(v) * 255 + 32_767) / 65_535) as u8
+}
+
+/// The tiff crate's decoder for `path`, without its 256 MiB buffer cap ([`check_size`]
+/// checks the image against the memory available instead).
+fn tiff_decoder(path: &Path) -> Result<tiff::decoder::Decoder<std::io::BufReader<File>>> {
+    let file = File::open(path).map_err(WorldError::io(path))?;
+    Ok(tiff::decoder::Decoder::new(std::io::BufReader::new(file))
+        .map_err(WorldError::tiff(path))?
+        .with_limits(tiff::decoder::Limits::unlimited()))
+}
+
+/// Whether a TIFF holds bands the image crate has no colour type for: grey with
+/// extra bands, as multispectral mosaics are stored.
+fn needs_band_reader(path: &Path) -> Result<bool> {
+    Ok(matches!(
+        tiff_decoder(path)?.colortype(),
+        Ok(tiff::ColorType::Multiband { .. })
+    ))
+}
+
+/// Every band of a TIFF, 8 or 16 bits unsigned, pixel-interleaved or planar.
+fn read_tiff_bands(path: &Path) -> Result<Bands> {
+    use tiff::decoder::{DecodingResult, DecodingSampleType};
+    let err = |cause| WorldError::Tiff {
+        path: path.to_owned(),
+        cause,
+    };
+    let mut decoder = tiff_decoder(path)?;
+    let (width, height) = decoder.dimensions().map_err(err)?;
+    let colour = decoder.colortype().map_err(err)?;
+    let (count, depth) = (colour.num_samples(), colour.bit_depth());
+    let layout = decoder.image_buffer_layout().map_err(err)?;
+    let bytes = match (depth, layout.sample_type) {
+        (8, Some(DecodingSampleType::U8)) => 1,
+        (16, Some(DecodingSampleType::U16)) => 2,
+        (_, kind) => {
+            return Err(WorldError::Samples {
+                path: path.to_owned(),
+                reason: format!(
+                    "{depth}-bit samples of type {kind:?}: the bands of an orthomosaic must be 8- or 16-bit unsigned integers"
+                ),
+            });
+        }
+    };
+    let total = u64::from(width) * u64::from(height) * u64::from(count) * bytes;
+    check_size(path, "orthomosaic", width, height, total)?;
+    let mut result = DecodingResult::U8(Vec::new());
+    decoder.read_image_to_buffer(&mut result).map_err(err)?;
+    let samples = match result {
+        DecodingResult::U8(v) => Samples::U8(v),
+        DecodingResult::U16(v) => Samples::U16(v),
+        _ => {
+            return Err(WorldError::Samples {
+                path: path.to_owned(),
+                reason: "decoded samples other than 8- or 16-bit unsigned integers".to_owned(),
+            });
+        }
+    };
+    let planar = layout.planes > 1;
+    Bands::new(width, height, usize::from(count), planar, samples, path)
 }
 
 pub(crate) fn read_rgb(path: &Path, what: &'static str) -> Result<RgbImage> {

@@ -8,7 +8,7 @@
 //! |---|---|
 //! | `synthetic` (default) | [`generate_world`]: procedural town, `simulator.synthetic.{seed, style}` |
 //! | `potsdam` | ISPRS Potsdam tiles, `simulator.potsdam.{path_to_orthomosaic, path_to_anno, orth_tile_list, resize_flag, resize}` |
-//! | `generic` | [`load_generic`]: any RGB + label image, `simulator.generic.{path_to_orthomosaic, path_to_anno, anno_format, palette}` |
+//! | `generic` | [`load_generic`]: any orthomosaic + label image, `simulator.generic.{path_to_orthomosaic, path_to_anno, anno_format, palette, bands, class_merge}` |
 //!
 //! Shared keys: `simulator.gsd` (0.15), `simulator.world_range` (`[6000, 6000]` px;
 //! a loaded world of another size is an error), `simulator.sensor.{resolution, angle}`
@@ -35,6 +35,26 @@
 //! (area-like), labels decoded at full resolution and resized by NEAREST neighbour.
 //! Missing tiles, tiles of different sizes and RGB/label size mismatches are typed
 //! [`WorldError`]s naming the file.
+//!
+//! # Generic worlds: bands and class merges
+//! `bands: [r, g, b]` picks the orthomosaic's bands (0-based) that become red, green
+//! and blue; absent, the first three (a grey image's one band three times). A TIFF of
+//! bands the image crate has no colour type for (a six-band multispectral mosaic, RGB
+//! plus near-infrared) is read with the tiff crate, pixel-interleaved or planar; every
+//! band must be 8- or 16-bit unsigned. 16-bit samples become 8-bit as round(v / 257)
+//! (the full 16-bit range onto 0..=255, the image crate's own scale): a mosaic that
+//! uses a small part of the range comes out dark and should be stretched beforehand.
+//! A band index the image lacks is a [`WorldError::BandOutOfRange`] naming the file.
+//!
+//! `class_merge` maps the labels of a dataset with more or other classes onto the
+//! palette: rows `{class, values: [...]}` for an `index` label image (8- or 16-bit grey
+//! values as stored) or `{class, colours: [[r, g, b], ...]}` for a `colour` one. A
+//! label in no row becomes class 0 (ignore) and is counted with the off-palette pixels
+//! ([`World::off_palette_pixels`]); more than `simulator.max_off_palette_fraction` of
+//! them is a [`WorldError::Unmerged`] naming the file and the most frequent labels. A
+//! row whose class is not in the palette, a label listed twice or a row of the other
+//! format is a config error. [`rit18_palette`] and [`rit18_class_merge`] are RIT-18's
+//! 19 labels merged into 6 classes as the T-RO framework does.
 //!
 //! # World folders
 //! [`World::write`] writes `rgb.png`, a colour `labels.png` and `world.yaml`, which is
@@ -111,6 +131,9 @@
 //! - `gsd`, `world_range` and `sensor` sit once under `simulator`, not per world.
 //! - Train/val/test come from disjoint areas (as the paper, unlike the T-RO code).
 //! - The default world is synthetic because the Potsdam data cannot be shipped.
+//! - A class merge (RIT-18) is applied once to the full-resolution label image; the
+//!   T-RO code merges each training image after resizing its labels bilinearly, and a
+//!   label outside its table raises where ours loads as ignore.
 //!
 //! # Examples
 //! `RAYON_NUM_THREADS=2 cargo run --release -p ipp-world --example world_bench` times
@@ -125,19 +148,23 @@ mod error;
 mod generic;
 mod image_io;
 mod load;
+mod merge;
 mod potsdam;
+mod rit18;
 mod synth;
 mod world;
 
 pub use camera::SimulatedCamera;
 pub use config::{
-    AnnoFormat, DatasetConfig, GenericConfig, PotsdamConfig, SimulatorConfig, SplitAxis,
-    SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
+    AnnoFormat, ClassMerge, DatasetConfig, GenericConfig, PotsdamConfig, SimulatorConfig,
+    SplitAxis, SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
 };
 pub use dataset::{
     LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, load_split, split_areas,
 };
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
+pub use merge::{SourceLabel, Unmerged};
+pub use rit18::{rit18_class_merge, rit18_palette};
 pub use synth::{generate_world, write_preview};
 pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World};

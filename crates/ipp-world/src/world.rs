@@ -19,7 +19,8 @@ pub struct World {
     labels: GrayImage,
     gsd: f64,
     palette: Palette,
-    /// Label pixels whose colour was outside the palette when loaded (now class 0).
+    /// Label pixels whose colour was outside the palette (or in no merge row) when
+    /// loaded (now class 0).
     off_palette_pixels: u64,
 }
 
@@ -84,6 +85,7 @@ impl World {
                 path_to_anno: WORLD_LABELS.into(),
                 anno_format: AnnoFormat::Colour,
                 palette: Some(self.palette.entries().to_vec()),
+                ..GenericConfig::default()
             },
             synthetic: provenance,
         };
@@ -115,8 +117,9 @@ impl World {
         &self.palette
     }
 
-    /// Label pixels whose colour was in no palette entry when the world was loaded:
-    /// they are class 0 (ignore) now. Worth a warning when not 0.
+    /// Label pixels whose colour was in no palette entry (or, under a class merge, whose
+    /// label was in no merge row) when the world was loaded: they are class 0 (ignore)
+    /// now. Worth a warning when not 0.
     #[must_use]
     pub fn off_palette_pixels(&self) -> u64 {
         self.off_palette_pixels
