@@ -10,7 +10,7 @@
 //! anywhere are rejected with the key named; [`ExperimentConfig::validate`] checks
 //! every section and the consistency between them before any long work starts.
 
-use ipp_al::{ActiveLearningConfig, AlError, ClassLabels, LoopConfig};
+use ipp_al::{ActiveLearningConfig, AlError, AnnotationConfig, ClassLabels, LoopConfig};
 use ipp_core::config_error::{at_least, ensure};
 use ipp_core::{ConfigError, Palette, WithinSection};
 use ipp_map::MapperConfig;
@@ -58,6 +58,8 @@ pub struct ExperimentConfig {
     pub planner: PlannerConfig,
     /// The loop's own choices: from which weights each retraining starts.
     pub active_learning: ActiveLearningConfig,
+    /// Who labels the collected images: the simulator's oracle, or a person.
+    pub annotations: AnnotationConfig,
     pub network: NetworkConfig,
     /// Retraining after every mission (weight decay is replaced by `(1-p)/(2N)`).
     pub training: TrainingConfig,
@@ -98,6 +100,7 @@ impl Default for ExperimentConfig {
             mapper: MapperConfig::default(),
             planner: PlannerConfig::default(),
             active_learning: ActiveLearningConfig::default(),
+            annotations: AnnotationConfig::default(),
             network: NetworkConfig::default(),
             training: TrainingConfig::default(),
             evaluation: EvaluationConfig::default(),
@@ -403,6 +406,7 @@ impl ExperimentConfig {
         LoopConfig {
             seed: self.seed,
             active_learning: &self.active_learning,
+            annotations: &self.annotations,
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,

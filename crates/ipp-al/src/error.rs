@@ -36,6 +36,20 @@ pub enum AlError {
     Stopped,
     #[error("resume: {0}")]
     ResumeMismatch(String),
+    /// A person's label of a mission's image that cannot be used.
+    #[error("labels {path}: {reason}")]
+    Labels { path: PathBuf, reason: String },
+    /// A mission's images wait for a person's labels (`annotations.annotator: person`).
+    #[error(
+        "mission {mission}: {images} images wait for labels in {to_label} (see its README.txt); put the labels into {labels} and continue with `ipp run --resume {run}`"
+    )]
+    AwaitingLabels {
+        mission: usize,
+        images: usize,
+        to_label: PathBuf,
+        labels: PathBuf,
+        run: PathBuf,
+    },
     #[error(
         "planner {planner}, seed {seed}: {evaluations} evaluation(s) where the longest run of the comparison has {expected}: an unfinished run (resume it, or leave it out)"
     )]

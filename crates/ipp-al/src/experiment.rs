@@ -5,6 +5,7 @@
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and
 //! ends with the same result as an uninterrupted one.
 
+use crate::annotation::{self, AnnotationConfig, Annotator};
 use crate::mission::{
     Crew, MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses,
 };
@@ -41,6 +42,8 @@ pub struct LoopConfig<'a> {
     /// The one seed of the run (see [`seeds`](crate::seeds)).
     pub seed: u64,
     pub active_learning: &'a ActiveLearningConfig,
+    /// Who labels the images, and how a person's labels come back.
+    pub annotations: &'a AnnotationConfig,
     pub simulator: &'a SimulatorConfig,
     pub mapper: &'a MapperConfig,
     pub planner: &'a PlannerConfig,
@@ -115,13 +118,16 @@ impl MissionStore for RunStore<'_> {
         &mut self,
         index: usize,
         image: &RgbImage,
-        label: &GrayImage,
+        label: Option<&GrayImage>,
     ) -> Result<(), AlError> {
         let (image_path, label_path) = self.dir.pair(index);
         write_png(&image_path, image).map_err(|e| AlError::io(&image_path, e))?;
-        write_png(&label_path, label).map_err(|e| AlError::io(&label_path, e))?;
         self.record(&image_path)?;
-        self.record(&label_path)
+        if let Some(label) = label {
+            write_png(&label_path, label).map_err(|e| AlError::io(&label_path, e))?;
+            self.record(&label_path)?;
+        }
+        Ok(())
     }
 
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError> {
@@ -296,6 +302,7 @@ pub fn run(
             mission,
             steps: Vec::new(),
             flown: false,
+            awaiting_labels: false,
             result: None,
         });
         if !log.flown {
@@ -312,6 +319,7 @@ pub fn run(
                 world,
                 run_seed: cfg.seed,
                 first_pair,
+                annotator: cfg.annotations.annotator,
                 stream_frequency: cfg
                     .mapper
                     .map_continuous_sensor_stream
@@ -367,7 +375,11 @@ pub fn run(
             write_poses(&out, &log)?;
             write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
             log.flown = true;
+            log.awaiting_labels = cfg.annotations.annotator == Annotator::Person;
             store.commit(&log)?;
+        }
+        if log.awaiting_labels {
+            take_labels(cfg, dir, &mut state, &mut log, first_pair)?;
         }
 
         let labelled = first_pair + log.steps.len();
@@ -411,6 +423,44 @@ pub fn run(
     }
     progress.done();
     Ok(state)
+}
+
+/// Takes a person's labels of the flown mission `log` back into the run (checked, then
+/// stored as the run's label files and journaled), or, while there are none, hands its
+/// images over and ends the run with [`AlError::AwaitingLabels`].
+fn take_labels(
+    cfg: &LoopConfig<'_>,
+    dir: &RunDir,
+    state: &mut RunState,
+    log: &mut MissionLog,
+    first_pair: usize,
+) -> Result<(), AlError> {
+    let pairs = first_pair..first_pair + log.steps.len();
+    let taken = annotation::take_back(
+        dir,
+        log.mission,
+        pairs.clone(),
+        cfg.palette,
+        cfg.annotations,
+        cfg.simulator.max_off_palette_fraction,
+    )?;
+    let Some(labels) = taken else {
+        let to_label =
+            annotation::hand_over(dir, log.mission, pairs, cfg.palette, cfg.annotations)?;
+        return Err(AlError::AwaitingLabels {
+            mission: log.mission,
+            images: log.steps.len(),
+            to_label,
+            labels: annotation::labels_dir(dir, log.mission),
+            run: dir.root().to_path_buf(),
+        });
+    };
+    for path in annotation::store_labels(dir, first_pair, &labels)? {
+        record_file(state, dir, &path)?;
+    }
+    log.awaiting_labels = false;
+    state.set_mission(log.clone());
+    state.commit(&dir.state())
 }
 
 /// Writes the mission's maps into `dir`, each file name ending in `suffix`

@@ -33,6 +33,7 @@
 //!   mission is the uninterrupted one; stream images are stored in the run folder and
 //!   journaled, so a resume replays them instead of taking them again.
 
+pub mod annotation;
 pub mod compare;
 mod error;
 pub mod experiment;
@@ -51,6 +52,7 @@ mod state;
 pub mod sweep;
 mod timings;
 
+pub use annotation::{AnnotationConfig, Annotator, LabelFormat};
 pub use error::AlError;
 pub use experiment::{ActiveLearningConfig, LoopConfig};
 pub use learner::{Learner, Pair, Retrained};

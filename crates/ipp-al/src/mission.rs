@@ -14,7 +14,7 @@
 //! under novelty acquisition, the representation map ([`MissionMaps`]).
 use crate::novelty::NoveltyMap;
 use crate::seeds::{self, Stream};
-use crate::{AlError, MissionLog, StepRecord};
+use crate::{AlError, Annotator, MissionLog, StepRecord};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::write_atomic;
 use ipp_core::{Camera, Pose, Prediction, Rect, Segmenter, Sensor, UavSpec};
@@ -36,6 +36,9 @@ pub struct MissionSpec<'a> {
     /// The index the mission's first pair gets in the collected set (the pairs of the
     /// earlier missions come first).
     pub first_pair: usize,
+    /// Who labels the mission's images: the sensor's oracle as they are taken, or a
+    /// person after the mission.
+    pub annotator: Annotator,
     /// Images per second of the continuous sensor stream (`simulator.sensor.frequency`);
     /// `None` while `mapper.map_continuous_sensor_stream` is off.
     pub stream_frequency: Option<f64>,
@@ -44,12 +47,13 @@ pub struct MissionSpec<'a> {
 /// Where collected pairs go and how the journal is committed; the experiment
 /// implements it over the run folder, tests over memory.
 pub trait MissionStore {
-    /// Stores pair number `index` durably (before the journal names it).
+    /// Stores pair number `index` durably (before the journal names it); `label` is
+    /// `None` for an image a person labels after the mission.
     fn store_pair(
         &mut self,
         index: usize,
         image: &RgbImage,
-        label: &GrayImage,
+        label: Option<&GrayImage>,
     ) -> Result<(), AlError>;
     /// Loads a stored pair's image, for replay.
     fn load_image(&self, index: usize) -> Result<RgbImage, AlError>;
@@ -295,11 +299,17 @@ pub fn fly(
             store.load_image(log.steps[step].pair)?
         } else {
             let capture = sensor.capture(&pose)?;
-            let label = sensor.label(&pose)?.ok_or_else(|| {
-                AlError::Learner("the sensor has no oracle: labels are needed for learning".into())
-            })?;
+            let label = match spec.annotator {
+                Annotator::Oracle => Some(sensor.label(&pose)?.ok_or_else(|| {
+                    AlError::Learner(
+                        "the sensor has no oracle: set `annotations.annotator: person` to label its images by hand"
+                            .into(),
+                    )
+                })?),
+                Annotator::Person => None,
+            };
             let pair = spec.first_pair + step;
-            store.store_pair(pair, &capture.image, &label)?;
+            store.store_pair(pair, &capture.image, label.as_ref())?;
             log.steps.push(StepRecord {
                 pose,
                 pair,

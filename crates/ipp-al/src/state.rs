@@ -48,6 +48,11 @@ pub struct MissionLog {
     pub steps: Vec<StepRecord>,
     /// The planner said done or the budget ran out.
     pub flown: bool,
+    /// Flown, but a person has not yet labelled its images (`annotations.annotator:
+    /// person`); left out of the journal while false, so an oracle run's journal is
+    /// what it always was.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub awaiting_labels: bool,
     /// Set after retraining on everything collected up to this mission.
     pub result: Option<EvalRecord>,
 }
@@ -336,6 +341,7 @@ mod tests {
                 stream: 0,
             }],
             flown: false,
+            awaiting_labels: false,
             result: None,
         });
         state.commit(&path).unwrap();
@@ -387,6 +393,7 @@ mod tests {
                 },
             ],
             flown: true,
+            awaiting_labels: false,
             result: None,
         });
         state.commit(&path).unwrap();

@@ -629,6 +629,7 @@ mod tests {
                     mission,
                     steps: Vec::new(),
                     flown: true,
+                    awaiting_labels: false,
                     result: Some(crate::EvalRecord::pretrained(report.clone())),
                 });
             }

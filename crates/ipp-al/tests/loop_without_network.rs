@@ -7,8 +7,8 @@ use ipp_al::compare::CompareOptions;
 use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, fly};
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
-    ActiveLearningConfig, AlError, Learner, LoopConfig, MissionLog, OpenMode, Pair, Progress,
-    Retrained, RunDir, RunState, StartWeights, experiment,
+    ActiveLearningConfig, AlError, AnnotationConfig, Annotator, Learner, LoopConfig, MissionLog,
+    OpenMode, Pair, Progress, Retrained, RunDir, RunState, StartWeights, experiment,
 };
 use ipp_core::{
     Camera, Capture, Palette, Pose, Prediction, SegmentError, Segmenter, Sensor, SensorError,
@@ -71,6 +71,8 @@ struct Sections {
     planner: PlannerConfig,
     #[serde(default)]
     active_learning: ActiveLearningConfig,
+    #[serde(default)]
+    annotations: AnnotationConfig,
 }
 
 struct Setup {
@@ -102,6 +104,7 @@ impl Setup {
         LoopConfig {
             seed: 5,
             active_learning: &self.cfg.active_learning,
+            annotations: &self.cfg.annotations,
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
@@ -402,6 +405,103 @@ fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() 
     assert!(dir.file("learning_curve.png").is_file());
 }
 
+/// Labels the images that mission `mission` of the run in `root` handed over, as a person
+/// with CVAT would: the world's labels in the palette's colours under
+/// `labels/SegmentationClass/`, with the hand-over's `labelmap.txt`. `skip` images are
+/// left unlabelled.
+fn label_like_cvat(setup: &Setup, root: &Path, mission: usize, skip: usize) {
+    let state = RunState::load(&root.join("state.json")).unwrap();
+    let log = &state.missions[mission];
+    let mission_dir = root.join(format!("missions/mission_{mission:02}"));
+    let labels = mission_dir.join("labels");
+    std::fs::create_dir_all(labels.join("SegmentationClass")).unwrap();
+    std::fs::copy(
+        mission_dir.join("to_label/labelmap.txt"),
+        labels.join("labelmap.txt"),
+    )
+    .unwrap();
+    let mut oracle = setup.sensor(None);
+    for step in &log.steps[skip..] {
+        let handed = mission_dir.join(format!("to_label/images/rgb_{:05}.png", step.pair));
+        assert!(handed.is_file(), "{} handed over", handed.display());
+        let classes = oracle.label(&step.pose).unwrap().unwrap();
+        let colours = Palette::potsdam().encode(&classes).unwrap();
+        colours
+            .save(labels.join(format!("SegmentationClass/rgb_{:05}.png", step.pair)))
+            .unwrap();
+    }
+}
+
+#[test]
+fn a_person_labels_each_mission_and_the_run_ends_as_the_oracles_did() {
+    let oracle_setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let oracle = oracle_setup
+        .run(
+            &tmp.path().join("oracle"),
+            OpenMode::New,
+            CONFIG,
+            &mut oracle_setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+
+    let config = format!("{CONFIG}annotations:\n  annotator: person\n  format: cvat\n");
+    let setup = setup_with(&config);
+    let root = tmp.path().join("person");
+    let run = |mode| {
+        setup.run(
+            &root,
+            mode,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+    };
+    let waits = |result: Result<RunState, AlError>, mission: usize| match result {
+        Err(AlError::AwaitingLabels {
+            mission: m, images, ..
+        }) => {
+            assert_eq!(m, mission);
+            images
+        }
+        other => panic!("mission {mission}: expected to wait for labels, got {other:?}"),
+    };
+    let first = waits(run(OpenMode::New), 0);
+    assert_eq!(first, oracle.missions[0].steps.len());
+    let readme = read(&root.join("missions/mission_00/to_label/README.txt"));
+    assert!(readme.contains("ipp run --resume"), "{readme}");
+    // Without labels a resume hands the same images over again and trains nothing.
+    waits(run(OpenMode::Resume), 0);
+    let journal = RunState::load(&root.join("state.json")).unwrap();
+    assert!(journal.missions[0].awaiting_labels && journal.missions[0].result.is_none());
+
+    // One label missing: refused, naming it, and nothing is trained on the rest.
+    label_like_cvat(&setup, &root, 0, 1);
+    let missing = run(OpenMode::Resume).unwrap_err().to_string();
+    assert!(missing.contains("rgb_00000.png"), "{missing}");
+    assert_eq!(RunState::load(&root.join("state.json")).unwrap(), journal);
+
+    label_like_cvat(&setup, &root, 0, 0);
+    waits(run(OpenMode::Resume), 1);
+    label_like_cvat(&setup, &root, 1, 0);
+    let person = run(OpenMode::Resume).unwrap();
+    for (m, (p, o)) in person.missions.iter().zip(&oracle.missions).enumerate() {
+        assert_eq!(p.steps, o.steps, "mission {m} flew the oracle's path");
+        assert_eq!(p.result, o.result, "mission {m}");
+        assert!(!p.awaiting_labels);
+    }
+    // The labels taken back are the oracle's, file for file.
+    for pair in 0..person.labelled() {
+        let file = format!("training_set/anno/gt_{pair:05}.png");
+        assert_eq!(
+            std::fs::read(root.join(&file)).unwrap(),
+            std::fs::read(tmp.path().join("oracle").join(&file)).unwrap(),
+            "{file}"
+        );
+    }
+}
+
 #[test]
 fn each_retraining_starts_from_the_weights_the_policy_names() {
     let previous_mission = format!("{CONFIG}active_learning:\n  retrain_from: previous_mission\n");
@@ -697,8 +797,9 @@ impl MissionStore for MemoryStore {
         &mut self,
         index: usize,
         image: &RgbImage,
-        label: &GrayImage,
+        label: Option<&GrayImage>,
     ) -> Result<(), AlError> {
+        let label = label.expect("the tests' missions are labelled by the oracle");
         self.pairs.insert(index, (image.clone(), label.clone()));
         Ok(())
     }
@@ -765,6 +866,7 @@ fn with_spec<T>(
         world,
         run_seed: 5,
         first_pair,
+        annotator: Annotator::Oracle,
         stream_frequency: setup
             .cfg
             .mapper
@@ -817,6 +919,7 @@ fn empty_log() -> MissionLog {
         mission: 1,
         steps: Vec::new(),
         flown: false,
+        awaiting_labels: false,
         result: None,
     }
 }

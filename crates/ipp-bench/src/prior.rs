@@ -41,7 +41,7 @@ impl MissionStore for PngStore {
         &mut self,
         index: usize,
         image: &RgbImage,
-        _label: &image::GrayImage,
+        _label: Option<&image::GrayImage>,
     ) -> Result<(), AlError> {
         self.pairs.insert(index, encode(image)?);
         Ok(())
@@ -146,7 +146,7 @@ pub fn bench_prior_replay(
             store.store_stream(0, k, &image)?;
         }
         streamed += stream;
-        store.store_pair(i, &image, &image::GrayImage::new(1, 1))?;
+        store.store_pair(i, &image, None)?;
         steps.push(StepRecord {
             pose,
             pair: i,
@@ -169,6 +169,7 @@ pub fn bench_prior_replay(
         world: extent,
         run_seed: 0,
         first_pair: 0,
+        annotator: ipp_al::Annotator::Oracle,
         stream_frequency: Some(frequency),
     };
     let mut segmenter = TimedSegmenter {

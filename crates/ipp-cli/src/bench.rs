@@ -325,6 +325,7 @@ fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Resu
             })
             .collect(),
         flown: mission.finished,
+        awaiting_labels: false,
         result: None,
     };
     let files = mission.map.export(&dir, &Palette::potsdam())?;

@@ -1,7 +1,7 @@
 //! `ipp run` and `ipp compare`.
 
 use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, warn_off_palette};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use ipp_al::compare::CompareOptions;
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{AlError, OpenMode, Progress, RunDir, RunState, results_table};
@@ -260,12 +260,19 @@ pub fn run(args: &RunArgs) -> Result<()> {
 }
 
 /// The configuration of `job`: the sweep's `base` (read from `origin`) with the
-/// job's planner and seed, validated.
+/// job's planner and seed, validated. A person cannot label the runs of a comparison
+/// between their missions, so only the oracle annotates them.
 pub(crate) fn job_config(
     base: &ExperimentConfig,
     origin: &Path,
     job: &RunJob,
 ) -> Result<ExperimentConfig> {
+    if base.annotations.annotator == ipp_al::Annotator::Person {
+        bail!(
+            "{}: annotations.annotator = person: a comparison or sweep runs its missions unattended; label by hand in `ipp run`",
+            origin.display()
+        );
+    }
     let overrides = Overrides {
         planner: Some(&job.planner),
         seed: Some(job.seed),

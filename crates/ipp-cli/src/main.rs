@@ -161,7 +161,7 @@ impl ConfigArg {
 pub(crate) fn warn_off_palette(what: &str, pixels: u64) {
     if pixels > 0 {
         eprintln!(
-            "warning: {what}: {pixels} label pixels have colours outside the palette and count as class 0 (ignore)"
+            "warning: {what}: {pixels} label pixels match no palette colour (or class_merge row) and count as class 0 (ignore)"
         );
     }
 }
@@ -267,6 +267,17 @@ fn main() {
             // SIGTERM: the journal is committed; a distinct status tells a scheduler to requeue.
             eprintln!("stopped: {e:#}");
             std::process::exit(ipp_al::sweep::EXIT_STOPPED);
+        }
+        let awaiting = e.chain().any(|c| {
+            matches!(
+                c.downcast_ref(),
+                Some(ipp_al::AlError::AwaitingLabels { .. })
+            )
+        });
+        if awaiting {
+            // Not a failure: the mission is journaled and its images are handed over.
+            eprintln!("waiting for labels: {e:#}");
+            std::process::exit(ipp_al::annotation::EXIT_AWAITING_LABELS);
         }
         eprintln!("error: {e:#}");
         std::process::exit(1);

@@ -2158,3 +2158,54 @@ fn an_ensemble_runs_the_loop_and_evaluates_from_its_member_files() {
     std::fs::remove_file(tmp.path().join("run/models/mission_01.member1.safetensors")).unwrap();
     fails_with(&eval, "mission_01.member1.safetensors");
 }
+
+/// With a person as the annotator `ipp run` hands each mission's images over and exits
+/// with its own status; labels put where the hand-over says let `--resume` go on to the
+/// next mission, and a wrong label is refused naming its file.
+#[test]
+fn a_person_labels_the_missions_between_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t + "annotations:\n  annotator: person\n  format: png\n"
+    });
+    let out = tmp.path().join("run");
+    let run = |args: &[&str]| {
+        let o = ipp(args);
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, err) = run(&["run", "-q", "--config", s(&cfg), "--out", s(&out)]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(
+        err.contains("waiting for labels: mission 0:") && err.contains("ipp run --resume"),
+        "{err}"
+    );
+    let label_all = |mission: usize, side: u32| {
+        let dir = out.join(format!("missions/mission_{mission:02}"));
+        let labels = dir.join("labels");
+        std::fs::create_dir_all(&labels).unwrap();
+        for entry in std::fs::read_dir(dir.join("to_label/images")).unwrap() {
+            let name = entry.unwrap().file_name();
+            // Potsdam's building colour everywhere.
+            image::RgbImage::from_pixel(side, side, image::Rgb([0, 0, 255]))
+                .save(labels.join(&name))
+                .unwrap();
+        }
+    };
+    label_all(0, 16);
+    let size = fails_with(&["run", "-q", "--resume", s(&out)], "16 x 16 px");
+    assert!(
+        size.contains("labels") && size.contains("rgb_0000"),
+        "{size}"
+    );
+    label_all(0, 32);
+    let (code, err) = run(&["run", "-q", "--resume", s(&out)]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(err.contains("mission 1:"), "{err}");
+    label_all(1, 32);
+    let (code, err) = run(&["run", "-q", "--resume", s(&out)]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 2);
+}

@@ -1,0 +1,501 @@
+//! Who labels the images a mission chose (`annotations`). The oracle (the simulator's
+//! label image) labels each image as it is taken; a person labels them after the
+//! mission: the loop hands the mission's images over in `missions/mission_NN/to_label/`
+//! and stops with [`AlError::AwaitingLabels`]; `ipp run --resume` then takes the labels
+//! back from `missions/mission_NN/labels/`, checks every one and only then retrains.
+//!
+//! Two label layouts are read back:
+//! - [`LabelFormat::Png`]: one PNG per image, named as the image (`rgb_00012.png`), in
+//!   the palette's colours or as class indices (single channel), as `ipp train` reads;
+//! - [`LabelFormat::Cvat`]: CVAT's "Segmentation mask 1.1" export unpacked into
+//!   `labels/`: `labelmap.txt` (label name to colour) and `SegmentationClass/<image
+//!   stem>.png`, the label names mapped to classes by `annotations.label_classes`, else
+//!   by the palette's class names; CVAT's `background` (unlabelled pixels) is class 0.
+
+use crate::{AlError, RunDir};
+use image::{GrayImage, RgbImage};
+use ipp_core::fsutil::{write_atomic, write_png};
+use ipp_core::{ColourTable, Palette};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// The exit status of `ipp run` when a mission's images wait for a person's labels: a
+/// script tells it from a failure (1) and from a stop on request (75).
+pub const EXIT_AWAITING_LABELS: i32 = 3;
+
+/// Who labels the images a mission takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Annotator {
+    /// The sensor's oracle labels each image as it is taken (the simulator's label image).
+    #[default]
+    Oracle,
+    /// A person labels the images after the mission; the run waits for the labels.
+    Person,
+}
+
+/// The layout a person's labels come back in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LabelFormat {
+    /// One PNG per image, named as the image: palette colours or class indices.
+    #[default]
+    Png,
+    /// CVAT's "Segmentation mask 1.1" export: `labelmap.txt` and `SegmentationClass/`.
+    Cvat,
+}
+
+/// The `annotations` section of the configuration.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnnotationConfig {
+    pub annotator: Annotator,
+    pub format: LabelFormat,
+    /// CVAT label name -> class index, for label names that are not the name of a
+    /// palette class (names match the palette's case-insensitively otherwise).
+    pub label_classes: BTreeMap<String, u8>,
+}
+
+/// Where a mission's images wait for labels.
+#[must_use]
+pub fn to_label_dir(dir: &RunDir, mission: usize) -> PathBuf {
+    dir.mission(mission).join("to_label")
+}
+
+/// Where a person puts a mission's labels.
+#[must_use]
+pub fn labels_dir(dir: &RunDir, mission: usize) -> PathBuf {
+    dir.mission(mission).join("labels")
+}
+
+/// The file name a pair's image and its label share in the hand-over.
+fn image_name(pair: usize) -> String {
+    format!("rgb_{pair:05}.png")
+}
+
+/// Writes `to_label/` for the pairs `pairs` of `mission`: the images, a CVAT
+/// `labelmap.txt` of the palette (the labels to create in the labelling tool), a Label
+/// Studio task list and a README saying what to put where. Rewritten in full on every
+/// call, so a resume without labels hands the same images over again.
+pub fn hand_over(
+    dir: &RunDir,
+    mission: usize,
+    pairs: Range<usize>,
+    palette: &Palette,
+    cfg: &AnnotationConfig,
+) -> Result<PathBuf, AlError> {
+    let out = to_label_dir(dir, mission);
+    let images = out.join("images");
+    std::fs::create_dir_all(&images).map_err(|e| AlError::io(&images, e))?;
+    let mut tasks = Vec::new();
+    for pair in pairs.clone() {
+        let (from, _) = dir.pair(pair);
+        let to = images.join(image_name(pair));
+        std::fs::copy(&from, &to).map_err(|e| AlError::io(&from, e))?;
+        let absolute = std::path::absolute(&to).map_err(|e| AlError::io(&to, e))?;
+        tasks.push(serde_json::json!({ "data": { "image": absolute } }));
+    }
+    let labelmap = out.join("labelmap.txt");
+    write_atomic(&labelmap, |w| {
+        w.write_all(cvat_labelmap(palette).as_bytes())
+    })
+    .map_err(|e| AlError::io(&labelmap, e))?;
+    let tasks_path = out.join("label_studio_tasks.json");
+    write_atomic(&tasks_path, |w| {
+        serde_json::to_writer_pretty(w, &tasks).map_err(std::io::Error::other)
+    })
+    .map_err(|e| AlError::io(&tasks_path, e))?;
+    let readme = out.join("README.txt");
+    let text = hand_over_readme(dir, mission, pairs.len(), palette, cfg);
+    write_atomic(&readme, |w| w.write_all(text.as_bytes())).map_err(|e| AlError::io(&readme, e))?;
+    Ok(out)
+}
+
+/// CVAT's `labelmap.txt` for the palette: one `name:r,g,b::` line per class.
+fn cvat_labelmap(palette: &Palette) -> String {
+    let mut text = String::from("# label:color_rgb:parts:actions\n");
+    for e in palette.entries() {
+        let [r, g, b] = e.colour;
+        let _ = writeln!(text, "{}:{r},{g},{b}::", e.name);
+    }
+    text
+}
+
+fn hand_over_readme(
+    dir: &RunDir,
+    mission: usize,
+    count: usize,
+    palette: &Palette,
+    cfg: &AnnotationConfig,
+) -> String {
+    let labels = labels_dir(dir, mission);
+    let mut classes = String::new();
+    for (c, e) in palette.entries().iter().enumerate() {
+        let [r, g, b] = e.colour;
+        let _ = writeln!(classes, "  {c}  {:<24} colour {r},{g},{b}", e.name);
+    }
+    let layout = match cfg.format {
+        LabelFormat::Png => format!(
+            "Put one label PNG per image into {}, named as the image (rgb_00012.png), \
+             of the image's size: in the class colours below, or as a single-channel image \
+             of class indices. Class 0 is ignored by training.",
+            labels.display()
+        ),
+        LabelFormat::Cvat => format!(
+            "In CVAT, create a task with the labels of labelmap.txt (or import it), upload \
+             images/, label, export the task as \"Segmentation mask 1.1\" and unpack the \
+             export into {}, so that it holds labelmap.txt and SegmentationClass/.",
+            labels.display()
+        ),
+    };
+    format!(
+        "Mission {mission}: {count} images in images/ wait for labels.\n\n{layout}\n\n\
+         Classes:\n{classes}\nlabel_studio_tasks.json lists the images as Label Studio tasks \
+         (its brush export is read back only as PNG masks in the layout above).\n\n\
+         Then continue the run:  ipp run --resume {}\n",
+        dir.root().display()
+    )
+}
+
+/// The labels of pairs `pairs` of `mission` from `labels/` as class-index images, each
+/// checked against its image's size and the palette. `None` when the folder holds no
+/// labels yet; a missing, unreadable or wrong label of any image is an error naming the
+/// file, so nothing is trained on a partial set.
+pub fn take_back(
+    dir: &RunDir,
+    mission: usize,
+    pairs: Range<usize>,
+    palette: &Palette,
+    cfg: &AnnotationConfig,
+    max_off_palette_fraction: f64,
+) -> Result<Option<Vec<GrayImage>>, AlError> {
+    let root = labels_dir(dir, mission);
+    let (masks, table) = match cfg.format {
+        LabelFormat::Png => (root.clone(), None),
+        LabelFormat::Cvat => (
+            root.join("SegmentationClass"),
+            Some(root.join("labelmap.txt")),
+        ),
+    };
+    let present =
+        |p: &Path| p.is_dir() && std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_some());
+    if !present(&masks) {
+        return Ok(None);
+    }
+    let missing: Vec<String> = pairs
+        .clone()
+        .map(image_name)
+        .filter(|name| !masks.join(name).is_file())
+        .collect();
+    if !missing.is_empty() {
+        return Err(AlError::Labels {
+            path: masks,
+            reason: format!(
+                "{} of the mission's {} images have no label: {}",
+                missing.len(),
+                pairs.len(),
+                missing.join(", ")
+            ),
+        });
+    }
+    let decoder = match table {
+        None => LabelDecoder::Palette(palette),
+        Some(path) => LabelDecoder::Table(cvat_table(&path, palette, &cfg.label_classes)?),
+    };
+    pairs
+        .map(|pair| {
+            let path = masks.join(image_name(pair));
+            let (image_path, _) = dir.pair(pair);
+            let image = image::image_dimensions(&image_path).map_err(|cause| AlError::Image {
+                path: image_path.clone(),
+                cause,
+            })?;
+            let label = decoder.read(&path, max_off_palette_fraction)?;
+            if label.dimensions() != image {
+                return Err(AlError::Labels {
+                    path,
+                    reason: format!(
+                        "{} x {} px, but its image {} is {} x {} px",
+                        label.width(),
+                        label.height(),
+                        image_path.display(),
+                        image.0,
+                        image.1
+                    ),
+                });
+            }
+            Ok(label)
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+/// How a label file's pixels become classes.
+enum LabelDecoder<'a> {
+    /// Palette colours, or class indices in a single-channel image.
+    Palette(&'a Palette),
+    /// Colours of a label map, each mapped to a class.
+    Table(ColourTable),
+}
+
+impl LabelDecoder<'_> {
+    fn read(&self, path: &Path, max_off: f64) -> Result<GrayImage, AlError> {
+        let image = image::open(path).map_err(|cause| AlError::Image {
+            path: path.to_owned(),
+            cause,
+        })?;
+        let classes = match self {
+            Self::Palette(palette) => palette.len(),
+            Self::Table(table) => table.classes(),
+        };
+        if image.color().channel_count() == 1 {
+            let label = image.into_luma8();
+            if let Some(&bad) = label.as_raw().iter().find(|&&c| usize::from(c) >= classes) {
+                return Err(AlError::Labels {
+                    path: path.to_owned(),
+                    reason: format!("class index {bad}, but there are only {classes} classes"),
+                });
+            }
+            return Ok(label);
+        }
+        let rgb: RgbImage = image.into_rgb8();
+        let (label, off) = match self {
+            Self::Palette(palette) => palette.decode(&rgb),
+            Self::Table(table) => table.decode(&rgb),
+        };
+        if off.fraction() > max_off {
+            return Err(AlError::Labels {
+                path: path.to_owned(),
+                reason: format!(
+                    "{off}, more than the {:.2} % that `simulator.max_off_palette_fraction` allows",
+                    100.0 * max_off
+                ),
+            });
+        }
+        Ok(label)
+    }
+}
+
+/// The label CVAT's export gives the pixels nobody labelled.
+const CVAT_BACKGROUND: &str = "background";
+
+/// CVAT's `labelmap.txt` at `path` as a colour table onto the palette's classes: each
+/// label name is a key of `names`, a palette class's name (case-insensitive), or CVAT's
+/// `background`, which is class 0 (ignore).
+fn cvat_table(
+    path: &Path,
+    palette: &Palette,
+    names: &BTreeMap<String, u8>,
+) -> Result<ColourTable, AlError> {
+    let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
+    let bad = |line: usize, reason: String| AlError::Labels {
+        path: path.to_owned(),
+        reason: format!("line {line}: {reason}"),
+    };
+    let by_name: HashMap<String, u8> = palette
+        .entries()
+        .iter()
+        .enumerate()
+        .map(|(c, e)| (e.name.to_lowercase(), c as u8))
+        .collect();
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut fields = line.split(':');
+        let (Some(name), Some(colour)) = (fields.next(), fields.next()) else {
+            return Err(bad(line_no, "expected `name:r,g,b:parts:actions`".into()));
+        };
+        let channels: Vec<u8> = colour
+            .split(',')
+            .map(|v| v.trim().parse::<u8>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                bad(
+                    line_no,
+                    format!("colour `{colour}` is not r,g,b in 0..=255"),
+                )
+            })?;
+        let [r, g, b] = channels[..] else {
+            return Err(bad(line_no, format!("colour `{colour}` is not r,g,b")));
+        };
+        // CVAT's export always lists `background`, its colour for unlabelled pixels.
+        let unlabelled = name.eq_ignore_ascii_case(CVAT_BACKGROUND).then_some(0);
+        let class = names
+            .get(name)
+            .copied()
+            .or_else(|| by_name.get(&name.to_lowercase()).copied())
+            .or(unlabelled)
+            .ok_or_else(|| {
+                bad(
+                    line_no,
+                    format!(
+                        "label `{name}` is no class of the palette ({}) and not in `annotations.label_classes`",
+                        palette
+                            .entries()
+                            .iter()
+                            .map(|e| e.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        if usize::from(class) >= palette.len() {
+            return Err(bad(
+                line_no,
+                format!(
+                    "label `{name}` maps to class {class}, but the palette has {} classes",
+                    palette.len()
+                ),
+            ));
+        }
+        rows.push(([r, g, b], class));
+    }
+    ColourTable::new(rows, palette.len()).map_err(|reason| AlError::Labels {
+        path: path.to_owned(),
+        reason,
+    })
+}
+
+/// Writes the taken-back labels of pairs `first..` as the run's class-index label files.
+pub fn store_labels(
+    dir: &RunDir,
+    first: usize,
+    labels: &[GrayImage],
+) -> Result<Vec<PathBuf>, AlError> {
+    labels
+        .iter()
+        .enumerate()
+        .map(|(i, label)| {
+            let (_, path) = dir.pair(first + i);
+            write_png(&path, label).map_err(|e| AlError::io(&path, e))?;
+            Ok(path)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::OpenMode;
+    use image::{Luma, Rgb};
+
+    /// A run folder with the images of pairs 0..2 (4 x 2 px) of mission 0.
+    fn run_with_images(tmp: &Path) -> RunDir {
+        let dir = RunDir::open(&tmp.join("run"), OpenMode::New).unwrap();
+        for pair in 0..2 {
+            let (image, _) = dir.pair(pair);
+            std::fs::create_dir_all(image.parent().unwrap()).unwrap();
+            RgbImage::new(4, 2).save(&image).unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn png_labels_come_back_in_colours_or_indices_and_bad_ones_are_named() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = run_with_images(tmp.path());
+        let palette = Palette::potsdam();
+        let cfg = AnnotationConfig::default();
+        let take = |dir: &RunDir| take_back(dir, 0, 0..2, &palette, &cfg, 0.05);
+        let handed = hand_over(&dir, 0, 0..2, &palette, &cfg).unwrap();
+        assert!(handed.join("images/rgb_00001.png").is_file());
+        assert!(read(&handed.join("labelmap.txt")).contains("building:0,0,255::"));
+        assert!(read(&handed.join("label_studio_tasks.json")).contains("rgb_00000.png"));
+        assert!(take(&dir).unwrap().is_none(), "no labels yet");
+
+        let labels = labels_dir(&dir, 0);
+        std::fs::create_dir_all(&labels).unwrap();
+        let building = palette.colour(2).unwrap();
+        RgbImage::from_pixel(4, 2, Rgb(building))
+            .save(labels.join("rgb_00000.png"))
+            .unwrap();
+        let missing = take(&dir).unwrap_err().to_string();
+        assert!(
+            missing.contains("1 of the mission's 2 images") && missing.contains("rgb_00001.png"),
+            "{missing}"
+        );
+        GrayImage::from_pixel(4, 2, Luma([3]))
+            .save(labels.join("rgb_00001.png"))
+            .unwrap();
+        let back = take(&dir).unwrap().unwrap();
+        assert_eq!(back[0], GrayImage::from_pixel(4, 2, Luma([2])));
+        assert_eq!(back[1], GrayImage::from_pixel(4, 2, Luma([3])));
+
+        GrayImage::from_pixel(4, 2, Luma([9]))
+            .save(labels.join("rgb_00001.png"))
+            .unwrap();
+        let index = take(&dir).unwrap_err().to_string();
+        assert!(
+            index.contains("rgb_00001.png") && index.contains("class index 9"),
+            "{index}"
+        );
+        GrayImage::from_pixel(3, 2, Luma([1]))
+            .save(labels.join("rgb_00001.png"))
+            .unwrap();
+        let size = take(&dir).unwrap_err().to_string();
+        assert!(
+            size.contains("3 x 2 px") && size.contains("4 x 2 px"),
+            "{size}"
+        );
+        RgbImage::from_pixel(4, 2, Rgb([1, 2, 3]))
+            .save(labels.join("rgb_00001.png"))
+            .unwrap();
+        let off = take(&dir).unwrap_err().to_string();
+        assert!(off.contains("max_off_palette_fraction"), "{off}");
+    }
+
+    #[test]
+    fn cvat_label_names_map_by_the_palette_or_the_table() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = run_with_images(tmp.path());
+        let palette = Palette::potsdam();
+        let mut cfg = AnnotationConfig {
+            annotator: Annotator::Person,
+            format: LabelFormat::Cvat,
+            label_classes: BTreeMap::new(),
+        };
+        let labels = labels_dir(&dir, 0);
+        std::fs::create_dir_all(labels.join("SegmentationClass")).unwrap();
+        // CVAT's own colours and names: "Building" is a palette class by name, "shed"
+        // is not.
+        std::fs::write(
+            labels.join("labelmap.txt"),
+            "# label:color_rgb:parts:actions\nbackground:0,0,0::\nBuilding:250,50,83::\nshed:10,20,30::\n",
+        )
+        .unwrap();
+        for pair in 0..2 {
+            RgbImage::from_fn(4, 2, |x, _| {
+                Rgb(if x < 2 { [250, 50, 83] } else { [10, 20, 30] })
+            })
+            .save(labels.join(format!("SegmentationClass/rgb_{pair:05}.png")))
+            .unwrap();
+        }
+        let take = |cfg: &AnnotationConfig| take_back(&dir, 0, 0..2, &palette, cfg, 0.05);
+        let unknown = take(&cfg).unwrap_err().to_string();
+        assert!(
+            unknown.contains("line 4") && unknown.contains("`shed`"),
+            "{unknown}"
+        );
+        cfg.label_classes.insert("shed".into(), 2);
+        let back = take(&cfg).unwrap().unwrap();
+        assert_eq!(
+            back[1],
+            GrayImage::from_pixel(4, 2, Luma([2])),
+            "both building"
+        );
+        cfg.label_classes.insert("shed".into(), 7);
+        let past = take(&cfg).unwrap_err().to_string();
+        assert!(past.contains("class 7"), "{past}");
+    }
+
+    fn read(path: &Path) -> String {
+        std::fs::read_to_string(path).unwrap()
+    }
+}
