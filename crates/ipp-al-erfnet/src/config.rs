@@ -12,7 +12,7 @@
 
 use ipp_al::{ActiveLearningConfig, AlError, AnnotationConfig, ClassLabels, LoopConfig};
 use ipp_core::config_error::{at_least, ensure};
-use ipp_core::{ConfigError, Palette, WithinSection};
+use ipp_core::{ConfigError, GeoReference, Palette, WithinSection};
 use ipp_map::MapperConfig;
 use ipp_plan::PlannerConfig;
 use ipp_seg::{NetworkConfig, TrainingConfig};
@@ -60,6 +60,10 @@ pub struct ExperimentConfig {
     pub active_learning: ActiveLearningConfig,
     /// Who labels the collected images: the simulator's oracle, or a person.
     pub annotations: AnnotationConfig,
+    /// Where the mission world lies on the Earth; with it every mission writes its
+    /// flight plan files.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub geo: Option<GeoReference>,
     pub network: NetworkConfig,
     /// Retraining after every mission (weight decay is replaced by `(1-p)/(2N)`).
     pub training: TrainingConfig,
@@ -101,6 +105,7 @@ impl Default for ExperimentConfig {
             planner: PlannerConfig::default(),
             active_learning: ActiveLearningConfig::default(),
             annotations: AnnotationConfig::default(),
+            geo: None,
             network: NetworkConfig::default(),
             training: TrainingConfig::default(),
             evaluation: EvaluationConfig::default(),
@@ -407,6 +412,7 @@ impl ExperimentConfig {
             seed: self.seed,
             active_learning: &self.active_learning,
             annotations: &self.annotations,
+            geo: self.geo.as_ref(),
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,
@@ -437,6 +443,9 @@ impl ExperimentConfig {
         self.training.validate().within("training")?;
         self.evaluation.validate().within("evaluation")?;
         self.pretraining.validate().within("pretraining")?;
+        if let Some(geo) = &self.geo {
+            geo.validate().within("geo")?;
+        }
 
         let extent = self.world_extent();
         let world = [extent.width(), extent.height()];

@@ -6,6 +6,7 @@
 //! ends with the same result as an uninterrupted one.
 
 use crate::annotation::{self, AnnotationConfig, Annotator};
+use crate::flight_plan::write_flight_plans;
 use crate::mission::{
     Crew, MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses,
 };
@@ -17,7 +18,7 @@ use crate::timings::Timings;
 use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RetrainFrom, RunDir, RunState};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
-use ipp_core::{Camera, Palette, Rect, Sensor};
+use ipp_core::{Camera, GeoReference, Palette, Rect, Sensor};
 use ipp_map::{MapFiles, MapperConfig, TerrainMap};
 use ipp_plan::{Objective, PlannerConfig, build_planner};
 use ipp_world::SimulatorConfig;
@@ -44,6 +45,9 @@ pub struct LoopConfig<'a> {
     pub active_learning: &'a ActiveLearningConfig,
     /// Who labels the images, and how a person's labels come back.
     pub annotations: &'a AnnotationConfig,
+    /// Where the world lies on the Earth: with it every mission also gets its flight
+    /// plan files (see [`flight_plan`](crate::flight_plan)).
+    pub geo: Option<&'a GeoReference>,
     pub simulator: &'a SimulatorConfig,
     pub mapper: &'a MapperConfig,
     pub planner: &'a PlannerConfig,
@@ -373,6 +377,11 @@ pub fn run(
             timings.flight(mission, first_pair + log.steps.len(), started)?;
             let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
+            if let Some(geo) = cfg.geo {
+                let poses: Vec<_> = log.steps.iter().map(|s| s.pose).collect();
+                let speed = cfg.planner.uav_specifications.max_v;
+                write_flight_plans(&out, &poses, geo, speed)?;
+            }
             write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
             log.flown = true;
             log.awaiting_labels = cfg.annotations.annotator == Annotator::Person;

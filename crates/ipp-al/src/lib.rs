@@ -37,6 +37,7 @@ pub mod annotation;
 pub mod compare;
 mod error;
 pub mod experiment;
+pub mod flight_plan;
 mod learner;
 pub mod mission;
 pub mod novelty;

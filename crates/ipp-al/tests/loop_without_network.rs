@@ -73,6 +73,8 @@ struct Sections {
     active_learning: ActiveLearningConfig,
     #[serde(default)]
     annotations: AnnotationConfig,
+    #[serde(default)]
+    geo: Option<ipp_core::GeoReference>,
 }
 
 struct Setup {
@@ -105,6 +107,7 @@ impl Setup {
             seed: 5,
             active_learning: &self.cfg.active_learning,
             annotations: &self.cfg.annotations,
+            geo: self.cfg.geo.as_ref(),
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
@@ -499,6 +502,40 @@ fn a_person_labels_each_mission_and_the_run_ends_as_the_oracles_did() {
             std::fs::read(tmp.path().join("oracle").join(&file)).unwrap(),
             "{file}"
         );
+    }
+}
+
+#[test]
+fn a_geo_referenced_run_writes_each_missions_flight_plan() {
+    let config = format!("{CONFIG}geo:\n  origin: [50.7, 7.1, 60.0]\n  heading_deg: 20.0\n");
+    let setup = setup_with(&config);
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let state = setup
+        .run(
+            &root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+    let geo = setup.cfg.geo.unwrap();
+    for log in &state.missions {
+        let dir = root.join(format!("missions/mission_{:02}", log.mission));
+        let plan: serde_json::Value =
+            serde_json::from_str(&read(&dir.join("flight.plan"))).unwrap();
+        let items = plan["mission"]["items"].as_array().unwrap();
+        assert_eq!(items.len(), 2 * log.steps.len());
+        for (step, item) in log.steps.iter().zip(items.iter().step_by(2)) {
+            let [lat, lon, _] = geo.to_wgs84(&step.pose);
+            assert_eq!(
+                (item["params"][4].as_f64(), item["params"][5].as_f64()),
+                (Some(lat), Some(lon))
+            );
+        }
+        let waypoints = read(&dir.join("flight.waypoints"));
+        assert_eq!(waypoints.lines().count(), 2 + 2 * log.steps.len());
     }
 }
 
