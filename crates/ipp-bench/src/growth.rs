@@ -30,7 +30,9 @@ pub struct GrowthConfig {
     pub map_sizes: Vec<usize>,
     /// Image sides, pixels (square images).
     pub image_sizes: Vec<usize>,
+    /// Fixed-horizon `horizon_length`s timed on the paper map, population at its default.
     pub horizons: Vec<usize>,
+    /// CMA-ES `population_size`s timed on the paper map, horizon at its default.
     pub populations: Vec<usize>,
     /// Map inits timed per size (the median counts).
     pub inits: usize,
@@ -57,13 +59,17 @@ impl Default for GrowthConfig {
 /// One map and image size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SizeRow {
+    /// Map side, cells.
     pub map_cells: usize,
+    /// Image side, pixels.
     pub image_pixels: usize,
+    /// Map init median, ms.
     pub init_ms: f64,
-    /// Sweep update median at 1:1.
+    /// Sweep update median at 1:1, ms.
     pub update_ms: f64,
-    /// Fixed-horizon mission: replan and update medians.
+    /// Fixed-horizon mission: replan median, ms.
     pub mission_replan_ms: f64,
+    /// Fixed-horizon mission: map update median, ms.
     pub mission_update_ms: f64,
     /// Process peak during this size's sweep and mission, MiB.
     pub peak_rss_mib: Option<f64>,
@@ -75,9 +81,13 @@ pub struct SizeRow {
 /// Fixed-horizon replans with one planner setting changed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplanRow {
+    /// `horizon_length` of these replans.
     pub horizon: usize,
+    /// CMA-ES `population_size` of these replans.
     pub population: usize,
+    /// Replan median, ms.
     pub replan_ms: f64,
+    /// Slowest replan, ms.
     pub replan_max_ms: f64,
     /// Replans timed.
     pub replans: usize,
@@ -86,7 +96,9 @@ pub struct ReplanRow {
 /// Everything [`bench_growth`] measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrowthReport {
+    /// One row per map size and image size, image sizes innermost.
     pub sizes: Vec<SizeRow>,
+    /// The horizon rows, then the population rows.
     pub replans: Vec<ReplanRow>,
     /// Whether the per-size peak RSS reset worked (else peaks are the process's so far).
     pub rss_reset: bool,

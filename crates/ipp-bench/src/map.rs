@@ -51,8 +51,11 @@ pub fn sweep_footprints(extent: &Rect, side: f64, step: f64, count: usize) -> Ve
 /// Medians and extremes of a series of timings in milliseconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Timing {
+    /// Median, ms.
     pub median_ms: f64,
+    /// Slowest, ms.
     pub max_ms: f64,
+    /// Samples timed.
     pub runs: usize,
 }
 
@@ -71,9 +74,13 @@ impl Timing {
 /// What [`bench_mapper`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapBench {
+    /// [`TerrainMap::new`] of a fresh map.
     pub init: Timing,
+    /// [`TerrainMap::update`] along the sweep.
     pub update: Timing,
+    /// Cells the sweep observed.
     pub observed_cells: u64,
+    /// The map's resident bytes after the sweep.
     pub memory: MemoryUsage,
     /// Time of one [`TerrainMap::footprint_stats`] query, nanoseconds: the median over
     /// batches of 10 000 footprints of the mission shifted by up to 36 m.

@@ -22,19 +22,31 @@ use tch::{Device, Kind, Reduction, Tensor};
 /// Failures of the network benchmarks.
 #[derive(Debug, thiserror::Error)]
 pub enum NetBenchError {
+    /// The network could not be built or run (such as no CUDA device for `cuda`).
     #[error(transparent)]
     Seg(#[from] SegError),
+    /// A libtorch call failed.
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
+    /// The Python interpreter could not be started.
     #[error("cannot run {}: {cause}", python.display())]
     Spawn {
+        /// The interpreter.
         python: PathBuf,
+        /// Why it did not start.
         cause: std::io::Error,
     },
+    /// `tools/bench_erfnet.py` failed or printed no readable report.
     #[error("python script {}: {reason}", script.display())]
-    Python { script: PathBuf, reason: String },
+    Python {
+        /// The script.
+        script: PathBuf,
+        /// Its standard error, or the unreadable output.
+        reason: String,
+    },
 }
 
+/// The result type of the network benchmarks.
 pub type Result<T, E = NetBenchError> = std::result::Result<T, E>;
 
 /// What to run; the same options go to the PyTorch script.
@@ -54,7 +66,10 @@ pub struct BenchOptions {
     pub channels_last: bool,
     /// bf16 autocast for both engines (`torch.autocast("cpu", torch.bfloat16)` in PyTorch).
     pub bf16: bool,
+    /// Output classes of the network.
     pub num_classes: usize,
+    /// ERFNet channel width multiplier of the standard and paper cases (the demo cases
+    /// run at [`DEMO_WIDTH`]).
     pub width_multiplier: f64,
     /// Where both engines run (`auto`: the GPU when libtorch sees one).
     pub device: DeviceChoice,
@@ -82,9 +97,13 @@ impl Default for BenchOptions {
 /// Timing of one case, milliseconds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchCase {
+    /// The case's name ([`Case::name`]).
     pub name: String,
+    /// Median of the timed repetitions, ms.
     pub median_ms: f64,
+    /// Fastest repetition, ms.
     pub min_ms: f64,
+    /// Slowest repetition, ms.
     pub max_ms: f64,
     /// Convolution GFLOP of one repetition ([`Case::gflop`]; the PyTorch twin's cases get
     /// ours, the networks being the same).
@@ -105,14 +124,19 @@ impl BenchCase {
 pub struct BenchReport {
     /// "ipp-seg (tch)" or "pytorch".
     pub engine: String,
+    /// The libtorch or PyTorch version.
     pub torch_version: String,
     /// "cpu" or "cuda".
     #[serde(default = "cpu")]
     pub device: String,
+    /// Intra-op threads the engine ran with.
     pub num_threads: usize,
+    /// Whether the channels-last layout was used.
     pub channels_last: bool,
+    /// Whether bf16 autocast was on.
     #[serde(default)]
     pub bf16: bool,
+    /// One timing per case, in [`cases`] order.
     pub cases: Vec<BenchCase>,
     /// The CPU ([`CpuInfo::summary`]), also for GPU runs (the host).
     #[serde(default)]
@@ -127,6 +151,7 @@ pub struct BenchReport {
 pub struct BenchComparison {
     /// Per case the round with the lowest median.
     pub ours: BenchReport,
+    /// PyTorch's, chosen the same way.
     pub pytorch: BenchReport,
     /// `(case, ours / pytorch)` of those best medians.
     pub ratios: Vec<(String, f64)>,
@@ -163,8 +188,12 @@ impl Work {
 /// One timed case: `batch` images of `px`² pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Case {
+    /// What is timed.
     pub work: Work,
+    /// Batch size of one repetition (in the paper's and demo's MC cases, the T samples
+    /// of one image).
     pub batch: i64,
+    /// Image side, pixels.
     pub px: i64,
     /// Runs the demo's network ([`DEMO_WIDTH`]) whatever the bench's width.
     pub demo: bool,
@@ -520,8 +549,11 @@ impl Timing {
 /// MC-dropout inference of one image with `samples` samples, ms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct McTiming {
+    /// MC-dropout samples T.
     pub samples: usize,
+    /// Median over the repetitions, ms.
     pub median_ms: f64,
+    /// Fastest repetition, ms.
     pub min_ms: f64,
 }
 

@@ -48,9 +48,11 @@ pub struct NoveltyBenchConfig {
     /// Lists probed per query to measure the one built inverted file at, in order;
     /// empty: the config's `probes` alone.
     pub probes: Vec<usize>,
-    /// Draw the features around this many random unit centres (see [`unit_rows`]) instead
-    /// of uniformly: closer to an encoder's clustered features than uniform noise.
+    /// Draw the features around this many random unit centres (uniform noise in [-0.3, 0.3)
+    /// per component around a centre, then scaled to unit length) instead of uniformly: closer
+    /// to an encoder's clustered features than uniform noise.
     pub clusters: Option<usize>,
+    /// Seed of the random features (bank and query).
     pub seed: u64,
 }
 
@@ -87,13 +89,19 @@ impl NoveltyBenchConfig {
 /// The measured figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct NoveltyBenchReport {
+    /// Vectors in the bank, `bank_images x side^2`.
     pub bank_vectors: usize,
     /// Feature clusters (None: uniform features).
     pub clusters: Option<usize>,
+    /// Query vectors per scoring: the cells of one image, `side^2`.
     pub queries: usize,
+    /// Feature dimension.
     pub dim: usize,
+    /// Neighbours per query of the density mode (the `k` of recall@k).
     pub knn: usize,
+    /// Rayon threads the scorings ran on.
     pub threads: usize,
+    /// Bytes of the bank's vectors.
     pub bank_memory_bytes: usize,
     /// Median seconds of one exact scoring of the query image.
     pub exact_s: f64,
@@ -107,14 +115,20 @@ pub struct NoveltyBenchReport {
     /// Peak RSS during one exact scoring above the RSS before it, bytes (None where the
     /// OS does not report it or refuses the peak reset).
     pub exact_peak_extra_bytes: Option<u64>,
+    /// The HNSW graph's figures; `None` when it was skipped.
     pub approximate: Option<ApproximateReport>,
+    /// The inverted file's figures; `None` when it was skipped.
     pub inverted_file: Option<InvertedFileReport>,
 }
 
+/// The inverted file: its build and its searches.
 #[derive(Debug, Clone, Serialize)]
 pub struct InvertedFileReport {
+    /// Lists the bank was split into.
     pub lists: usize,
+    /// Build time (k-means and list assignment), seconds.
     pub build_s: f64,
+    /// Bytes the index holds ([`NoveltyScorer::memory_bytes`]).
     pub index_memory_bytes: usize,
     /// One row per probe count, in the order measured.
     pub searches: Vec<ProbeReport>,
@@ -123,6 +137,7 @@ pub struct InvertedFileReport {
 /// The built inverted file searched with one probe count.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProbeReport {
+    /// Lists probed per query (clamped to `1..=lists`).
     pub probes: usize,
     /// Median milliseconds of one scoring of the query image.
     pub ms_per_image: f64,
@@ -130,10 +145,14 @@ pub struct ProbeReport {
     pub recall: f64,
 }
 
+/// The HNSW graph: its build and its searches.
 #[derive(Debug, Clone, Serialize)]
 pub struct ApproximateReport {
+    /// The graph's build parameters.
     pub config: ApproximateConfigReport,
+    /// Build time, seconds.
     pub build_s: f64,
+    /// Bytes the index holds ([`NoveltyScorer::memory_bytes`]).
     pub index_memory_bytes: usize,
     /// One row per search breadth, in the order measured.
     pub searches: Vec<SearchReport>,
@@ -142,6 +161,7 @@ pub struct ApproximateReport {
 /// The built index searched at one breadth.
 #[derive(Debug, Clone, Serialize)]
 pub struct SearchReport {
+    /// Search breadth (HNSW ef), raised to `knn` where smaller.
     pub expansion_search: usize,
     /// Median milliseconds of one scoring of the query image.
     pub ms_per_image: f64,
@@ -152,8 +172,11 @@ pub struct SearchReport {
 /// The index parameters as printed.
 #[derive(Debug, Clone, Serialize)]
 pub struct ApproximateConfigReport {
+    /// Graph edges per node (HNSW `M`).
     pub connectivity: usize,
+    /// Candidate list size while inserting (HNSW `ef_construction`).
     pub expansion_add: usize,
+    /// Storage type of the vectors, lower case (`bf16`).
     pub quantization: String,
 }
 

@@ -28,12 +28,16 @@ use std::time::Instant;
 /// Failures of a benchmark run.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
+    /// A planner refused its configuration or failed to replan.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The map refused its configuration or an update.
     #[error(transparent)]
     Map(#[from] MapError),
+    /// A geometric failure of the core (pose, footprint or grid).
     #[error(transparent)]
     Core(#[from] CoreError),
+    /// An invalid mapper or camera setting (the key is named).
     #[error(transparent)]
     Config(#[from] ConfigError),
 }
@@ -62,11 +66,15 @@ pub enum BenchScale {
 /// What to run: map, camera and planner settings, and which planners.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchConfig {
+    /// The preset these settings started from (reported, not read).
     pub scale: BenchScale,
+    /// The map; its extent is the world.
     pub mapper: MapperConfig,
+    /// The camera.
     pub sensor: CameraConfig,
     /// Shared planner settings; `type` is overridden by each entry of `planners`.
     pub planner: PlannerConfig,
+    /// The planners flown, one mission each, in order.
     pub planners: Vec<PlannerKind>,
     /// Seed of the synthetic predictions (the planners use `planner.seed`).
     pub seed: u64,
@@ -108,12 +116,17 @@ impl BenchConfig {
 /// One planner's mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannerBench {
+    /// The planner flown.
     pub planner: PlannerKind,
     /// Images taken (map updates), the start image included.
     pub images: usize,
+    /// Replan median, ms.
     pub replan_ms_median: f64,
+    /// Slowest replan, ms.
     pub replan_ms_max: f64,
+    /// Map update median, ms.
     pub map_update_ms_median: f64,
+    /// The fresh map's init, ms.
     pub map_init_ms: f64,
     /// Flight time spent, s.
     pub budget_used_s: f64,
@@ -128,14 +141,19 @@ pub struct PlannerBench {
 /// All planners' missions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
+    /// The preset of the configuration.
     pub scale: BenchScale,
+    /// Map size `[width, height]`, cells.
     pub map_cells: [usize; 2],
+    /// Image size `[width, height]`, pixels.
     pub image_pixels: [usize; 2],
+    /// Classes of the map and the synthetic predictions.
     pub classes: usize,
     /// Whether the per-planner `VmHWM` reset worked.
     pub rss_reset: bool,
     /// Process RSS before the first mission (binary and libraries), MiB.
     pub baseline_rss_mib: Option<f64>,
+    /// One mission per planner, in the configured order.
     pub planners: Vec<PlannerBench>,
 }
 
@@ -176,13 +194,16 @@ impl BenchReport {
 /// One image of a flown mission: where it was taken and the flight time left after it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlownStep {
+    /// Where the image was taken.
     pub pose: Pose,
+    /// Flight time left after reaching it, s.
     pub budget_left: f64,
 }
 
 /// A planner's mission as flown, for [`bench_plan_with`]'s caller.
 #[derive(Debug, Clone, Copy)]
 pub struct FlownMission<'a> {
+    /// The planner that flew it.
     pub planner: PlannerKind,
     /// Every image in order, the start image first.
     pub steps: &'a [FlownStep],

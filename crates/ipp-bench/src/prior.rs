@@ -98,8 +98,9 @@ impl Segmenter for TimedSegmenter {
 /// What [`bench_prior_replay`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PriorBench {
-    /// Images per replay: stream images, then labelled ones.
+    /// Stream images per replay, replayed first.
     pub stream_images: usize,
+    /// Labelled images per replay, replayed after the stream images.
     pub labelled_images: usize,
     /// Replay time per image minus the segmenter's, one value per replay.
     pub beyond_segmenter: Timing,
@@ -158,6 +159,7 @@ pub fn bench_prior_replay(
         mission: 0,
         steps,
         flown: true,
+        awaiting_labels: false,
         result: None,
     }];
     let spec = MissionSpec {

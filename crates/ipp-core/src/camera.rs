@@ -69,6 +69,7 @@ impl Camera {
         })
     }
 
+    /// Image size `[width, height]` in pixels.
     #[must_use]
     pub fn resolution(&self) -> [usize; 2] {
         [self.width, self.height]

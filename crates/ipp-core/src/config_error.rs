@@ -20,6 +20,8 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
+    /// The error for `key` = `value` (shortened, see [`Self::shorten`]), which must
+    /// satisfy `reason`.
     pub fn new(key: impl Into<String>, value: impl Debug, reason: impl Into<String>) -> Self {
         Self {
             key: key.into(),

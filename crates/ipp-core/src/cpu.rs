@@ -16,12 +16,13 @@ const REPORTED: [&str; 6] = [
     "avx_vnni",
 ];
 
-/// A CPU's model and its [`REPORTED`] vector features.
+/// A CPU's model and which of the vector features worth naming beside a figure it has
+/// (`avx2`, `fma`, `avx512f`, `avx512_bf16`, `amx_bf16`, `avx_vnni`).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct CpuInfo {
     /// `model name` of `/proc/cpuinfo`, or the architecture where the OS names no model.
     pub model: String,
-    /// The reported features this CPU has, in [`REPORTED`] order.
+    /// Those features this CPU has, in that order.
     pub features: Vec<String>,
 }
 

@@ -4,12 +4,16 @@ use std::fmt;
 /// A UAV position in the world frame, metres. The camera always looks straight down.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pose {
+    /// East, along image columns, m.
     pub x: f64,
+    /// South, along image rows, m.
     pub y: f64,
+    /// Altitude above ground, m.
     pub z: f64,
 }
 
 impl Pose {
+    /// The pose at `(x, y, z)` metres.
     #[must_use]
     pub const fn new(x: f64, y: f64, z: f64) -> Self {
         Self { x, y, z }
@@ -22,11 +26,13 @@ impl Pose {
         (dx * dx + dy * dy + dz * dz).sqrt()
     }
 
+    /// Finite coordinates and a positive altitude: a pose a camera can take.
     #[must_use]
     pub fn is_valid(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite() && self.z > 0.0
     }
 
+    /// `[x, y, z]`, the form of `planner.starting_position`.
     #[must_use]
     pub fn to_array(&self) -> [f64; 3] {
         [self.x, self.y, self.z]
@@ -48,23 +54,30 @@ impl fmt::Display for Pose {
 /// Axis-aligned rectangle in world metres, `[x0, x1) x [y0, y1)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Rect {
+    /// Smallest `x` (west edge), inclusive.
     pub x0: f64,
+    /// Smallest `y` (north edge), inclusive.
     pub y0: f64,
+    /// Largest `x` (east edge), exclusive.
     pub x1: f64,
+    /// Largest `y` (south edge), exclusive.
     pub y1: f64,
 }
 
 impl Rect {
+    /// `[x0, x1) x [y0, y1)`; nothing is checked.
     #[must_use]
     pub const fn new(x0: f64, y0: f64, x1: f64, y1: f64) -> Self {
         Self { x0, y0, x1, y1 }
     }
 
+    /// Extent along `x`, m.
     #[must_use]
     pub fn width(&self) -> f64 {
         self.x1 - self.x0
     }
 
+    /// Extent along `y`, m.
     #[must_use]
     pub fn height(&self) -> f64 {
         self.y1 - self.y0

@@ -16,28 +16,36 @@ pub struct Grid {
 /// Half-open block of cells `rows r0..r1`, `cols c0..c1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct CellRect {
+    /// First row.
     pub r0: usize,
+    /// First column.
     pub c0: usize,
+    /// One past the last row.
     pub r1: usize,
+    /// One past the last column.
     pub c1: usize,
 }
 
 impl CellRect {
+    /// Rows in the block.
     #[must_use]
     pub fn rows(&self) -> usize {
         self.r1 - self.r0
     }
 
+    /// Columns in the block.
     #[must_use]
     pub fn cols(&self) -> usize {
         self.c1 - self.c0
     }
 
+    /// Cells in the block.
     #[must_use]
     pub fn len(&self) -> usize {
         self.rows() * self.cols()
     }
 
+    /// Whether the block holds no cell.
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -55,6 +63,8 @@ impl CellRect {
 }
 
 impl Grid {
+    /// A grid of `width x height` cells of `gsd` metres; both sizes must be positive and
+    /// `gsd` positive and finite ([`CoreError::InvalidGrid`](crate::CoreError::InvalidGrid)).
     pub fn new(gsd: f64, width: usize, height: usize) -> Result<Self> {
         if !(gsd > 0.0 && gsd.is_finite()) || width == 0 || height == 0 {
             return Err(CoreError::InvalidGrid(format!(

@@ -7,7 +7,9 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PaletteEntry {
+    /// Display name of the class.
     pub name: String,
+    /// RGB colour of the class in colour label images.
     pub colour: [u8; 3],
 }
 
@@ -67,7 +69,9 @@ impl fmt::Display for OffPalette {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("class index {index} is not in the palette of {classes} classes")]
 pub struct UnknownClass {
+    /// The class index found.
     pub index: u8,
+    /// Classes of the palette.
     pub classes: usize,
 }
 
@@ -112,16 +116,19 @@ impl Palette {
         }
     }
 
+    /// Classes, the ignore class 0 included.
     #[must_use]
     pub fn len(&self) -> usize {
         self.entries.len()
     }
 
+    /// Always false for a palette built by [`Palette::new`] (at least two classes).
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
     }
 
+    /// The classes in index order.
     #[must_use]
     pub fn entries(&self) -> &[PaletteEntry] {
         &self.entries

@@ -10,6 +10,7 @@ pub struct SummedAreaTable {
 }
 
 impl SummedAreaTable {
+    /// The table of `values` (`rows x cols`), built in one pass.
     #[must_use]
     pub fn new<T: Copy + Into<f64>>(values: ArrayView2<'_, T>) -> Self {
         let (h, w) = values.dim();

@@ -7,9 +7,11 @@ type BoxError = Box<dyn std::error::Error + Send + Sync>;
 /// An image taken at a pose.
 #[derive(Debug, Clone)]
 pub struct Capture {
+    /// Where the image was taken.
     pub pose: Pose,
     /// Ground rectangle covered by the image, metres.
     pub footprint: Rect,
+    /// The image at the camera's resolution; row 0 lies at the footprint's `y0` edge.
     pub image: RgbImage,
     /// Effective metres per image pixel `[x, y]`.
     pub gsd: [f64; 2],
@@ -18,8 +20,10 @@ pub struct Capture {
 /// Failure of a sensor: a pose it cannot serve or a device/IO problem.
 #[derive(Debug, thiserror::Error)]
 pub enum SensorError {
+    /// A pose the sensor cannot serve (invalid, or its footprint leaves the world).
     #[error(transparent)]
     Geometry(#[from] CoreError),
+    /// The camera or its data failed (I/O, a device error).
     #[error("sensor failure: {0}")]
     Device(BoxError),
 }
@@ -28,6 +32,7 @@ pub enum SensorError {
 /// a real UAV would trigger its camera. `label` is the oracle (human annotator
 /// in the real loop); a real UAV without one returns `None`.
 pub trait Sensor {
+    /// The image seen from `pose`.
     fn capture(&mut self, pose: &Pose) -> Result<Capture, SensorError>;
 
     /// Ground-truth class indices for the capture at `pose`, at image resolution.
@@ -93,6 +98,7 @@ impl Prediction {
         Ok(self)
     }
 
+    /// Classes `K`.
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.probabilities.dim().0
@@ -122,8 +128,10 @@ impl Prediction {
 /// Any network that segments an image and says how unsure it is. The mapper,
 /// planners and missions see the network only through this trait.
 pub trait Segmenter {
+    /// Classes `K` of every prediction.
     fn num_classes(&self) -> usize;
 
+    /// Class probabilities and uncertainty of `image`, at its resolution.
     fn segment(&mut self, image: &RgbImage) -> Result<Prediction, SegmentError>;
 
     /// Seeds the randomness of the next `segment` calls (MC-dropout masks).

@@ -13,17 +13,27 @@ use std::path::{Path, PathBuf};
 /// Colour of never-observed cells in the PNG maps (a grey no Potsdam class uses).
 pub const UNOBSERVED_COLOUR: [u8; 3] = [128, 128, 128];
 
-/// Paths written by [`TerrainMap::export`].
+/// Paths written by [`TerrainMap::export`] (with [`TerrainMap::export_with_suffix`],
+/// the suffix ends every stem).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct MapFiles {
+    /// `semantic.png`: argmax class colours, [`UNOBSERVED_COLOUR`] where never observed.
     pub semantic_png: PathBuf,
+    /// `uncertainty.png`: the uncertainty map through [`viridis`].
     pub uncertainty_png: PathBuf,
+    /// `hits.png`: updates per cell as grey.
     pub hits_png: PathBuf,
+    /// `semantic_mean.npy`: `(K, H, W)` f32 fused class probabilities.
     pub semantic_npy: PathBuf,
+    /// `variance.npy`: `(H, W)` f32 posterior variance (constant under log-odds).
     pub variance_npy: PathBuf,
+    /// `uncertainty.npy`: `(H, W)` f32 running mean of MI.
     pub uncertainty_npy: PathBuf,
+    /// `hits.npy`: `(H, W)` u32 updates per cell.
     pub hits_npy: PathBuf,
+    /// `train_count.png`: labelled images per cell as grey.
     pub train_count_png: PathBuf,
+    /// `train_count.npy`: `(H, W)` u32 labelled images per cell.
     pub train_count_npy: PathBuf,
 }
 

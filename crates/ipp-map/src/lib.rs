@@ -10,6 +10,34 @@
 //! ([`TerrainMap::footprint_stats`]) and a finished mission is written with
 //! [`TerrainMap::export`].
 //!
+//! ```
+//! use ipp_core::{Prediction, Rect};
+//! use ipp_map::{MapperConfig, TerrainMap};
+//! use ndarray::{Array2, Array3};
+//!
+//! // 20 m x 20 m of 1 m cells, 2 classes (prior mean 1/2, prior variance 0.1).
+//! let config = MapperConfig {
+//!     map_boundary: [20, 20],
+//!     ground_resolution: [1.0, 1.0],
+//!     class_number: 2,
+//!     ..MapperConfig::default()
+//! };
+//! let mut map = TerrainMap::new(&config)?;
+//! // A 4 x 4 px image over [0, 4) x [0, 4) m: class 0 at p = 0.9, uncertainty 0.3.
+//! let probabilities = Array3::from_shape_fn((2, 4, 4), |(k, _, _)| [0.9, 0.1][k]);
+//! let prediction = Prediction::new(probabilities, Array2::from_elem((4, 4), 0.3))?;
+//! let block = map.update(&prediction, &Rect::new(0.0, 0.0, 4.0, 4.0))?;
+//! // Kalman gain 0.1 / (0.1 + 0.3) = 0.25: the mean moves a quarter of the way to 0.9.
+//! assert!(map.mean(0, 1, 1).is_some_and(|m| (m - 0.6).abs() < 1e-6));
+//! assert_eq!(map.mean(0, 10, 10), Some(0.5));
+//! // The block sums a planner scores footprints with: 16 cells, each hit once.
+//! let stats = map.footprint_stats(&block);
+//! assert_eq!((stats.cells, stats.hits, stats.unknown), (16, 16, 0));
+//! assert!((stats.uncertainty - 16.0 * 0.3).abs() < 1e-5);
+//! assert_eq!(map.unknown_count(&map.grid().all()), 20 * 20 - 16);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! # Update rules
 //! Each cell of `grid.cells_of(footprint)` gets exactly one update per image, with
 //! measurement `z_k` = mean probability of class `k` over the cell's pixels and

@@ -70,6 +70,7 @@ pub struct MemoryUsage {
 }
 
 impl MemoryUsage {
+    /// Layers, tables and index together (`tiles` is a count, not bytes).
     #[must_use]
     pub fn total(&self) -> usize {
         self.layers + self.tables + self.index
@@ -226,16 +227,19 @@ impl TerrainMap {
         })
     }
 
+    /// The map's cells: size, metres per cell, world extent.
     #[must_use]
     pub fn grid(&self) -> &Grid {
         &self.grid
     }
 
+    /// Classes `K` (`class_number`); every prediction fused must have as many.
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.classes
     }
 
+    /// The semantic fusion rule the map was built with.
     #[must_use]
     pub fn fusion(&self) -> SemanticFusion {
         if self.means.is_some() {
@@ -245,6 +249,8 @@ impl TerrainMap {
         }
     }
 
+    /// Variance of every class mean before any update (under log-odds, the constant
+    /// value of the variance layer).
     #[must_use]
     pub fn prior_variance(&self) -> f32 {
         self.prior_variance

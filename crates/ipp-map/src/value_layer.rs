@@ -110,6 +110,7 @@ impl ValueLayer {
         })
     }
 
+    /// Resident bytes by part, as [`TerrainMap::memory`] counts them.
     #[must_use]
     pub fn memory(&self) -> MemoryUsage {
         self.map.memory()

@@ -82,6 +82,8 @@ impl CalibrationBins {
         Self::with_options(num_classes, DEFAULT_NUM_BINS, Some(0))
     }
 
+    /// `num_bins` equal confidence bins (at least 1) and ignore class `ignore_index`
+    /// (`None`: every class counts).
     pub fn with_options(
         num_classes: usize,
         num_bins: usize,
@@ -100,16 +102,19 @@ impl CalibrationBins {
         })
     }
 
+    /// Classes `K` of the probabilities this accumulator takes.
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.num_classes
     }
 
+    /// Confidence bins, equal widths over [0, 1].
     #[must_use]
     pub fn num_bins(&self) -> usize {
         self.count.len()
     }
 
+    /// Ground-truth class whose pixels are left out; `None` when every class counts.
     #[must_use]
     pub fn ignore_index(&self) -> Option<u8> {
         self.ignore_index

@@ -109,11 +109,13 @@ impl ConfusionMatrix {
         })
     }
 
+    /// Classes `K`: the matrix is `K x K`.
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.counts.nrows()
     }
 
+    /// Class every metric leaves out; `None` when every class counts.
     #[must_use]
     pub fn ignore_index(&self) -> Option<u8> {
         self.ignore_index
@@ -260,16 +262,19 @@ impl ConfusionMatrix {
         self.per_class(|c| ratio(2 * c.tp, 2 * c.tp + c.fp + c.fn_))
     }
 
+    /// Mean precision over all classes but the ignore class, undefined ones counting 0.
     #[must_use]
     pub fn macro_precision(&self) -> f64 {
         self.macro_mean(&self.precision())
     }
 
+    /// Mean recall over all classes but the ignore class, absent ones counting 0.
     #[must_use]
     pub fn macro_recall(&self) -> f64 {
         self.macro_mean(&self.recall())
     }
 
+    /// Mean F1 over all classes but the ignore class, undefined ones counting 0.
     #[must_use]
     pub fn macro_f1(&self) -> f64 {
         self.macro_mean(&self.f1())

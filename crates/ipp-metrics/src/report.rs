@@ -10,6 +10,7 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentationReport {
+    /// Classes `K`, the ignore class included.
     pub num_classes: usize,
     /// Class left out of every metric (`null`: none).
     pub ignore_index: Option<u8>,
@@ -17,15 +18,27 @@ pub struct SegmentationReport {
     pub class_names: Option<Vec<String>>,
     /// Pixels evaluated for the ECE (ground-truth ignore pixels excluded).
     pub evaluated_pixels: u64,
+    /// Pixel accuracy without the ignore class's row and column
+    /// ([`ConfusionMatrix::accuracy`]), in [0, 1].
     pub accuracy: f64,
+    /// Mean IoU over the classes but the ignore class, absent classes counting 0.
     pub miou: f64,
+    /// IoU per class.
     pub per_class_iou: Vec<f64>,
+    /// Precision per class.
     pub precision: Vec<f64>,
+    /// Recall per class.
     pub recall: Vec<f64>,
+    /// F1 per class.
     pub f1: Vec<f64>,
+    /// Mean precision over the classes but the ignore class.
     pub macro_precision: f64,
+    /// Mean recall over the classes but the ignore class.
     pub macro_recall: f64,
+    /// Mean F1 over the classes but the ignore class.
     pub macro_f1: f64,
+    /// Expected calibration error over the [`DEFAULT_NUM_BINS`](crate::DEFAULT_NUM_BINS)
+    /// confidence bins, in [0, 1] (not comparable with the paper's, see the crate docs).
     pub ece: f64,
     /// Test loss: mean -ln(p_true + 1e-8) of the evaluated distribution over the pixels
     /// whose ground truth is not the ignore class. `None` in a report rebuilt from counts
@@ -161,6 +174,8 @@ impl Evaluator {
         Self::with_ignore_index(num_classes, Some(0))
     }
 
+    /// The accumulators with ignore class `ignore_index` (`None`: every class counts)
+    /// and 20 ECE bins.
     pub fn with_ignore_index(num_classes: usize, ignore_index: Option<u8>) -> Result<Self> {
         Ok(Self {
             confusion: ConfusionMatrix::with_ignore_index(num_classes, ignore_index)?,
@@ -189,22 +204,28 @@ impl Evaluator {
         Ok(())
     }
 
+    /// Adds another evaluator's counts (such as another thread's); exact, so merge
+    /// order does not matter. Fails when the class counts or ignore classes differ.
     pub fn merge(&mut self, other: &Self) -> Result<()> {
         self.confusion.merge(&other.confusion)?;
         self.calibration.merge(&other.calibration)?;
         self.loss.merge(&other.loss)
     }
 
+    /// The confusion matrix so far.
     #[must_use]
     pub fn confusion(&self) -> &ConfusionMatrix {
         &self.confusion
     }
 
+    /// The calibration bins so far.
     #[must_use]
     pub fn calibration(&self) -> &CalibrationBins {
         &self.calibration
     }
 
+    /// Every metric of the images added so far, the test loss included (`None` before
+    /// any pixel outside the ignore class); `class_names`, when given, one per class.
     pub fn report(&self, class_names: Option<Vec<String>>) -> Result<SegmentationReport> {
         let mut report = SegmentationReport::new(&self.confusion, &self.calibration, class_names)?;
         report.loss = self.loss.mean();

@@ -44,6 +44,7 @@ impl FeatureBank {
         self.rows.len().checked_div(self.dim).unwrap_or(0)
     }
 
+    /// Whether the bank holds no vector (every score is then 0).
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.rows.is_empty()

@@ -144,9 +144,13 @@ pub struct ApproximateConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Quantization {
+    /// 4 bytes per value, exact.
     F32,
+    /// 2 bytes per value, 8 significant bits (the default).
     Bf16,
+    /// 2 bytes per value, 11 significant bits.
     F16,
+    /// 1 byte per value, the coarsest.
     I8,
 }
 
@@ -176,9 +180,13 @@ impl ApproximateConfig {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScoreFnConfig {
+    /// The pairwise value (`cosine_distance` by default).
     pub name: ScoreName,
+    /// How the values against the bank become one score (`density` by default).
     pub mode: ScoreMode,
+    /// The density mode's neighbours and direction.
     pub params: ScoreParams,
+    /// How the density mode's neighbours are found (`exact` by default).
     pub index: IndexConfig,
 }
 

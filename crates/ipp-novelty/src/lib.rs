@@ -54,16 +54,25 @@ pub enum NoveltyError {
     /// An array whose feature axis disagrees with the bank's dimension.
     #[error("{what} of shape {shape:?} do not match the bank's {dim}-d vectors")]
     Dimension {
+        /// The array, such as `"queries (n x d)"`.
         what: &'static str,
+        /// Its shape.
         shape: Vec<usize>,
+        /// The bank's vector dimension.
         dim: usize,
     },
     /// A NaN or infinite feature (or a squared norm that overflows f32).
     #[error("{what} hold a non-finite value in row {row}")]
-    NonFinite { what: &'static str, row: usize },
+    NonFinite {
+        /// The array, such as `"bank rows (n x d)"`.
+        what: &'static str,
+        /// The first offending row (for an image: cell `y * w + x`).
+        row: usize,
+    },
     /// A bank of 0-dimensional vectors cannot be scored.
     #[error("the bank's vectors have dimension 0")]
     ZeroDimension,
+    /// An invalid `score_fn` value (the key is named under `planner.score_fn`).
     #[error(transparent)]
     Config(#[from] ipp_core::ConfigError),
     /// Mode mean averages over the whole bank: it has no neighbours to list.

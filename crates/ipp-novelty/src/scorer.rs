@@ -153,6 +153,7 @@ impl NoveltyScorer {
         self.len
     }
 
+    /// Whether the bank was empty: every score is then 0.
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.len == 0

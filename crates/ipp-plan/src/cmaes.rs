@@ -99,18 +99,26 @@ impl CmaesOptions {
 /// Why the run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stop {
+    /// `max_iter` generations ran.
     MaxIter,
+    /// The latest generation's and the recent best values spanned less than `tol_fun`.
     TolFun,
+    /// Every coordinate's standard deviation fell below `tol_x`.
     TolX,
 }
 
 /// The best point ever evaluated and run statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CmaesResult {
+    /// The best point (inside the bounds).
     pub x: Vec<f64>,
+    /// Its objective value, the lowest seen.
     pub f: f64,
+    /// Objective evaluations made.
     pub evaluations: usize,
+    /// Generations run.
     pub iterations: usize,
+    /// Which criterion ended the run.
     pub stop: Stop,
 }
 

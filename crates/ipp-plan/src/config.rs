@@ -118,9 +118,13 @@ impl From<PlannerKind> for String {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Corner {
+    /// Smallest `x` and `y` (the world's first column and row).
     TopLeft,
+    /// Largest `x`, smallest `y`.
     TopRight,
+    /// Smallest `x`, largest `y`.
     BottomLeft,
+    /// Largest `x` and `y`.
     BottomRight,
 }
 
@@ -128,7 +132,9 @@ pub enum Corner {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum StartPosition {
+    /// `[x, y, z]` in world metres; its footprint must lie inside the world.
     Position([f64; 3]),
+    /// The pose at `altitude` whose footprint has its corner at this corner of the world.
     Corner(Corner),
 }
 
@@ -287,7 +293,9 @@ impl Objective {
 /// configuration says), so planners and objective functions compare in one sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlannerArm {
+    /// The planner.
     pub kind: PlannerKind,
+    /// The objective the arm fixes; `None` keeps the configuration's `objective_fn`.
     pub objective: Option<Objective>,
 }
 

@@ -15,6 +15,10 @@ use crate::reward::{Observed, RewardModel};
 use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind, ValueRule};
 use ipp_core::{CellRect, Pose};
 
+/// `frontier`: flies to the best candidate on the boundary of the observed region
+/// (candidates `frontier_step_size` m apart along it), valued by the footprint's
+/// `uncertainty / hits` (never-hit footprints skipped), or under `value_rule: tro` by the
+/// T-RO value.
 #[derive(Debug, Clone)]
 pub struct FrontierPlanner {
     step: f64,
@@ -31,6 +35,7 @@ enum Block {
 }
 
 impl FrontierPlanner {
+    /// The planner of `cfg`'s `frontier_step_size`, `altitude` and `value_rule`.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

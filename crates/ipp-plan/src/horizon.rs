@@ -14,6 +14,10 @@ use crate::reward::{Observed, RewardModel};
 use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
 use ipp_core::{CellRect, Pose, Rect};
 
+/// The paper's best planner (`fixed-horizon`): a greedy path of `horizon_length`
+/// lattice waypoints, refined by CMA-ES over their `3N` coordinates; the better path's
+/// first waypoint is flown, at the planning altitude. Both are scored by
+/// [`RewardModel::path_value`], whose flight time includes the hop from the current pose.
 #[derive(Debug, Clone)]
 pub struct FixedHorizonPlanner {
     altitude: f64,
@@ -29,10 +33,13 @@ pub struct FixedHorizonPlanner {
 /// One replan's two candidate paths and their values (for diagnostics and tests).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HorizonPlan {
+    /// The greedy lattice path (CMA-ES's start), at most `horizon_length` waypoints.
     pub greedy: Vec<Pose>,
+    /// Its value ([`RewardModel::path_value`]).
     pub greedy_value: f64,
     /// The better of the greedy path and the CMA-ES result.
     pub chosen: Vec<Pose>,
+    /// Its value; the planner flies its first waypoint.
     pub chosen_value: f64,
 }
 
@@ -49,6 +56,8 @@ fn lattice_axis(lo: f64, hi: f64, extent: f64, step: f64) -> Vec<f64> {
 }
 
 impl FixedHorizonPlanner {
+    /// The planner of `cfg` (lattice, horizon, CMA-ES settings, seed); `cfg` is
+    /// validated by [`build_planner`](crate::build_planner), not here.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

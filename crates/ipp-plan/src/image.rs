@@ -13,6 +13,10 @@ use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
 use ipp_core::{Pose, Rect};
 use ndarray::ArrayView2;
 
+/// `image` and `image-gradient`: a move of `step_size` towards the image edge whose
+/// `edge_width`-pixel strip scores highest, the sum of the latest image's values (or, in
+/// the gradient variant, of their Sobel gradient magnitude) over the hit sum under the
+/// strip; a best direction blocked by the border or the budget falls back to the next.
 #[derive(Debug, Clone)]
 pub struct ImagePlanner {
     gradient: bool,
@@ -54,6 +58,8 @@ pub(crate) fn check_edge_width(
 }
 
 impl ImagePlanner {
+    /// The planner of `cfg`'s `step_size`, `edge_width` and `altitude`; `gradient` makes
+    /// it `image-gradient`.
     #[must_use]
     pub fn new(cfg: &PlannerConfig, gradient: bool) -> Self {
         Self {

@@ -58,6 +58,7 @@ pub struct LawnmowerPlanner {
 }
 
 impl LawnmowerPlanner {
+    /// The planner of `cfg`'s `step_sizes` and `altitude`.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

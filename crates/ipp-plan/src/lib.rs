@@ -6,6 +6,64 @@
 //! when the mission is over. Every answer lies in the valid area (footprint 1 m inside the
 //! world, the reference margin `z tan(angle) + 1`) and within the remaining budget.
 //!
+//! One mission of the default planner (fixed-horizon) over a fresh map, each image fused
+//! before the next replan:
+//!
+//! ```
+//! use ipp_core::{Camera, CameraConfig, Prediction, Rect};
+//! use ipp_map::{MapperConfig, TerrainMap};
+//! use ipp_plan::{PlanContext, PlannerConfig, PlannerKind, build_planner};
+//! use ndarray::{Array2, Array3};
+//!
+//! // The `planner` section: 300 s of flight per mission and a short CMA-ES; every other
+//! // key keeps its paper-scale default (type fixed-horizon, altitude 30 m, 2 m/s).
+//! let cfg: PlannerConfig = serde_yaml_ng::from_str("budget: 300\nmax_iter: 5\n")?;
+//! let mut planner = build_planner(&cfg)?;
+//! assert_eq!(planner.kind(), PlannerKind::FixedHorizon);
+//!
+//! // A 300 m x 300 m world mapped at 1.5 m/cell; 40 x 40 px images with 45 degree half
+//! // angles see 60 m x 60 m from 30 m.
+//! let camera = Camera::new(&CameraConfig {
+//!     resolution: [40, 40],
+//!     ..CameraConfig::default()
+//! })?;
+//! let world = Rect::new(0.0, 0.0, 300.0, 300.0);
+//! cfg.validate_for(&camera, &world)?;
+//! let mut map = TerrainMap::new(&MapperConfig {
+//!     map_boundary: [200, 200],
+//!     ground_resolution: [1.5, 1.5],
+//!     ..MapperConfig::default()
+//! })?;
+//! // What a segmenter would return for every image: uniform over the 7 classes, MI 0.2.
+//! let image = Prediction::new(
+//!     Array3::from_elem((7, 40, 40), 1.0 / 7.0),
+//!     Array2::from_elem((40, 40), 0.2),
+//! )?;
+//!
+//! let (mut pose, mut budget, mut images) = (cfg.start_pose(&camera, &world)?, cfg.budget, 0);
+//! loop {
+//!     map.update(&image, &camera.footprint(&pose))?;
+//!     images += 1;
+//!     let ctx = PlanContext {
+//!         map: &map,
+//!         pose,
+//!         remaining_budget: budget,
+//!         mission: 0,
+//!         image_values: None,
+//!         uav: &cfg.uav_specifications,
+//!         camera: &camera,
+//!         world,
+//!     };
+//!     let Some(next) = planner.replan(&ctx)? else { break };
+//!     // Every planner's contract: in the flight area at its altitude, and affordable.
+//!     assert!(ctx.admissible(&next));
+//!     budget -= ctx.flight_time(&next);
+//!     pose = next;
+//! }
+//! assert!(images > 1 && budget >= 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! The planners read the map only through [`FootprintSums`]: O(1) block sums of uncertainty,
 //! hits and never-hit cells. Under `objective_fn: representation` the same planners read
 //! [`RepresentationView`], whose value sums come from the novelty map, and never-observed

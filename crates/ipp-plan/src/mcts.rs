@@ -24,6 +24,14 @@ use ipp_core::{CellRect, Pose, Rect};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+/// `mcts`: UCT over the 4 axis directions times `mcts.step_sizes`, `horizon_length`
+/// steps deep, `mcts.num_simulations` simulations per replan, rewarded with the
+/// fixed-horizon step values; the answer is the most visited root child (under
+/// `value_rule: tro`, the one of the highest mean return).
+///
+/// The reference's search is not standard UCT: its root can count as expanded without
+/// children, a freshly expanded node's rollout never updates its statistics, and a
+/// budget in seconds is compared with step lengths in metres.
 #[derive(Debug, Clone)]
 pub struct MctsPlanner {
     altitude: f64,
@@ -226,6 +234,8 @@ impl Search<'_, '_> {
 }
 
 impl MctsPlanner {
+    /// The planner of `cfg`'s `mcts` section, `horizon_length`, `altitude`, `value_rule`
+    /// and seed.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

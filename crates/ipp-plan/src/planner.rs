@@ -26,6 +26,8 @@ pub trait FootprintSums {
 /// Everything a planner may look at when it replans.
 #[derive(Clone, Copy)]
 pub struct PlanContext<'a> {
+    /// The mission's map (or, under `objective_fn: representation`, a
+    /// [`RepresentationView`](crate::RepresentationView) of it).
     pub map: &'a dyn FootprintSums,
     /// Where the UAV is (the image of this pose is already in the map).
     pub pose: Pose,
@@ -37,7 +39,9 @@ pub struct PlanContext<'a> {
     /// its novelty scores under `objective_fn: representation`): the image-based
     /// planners step towards the image edge where they are highest.
     pub image_values: Option<ArrayView2<'a, f32>>,
+    /// Speed and acceleration limits: the flight-time model of the budget.
     pub uav: &'a UavSpec,
+    /// The camera: footprints of candidate poses.
     pub camera: &'a Camera,
     /// The world rectangle, m.
     pub world: Rect,
@@ -63,6 +67,7 @@ impl PlanContext<'_> {
         flight_area(self.camera, &self.world, z)
     }
 
+    /// Flight time from the current pose to `to`, s (the UAV's trapezoidal model).
     #[must_use]
     pub fn flight_time(&self, to: &Pose) -> f64 {
         self.uav.flight_time(&self.pose, to)
@@ -97,8 +102,12 @@ impl PlanContext<'_> {
 /// mission `m` afresh the first time it sees `ctx.mission == m`, drawing randomness from the
 /// stream `(seed, m)`, so a mission replays identically whatever ran before it.
 pub trait Planner: Send {
+    /// Which planner this is.
     fn kind(&self) -> PlannerKind;
 
+    /// The next pose, or `None` when the mission is over. Fails on a context the planner
+    /// cannot use (an image planner without `image_values`, an image too small for its
+    /// edge strips, an empty flight area).
     fn replan(&mut self, ctx: &PlanContext<'_>) -> Result<Option<Pose>, PlanError>;
 }
 

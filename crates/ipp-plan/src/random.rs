@@ -19,6 +19,7 @@ pub struct RandomPlanner {
 const TRIES: usize = 100;
 
 impl RandomPlanner {
+    /// The planner of `cfg`'s `altitude` and seed.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {
@@ -65,6 +66,7 @@ pub struct GlobalRandomPlanner {
 const GLOBAL_TRIES: usize = 1000;
 
 impl GlobalRandomPlanner {
+    /// The planner of `cfg`'s `global_random` section, `altitude` and seed.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {
@@ -110,6 +112,7 @@ pub struct LocalRandomPlanner {
 }
 
 impl LocalRandomPlanner {
+    /// The planner of `cfg`'s `local_random.step_size`, `altitude` and seed.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

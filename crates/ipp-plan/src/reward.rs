@@ -29,14 +29,18 @@ use std::ops::AddAssign;
 /// The real-map sums of one footprint (three O(1) queries), reusable across simulated futures.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Observed {
+    /// Uncertainty sum (never-hit cells count 0).
     pub uncertainty: f64,
+    /// Hit-count sum.
     pub hits: f64,
+    /// Never-hit cells.
     pub unknown: f64,
     /// Train counts (labelled images per cell).
     pub train: f64,
 }
 
 impl Observed {
+    /// The sums of `map` over `cells`.
     #[must_use]
     pub fn of(map: &dyn FootprintSums, cells: &CellRect) -> Self {
         Self {
@@ -97,10 +101,12 @@ pub struct RewardModel {
     /// Value of a cell seen neither in reality nor in the simulated future (the
     /// objective's prior, [`PlannerConfig::unknown_value`]).
     pub unknown_uncertainty: f64,
+    /// Flight-time budget of a mission, s: the `B` of the IROS time term `(t + 1) / B`.
     pub budget: f64,
 }
 
 impl RewardModel {
+    /// The objective's prior and the budget of `cfg`.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {

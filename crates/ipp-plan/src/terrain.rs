@@ -26,7 +26,9 @@ impl FootprintSums for TerrainMap {
 /// never-observed cells and train counts from the terrain map.
 #[derive(Debug, Clone, Copy)]
 pub struct RepresentationView<'a> {
+    /// The mission's terrain map: hits, never-observed cells, train counts.
     pub terrain: &'a TerrainMap,
+    /// The novelty map, read in place of the uncertainty map.
     pub representation: &'a ValueLayer,
 }
 

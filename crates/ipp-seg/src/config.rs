@@ -157,6 +157,7 @@ pub struct NetworkConfig {
 /// Where and how a network computes: fixed when it is built or loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Backend {
+    /// Where tensors live and kernels run.
     pub device: tch::Device,
     /// NHWC convolutions (faster on x86 CPUs).
     pub channels_last: bool,
@@ -189,9 +190,12 @@ impl Backend {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DeviceChoice {
+    /// The first GPU when libtorch sees one, else the CPU.
     #[default]
     Auto,
+    /// The CPU.
     Cpu,
+    /// The first CUDA GPU (`cuda:0`); an error where none is visible.
     Cuda,
 }
 
@@ -236,6 +240,7 @@ impl Default for NetworkConfig {
 }
 
 impl NetworkConfig {
+    /// The network's shape: classes, dropout variant and probability, width.
     #[must_use]
     pub fn architecture(&self) -> Architecture {
         Architecture {
@@ -460,6 +465,7 @@ impl TrainingConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Augmentation {
+    /// The images as they are.
     #[default]
     None,
     /// Horizontal and vertical flips (4 transforms, any image shape).

@@ -416,21 +416,25 @@ impl ErfNet {
         })
     }
 
+    /// Classes, dropout variant and probability, width: what a checkpoint records.
     #[must_use]
     pub fn architecture(&self) -> &Architecture {
         &self.arch
     }
 
+    /// Output classes `K`.
     #[must_use]
     pub fn num_classes(&self) -> usize {
         self.arch.num_classes
     }
 
+    /// Where the weights live.
     #[must_use]
     pub fn device(&self) -> Device {
         self.vs.device()
     }
 
+    /// Whether convolutions run on NHWC tensors.
     #[must_use]
     pub fn channels_last(&self) -> bool {
         self.channels_last

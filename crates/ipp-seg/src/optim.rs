@@ -84,6 +84,7 @@ impl AdamW {
         })
     }
 
+    /// The learning rate of the following steps (a schedule sets it per step).
     pub fn set_lr(&mut self, lr: f64) {
         self.lr = lr;
     }

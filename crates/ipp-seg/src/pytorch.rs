@@ -51,8 +51,11 @@ pub fn check_torch(python: &Path) -> Result<(), String> {
 /// class count, and must fit this width; the dropout settings change no tensor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightningImport {
+    /// Channel width of the checkpoint's network (1.0: the reference ERFNet).
     pub width_multiplier: f64,
+    /// Where the network's dropout layers sit, recorded in our checkpoint.
     pub epistemic_version: DropoutVariant,
+    /// Their dropout probability, recorded in our checkpoint.
     pub dropout_prob: f64,
     /// Unpickle with the file's own code instead of torch's weights-only loader (only
     /// for trusted files).

@@ -256,6 +256,7 @@ pub struct Evaluation {
     pub report: SegmentationReport,
     /// Mean uncertainty over non-ignored pixels whose argmax is right / wrong (`NaN` if none).
     pub mean_uncertainty_correct: f64,
+    /// The same over the pixels whose argmax is wrong.
     pub mean_uncertainty_wrong: f64,
 }
 

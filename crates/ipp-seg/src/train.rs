@@ -36,6 +36,7 @@ pub struct EpochStats {
     /// schedule's cost scales with (training images, validation images).
     #[serde(default)]
     pub train_s: f64,
+    /// Wall seconds of the epoch's validation pass.
     #[serde(default)]
     pub validation_s: f64,
 }
@@ -43,9 +44,11 @@ pub struct EpochStats {
 /// What a training run did; the network ends with the weights of `best_epoch`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainReport {
+    /// Every epoch run, in order.
     pub epochs: Vec<EpochStats>,
     /// Epoch whose weights were kept (the last one without a validation set).
     pub best_epoch: usize,
+    /// Validation mIoU of the kept epoch (`NaN` without a validation set).
     pub best_val_miou: f64,
     /// True when the plateau rule (`patience` or `patience_steps`) stopped the run before
     /// `max_epoch`: the run converged rather than hit the cap.

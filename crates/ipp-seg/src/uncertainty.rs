@@ -38,6 +38,7 @@ fn entropy(p: &Tensor, dim: i64) -> Result<Tensor> {
 }
 
 impl McAccumulator {
+    /// An accumulator without samples.
     #[must_use]
     pub fn new() -> Self {
         Self {

@@ -5,6 +5,7 @@
 //! Tolerances: libtorch lets cuDNN convolutions use TF32 on Ampere and later GPUs (10-bit
 //! mantissa), and its kernels sum in other orders than oneDNN's, so f32 outputs differ from
 //! the CPU's in the third decimal; bf16 autocast (8-bit mantissa) differs more.
+#![cfg(test)]
 
 use image::{GrayImage, RgbImage};
 use ipp_core::Segmenter;

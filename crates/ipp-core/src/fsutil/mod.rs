@@ -18,27 +18,55 @@ pub const OUTPUT_MARKER: &str = ".ipp-output";
 /// Why an output folder was not removed.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputDirError {
+    /// A non-empty folder without the [`OUTPUT_MARKER`]: possibly a user's data.
     #[error(
         "refusing to delete {}: it is not empty and holds no {OUTPUT_MARKER} file, so this tool did not create it (move its contents away or choose another folder)",
         path.display()
     )]
-    NotOurs { path: PathBuf },
+    NotOurs {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// A non-empty output folder given without `--force`.
     #[error(
         "{} is not empty: choose another folder, or pass --force to replace an earlier output of this tool there",
         path.display()
     )]
-    NotEmpty { path: PathBuf },
+    NotEmpty {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// An existing output file given without `--force`.
     #[error(
         "{} already exists: choose another path, or pass --force to replace an earlier output of this tool",
         path.display()
     )]
-    FileExists { path: PathBuf },
+    FileExists {
+        /// The file.
+        path: PathBuf,
+    },
+    /// An existing file given with `--force` that this tool did not write.
     #[error("refusing to replace {}: {what}, so this tool did not write it", path.display())]
-    FileNotOurs { path: PathBuf, what: String },
+    FileNotOurs {
+        /// The file.
+        path: PathBuf,
+        /// What the file is instead, as the caller's check found.
+        what: String,
+    },
+    /// An output file path that names a folder.
     #[error("{} is a folder: give the path of a file", path.display())]
-    NotAFile { path: PathBuf },
+    NotAFile {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// Reading, creating or removing the output failed.
     #[error("cannot read, create or remove output {}: {cause}", path.display())]
-    Io { path: PathBuf, cause: io::Error },
+    Io {
+        /// The path that failed.
+        path: PathBuf,
+        /// The I/O error.
+        cause: io::Error,
+    },
 }
 
 impl OutputDirError {
