@@ -10,7 +10,10 @@
 //! anywhere are rejected with the key named; [`ExperimentConfig::validate`] checks
 //! every section and the consistency between them before any long work starts.
 
-use ipp_al::{ActiveLearningConfig, AlError, AnnotationConfig, ClassLabels, LoopConfig};
+use ipp_al::{
+    ActiveLearningConfig, AlError, AnnotationConfig, Annotator, ClassLabels, FlightSource,
+    FlightsConfig, LoopConfig,
+};
 use ipp_core::config_error::{at_least, ensure};
 use ipp_core::{ConfigError, GeoReference, Palette, WithinSection};
 use ipp_map::MapperConfig;
@@ -64,6 +67,10 @@ pub struct ExperimentConfig {
     /// flight plan files.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub geo: Option<GeoReference>,
+    /// Where the missions' images come from: the simulator or real flights.
+    pub flights: FlightsConfig,
+    /// The Bayesian ERFNet (MC samples, device, precision) and the checkpoint it starts
+    /// from; without `path_to_checkpoint` it is pretrained as `pretraining` says.
     pub network: NetworkConfig,
     /// Retraining after every mission (weight decay is replaced by `(1-p)/(2N)`).
     pub training: TrainingConfig,
@@ -106,6 +113,7 @@ impl Default for ExperimentConfig {
             active_learning: ActiveLearningConfig::default(),
             annotations: AnnotationConfig::default(),
             geo: None,
+            flights: FlightsConfig::default(),
             network: NetworkConfig::default(),
             training: TrainingConfig::default(),
             evaluation: EvaluationConfig::default(),
@@ -413,6 +421,7 @@ impl ExperimentConfig {
             active_learning: &self.active_learning,
             annotations: &self.annotations,
             geo: self.geo.as_ref(),
+            flights: &self.flights,
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,
@@ -445,6 +454,22 @@ impl ExperimentConfig {
         self.pretraining.validate().within("pretraining")?;
         if let Some(geo) = &self.geo {
             geo.validate().within("geo")?;
+        }
+        if self.flights.source == FlightSource::Replay {
+            if self.geo.is_none() {
+                return Err(ConfigError::new(
+                    "flights.source",
+                    "replay",
+                    "a real flight needs `geo` (where the world lies) to write the plans a UAV flies",
+                ));
+            }
+            if self.annotations.annotator == Annotator::Oracle {
+                return Err(ConfigError::new(
+                    "annotations.annotator",
+                    "oracle",
+                    "a real flight has no oracle: set `annotations.annotator: person`",
+                ));
+            }
         }
 
         let extent = self.world_extent();
@@ -512,6 +537,29 @@ impl PretrainingConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_real_flight_needs_geo_and_a_person_to_label_it() {
+        let check = |extra: &str| {
+            ExperimentConfig::parse(&format!("extends: demo\n{extra}"), Path::new("t.yaml"))
+                .unwrap()
+                .validate()
+                .map_err(|e| e.to_string())
+        };
+        let replay = "flights: {source: replay}\n";
+        let person = "annotations: {annotator: person}\n";
+        let geo = "geo: {origin: [50.7, 7.1, 60.0]}\n";
+        let no_geo = check(&format!("{replay}{person}")).unwrap_err();
+        assert!(
+            no_geo.contains("flights.source") && no_geo.contains("`geo`"),
+            "{no_geo}"
+        );
+        let oracle = check(&format!("{replay}{geo}")).unwrap_err();
+        assert!(oracle.contains("annotations.annotator"), "{oracle}");
+        check(&format!("{replay}{person}{geo}")).unwrap();
+        let bad_geo = check("geo: {origin: [95.0, 7.1, 60.0]}\n").unwrap_err();
+        assert!(bad_geo.contains("geo.origin"), "{bad_geo}");
+    }
 
     #[test]
     fn shipped_configs_are_valid() {

@@ -36,6 +36,20 @@ pub enum AlError {
     Stopped,
     #[error("resume: {0}")]
     ResumeMismatch(String),
+    /// A mission that cannot be planned or flown as asked.
+    #[error("mission {mission}: {reason}")]
+    Mission { mission: usize, reason: String },
+    /// A mission waits for its real flight: its plan is written, its images and poses
+    /// are not there yet (`flights.source: replay`).
+    #[error(
+        "mission {mission}: fly the plan {plan}, put the images and their poses.csv into {flight} and continue with `ipp run --resume {run}`"
+    )]
+    AwaitingFlight {
+        mission: usize,
+        plan: PathBuf,
+        flight: PathBuf,
+        run: PathBuf,
+    },
     /// A person's label of a mission's image that cannot be used.
     #[error("labels {path}: {reason}")]
     Labels { path: PathBuf, reason: String },

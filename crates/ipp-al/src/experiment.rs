@@ -7,8 +7,10 @@
 
 use crate::annotation::{self, AnnotationConfig, Annotator};
 use crate::flight_plan::write_flight_plans;
+use crate::flights::{self, FlightSource, FlightsConfig};
 use crate::mission::{
-    Crew, MissionMaps, MissionSpec, MissionStore, fly, replay_prior, write_poses,
+    Crew, MissionMaps, MissionSpec, MissionStore, Route, fly, plan_open_loop, replay_prior,
+    write_poses,
 };
 use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
@@ -20,8 +22,8 @@ use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, GeoReference, Palette, Rect, Sensor};
 use ipp_map::{MapFiles, MapperConfig, TerrainMap};
-use ipp_plan::{Objective, PlannerConfig, build_planner};
-use ipp_world::SimulatorConfig;
+use ipp_plan::{Objective, Planner, PlannerConfig, build_planner};
+use ipp_world::{FLIGHT_POSES, ReplayedFlight, SimulatorConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,6 +50,8 @@ pub struct LoopConfig<'a> {
     /// Where the world lies on the Earth: with it every mission also gets its flight
     /// plan files (see [`flight_plan`](crate::flight_plan)).
     pub geo: Option<&'a GeoReference>,
+    /// Where the missions' images come from: the simulator or real flights.
+    pub flights: &'a FlightsConfig,
     pub simulator: &'a SimulatorConfig,
     pub mapper: &'a MapperConfig,
     pub planner: &'a PlannerConfig,
@@ -367,10 +371,29 @@ pub fn run(
                 ));
                 export_maps(&maps, &out, cfg.palette, "_prior")?;
             }
+            let flight = match cfg.flights.source {
+                FlightSource::Simulator => None,
+                FlightSource::Replay => {
+                    Some(real_flight(cfg, dir, &spec, planner.as_mut(), &maps)?)
+                }
+            };
+            let poses = flight.as_ref().map(ReplayedFlight::poses);
+            let mut replayed = flight;
+            let (sensor, route, spec): (&mut dyn Sensor, _, _) = match (&mut replayed, &poses) {
+                (Some(flight), Some(poses)) => (
+                    flight,
+                    Route::Flown(poses),
+                    MissionSpec {
+                        start: poses[0],
+                        ..spec
+                    },
+                ),
+                _ => (&mut *sensor, Route::Planned(planner.as_mut()), spec),
+            };
             let crew = Crew {
                 sensor,
                 segmenter: learner.segmenter(),
-                planner: planner.as_mut(),
+                route,
                 store: &mut store,
             };
             fly(&spec, crew, &mut maps, &mut log)?;
@@ -432,6 +455,41 @@ pub fn run(
     }
     progress.done();
     Ok(state)
+}
+
+/// The real flight of the mission `spec` from its `flight/` folder, or, while there is
+/// none, its plan written on `maps` as they stand and [`AlError::AwaitingFlight`].
+fn real_flight(
+    cfg: &LoopConfig<'_>,
+    dir: &RunDir,
+    spec: &MissionSpec<'_>,
+    planner: &mut dyn Planner,
+    maps: &MissionMaps,
+) -> Result<ReplayedFlight, AlError> {
+    let folder = flights::flight_dir(dir, spec.mission);
+    if folder.join(FLIGHT_POSES).is_file() {
+        return ReplayedFlight::open(&folder, spec.camera.clone(), cfg.geo)
+            .map_err(|e| AlError::World(Box::new(e)));
+    }
+    let geo = cfg.geo.ok_or_else(|| AlError::Mission {
+        mission: spec.mission,
+        reason: "a real flight needs `geo` to write the plan a UAV flies".into(),
+    })?;
+    let poses = plan_open_loop(spec, planner, maps)?;
+    let plan = flights::write_plan(
+        dir,
+        spec.mission,
+        planner.kind(),
+        &poses,
+        geo,
+        spec.uav.max_v,
+    )?;
+    Err(AlError::AwaitingFlight {
+        mission: spec.mission,
+        plan,
+        flight: folder,
+        run: dir.root().to_path_buf(),
+    })
 }
 
 /// Takes a person's labels of the flown mission `log` back into the run (checked, then

@@ -114,12 +114,23 @@ pub fn write_flight_plans(
     geo: &GeoReference,
     speed: f64,
 ) -> Result<(), AlError> {
-    let plan = dir.join("flight.plan");
+    write_flight_plans_named(dir, "flight", poses, geo, speed)
+}
+
+/// Writes `<stem>.plan` and `<stem>.waypoints` of `poses` into `dir`.
+pub fn write_flight_plans_named(
+    dir: &Path,
+    stem: &str,
+    poses: &[Pose],
+    geo: &GeoReference,
+    speed: f64,
+) -> Result<(), AlError> {
+    let plan = dir.join(format!("{stem}.plan"));
     write_atomic(&plan, |w| {
         serde_json::to_writer_pretty(w, &qgc_plan(poses, geo, speed)).map_err(Into::into)
     })
     .map_err(|e| AlError::io(&plan, e))?;
-    let waypoints = dir.join("flight.waypoints");
+    let waypoints = dir.join(format!("{stem}.waypoints"));
     write_atomic(&waypoints, |w| w.write_all(wpl(poses, geo).as_bytes()))
         .map_err(|e| AlError::io(&waypoints, e))
 }

@@ -223,16 +223,34 @@ fn journaled_hop(
     Ok(stream)
 }
 
-/// What a mission flies with: the camera (with its oracle), the network, the planner and
+/// What a mission flies with: the camera (with its oracle), the network, the route and
 /// the store that journals every step.
 pub struct Crew<'a> {
     pub sensor: &'a mut dyn Sensor,
     pub segmenter: &'a mut dyn Segmenter,
-    pub planner: &'a mut dyn Planner,
+    pub route: Route<'a>,
     pub store: &'a mut dyn MissionStore,
 }
 
-/// Flies (or continues) the mission in `log` until the planner stops.
+/// Where a mission's next pose comes from.
+pub enum Route<'a> {
+    /// The planner chooses each next pose from the maps and the last image.
+    Planned(&'a mut dyn Planner),
+    /// The poses a real flight took, in order, from the first (a replayed flight).
+    Flown(&'a [Pose]),
+}
+
+impl Route<'_> {
+    /// The pose after `pose`, the `step`-th of the mission, or `None` when it is over.
+    fn next(&mut self, step: usize, ctx: &PlanContext<'_>) -> Result<Option<Pose>, AlError> {
+        Ok(match self {
+            Self::Planned(planner) => planner.replan(ctx)?,
+            Self::Flown(poses) => poses.get(step + 1).copied(),
+        })
+    }
+}
+
+/// Flies (or continues) the mission in `log` until the route ends.
 /// On return `maps` hold the mission's maps; the caller exports them and marks the
 /// log flown.
 pub fn fly(
@@ -244,7 +262,7 @@ pub fn fly(
     let Crew {
         sensor,
         segmenter,
-        planner,
+        mut route,
         store,
     } = crew;
     let replayed = log.steps.len();
@@ -342,7 +360,7 @@ pub fn fly(
             camera: spec.camera,
             world: spec.world,
         };
-        next = planner.replan(&ctx)?;
+        next = route.next(step, &ctx)?;
         if let Some(to) = next {
             budget -= spec.uav.flight_time(&pose, &to);
         }
@@ -356,6 +374,51 @@ pub fn fly(
         )));
     }
     Ok(())
+}
+
+/// Most poses of an open-loop plan: a planner that never stops (zero-length hops cost no
+/// budget) is an error, not an endless plan.
+const MAX_PLAN_POSES: usize = 100_000;
+
+/// The poses `planner` would fly in mission `spec` on `maps` as they stand, without the
+/// images the flight will take: the plan itself for a planner whose path does not depend
+/// on them (the lawnmower), an open-loop plan for an adaptive one (whose real flight
+/// replans after every image). An image planner cannot plan without an image: its error.
+pub fn plan_open_loop(
+    spec: &MissionSpec<'_>,
+    planner: &mut dyn Planner,
+    maps: &MissionMaps,
+) -> Result<Vec<Pose>, AlError> {
+    let view = maps.planning_view();
+    let mut poses = vec![spec.start];
+    let mut budget = spec.budget;
+    while let Some(&pose) = poses.last() {
+        let ctx = PlanContext {
+            map: view.sums(),
+            pose,
+            remaining_budget: budget,
+            mission: spec.mission,
+            image_values: None,
+            uav: spec.uav,
+            camera: spec.camera,
+            world: spec.world,
+        };
+        let Some(next) = planner.replan(&ctx)? else {
+            break;
+        };
+        if poses.len() >= MAX_PLAN_POSES {
+            return Err(AlError::Mission {
+                mission: spec.mission,
+                reason: format!(
+                    "the {} planner did not end its plan within {MAX_PLAN_POSES} poses",
+                    planner.kind().name()
+                ),
+            });
+        }
+        budget -= spec.uav.flight_time(&pose, &next);
+        poses.push(next);
+    }
+    Ok(poses)
 }
 
 /// The informed map prior (T-RO) of mission `spec.mission`: replays every earlier

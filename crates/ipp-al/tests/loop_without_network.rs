@@ -4,7 +4,7 @@
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::compare::CompareOptions;
-use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, fly};
+use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, Route, fly};
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
     ActiveLearningConfig, AlError, AnnotationConfig, Annotator, Learner, LoopConfig, MissionLog,
@@ -75,6 +75,8 @@ struct Sections {
     annotations: AnnotationConfig,
     #[serde(default)]
     geo: Option<ipp_core::GeoReference>,
+    #[serde(default)]
+    flights: ipp_al::FlightsConfig,
 }
 
 struct Setup {
@@ -108,6 +110,7 @@ impl Setup {
             active_learning: &self.cfg.active_learning,
             annotations: &self.cfg.annotations,
             geo: self.cfg.geo.as_ref(),
+            flights: &self.cfg.flights,
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
@@ -432,6 +435,120 @@ fn label_like_cvat(setup: &Setup, root: &Path, mission: usize, skip: usize) {
         colours
             .save(labels.join(format!("SegmentationClass/rgb_{:05}.png", step.pair)))
             .unwrap();
+    }
+}
+
+/// Flies the plan that mission `mission` of the run in `root` wrote, as a UAV would: to
+/// each waypoint's WGS-84 position (its altitude above home), a camera of twice the
+/// sensor's resolution there (the world rendered at the pose, each pixel doubled), the
+/// images and a `poses.csv` of latitude, longitude and altitude into `flight/`.
+fn fly_like_a_uav(setup: &Setup, root: &Path, mission: usize, plan: &str) -> Vec<Pose> {
+    let geo = setup.cfg.geo.unwrap();
+    let mission_dir = root.join(format!("missions/mission_{mission:02}"));
+    let plan: serde_json::Value = serde_json::from_str(&read(&mission_dir.join(plan))).unwrap();
+    let home = plan["mission"]["plannedHomePosition"][2].as_f64().unwrap();
+    let flight = mission_dir.join("flight");
+    std::fs::create_dir_all(&flight).unwrap();
+    let mut camera = setup.sensor(None);
+    let mut csv = String::from("image,lat,lon,alt\n");
+    let mut poses = Vec::new();
+    let waypoints = plan["mission"]["items"].as_array().unwrap().iter();
+    for (i, item) in waypoints.filter(|item| item["command"] == 16).enumerate() {
+        let p = |k: usize| item["params"][k].as_f64().unwrap();
+        let (lat, lon, alt) = (p(4), p(5), home + p(6));
+        let pose = geo.to_world(lat, lon, alt);
+        let image = camera.capture(&pose).unwrap().image;
+        let (w, h) = image.dimensions();
+        let big =
+            image::imageops::resize(&image, 2 * w, 2 * h, image::imageops::FilterType::Nearest);
+        let name = format!("IMG_{i:04}.png");
+        big.save(flight.join(&name)).unwrap();
+        csv += &format!("{name},{lat},{lon},{alt}\n");
+        poses.push(pose);
+    }
+    std::fs::write(flight.join("poses.csv"), csv).unwrap();
+    poses
+}
+
+#[test]
+fn real_flights_replayed_and_labelled_by_hand_end_as_the_simulated_run() {
+    let lawnmower = CONFIG.replace("type: fixed-horizon", "type: lawnmower");
+    let simulated_setup = setup_with(&lawnmower);
+    let tmp = tempfile::tempdir().unwrap();
+    let simulated = simulated_setup
+        .run(
+            &tmp.path().join("simulated"),
+            OpenMode::New,
+            &lawnmower,
+            &mut simulated_setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+
+    let config = format!(
+        "{lawnmower}geo:\n  origin: [50.7, 7.1, 60.0]\n  heading_deg: 10.0\nflights:\n  source: replay\nannotations:\n  annotator: person\n  format: cvat\n"
+    );
+    let setup = setup_with(&config);
+    let root = tmp.path().join("survey");
+    let run = |mode| {
+        setup.run(
+            &root,
+            mode,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+    };
+    for mission in 0..2 {
+        let mode = if mission == 0 {
+            OpenMode::New
+        } else {
+            OpenMode::Resume
+        };
+        match run(mode) {
+            Err(AlError::AwaitingFlight {
+                mission: m, plan, ..
+            }) => {
+                assert_eq!(m, mission);
+                assert!(
+                    plan.ends_with("plan.plan"),
+                    "the lawnmower's own plan: {plan:?}"
+                );
+            }
+            other => panic!("mission {mission}: expected to wait for the flight, got {other:?}"),
+        }
+        let flown = fly_like_a_uav(&setup, &root, mission, "plan.plan");
+        let planned = &simulated.missions[mission].steps;
+        assert_eq!(flown.len(), planned.len(), "mission {mission}");
+        for (f, p) in flown.iter().zip(planned) {
+            assert!(
+                f.distance(&p.pose) < 0.01,
+                "mission {mission}: {f} against {}",
+                p.pose
+            );
+        }
+        assert!(matches!(
+            run(OpenMode::Resume),
+            Err(AlError::AwaitingLabels { .. })
+        ));
+        label_like_cvat(&setup, &root, mission, 0);
+    }
+    let survey = run(OpenMode::Resume).unwrap();
+    for (m, (s, o)) in survey.missions.iter().zip(&simulated.missions).enumerate() {
+        assert_eq!(s.result, o.result, "mission {m}");
+        // The replayed images fill the map as the simulator's did.
+        let map = |run: &Path| {
+            image::open(run.join(format!("missions/mission_{m:02}/semantic.png")))
+                .unwrap()
+                .to_rgb8()
+        };
+        let (a, b) = (map(&root), map(&tmp.path().join("simulated")));
+        let same = a.pixels().zip(b.pixels()).filter(|(x, y)| x == y).count();
+        assert!(
+            same * 100 >= 99 * a.len() / 3,
+            "mission {m}: {same} of {} pixels agree",
+            a.len() / 3
+        );
     }
 }
 
@@ -941,7 +1058,7 @@ fn fly_mission_number(
         let crew = Crew {
             sensor: &mut setup.sensor(None),
             segmenter: &mut OracleSegmenter,
-            planner: planner.as_mut(),
+            route: Route::Planned(planner.as_mut()),
             store,
         };
         fly(spec, crew, &mut maps, log)?;

@@ -279,6 +279,17 @@ fn main() {
             eprintln!("waiting for labels: {e:#}");
             std::process::exit(ipp_al::annotation::EXIT_AWAITING_LABELS);
         }
+        let flight = e.chain().any(|c| {
+            matches!(
+                c.downcast_ref(),
+                Some(ipp_al::AlError::AwaitingFlight { .. })
+            )
+        });
+        if flight {
+            // Not a failure: the mission's plan is written, the real flight comes next.
+            eprintln!("waiting for the flight: {e:#}");
+            std::process::exit(ipp_al::flights::EXIT_AWAITING_FLIGHT);
+        }
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }

@@ -9,20 +9,51 @@ use std::path::PathBuf;
 /// `{:#}` shows each cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
+    /// An input file or folder does not exist (a tile, an image, a dataset's `image/`
+    /// folder, a `world.yaml`).
     #[error("{what} not found: {}", path.display())]
-    MissingFile { what: &'static str, path: PathBuf },
+    MissingFile {
+        /// What the file was to be, e.g. `"RGB tile"` or `"label image"`.
+        what: &'static str,
+        /// The path looked for (for a Potsdam tile, its public-release name).
+        path: PathBuf,
+    },
+    /// An image refused before decoding: a side over
+    /// [`MAX_IMAGE_SIDE`](crate::config::MAX_IMAGE_SIDE) px, or more bytes than the
+    /// memory available now holds.
     #[error("{}: {reason}", path.display())]
-    TooLarge { path: PathBuf, reason: String },
+    TooLarge {
+        /// The image.
+        path: PathBuf,
+        /// Its size and the limit it exceeds.
+        reason: String,
+    },
+    /// A replayed flight's pose table that cannot be used.
+    #[error("flight {}: {reason}", path.display())]
+    Flight {
+        /// The flight's `poses.csv`.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A file or folder that exists but cannot be read, written or listed.
     #[error("cannot access {}: {cause}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The operating system's error.
         cause: std::io::Error,
     },
+    /// An image the image crate cannot decode or encode (unknown format, corrupt data).
     #[error("cannot read or write image {}: {cause}", path.display())]
     Image {
+        /// The image.
         path: PathBuf,
+        /// The image crate's error.
         cause: image::ImageError,
     },
+    /// A colour label image with a larger share of colours outside the palette than
+    /// `simulator.max_off_palette_fraction`: the palette is probably wrong.
     #[error(
         "label image {}: {found}, more than the {:.2} % that `simulator.max_off_palette_fraction` = {limit} allows (off-palette pixels count as class 0, ignore)",
         path.display(),

@@ -150,6 +150,7 @@ mod image_io;
 mod load;
 mod merge;
 mod potsdam;
+mod replay;
 mod rit18;
 mod synth;
 mod world;
@@ -165,6 +166,7 @@ pub use dataset::{
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
 pub use merge::{SourceLabel, Unmerged};
+pub use replay::{FLIGHT_POSES, FlightImage, ReplayedFlight};
 pub use rit18::{rit18_class_merge, rit18_palette};
 pub use synth::{generate_world, write_preview};
 pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World};

@@ -1,0 +1,244 @@
+//! A real flight replayed: the images a UAV took and the poses it took them at, read
+//! from a folder, served through the [`Sensor`] trait so the mapper fuses them like
+//! the simulator's. The folder holds the images and `poses.csv`, one row per image in
+//! flight order, with the header `image,x,y,z` (world frame, metres) or
+//! `image,lat,lon,alt` (WGS-84 degrees and ellipsoidal metres, turned into the world
+//! frame by the run's [`GeoReference`]). Each image is resampled to the camera's
+//! resolution, so that, taken from its pose with the camera's field of view, it covers
+//! the pose's footprint at the world's ground resolution. A replayed flight has no
+//! oracle: its labels come from a person.
+
+use crate::{Result, WorldError};
+use image::imageops::FilterType;
+use image::{GrayImage, RgbImage};
+use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
+use std::path::{Path, PathBuf};
+
+/// The name of a flight folder's pose table.
+pub const FLIGHT_POSES: &str = "poses.csv";
+
+/// One image of a flight and where it was taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlightImage {
+    /// The image file.
+    pub path: PathBuf,
+    /// Where it was taken, in the world frame.
+    pub pose: Pose,
+}
+
+/// A flight read from its folder (see the module docs).
+#[derive(Debug, Clone)]
+pub struct ReplayedFlight {
+    folder: PathBuf,
+    images: Vec<FlightImage>,
+    camera: Camera,
+}
+
+impl ReplayedFlight {
+    /// Reads `folder/poses.csv`; `geo` turns WGS-84 rows into world poses (a WGS-84
+    /// table without it is an error). Every named image must exist; a row that is not
+    /// three finite numbers after its file name is an error naming the line.
+    pub fn open(folder: &Path, camera: Camera, geo: Option<&GeoReference>) -> Result<Self> {
+        let table = folder.join(FLIGHT_POSES);
+        if !table.is_file() {
+            return Err(WorldError::MissingFile {
+                what: "flight pose table",
+                path: table,
+            });
+        }
+        let bad = |reason: String| WorldError::Flight {
+            path: table.clone(),
+            reason,
+        };
+        let mut reader = csv::Reader::from_path(&table).map_err(|e| bad(e.to_string()))?;
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| bad(e.to_string()))?
+            .iter()
+            .map(|h| h.trim().to_lowercase())
+            .collect();
+        let wgs84 = match header.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["image", "x", "y", "z"] => false,
+            ["image", "lat", "lon", "alt"] => true,
+            _ => {
+                return Err(bad(format!(
+                    "header {header:?}: expected `image,x,y,z` (world frame) or `image,lat,lon,alt` (WGS-84)"
+                )));
+            }
+        };
+        let geo = match (wgs84, geo) {
+            (true, None) => {
+                return Err(bad(
+                    "WGS-84 rows need the run's `geo` section to place them in the world".into(),
+                ));
+            }
+            (_, geo) => geo,
+        };
+        let mut images = Vec::new();
+        for (i, row) in reader.records().enumerate() {
+            let line = i + 2;
+            let row = row.map_err(|e| bad(format!("line {line}: {e}")))?;
+            let number = |k: usize| -> Result<f64> {
+                row.get(k)
+                    .and_then(|v| v.trim().parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "line {line}: column {} is not a finite number",
+                            header[k]
+                        ))
+                    })
+            };
+            let (a, b, c) = (number(1)?, number(2)?, number(3)?);
+            let pose = match geo {
+                Some(geo) if wgs84 => geo.to_world(a, b, c),
+                _ => Pose::new(a, b, c),
+            };
+            let path = folder.join(row.get(0).unwrap_or_default().trim());
+            if !path.is_file() {
+                return Err(WorldError::MissingFile {
+                    what: "flight image",
+                    path,
+                });
+            }
+            images.push(FlightImage { path, pose });
+        }
+        if images.is_empty() {
+            return Err(bad("lists no image".into()));
+        }
+        Ok(Self {
+            folder: folder.to_path_buf(),
+            images,
+            camera,
+        })
+    }
+
+    /// The flight's images in flight order.
+    #[must_use]
+    pub fn images(&self) -> &[FlightImage] {
+        &self.images
+    }
+
+    /// The poses the images were taken at, in flight order.
+    #[must_use]
+    pub fn poses(&self) -> Vec<Pose> {
+        self.images.iter().map(|i| i.pose).collect()
+    }
+}
+
+impl Sensor for ReplayedFlight {
+    /// The flight's image taken at `pose` (a pose of [`Self::poses`]), resampled to the
+    /// camera's resolution.
+    fn capture(&mut self, pose: &Pose) -> std::result::Result<Capture, SensorError> {
+        let taken = self
+            .images
+            .iter()
+            .find(|i| i.pose.distance(pose) < 1e-6)
+            .ok_or_else(|| {
+                SensorError::Device(
+                    format!(
+                        "the flight in {} has no image taken at {pose}",
+                        self.folder.display()
+                    )
+                    .into(),
+                )
+            })?;
+        let image = image::open(&taken.path).map_err(|e| {
+            SensorError::Device(format!("flight image {}: {e}", taken.path.display()).into())
+        })?;
+        let [w, h] = self
+            .camera
+            .resolution()
+            .map(|n| u32::try_from(n).unwrap_or(u32::MAX));
+        let image: RgbImage = image.resize_exact(w, h, FilterType::Triangle).into_rgb8();
+        let footprint = self.camera.footprint(pose);
+        Ok(Capture {
+            pose: *pose,
+            gsd: [
+                footprint.width() / f64::from(w),
+                footprint.height() / f64::from(h),
+            ],
+            footprint,
+            image,
+        })
+    }
+
+    /// No oracle flies along on a real flight.
+    fn label(&mut self, _pose: &Pose) -> std::result::Result<Option<GrayImage>, SensorError> {
+        Ok(None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+    use ipp_core::CameraConfig;
+
+    fn camera() -> Camera {
+        Camera::new(&CameraConfig {
+            resolution: [8, 8],
+            ..CameraConfig::default()
+        })
+        .unwrap()
+    }
+
+    fn folder(poses_csv: &str) -> tempfile::TempDir {
+        let tmp = tempfile::tempdir().unwrap();
+        RgbImage::from_fn(16, 16, |x, _| Rgb([(x * 16) as u8, 0, 0]))
+            .save(tmp.path().join("a.png"))
+            .unwrap();
+        std::fs::write(tmp.path().join(FLIGHT_POSES), poses_csv).unwrap();
+        tmp
+    }
+
+    #[test]
+    fn a_flight_serves_its_images_at_its_poses_resampled_to_the_camera() {
+        let tmp = folder("image,x,y,z\na.png,30,40,10\n");
+        let mut flight = ReplayedFlight::open(tmp.path(), camera(), None).unwrap();
+        assert_eq!(flight.poses(), vec![Pose::new(30.0, 40.0, 10.0)]);
+        let capture = flight.capture(&Pose::new(30.0, 40.0, 10.0)).unwrap();
+        assert_eq!(capture.image.dimensions(), (8, 8));
+        // The source's left-to-right ramp survives the resampling.
+        let red: Vec<u8> = (0..8).map(|x| capture.image.get_pixel(x, 0).0[0]).collect();
+        assert!(red.windows(2).all(|w| w[0] < w[1]), "{red:?}");
+        assert!(
+            flight
+                .label(&Pose::new(30.0, 40.0, 10.0))
+                .unwrap()
+                .is_none()
+        );
+        let elsewhere = flight.capture(&Pose::new(31.0, 40.0, 10.0)).unwrap_err();
+        assert!(
+            elsewhere.to_string().contains("no image taken at"),
+            "{elsewhere}"
+        );
+
+        let geo = GeoReference {
+            origin: [50.7, 7.1, 60.0],
+            heading_deg: 0.0,
+        };
+        let [lat, lon, alt] = geo.to_wgs84(&Pose::new(30.0, 40.0, 10.0));
+        let tmp = folder(&format!("image,lat,lon,alt\na.png,{lat},{lon},{alt}\n"));
+        let flight = ReplayedFlight::open(tmp.path(), camera(), Some(&geo)).unwrap();
+        assert!(flight.poses()[0].distance(&Pose::new(30.0, 40.0, 10.0)) < 1e-6);
+    }
+
+    #[test]
+    fn bad_pose_tables_are_named() {
+        let cases = [
+            ("image,east,north\na.png,1,2\n", "expected `image,x,y,z`"),
+            ("image,x,y,z\na.png,1,two,3\n", "line 2: column y"),
+            ("image,x,y,z\nb.png,1,2,3\n", "b.png"),
+            ("image,x,y,z\n", "lists no image"),
+            ("image,lat,lon,alt\na.png,50,7,60\n", "need the run's `geo`"),
+        ];
+        for (table, needle) in cases {
+            let tmp = folder(table);
+            let err = ReplayedFlight::open(tmp.path(), camera(), None)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(needle), "{table:?}: {err}");
+        }
+    }
+}
