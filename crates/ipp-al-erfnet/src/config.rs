@@ -455,21 +455,19 @@ impl ExperimentConfig {
         if let Some(geo) = &self.geo {
             geo.validate().within("geo")?;
         }
-        if self.flights.source == FlightSource::Replay {
-            if self.geo.is_none() {
-                return Err(ConfigError::new(
-                    "flights.source",
-                    "replay",
-                    "a real flight needs `geo` (where the world lies) to write the plans a UAV flies",
-                ));
-            }
-            if self.annotations.annotator == Annotator::Oracle {
-                return Err(ConfigError::new(
-                    "annotations.annotator",
-                    "oracle",
-                    "a real flight has no oracle: set `annotations.annotator: person`",
-                ));
-            }
+        if self.flights.source.is_real() && self.annotations.annotator == Annotator::Oracle {
+            return Err(ConfigError::new(
+                "annotations.annotator",
+                "oracle",
+                "a real flight has no oracle: set `annotations.annotator: person`",
+            ));
+        }
+        if self.flights.source == FlightSource::Replay && self.geo.is_none() {
+            return Err(ConfigError::new(
+                "flights.source",
+                "replay",
+                "a real flight needs `geo` (where the world lies) to write the plans a UAV flies",
+            ));
         }
 
         let extent = self.world_extent();

@@ -372,7 +372,7 @@ pub fn run(
                 export_maps(&maps, &out, cfg.palette, "_prior")?;
             }
             let flight = match cfg.flights.source {
-                FlightSource::Simulator => None,
+                FlightSource::Simulator | FlightSource::Online => None,
                 FlightSource::Replay => {
                     Some(real_flight(cfg, dir, &spec, planner.as_mut(), &maps)?)
                 }

@@ -5,6 +5,8 @@
 //! user flies it, puts the images and their `poses.csv` into
 //! `missions/mission_NN/flight/` ([`ipp_world::ReplayedFlight`]), and `ipp run --resume`
 //! maps that flight in its order. The planners then plan the next mission on its map.
+//! With a vehicle in the loop (`online`) the planner's poses and the vehicle's images
+//! are exchanged as JSON lines while the mission flies.
 
 use crate::flight_plan::write_flight_plans_named;
 use crate::{AlError, RunDir};
@@ -25,6 +27,17 @@ pub enum FlightSource {
     Simulator,
     /// A real flight: its images and poses are read from the mission's `flight/` folder.
     Replay,
+    /// A vehicle in the loop: each next pose goes out, each image comes back, one JSON
+    /// line each ([`ipp_world::OnlineVehicle`]), so adaptive planners fly closed loop.
+    Online,
+}
+
+impl FlightSource {
+    /// Whether the images come from a real camera, which has no oracle to label them.
+    #[must_use]
+    pub fn is_real(self) -> bool {
+        self != Self::Simulator
+    }
 }
 
 /// The `flights` section of the configuration.

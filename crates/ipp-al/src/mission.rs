@@ -373,6 +373,7 @@ pub fn fly(
             spec.mission
         )));
     }
+    sensor.mission_over()?;
     Ok(())
 }
 

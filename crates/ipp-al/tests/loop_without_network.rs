@@ -552,6 +552,107 @@ fn real_flights_replayed_and_labelled_by_hand_end_as_the_simulated_run() {
     }
 }
 
+/// Runs (or resumes) the run in `root` with a scripted vehicle in the loop: a thread that
+/// answers every `next` line with the image the simulated camera takes there, saved to
+/// `images`, and its pose. Returns the run's result and the vehicle's `done` count.
+fn run_with_a_vehicle(
+    setup: &Setup,
+    root: &Path,
+    mode: OpenMode,
+    config: &str,
+    images: &Path,
+) -> (Result<RunState, AlError>, usize) {
+    use std::io::{BufRead, BufReader, Write};
+    let (from_vehicle, to_loop) = std::io::pipe().unwrap();
+    let (from_loop, to_vehicle) = std::io::pipe().unwrap();
+    let mut camera = setup.sensor(None);
+    let images = images.to_path_buf();
+    let vehicle = std::thread::spawn(move || {
+        let mut to_loop = to_loop;
+        let mut done = 0;
+        for (i, line) in BufReader::new(from_loop).lines().enumerate() {
+            let message: serde_json::Value = serde_json::from_str(&line.unwrap()).unwrap();
+            if message["done"] == true {
+                done += 1;
+                continue;
+            }
+            let at = |k: &str| message["next"][k].as_f64().unwrap();
+            let pose = Pose::new(at("x"), at("y"), at("z"));
+            let path = images.join(format!("{}-{i}.png", done));
+            camera.capture(&pose).unwrap().image.save(&path).unwrap();
+            let taken = serde_json::json!({"image": path, "x": pose.x, "y": pose.y, "z": pose.z, "time": i});
+            writeln!(to_loop, "{taken}").unwrap();
+        }
+        done
+    });
+    let geo = setup.cfg.geo;
+    let mut online = ipp_world::OnlineVehicle::new(
+        BufReader::new(from_vehicle),
+        to_vehicle,
+        Camera::new(&setup.cfg.simulator.sensor).unwrap(),
+        geo,
+    );
+    let dir = RunDir::open(root, mode).unwrap();
+    let result = experiment::run(
+        &setup.loop_config(config),
+        &dir,
+        mode,
+        &mut online,
+        &mut RecordingLearner::default(),
+        &Progress::new(true),
+        &AtomicBool::new(false),
+    );
+    drop(online);
+    (result, vehicle.join().unwrap())
+}
+
+#[test]
+fn an_adaptive_planner_flies_closed_loop_with_a_vehicle_in_the_loop() {
+    let oracle_setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let simulated = oracle_setup
+        .run(
+            &tmp.path().join("simulated"),
+            OpenMode::New,
+            CONFIG,
+            &mut oracle_setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+    let config = format!(
+        "{CONFIG}flights:\n  source: online\nannotations:\n  annotator: person\n  format: cvat\n"
+    );
+    let setup = setup_with(&config);
+    let root = tmp.path().join("online");
+    let images = tmp.path().join("vehicle");
+    std::fs::create_dir_all(&images).unwrap();
+    for mission in 0..2 {
+        let mode = if mission == 0 {
+            OpenMode::New
+        } else {
+            OpenMode::Resume
+        };
+        let (result, done) = run_with_a_vehicle(&setup, &root, mode, &config, &images);
+        assert!(
+            matches!(result, Err(AlError::AwaitingLabels { .. })),
+            "{result:?}"
+        );
+        assert_eq!(done, 1, "the vehicle is told the mission is over");
+        let flown = RunState::load(&root.join("state.json")).unwrap();
+        assert_eq!(
+            flown.missions[mission].steps,
+            simulated.missions[mission].steps
+        );
+        label_like_cvat(&setup, &root, mission, 0);
+    }
+    let (result, done) = run_with_a_vehicle(&setup, &root, OpenMode::Resume, &config, &images);
+    let online = result.unwrap();
+    assert_eq!(done, 0, "nothing left to fly");
+    for (m, (a, b)) in online.missions.iter().zip(&simulated.missions).enumerate() {
+        assert_eq!(a.result, b.result, "mission {m}");
+    }
+}
+
 #[test]
 fn a_person_labels_each_mission_and_the_run_ends_as_the_oracles_did() {
     let oracle_setup = setup();

@@ -2,12 +2,14 @@
 
 use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
+use ipp_al::FlightSource;
 use ipp_al::compare::CompareOptions;
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{AlError, OpenMode, Progress, RunDir, RunState, results_table};
 use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
-use ipp_world::SimulatedCamera;
+use ipp_core::Sensor;
+use ipp_world::{OnlineVehicle, SimulatedCamera};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -155,7 +157,19 @@ pub(crate) fn run_one(
     progress: &Progress,
     stop: &AtomicBool,
 ) -> Result<RunState> {
-    let mut sensor = SimulatedCamera::new(prepared.world.clone(), &cfg.simulator.sensor)?;
+    // A vehicle in the loop talks on standard input and output (see ipp_world's
+    // OnlineVehicle); every other source starts from the simulated camera.
+    let mut simulated;
+    let mut online;
+    let sensor: &mut dyn Sensor = if cfg.flights.source == FlightSource::Online {
+        let camera = ipp_core::Camera::new(&cfg.simulator.sensor)?;
+        let stdin = std::io::stdin().lock();
+        online = OnlineVehicle::new(stdin, std::io::stdout(), camera, cfg.geo);
+        &mut online
+    } else {
+        simulated = SimulatedCamera::new(prepared.world.clone(), &cfg.simulator.sensor)?;
+        &mut simulated
+    };
     // The journaled configuration keeps `training.progress`: a resume with or without
     // `--quiet` is the same run.
     let mut learner = ErfnetLearner::new(
@@ -173,7 +187,7 @@ pub(crate) fn run_one(
         &cfg.loop_config(&yaml, prepared.world.palette()),
         dir,
         mode,
-        &mut sensor,
+        sensor,
         &mut learner,
         progress,
         stop,
@@ -248,7 +262,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     warn_prepared(&prepared);
     let stop = stop_on_sigterm()?;
     let state = run_one(&cfg, &dir, mode, &prepared, &progress, &stop)?;
-    if !args.runner.quiet {
+    // Online, standard output carries the protocol only.
+    if !args.runner.quiet && cfg.flights.source != FlightSource::Online {
         println!("\n{}", results_table(&state));
         println!(
             "run folder: {} (summary.md, learning_curve.png, metrics.csv); {:.0} s",

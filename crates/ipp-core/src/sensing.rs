@@ -37,6 +37,12 @@ pub trait Sensor {
 
     /// Ground-truth class indices for the capture at `pose`, at image resolution.
     fn label(&mut self, pose: &Pose) -> Result<Option<GrayImage>, SensorError>;
+
+    /// The mission's route has ended: a vehicle in the loop is told so (nothing to do
+    /// for a simulated or replayed camera).
+    fn mission_over(&mut self) -> Result<(), SensorError> {
+        Ok(())
+    }
 }
 
 /// Failure of a segmenter (framework or shape errors), boxed to keep this trait

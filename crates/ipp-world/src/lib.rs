@@ -149,6 +149,7 @@ mod generic;
 mod image_io;
 mod load;
 mod merge;
+mod online;
 mod potsdam;
 mod replay;
 mod rit18;
@@ -166,6 +167,7 @@ pub use dataset::{
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
 pub use merge::{SourceLabel, Unmerged};
+pub use online::{ONLINE_POSE_TOLERANCE_M, OnlineVehicle};
 pub use replay::{FLIGHT_POSES, FlightImage, ReplayedFlight};
 pub use rit18::{rit18_class_merge, rit18_palette};
 pub use synth::{generate_world, write_preview};
