@@ -5,6 +5,7 @@
 use crate::OffPalette;
 use image::{GrayImage, Luma, RgbImage};
 use std::collections::HashMap;
+use std::fmt;
 use std::hash::Hash;
 
 /// Label colours and the class each stands for, out of `classes` classes.
@@ -60,23 +61,18 @@ impl ColourTable {
     /// row become class 0 (ignore) and are counted in the returned [`OffPalette`].
     #[must_use]
     pub fn decode(&self, labels: &RgbImage) -> (GrayImage, OffPalette) {
-        let (out, unknown) = remap_labels(
+        remap_labels(
             labels.width(),
             labels.height(),
             labels.pixels().map(|p| p.0),
             |c| self.lookup.get(&c).copied(),
-        );
-        let off = OffPalette {
-            pixels: unknown.pixels,
-            total: unknown.total,
-            examples: unknown.examples,
-        };
-        (out, off)
+        )
     }
 }
 
 /// What [`remap_labels`] did not know: how many pixels, of how many, and the most
-/// frequent of their source labels.
+/// frequent of their source labels. The colours outside a palette are one
+/// ([`OffPalette`]), the labels in no row of a merge table another.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct UnknownLabels<K> {
     /// Pixels whose source label `class_of` did not know (now class 0).
@@ -85,6 +81,55 @@ pub struct UnknownLabels<K> {
     pub total: u64,
     /// Up to five `(label, count)` pairs, most frequent first (ties by label).
     pub examples: Vec<(K, u64)>,
+}
+
+impl<K> UnknownLabels<K> {
+    /// Share of unknown pixels, in `[0, 1]`.
+    #[must_use]
+    pub fn fraction(&self) -> f64 {
+        if self.total == 0 {
+            0.0
+        } else {
+            self.pixels as f64 / self.total as f64
+        }
+    }
+
+    /// The same counts with each example label turned by `f`.
+    #[must_use]
+    pub fn map<L>(self, f: impl Fn(K) -> L) -> UnknownLabels<L> {
+        UnknownLabels {
+            pixels: self.pixels,
+            total: self.total,
+            examples: self.examples.into_iter().map(|(k, n)| (f(k), n)).collect(),
+        }
+    }
+
+    /// `N of M label pixels (p %) {what} (most frequent: ...)`, each example written by
+    /// `label`.
+    #[must_use]
+    pub fn describe(&self, what: &str, label: impl Fn(&K) -> String) -> String {
+        let mut text = format!(
+            "{} of {} label pixels ({:.2} %) {what}",
+            self.pixels,
+            self.total,
+            100.0 * self.fraction()
+        );
+        if !self.examples.is_empty() {
+            text.push_str(" (most frequent:");
+            for (k, n) in &self.examples {
+                text.push_str(&format!(" {} x{n}", label(k)));
+            }
+            text.push(')');
+        }
+        text
+    }
+}
+
+impl fmt::Display for OffPalette {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let colour = |[r, g, b]: &[u8; 3]| format!("({r},{g},{b})");
+        f.write_str(&self.describe("have a colour not in the palette", colour))
+    }
 }
 
 /// Maps every source label of a `width` x `height` label image (row-major `source`)

@@ -1,7 +1,6 @@
-use crate::ColourTable;
+use crate::{ColourTable, UnknownLabels};
 use image::{GrayImage, Rgb, RgbImage};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
 /// One semantic class: its name and the colour that encodes it in label images.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -23,47 +22,7 @@ pub struct Palette {
 /// What [`Palette::decode`] found outside the palette: real label images that were
 /// resampled, compressed or hand-edited carry a few such colours, which decode to
 /// class 0 (ignore, as the reference does); the caller decides how many are too many.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct OffPalette {
-    /// Pixels whose colour is in no palette entry.
-    pub pixels: u64,
-    /// All pixels of the image.
-    pub total: u64,
-    /// Up to five `(colour, count)` pairs, most frequent first.
-    pub examples: Vec<([u8; 3], u64)>,
-}
-
-impl OffPalette {
-    /// Share of off-palette pixels, in `[0, 1]`.
-    #[must_use]
-    pub fn fraction(&self) -> f64 {
-        if self.total == 0 {
-            0.0
-        } else {
-            self.pixels as f64 / self.total as f64
-        }
-    }
-}
-
-impl fmt::Display for OffPalette {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} of {} label pixels ({:.2} %) have a colour not in the palette",
-            self.pixels,
-            self.total,
-            100.0 * self.fraction()
-        )?;
-        if !self.examples.is_empty() {
-            write!(f, " (most frequent:")?;
-            for (c, n) in &self.examples {
-                write!(f, " ({},{},{}) x{n}", c[0], c[1], c[2])?;
-            }
-            write!(f, ")")?;
-        }
-        Ok(())
-    }
-}
+pub type OffPalette = UnknownLabels<[u8; 3]>;
 
 /// A class index past the end of the palette: an encoder must never guess a colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

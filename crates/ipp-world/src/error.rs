@@ -78,13 +78,19 @@ pub enum WorldError {
         count.saturating_sub(1)
     )]
     BandOutOfRange {
+        /// The orthomosaic.
         path: PathBuf,
+        /// The 0-based band asked for.
         band: usize,
+        /// Bands the image has.
         count: usize,
     },
+    /// A label image under `simulator.generic.class_merge` with a larger share of
+    /// labels in no merge row than `simulator.max_off_palette_fraction`.
     #[error(
-        "label image {}: {found}, more than the {:.2} % that `simulator.max_off_palette_fraction` = {limit} allows (those pixels count as class 0, ignore)",
+        "label image {}: {}, more than the {:.2} % that `simulator.max_off_palette_fraction` = {limit} allows (those pixels count as class 0, ignore)",
         path.display(),
+        found.describe("have a label in no row of `simulator.generic.class_merge`", ToString::to_string),
         100.0 * limit
     )]
     Unmerged {

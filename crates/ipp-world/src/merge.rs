@@ -27,47 +27,7 @@ impl fmt::Display for SourceLabel {
 
 /// The label pixels that no row of a merge table covers: they become class 0 (ignore),
 /// as off-palette colours do, and the caller decides how many are too many.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct Unmerged {
-    /// Pixels whose label is in no row.
-    pub pixels: u64,
-    /// All pixels of the image.
-    pub total: u64,
-    /// Up to five `(label, count)` pairs, most frequent first.
-    pub examples: Vec<(SourceLabel, u64)>,
-}
-
-impl Unmerged {
-    /// Share of unmerged pixels, in `[0, 1]`.
-    #[must_use]
-    pub fn fraction(&self) -> f64 {
-        if self.total == 0 {
-            0.0
-        } else {
-            self.pixels as f64 / self.total as f64
-        }
-    }
-}
-
-impl fmt::Display for Unmerged {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} of {} label pixels ({:.2} %) have a label in no row of `simulator.generic.class_merge`",
-            self.pixels,
-            self.total,
-            100.0 * self.fraction()
-        )?;
-        if !self.examples.is_empty() {
-            write!(f, " (most frequent:")?;
-            for (label, n) in &self.examples {
-                write!(f, " {label} x{n}")?;
-            }
-            write!(f, ")")?;
-        }
-        Ok(())
-    }
-}
+pub type Unmerged = UnknownLabels<SourceLabel>;
 
 /// A checked merge table: each source label maps to exactly one class of the palette.
 #[derive(Debug, Clone)]
@@ -210,14 +170,5 @@ fn unmerged<K>(
     (labels, unknown): (GrayImage, UnknownLabels<K>),
     label: impl Fn(K) -> SourceLabel,
 ) -> (GrayImage, Unmerged) {
-    let found = Unmerged {
-        pixels: unknown.pixels,
-        total: unknown.total,
-        examples: unknown
-            .examples
-            .into_iter()
-            .map(|(k, n)| (label(k), n))
-            .collect(),
-    };
-    (labels, found)
+    (labels, unknown.map(label))
 }

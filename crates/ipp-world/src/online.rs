@@ -13,9 +13,9 @@
 //! (the vehicle's reported pose is checked against it), so a resumed mission replans
 //! exactly as the first time.
 
+use crate::replay::resampled_capture;
 use crate::{Result, WorldError};
 use image::GrayImage;
-use image::imageops::FilterType;
 use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
 use serde::Deserialize;
 use std::io::{BufRead, Write};
@@ -125,20 +125,7 @@ impl<R: BufRead, W: Write> OnlineVehicle<R, W> {
             path: taken.image.clone(),
             cause,
         })?;
-        let [w, h] = self
-            .camera
-            .resolution()
-            .map(|n| u32::try_from(n).unwrap_or(u32::MAX));
-        let footprint = self.camera.footprint(pose);
-        Ok(Capture {
-            pose: *pose,
-            gsd: [
-                footprint.width() / f64::from(w),
-                footprint.height() / f64::from(h),
-            ],
-            footprint,
-            image: image.resize_exact(w, h, FilterType::Triangle).into_rgb8(),
-        })
+        Ok(resampled_capture(&self.camera, pose, &image))
     }
 }
 

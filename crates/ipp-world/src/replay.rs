@@ -10,7 +10,7 @@
 
 use crate::{Result, WorldError};
 use image::imageops::FilterType;
-use image::{GrayImage, RgbImage};
+use image::{DynamicImage, GrayImage};
 use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
 use std::path::{Path, PathBuf};
 
@@ -126,6 +126,25 @@ impl ReplayedFlight {
     }
 }
 
+/// A real camera's `image` taken at `pose` as the capture of `camera`: resampled to the
+/// camera's resolution, so that it covers the pose's footprint at the camera's ground
+/// resolution (the real camera's field of view must be the configured one).
+pub(crate) fn resampled_capture(camera: &Camera, pose: &Pose, image: &DynamicImage) -> Capture {
+    let [w, h] = camera
+        .resolution()
+        .map(|n| u32::try_from(n).unwrap_or(u32::MAX));
+    let footprint = camera.footprint(pose);
+    Capture {
+        pose: *pose,
+        gsd: [
+            footprint.width() / f64::from(w),
+            footprint.height() / f64::from(h),
+        ],
+        footprint,
+        image: image.resize_exact(w, h, FilterType::Triangle).into_rgb8(),
+    }
+}
+
 impl Sensor for ReplayedFlight {
     /// The flight's image taken at `pose` (a pose of [`Self::poses`]), resampled to the
     /// camera's resolution.
@@ -146,21 +165,7 @@ impl Sensor for ReplayedFlight {
         let image = image::open(&taken.path).map_err(|e| {
             SensorError::Device(format!("flight image {}: {e}", taken.path.display()).into())
         })?;
-        let [w, h] = self
-            .camera
-            .resolution()
-            .map(|n| u32::try_from(n).unwrap_or(u32::MAX));
-        let image: RgbImage = image.resize_exact(w, h, FilterType::Triangle).into_rgb8();
-        let footprint = self.camera.footprint(pose);
-        Ok(Capture {
-            pose: *pose,
-            gsd: [
-                footprint.width() / f64::from(w),
-                footprint.height() / f64::from(h),
-            ],
-            footprint,
-            image,
-        })
+        Ok(resampled_capture(&self.camera, pose, &image))
     }
 
     /// No oracle flies along on a real flight.
@@ -172,7 +177,7 @@ impl Sensor for ReplayedFlight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use image::Rgb;
+    use image::{Rgb, RgbImage};
     use ipp_core::CameraConfig;
 
     fn camera() -> Camera {
