@@ -42,12 +42,16 @@ pub enum AlError {
     /// A mission waits for its real flight: its plan is written, its images and poses
     /// are not there yet (`flights.source: replay`).
     #[error(
-        "mission {mission}: fly the plan {plan}, put the images and their poses.csv into {flight} and continue with `ipp run --resume {run}`"
+        "mission {mission}: fly the plan {plan}, put the images (with a poses.csv, or JPEGs with GPS tags) into {flight} and continue with `ipp run --resume {run}`"
     )]
     AwaitingFlight {
+        /// The mission, from 0.
         mission: usize,
+        /// The `.plan` file written for it.
         plan: PathBuf,
+        /// Its `flight/` folder, where the images and `poses.csv` go.
         flight: PathBuf,
+        /// The run folder to resume.
         run: PathBuf,
     },
     /// A person's label of a mission's image that cannot be used.

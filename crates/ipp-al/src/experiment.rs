@@ -23,7 +23,7 @@ use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, GeoReference, Palette, Rect, Sensor};
 use ipp_map::{MapFiles, MapperConfig, TerrainMap};
 use ipp_plan::{Objective, Planner, PlannerConfig, build_planner};
-use ipp_world::{FLIGHT_POSES, ReplayedFlight, SimulatorConfig};
+use ipp_world::{ReplayedFlight, SimulatorConfig, has_flight};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -467,7 +467,7 @@ fn real_flight(
     maps: &MissionMaps,
 ) -> Result<ReplayedFlight, AlError> {
     let folder = flights::flight_dir(dir, spec.mission);
-    if folder.join(FLIGHT_POSES).is_file() {
+    if has_flight(&folder) {
         return ReplayedFlight::open(&folder, spec.camera.clone(), cfg.geo)
             .map_err(|e| AlError::World(Box::new(e)));
     }

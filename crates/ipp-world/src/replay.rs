@@ -3,7 +3,8 @@
 //! the simulator's. The folder holds the images and `poses.csv`, one row per image in
 //! flight order, with the header `image,x,y,z` (world frame, metres) or
 //! `image,lat,lon,alt` (WGS-84 degrees and ellipsoidal metres, turned into the world
-//! frame by the run's [`GeoReference`]). Each image is resampled to the camera's
+//! frame by the run's [`GeoReference`]); without `poses.csv` the JPEG images' EXIF GPS
+//! tags (latitude, longitude, altitude) give the poses, the images in file-name order. Each image is resampled to the camera's
 //! resolution, so that, taken from its pose with the camera's field of view, it covers
 //! the pose's footprint at the world's ground resolution. A replayed flight has no
 //! oracle: its labels come from a person.
@@ -41,9 +42,11 @@ impl ReplayedFlight {
     pub fn open(folder: &Path, camera: Camera, geo: Option<&GeoReference>) -> Result<Self> {
         let table = folder.join(FLIGHT_POSES);
         if !table.is_file() {
-            return Err(WorldError::MissingFile {
-                what: "flight pose table",
-                path: table,
+            let images = exif_flight(folder, geo)?;
+            return Ok(Self {
+                folder: folder.to_path_buf(),
+                images,
+                camera,
             });
         }
         let bad = |reason: String| WorldError::Flight {
@@ -123,6 +126,107 @@ impl ReplayedFlight {
     #[must_use]
     pub fn poses(&self) -> Vec<Pose> {
         self.images.iter().map(|i| i.pose).collect()
+    }
+}
+
+/// Whether `folder` holds a flight: its `poses.csv`, or JPEG images to read EXIF GPS from.
+#[must_use]
+pub fn has_flight(folder: &Path) -> bool {
+    folder.join(FLIGHT_POSES).is_file() || jpegs(folder).is_ok_and(|j| !j.is_empty())
+}
+
+/// The JPEG files of `folder`, in file-name order.
+fn jpegs(folder: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(folder).map_err(WorldError::io(folder))? {
+        let path = entry.map_err(WorldError::io(folder))?.path();
+        let jpeg = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg"));
+        if jpeg {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// A flight without `poses.csv`: each JPEG of `folder` at the position of its EXIF GPS
+/// tags, placed in the world by `geo`.
+fn exif_flight(folder: &Path, geo: Option<&GeoReference>) -> Result<Vec<FlightImage>> {
+    let table = folder.join(FLIGHT_POSES);
+    let files = jpegs(folder)?;
+    if files.is_empty() {
+        return Err(WorldError::MissingFile {
+            what: "flight pose table (and no JPEG images with GPS tags)",
+            path: table,
+        });
+    }
+    let geo = geo.ok_or_else(|| WorldError::Flight {
+        path: folder.to_path_buf(),
+        reason: "GPS positions of the images need the run's `geo` to place them in the world"
+            .into(),
+    })?;
+    files
+        .into_iter()
+        .map(|path| {
+            let [lat, lon, alt] = gps_position(&path)?;
+            Ok(FlightImage {
+                pose: geo.to_world(lat, lon, alt),
+                path,
+            })
+        })
+        .collect()
+}
+
+/// Latitude and longitude (degrees, signed by their references) and altitude (metres,
+/// negative below sea level) of a JPEG's EXIF GPS tags.
+fn gps_position(path: &Path) -> Result<[f64; 3]> {
+    use exif::{In, Tag, Value};
+    let bad = |reason: String| WorldError::Flight {
+        path: path.to_owned(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(WorldError::io(path))?;
+    let exif = exif::Reader::new()
+        .read_from_container(&mut std::io::BufReader::new(file))
+        .map_err(|e| bad(format!("no EXIF GPS position ({e})")))?;
+    let field = |tag: Tag| {
+        exif.get_field(tag, In::PRIMARY)
+            .map(|f| &f.value)
+            .ok_or_else(|| bad(format!("no EXIF tag {tag}")))
+    };
+    let rationals = |tag: Tag| match field(tag)? {
+        Value::Rational(v) => Ok(v.iter().map(exif::Rational::to_f64).collect::<Vec<_>>()),
+        _ => Err(bad(format!("EXIF tag {tag} is not a rational"))),
+    };
+    let reference = |tag: Tag| match field(tag)? {
+        Value::Ascii(v) => Ok(v.first().and_then(|s| s.first()).copied().unwrap_or(b' ')),
+        _ => Err(bad(format!("EXIF tag {tag} is not text"))),
+    };
+    let degrees = |value: Tag, sign: Tag, negative: u8| -> Result<f64> {
+        let [d, m, s] = rationals(value)?[..] else {
+            return Err(bad(format!(
+                "EXIF tag {value} is not degrees, minutes, seconds"
+            )));
+        };
+        let magnitude = d + m / 60.0 + s / 3600.0;
+        Ok(if reference(sign)? == negative {
+            -magnitude
+        } else {
+            magnitude
+        })
+    };
+    let lat = degrees(Tag::GPSLatitude, Tag::GPSLatitudeRef, b'S')?;
+    let lon = degrees(Tag::GPSLongitude, Tag::GPSLongitudeRef, b'W')?;
+    let alt = rationals(Tag::GPSAltitude)?.first().copied().unwrap_or(0.0);
+    let below = matches!(field(Tag::GPSAltitudeRef), Ok(Value::Byte(v)) if v.first() == Some(&1));
+    let position = [lat, lon, if below { -alt } else { alt }];
+    if position.iter().all(|v| v.is_finite()) {
+        Ok(position)
+    } else {
+        Err(bad(format!("EXIF GPS position {position:?} is not finite")))
     }
 }
 
@@ -227,6 +331,95 @@ mod tests {
         let tmp = folder(&format!("image,lat,lon,alt\na.png,{lat},{lon},{alt}\n"));
         let flight = ReplayedFlight::open(tmp.path(), camera(), Some(&geo)).unwrap();
         assert!(flight.poses()[0].distance(&Pose::new(30.0, 40.0, 10.0)) < 1e-6);
+    }
+
+    /// Writes `rgb` as a JPEG whose EXIF GPS tags hold `lat, lon, alt` (as degrees,
+    /// minutes and seconds, as cameras write them).
+    fn jpeg_with_gps(path: &Path, rgb: &RgbImage, [lat, lon, alt]: [f64; 3]) {
+        use exif::experimental::Writer;
+        use exif::{Field, In, Rational, Tag, Value};
+        let dms = |v: f64| {
+            let v = v.abs();
+            let (d, m) = (v.trunc(), (v.fract() * 60.0).trunc());
+            let s = ((v * 3600.0) - d * 3600.0 - m * 60.0) * 1e6;
+            Value::Rational(vec![
+                Rational::from((d as u32, 1)),
+                Rational::from((m as u32, 1)),
+                Rational::from((s.round() as u32, 1_000_000)),
+            ])
+        };
+        let text = |s: &str| Value::Ascii(vec![s.as_bytes().to_vec()]);
+        let fields = [
+            (Tag::GPSLatitudeRef, text(if lat < 0.0 { "S" } else { "N" })),
+            (Tag::GPSLatitude, dms(lat)),
+            (
+                Tag::GPSLongitudeRef,
+                text(if lon < 0.0 { "W" } else { "E" }),
+            ),
+            (Tag::GPSLongitude, dms(lon)),
+            (Tag::GPSAltitudeRef, Value::Byte(vec![0])),
+            (
+                Tag::GPSAltitude,
+                Value::Rational(vec![Rational::from(((alt * 1000.0) as u32, 1000))]),
+            ),
+        ]
+        .map(|(tag, value)| Field {
+            tag,
+            ifd_num: In::PRIMARY,
+            value,
+        });
+        let mut writer = Writer::new();
+        for f in &fields {
+            writer.push_field(f);
+        }
+        let mut tiff = std::io::Cursor::new(Vec::new());
+        writer.write(&mut tiff, false).unwrap();
+        let mut jpeg = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
+            .encode_image(rgb)
+            .unwrap();
+        // SOI, then the APP1 segment with the EXIF data, then the rest of the JPEG.
+        let payload = [b"Exif\0\0".as_slice(), tiff.get_ref()].concat();
+        let length = u16::try_from(payload.len() + 2).unwrap().to_be_bytes();
+        let file = [&jpeg[..2], &[0xFF, 0xE1], &length, &payload, &jpeg[2..]].concat();
+        std::fs::write(path, file).unwrap();
+    }
+
+    #[test]
+    fn jpegs_with_gps_tags_need_no_pose_table() {
+        let geo = GeoReference {
+            origin: [-33.9, 151.2, 12.0],
+            heading_deg: 0.0,
+        };
+        let tmp = tempfile::tempdir().unwrap();
+        let poses = [Pose::new(30.0, 40.0, 10.0), Pose::new(60.0, 40.0, 10.0)];
+        for (i, pose) in poses.iter().enumerate() {
+            let rgb = RgbImage::from_pixel(16, 16, Rgb([100, 50, 25]));
+            jpeg_with_gps(
+                &tmp.path().join(format!("DJI_{i:04}.JPG")),
+                &rgb,
+                geo.to_wgs84(pose),
+            );
+        }
+        assert!(has_flight(tmp.path()));
+        let mut flight = ReplayedFlight::open(tmp.path(), camera(), Some(&geo)).unwrap();
+        for (read, pose) in flight.poses().iter().zip(&poses) {
+            // Seconds to the microsecond and altitude to the millimetre: about 3 cm.
+            assert!(read.distance(pose) < 0.05, "{read} against {pose}");
+        }
+        let at = flight.poses()[1];
+        assert_eq!(flight.capture(&at).unwrap().image.dimensions(), (8, 8));
+        let without = ReplayedFlight::open(tmp.path(), camera(), None).unwrap_err();
+        assert!(
+            without.to_string().contains("need the run's `geo`"),
+            "{without}"
+        );
+        // A JPEG without GPS tags is named.
+        image::RgbImage::new(4, 4)
+            .save(tmp.path().join("DJI_0002.jpg"))
+            .unwrap();
+        let untagged = ReplayedFlight::open(tmp.path(), camera(), Some(&geo)).unwrap_err();
+        assert!(untagged.to_string().contains("DJI_0002.jpg"), "{untagged}");
     }
 
     #[test]
