@@ -45,6 +45,9 @@ const DERIVED_KEYS: [(&str, &str, &str); 2] = [
     ),
 ];
 
+/// One experiment, as its YAML file describes it: every section of a run, each key
+/// defaulting to the paper-scale value (or the `extends` base's). Read it with
+/// [`ExperimentConfig::from_file`], which validates it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentConfig {
@@ -57,7 +60,9 @@ pub struct ExperimentConfig {
     pub cache_dir: PathBuf,
     /// The mission world and the camera.
     pub simulator: SimulatorConfig,
+    /// The terrain map each mission fuses its predictions into.
     pub mapper: MapperConfig,
+    /// The planner, the missions' count, budget and altitude, and the UAV's limits.
     pub planner: PlannerConfig,
     /// The loop's own choices: from which weights each retraining starts.
     pub active_learning: ActiveLearningConfig,
@@ -76,6 +81,7 @@ pub struct ExperimentConfig {
     pub training: TrainingConfig,
     /// Where the validation and test sets come from.
     pub evaluation: EvaluationConfig,
+    /// How the starting network is trained when `network.path_to_checkpoint` is unset.
     pub pretraining: PretrainingConfig,
 }
 
@@ -86,6 +92,7 @@ pub struct ExperimentConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvaluationConfig {
+    /// The held-out world (default: synthetic town 101 of the `potsdam` style).
     pub simulator: SimulatorConfig,
     /// Its `training_set` count is normally 0: the missions collect the training set.
     pub dataset: DatasetConfig,
@@ -97,8 +104,12 @@ pub struct EvaluationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PretrainingConfig {
+    /// The source world (default: synthetic town 7 of the `source` style).
     pub simulator: SimulatorConfig,
+    /// Its training and validation images (default 4000 and 1000, no test images).
     pub dataset: DatasetConfig,
+    /// The schedule of the from-scratch training, seed included (the network studies
+    /// train with it too, under seeds of their own).
     pub training: TrainingConfig,
 }
 

@@ -71,6 +71,8 @@ impl fmt::Display for Layout {
 pub struct Dropped {
     /// Dotted key path in the reference file, e.g. `planner.foo`.
     pub key: String,
+    /// Why: what makes it meaningless here, or what has no counterpart (with the
+    /// value when that is what cannot be mapped).
     pub why: String,
 }
 
@@ -83,15 +85,24 @@ impl fmt::Display for Dropped {
 /// What became of the bayesian_erfnet network YAML named by `network.path_to_config`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum NetworkFile {
-    /// Read; `taken` lists `their key -> our key` for every key it held.
-    Read { path: PathBuf, taken: Vec<String> },
+    /// Read; its model and training keys were carried over.
+    Read {
+        /// The network YAML (a relative path joined to the import's base folder).
+        path: PathBuf,
+        /// `their key -> our key` (e.g. `train.lr -> training.lr`) for every key taken.
+        taken: Vec<String>,
+    },
     /// Named but not there: the network and training keys keep their defaults.
-    Missing { path: PathBuf },
+    Missing {
+        /// The path looked for.
+        path: PathBuf,
+    },
 }
 
 /// A converted configuration and the account of the keys that were not carried over.
 #[derive(Debug, Clone)]
 pub struct Imported {
+    /// Which reference wrote the input.
     pub layout: Layout,
     /// The configuration the output parses to (validated).
     pub config: ExperimentConfig,
@@ -109,18 +120,39 @@ pub struct Imported {
 /// Why an import failed; nothing is written then.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
+    /// The reference configuration cannot be read.
     #[error("{}: {cause}", path.display())]
     Io {
+        /// The input file.
         path: PathBuf,
+        /// The operating system's error.
         cause: std::io::Error,
     },
+    /// The input does not parse as YAML.
     #[error("{}: not YAML: {reason}", path.display())]
-    Yaml { path: PathBuf, reason: String },
+    Yaml {
+        /// The input file.
+        path: PathBuf,
+        /// The parser's message, with its line and column.
+        reason: String,
+    },
+    /// YAML, but not a reference configuration: not a mapping, or neither a `planner`
+    /// nor a `simulator` section.
     #[error("{}: not a reference configuration: {reason}", path.display())]
-    NotReference { path: PathBuf, reason: String },
+    NotReference {
+        /// The input file.
+        path: PathBuf,
+        /// Which of the two it is.
+        reason: String,
+    },
     /// The network YAML named by `network.path_to_config` exists but cannot be read.
     #[error("network.path_to_config {}: {reason}", path.display())]
-    NetworkConfig { path: PathBuf, reason: String },
+    NetworkConfig {
+        /// The network YAML.
+        path: PathBuf,
+        /// The read or parse error.
+        reason: String,
+    },
     /// Every key that has no counterpart here, with its path and why.
     #[error(
         "{} ({layout} layout): {} key(s) cannot be mapped: {}",
@@ -129,8 +161,11 @@ pub enum ImportError {
         keys.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
     )]
     Unmapped {
+        /// The input file.
         path: PathBuf,
+        /// The layout it was read as.
         layout: Layout,
+        /// Every key that cannot be mapped, each with why.
         keys: Vec<Dropped>,
     },
     /// The result fails our validation; `from` names the reference key that set the
@@ -142,6 +177,8 @@ pub enum ImportError {
     Invalid {
         /// Boxed: the loop's error is large and this one travels in every `Result`.
         cause: Box<AlError>,
+        /// The reference key (`planner.budget`, or `train.lr of FILE` for the network
+        /// YAML) whose value our validation refused; `None` when no imported key set it.
         from: Option<String>,
     },
 }

@@ -22,8 +22,12 @@ use std::sync::Arc;
 
 /// What [`prepare`] hands to the experiment.
 pub struct Prepared {
+    /// The world the missions fly over (`simulator`).
     pub world: Arc<World>,
+    /// Validation images and class-index labels of the evaluation world
+    /// (`evaluation`), in file order.
     pub validation: Vec<Pair>,
+    /// Test images and class-index labels of the evaluation world, in file order.
     pub test: Vec<Pair>,
     /// The checkpoint every retraining starts from.
     pub pretrained: PathBuf,

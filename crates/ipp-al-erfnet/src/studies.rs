@@ -36,9 +36,13 @@ use std::time::Instant;
 
 /// Training, validation and test pairs from disjoint bands of the mission world.
 pub struct StudyData {
+    /// Images asked per split; part of the key of every kept row.
     pub counts: SplitCounts,
+    /// Training pairs (image, class-index label) of the 50 % band.
     pub train: Vec<Pair>,
+    /// Validation pairs of the 20 % band: early stopping of each training.
     pub val: Vec<Pair>,
+    /// Test pairs of the 30 % band: every reported score.
     pub test: Vec<Pair>,
 }
 
@@ -169,17 +173,29 @@ fn score(
 /// One row of the ablation table.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct AblationRow {
+    /// Dropout variant, as `network.epistemic_version` spells it (`standard`, `center`,
+    /// `classifier`, `all`).
     pub variant: String,
+    /// Dropout probability `p` the network was trained and evaluated with.
     pub dropout_prob: f64,
     /// MC samples at evaluation (1 = the non-Bayesian deterministic pass).
     pub samples: usize,
+    /// Test pixel accuracy, class 0 (ignore) left out, in `[0, 1]`.
     pub accuracy: f64,
+    /// Test mean IoU over the classes but class 0, in `[0, 1]`.
     pub miou: f64,
+    /// Test expected calibration error, in `[0, 1]`.
     pub ece: f64,
+    /// Mean uncertainty of the correctly classified test pixels, class 0 left out:
+    /// BALD mutual information when `samples > 1` and `p > 0`, else predictive
+    /// entropy (nats); `NaN` when there are none.
     pub mean_mi_correct: f64,
+    /// The same over the misclassified test pixels.
     pub mean_mi_wrong: f64,
     /// Test loss: mean cross-entropy of the evaluated distribution (nats).
     pub loss: Option<f64>,
+    /// How the network's training ended (best epoch, epochs run, whether it
+    /// converged).
     #[serde(flatten)]
     pub training: TrainingEnd,
 }
@@ -202,7 +218,7 @@ const ABLATION_COLUMNS: [&str; 12] = [
 
 /// Table I: every variant x p, evaluated with `samples` MC samples; the standard
 /// variant is also evaluated with one deterministic pass ("non-Bayesian").
-/// Finished networks' rows are kept under `dir` (see [`once`]).
+/// Finished networks' rows are kept under `dir/partial/`, so a rerun skips them.
 pub fn ablation(
     cfg: &ExperimentConfig,
     data: &StudyData,
@@ -380,12 +396,17 @@ pub struct SamplesRow {
     /// `bayesian-all`, or `non-bayesian`: the same network's deterministic pass (its
     /// numbers repeat for every T).
     pub model: String,
+    /// The training seed (one network per seed).
     pub seed: u64,
+    /// MC samples `T` of this evaluation.
     pub samples: usize,
+    /// Test mean IoU over the classes but class 0, in `[0, 1]`.
     pub miou: f64,
+    /// Test expected calibration error, in `[0, 1]`.
     pub ece: f64,
     /// Test loss: mean cross-entropy of the evaluated distribution (nats).
     pub loss: Option<f64>,
+    /// Wall time of the test evaluation per image, milliseconds (this machine).
     pub ms_per_image: f64,
     /// How the seed's training ended, the same for every row of a seed.
     #[serde(flatten)]
@@ -582,14 +603,22 @@ pub fn write_mc_samples(dir: &Path, rows: &[SamplesRow]) -> Result<String, AlErr
 /// after mission 0 of a run with this seed, then scored on the test set.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RetrainRow {
+    /// The run seed the retraining's training and evaluation seeds derive from.
     pub seed: u64,
+    /// Size of the fixed labelled set.
     pub labelled_images: usize,
+    /// How the retraining ended (best epoch, epochs run, whether it converged).
     #[serde(flatten)]
     pub training: TrainingEnd,
+    /// Test mean IoU over the classes but the ignore class, in `[0, 1]`.
     pub miou: f64,
+    /// Test pixel accuracy without the ignore class, in `[0, 1]`.
     pub accuracy: f64,
+    /// Test expected calibration error, in `[0, 1]`.
     pub ece: f64,
+    /// Test loss: mean cross-entropy (nats), when the evaluation computed it.
     pub loss: Option<f64>,
+    /// Test IoU per class, indexed like the palette (the ignore class included).
     pub per_class_iou: Vec<f64>,
 }
 
@@ -610,7 +639,7 @@ fn pairs_digest(pairs: &[Pair]) -> String {
 /// run with that seed (same [`Learner`], same training and evaluation seeds), and
 /// scores each retraining on the learner's test set. Differences between planners
 /// smaller than the spread of these rows are retraining noise, not planning.
-/// Finished seeds' rows are kept under `dir` (see [`once`]).
+/// Finished seeds' rows are kept under `dir/partial/`, so a rerun skips them.
 pub fn retrain_noise(
     cfg: &ExperimentConfig,
     learner: &mut dyn Learner,

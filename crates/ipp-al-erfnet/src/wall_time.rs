@@ -11,11 +11,13 @@ use ipp_al::{AlError, Phase, TIMINGS_CSV, read_timings};
 use serde::Serialize;
 use std::path::Path;
 
-/// Costs measured by the short run, seconds.
+/// Costs measured by the short run, seconds (`images_per_mission` a count).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct UnitCosts {
     /// One mission's flight (planning, images, segmentation, mapping).
     pub flight_s: f64,
+    /// Images the short run's first mission labelled; every target mission is taken
+    /// to add as many.
     pub images_per_mission: f64,
     /// One training image in one epoch (optimiser steps only).
     pub train_image_s: f64,
@@ -28,11 +30,18 @@ pub struct UnitCosts {
 /// The target experiment's wall time by phase, seconds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WallTime {
+    /// The short run's costs the estimate scales.
     pub unit: UnitCosts,
+    /// Training the starting network on the pretraining dataset, every epoch up to
+    /// `pretraining.training.max_epoch` (counted whether or not a checkpoint is given).
     pub pretraining_s: f64,
+    /// All missions' flights.
     pub flights_s: f64,
+    /// The retraining after every mission, each to `training.max_epoch` epochs.
     pub retraining_s: f64,
+    /// Test evaluations of the pretrained network and of the one after every mission.
     pub evaluations_s: f64,
+    /// The sum of the four phases.
     pub total_s: f64,
 }
 

@@ -1,5 +1,6 @@
 //! `ipp bench net`'s demo cases time exactly the embedded demo's network and shapes, so a
 //! change of the demo's schedule cannot leave the bench measuring something else.
+#![cfg(test)]
 
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_bench::net::{DEMO_CASES, DEMO_WIDTH, Work};

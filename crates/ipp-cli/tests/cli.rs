@@ -1,6 +1,7 @@
 //! End-to-end tests of the `ipp` binary at tiny scale (seconds): a whole
 //! experiment, its reproducibility, a real `kill -9` followed by `--resume`, and
 //! the one-line errors for bad input.
+#![cfg(test)]
 
 mod common;
 

@@ -3,6 +3,7 @@
 //! files that are not checkpoints, the litter of a killed process, a failed Slurm
 //! submission, a world with nothing to learn and output that goes to a file. Each
 //! test fails on a binary without the guard it checks.
+#![cfg(test)]
 
 mod common;
 

@@ -20,6 +20,8 @@ pub struct SimulatedCamera {
 type Taps = Vec<Vec<(u32, f32)>>;
 
 impl SimulatedCamera {
+    /// A camera flying over `world`; an invalid `config` is an error under the key
+    /// `sensor`.
     pub fn new(world: Arc<World>, config: &CameraConfig) -> Result<Self, ConfigError> {
         Ok(Self {
             world,
@@ -27,11 +29,13 @@ impl SimulatedCamera {
         })
     }
 
+    /// The camera model: resolution, half angles and the footprint of a pose.
     #[must_use]
     pub fn camera(&self) -> &Camera {
         &self.camera
     }
 
+    /// The world the camera renders and labels.
     #[must_use]
     pub fn world(&self) -> &World {
         &self.world

@@ -393,8 +393,11 @@ impl Default for SyntheticConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SplitCounts {
+    /// Images of the training band.
     pub training_set: usize,
+    /// Images of the validation band.
     pub validation_set: usize,
+    /// Images of the test band.
     pub test_set: usize,
 }
 
@@ -402,8 +405,12 @@ pub struct SplitCounts {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SplitFractions {
+    /// Share of the training band, first along the axis, in `[0, 1]`.
     pub training_set: f64,
+    /// Share of the validation band, in `[0, 1]`.
     pub validation_set: f64,
+    /// Share of the test band, last along the axis, in `[0, 1]` (the band runs to the
+    /// world's edge).
     pub test_set: f64,
 }
 

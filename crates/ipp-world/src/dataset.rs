@@ -38,13 +38,17 @@ pub struct SplitArea {
 /// Contents of `split.yaml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SplitSummary {
-    /// World size `[width, height]` px and gsd m/px.
+    /// World size `[width, height]` px.
     pub world_range: [usize; 2],
+    /// World ground sampling distance, metres per pixel.
     pub gsd: f64,
+    /// Survey altitude of every pose, metres.
     pub altitude: f64,
     /// Image size `[width, height]` px.
     pub resolution: [usize; 2],
+    /// Seed of the pose sampling (`dataset.seed`).
     pub seed: u64,
+    /// The three bands in [`SPLITS`] order, with their image counts.
     pub splits: Vec<SplitArea>,
 }
 
@@ -257,6 +261,8 @@ fn write_all(
 /// A loaded split: `(image, class-index label)` pairs in file order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelledSplit {
+    /// RGB image and class indices into the palette, the same size; sorted by file
+    /// name.
     pub pairs: Vec<(RgbImage, GrayImage)>,
     /// Label pixels of all images whose colour was outside the palette (now class 0).
     pub off_palette_pixels: u64,

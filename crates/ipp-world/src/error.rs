@@ -60,18 +60,30 @@ pub enum WorldError {
         100.0 * limit
     )]
     OffPalette {
+        /// The label image.
         path: PathBuf,
+        /// Its off-palette pixels and most frequent colours.
         found: OffPalette,
+        /// `simulator.max_off_palette_fraction`, a share in `[0, 1]`.
         limit: f64,
     },
+    /// A TIFF orthomosaic the tiff crate cannot open or decode.
     #[error("cannot read TIFF {}: {cause}", path.display())]
     Tiff {
+        /// The TIFF.
         path: PathBuf,
+        /// The tiff crate's error.
         cause: tiff::TiffError,
     },
     /// A pixel layout the band reader does not take (float or 32-bit samples, ...).
     #[error("{}: {reason}", path.display())]
-    Samples { path: PathBuf, reason: String },
+    Samples {
+        /// The orthomosaic.
+        path: PathBuf,
+        /// The sample type or count found.
+        reason: String,
+    },
+    /// A band of `simulator.generic.bands` that the orthomosaic lacks.
     #[error(
         "orthomosaic {}: band {band} of `simulator.generic.bands` does not exist: the image has {count} band(s), 0..={}",
         path.display(),
@@ -94,42 +106,67 @@ pub enum WorldError {
         100.0 * limit
     )]
     Unmerged {
+        /// The label image.
         path: PathBuf,
+        /// Its unmerged pixels and most frequent labels.
         found: Unmerged,
+        /// `simulator.max_off_palette_fraction`, a share in `[0, 1]`.
         limit: f64,
     },
+    /// A class-index label image (or label raster) holding an index past the palette.
     #[error(
         "index label image {}: {count} pixels have class index {index} but the palette has only {classes} classes",
         path.display()
     )]
     LabelIndex {
+        /// The label image (`<label raster>` for one given in memory).
         path: PathBuf,
+        /// The largest offending index.
         index: u8,
+        /// Pixels with an index past the palette.
         count: u64,
+        /// Classes of the palette.
         classes: usize,
     },
+    /// Two rasters that must be the same size are not: an image and its labels, or a
+    /// Potsdam tile and the first tile.
     #[error("{}: size {}x{} differs from {expected_from} ({}x{})", path.display(), found[0], found[1], expected[0], expected[1])]
     SizeMismatch {
+        /// The file of the wrong size.
         path: PathBuf,
+        /// Its size `[width, height]` px.
         found: [u32; 2],
+        /// The size `[width, height]` px it must have.
         expected: [u32; 2],
+        /// The file (or raster) the expected size comes from.
         expected_from: String,
     },
+    /// An invalid configuration value; the key is named.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// A YAML file that cannot be parsed (a world or simulator description) or a
+    /// summary that cannot be serialised.
     #[error("cannot parse or write YAML {}: {cause}", path.display())]
     Yaml {
+        /// The YAML file.
         path: PathBuf,
+        /// The YAML library's error.
         cause: serde_yaml_ng::Error,
     },
+    /// An output folder refused: not empty and no `force` given, or not made by this
+    /// tool (no `.ipp-output` marker).
     #[error(transparent)]
     OutputDir(#[from] OutputDirError),
+    /// A label raster to be written with a class index the palette has no colour for.
     #[error(transparent)]
     UnknownClass(#[from] UnknownClass),
+    /// A geometry error: an invalid world grid (gsd, size) or a pose whose footprint
+    /// leaves the world.
     #[error(transparent)]
     Core(#[from] CoreError),
 }
 
+/// The result type of this crate, [`WorldError`] by default.
 pub type Result<T, E = WorldError> = std::result::Result<T, E>;
 
 impl WorldError {

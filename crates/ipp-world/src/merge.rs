@@ -12,7 +12,9 @@ use std::path::Path;
 /// A label of a source label image: a grey value or a colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SourceLabel {
+    /// A grey value of an `index` label image, 8- or 16-bit as stored.
     Value(u16),
+    /// An `[r, g, b]` colour of a `colour` label image.
     Colour([u8; 3]),
 }
 

@@ -24,9 +24,12 @@ pub struct World {
     off_palette_pixels: u64,
 }
 
-/// File names the writer uses inside a world folder.
+/// The orthomosaic of a world folder ([`World::write`]): an 8-bit RGB PNG.
 pub const WORLD_RGB: &str = "rgb.png";
+/// The labels of a world folder: a colour PNG in the world's palette.
 pub const WORLD_LABELS: &str = "labels.png";
+/// The description of a world folder: a `simulator` section (`name: generic`) that
+/// [`World::open`] loads, its paths relative to the folder.
 pub const WORLD_YAML: &str = "world.yaml";
 
 impl World {
@@ -95,6 +98,7 @@ impl World {
         Ok(yaml)
     }
 
+    /// The orthomosaic, one pixel per label pixel.
     #[must_use]
     pub fn rgb(&self) -> &RgbImage {
         &self.rgb
@@ -112,6 +116,7 @@ impl World {
         self.gsd
     }
 
+    /// The classes: colour and name of each label index.
     #[must_use]
     pub fn palette(&self) -> &Palette {
         &self.palette
@@ -125,11 +130,13 @@ impl World {
         self.off_palette_pixels
     }
 
+    /// Width in world pixels (x, columns).
     #[must_use]
     pub fn width(&self) -> usize {
         self.rgb.width() as usize
     }
 
+    /// Height in world pixels (y, rows).
     #[must_use]
     pub fn height(&self) -> usize {
         self.rgb.height() as usize

@@ -1,6 +1,7 @@
 //! What the binary's end-to-end tests share: the tiny configuration, running `ipp`,
 //! and the checks of a clean failure and of two equal runs. Each test file uses
 //! a part of it.
+#![cfg(test)]
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
