@@ -52,7 +52,10 @@ pub enum LabelFormat {
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnnotationConfig {
+    /// Who labels the images: the oracle (default) or a person.
     pub annotator: Annotator,
+    /// The layout a person's labels come back in (default one PNG per image); unused
+    /// under the oracle.
     pub format: LabelFormat,
     /// CVAT label name -> class index, for label names that are not the name of a
     /// palette class (names match the palette's case-insensitively otherwise).

@@ -39,14 +39,20 @@ use std::path::Path;
 /// One seed's learning curve.
 #[derive(Debug, Clone)]
 pub struct SeedCurve {
+    /// The run's seed; runs of different planners with the same seed are paired.
     pub seed: u64,
+    /// The run's evaluations in order: the pretrained network, then one per mission.
     pub curve: Vec<CurvePoint>,
 }
 
 /// One planner's curves over seeds.
 #[derive(Debug, Clone)]
 pub struct PlannerRuns {
+    /// The planner arm's canonical name; the runs named `lawnmower` are the baseline
+    /// of the paired comparison.
     pub planner: String,
+    /// One curve per seed; each needs as many evaluations as the longest curve of the
+    /// comparison.
     pub runs: Vec<SeedCurve>,
 }
 
@@ -69,10 +75,16 @@ pub struct CompareOptions {
 /// Mean ± std over seeds at each evaluation (pretrained, after mission 0, 1, ...).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct AggregatePoint {
+    /// The evaluation's place in the curve: 0 for the pretrained network, `m + 1`
+    /// after mission `m`.
     pub evaluation: usize,
+    /// Labelled images behind the evaluated network, (mean, std).
     pub labelled_images: (f64, f64),
+    /// Test mIoU, a fraction, (mean, std).
     pub miou: (f64, f64),
+    /// Test pixel accuracy, a fraction, (mean, std).
     pub accuracy: (f64, f64),
+    /// Test expected calibration error, (mean, std).
     pub ece: (f64, f64),
 }
 
@@ -188,13 +200,17 @@ pub fn miou_at(curve: &[CurvePoint], labels: f64) -> Option<f64> {
 /// The end of one run, as a row of `compare.csv`.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunSummary {
+    /// The run's seed.
     pub seed: u64,
+    /// Labelled images behind the run's last evaluation.
     pub final_labelled_images: usize,
+    /// Test mIoU (fraction) of the run's last evaluation.
     pub final_miou: f64,
     /// See [`auc`]; `None` where it is undefined.
     pub auc: Option<f64>,
     /// [`auc_between`] F and L (see [`CompareOptions::auc_from`]).
     pub auc_from: Option<f64>,
+    /// Test IoU per class of the run's last evaluation, indexed by class.
     pub per_class_iou: Vec<f64>,
 }
 
@@ -202,11 +218,17 @@ pub struct RunSummary {
 /// std and the number of seeds where the planner is better.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct PairedAuc {
+    /// The baseline planner's name.
     pub baseline: String,
+    /// The seeds both have, in the planner's run order.
     pub seeds: Vec<u64>,
+    /// AUC(planner) - AUC(baseline) per seed, in mIoU units, in the order of `seeds`.
     pub differences: Vec<f64>,
+    /// Mean of `differences`.
     pub mean: f64,
+    /// Population standard deviation of `differences`.
     pub std: f64,
+    /// Seeds whose difference is positive (the planner's AUC is higher).
     pub wins: usize,
 }
 
@@ -287,11 +309,15 @@ const BEST_OVER_RUN_EDGES: [f64; 3] = [0.5, 0.75, 0.9];
 /// converge (stop on the validation plateau) or cuts them off while still improving.
 #[derive(Debug, Clone, Serialize, PartialEq, Eq)]
 pub struct RetrainingEnds {
+    /// Retrainings counted: the evaluations whose retraining is recorded (the
+    /// pretrained network has none).
     pub retrainings: usize,
+    /// Retrainings the validation plateau stopped before the epoch cap.
     pub stopped_on_plateau: usize,
     /// Retrainings by best epoch / epochs run: <= 50 %, <= 75 %, <= 90 %, < 100 %,
     /// and the last epoch.
     pub best_over_run: [usize; 5],
+    /// The most epochs any of them ran.
     pub max_epochs_run: usize,
 }
 

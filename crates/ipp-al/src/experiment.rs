@@ -44,6 +44,7 @@ pub struct ActiveLearningConfig {
 pub struct LoopConfig<'a> {
     /// The one seed of the run (see [`seeds`](crate::seeds)).
     pub seed: u64,
+    /// The loop's own section: from which weights each retraining starts.
     pub active_learning: &'a ActiveLearningConfig,
     /// Who labels the images, and how a person's labels come back.
     pub annotations: &'a AnnotationConfig,
@@ -52,8 +53,15 @@ pub struct LoopConfig<'a> {
     pub geo: Option<&'a GeoReference>,
     /// Where the missions' images come from: the simulator or real flights.
     pub flights: &'a FlightsConfig,
+    /// The mission world's size and resolution ([`world_extent`]), the camera (`sensor`,
+    /// whose `frequency` paces the stream) and the off-palette share a person's labels
+    /// may hold.
     pub simulator: &'a SimulatorConfig,
+    /// The map each mission builds afresh, and whether the continuous sensor stream is
+    /// mapped.
     pub mapper: &'a MapperConfig,
+    /// The planner, its start, budget and UAV, the number of missions and the informed
+    /// prior.
     pub planner: &'a PlannerConfig,
     /// The mission world's classes, in which the maps are drawn.
     pub palette: &'a Palette,

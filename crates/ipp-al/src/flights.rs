@@ -44,6 +44,7 @@ impl FlightSource {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FlightsConfig {
+    /// Where the missions' images come from (default: the simulator).
     pub source: FlightSource,
 }
 

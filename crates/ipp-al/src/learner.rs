@@ -14,6 +14,11 @@ use std::path::Path;
 /// An `(image, class-index label)` pair.
 pub type Pair = (RgbImage, GrayImage);
 
+/// The network as the experiment trains, scores and keeps it ([`experiment::run`]); a
+/// mission sees only its [`Learner::segmenter`]. `ipp-al-erfnet` implements it for the
+/// Bayesian ERFNet; tests implement it with stand-ins that need no framework.
+///
+/// [`experiment::run`]: crate::experiment::run
 pub trait Learner {
     /// The current network, as missions use it.
     fn segmenter(&mut self) -> &mut dyn Segmenter;
@@ -30,8 +35,13 @@ pub trait Learner {
     /// Scores the current network on the held-out test set.
     fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError>;
 
+    /// Writes the current weights to `path`, the run's `models/mission_NN.safetensors`
+    /// (its folder may not exist yet). Files beside it named `mission_NN.*.safetensors`
+    /// (an ensemble's further members) are journaled with it.
     fn save(&self, path: &Path) -> Result<(), AlError>;
 
+    /// Makes the weights [`Learner::save`] wrote to `path` the current ones (a resume
+    /// continues from the last trained mission's).
     fn load(&mut self, path: &Path) -> Result<(), AlError>;
 
     /// The learner as the run summary (`summary.md`) names it: one phrase, such as
@@ -50,9 +60,12 @@ pub trait Learner {
 /// How a retraining ended, and what it cost.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Retrained {
+    /// The epoch whose weights were kept, the epochs run and whether the plateau
+    /// stopped it (journaled with the evaluation).
     pub end: TrainingEnd,
-    /// Wall seconds of all epochs' optimiser steps and of their validation passes (every
-    /// member's, for an ensemble): the run's `timings.csv`.
+    /// Wall seconds of all epochs' optimiser steps (every member's, for an ensemble), as
+    /// the run's `timings.csv` records them.
     pub train_s: f64,
+    /// Wall seconds of all epochs' validation passes, summed as `train_s` is.
     pub validation_s: f64,
 }

@@ -26,12 +26,25 @@ use std::path::Path;
 /// What a mission needs besides the sensor, the network, the map and the planner.
 #[derive(Debug, Clone, Copy)]
 pub struct MissionSpec<'a> {
+    /// The mission's number in the run, from 0; it names its journal entry and derives
+    /// its seeds.
     pub mission: usize,
+    /// The first pose (world frame, m): the planner's starting position, or a replayed
+    /// flight's first pose.
     pub start: Pose,
+    /// Flight-time budget, s (`planner.budget`); each hop spends
+    /// [`UavSpec::flight_time`], taking an image costs nothing.
     pub budget: f64,
+    /// The camera whose footprint at a pose is where that pose's image is fused.
     pub camera: &'a Camera,
+    /// The UAV's speed and acceleration limits, which price each hop and space the
+    /// stream images.
     pub uav: &'a UavSpec,
+    /// The mission world's rectangle, m (see
+    /// [`world_extent`](crate::experiment::world_extent)); planners keep footprints in it.
     pub world: Rect,
+    /// The run's one seed, from which every image's MC-dropout seed is derived (see
+    /// [`seeds`]).
     pub run_seed: u64,
     /// The index the mission's first pair gets in the collected set (the pairs of the
     /// earlier missions come first).
@@ -76,6 +89,7 @@ pub trait MissionStore {
 /// One image to fuse into a map.
 #[derive(Debug, Clone, Copy)]
 pub struct Measurement<'a> {
+    /// The camera image, as taken or as stored.
     pub image: &'a RgbImage,
     /// Where it was taken: its footprint through the mission camera is where it is fused.
     pub pose: Pose,
@@ -87,6 +101,7 @@ pub struct Measurement<'a> {
 
 /// The maps one mission builds.
 pub struct MissionMaps {
+    /// The semantic, uncertainty, hit and train-count maps of the mission.
     pub terrain: TerrainMap,
     /// The representation map and its scorer, under `objective_fn: representation`.
     pub novelty: Option<NoveltyMap>,
@@ -109,11 +124,15 @@ impl MissionMaps {
 
 /// [`MissionMaps::planning_view`].
 pub enum PlanningView<'a> {
+    /// The terrain map itself: planners score its model uncertainty.
     Uncertainty(&'a TerrainMap),
+    /// The terrain map with the representation (novelty) map read in place of its
+    /// uncertainty map, under `objective_fn: representation`.
     Novelty(RepresentationView<'a>),
 }
 
 impl PlanningView<'_> {
+    /// The footprint sums a planner's [`PlanContext::map`] reads.
     #[must_use]
     pub fn sums(&self) -> &dyn FootprintSums {
         match self {
@@ -125,6 +144,7 @@ impl PlanningView<'_> {
 
 /// One image as it entered the maps.
 pub struct Mapped {
+    /// The segmenter's prediction of the image (class probabilities and uncertainty).
     pub prediction: Prediction,
     /// Its per-pixel novelty scores, under novelty acquisition.
     pub novelty: Option<Array2<f32>>,
@@ -226,9 +246,14 @@ fn journaled_hop(
 /// What a mission flies with: the camera (with its oracle), the network, the route and
 /// the store that journals every step.
 pub struct Crew<'a> {
+    /// Takes each live image and, under the oracle annotator, its label; a journaled
+    /// step is replayed from the store instead.
     pub sensor: &'a mut dyn Sensor,
+    /// Segments every image before it is fused (reseeded per image).
     pub segmenter: &'a mut dyn Segmenter,
+    /// Where each next pose comes from.
     pub route: Route<'a>,
+    /// Where the pairs and stream images are stored and the journal is committed.
     pub store: &'a mut dyn MissionStore,
 }
 

@@ -10,15 +10,21 @@ use std::path::Path;
 /// One line: `(labelled images, mean, std)` points in increasing x.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
+    /// Its legend entry (a planner, a study's case).
     pub name: String,
+    /// `(x, mean, std)`, mean and std in percent; the ±1 std band is drawn only when
+    /// some std is positive.
     pub points: Vec<(f64, f64, f64)>,
 }
 
 /// One chart: a metric (in percent) against `x_label` (labelled images, MC samples, ...).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
+    /// The x axis's caption.
     pub x_label: String,
+    /// The y axis's caption (its range lies within 0 to 100).
     pub y_label: String,
+    /// The lines, coloured in order (eight colours, then repeating).
     pub series: Vec<Series>,
 }
 

@@ -7,6 +7,10 @@ use crate::{MissionLog, Retrained};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use ipp_metrics::SegmentationReport;
 
+/// The run's progress display (see the module): bars on a terminal, plain lines on
+/// stderr otherwise, nothing but warnings when quiet. [`experiment::run`] drives it.
+///
+/// [`experiment::run`]: crate::experiment::run
 pub struct Progress {
     multi: MultiProgress,
     missions: ProgressBar,
@@ -45,11 +49,14 @@ impl Progress {
         self.quiet
     }
 
+    /// Sets the mission bar to `done` of `total` missions (a resume starts part-way).
     pub fn missions(&self, total: usize, done: usize) {
         self.missions.set_length(total as u64);
         self.missions.set_position(done as u64);
     }
 
+    /// Announces that mission `mission` takes off with `budget` seconds of flight time,
+    /// and restarts the spinner's clock.
     pub fn start_mission(&self, mission: usize, budget: f64) {
         self.log(&format!("mission {mission}: flying, budget {budget:.0} s"));
         self.steps.reset_elapsed();
@@ -58,6 +65,8 @@ impl Progress {
         ));
     }
 
+    /// Shows the mission's latest journaled step on the spinner: its image count, pose
+    /// (m) and budget left (s). A log without steps shows nothing.
     pub fn step(&self, log: &MissionLog) {
         if let Some(s) = log.steps.last() {
             self.steps.set_message(format!(
@@ -73,6 +82,8 @@ impl Progress {
         }
     }
 
+    /// Shows `text` on the spinner and, without a terminal and unless quiet, prints it
+    /// as a line on stderr.
     pub fn message(&self, text: &str) {
         self.steps.set_message(text.to_owned());
         self.steps.tick();
@@ -101,6 +112,9 @@ impl Progress {
         }
     }
 
+    /// Advances the mission bar and, unless quiet, prints the mission's result: its
+    /// labelled images, the test mIoU, accuracy and ECE in percent, and how the
+    /// retraining ended.
     pub fn finish_mission(
         &self,
         mission: usize,
@@ -127,6 +141,7 @@ impl Progress {
         }
     }
 
+    /// Clears the spinner and completes the mission bar: the run is over.
     pub fn done(&self) {
         self.steps.finish_and_clear();
         self.missions.finish();

@@ -13,13 +13,19 @@ use std::path::Path;
 pub struct CurvePoint {
     /// Mission after which the network was trained; `None` for the pretrained network.
     pub mission: Option<usize>,
+    /// Labelled images the evaluated network was trained on (0 for the pretrained one).
     pub labelled_images: usize,
+    /// Test pixel accuracy, in [0, 1] (the ignore class left out).
     pub accuracy: f64,
+    /// Test mean IoU over the classes but the ignore class, in [0, 1].
     pub miou: f64,
+    /// Test expected calibration error, in [0, 1].
     pub ece: f64,
+    /// Test F1 averaged over the classes but the ignore class.
     pub macro_f1: f64,
     /// Test loss; `None` for evaluations journaled before it was recorded.
     pub loss: Option<f64>,
+    /// Test IoU per class, indexed by class (the ignore class's is 0).
     pub per_class_iou: Vec<f64>,
     /// How the retraining behind this evaluation ended (`None` for the pretrained network
     /// and in journals that predate the record).
@@ -100,6 +106,7 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
 /// Class names and the ignore class, for the per-class columns of result tables.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ClassLabels {
+    /// Display names by class index; classes past its end are called `class <c>`.
     pub names: Vec<String>,
     /// Left out of the tables: its IoU is 0 by definition.
     pub ignore_index: Option<u8>,

@@ -91,21 +91,25 @@ impl RunDir {
         })
     }
 
+    /// The run folder, as given to [`RunDir::open`].
     #[must_use]
     pub fn root(&self) -> &Path {
         &self.root
     }
 
+    /// `config.yaml`: the resolved configuration the run was started with.
     #[must_use]
     pub fn config(&self) -> PathBuf {
         self.root.join("config.yaml")
     }
 
+    /// `state.json`: the journal ([`RunState`](crate::RunState)) a resume continues from.
     #[must_use]
     pub fn state(&self) -> PathBuf {
         self.root.join("state.json")
     }
 
+    /// `training_set/`: the collected pairs, in the dataset layout (`image/`, `anno/`).
     #[must_use]
     pub fn training_set(&self) -> PathBuf {
         self.root.join("training_set")
@@ -121,6 +125,7 @@ impl RunDir {
         )
     }
 
+    /// `missions/mission_NN/`: the maps, path and poses of mission `mission`.
     #[must_use]
     pub fn mission(&self, mission: usize) -> PathBuf {
         self.root
@@ -136,6 +141,7 @@ impl RunDir {
             .join(format!("{index:04}.png"))
     }
 
+    /// `models/mission_NN.safetensors`: the network retrained after mission `mission`.
     #[must_use]
     pub fn model(&self, mission: usize) -> PathBuf {
         self.root
@@ -143,6 +149,7 @@ impl RunDir {
             .join(format!("mission_{mission:02}.safetensors"))
     }
 
+    /// The file `name` at the top of the run folder (`metrics.csv`, `summary.md`, ...).
     #[must_use]
     pub fn file(&self, name: &str) -> PathBuf {
         self.root.join(name)

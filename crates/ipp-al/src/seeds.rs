@@ -17,12 +17,20 @@
 /// Who consumes a derived seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stream {
+    /// Reserved: worlds have their own seed (`simulator.synthetic.seed`).
     World = 1,
+    /// Reserved: datasets have their own seeds (`*.dataset.seed`).
     Dataset = 2,
+    /// Reserved: the pretraining has its own seed (`pretraining.training.seed`).
     Pretrain = 3,
+    /// The planner's generator, one per run (mission 0, step 0).
     Planner = 4,
+    /// MC masks of each mission step's image (step: its number in the mission).
     Inference = 5,
+    /// Shuffling, augmentation and dropout of the retraining after each mission (step 0).
     Training = 6,
+    /// MC masks of each evaluation on the test set (mission 0: the pretrained network,
+    /// `m + 1`: after mission `m`; step 0).
     Evaluation = 7,
     /// MC masks of the continuous sensor stream's images (step: the image's number in
     /// its mission).

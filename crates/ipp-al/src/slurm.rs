@@ -18,14 +18,17 @@ use std::path::Path;
 /// Resources and placement of the sweep's jobs (the sbatch options of the same names).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlurmOptions {
+    /// Partitions to run in, comma-separated; `None`: the cluster's default.
     pub partition: Option<String>,
     /// Time limit of one job, in any of Slurm's formats (`MM`, `HH:MM:SS`, `D-HH`, ...).
     pub time: String,
+    /// CPUs of each run and preparation job, at least 1 (the collect job takes 1).
     pub cpus_per_task: usize,
     /// Memory per node (`--mem`): a number with an optional K, M, G or T suffix.
     pub mem: Option<String>,
     /// Generic resources of the run and preparation jobs, e.g. `gpu:1`.
     pub gres: Option<String>,
+    /// The account the jobs are charged to; `None`: the user's default.
     pub account: Option<String>,
     /// Seconds before the time limit at which a task is asked to stop.
     pub signal_before: u64,
@@ -36,8 +39,12 @@ pub struct SlurmOptions {
 /// The three scripts, as written to `slurm/{prepare,runs,collect}.sbatch`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlurmScripts {
+    /// Builds the shared cache (worlds, datasets, pretrained network) once.
     pub prepare: String,
+    /// The job array, one task per sweep job (task index = job index); requeues a
+    /// task whose job stopped on SIGTERM.
     pub runs: String,
+    /// Compares the finished runs and lists the unfinished ones in `missing.txt`.
     pub collect: String,
 }
 

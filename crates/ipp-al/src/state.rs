@@ -21,14 +21,20 @@ use std::path::Path;
 /// Journal format version, bumped on incompatible changes.
 pub const STATE_VERSION: u32 = 1;
 
+/// The run journal, `state.json` (see the module): the configuration, the evaluations,
+/// every mission's steps, the digests of the files it refers to and its seal.
+/// [`RunState::commit`] writes it, [`RunState::load`] reads and checks it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunState {
+    /// Journal format version; a journal of another version than this tool writes is
+    /// refused.
     pub version: u32,
     /// The resolved configuration the run started with; a resume must match it.
     pub config_yaml: String,
     /// Test metrics of the pretrained network, before any labelled image.
     pub pretrained: Option<EvalRecord>,
+    /// One log per mission begun, in mission order (`missions[m].mission == m`).
     pub missions: Vec<MissionLog>,
     /// SHA-256 (hex) of every file of the run folder that the journal refers to,
     /// keyed by its path relative to the folder.
@@ -44,7 +50,9 @@ pub struct RunState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionLog {
+    /// The mission's number, from 0: its place in [`RunState::missions`].
     pub mission: usize,
+    /// The images taken so far, in flight order, one collected pair each.
     pub steps: Vec<StepRecord>,
     /// The planner said done or the budget ran out.
     pub flown: bool,
@@ -61,9 +69,13 @@ pub struct MissionLog {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StepRecord {
+    /// Where the image was taken (world frame, m); a resume checks the replanned pose
+    /// against it.
     pub pose: Pose,
     /// Index of the pair in `training_set/{image,anno}`.
     pub pair: usize,
+    /// Flight-time budget left on arrival here, s: the mission's budget minus the
+    /// flight times of the hops so far (checked on resume, [`RunState::check_budgets`]).
     pub budget_left: f64,
     /// Unlabelled stream images mapped on the hop that led here (stored in
     /// `missions/mission_%02d/stream/`, numbered through the mission); 0 in journals
@@ -77,9 +89,11 @@ pub struct StepRecord {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "EvalRecordFields", into = "EvalRecordFields")]
 pub struct EvalRecord {
+    /// Labelled pairs the evaluated network was trained on (0: the pretrained one).
     pub labelled_images: usize,
     /// How the training behind it ended ([`TrainingEnd::default`] for the pretrained net).
     pub training: TrainingEnd,
+    /// The network's metrics on the test set.
     pub report: SegmentationReport,
 }
 
@@ -137,6 +151,8 @@ impl From<EvalRecord> for EvalRecordFields {
 }
 
 impl RunState {
+    /// A fresh journal for a run of `config_yaml`: nothing evaluated or flown, no files,
+    /// unsealed until its first [`RunState::commit`].
     #[must_use]
     pub fn new(config_yaml: String) -> Self {
         Self {

@@ -36,6 +36,8 @@ pub struct RunJob {
     /// Canonical name of the planner arm ([`PlannerArm::name`]: the planner, and
     /// `+objective` when the arm sets one).
     pub planner: String,
+    /// The run's seed (it overrides the configuration's `seed`); the run folder is
+    /// `<planner>/seed_<seed>`.
     pub seed: u64,
 }
 
@@ -56,16 +58,21 @@ impl RunJob {
 /// One job of a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Job {
+    /// One run of the planner comparison.
     Run(RunJob),
     /// One network of the dropout ablation; `case` (its place in the variant x p
     /// grid) seeds it, as in `ipp experiment ablation`.
     Ablation {
+        /// Dropout variant, as `network.epistemic_version` spells it.
         variant: String,
+        /// Dropout probability, in [0, 1).
         p: f64,
+        /// Index in the variant x p grid, variant by variant.
         case: usize,
     },
     /// One training seed of the MC-samples study.
     McSamples {
+        /// The training seed.
         seed: u64,
     },
 }
@@ -94,8 +101,10 @@ impl Job {
 pub struct StudyCells {
     /// Training, validation and test images of the studies' dataset.
     pub images: [usize; 3],
-    /// Dropout variants x probabilities of the ablation; no variant: no ablation.
+    /// Dropout variants of the ablation, as `network.epistemic_version` spells them; no
+    /// variant: no ablation.
     pub ablation_variants: Vec<String>,
+    /// Dropout probabilities, each in [0, 1); every variant is trained with each.
     pub ablation_probs: Vec<f64>,
     /// MC samples of the ablation's evaluations.
     pub ablation_samples: usize,
@@ -168,6 +177,7 @@ impl StudyCells {
 pub struct Sweep {
     /// Canonical planner names, in the order of the outputs.
     pub planners: Vec<String>,
+    /// Run seeds; every planner is flown with each.
     pub seeds: Vec<u64>,
     /// Missions of every run: a run is finished once all of them are trained.
     pub missions: usize,
@@ -182,9 +192,15 @@ pub enum JobStatus {
     /// No journal yet.
     Pending,
     /// Journaled but not finished: running now, or stopped and waiting for a resume.
-    Started { trained_missions: usize },
+    Started {
+        /// Missions whose retraining and evaluation are journaled.
+        trained_missions: usize,
+    },
     /// Its last attempt failed with this exit status (neither 0 nor [`EXIT_STOPPED`]).
-    Failed { exit_code: i32 },
+    Failed {
+        /// The exit status, from `jobs/<job id>.exit`.
+        exit_code: i32,
+    },
     /// Every mission trained.
     Done,
 }

@@ -34,12 +34,16 @@ pub enum Phase {
 /// One row of `timings.csv`; the field names are its columns.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimingRow {
+    /// The work timed.
     pub phase: Phase,
+    /// The mission flown, or the one after which the network was retrained or
+    /// evaluated; `None` (an empty cell) for the pretrained network's evaluation.
     pub mission: Option<usize>,
     /// Labelled images after the mission (0 before the first).
     pub labelled_images: usize,
     /// Epochs of a retraining's rows, else 0.
     pub epochs: usize,
+    /// Wall time, s, rounded to the millisecond.
     pub seconds: f64,
     /// The CPU, as [`CpuInfo::summary`] writes it (empty in files of older versions).
     #[serde(default)]

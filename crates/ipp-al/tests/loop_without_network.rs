@@ -1,6 +1,7 @@
 //! The loop end to end without a network: the real camera, mapper and planners,
 //! an oracle segmenter and a learner that only records what it was given. Runs
 //! take well under a second, so every interruption point can be tried.
+#![cfg(test)]
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::compare::CompareOptions;
