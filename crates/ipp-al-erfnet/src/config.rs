@@ -433,6 +433,7 @@ impl ExperimentConfig {
             annotations: &self.annotations,
             geo: self.geo.as_ref(),
             flights: &self.flights,
+            partial_labels: false,
             simulator: &self.simulator,
             mapper: &self.mapper,
             planner: &self.planner,

@@ -163,10 +163,20 @@ fn hand_over_readme(
     )
 }
 
+/// The labels a person gave back for a mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TakenLabels {
+    /// `(pair, class-index label)` of every labelled image, in pair order.
+    pub labels: Vec<(usize, GrayImage)>,
+    /// The pairs left without a label (only with `partial`).
+    pub unlabelled: Vec<usize>,
+}
+
 /// The labels of pairs `pairs` of `mission` from `labels/` as class-index images, each
 /// checked against its image's size and the palette. `None` when the folder holds no
-/// labels yet; a missing, unreadable or wrong label of any image is an error naming the
-/// file, so nothing is trained on a partial set.
+/// labels yet; an unreadable or wrong label is an error naming the file, and so is a
+/// missing one unless `partial` allows a partial labelling (`ipp run --resume DIR
+/// --partial-labels`), whose unlabelled pairs are then listed.
 pub fn take_back(
     dir: &RunDir,
     mission: usize,
@@ -174,7 +184,8 @@ pub fn take_back(
     palette: &Palette,
     cfg: &AnnotationConfig,
     max_off_palette_fraction: f64,
-) -> Result<Option<Vec<GrayImage>>, AlError> {
+    partial: bool,
+) -> Result<Option<TakenLabels>, AlError> {
     let root = labels_dir(dir, mission);
     let (masks, table) = match cfg.format {
         LabelFormat::Png => (root.clone(), None),
@@ -188,19 +199,23 @@ pub fn take_back(
     if !present(&masks) {
         return Ok(None);
     }
-    let missing: Vec<String> = pairs
+    let (labelled, unlabelled): (Vec<usize>, Vec<usize>) = pairs
         .clone()
-        .map(image_name)
-        .filter(|name| !masks.join(name).is_file())
-        .collect();
-    if !missing.is_empty() {
+        .partition(|&pair| masks.join(image_name(pair)).is_file());
+    if labelled.is_empty() || (!unlabelled.is_empty() && !partial) {
+        let names: Vec<String> = unlabelled.iter().copied().map(image_name).collect();
         return Err(AlError::Labels {
             path: masks,
             reason: format!(
-                "{} of the mission's {} images have no label: {}",
-                missing.len(),
+                "{} of the mission's {} images have no label: {} (label them, or resume with --partial-labels to train on the labelled ones{})",
+                unlabelled.len(),
                 pairs.len(),
-                missing.join(", ")
+                names.join(", "),
+                if labelled.is_empty() {
+                    ", of which there are none"
+                } else {
+                    ""
+                }
             ),
         });
     }
@@ -208,7 +223,8 @@ pub fn take_back(
         None => LabelDecoder::Palette(palette),
         Some(path) => LabelDecoder::Table(cvat_table(&path, palette, &cfg.label_classes)?),
     };
-    pairs
+    let labels = labelled
+        .into_iter()
         .map(|pair| {
             let path = masks.join(image_name(pair));
             let (image_path, _) = dir.pair(pair);
@@ -230,10 +246,10 @@ pub fn take_back(
                     ),
                 });
             }
-            Ok(label)
+            Ok((pair, label))
         })
-        .collect::<Result<Vec<_>, _>>()
-        .map(Some)
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(TakenLabels { labels, unlabelled }))
 }
 
 /// How a label file's pixels become classes.
@@ -366,17 +382,13 @@ fn cvat_table(
     })
 }
 
-/// Writes the taken-back labels of pairs `first..` as the run's class-index label files.
-pub fn store_labels(
-    dir: &RunDir,
-    first: usize,
-    labels: &[GrayImage],
-) -> Result<Vec<PathBuf>, AlError> {
-    labels
+/// Writes the taken-back labels as the run's class-index label files.
+pub fn store_labels(dir: &RunDir, taken: &TakenLabels) -> Result<Vec<PathBuf>, AlError> {
+    taken
+        .labels
         .iter()
-        .enumerate()
-        .map(|(i, label)| {
-            let (_, path) = dir.pair(first + i);
+        .map(|(pair, label)| {
+            let (_, path) = dir.pair(*pair);
             write_png(&path, label).map_err(|e| AlError::io(&path, e))?;
             Ok(path)
         })
@@ -406,7 +418,7 @@ mod tests {
         let dir = run_with_images(tmp.path());
         let palette = Palette::potsdam();
         let cfg = AnnotationConfig::default();
-        let take = |dir: &RunDir| take_back(dir, 0, 0..2, &palette, &cfg, 0.05);
+        let take = |dir: &RunDir| take_back(dir, 0, 0..2, &palette, &cfg, 0.05, false);
         let handed = hand_over(&dir, 0, 0..2, &palette, &cfg).unwrap();
         assert!(handed.join("images/rgb_00001.png").is_file());
         assert!(read(&handed.join("labelmap.txt")).contains("building:0,0,255::"));
@@ -421,15 +433,26 @@ mod tests {
             .unwrap();
         let missing = take(&dir).unwrap_err().to_string();
         assert!(
-            missing.contains("1 of the mission's 2 images") && missing.contains("rgb_00001.png"),
+            missing.contains("1 of the mission's 2 images")
+                && missing.contains("rgb_00001.png")
+                && missing.contains("--partial-labels"),
             "{missing}"
         );
+        // With a partial labelling allowed, the labelled image comes back and the other
+        // is listed.
+        let partial = take_back(&dir, 0, 0..2, &palette, &cfg, 0.05, true)
+            .unwrap()
+            .unwrap();
+        assert_eq!(partial.unlabelled, vec![1]);
+        assert_eq!(partial.labels.len(), 1);
+        assert_eq!(partial.labels[0].0, 0);
         GrayImage::from_pixel(4, 2, Luma([3]))
             .save(labels.join("rgb_00001.png"))
             .unwrap();
         let back = take(&dir).unwrap().unwrap();
-        assert_eq!(back[0], GrayImage::from_pixel(4, 2, Luma([2])));
-        assert_eq!(back[1], GrayImage::from_pixel(4, 2, Luma([3])));
+        assert!(back.unlabelled.is_empty());
+        assert_eq!(back.labels[0].1, GrayImage::from_pixel(4, 2, Luma([2])));
+        assert_eq!(back.labels[1].1, GrayImage::from_pixel(4, 2, Luma([3])));
 
         GrayImage::from_pixel(4, 2, Luma([9]))
             .save(labels.join("rgb_00001.png"))
@@ -480,7 +503,7 @@ mod tests {
             .save(labels.join(format!("SegmentationClass/rgb_{pair:05}.png")))
             .unwrap();
         }
-        let take = |cfg: &AnnotationConfig| take_back(&dir, 0, 0..2, &palette, cfg, 0.05);
+        let take = |cfg: &AnnotationConfig| take_back(&dir, 0, 0..2, &palette, cfg, 0.05, false);
         let unknown = take(&cfg).unwrap_err().to_string();
         assert!(
             unknown.contains("line 4") && unknown.contains("`shed`"),
@@ -489,7 +512,7 @@ mod tests {
         cfg.label_classes.insert("shed".into(), 2);
         let back = take(&cfg).unwrap().unwrap();
         assert_eq!(
-            back[1],
+            back.labels[1].1,
             GrayImage::from_pixel(4, 2, Luma([2])),
             "both building"
         );

@@ -53,6 +53,10 @@ pub struct LoopConfig<'a> {
     pub geo: Option<&'a GeoReference>,
     /// Where the missions' images come from: the simulator or real flights.
     pub flights: &'a FlightsConfig,
+    /// A resume's permission to train on a mission that a person labelled in part
+    /// (`ipp run --resume DIR --partial-labels`); the journal records which pairs were
+    /// left out. Not part of the configuration.
+    pub partial_labels: bool,
     /// The mission world's size and resolution ([`world_extent`]), the camera (`sensor`,
     /// whose `frequency` paces the stream) and the off-palette share a person's labels
     /// may hold.
@@ -182,9 +186,14 @@ fn load_rgb(path: std::path::PathBuf) -> Result<RgbImage, AlError> {
         .to_rgb8())
 }
 
-/// Loads the stored pairs `0..n`.
-fn load_pairs(dir: &RunDir, n: usize) -> Result<Vec<crate::Pair>, AlError> {
+/// Loads the stored pairs `0..n` but those in `unlabelled`.
+fn load_pairs(
+    dir: &RunDir,
+    n: usize,
+    unlabelled: &std::collections::HashSet<usize>,
+) -> Result<Vec<crate::Pair>, AlError> {
     (0..n)
+        .filter(|i| !unlabelled.contains(i))
         .map(|i| {
             let (ip, lp) = dir.pair(i);
             let image = load_rgb(ip)?;
@@ -319,6 +328,7 @@ pub fn run(
             steps: Vec::new(),
             flown: false,
             awaiting_labels: false,
+            unlabelled: Vec::new(),
             result: None,
         });
         if !log.flown {
@@ -422,17 +432,24 @@ pub fn run(
             take_labels(cfg, dir, &mut state, &mut log, first_pair)?;
         }
 
-        let labelled = first_pair + log.steps.len();
+        // Pairs a person left unlabelled (journaled with --partial-labels) are not trained on.
+        let unlabelled: std::collections::HashSet<usize> = state.missions[..mission]
+            .iter()
+            .chain(std::iter::once(&log))
+            .flat_map(|m| m.unlabelled.iter().copied())
+            .collect();
+        let collected = first_pair + log.steps.len();
+        let pairs = load_pairs(dir, collected, &unlabelled)?;
+        let labelled = pairs.len();
         progress.message(&format!(
             "mission {mission}: retraining on {labelled} labelled images"
         ));
-        let pairs = load_pairs(dir, labelled)?;
+        let new = log.steps.len() - log.unlabelled.len().min(log.steps.len());
         if let Some(ignore) = learner.ignore_class() {
             let trainable = |(_, label): &crate::Pair| label.iter().any(|&c| c != ignore);
-            if !pairs[first_pair..].iter().any(trainable) {
+            if !pairs[labelled - new..].iter().any(trainable) {
                 progress.warn(&format!(
-                    "mission {mission}: its {} labels hold no trainable pixel (all class {ignore}, which training ignores): this retraining learns nothing new",
-                    labelled - first_pair
+                    "mission {mission}: its {new} labels hold no trainable pixel (all class {ignore}, which training ignores): this retraining learns nothing new"
                 ));
             }
         }
@@ -518,8 +535,9 @@ fn take_labels(
         cfg.palette,
         cfg.annotations,
         cfg.simulator.max_off_palette_fraction,
+        cfg.partial_labels,
     )?;
-    let Some(labels) = taken else {
+    let Some(taken) = taken else {
         let to_label =
             annotation::hand_over(dir, log.mission, pairs, cfg.palette, cfg.annotations)?;
         return Err(AlError::AwaitingLabels {
@@ -530,10 +548,11 @@ fn take_labels(
             run: dir.root().to_path_buf(),
         });
     };
-    for path in annotation::store_labels(dir, first_pair, &labels)? {
+    for path in annotation::store_labels(dir, &taken)? {
         record_file(state, dir, &path)?;
     }
     log.awaiting_labels = false;
+    log.unlabelled = taken.unlabelled;
     state.set_mission(log.clone());
     state.commit(&dir.state())
 }

@@ -122,6 +122,7 @@
 //!     steps: Vec::new(),
 //!     flown: false,
 //!     awaiting_labels: false,
+//!     unlabelled: Vec::new(),
 //!     result: None,
 //! };
 //! let crew = Crew {

@@ -61,6 +61,10 @@ pub struct MissionLog {
     /// what it always was.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub awaiting_labels: bool,
+    /// Pairs of this mission a person left unlabelled and the run was resumed with
+    /// `--partial-labels`: training skips them. Left out of the journal while empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unlabelled: Vec<usize>,
     /// Set after retraining on everything collected up to this mission.
     pub result: Option<EvalRecord>,
 }
@@ -231,7 +235,10 @@ impl RunState {
     /// Number of labelled pairs collected over all missions.
     #[must_use]
     pub fn labelled(&self) -> usize {
-        self.missions.iter().map(|m| m.steps.len()).sum()
+        self.missions
+            .iter()
+            .map(|m| m.steps.len() - m.unlabelled.len().min(m.steps.len()))
+            .sum()
     }
 
     /// Evaluations in order: the pretrained one, then one per trained mission.
@@ -358,6 +365,7 @@ mod tests {
             }],
             flown: false,
             awaiting_labels: false,
+            unlabelled: Vec::new(),
             result: None,
         });
         state.commit(&path).unwrap();
@@ -410,6 +418,7 @@ mod tests {
             ],
             flown: true,
             awaiting_labels: false,
+            unlabelled: Vec::new(),
             result: None,
         });
         state.commit(&path).unwrap();

@@ -646,6 +646,7 @@ mod tests {
                     steps: Vec::new(),
                     flown: true,
                     awaiting_labels: false,
+                    unlabelled: Vec::new(),
                     result: Some(crate::EvalRecord::pretrained(report.clone())),
                 });
             }

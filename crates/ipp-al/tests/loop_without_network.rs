@@ -112,6 +112,7 @@ impl Setup {
             annotations: &self.cfg.annotations,
             geo: self.cfg.geo.as_ref(),
             flights: &self.cfg.flights,
+            partial_labels: false,
             simulator: &self.cfg.simulator,
             mapper: &self.cfg.mapper,
             planner: &self.cfg.planner,
@@ -655,6 +656,70 @@ fn an_adaptive_planner_flies_closed_loop_with_a_vehicle_in_the_loop() {
 }
 
 #[test]
+fn a_partial_labelling_is_trained_on_only_when_the_resume_allows_it() {
+    let config = format!("{CONFIG}annotations:\n  annotator: person\n  format: cvat\n");
+    let setup = setup_with(&config);
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let run = |partial_labels: bool, learner: &mut RecordingLearner| {
+        let dir = RunDir::open(&root, OpenMode::Resume)?;
+        experiment::run(
+            &LoopConfig {
+                partial_labels,
+                ..setup.loop_config(&config)
+            },
+            &dir,
+            OpenMode::Resume,
+            &mut setup.sensor(None),
+            learner,
+            &Progress::new(true),
+            &AtomicBool::new(false),
+        )
+    };
+    let first = setup.run(
+        &root,
+        OpenMode::New,
+        &config,
+        &mut setup.sensor(None),
+        &mut RecordingLearner::default(),
+    );
+    assert!(matches!(first, Err(AlError::AwaitingLabels { .. })));
+    // The person labels all but the mission's first image.
+    label_like_cvat(&setup, &root, 0, 1);
+    let refused = run(false, &mut RecordingLearner::default()).unwrap_err();
+    assert!(
+        refused.to_string().contains("--partial-labels"),
+        "{refused}"
+    );
+    let mut learner = RecordingLearner::default();
+    let waits = run(true, &mut learner);
+    assert!(
+        matches!(waits, Err(AlError::AwaitingLabels { mission: 1, .. })),
+        "{waits:?}"
+    );
+    let journal = RunState::load(&root.join("state.json")).unwrap();
+    let mission = &journal.missions[0];
+    assert_eq!(
+        mission.unlabelled,
+        vec![0],
+        "the journal names the image left out"
+    );
+    let trained = mission.steps.len() - 1;
+    assert_eq!(mission.result.as_ref().unwrap().labelled_images, trained);
+    assert_eq!(learner.retrainings[0].len(), trained);
+    assert!(!root.join("training_set/anno/gt_00000.png").exists());
+    // Later missions train on everything else collected.
+    label_like_cvat(&setup, &root, 1, 0);
+    let mut learner = RecordingLearner::default();
+    let done = run(false, &mut learner).unwrap();
+    assert_eq!(
+        done.labelled(),
+        done.missions.iter().map(|m| m.steps.len()).sum::<usize>() - 1
+    );
+    assert_eq!(learner.retrainings[0].len(), done.labelled());
+}
+
+#[test]
 fn a_person_labels_each_mission_and_the_run_ends_as_the_oracles_did() {
     let oracle_setup = setup();
     let tmp = tempfile::tempdir().unwrap();
@@ -1176,6 +1241,7 @@ fn empty_log() -> MissionLog {
         steps: Vec::new(),
         flown: false,
         awaiting_labels: false,
+        unlabelled: Vec::new(),
         result: None,
     }
 }

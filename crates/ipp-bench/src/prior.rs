@@ -160,6 +160,7 @@ pub fn bench_prior_replay(
         steps,
         flown: true,
         awaiting_labels: false,
+        unlabelled: Vec::new(),
         result: None,
     }];
     let spec = MissionSpec {

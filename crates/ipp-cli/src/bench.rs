@@ -326,6 +326,7 @@ fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Resu
             .collect(),
         flown: mission.finished,
         awaiting_labels: false,
+        unlabelled: Vec::new(),
         result: None,
     };
     let files = mission.map.export(&dir, &Palette::potsdam())?;

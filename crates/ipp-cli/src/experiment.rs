@@ -2,10 +2,10 @@
 
 use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
-use ipp_al::FlightSource;
 use ipp_al::compare::CompareOptions;
 use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{AlError, OpenMode, Progress, RunDir, RunState, results_table};
+use ipp_al::{FlightSource, LoopConfig};
 use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
 use ipp_core::Sensor;
@@ -38,6 +38,10 @@ pub struct RunArgs {
     /// Number of missions (overrides planner.num_missions).
     #[arg(long)]
     missions: Option<usize>,
+    /// With `annotations.annotator: person`: train on the images a person labelled and
+    /// leave the others out (recorded in the journal), instead of refusing a partial set.
+    #[arg(long, requires = "resume")]
+    partial_labels: bool,
     #[command(flatten)]
     runner: RunnerArgs,
 }
@@ -148,7 +152,8 @@ pub(crate) fn absolute_cache(cfg: &mut ExperimentConfig) -> Result<()> {
 }
 
 /// Flies the experiment of `cfg` in `dir` with already prepared data, until done
-/// or until `stop` is set.
+/// or until `stop` is set; `partial_labels` lets a person's partial labelling of a
+/// mission be trained on (`ipp run --resume DIR --partial-labels`).
 pub(crate) fn run_one(
     cfg: &ExperimentConfig,
     dir: &RunDir,
@@ -156,6 +161,7 @@ pub(crate) fn run_one(
     prepared: &Prepared,
     progress: &Progress,
     stop: &AtomicBool,
+    partial_labels: bool,
 ) -> Result<RunState> {
     // A vehicle in the loop talks on standard input and output (see ipp_world's
     // OnlineVehicle); every other source starts from the simulated camera.
@@ -184,7 +190,10 @@ pub(crate) fn run_one(
         adopt_journaled_config(dir, &yaml)?;
     }
     Ok(ipp_al::experiment::run(
-        &cfg.loop_config(&yaml, prepared.world.palette()),
+        &LoopConfig {
+            partial_labels,
+            ..cfg.loop_config(&yaml, prepared.world.palette())
+        },
         dir,
         mode,
         sensor,
@@ -261,7 +270,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
     let stop = stop_on_sigterm()?;
-    let state = run_one(&cfg, &dir, mode, &prepared, &progress, &stop)?;
+    let state = run_one(
+        &cfg,
+        &dir,
+        mode,
+        &prepared,
+        &progress,
+        &stop,
+        args.partial_labels,
+    )?;
     // Online, standard output carries the protocol only.
     if !args.runner.quiet && cfg.flights.source != FlightSource::Online {
         println!("\n{}", results_table(&state));
@@ -363,7 +380,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
             );
         }
         let dir = RunDir::open(&root, mode)?;
-        run_one(&run_cfg, &dir, mode, &prepared, &progress, &stop)?;
+        run_one(&run_cfg, &dir, mode, &prepared, &progress, &stop, false)?;
     }
     let options = args.readout.options(cfg.class_labels()?);
     // Every run has just finished: nothing is missing.

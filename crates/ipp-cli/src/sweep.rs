@@ -600,7 +600,7 @@ fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
         let progress = Progress::new(quiet);
         let prepared = prepare(&cfg, &progress)?;
         let stop = stop_on_sigterm()?;
-        run_one(&cfg, &run_dir, mode, &prepared, &progress, &stop).map(|_| ())
+        run_one(&cfg, &run_dir, mode, &prepared, &progress, &stop, false).map(|_| ())
     })();
     let code = match &result {
         Ok(()) => 0,
