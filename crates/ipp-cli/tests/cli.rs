@@ -2210,3 +2210,108 @@ fn a_person_labels_the_missions_between_resumes() {
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 2);
 }
+
+/// A survey as a person runs it, with files the test makes: each mission's plan is
+/// written before its flight (exit 4), the "flight" is the mission world rendered at the
+/// plan's WGS-84 waypoints into `flight/` with a `poses.csv`, the images wait for labels
+/// (exit 3), the labels are the world's, and the run ends after two missions (exit 0).
+#[test]
+fn a_survey_plans_replays_flights_and_takes_labels_between_resumes() {
+    use ipp_core::{CameraConfig, GeoReference, Palette, Pose, Sensor};
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace("type: fixed-horizon", "type: lawnmower")
+            + "geo: {origin: [50.7, 7.1, 60.0], heading_deg: 15.0}\nflights: {source: replay}\nannotations: {annotator: person}\n"
+    });
+    let out = tmp.path().join("survey");
+    let status = |args: &[&str]| {
+        let o = ipp(args);
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    // The mission world as the run renders it, to "fly" over.
+    let world_dir = tmp.path().join("world");
+    run_ok(&[
+        "world",
+        "generate",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&world_dir),
+    ]);
+    let rgb = image::open(world_dir.join("rgb.png")).unwrap().to_rgb8();
+    let colours = image::open(world_dir.join("labels.png")).unwrap().to_rgb8();
+    let (labels, _) = Palette::potsdam().decode(&colours);
+    let world = ipp_world::World::new(rgb, labels, 0.625, Palette::potsdam()).unwrap();
+    let sensor = CameraConfig {
+        resolution: [32, 32],
+        angle: [45.0, 45.0],
+        ..CameraConfig::default()
+    };
+    let mut camera = ipp_world::SimulatedCamera::new(std::sync::Arc::new(world), &sensor).unwrap();
+    let geo = GeoReference {
+        origin: [50.7, 7.1, 60.0],
+        heading_deg: 15.0,
+    };
+
+    // Each step below is a command and the exit status it must end with.
+    let (mut code, mut err) = status(&["run", "-q", "--config", s(&cfg), "--out", s(&out)]);
+    let mut first_pair = 0;
+    for mission in 0..2 {
+        assert_eq!(code_of(&code, &err), 4, "mission {mission}: {err}");
+        let dir = out.join(format!("missions/mission_{mission:02}"));
+        let plan: serde_json::Value = serde_json::from_str(&read(&dir.join("plan.plan"))).unwrap();
+        let home = plan["mission"]["plannedHomePosition"][2].as_f64().unwrap();
+        std::fs::create_dir_all(dir.join("flight")).unwrap();
+        let mut table = String::from("image,lat,lon,alt\n");
+        let mut poses = Vec::new();
+        let items = plan["mission"]["items"].as_array().unwrap();
+        for (i, item) in items
+            .iter()
+            .filter(|item| item["command"] == 16)
+            .enumerate()
+        {
+            let p = |k: usize| item["params"][k].as_f64().unwrap();
+            let (lat, lon, alt) = (p(4), p(5), home + p(6));
+            let pose: Pose = geo.to_world(lat, lon, alt);
+            let name = format!("IMG_{i:03}.png");
+            camera
+                .capture(&pose)
+                .unwrap()
+                .image
+                .save(dir.join("flight").join(&name))
+                .unwrap();
+            table += &format!("{name},{lat},{lon},{alt}\n");
+            poses.push(pose);
+        }
+        std::fs::write(dir.join("flight/poses.csv"), table).unwrap();
+        let (flown, flown_err) = status(&["run", "-q", "--resume", s(&out)]);
+        assert_eq!(
+            code_of(&flown, &flown_err),
+            3,
+            "mission {mission}: {flown_err}"
+        );
+        std::fs::create_dir_all(dir.join("labels")).unwrap();
+        for (i, pose) in poses.iter().enumerate() {
+            let classes = camera.label(pose).unwrap().unwrap();
+            Palette::potsdam()
+                .encode(&classes)
+                .unwrap()
+                .save(dir.join(format!("labels/rgb_{:05}.png", first_pair + i)))
+                .unwrap();
+        }
+        first_pair += poses.len();
+        // The labels are taken: the next mission's plan (4), or after the last the end (0).
+        (code, err) = status(&["run", "-q", "--resume", s(&out)]);
+    }
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 2);
+    assert!(out.join("missions/mission_01/flight.plan").is_file());
+}
+
+/// An exit status that must be there, with the command's stderr for the message.
+fn code_of(code: &Option<i32>, err: &str) -> i32 {
+    code.unwrap_or_else(|| panic!("killed by a signal: {err}"))
+}
