@@ -173,6 +173,64 @@ mod tests {
         assert!(second["params"][5].as_f64().unwrap() > items[0]["params"][5].as_f64().unwrap());
     }
 
+    /// The waypoint file read back by MAVLink's own parser (pymavlink's `mavwp`, in the
+    /// repository's venv): each item's sequence, frame, command and position as written.
+    #[test]
+    fn mavlinks_waypoint_parser_reads_our_file() {
+        let python = std::env::var_os("IPP_PYTHON").map_or_else(
+            || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python"),
+            std::path::PathBuf::from,
+        );
+        let has_parser = std::process::Command::new(&python)
+            .args(["-c", "import pymavlink.mavwp"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if !has_parser {
+            // `make test` installs it (scripts/torch-env.sh): in CI a missing parser is a
+            // broken setup, not a reason to pass.
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but {} has no pymavlink",
+                python.display()
+            );
+            eprintln!(
+                "skipping the pymavlink check: {} has no pymavlink",
+                python.display()
+            );
+            return;
+        }
+        let poses = [Pose::new(30.0, 30.0, 30.0), Pose::new(80.0, 45.0, 35.0)];
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("flight.waypoints");
+        std::fs::write(&path, wpl(&poses, &geo())).unwrap();
+        let script = "import sys\nfrom pymavlink import mavwp\nw = mavwp.MAVWPLoader()\nn = w.load(sys.argv[1])\nprint(n)\nfor i in range(n):\n    p = w.wp(i)\n    print(p.seq, p.frame, p.command, repr(p.x), repr(p.y), repr(p.z))\n";
+        let out = std::process::Command::new(&python)
+            .args(["-c", script])
+            .arg(&path)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[0], "5",
+            "home, then a waypoint and a trigger per pose"
+        );
+        let item = |i: usize| lines[1 + i].split(' ').collect::<Vec<_>>();
+        assert_eq!(item(0)[..3], ["0", "0", "16"]);
+        assert_eq!(item(3)[..3], ["3", "3", "16"]);
+        assert_eq!(item(4)[..3], ["4", "2", "2000"]);
+        let [lat, lon, _] = geo().to_wgs84(&poses[1]);
+        let float = |s: &str| s.parse::<f64>().unwrap();
+        assert!((float(item(3)[3]) - lat).abs() < 1e-7, "{:?}", item(3));
+        assert!((float(item(3)[4]) - lon).abs() < 1e-7, "{:?}", item(3));
+        assert!((float(item(3)[5]) - 35.0).abs() < 1e-3, "{:?}", item(3));
+    }
+
     #[test]
     fn waypoint_text_is_qgc_wpl_110() {
         let poses = [Pose::new(30.0, 30.0, 30.0)];
