@@ -260,35 +260,24 @@ fn main() {
         Command::Checkpoint(c) => import::checkpoint(&c),
     };
     if let Err(e) = result {
-        let stopped = e
-            .chain()
-            .any(|c| matches!(c.downcast_ref(), Some(ipp_al::AlError::Stopped)));
-        if stopped {
-            // SIGTERM: the journal is committed; a distinct status tells a scheduler to requeue.
-            eprintln!("stopped: {e:#}");
-            std::process::exit(ipp_al::sweep::EXIT_STOPPED);
-        }
-        let awaiting = e.chain().any(|c| {
-            matches!(
-                c.downcast_ref(),
-                Some(ipp_al::AlError::AwaitingLabels { .. })
-            )
+        // Not failures, each with its own status: a stop on request (SIGTERM: the journal
+        // is committed, a scheduler requeues), and a survey that waits for a person's
+        // labels or for a real flight (the mission is journaled, its files handed over).
+        let pause = e.chain().find_map(|c| match c.downcast_ref() {
+            Some(ipp_al::AlError::Stopped) => Some(("stopped", ipp_al::sweep::EXIT_STOPPED)),
+            Some(ipp_al::AlError::AwaitingLabels { .. }) => Some((
+                "waiting for labels",
+                ipp_al::annotation::EXIT_AWAITING_LABELS,
+            )),
+            Some(ipp_al::AlError::AwaitingFlight { .. }) => Some((
+                "waiting for the flight",
+                ipp_al::flights::EXIT_AWAITING_FLIGHT,
+            )),
+            _ => None,
         });
-        if awaiting {
-            // Not a failure: the mission is journaled and its images are handed over.
-            eprintln!("waiting for labels: {e:#}");
-            std::process::exit(ipp_al::annotation::EXIT_AWAITING_LABELS);
-        }
-        let flight = e.chain().any(|c| {
-            matches!(
-                c.downcast_ref(),
-                Some(ipp_al::AlError::AwaitingFlight { .. })
-            )
-        });
-        if flight {
-            // Not a failure: the mission's plan is written, the real flight comes next.
-            eprintln!("waiting for the flight: {e:#}");
-            std::process::exit(ipp_al::flights::EXIT_AWAITING_FLIGHT);
+        if let Some((what, status)) = pause {
+            eprintln!("{what}: {e:#}");
+            std::process::exit(status);
         }
         eprintln!("error: {e:#}");
         std::process::exit(1);
