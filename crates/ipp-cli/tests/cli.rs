@@ -2213,8 +2213,10 @@ fn a_person_labels_the_missions_between_resumes() {
 
 /// A survey as a person runs it, with files the test makes: each mission's plan is
 /// written before its flight (exit 4), the "flight" is the mission world rendered at the
-/// plan's WGS-84 waypoints into `flight/` with a `poses.csv`, the images wait for labels
-/// (exit 3), the labels are the world's, and the run ends after two missions (exit 0).
+/// plan's WGS-84 waypoints into `flight/` (mission 0: PNGs and a `poses.csv`; mission 1:
+/// JPEGs with EXIF GPS tags, as a drone writes them), the images wait for labels (exit 3),
+/// the labels are the world's, and the run ends after two missions (exit 0) with the
+/// simulated run's maps: the same for the lossless flight, nearly for the JPEG one.
 #[test]
 fn a_survey_plans_replays_flights_and_takes_labels_between_resumes() {
     use ipp_core::{CameraConfig, GeoReference, Palette, Pose, Sensor};
@@ -2259,6 +2261,7 @@ fn a_survey_plans_replays_flights_and_takes_labels_between_resumes() {
     // Each step below is a command and the exit status it must end with.
     let (mut code, mut err) = status(&["run", "-q", "--config", s(&cfg), "--out", s(&out)]);
     let mut first_pair = 0;
+    let mut flights = Vec::new();
     for mission in 0..2 {
         assert_eq!(code_of(&code, &err), 4, "mission {mission}: {err}");
         let dir = out.join(format!("missions/mission_{mission:02}"));
@@ -2276,17 +2279,20 @@ fn a_survey_plans_replays_flights_and_takes_labels_between_resumes() {
             let p = |k: usize| item["params"][k].as_f64().unwrap();
             let (lat, lon, alt) = (p(4), p(5), home + p(6));
             let pose: Pose = geo.to_world(lat, lon, alt);
-            let name = format!("IMG_{i:03}.png");
-            camera
-                .capture(&pose)
-                .unwrap()
-                .image
-                .save(dir.join("flight").join(&name))
-                .unwrap();
-            table += &format!("{name},{lat},{lon},{alt}\n");
+            let image = camera.capture(&pose).unwrap().image;
+            if mission == 0 {
+                let name = format!("IMG_{i:03}.png");
+                image.save(dir.join("flight").join(&name)).unwrap();
+                table += &format!("{name},{lat},{lon},{alt}\n");
+            } else {
+                let name = dir.join(format!("flight/DJI_{i:04}.JPG"));
+                ipp_world::write_geotagged_jpeg(&name, &image, [lat, lon, alt]).unwrap();
+            }
             poses.push(pose);
         }
-        std::fs::write(dir.join("flight/poses.csv"), table).unwrap();
+        if mission == 0 {
+            std::fs::write(dir.join("flight/poses.csv"), table).unwrap();
+        }
         let (flown, flown_err) = status(&["run", "-q", "--resume", s(&out)]);
         assert_eq!(
             code_of(&flown, &flown_err),
@@ -2303,12 +2309,55 @@ fn a_survey_plans_replays_flights_and_takes_labels_between_resumes() {
                 .unwrap();
         }
         first_pair += poses.len();
+        flights.push(poses);
         // The labels are taken: the next mission's plan (4), or after the last the end (0).
         (code, err) = status(&["run", "-q", "--resume", s(&out)]);
     }
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 2);
     assert!(out.join("missions/mission_01/flight.plan").is_file());
+    // Mission 1's poses came from the JPEGs' GPS tags: where the images were taken, to
+    // the centimetres the tags hold.
+    let journal: serde_json::Value = serde_json::from_str(&read(&out.join("state.json"))).unwrap();
+    let steps = journal["missions"][1]["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), flights[1].len());
+    for (step, taken) in steps.iter().zip(&flights[1]) {
+        let at = |k: &str| step["pose"][k].as_f64().unwrap();
+        let journaled = Pose::new(at("x"), at("y"), at("z"));
+        assert!(
+            journaled.distance(taken) < 0.05,
+            "{journaled} against {taken}"
+        );
+    }
+
+    // The same missions simulated, the oracle labelling.
+    let simulated_cfg = tiny_config(tmp.path(), |t| {
+        t.replace("type: fixed-horizon", "type: lawnmower")
+    });
+    let simulated = tmp.path().join("simulated");
+    run_ok(&[
+        "run",
+        "-q",
+        "--config",
+        s(&simulated_cfg),
+        "--out",
+        s(&simulated),
+    ]);
+    for (mission, least) in [(0, 1.0), (1, 0.9)] {
+        let map = |run: &Path| {
+            image::open(run.join(format!("missions/mission_{mission:02}/semantic.png")))
+                .unwrap()
+                .to_rgb8()
+        };
+        let (a, b) = (map(&out), map(&simulated));
+        let same = a.pixels().zip(b.pixels()).filter(|(x, y)| x == y).count();
+        let share = same as f64 / f64::from(a.width() * a.height());
+        eprintln!("mission {mission}: {share:.4} of the map agrees");
+        assert!(
+            share >= least,
+            "mission {mission}: {share} of the map agrees"
+        );
+    }
 }
 
 /// An exit status that must be there, with the command's stderr for the message.

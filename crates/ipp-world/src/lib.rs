@@ -168,7 +168,7 @@ pub use error::{Result, WorldError};
 pub use generic::load_generic;
 pub use merge::{SourceLabel, Unmerged};
 pub use online::{ONLINE_POSE_TOLERANCE_M, OnlineVehicle};
-pub use replay::{FLIGHT_POSES, FlightImage, ReplayedFlight, has_flight};
+pub use replay::{FLIGHT_POSES, FlightImage, ReplayedFlight, has_flight, write_geotagged_jpeg};
 pub use rit18::{rit18_class_merge, rit18_palette};
 pub use synth::{generate_world, write_preview};
 pub use world::{WORLD_LABELS, WORLD_RGB, WORLD_YAML, World};

@@ -11,7 +11,7 @@
 
 use crate::{Result, WorldError};
 use image::imageops::FilterType;
-use image::{DynamicImage, GrayImage};
+use image::{DynamicImage, GrayImage, RgbImage};
 use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
 use std::path::{Path, PathBuf};
 
@@ -230,6 +230,78 @@ fn gps_position(path: &Path) -> Result<[f64; 3]> {
     }
 }
 
+/// Writes `rgb` as a JPEG (quality 95) whose EXIF GPS tags hold `lat, lon, alt` (degrees,
+/// metres) as cameras write them: degrees, minutes and seconds (to the microsecond) with
+/// their hemisphere, and the altitude to the millimetre with its sign as a reference. A
+/// simulated flight written this way is read back as a camera's photos would be.
+pub fn write_geotagged_jpeg(path: &Path, rgb: &RgbImage, [lat, lon, alt]: [f64; 3]) -> Result<()> {
+    use exif::experimental::Writer;
+    use exif::{Field, In, Rational, Tag, Value};
+    let bad = |reason: String| WorldError::Flight {
+        path: path.to_owned(),
+        reason,
+    };
+    if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) || !alt.is_finite() {
+        return Err(bad(format!(
+            "GPS position {:?} is not a WGS-84 position",
+            [lat, lon, alt]
+        )));
+    }
+    // Whole degrees and minutes, the seconds in millionths: a camera's resolution.
+    let dms = |v: f64| {
+        let v = v.abs();
+        let (degrees, minutes) = (v.trunc(), (v.fract() * 60.0).trunc());
+        let micro = ((v * 3600.0 - degrees * 3600.0 - minutes * 60.0) * 1e6).round();
+        Value::Rational(vec![
+            Rational::from((degrees as u32, 1)),
+            Rational::from((minutes as u32, 1)),
+            Rational::from((micro as u32, 1_000_000)),
+        ])
+    };
+    let text = |s: &str| Value::Ascii(vec![s.as_bytes().to_vec()]);
+    let fields = [
+        (Tag::GPSLatitudeRef, text(if lat < 0.0 { "S" } else { "N" })),
+        (Tag::GPSLatitude, dms(lat)),
+        (
+            Tag::GPSLongitudeRef,
+            text(if lon < 0.0 { "W" } else { "E" }),
+        ),
+        (Tag::GPSLongitude, dms(lon)),
+        (Tag::GPSAltitudeRef, Value::Byte(vec![u8::from(alt < 0.0)])),
+        (
+            Tag::GPSAltitude,
+            Value::Rational(vec![Rational::from((
+                (alt.abs() * 1000.0).round() as u32,
+                1000,
+            ))]),
+        ),
+    ]
+    .map(|(tag, value)| Field {
+        tag,
+        ifd_num: In::PRIMARY,
+        value,
+    });
+    let mut writer = Writer::new();
+    for f in &fields {
+        writer.push_field(f);
+    }
+    let mut tiff = std::io::Cursor::new(Vec::new());
+    writer
+        .write(&mut tiff, false)
+        .map_err(|e| bad(format!("cannot write the EXIF tags ({e})")))?;
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
+        .encode_image(rgb)
+        .map_err(WorldError::image(path))?;
+    // SOI, then the APP1 segment with the EXIF data, then the rest of the JPEG.
+    let payload = [b"Exif\0\0".as_slice(), tiff.get_ref()].concat();
+    let length = u16::try_from(payload.len() + 2)
+        .map_err(|_| bad("the EXIF tags do not fit one JPEG segment".into()))?
+        .to_be_bytes();
+    let file = [&jpeg[..2], &[0xFF, 0xE1], &length, &payload, &jpeg[2..]].concat();
+    ipp_core::fsutil::write_atomic_bytes(path, &file).map_err(WorldError::io(path))
+}
+
 /// A real camera's `image` taken at `pose` as the capture of `camera`: resampled to the
 /// camera's resolution, so that it covers the pose's footprint at the camera's ground
 /// resolution (the real camera's field of view must be the configured one).
@@ -281,7 +353,7 @@ impl Sensor for ReplayedFlight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use image::{Rgb, RgbImage};
+    use image::Rgb;
     use ipp_core::CameraConfig;
 
     fn camera() -> Camera {
@@ -333,58 +405,6 @@ mod tests {
         assert!(flight.poses()[0].distance(&Pose::new(30.0, 40.0, 10.0)) < 1e-6);
     }
 
-    /// Writes `rgb` as a JPEG whose EXIF GPS tags hold `lat, lon, alt` (as degrees,
-    /// minutes and seconds, as cameras write them).
-    fn jpeg_with_gps(path: &Path, rgb: &RgbImage, [lat, lon, alt]: [f64; 3]) {
-        use exif::experimental::Writer;
-        use exif::{Field, In, Rational, Tag, Value};
-        let dms = |v: f64| {
-            let v = v.abs();
-            let (d, m) = (v.trunc(), (v.fract() * 60.0).trunc());
-            let s = ((v * 3600.0) - d * 3600.0 - m * 60.0) * 1e6;
-            Value::Rational(vec![
-                Rational::from((d as u32, 1)),
-                Rational::from((m as u32, 1)),
-                Rational::from((s.round() as u32, 1_000_000)),
-            ])
-        };
-        let text = |s: &str| Value::Ascii(vec![s.as_bytes().to_vec()]);
-        let fields = [
-            (Tag::GPSLatitudeRef, text(if lat < 0.0 { "S" } else { "N" })),
-            (Tag::GPSLatitude, dms(lat)),
-            (
-                Tag::GPSLongitudeRef,
-                text(if lon < 0.0 { "W" } else { "E" }),
-            ),
-            (Tag::GPSLongitude, dms(lon)),
-            (Tag::GPSAltitudeRef, Value::Byte(vec![0])),
-            (
-                Tag::GPSAltitude,
-                Value::Rational(vec![Rational::from(((alt * 1000.0) as u32, 1000))]),
-            ),
-        ]
-        .map(|(tag, value)| Field {
-            tag,
-            ifd_num: In::PRIMARY,
-            value,
-        });
-        let mut writer = Writer::new();
-        for f in &fields {
-            writer.push_field(f);
-        }
-        let mut tiff = std::io::Cursor::new(Vec::new());
-        writer.write(&mut tiff, false).unwrap();
-        let mut jpeg = Vec::new();
-        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 95)
-            .encode_image(rgb)
-            .unwrap();
-        // SOI, then the APP1 segment with the EXIF data, then the rest of the JPEG.
-        let payload = [b"Exif\0\0".as_slice(), tiff.get_ref()].concat();
-        let length = u16::try_from(payload.len() + 2).unwrap().to_be_bytes();
-        let file = [&jpeg[..2], &[0xFF, 0xE1], &length, &payload, &jpeg[2..]].concat();
-        std::fs::write(path, file).unwrap();
-    }
-
     #[test]
     fn jpegs_with_gps_tags_need_no_pose_table() {
         let geo = GeoReference {
@@ -395,11 +415,12 @@ mod tests {
         let poses = [Pose::new(30.0, 40.0, 10.0), Pose::new(60.0, 40.0, 10.0)];
         for (i, pose) in poses.iter().enumerate() {
             let rgb = RgbImage::from_pixel(16, 16, Rgb([100, 50, 25]));
-            jpeg_with_gps(
+            write_geotagged_jpeg(
                 &tmp.path().join(format!("DJI_{i:04}.JPG")),
                 &rgb,
                 geo.to_wgs84(pose),
-            );
+            )
+            .unwrap();
         }
         assert!(has_flight(tmp.path()));
         let mut flight = ReplayedFlight::open(tmp.path(), camera(), Some(&geo)).unwrap();
