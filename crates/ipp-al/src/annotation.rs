@@ -13,9 +13,10 @@
 //!   by the palette's class names; CVAT's `background` (unlabelled pixels) is class 0.
 
 use crate::{AlError, RunDir};
-use image::{GrayImage, RgbImage};
+use image::GrayImage;
 use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{ColourTable, Palette};
+use ipp_world::read_label_image;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
@@ -219,9 +220,11 @@ pub fn take_back(
             ),
         });
     }
-    let decoder = match table {
-        None => LabelDecoder::Palette(palette),
-        Some(path) => LabelDecoder::Table(cvat_table(&path, palette, &cfg.label_classes)?),
+    // Read as `ipp train` and the datasets read labels: colours of the table, or class
+    // indices in a single-channel image.
+    let colours = match table {
+        None => palette.colour_table(),
+        Some(path) => cvat_table(&path, palette, &cfg.label_classes)?,
     };
     let labels = labelled
         .into_iter()
@@ -232,7 +235,8 @@ pub fn take_back(
                 path: image_path.clone(),
                 cause,
             })?;
-            let label = decoder.read(&path, max_off_palette_fraction)?;
+            let (label, _) = read_label_image(&path, &colours, max_off_palette_fraction)
+                .map_err(|e| AlError::World(Box::new(e)))?;
             if label.dimensions() != image {
                 return Err(AlError::Labels {
                     path,
@@ -250,52 +254,6 @@ pub fn take_back(
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Some(TakenLabels { labels, unlabelled }))
-}
-
-/// How a label file's pixels become classes.
-enum LabelDecoder<'a> {
-    /// Palette colours, or class indices in a single-channel image.
-    Palette(&'a Palette),
-    /// Colours of a label map, each mapped to a class.
-    Table(ColourTable),
-}
-
-impl LabelDecoder<'_> {
-    fn read(&self, path: &Path, max_off: f64) -> Result<GrayImage, AlError> {
-        let image = image::open(path).map_err(|cause| AlError::Image {
-            path: path.to_owned(),
-            cause,
-        })?;
-        let classes = match self {
-            Self::Palette(palette) => palette.len(),
-            Self::Table(table) => table.classes(),
-        };
-        if image.color().channel_count() == 1 {
-            let label = image.into_luma8();
-            if let Some(&bad) = label.as_raw().iter().find(|&&c| usize::from(c) >= classes) {
-                return Err(AlError::Labels {
-                    path: path.to_owned(),
-                    reason: format!("class index {bad}, but there are only {classes} classes"),
-                });
-            }
-            return Ok(label);
-        }
-        let rgb: RgbImage = image.into_rgb8();
-        let (label, off) = match self {
-            Self::Palette(palette) => palette.decode(&rgb),
-            Self::Table(table) => table.decode(&rgb),
-        };
-        if off.fraction() > max_off {
-            return Err(AlError::Labels {
-                path: path.to_owned(),
-                reason: format!(
-                    "{off}, more than the {:.2} % that `simulator.max_off_palette_fraction` allows",
-                    100.0 * max_off
-                ),
-            });
-        }
-        Ok(label)
-    }
 }
 
 /// The label CVAT's export gives the pixels nobody labelled.
@@ -399,7 +357,7 @@ pub fn store_labels(dir: &RunDir, taken: &TakenLabels) -> Result<Vec<PathBuf>, A
 mod tests {
     use super::*;
     use crate::OpenMode;
-    use image::{Luma, Rgb};
+    use image::{Luma, Rgb, RgbImage};
 
     /// A run folder with the images of pairs 0..2 (4 x 2 px) of mission 0.
     fn run_with_images(tmp: &Path) -> RunDir {

@@ -7,7 +7,7 @@
 //! `split.yaml` naming every band and count.
 
 use crate::config::{DatasetConfig, SplitAxis};
-use crate::image_io::{read_labels_any, read_rgb, write_png_rgb};
+use crate::image_io::{read_label_image, read_rgb, write_png_rgb};
 use crate::{Result, SimulatedCamera, WorldError};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::{
@@ -296,12 +296,13 @@ pub fn load_split(
         }
     }
     names.sort();
+    let table = palette.colour_table();
     let loaded: Vec<((RgbImage, GrayImage), u64)> = names
         .par_iter()
         .map(|name| {
             let image = read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let (label, off) = read_labels_any(&gt, palette, max_off_palette_fraction)?;
+            let (label, off) = read_label_image(&gt, &table, max_off_palette_fraction)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,
@@ -379,7 +380,7 @@ mod tests {
         // Rewrite the labels as single-channel class indices, as a run stores them.
         for entry in std::fs::read_dir(split.join("anno")).unwrap() {
             let path = entry.unwrap().path();
-            let (labels, _) = read_labels_any(&path, palette, 0.0).unwrap();
+            let (labels, _) = read_label_image(&path, &palette.colour_table(), 0.0).unwrap();
             labels.save(&path).unwrap();
             assert_eq!(image::open(&path).unwrap().color(), image::ColorType::L8);
         }

@@ -5,9 +5,9 @@ use crate::config::{AnnoFormat, MAX_IMAGE_SIDE};
 use crate::{Result, WorldError};
 use image::codecs::png::{CompressionType, FilterType as PngFilter, PngEncoder};
 use image::{GrayImage, ImageDecoder, ImageEncoder, Rgb, RgbImage};
-use ipp_core::Palette;
 use ipp_core::fsutil::write_atomic_with;
 use ipp_core::memory::check_fits_in_memory;
+use ipp_core::{ColourTable, Palette};
 use std::fs::File;
 use std::path::Path;
 
@@ -272,14 +272,16 @@ pub(crate) fn read_labels(
     max_off_fraction: f64,
 ) -> Result<(GrayImage, u64)> {
     let img = open_image(path, "label image")?;
-    decode_labels(img, format, palette, path, max_off_fraction)
+    decode_labels(img, format, &palette.colour_table(), path, max_off_fraction)
 }
 
-/// A label image whose encoding follows from its channels: single-channel images
-/// hold class indices (as the collected pairs of a run), others palette colours.
-pub(crate) fn read_labels_any(
+/// A label image whose encoding follows from its channels: single-channel images hold
+/// class indices (as the collected pairs of a run), others colours of `table` (a
+/// palette's, or a labelling tool's label map). The one reader of label files that a
+/// dataset, `ipp train` and a person's labels share.
+pub fn read_label_image(
     path: &Path,
-    palette: &Palette,
+    table: &ColourTable,
     max_off_fraction: f64,
 ) -> Result<(GrayImage, u64)> {
     let img = open_image(path, "label image")?;
@@ -288,20 +290,20 @@ pub(crate) fn read_labels_any(
     } else {
         AnnoFormat::Colour
     };
-    decode_labels(img, format, palette, path, max_off_fraction)
+    decode_labels(img, format, table, path, max_off_fraction)
 }
 
 /// Decodes a label image read from `path` as `format` (see [`read_labels`]).
 fn decode_labels(
     img: image::DynamicImage,
     format: AnnoFormat,
-    palette: &Palette,
+    table: &ColourTable,
     path: &Path,
     max_off_fraction: f64,
 ) -> Result<(GrayImage, u64)> {
     match format {
         AnnoFormat::Colour => {
-            let (labels, off) = palette.decode(&img.into_rgb8());
+            let (labels, off) = table.decode(&img.into_rgb8());
             if off.fraction() > max_off_fraction {
                 return Err(WorldError::OffPalette {
                     path: path.to_owned(),
@@ -313,14 +315,14 @@ fn decode_labels(
         }
         AnnoFormat::Index => {
             let labels = img.into_luma8();
-            check_indices(&labels, palette, path)?;
+            check_indices(&labels, table.classes(), path)?;
             Ok((labels, 0))
         }
     }
 }
 
-pub(crate) fn check_indices(labels: &GrayImage, palette: &Palette, path: &Path) -> Result<()> {
-    let classes = palette.len();
+/// Refuses a class-index label image holding an index of none of the `classes` classes.
+pub(crate) fn check_indices(labels: &GrayImage, classes: usize, path: &Path) -> Result<()> {
     let bad: Vec<u8> = labels
         .as_raw()
         .iter()

@@ -166,6 +166,7 @@ pub use dataset::{
 };
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
+pub use image_io::read_label_image;
 pub use merge::{SourceLabel, Unmerged};
 pub use online::{ONLINE_POSE_TOLERANCE_M, OnlineVehicle};
 pub use replay::{FLIGHT_POSES, FlightImage, ReplayedFlight, has_flight, write_geotagged_jpeg};

@@ -43,7 +43,7 @@ impl World {
                 expected_from: "the orthomosaic".into(),
             });
         }
-        check_indices(&labels, &palette, Path::new("<label raster>"))?;
+        check_indices(&labels, palette.len(), Path::new("<label raster>"))?;
         Grid::new(gsd, rgb.width() as usize, rgb.height() as usize)?;
         Ok(Self {
             rgb,
