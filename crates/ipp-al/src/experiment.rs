@@ -389,14 +389,13 @@ pub fn run(
                 ));
                 export_maps(&maps, &out, cfg.palette, "_prior")?;
             }
-            let flight = match cfg.flights.source {
+            let mut replayed = match cfg.flights.source {
                 FlightSource::Simulator | FlightSource::Online => None,
                 FlightSource::Replay => {
                     Some(real_flight(cfg, dir, &spec, planner.as_mut(), &maps)?)
                 }
             };
-            let poses = flight.as_ref().map(ReplayedFlight::poses);
-            let mut replayed = flight;
+            let poses = replayed.as_ref().map(ReplayedFlight::poses);
             let (sensor, route, spec): (&mut dyn Sensor, _, _) = match (&mut replayed, &poses) {
                 (Some(flight), Some(poses)) => (
                     flight,
@@ -444,7 +443,7 @@ pub fn run(
         progress.message(&format!(
             "mission {mission}: retraining on {labelled} labelled images"
         ));
-        let new = log.steps.len() - log.unlabelled.len().min(log.steps.len());
+        let new = log.labelled();
         if let Some(ignore) = learner.ignore_class() {
             let trainable = |(_, label): &crate::Pair| label.iter().any(|&c| c != ignore);
             if !pairs[labelled - new..].iter().any(trainable) {

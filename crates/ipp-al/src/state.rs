@@ -154,6 +154,15 @@ impl From<EvalRecord> for EvalRecordFields {
     }
 }
 
+impl MissionLog {
+    /// The pairs of this mission that are trained on: every image taken but those a
+    /// person left unlabelled.
+    #[must_use]
+    pub fn labelled(&self) -> usize {
+        self.steps.len().saturating_sub(self.unlabelled.len())
+    }
+}
+
 impl RunState {
     /// A fresh journal for a run of `config_yaml`: nothing evaluated or flown, no files,
     /// unsealed until its first [`RunState::commit`].
@@ -235,10 +244,7 @@ impl RunState {
     /// Number of labelled pairs collected over all missions.
     #[must_use]
     pub fn labelled(&self) -> usize {
-        self.missions
-            .iter()
-            .map(|m| m.steps.len() - m.unlabelled.len().min(m.steps.len()))
-            .sum()
+        self.missions.iter().map(MissionLog::labelled).sum()
     }
 
     /// Evaluations in order: the pretrained one, then one per trained mission.

@@ -35,8 +35,11 @@ pub trait Sensor {
     /// The image seen from `pose`.
     fn capture(&mut self, pose: &Pose) -> Result<Capture, SensorError>;
 
-    /// Ground-truth class indices for the capture at `pose`, at image resolution.
-    fn label(&mut self, pose: &Pose) -> Result<Option<GrayImage>, SensorError>;
+    /// Ground-truth class indices for the capture at `pose`, at image resolution; `None`
+    /// (the default) for a real camera, which no oracle flies along with.
+    fn label(&mut self, _pose: &Pose) -> Result<Option<GrayImage>, SensorError> {
+        Ok(None)
+    }
 
     /// The mission's route has ended: a vehicle in the loop is told so (nothing to do
     /// for a simulated or replayed camera).

@@ -15,7 +15,6 @@
 
 use crate::replay::resampled_capture;
 use crate::{Result, WorldError};
-use image::GrayImage;
 use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
 use serde::Deserialize;
 use std::io::{BufRead, Write};
@@ -139,11 +138,6 @@ impl<R: BufRead, W: Write> Sensor for OnlineVehicle<R, W> {
     fn mission_over(&mut self) -> std::result::Result<(), SensorError> {
         self.send(&serde_json::json!({ "done": true }))
             .map_err(|e| SensorError::Device(Box::new(e)))
-    }
-
-    /// No oracle flies along on a real vehicle.
-    fn label(&mut self, _pose: &Pose) -> std::result::Result<Option<GrayImage>, SensorError> {
-        Ok(None)
     }
 }
 

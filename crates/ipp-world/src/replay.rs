@@ -11,7 +11,7 @@
 
 use crate::{Result, WorldError};
 use image::imageops::FilterType;
-use image::{DynamicImage, GrayImage, RgbImage};
+use image::{DynamicImage, RgbImage};
 use ipp_core::{Camera, Capture, GeoReference, Pose, Sensor, SensorError};
 use std::path::{Path, PathBuf};
 
@@ -342,11 +342,6 @@ impl Sensor for ReplayedFlight {
             SensorError::Device(format!("flight image {}: {e}", taken.path.display()).into())
         })?;
         Ok(resampled_capture(&self.camera, pose, &image))
-    }
-
-    /// No oracle flies along on a real flight.
-    fn label(&mut self, _pose: &Pose) -> std::result::Result<Option<GrayImage>, SensorError> {
-        Ok(None)
     }
 }
 
