@@ -420,7 +420,7 @@ pub fn run(
             if let Some(geo) = cfg.geo {
                 let poses: Vec<_> = log.steps.iter().map(|s| s.pose).collect();
                 let speed = cfg.planner.uav_specifications.max_v;
-                write_flight_plans(&out, &poses, geo, speed)?;
+                write_flight_plans(&out, "flight", &poses, geo, speed)?;
             }
             write_path_png(&files.semantic_png, &log, maps.terrain.grid(), &camera)?;
             log.flown = true;

@@ -107,18 +107,9 @@ pub fn wpl(poses: &[Pose], geo: &GeoReference) -> String {
     text
 }
 
-/// Writes `flight.plan` and `flight.waypoints` of the mission `poses` into `dir`.
+/// Writes `<stem>.plan` and `<stem>.waypoints` of `poses` into `dir` (`flight` after a
+/// mission, `plan` / `open_loop_plan` before a real flight).
 pub fn write_flight_plans(
-    dir: &Path,
-    poses: &[Pose],
-    geo: &GeoReference,
-    speed: f64,
-) -> Result<(), AlError> {
-    write_flight_plans_named(dir, "flight", poses, geo, speed)
-}
-
-/// Writes `<stem>.plan` and `<stem>.waypoints` of `poses` into `dir`.
-pub fn write_flight_plans_named(
     dir: &Path,
     stem: &str,
     poses: &[Pose],

@@ -8,7 +8,7 @@
 //! With a vehicle in the loop (`online`) the planner's poses and the vehicle's images
 //! are exchanged as JSON lines while the mission flies.
 
-use crate::flight_plan::write_flight_plans_named;
+use crate::flight_plan::write_flight_plans;
 use crate::{AlError, RunDir};
 use ipp_core::{GeoReference, Pose};
 use ipp_plan::PlannerKind;
@@ -76,6 +76,6 @@ pub fn write_plan(
     };
     let out = dir.mission(mission);
     std::fs::create_dir_all(&out).map_err(|e| AlError::io(&out, e))?;
-    write_flight_plans_named(&out, stem, poses, geo, speed)?;
+    write_flight_plans(&out, stem, poses, geo, speed)?;
     Ok(out.join(format!("{stem}.plan")))
 }
