@@ -57,6 +57,29 @@ pub struct MissionSpec<'a> {
     pub stream_frequency: Option<f64>,
 }
 
+impl MissionSpec<'_> {
+    /// What the planner reads at `pose` of this mission with `budget` s left: the maps'
+    /// planning view and, after an image, its acquisition values.
+    fn plan_context<'a>(
+        &'a self,
+        view: &'a PlanningView<'a>,
+        pose: Pose,
+        budget: f64,
+        image_values: Option<ArrayView2<'a, f32>>,
+    ) -> PlanContext<'a> {
+        PlanContext {
+            map: view.sums(),
+            pose,
+            remaining_budget: budget,
+            mission: self.mission,
+            image_values,
+            uav: self.uav,
+            camera: self.camera,
+            world: self.world,
+        }
+    }
+}
+
 /// Where collected pairs go and how the journal is committed; the experiment
 /// implements it over the run folder, tests over memory.
 pub trait MissionStore {
@@ -375,16 +398,7 @@ pub fn fly(
             },
         )?;
         let view = maps.planning_view();
-        let ctx = PlanContext {
-            map: view.sums(),
-            pose,
-            remaining_budget: budget,
-            mission: spec.mission,
-            image_values: Some(mapped.values()),
-            uav: spec.uav,
-            camera: spec.camera,
-            world: spec.world,
-        };
+        let ctx = spec.plan_context(&view, pose, budget, Some(mapped.values()));
         next = route.next(step, &ctx)?;
         if let Some(to) = next {
             budget -= spec.uav.flight_time(&pose, &to);
@@ -419,16 +433,7 @@ pub fn plan_open_loop(
     let mut poses = vec![spec.start];
     let mut budget = spec.budget;
     while let Some(&pose) = poses.last() {
-        let ctx = PlanContext {
-            map: view.sums(),
-            pose,
-            remaining_budget: budget,
-            mission: spec.mission,
-            image_values: None,
-            uav: spec.uav,
-            camera: spec.camera,
-            world: spec.world,
-        };
+        let ctx = spec.plan_context(&view, pose, budget, None);
         let Some(next) = planner.replan(&ctx)? else {
             break;
         };
