@@ -25,10 +25,12 @@ mapper:
   class_number: 7
   prior_variance: 0.1
 
-planner:
-  type: fixed-horizon
+active_learning:
   num_missions: 10
   budget: 600.0
+
+planner:
+  type: fixed-horizon
   altitude: 30.0
   starting_position: [30.0, 30.0, 30.0]
   uav_specifications:

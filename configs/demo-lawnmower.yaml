@@ -4,4 +4,5 @@
 # Without `extends`, every missing key takes its paper-scale default
 # (configs/paper.yaml).
 extends: demo
-planner: { type: lawnmower, num_missions: 3 }
+planner: { type: lawnmower }
+active_learning: { num_missions: 3 }

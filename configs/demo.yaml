@@ -42,11 +42,14 @@ mapper:
   class_number: 7
   prior_variance: 0.1
 
+# 5 missions of 1200 s, each followed by a retraining.
+active_learning:
+  num_missions: 5
+  budget: 1200.0
+
 # Lengths are the reference's for a 60 m footprint times 0.32.
 planner:
   type: fixed-horizon
-  num_missions: 5
-  budget: 1200.0
   altitude: 9.6
   starting_position: [9.6, 9.6, 9.6]
   step_size: 16.0

@@ -7,7 +7,7 @@
 #   ipp run --config configs/paper-timing.yaml --out runs/paper-timing
 extends: paper.yaml
 
-planner:
+active_learning:
   num_missions: 1
 
 training:

@@ -21,10 +21,14 @@ mapper:
   class_number: 7
   prior_variance: 0.1
 
-planner:
-  type: fixed-horizon
+# The loop: 10 missions of 1800 s of flight (the reference keeps these two keys
+# under `planner`, which is read too).
+active_learning:
   num_missions: 10
   budget: 1800.0
+
+planner:
+  type: fixed-horizon
   altitude: 30.0
   starting_position: [30.0, 30.0, 30.0]
   step_size: 50.0

@@ -62,9 +62,10 @@ pub struct ExperimentConfig {
     pub simulator: SimulatorConfig,
     /// The terrain map each mission fuses its predictions into.
     pub mapper: MapperConfig,
-    /// The planner, the missions' count, budget and altitude, and the UAV's limits.
+    /// The planner, its altitude and start, and the UAV's limits.
     pub planner: PlannerConfig,
-    /// The loop's own choices: from which weights each retraining starts.
+    /// The loop's own choices: the missions' count and budget, and from which weights
+    /// each retraining starts.
     pub active_learning: ActiveLearningConfig,
     /// Who labels the collected images: the simulator's oracle, or a person.
     pub annotations: AnnotationConfig,
@@ -200,29 +201,51 @@ fn yaml_reason(e: &serde_yaml_ng::Error) -> String {
         .unwrap_or(text)
 }
 
-/// Serde aliases as `(section, alias, key)`: renamed to the key the defaults spell
-/// before the document is laid over them.
-const ALIASES: [(&str, &str, &str); 1] = [("network", "dropout_variant", "epistemic_version")];
+/// Keys a file may spell by another name or in another section, as `(section, key,
+/// section, key as this version spells it)`: the reference code's names, and the
+/// mission count and budget, which the reference keeps under `planner` and which sit
+/// in the loop's section here because the loop reads them.
+const MOVED_KEYS: [(&str, &str, &str, &str); 3] = [
+    ("network", "dropout_variant", "network", "epistemic_version"),
+    ("planner", "num_missions", "active_learning", "num_missions"),
+    ("planner", "budget", "active_learning", "budget"),
+];
+
+/// Rewrites the [`MOVED_KEYS`] of one file's document (read from `origin`) to this
+/// version's spelling, before the file is merged with its base: a file that spells
+/// `planner.budget` overrides a base that spells `active_learning.budget`.
+fn move_keys(doc: &mut Value, origin: &Path) -> Result<(), AlError> {
+    let Value::Mapping(root) = doc else {
+        return Ok(());
+    };
+    for (section, key, to_section, to_key) in MOVED_KEYS {
+        let moved = match root.get_mut(section) {
+            Some(Value::Mapping(m)) => m.remove(key),
+            _ => None,
+        };
+        let Some(value) = moved else { continue };
+        if !root.contains_key(to_section) {
+            root.insert(to_section.into(), Value::Mapping(Mapping::new()));
+        }
+        // A section that is not a mapping is left for the parse to name.
+        if let Some(Value::Mapping(target)) = root.get_mut(to_section) {
+            if target.contains_key(to_key) {
+                return Err(config_error(
+                    origin,
+                    format!("{section}.{key} is another name of {to_section}.{to_key}: set one"),
+                ));
+            }
+            target.insert(to_key.into(), value);
+        }
+    }
+    Ok(())
+}
 
 /// `doc` (read from `origin`) laid over the serialised [`ExperimentConfig::default`]:
 /// a missing key takes the default of the section it sits in, so a
 /// `pretraining.simulator` without `synthetic` keeps the source-style town of
 /// [`PretrainingConfig::default`] instead of the one of `SimulatorConfig::default`.
-fn over_defaults(mut doc: Value, origin: &Path) -> Result<Value, AlError> {
-    for (section, alias, key) in ALIASES {
-        let Some(Value::Mapping(m)) = doc.get_mut(section) else {
-            continue;
-        };
-        if let Some(v) = m.remove(alias) {
-            if m.contains_key(key) {
-                return Err(config_error(
-                    origin,
-                    format!("{section}.{alias} is another name of {section}.{key}: set one"),
-                ));
-            }
-            m.insert(key.into(), v);
-        }
-    }
+fn over_defaults(doc: Value, origin: &Path) -> Result<Value, AlError> {
     let mut full = serde_yaml_ng::to_value(ExperimentConfig::default())
         .map_err(|e| config_error(origin, e.to_string()))?;
     merge(&mut full, doc);
@@ -309,6 +332,7 @@ fn resolve(text: &str, origin: &Path, depth: usize) -> Result<Value, AlError> {
     let base = map.remove("extends");
     let dir = folder_of(origin)?;
     rebase_paths(&mut doc, &dir);
+    move_keys(&mut doc, origin)?;
     let mut merged = match base {
         None => return Ok(doc),
         Some(Value::String(name)) if name == DEMO_BASE => {
@@ -460,6 +484,7 @@ impl ExperimentConfig {
         self.simulator.validate().within("simulator")?;
         self.mapper.validate().within("mapper")?;
         self.planner.validate().within("planner")?;
+        self.active_learning.validate().within("active_learning")?;
         self.network.validate().within("network")?;
         self.training.validate().within("training")?;
         self.evaluation.validate().within("evaluation")?;
@@ -576,8 +601,8 @@ mod tests {
         let demo = ExperimentConfig::demo().unwrap();
         // The paper's world, missions and lengths times 0.32, so the missions range over
         // the whole mission world as the paper's do: half as many missions, twice as long.
-        assert_eq!(demo.planner.num_missions, 5);
-        assert_eq!(demo.planner.budget, 1200.0);
+        assert_eq!(demo.active_learning.num_missions, 5);
+        assert_eq!(demo.active_learning.budget, 1200.0);
         assert_eq!(demo.simulator.world_range, [1440, 1440]);
         assert_eq!(demo.mapper.map_boundary, demo.simulator.world_range);
         let paper = ExperimentConfig::from_file(
@@ -591,7 +616,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(lawnmower.planner.kind, ipp_plan::PlannerKind::Lawnmower);
-        assert_eq!(lawnmower.planner.num_missions, 3);
+        assert_eq!(lawnmower.active_learning.num_missions, 3);
         assert_eq!(lawnmower.simulator.world_range, demo.simulator.world_range);
         // Every class is learnable in the demo: a car spans several cells of the
         // encoder's 8x grid, the network is wide enough to learn it, and retraining
@@ -651,9 +676,12 @@ mod tests {
         .unwrap();
         assert_eq!(timing.network, paper.network);
         assert_eq!(timing.simulator, paper.simulator);
-        assert_eq!(timing.planner.budget, paper.planner.budget);
+        assert_eq!(timing.active_learning.budget, paper.active_learning.budget);
         assert_eq!(
-            (timing.planner.num_missions, timing.training.max_epoch),
+            (
+                timing.active_learning.num_missions,
+                timing.training.max_epoch
+            ),
             (1, 1)
         );
         let paper_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.yaml");
@@ -716,8 +744,9 @@ mod tests {
         let paper = ExperimentConfig::from_yaml(&paper, origin).unwrap();
         let empty = ExperimentConfig::from_yaml("", origin).unwrap();
         assert_eq!(empty, paper);
-        let one = ExperimentConfig::from_yaml("planner: {budget: 900}", Path::new("x")).unwrap();
-        assert_eq!(one.planner.budget, 900.0);
+        let one =
+            ExperimentConfig::from_yaml("active_learning: {budget: 900}", Path::new("x")).unwrap();
+        assert_eq!(one.active_learning.budget, 900.0);
         assert_eq!(one.planner.max_iter, paper.planner.max_iter);
     }
 
@@ -764,7 +793,10 @@ mod tests {
         let cfg = ExperimentConfig::from_file(&child).unwrap();
         let demo = ExperimentConfig::demo().unwrap();
         assert_eq!(cfg.seed, 4, "the file's key");
-        assert_eq!(cfg.planner.budget, 200.0, "the file overrides its base");
+        assert_eq!(
+            cfg.active_learning.budget, 200.0,
+            "the file overrides its base, in the reference's spelling `planner.budget`"
+        );
         assert_eq!(
             cfg.planner.kind,
             ipp_plan::PlannerKind::Lawnmower,
@@ -894,6 +926,62 @@ mod tests {
         let both = "network: {dropout_variant: center, epistemic_version: all}";
         let err = ExperimentConfig::from_yaml(both, Path::new("x.yaml")).unwrap_err();
         assert!(err.to_string().contains("another name"), "{err}");
+    }
+
+    /// The mission count and budget read under `planner`, as the reference (and this
+    /// project's earlier run folders) spell them, as under `active_learning`; both
+    /// spellings in one file are refused, and a bad value names the key it was read as.
+    #[test]
+    fn mission_count_and_budget_read_in_either_section() {
+        let origin = Path::new("x.yaml");
+        let reference = "planner: {num_missions: 3, budget: 600}";
+        let ours = "active_learning: {num_missions: 3, budget: 600}";
+        let a = ExperimentConfig::from_yaml(reference, origin).unwrap();
+        assert_eq!(a, ExperimentConfig::from_yaml(ours, origin).unwrap());
+        assert_eq!(
+            (a.active_learning.num_missions, a.active_learning.budget),
+            (3, 600.0)
+        );
+        let both = "planner: {budget: 600}\nactive_learning: {budget: 600}";
+        let err = ExperimentConfig::from_yaml(both, origin)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("planner.budget is another name of active_learning.budget: set one"),
+            "{err}"
+        );
+        let err = ExperimentConfig::from_yaml("planner: {budget: -5}", origin)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("active_learning.budget = -5.0: must be positive"),
+            "{err}"
+        );
+        let err = ExperimentConfig::from_yaml("planner: {num_missions: 0}", origin)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("active_learning.num_missions = 0"), "{err}");
+
+        // A run folder's configuration from before the move resumes as the same run.
+        let demo = ExperimentConfig::demo().unwrap();
+        let current = demo.to_yaml().unwrap();
+        let mut doc: Value = serde_yaml_ng::from_str(&current).unwrap();
+        for key in ["num_missions", "budget"] {
+            let Some(Value::Mapping(al)) = doc.get_mut("active_learning") else {
+                panic!("the demo's text has active_learning");
+            };
+            let value = al.remove(key).unwrap();
+            let Some(Value::Mapping(planner)) = doc.get_mut("planner") else {
+                panic!("the demo's text has planner");
+            };
+            planner.insert(key.into(), value);
+        }
+        let older = serde_yaml_ng::to_string(&doc).unwrap();
+        assert!(older.contains("budget: 1200.0") && older != current);
+        assert_eq!(
+            ExperimentConfig::canonical_yaml(&older, origin).unwrap(),
+            current
+        );
     }
 
     #[test]

@@ -668,7 +668,11 @@ impl<'a> Importer<'a> {
     }
 
     fn planner(&mut self) {
-        for key in ["num_missions", "budget", "altitude", "starting_position"] {
+        // The loop reads the mission count and budget, so they sit in its section.
+        for key in ["num_missions", "budget"] {
+            self.copy(&["planner", key], &["active_learning", key]);
+        }
+        for key in ["altitude", "starting_position"] {
             self.copy(&["planner", key], &["planner", key]);
         }
         for key in ["max_v", "max_a"] {
@@ -1034,7 +1038,7 @@ transformations: {resize: [344, 344]}
         let im = import_str(&tro_yaml(&network), Path::new("config.yaml"), &base()).unwrap();
         assert_eq!(im.layout, Layout::Tro);
         let c = &im.config;
-        assert_eq!(c.planner.budget, 1800.0);
+        assert_eq!(c.active_learning.budget, 1800.0);
         assert_eq!(c.planner.altitude, 30.0);
         assert_eq!(c.planner.kind, PlannerKind::Mcts);
         assert_eq!(c.planner.mcts.step_sizes, [30.0, 70.0, 120.0, 180.0, 250.0]);
@@ -1113,7 +1117,10 @@ transformations: {resize: [344, 344]}
         assert_eq!(im.layout, Layout::Iros);
         let c = &im.config;
         assert_eq!(c.planner.kind, PlannerKind::FixedHorizon);
-        assert_eq!((c.planner.budget, c.planner.altitude), (1800.0, 30.0));
+        assert_eq!(
+            (c.active_learning.budget, c.planner.altitude),
+            (1800.0, 30.0)
+        );
         assert_eq!(c.planner.step_sizes, [30.0, 50.0, 70.0]);
         assert_eq!(c.planner.sigma0, [30.0, 30.0, 0.01]);
         assert_eq!(c.simulator.gsd, 0.15);
@@ -1237,7 +1244,7 @@ transformations: {resize: [344, 344]}
         let err = import_str(&text, Path::new("config.yaml"), &base()).unwrap_err();
         let msg = err.to_string();
         assert!(
-            msg.contains("planner.budget = -5.0")
+            msg.contains("active_learning.budget = -5.0")
                 && msg.ends_with("(imported from planner.budget)"),
             "{msg}"
         );
@@ -1360,7 +1367,10 @@ model: {name: erfnet, num_classes: 6, epistemic_version: all, dropout_prob: 0.5}
         assert_eq!((c.mapper.class_number, c.network.num_classes), (6, 6));
         assert_eq!(c.planner.kind, PlannerKind::Lawnmower);
         assert_eq!(c.planner.step_sizes, [15.0, 30.0, 45.0]);
-        assert_eq!((c.planner.budget, c.planner.altitude), (400.0, 15.0));
+        assert_eq!(
+            (c.active_learning.budget, c.planner.altitude),
+            (400.0, 15.0)
+        );
         // The one-cycle schedule is not one rate: ours keeps its default, with a note.
         assert_eq!(
             c.training.lr,

@@ -151,7 +151,7 @@ pub fn estimate(
         &pre.training,
         pre.dataset.counts.validation_set as f64,
     );
-    let missions = target.planner.num_missions;
+    let missions = target.active_learning.num_missions;
     let flights_s = missions as f64 * unit.flight_s;
     let retraining_s = (1..=missions)
         .map(|m| {
@@ -182,7 +182,7 @@ mod tests {
     fn the_estimate_scales_each_phase_by_the_targets_counts() {
         let tmp = tempfile::tempdir().unwrap();
         let mut short = ExperimentConfig::demo().unwrap();
-        short.planner.num_missions = 1;
+        short.active_learning.num_missions = 1;
         short.training.max_epoch = 2;
         short.evaluation.dataset.counts.validation_set = 10;
         short.evaluation.dataset.counts.test_set = 20;
@@ -206,7 +206,7 @@ mod tests {
         assert_eq!(unit.test_image_s, 10.0 / 40.0);
 
         let mut target = read.clone();
-        target.planner.num_missions = 3;
+        target.active_learning.num_missions = 3;
         target.training.max_epoch = 10;
         target.training.min_epoch_images = 0;
         target.evaluation.dataset.counts.validation_set = 100;

@@ -29,12 +29,40 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// The loop's own section of the configuration (YAML `active_learning`).
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// The loop's own section of the configuration (YAML `active_learning`): how many
+/// missions it flies, each one's flight-time budget, and from which weights each
+/// retraining starts. The reference code keeps the first two under `planner`; a file
+/// may still spell them there (see the configuration's moved keys).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActiveLearningConfig {
+    /// Missions per experiment.
+    pub num_missions: usize,
+    /// Flight-time budget of each mission, s. The planners also read it, through
+    /// [`PlanContext::mission_budget`](ipp_plan::PlanContext::mission_budget), as the
+    /// normaliser of their reward's time term.
+    pub budget: f64,
     /// From which weights each retraining starts.
     pub retrain_from: RetrainFrom,
+}
+
+impl Default for ActiveLearningConfig {
+    /// The paper's 10 missions of 1800 s, each retraining from the pretrained network.
+    fn default() -> Self {
+        Self {
+            num_missions: 10,
+            budget: 1800.0,
+            retrain_from: RetrainFrom::default(),
+        }
+    }
+}
+
+impl ActiveLearningConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
+        ipp_core::config_error::at_least("num_missions", self.num_missions, 1)?;
+        ipp_core::config_error::positive("budget", self.budget)
+    }
 }
 
 /// What the loop reads of the experiment's configuration: the run seed, the
@@ -64,8 +92,7 @@ pub struct LoopConfig<'a> {
     /// The map each mission builds afresh, and whether the continuous sensor stream is
     /// mapped.
     pub mapper: &'a MapperConfig,
-    /// The planner, its start, budget and UAV, the number of missions and the informed
-    /// prior.
+    /// The planner, its start and UAV, and the informed prior.
     pub planner: &'a PlannerConfig,
     /// The mission world's classes, in which the maps are drawn.
     pub palette: &'a Palette,
@@ -274,7 +301,7 @@ pub fn run(
                 dir.config().display()
             )));
         }
-        state.check_budgets(cfg.planner.budget, &cfg.planner.uav_specifications)?;
+        state.check_budgets(cfg.active_learning.budget, &cfg.planner.uav_specifications)?;
         state.check_seal(&dir.state())?;
         state.verify_files(dir.root())?;
         state
@@ -307,11 +334,11 @@ pub fn run(
     planner_cfg.seed = derive(cfg.seed, Stream::Planner, 0, 0);
     let start = planner_cfg.start_pose(&camera, &world)?;
     progress.missions(
-        cfg.planner.num_missions,
+        cfg.active_learning.num_missions,
         state.missions.iter().filter(|m| m.result.is_some()).count(),
     );
 
-    for mission in 0..cfg.planner.num_missions {
+    for mission in 0..cfg.active_learning.num_missions {
         if state
             .missions
             .get(mission)
@@ -332,14 +359,14 @@ pub fn run(
             result: None,
         });
         if !log.flown {
-            progress.start_mission(mission, cfg.planner.budget);
+            progress.start_mission(mission, cfg.active_learning.budget);
             // The flight's row counts the novelty bank and the informed prior too.
             let started = Instant::now();
             let mut planner = build_planner(&planner_cfg)?;
             let spec = MissionSpec {
                 mission,
                 start,
-                budget: cfg.planner.budget,
+                budget: cfg.active_learning.budget,
                 camera: &camera,
                 uav: &cfg.planner.uav_specifications,
                 world,
@@ -473,7 +500,7 @@ pub fn run(
         state.set_mission(log);
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg, &about_learner)?;
-        if mission + 1 < cfg.planner.num_missions {
+        if mission + 1 < cfg.active_learning.num_missions {
             stop_point(stop)?;
         }
     }

@@ -32,7 +32,7 @@ pub struct MissionSpec<'a> {
     /// The first pose (world frame, m): the planner's starting position, or a replayed
     /// flight's first pose.
     pub start: Pose,
-    /// Flight-time budget, s (`planner.budget`); each hop spends
+    /// Flight-time budget, s (`active_learning.budget`); each hop spends
     /// [`UavSpec::flight_time`], taking an image costs nothing.
     pub budget: f64,
     /// The camera whose footprint at a pose is where that pose's image is fused.
@@ -71,6 +71,7 @@ impl MissionSpec<'_> {
             map: view.sums(),
             pose,
             remaining_budget: budget,
+            mission_budget: self.budget,
             mission: self.mission,
             image_values,
             uav: self.uav,

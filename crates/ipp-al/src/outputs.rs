@@ -135,8 +135,8 @@ fn summary_markdown(state: &RunState, cfg: &LoopConfig<'_>, about_learner: &str)
          Metrics per evaluation: [metrics.csv](metrics.csv), [metrics.json](metrics.json).\n\n## Missions\n\n",
         cfg.planner.kind.name(),
         cfg.seed,
-        cfg.planner.num_missions,
-        cfg.planner.budget,
+        cfg.active_learning.num_missions,
+        cfg.active_learning.budget,
         match cfg.active_learning.retrain_from {
             RetrainFrom::Pretrained => "the pretrained network",
             RetrainFrom::PreviousMission => "the previous mission's network",

@@ -39,12 +39,13 @@ mapper:
   class_number: 7
 planner:
   type: fixed-horizon
-  num_missions: 2
-  budget: 40.0
   altitude: 10.0
   starting_position: [11.0, 11.0, 10.0]
   lattice_step_size: 20.0
   max_iter: 4
+active_learning:
+  num_missions: 2
+  budget: 40.0
 ";
 
 /// [`CONFIG`] with the T-RO informed map prior and the continuous sensor stream on (at
@@ -70,7 +71,6 @@ struct Sections {
     simulator: SimulatorConfig,
     mapper: MapperConfig,
     planner: PlannerConfig,
-    #[serde(default)]
     active_learning: ActiveLearningConfig,
     #[serde(default)]
     annotations: AnnotationConfig,
@@ -825,7 +825,7 @@ fn a_geo_referenced_run_writes_each_missions_flight_plan() {
 
 #[test]
 fn each_retraining_starts_from_the_weights_the_policy_names() {
-    let previous_mission = format!("{CONFIG}active_learning:\n  retrain_from: previous_mission\n");
+    let previous_mission = format!("{CONFIG}  retrain_from: previous_mission\n");
     for (config, continues) in [(CONFIG.to_owned(), false), (previous_mission, true)] {
         let setup = setup_with(&config);
         let tmp = tempfile::tempdir().unwrap();
@@ -1074,7 +1074,7 @@ fn resume_refuses_another_configuration_and_leaves_the_journal_alone() {
     let changed = CONFIG.replace("budget: 40.0", "budget: 50.0");
     let reason = resume_error(&setup, &root, &setup.loop_config(&changed));
     assert!(
-        reason.contains("planner.budget = 40.0, where this resume has 50.0"),
+        reason.contains("active_learning.budget = 40.0, where this resume has 50.0"),
         "{reason}"
     );
     assert_eq!(read(&root.join("state.json")), journal);
@@ -1181,7 +1181,7 @@ fn with_spec<T>(
     let spec = MissionSpec {
         mission,
         start: planner_cfg.start_pose(&camera, &world).unwrap(),
-        budget: planner_cfg.budget,
+        budget: setup.cfg.active_learning.budget,
         camera: &camera,
         uav: &planner_cfg.uav_specifications,
         world,

@@ -74,6 +74,8 @@ pub struct BenchConfig {
     pub sensor: CameraConfig,
     /// Shared planner settings; `type` is overridden by each entry of `planners`.
     pub planner: PlannerConfig,
+    /// Flight-time budget of each planner's mission, s.
+    pub budget: f64,
     /// The planners flown, one mission each, in order.
     pub planners: Vec<PlannerKind>,
     /// Seed of the synthetic predictions (the planners use `planner.seed`).
@@ -102,10 +104,8 @@ impl BenchConfig {
                 angle: [45.0, 45.0],
                 ..CameraConfig::default()
             },
-            planner: PlannerConfig {
-                budget,
-                ..PlannerConfig::default()
-            },
+            planner: PlannerConfig::default(),
+            budget,
             planners: preset_planners(),
             seed: 0,
             max_steps: 10_000,
@@ -276,7 +276,7 @@ fn fly(
     let map_init_ms = ms(t);
     let world = map.grid().extent();
     let mut pose = planner_cfg.start_pose(camera, &world)?;
-    let mut remaining = planner_cfg.budget;
+    let mut remaining = cfg.budget;
     let (mut replans, mut updates) = (Vec::new(), Vec::new());
     let mut steps = Vec::new();
     let [w, h] = cfg.sensor.resolution;
@@ -299,6 +299,7 @@ fn fly(
             map: &map,
             pose,
             remaining_budget: remaining,
+            mission_budget: cfg.budget,
             mission: 0,
             image_values: Some(prediction.uncertainty.view()),
             uav: &planner_cfg.uav_specifications,
@@ -323,7 +324,7 @@ fn fly(
         replan_ms_max: replan.max_ms,
         map_update_ms_median: update.median_ms,
         map_init_ms,
-        budget_used_s: planner_cfg.budget - remaining,
+        budget_used_s: cfg.budget - remaining,
         peak_rss_mib: peak_rss_bytes().map(|b| b as f64 / MIB),
         map_memory_mib: map.memory().total() as f64 / MIB,
         truncated,
@@ -339,7 +340,7 @@ mod tests {
     #[test]
     fn small_missions_finish_within_budget() {
         let mut cfg = BenchConfig::preset(BenchScale::Demo);
-        cfg.planner.budget = 120.0;
+        cfg.budget = 120.0;
         cfg.planner.max_iter = 5;
         cfg.planner.mcts.num_simulations = 50;
         let mut flown = Vec::new();

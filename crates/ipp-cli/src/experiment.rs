@@ -35,7 +35,7 @@ pub struct RunArgs {
     /// Run seed (overrides `seed`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Number of missions (overrides planner.num_missions).
+    /// Number of missions (overrides active_learning.num_missions).
     #[arg(long)]
     missions: Option<usize>,
     /// With `annotations.annotator: person`: train on the images a person labelled and
@@ -95,7 +95,7 @@ pub struct RunGrid {
     /// Seeds of the runs.
     #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
     pub seeds: Vec<u64>,
-    /// Missions per run (overrides planner.num_missions).
+    /// Missions per run (overrides active_learning.num_missions).
     #[arg(long)]
     pub missions: Option<usize>,
 }
@@ -106,7 +106,7 @@ impl RunGrid {
         Ok(Sweep::new(
             &self.planners,
             &self.seeds,
-            cfg.planner.num_missions,
+            cfg.active_learning.num_missions,
         )?)
     }
 }

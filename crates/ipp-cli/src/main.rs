@@ -75,7 +75,7 @@ pub(crate) struct Overrides<'a> {
     pub planner: Option<&'a str>,
     /// `seed`.
     pub seed: Option<u64>,
-    /// `planner.num_missions`.
+    /// `active_learning.num_missions`.
     pub missions: Option<usize>,
     /// `network.num_threads`.
     pub threads: Option<usize>,
@@ -100,7 +100,7 @@ pub(crate) fn finish_config(
         cfg.seed = seed;
     }
     if let Some(missions) = overrides.missions {
-        cfg.planner.num_missions = missions;
+        cfg.active_learning.num_missions = missions;
     }
     if let Some(threads) = overrides.threads {
         cfg.network.num_threads = Some(threads);

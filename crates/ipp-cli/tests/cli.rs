@@ -426,7 +426,7 @@ fn bad_input_fails_with_one_clear_line() {
     let bad_value = tiny_config(tmp.path(), |t| t.replace("budget: 40.0", "budget: -5.0"));
     check(
         &["run", "--config", bad_value.to_str().unwrap()],
-        "config error: planner.budget = -5.0: must be positive and finite",
+        "config error: active_learning.budget = -5.0: must be positive and finite",
     );
     // A training key is named as one, with its section.
     let bad_lr = tmp.path().join("bad-lr.yaml");
@@ -1353,7 +1353,7 @@ fn sigterm_stops_a_run_at_a_journaled_step_and_the_resume_ends_identically() {
     journal_config(&current.replace("budget: 120.0", "budget: 100.0"));
     fails_with(
         &["run", "-q", "--resume", s(&stopped)],
-        "started with planner.budget = 100.0, where this resume has 120.0",
+        "started with active_learning.budget = 100.0, where this resume has 120.0",
     );
     // An option that changes the configuration is named with both values.
     journal_config(&current);

@@ -12,10 +12,11 @@ mapper:
   map_boundary: [192, 192]
   ground_resolution: [0.625, 0.625]
   class_number: 7
-planner:
-  type: fixed-horizon
+active_learning:
   num_missions: 2
   budget: 40.0
+planner:
+  type: fixed-horizon
   altitude: 10.0
   starting_position: [11.0, 11.0, 10.0]
   lattice_step_size: 20.0

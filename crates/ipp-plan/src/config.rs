@@ -349,10 +349,6 @@ pub struct PlannerConfig {
     /// Which planner (see [`PlannerKind`] for names and aliases).
     #[serde(rename = "type")]
     pub kind: PlannerKind,
-    /// Missions per experiment.
-    pub num_missions: usize,
-    /// Flight-time budget per mission, s.
-    pub budget: f64,
     /// Planning altitude, m.
     pub altitude: f64,
     /// Step of the image-based planners, m.
@@ -408,8 +404,6 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             kind: PlannerKind::FixedHorizon,
-            num_missions: 10,
-            budget: 1800.0,
             altitude: 30.0,
             step_size: 50.0,
             step_sizes: vec![30.0, 50.0, 70.0],
@@ -459,8 +453,6 @@ impl PlannerConfig {
 
     /// Checks every value; keys are relative to the section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        at_least("num_missions", self.num_missions, 1)?;
-        positive("budget", self.budget)?;
         positive("altitude", self.altitude)?;
         positive("step_size", self.step_size)?;
         positive_lengths("step_sizes", &self.step_sizes)?;
@@ -566,11 +558,11 @@ mod tests {
     #[test]
     fn yaml_with_reference_keys_and_aliases() {
         let c: PlannerConfig = serde_yaml_ng::from_str(
-            "type: receding_horizon\nbudget: 900\nstarting_position: bottom_right\nmcts:\n  num_simulations: 10\n",
+            "type: receding_horizon\naltitude: 20\nstarting_position: bottom_right\nmcts:\n  num_simulations: 10\n",
         )
         .unwrap();
         assert_eq!(c.kind, PlannerKind::FixedHorizon);
-        assert_eq!(c.budget, 900.0);
+        assert_eq!(c.altitude, 20.0);
         assert_eq!(
             c.starting_position,
             StartPosition::Corner(Corner::BottomRight)
@@ -602,8 +594,8 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_planners_are_named() {
-        let err = serde_yaml_ng::from_str::<PlannerConfig>("budgett: 3").unwrap_err();
-        assert!(err.to_string().contains("budgett"), "{err}");
+        let err = serde_yaml_ng::from_str::<PlannerConfig>("altitudee: 3").unwrap_err();
+        assert!(err.to_string().contains("altitudee"), "{err}");
         let err = serde_yaml_ng::from_str::<PlannerConfig>("type: astar").unwrap_err();
         let msg = err.to_string();
         assert!(

@@ -24,7 +24,8 @@ pub struct FrontierPlanner {
     step: f64,
     altitude: f64,
     rule: ValueRule,
-    model: RewardModel,
+    /// [`PlannerConfig::unknown_value`], for the reward's terms under `value_rule: tro`.
+    unknown_value: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,7 +43,7 @@ impl FrontierPlanner {
             step: cfg.frontier_step_size,
             altitude: cfg.altitude,
             rule: cfg.value_rule,
-            model: RewardModel::new(cfg),
+            unknown_value: cfg.unknown_value(),
         }
     }
 
@@ -108,6 +109,7 @@ impl Planner for FrontierPlanner {
 
     fn replan(&mut self, ctx: &PlanContext<'_>) -> Result<Option<Pose>, PlanError> {
         let area = ctx.valid_area(self.altitude)?;
+        let model = RewardModel::new(self.unknown_value, ctx);
         let mut best: Option<(f64, Pose)> = None;
         for (x, y) in self.candidates(ctx) {
             let pose = clamp_to(&area, x, y, self.altitude);
@@ -125,9 +127,7 @@ impl Planner for FrontierPlanner {
                 }
                 ValueRule::Tro => {
                     let observed = Observed::of(ctx.map, &cells);
-                    self.model
-                        .terms(ctx.map, &cells, &observed, &[])
-                        .tro_value()
+                    model.terms(ctx.map, &cells, &observed, &[]).tro_value()
                 }
             };
             if best.is_none_or(|(v, _)| value > v) {

@@ -26,7 +26,8 @@ pub struct FixedHorizonPlanner {
     max_iter: usize,
     population_size: usize,
     sigma0: [f64; 3],
-    model: RewardModel,
+    /// [`PlannerConfig::unknown_value`], the prior of the reward's terms.
+    unknown_value: f64,
     rng: MissionRng,
 }
 
@@ -67,15 +68,15 @@ impl FixedHorizonPlanner {
             max_iter: cfg.max_iter,
             population_size: cfg.population_size,
             sigma0: cfg.sigma0,
-            model: RewardModel::new(cfg),
+            unknown_value: cfg.unknown_value(),
             rng: MissionRng::new(cfg.seed),
         }
     }
 
-    /// The reward model, to score paths the way the planner does.
+    /// The reward model in the mission of `ctx`, to score paths the way the planner does.
     #[must_use]
-    pub fn model(&self) -> RewardModel {
-        self.model
+    pub fn model(&self, ctx: &PlanContext<'_>) -> RewardModel {
+        RewardModel::new(self.unknown_value, ctx)
     }
 
     /// Greedy lattice path: each step the best candidate at least one lattice step from the
@@ -93,6 +94,7 @@ impl FixedHorizonPlanner {
             })
             .collect();
         let (mut path, mut chosen_cells) = (Vec::new(), Vec::new());
+        let model = self.model(ctx);
         let (mut previous, mut budget) = (ctx.pose, ctx.remaining_budget);
         for _ in 0..self.horizon {
             let mut best: Option<(f64, f64, usize)> = None;
@@ -104,10 +106,7 @@ impl FixedHorizonPlanner {
                 if cost > budget {
                     continue;
                 }
-                let value = self.model.value(
-                    self.model.terms(ctx.map, cells, observed, &chosen_cells),
-                    cost,
-                );
+                let value = model.value(model.terms(ctx.map, cells, observed, &chosen_cells), cost);
                 if best.is_none_or(|(v, _, _)| value > v) {
                     best = Some((value, cost, i));
                 }
@@ -129,7 +128,8 @@ impl FixedHorizonPlanner {
             return Ok(None);
         }
         let mut scratch = Vec::with_capacity(greedy.len());
-        let greedy_value = self.model.path_value(ctx, &greedy, &mut scratch);
+        let model = self.model(ctx);
+        let greedy_value = model.path_value(ctx, &greedy, &mut scratch);
         let mut plan = HorizonPlan {
             chosen: greedy.clone(),
             chosen_value: greedy_value,
@@ -173,7 +173,6 @@ impl FixedHorizonPlanner {
             path.extend(x.chunks_exact(3).map(|c| Pose::new(c[0], c[1], c[2])));
         };
         let mut path = Vec::with_capacity(n);
-        let model = self.model;
         let result = minimize(
             |x| {
                 to_path(x, &mut path);

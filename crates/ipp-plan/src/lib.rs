@@ -17,7 +17,7 @@
 //!
 //! // The `planner` section: 300 s of flight per mission and a short CMA-ES; every other
 //! // key keeps its paper-scale default (type fixed-horizon, altitude 30 m, 2 m/s).
-//! let cfg: PlannerConfig = serde_yaml_ng::from_str("budget: 300\nmax_iter: 5\n")?;
+//! let cfg: PlannerConfig = serde_yaml_ng::from_str("max_iter: 5\n")?;
 //! let mut planner = build_planner(&cfg)?;
 //! assert_eq!(planner.kind(), PlannerKind::FixedHorizon);
 //!
@@ -40,7 +40,9 @@
 //!     Array2::from_elem((40, 40), 0.2),
 //! )?;
 //!
-//! let (mut pose, mut budget, mut images) = (cfg.start_pose(&camera, &world)?, cfg.budget, 0);
+//! // A mission of 300 s of flight.
+//! let mission_budget = 300.0;
+//! let (mut pose, mut budget, mut images) = (cfg.start_pose(&camera, &world)?, mission_budget, 0);
 //! loop {
 //!     map.update(&image, &camera.footprint(&pose))?;
 //!     images += 1;
@@ -48,6 +50,7 @@
 //!         map: &map,
 //!         pose,
 //!         remaining_budget: budget,
+//!         mission_budget,
 //!         mission: 0,
 //!         image_values: None,
 //!         uav: &cfg.uav_specifications,

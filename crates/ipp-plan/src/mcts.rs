@@ -37,7 +37,8 @@ pub struct MctsPlanner {
     altitude: f64,
     horizon: usize,
     params: MctsConfig,
-    model: RewardModel,
+    /// [`PlannerConfig::unknown_value`], the prior of the reward's terms.
+    unknown_value: f64,
     rule: ValueRule,
     rng: MissionRng,
 }
@@ -72,6 +73,7 @@ struct Search<'c, 'a> {
     ctx: &'c PlanContext<'a>,
     area: Rect,
     planner: &'c MctsPlanner,
+    model: RewardModel,
     nodes: Vec<Node>,
     /// Footprints of the simulated path of the current simulation, root excluded.
     path: Vec<CellRect>,
@@ -100,18 +102,15 @@ impl Search<'_, '_> {
     /// Reward and footprint of flying `from -> to` after the current simulated path.
     fn reward(&self, from: &Pose, to: &Pose) -> (f64, CellRect) {
         let cells = self.ctx.cells(to);
-        let terms = self.planner.model.terms(
+        let terms = self.model.terms(
             self.ctx.map,
             &cells,
             &Observed::of(self.ctx.map, &cells),
             &self.path,
         );
         (
-            self.planner.model.step_value(
-                self.planner.rule,
-                terms,
-                self.ctx.uav.flight_time(from, to),
-            ),
+            self.model
+                .step_value(self.planner.rule, terms, self.ctx.uav.flight_time(from, to)),
             cells,
         )
     }
@@ -242,7 +241,7 @@ impl MctsPlanner {
             altitude: cfg.altitude,
             horizon: cfg.horizon_length,
             params: cfg.mcts.clone(),
-            model: RewardModel::new(cfg),
+            unknown_value: cfg.unknown_value(),
             rule: cfg.value_rule,
             rng: MissionRng::new(cfg.seed),
         }
@@ -261,6 +260,7 @@ impl Planner for MctsPlanner {
             ctx,
             area,
             planner: self,
+            model: RewardModel::new(self.unknown_value, ctx),
             nodes: Vec::with_capacity(self.params.num_simulations + 1),
             path: Vec::with_capacity(self.horizon),
         };

@@ -33,6 +33,9 @@ pub struct PlanContext<'a> {
     pub pose: Pose,
     /// Flight time left in this mission, s.
     pub remaining_budget: f64,
+    /// The mission's whole flight-time budget, s: the `B` that normalises the time
+    /// term of the reward ([`RewardModel`](crate::RewardModel)).
+    pub mission_budget: f64,
     /// Index of the mission (0-based): selects the lawnmower pattern and the random stream.
     pub mission: usize,
     /// Per-pixel acquisition values of the image taken at `pose` (its uncertainty, or

@@ -22,7 +22,7 @@
 //! `MI / (T + 1)` with `T` the train counts (labelled images per cell) over the footprint
 //! plus the simulated earlier steps' overlaps (each of those images would be labelled):
 //! the same terms, another denominator, no flight-time factor.
-use crate::{FootprintSums, PlanContext, PlannerConfig, ValueRule};
+use crate::{FootprintSums, PlanContext, ValueRule};
 use ipp_core::{CellRect, Pose};
 use std::ops::AddAssign;
 
@@ -106,12 +106,13 @@ pub struct RewardModel {
 }
 
 impl RewardModel {
-    /// The objective's prior and the budget of `cfg`.
+    /// The objective's prior ([`PlannerConfig::unknown_value`](crate::PlannerConfig::unknown_value)) and the whole
+    /// budget of the mission `ctx` plans in.
     #[must_use]
-    pub fn new(cfg: &PlannerConfig) -> Self {
+    pub fn new(unknown_value: f64, ctx: &PlanContext<'_>) -> Self {
         Self {
-            unknown_uncertainty: cfg.unknown_value(),
-            budget: cfg.budget,
+            unknown_uncertainty: unknown_value,
+            budget: ctx.mission_budget,
         }
     }
 

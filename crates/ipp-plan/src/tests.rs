@@ -51,6 +51,7 @@ impl Scene {
             map: &self.map,
             pose,
             remaining_budget: budget,
+            mission_budget: MISSION_BUDGET,
             mission,
             image_values: Some(self.values.view()),
             uav: &self.uav,
@@ -59,6 +60,9 @@ impl Scene {
         }
     }
 }
+
+/// The whole budget of the scenes' missions, s (the reward's time normaliser).
+const MISSION_BUDGET: f64 = 1800.0;
 
 fn near(a: Pose, b: Pose) -> bool {
     a.distance(&b) < 1e-9
@@ -113,7 +117,7 @@ proptest! {
         let mut planner = FixedHorizonPlanner::new(&small_config(PlannerKind::FixedHorizon, seed));
         if let Some(plan) = planner.plan(&ctx).unwrap() {
             let mut scratch = Vec::new();
-            let value = planner.model().path_value(&ctx, &plan.chosen, &mut scratch);
+            let value = planner.model(&ctx).path_value(&ctx, &plan.chosen, &mut scratch);
             prop_assert!((value - plan.chosen_value).abs() <= 1e-9 * value.abs().max(1.0));
         }
     }
@@ -441,9 +445,13 @@ fn the_objective_sets_the_value_of_unknown_cells_and_is_validated() {
     assert_eq!(cfg.unknown_value(), 0.15);
     cfg.objective_fn = Objective::Representation;
     assert_eq!(cfg.unknown_value(), 0.7);
+    // The planners' reward takes the objective's prior and the mission's whole budget.
+    let s = scene(0, &[(150.0, 150.0)]);
+    let ctx = s.ctx(Pose::new(150.0, 150.0, 30.0), 100.0, 0);
+    let model = FixedHorizonPlanner::new(&cfg).model(&ctx);
     assert_eq!(
-        crate::reward::RewardModel::new(&cfg).unknown_uncertainty,
-        0.7
+        (model.unknown_uncertainty, model.budget),
+        (0.7, MISSION_BUDGET)
     );
     cfg.representation_prior_const = -1.0;
     let err = cfg.validate().unwrap_err();
