@@ -17,7 +17,6 @@ use crate::ExperimentConfig;
 use crate::learner::how_training_ended;
 use crate::prepare::{digest, load, obtain_dataset, short_hex};
 use ipp_al::experiment::retraining_seeds;
-use ipp_al::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_al::seeds::{Stream, derive};
 use ipp_al::{
     AlError, ClassLabels, Learner, Pair, Progress, Retrained, StartWeights, optional_cell,
@@ -25,6 +24,7 @@ use ipp_al::{
 };
 use ipp_core::TrainingEnd;
 use ipp_core::fsutil::write_atomic;
+use ipp_metrics::curves::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_seg::{BayesianSegmenter, DropoutVariant, ErfNet, evaluate, pretrain};
 use ipp_world::{SplitCounts, SplitFractions};
 use serde::de::DeserializeOwned;

@@ -28,8 +28,7 @@ pub enum AlError {
     )]
     RunInUse(PathBuf),
     /// A journal that cannot be used: `state.json` unreadable as one, of another
-    /// version, or edited (its seal broken), or a sweep's `sweep.json` or exit file that
-    /// does not parse.
+    /// version, or edited (its seal broken).
     #[error("journal {path}: {reason}")]
     Journal {
         /// The journal file.
@@ -113,24 +112,6 @@ pub enum AlError {
         /// The run folder to resume.
         run: PathBuf,
     },
-    /// A comparison's run with fewer evaluations than the longest: unfinished, so a
-    /// mean over seeds would be cut short.
-    #[error(
-        "planner {planner}, seed {seed}: {evaluations} evaluation(s) where the longest run of the comparison has {expected}: an unfinished run (resume it, or leave it out)"
-    )]
-    IncompleteRun {
-        /// The run's planner.
-        planner: String,
-        /// The run's seed.
-        seed: u64,
-        /// Evaluations the run has (the pretrained one included).
-        evaluations: usize,
-        /// Evaluations of the longest run of the comparison.
-        expected: usize,
-    },
-    /// A sweep's job list or folder that cannot be used as asked.
-    #[error("sweep: {0}")]
-    Sweep(String),
     /// A geometric failure: a pose or footprint outside the world, arrays whose shapes
     /// disagree.
     #[error(transparent)]
@@ -161,7 +142,7 @@ pub enum AlError {
     /// A value that cannot be written as JSON or YAML.
     #[error("cannot serialise {what}: {reason}")]
     Serialise {
-        /// What was being written (`the sweep`, `a cache key`, ...).
+        /// What was being written (`a cache key`, `the configuration`, ...).
         what: &'static str,
         /// The serialiser's error.
         reason: String,

@@ -29,6 +29,11 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// The exit status of a run stopped on request (SIGTERM) after a journaled step
+/// ([`AlError::Stopped`]): `EX_TEMPFAIL`, "try again", which a scheduler answers with a
+/// requeue, and the resumed run continues where it stopped.
+pub const EXIT_STOPPED: i32 = 75;
+
 /// The loop's own section of the configuration (YAML `active_learning`): how many
 /// missions it flies, each one's flight-time budget, and from which weights each
 /// retraining starts. The reference code keeps the first two under `planner`; a file

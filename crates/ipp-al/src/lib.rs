@@ -159,7 +159,6 @@
 //!   journaled, so a resume replays them instead of taking them again.
 
 pub mod annotation;
-pub mod compare;
 mod error;
 pub mod experiment;
 pub mod flight_plan;
@@ -168,15 +167,12 @@ mod learner;
 pub mod mission;
 pub mod novelty;
 mod outputs;
-pub mod plots;
 mod progress;
 mod records;
 pub mod retraining;
 mod run_dir;
 pub mod seeds;
-pub mod slurm;
 mod state;
-pub mod sweep;
 mod timings;
 
 pub use annotation::{AnnotationConfig, Annotator, LabelFormat};

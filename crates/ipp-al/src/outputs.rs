@@ -1,7 +1,6 @@
 //! Files a person looks at: the flown path over the semantic map, the learning
 //! curve, `metrics.{json,csv}` and `summary.md` linking them.
 
-use crate::plots::{Panel, Series, plot_curves};
 use crate::records::{learning_curve, write_metrics};
 use crate::{AlError, LoopConfig, MissionLog, RetrainFrom, RunDir, RunState};
 use image::{Rgb, RgbImage, imageops};
@@ -9,6 +8,7 @@ use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_rect_mut, draw_line
 use imageproc::rect::Rect as PixelRect;
 use ipp_core::fsutil::{write_atomic, write_png};
 use ipp_core::{Camera, Grid};
+use ipp_metrics::curves::{Panel, Series, plot_curves};
 use std::fmt::Write as _;
 use std::path::Path;
 

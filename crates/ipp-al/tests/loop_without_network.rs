@@ -4,9 +4,7 @@
 #![cfg(test)]
 
 use image::{GrayImage, Luma, Rgb, RgbImage};
-use ipp_al::compare::CompareOptions;
 use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, Route, fly};
-use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
 use ipp_al::{
     ActiveLearningConfig, AlError, AnnotationConfig, Annotator, Learner, LoopConfig, MissionLog,
     OpenMode, Pair, Progress, Retrained, RunDir, RunState, StartWeights, experiment,
@@ -976,60 +974,6 @@ fn a_run_asked_to_stop_ends_after_each_journaled_step_and_resumes_exactly() {
             "{file}"
         );
     }
-}
-
-#[test]
-fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
-    let setup = setup();
-    let tmp = tempfile::tempdir().unwrap();
-    let root = tmp.path();
-    let sweep = Sweep::new(&["fixed-horizon".into(), "lawnmower".into()], &[5], 2).unwrap();
-    sweep.save(root).unwrap();
-    let (finished, stopped) = (sweep.runs()[0].clone(), sweep.runs()[1].clone());
-    let run = |job: &RunJob, mode, stop| {
-        setup.run_until(
-            &job.folder(root),
-            mode,
-            CONFIG,
-            &mut setup.sensor(None),
-            &mut RecordingLearner::default(),
-            &AtomicBool::new(stop),
-        )
-    };
-    run(&finished, OpenMode::New, false).unwrap();
-    assert!(matches!(
-        run(&stopped, OpenMode::New, true),
-        Err(AlError::Stopped)
-    ));
-
-    let options = CompareOptions::default();
-    let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
-    assert_eq!(
-        collected.missing,
-        [(
-            Job::Run(stopped.clone()),
-            JobStatus::Started {
-                trained_missions: 0
-            }
-        )]
-    );
-    let missing = read(&root.join("missing.txt"));
-    assert!(
-        missing.starts_with("run/lawnmower/seed_5\tstarted"),
-        "{missing}"
-    );
-    let csv = read(&root.join("compare.csv"));
-    assert!(
-        csv.contains("fixed-horizon") && !csv.contains("lawnmower"),
-        "{csv}"
-    );
-    assert!(collected.markdown.unwrap().contains("fixed-horizon"));
-
-    run(&stopped, OpenMode::Resume, false).unwrap();
-    let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
-    assert!(collected.missing.is_empty());
-    assert!(!root.join("missing.txt").exists());
-    assert!(read(&root.join("compare.csv")).contains("lawnmower"));
 }
 
 /// A run that crashed after `captures` images of its first mission.

@@ -2,13 +2,14 @@
 
 use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, warn_off_palette};
 use anyhow::{Context, Result, bail};
-use ipp_al::compare::CompareOptions;
-use ipp_al::sweep::{Job, JobStatus, RunJob, Sweep, collect};
-use ipp_al::{AlError, OpenMode, Progress, RunDir, RunState, results_table};
 use ipp_al::{FlightSource, LoopConfig};
+use ipp_al::{OpenMode, Progress, RunDir, RunState, results_table};
 use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
 use ipp_core::Sensor;
+use ipp_sweep::backend::{InProcess, SweepBackend};
+use ipp_sweep::compare::CompareOptions;
+use ipp_sweep::{Job, JobStatus, RunJob, Sweep, SweepError, collect};
 use ipp_world::{OnlineVehicle, SimulatedCamera};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -331,7 +332,7 @@ pub(crate) fn collect_and_print(
     root: &Path,
     sweep: &Sweep,
     options: &CompareOptions,
-    status: impl Fn(&Job) -> Result<JobStatus, AlError>,
+    status: impl Fn(&Job) -> Result<JobStatus, SweepError>,
 ) -> Result<usize> {
     let collected = collect(root, sweep, options, status)?;
     if let Some(md) = &collected.markdown {
@@ -368,7 +369,13 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     let prepared = prepare(&cfg, &progress)?;
     warn_prepared(&prepared);
     let stop = stop_on_sigterm()?;
-    for (run_cfg, job) in plan {
+    let mut in_process = InProcess::new(|job: &Job| -> Result<()> {
+        let planned = match job {
+            Job::Run(run) => plan.iter().find(|(_, planned)| planned == run),
+            Job::Ablation { .. } | Job::McSamples { .. } => None,
+        };
+        let (run_cfg, job) =
+            planned.with_context(|| format!("{} is not a run of this comparison", job.id()))?;
         let root = job.folder(&args.out);
         let mode = job_mode(&root, args.force);
         if !args.runner.quiet {
@@ -380,8 +387,10 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
             );
         }
         let dir = RunDir::open(&root, mode)?;
-        run_one(&run_cfg, &dir, mode, &prepared, &progress, &stop, false)?;
-    }
+        run_one(run_cfg, &dir, mode, &prepared, &progress, &stop, false)?;
+        Ok(())
+    });
+    in_process.run(&args.out, &sweep)?;
     let options = args.readout.options(cfg.class_labels()?);
     // Every run has just finished: nothing is missing.
     collect_and_print(&args.out, &sweep, &options, |j| sweep.status(&args.out, j))?;

@@ -264,7 +264,7 @@ fn main() {
         // is committed, a scheduler requeues), and a survey that waits for a person's
         // labels or for a real flight (the mission is journaled, its files handed over).
         let pause = e.chain().find_map(|c| match c.downcast_ref() {
-            Some(ipp_al::AlError::Stopped) => Some(("stopped", ipp_al::sweep::EXIT_STOPPED)),
+            Some(ipp_al::AlError::Stopped) => Some(("stopped", ipp_al::experiment::EXIT_STOPPED)),
             Some(ipp_al::AlError::AwaitingLabels { .. }) => Some((
                 "waiting for labels",
                 ipp_al::annotation::EXIT_AWAITING_LABELS,

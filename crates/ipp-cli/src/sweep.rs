@@ -1,6 +1,7 @@
 //! `ipp sweep`: the runs of `ipp compare` and the cells of the network studies as
-//! independent jobs in one sweep folder (see [`ipp_al::sweep`]), run by separate
-//! local processes or by Slurm.
+//! independent jobs in one sweep folder (see [`ipp_sweep`]), run by separate local
+//! processes or by Slurm ([`ipp_sweep::backend`]). Here the arguments become a backend
+//! and its command lines, and the jobs themselves run, with the network.
 
 use crate::experiment::{
     Readout, RunGrid, absolute_cache, collect_and_print, job_config, run_one, stop_on_sigterm,
@@ -9,8 +10,7 @@ use crate::experiment::{
 use crate::{ConfigArg, Overrides, RunnerArgs, finish_config, positive};
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
-use ipp_al::slurm::{SlurmOptions, requests_gpu, scripts};
-use ipp_al::sweep::{EXIT_STOPPED, Job, JobStatus, StudyCells, Sweep};
+use ipp_al::experiment::EXIT_STOPPED;
 use ipp_al::{AlError, OpenMode, Progress, RunDir};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_al_erfnet::prepare::prepare;
@@ -18,14 +18,16 @@ use ipp_al_erfnet::studies::{
     StudyData, ablation, ablation_cell, ablation_cell_kept, mc_samples, mc_samples_seed,
     mc_samples_seed_kept, study_data, write_ablation, write_mc_samples,
 };
-use ipp_core::fsutil::write_atomic_bytes;
 use ipp_seg::{DeviceChoice, DropoutVariant};
+use ipp_sweep::backend::slurm::{SlurmOptions, requests_gpu};
+use ipp_sweep::backend::{CommandLine, Dispatch, LocalProcesses, Slurm, SweepBackend};
+use ipp_sweep::{Job, JobStatus, StudyCells, Sweep, SweepError};
 use ipp_world::SplitCounts;
 use std::collections::BTreeMap;
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 #[derive(Subcommand, Debug)]
 pub enum SweepCommand {
@@ -198,14 +200,6 @@ impl SlurmArgs {
 /// The base configuration every job of a sweep starts from.
 const SWEEP_CONFIG: &str = "config.yaml";
 
-/// Job ids of a submitted sweep, in `slurm/submitted.json`.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Submitted {
-    prepare: String,
-    runs: String,
-    collect: String,
-}
-
 pub fn sweep(cmd: &SweepCommand) -> Result<()> {
     match cmd {
         SweepCommand::Run(args) => run(args),
@@ -261,7 +255,7 @@ fn job_status(
     sweep: &Sweep,
     cfg: &ExperimentConfig,
     job: &Job,
-) -> Result<JobStatus, AlError> {
+) -> Result<JobStatus, SweepError> {
     let status = sweep.status(dir, job)?;
     let Some(cells) = sweep.studies.as_ref().filter(|_| status == JobStatus::Done) else {
         return Ok(status);
@@ -272,7 +266,7 @@ fn job_status(
         Job::Ablation { variant, p, case } => ablation_cell_kept(
             cfg,
             &counts,
-            crate::studies::parse_variant(variant).map_err(AlError::Sweep)?,
+            crate::studies::parse_variant(variant).map_err(SweepError::Invalid)?,
             *p,
             *case,
             cells.ablation_samples,
@@ -398,12 +392,23 @@ fn run(args: &SweepRunArgs) -> Result<()> {
     let yaml = cfg.to_yaml()?;
     let out = absolute(&args.out)?;
     if args.backend == Backend::Slurm && args.slurm.dry_run {
-        return print_slurm(&sweep, &out, &slurm);
+        print!("{}", slurm_backend(&out, slurm)?.dry_run(&sweep, &out)?);
+        return Ok(());
     }
     write_sweep(&out, &sweep, &yaml)?;
-    match args.backend {
-        Backend::Local => run_local(&out, &sweep, &cfg, args.jobs, args.runner.quiet),
-        Backend::Slurm => submit(&out, &sweep, &slurm),
+    let dispatch = match args.backend {
+        Backend::Local => run_local(&out, &sweep, &cfg, args.jobs, args.runner.quiet)?,
+        Backend::Slurm => slurm_backend(&out, slurm)?.run(&out, &sweep)?,
+    };
+    match dispatch {
+        Dispatch::Submitted { summary } => {
+            println!(
+                "submitted: {summary}; `ipp sweep status {}` follows them",
+                out.display()
+            );
+            Ok(())
+        }
+        Dispatch::Ran { stopped, .. } => collect_ran(&out, &sweep, stopped),
     }
 }
 
@@ -460,98 +465,51 @@ fn write_sweep(out: &Path, sweep: &Sweep, yaml: &str) -> Result<()> {
     Ok(sweep.save(out)?)
 }
 
-/// The log file of a job's process.
-fn job_log(out: &Path, job: &Job) -> PathBuf {
-    out.join("logs").join(format!("{}.log", job.id()))
+/// `ipp sweep WORDS... DIR` of the `ipp` binary at `exe`: a backend appends the job.
+fn ipp_command(exe: &Path, words: &[&str], dir: &Path) -> CommandLine {
+    let words = words.iter().map(OsStr::new);
+    CommandLine::new(exe, words.chain([dir.as_os_str()]))
 }
 
-/// Prepares the cache here, then runs `jobs` job processes at a time and collects.
-/// A SIGTERM is passed on to the running jobs, which stop after their next journaled
-/// step (as on Slurm); no further job starts, and the sweep exits with
-/// [`EXIT_STOPPED`] once they have, so running it again continues every job.
+/// Prepares the cache here, then runs `jobs` job processes at a time. A SIGTERM is
+/// passed on to the running jobs, which stop after their next journaled step (as on
+/// Slurm), and no further job starts.
 fn run_local(
     out: &Path,
     sweep: &Sweep,
     cfg: &ExperimentConfig,
     jobs: usize,
     quiet: bool,
-) -> Result<()> {
+) -> Result<Dispatch> {
     prepare_all(cfg, sweep, &Progress::new(quiet))?;
     let exe = std::env::current_exe().context("locating the ipp binary")?;
-    let all = sweep.jobs();
-    let next = AtomicUsize::new(0);
     let stop = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))
         .context("cannot install the SIGTERM handler")?;
-    let launch = |job: &Job| -> Result<std::process::ExitStatus> {
-        let log_path = job_log(out, job);
-        if let Some(parent) = log_path.parent() {
-            std::fs::create_dir_all(parent)?;
-        }
-        let log = std::fs::File::create(&log_path)
-            .with_context(|| format!("creating {}", log_path.display()))?;
-        let mut child = Command::new(&exe)
-            .args(["sweep", "job", "--quiet"])
-            .arg(out)
-            .arg(job.id())
-            .stdout(log.try_clone()?)
-            .stderr(log)
-            .spawn()
-            .with_context(|| format!("starting {}", exe.display()))?;
-        let mut passed_on = false;
-        loop {
-            if let Some(status) = child.try_wait()? {
-                return Ok(status);
-            }
-            if stop.load(Ordering::Relaxed) && !passed_on {
-                let pid = rustix::process::Pid::from_child(&child);
-                rustix::process::kill_process(pid, rustix::process::Signal::TERM)
-                    .with_context(|| format!("passing SIGTERM on to {}", job.id()))?;
-                passed_on = true;
-            }
-            std::thread::sleep(JOB_POLL);
-        }
-    };
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.min(all.len()) {
-            scope.spawn(|| {
-                while let Some(job) = (!stop.load(Ordering::Relaxed))
-                    .then(|| all.get(next.fetch_add(1, Ordering::Relaxed)))
-                    .flatten()
-                {
-                    let outcome = match launch(job) {
-                        Ok(status) if status.success() => "done".to_owned(),
-                        Ok(status) => format!("{status}, see {}", job_log(out, job).display()),
-                        Err(e) => format!("{e:#}"),
-                    };
-                    if !quiet {
-                        eprintln!("== {}: {outcome}", job.id());
-                    }
-                }
-            });
-        }
-    });
+    let job = ipp_command(&exe, &["sweep", "job", "--quiet"], out);
+    Ok(LocalProcesses::new(job, jobs, &stop, quiet).run(out, sweep)?)
+}
+
+/// Collects the jobs that ran here. A sweep `stopped` on request exits with
+/// [`EXIT_STOPPED`], so running it again continues every job.
+fn collect_ran(out: &Path, sweep: &Sweep, stopped: bool) -> Result<()> {
     let missing = collect_sweep(out, sweep, &Readout::default())?;
-    if stop.load(Ordering::Relaxed) {
+    let all = sweep.jobs().len();
+    if stopped {
         // main reports a stop with its own exit status.
         return Err(anyhow::Error::new(AlError::Stopped).context(format!(
-            "{missing} of {} jobs not finished; the same `ipp sweep run` continues them",
-            all.len()
+            "{missing} of {all} jobs not finished; the same `ipp sweep run` continues them"
         )));
     }
     if missing > 0 {
         bail!(
-            "{missing} of {} jobs did not finish (listed in {}; logs in {})",
-            all.len(),
+            "{missing} of {all} jobs did not finish (listed in {}; logs in {})",
             out.join("missing.txt").display(),
             out.join("logs").display()
         );
     }
     Ok(())
 }
-
-/// How often a local sweep looks at its running jobs (exit, SIGTERM to pass on).
-const JOB_POLL: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// One job of the sweep in `dir`; its exit status is recorded for `ipp sweep status`.
 fn run_job(dir: &Path, id: &str, quiet: bool) -> Result<()> {
@@ -656,153 +614,23 @@ fn run_cell(
     Ok(())
 }
 
-/// The reason of the last failed `ipp sweep submit`, in `<out>/slurm/`, while no
-/// submission succeeded after it.
-const NOT_SUBMITTED: &str = "not-submitted.txt";
-
-/// File names of the three scripts in `<out>/slurm/`.
-const SCRIPTS: [&str; 3] = ["prepare.sbatch", "runs.sbatch", "collect.sbatch"];
-
-fn slurm_scripts(sweep: &Sweep, out: &Path, slurm: &SlurmOptions) -> Result<[String; 3]> {
+/// The Slurm backend of the sweep in `out`, running this `ipp` binary (by its
+/// canonical path, which every node resolves alike).
+fn slurm_backend(out: &Path, options: SlurmOptions) -> Result<Slurm> {
     let exe = std::env::current_exe()
         .and_then(std::fs::canonicalize)
         .context("locating the ipp binary")?;
-    let s = scripts(sweep, out, &exe, slurm)?;
-    Ok([s.prepare, s.runs, s.collect])
-}
-
-fn print_slurm(sweep: &Sweep, out: &Path, slurm: &SlurmOptions) -> Result<()> {
-    let texts = slurm_scripts(sweep, out, slurm)?;
-    for (name, text) in SCRIPTS.iter().zip(&texts) {
-        println!("# {}\n{text}", out.join("slurm").join(name).display());
-    }
-    let script = |i: usize| out.join("slurm").join(SCRIPTS[i]).display().to_string();
-    println!("# submission (dry run: nothing written or submitted)");
-    println!("sbatch --parsable {}", script(0));
-    println!(
-        "sbatch --parsable --dependency=afterok:<prepare> {}",
-        script(1)
-    );
-    println!(
-        "sbatch --parsable --dependency=afterany:<runs> {}",
-        script(2)
-    );
-    Ok(())
-}
-
-/// `sbatch --parsable ARGS`: the job id.
-fn sbatch(args: &[String]) -> Result<String> {
-    let output = Command::new("sbatch")
-        .arg("--parsable")
-        .args(args)
-        .output()
-        .context(
-            "running sbatch (is Slurm installed? scripts/slurm-local.sh start sets up a local one)",
-        )?;
-    if !output.status.success() {
-        bail!(
-            "sbatch {}: {}",
-            args.join(" "),
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-    }
-    let text = String::from_utf8_lossy(&output.stdout);
-    // `--parsable` prints `id` or `id;cluster`.
-    let id = text.trim().split(';').next().unwrap_or_default();
-    if id.is_empty() {
-        bail!("sbatch printed no job id");
-    }
-    Ok(id.to_owned())
-}
-
-fn submit(out: &Path, sweep: &Sweep, slurm: &SlurmOptions) -> Result<()> {
-    let texts = slurm_scripts(sweep, out, slurm)?;
-    let dir = out.join("slurm");
-    std::fs::create_dir_all(&dir)?;
-    std::fs::create_dir_all(out.join("logs"))?;
-    let mut paths = Vec::new();
-    for (name, text) in SCRIPTS.iter().zip(&texts) {
-        let path = dir.join(name);
-        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
-        paths.push(path.display().to_string());
-    }
-    let failed = dir.join(NOT_SUBMITTED);
-    let mut ids: Vec<String> = Vec::new();
-    let chain = (|| -> Result<Submitted> {
-        ids.push(sbatch(std::slice::from_ref(&paths[0]))?);
-        let runs = sbatch(&[format!("--dependency=afterok:{}", ids[0]), paths[1].clone()])?;
-        ids.push(runs.clone());
-        let collect = sbatch(&[format!("--dependency=afterany:{runs}"), paths[2].clone()])?;
-        Ok(Submitted {
-            prepare: ids[0].clone(),
-            runs,
-            collect,
-        })
-    })();
-    let submitted = match chain {
-        Ok(submitted) => submitted,
-        Err(e) => {
-            // `ipp sweep status` says why the jobs never reached the queue.
-            let queued = if ids.is_empty() {
-                String::new()
-            } else {
-                format!(" (already queued, cancel with scancel: {})", ids.join(" "))
-            };
-            write_atomic_bytes(&failed, format!("{e:#}{queued}\n").as_bytes())
-                .with_context(|| format!("writing {}", failed.display()))?;
-            return Err(e.context(format!("submitting the sweep{queued}")));
-        }
-    };
-    let path = dir.join("submitted.json");
-    write_atomic_bytes(&path, &serde_json::to_vec_pretty(&submitted)?)
-        .with_context(|| format!("writing {}", path.display()))?;
-    if failed.exists() {
-        std::fs::remove_file(&failed).with_context(|| format!("removing {}", failed.display()))?;
-    }
-    println!(
-        "submitted: prepare {}, jobs {} (array of {}), collect {}; `ipp sweep status {}` follows them",
-        submitted.prepare,
-        submitted.runs,
-        sweep.jobs().len(),
-        submitted.collect,
-        out.display()
-    );
-    Ok(())
-}
-
-/// Slurm's state of every job and array task of the submitted sweep in `dir`,
-/// keyed by job id (`<array>_<task>` for tasks); empty when it was not submitted
-/// or `squeue` is absent.
-fn queue_states(dir: &Path) -> BTreeMap<String, String> {
-    let Ok(text) = std::fs::read_to_string(dir.join("slurm").join("submitted.json")) else {
-        return BTreeMap::new();
-    };
-    let Ok(ids) = serde_json::from_str::<Submitted>(&text) else {
-        return BTreeMap::new();
-    };
-    let jobs = format!("{},{},{}", ids.prepare, ids.runs, ids.collect);
-    let Ok(output) = Command::new("squeue")
-        .args(["--noheader", "--array", "--format=%i %T", "--jobs", &jobs])
-        .output()
-    else {
-        return BTreeMap::new();
-    };
-    String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|l| l.split_once(' '))
-        .map(|(id, state)| (id.to_owned(), state.to_owned()))
-        .collect()
+    Ok(Slurm {
+        options,
+        prepare: ipp_command(&exe, &["sweep", "prepare"], out),
+        job: ipp_command(&exe, &["sweep", "job"], out),
+        collect: ipp_command(&exe, &["sweep", "collect"], out),
+    })
 }
 
 fn status(dir: &Path) -> Result<()> {
     let sweep = Sweep::load_or_discover(dir)?;
-    let queue = queue_states(dir);
-    let submitted: Option<Submitted> = std::fs::read_to_string(dir.join("slurm/submitted.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
-    let not_submitted = std::fs::read_to_string(dir.join("slurm").join(NOT_SUBMITTED))
-        .ok()
-        .map(|reason| reason.trim().to_owned());
+    let queue = Slurm::queue(dir, &sweep);
     // Only a sweep with study cells needs its configuration to tell their status.
     let cfg = match &sweep.studies {
         Some(_) => Some(sweep_config(dir)?),
@@ -814,7 +642,7 @@ fn status(dir: &Path) -> Result<()> {
             Some(cfg) => job_status(dir, &sweep, cfg, job)?,
             None => sweep.status(dir, job)?,
         };
-        if let (JobStatus::Pending, Some(reason)) = (&state, &not_submitted) {
+        if let (JobStatus::Pending, Some(reason)) = (&state, &queue.not_submitted) {
             *counts.entry("not submitted").or_default() += 1;
             println!("{}\tnot submitted: {reason}", job.id());
             continue;
@@ -827,19 +655,15 @@ fn status(dir: &Path) -> Result<()> {
                 JobStatus::Done => "done",
             })
             .or_default() += 1;
-        let slurm = submitted
-            .as_ref()
-            .and_then(|s| queue.get(&format!("{}_{index}", s.runs)))
+        let slurm = queue
+            .jobs
+            .get(&index)
             .map(|q| format!("  [slurm: {q}]"))
             .unwrap_or_default();
         println!("{}\t{state}{slurm}", job.id());
     }
-    if let Some(s) = &submitted {
-        for (what, id) in [("prepare", &s.prepare), ("collect", &s.collect)] {
-            if let Some(q) = queue.get(id) {
-                println!("{what}\t[slurm: {q}]");
-            }
-        }
+    for (what, q) in &queue.others {
+        println!("{what}\t[slurm: {q}]");
     }
     let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
     println!("{} jobs: {}", sweep.jobs().len(), summary.join(", "));

@@ -35,10 +35,12 @@
 //! against its own label. The paper's ECEs of 53-61 % come from that pairing and cannot
 //! be compared with ours.
 //!
-//! Plots: see [`plot`] for the embedded font that other crates reuse.
+//! Plots: see [`plot`] for the embedded font that other crates reuse; [`curves`] draws
+//! learning curves (mean ± std over seeds) for runs, comparisons and network studies.
 
 mod calibration;
 mod confusion;
+pub mod curves;
 mod error;
 mod loss;
 pub mod plot;

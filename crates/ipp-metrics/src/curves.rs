@@ -1,9 +1,10 @@
-//! Learning-curve plots: one panel per metric, one line per planner, with a
-//! shaded ±1 std band when several seeds stand behind a line. `ipp run` plots a
-//! single line, `ipp compare` one per planner; both go through [`plot_curves`].
+//! Learning curves over seeds: their mean ± std ([`mean_std`]) and charts of them, one
+//! panel per metric, one line per planner or case, with a shaded ±1 std band when
+//! several seeds stand behind a line. A single run plots one line, a comparison of
+//! planners one per planner, a network study one per case; all go through [`plot_curves`].
 
-use crate::AlError;
-use ipp_metrics::plot::{FONT_FAMILY, render_png};
+use crate::MetricsError;
+use crate::plot::{FONT_FAMILY, render_png};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -40,7 +41,7 @@ const COLOURS: [RGBColor; 8] = [
 ];
 
 /// Draws the panels side by side into a PNG at `path`.
-pub fn plot_curves(path: &Path, title: &str, panels: &[Panel]) -> Result<(), AlError> {
+pub fn plot_curves(path: &Path, title: &str, panels: &[Panel]) -> Result<(), MetricsError> {
     let width = 560 * panels.len().max(1) as u32;
     render_png(path, (width, 460), |root| {
         root.fill(&WHITE)?;
@@ -108,8 +109,7 @@ pub fn plot_curves(path: &Path, title: &str, panels: &[Panel]) -> Result<(), AlE
                 .draw()?;
         }
         Ok(())
-    })?;
-    Ok(())
+    })
 }
 
 /// Mean and (population) standard deviation.

@@ -27,10 +27,10 @@
 //! about data efficiency rest on those two; the AUC from 0 adds how early the first
 //! retraining comes.
 
-use crate::plots::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
-use crate::records::write_class_csv;
-use crate::{AlError, ClassLabels, CurvePoint};
+use crate::SweepError;
+use ipp_al::{ClassLabels, CurvePoint, optional_cell, write_class_csv};
 use ipp_core::fsutil::write_atomic;
+use ipp_metrics::curves::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_plan::PlannerKind;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -91,7 +91,7 @@ pub struct AggregatePoint {
 /// Every run of a comparison flies the same missions, so a curve shorter than the
 /// longest is an unfinished run: an error naming it rather than a mean silently cut
 /// to the shortest seed. A curve needs at least one evaluation.
-fn check_complete(planners: &[PlannerRuns]) -> Result<(), AlError> {
+fn check_complete(planners: &[PlannerRuns]) -> Result<(), SweepError> {
     let runs = || {
         planners
             .iter()
@@ -99,7 +99,7 @@ fn check_complete(planners: &[PlannerRuns]) -> Result<(), AlError> {
     };
     let expected = runs().map(|(_, r)| r.curve.len()).max().unwrap_or(0).max(1);
     match runs().find(|(_, r)| r.curve.len() != expected) {
-        Some((p, r)) => Err(AlError::IncompleteRun {
+        Some((p, r)) => Err(SweepError::IncompleteRun {
             planner: p.planner.clone(),
             seed: r.seed,
             evaluations: r.curve.len(),
@@ -110,8 +110,8 @@ fn check_complete(planners: &[PlannerRuns]) -> Result<(), AlError> {
 }
 
 /// Mean ± std over seeds at each evaluation; a seed with fewer evaluations than
-/// the others is an [`AlError::IncompleteRun`].
-pub fn aggregate(runs: &PlannerRuns) -> Result<Vec<AggregatePoint>, AlError> {
+/// the others is a [`SweepError::IncompleteRun`].
+pub fn aggregate(runs: &PlannerRuns) -> Result<Vec<AggregatePoint>, SweepError> {
     check_complete(std::slice::from_ref(runs))?;
     let n = runs.runs.first().map_or(0, |r| r.curve.len());
     Ok((0..n)
@@ -370,12 +370,12 @@ fn summarise(runs: &PlannerRuns, ranges: Ranges) -> Vec<RunSummary> {
 
 /// Writes `compare.png`, `compare.json`, `compare.csv` and `compare.md` into `dir`;
 /// returns the Markdown body. A run with fewer evaluations than the others is an
-/// [`AlError::IncompleteRun`].
+/// [`SweepError::IncompleteRun`].
 pub fn write_comparison(
     dir: &Path,
     runs: &[PlannerRuns],
     options: &CompareOptions,
-) -> Result<String, AlError> {
+) -> Result<String, SweepError> {
     check_complete(runs)?;
     let baseline = PlannerKind::Lawnmower.name();
     let labels = options.auc_labels.or_else(|| {
@@ -464,7 +464,7 @@ pub fn write_comparison(
     write_atomic(&path, |w| {
         serde_json::to_writer_pretty(w, &doc).map_err(std::io::Error::other)
     })
-    .map_err(|e| AlError::io(&path, e))?;
+    .map_err(|e| SweepError::io(&path, e))?;
     let rows: Vec<_> = summaries
         .iter()
         .flat_map(|s| {
@@ -474,8 +474,8 @@ pub fn write_comparison(
                     r.seed.to_string(),
                     r.final_labelled_images.to_string(),
                     r.final_miou.to_string(),
-                    crate::records::optional_cell(r.auc),
-                    crate::records::optional_cell(r.auc_from),
+                    optional_cell(r.auc),
+                    optional_cell(r.auc_from),
                 ];
                 (fixed, r.per_class_iou.clone())
             })
@@ -495,11 +495,11 @@ pub fn write_comparison(
     )?;
     let path = dir.join("compare.md");
     let page = format!("# Planner comparison\n\n![curves](compare.png)\n\n{md}");
-    write_atomic(&path, |w| w.write_all(page.as_bytes())).map_err(|e| AlError::io(&path, e))?;
+    write_atomic(&path, |w| w.write_all(page.as_bytes())).map_err(|e| SweepError::io(&path, e))?;
     Ok(md)
 }
 
-fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Result<(), AlError> {
+fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Result<(), SweepError> {
     let series = |f: fn(&AggregatePoint) -> (f64, f64)| -> Vec<Series> {
         summaries
             .iter()
@@ -514,7 +514,7 @@ fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Resul
             .collect()
     };
     let seeds = runs.iter().map(|r| r.runs.len()).max().unwrap_or(0);
-    plot_curves(
+    Ok(plot_curves(
         &dir.join("compare.png"),
         &format!("planners, mean ± std over {seeds} seed(s)"),
         &[
@@ -529,7 +529,7 @@ fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Resul
                 series: series(|p| p.accuracy),
             },
         ],
-    )
+    )?)
 }
 
 fn markdown(
@@ -812,7 +812,7 @@ mod tests {
         assert!(
             matches!(
                 &err,
-                AlError::IncompleteRun { planner, seed: 1, evaluations: 2, expected: 3 }
+                SweepError::IncompleteRun { planner, seed: 1, evaluations: 2, expected: 3 }
                     if planner == "frontier"
             ),
             "{err}"

@@ -1,22 +1,25 @@
 //! A sweep: the runs of a planner comparison (planner x seed) and, optionally, the
 //! cells of the network studies (one trained network each) as independent jobs,
-//! each with a stable id and its own output, so that any scheduler (`ipp compare`
-//! in one process, separate local processes, a Slurm job array) runs them in any
-//! order and [`collect`] aggregates whatever has finished.
+//! each with a stable id and its own output, so that any backend (in one process,
+//! separate local processes, a Slurm job array; see [`backend`](crate::backend)) runs
+//! them in any order and [`collect`] aggregates whatever has finished.
 //!
-//! Sweep folder layout (the run folders are those `ipp compare` has always used):
+//! Sweep folder layout (the run folders are those of `ipp compare`):
 //!
 //! ```text
 //! sweep.json                 the job list (planners, seeds, missions per run)
 //! <planner>/seed_<seed>/     one run folder per job (see `RunDir`)
 //! ablation/, mc-samples/     the studies' folders: kept rows of each cell, then the tables
 //! jobs/<job id>.exit         exit status of the job's last attempt
+//! logs/, slurm/              the backends' job logs and batch scripts
 //! compare.{png,md,json,csv}  the comparison of the finished runs (see `compare`)
 //! missing.txt                the jobs the last collect found unfinished (absent when none)
 //! ```
 
+use crate::SweepError;
 use crate::compare::{CompareOptions, PlannerRuns, SeedCurve, write_comparison};
-use crate::{AlError, RunState, learning_curve};
+use ipp_al::experiment::EXIT_STOPPED;
+use ipp_al::{RunState, learning_curve};
 use ipp_core::fsutil::write_atomic_bytes;
 use ipp_plan::PlannerArm;
 use serde::{Deserialize, Serialize};
@@ -25,10 +28,6 @@ use std::path::{Path, PathBuf};
 
 /// File name of the job list in a sweep folder.
 pub const SWEEP_JSON: &str = "sweep.json";
-
-/// Exit status of a run stopped on request (SIGTERM) after a journaled step:
-/// `EX_TEMPFAIL`, "try again", which the Slurm array script answers with a requeue.
-pub const EXIT_STOPPED: i32 = 75;
 
 /// One run of a sweep: a planner flown with one seed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -116,8 +115,8 @@ pub struct StudyCells {
 
 impl StudyCells {
     /// Checks what `ipp experiment` checks, so that no job fails on it later.
-    pub fn validate(&self) -> Result<(), AlError> {
-        let bad = |why: String| Err(AlError::Sweep(why));
+    pub fn validate(&self) -> Result<(), SweepError> {
+        let bad = |why: String| Err(SweepError::Invalid(why));
         if self.images.contains(&0) {
             return bad(format!(
                 "study images {:?}: every count must be positive",
@@ -222,21 +221,21 @@ impl Sweep {
     /// The sweep of `planners` x `seeds`; planner names are checked and made
     /// canonical, and a planner or seed named twice is an error (two jobs would
     /// share one folder).
-    pub fn new(planners: &[String], seeds: &[u64], missions: usize) -> Result<Self, AlError> {
+    pub fn new(planners: &[String], seeds: &[u64], missions: usize) -> Result<Self, SweepError> {
         if planners.is_empty() || seeds.is_empty() {
-            return Err(AlError::Sweep(
+            return Err(SweepError::Invalid(
                 "a sweep needs at least one planner and one seed".into(),
             ));
         }
         let planners = planners
             .iter()
             .map(|p| Ok(PlannerArm::parse(p)?.name()))
-            .collect::<Result<Vec<_>, AlError>>()?;
+            .collect::<Result<Vec<_>, SweepError>>()?;
         if let Some(p) = first_repeat(&planners) {
-            return Err(AlError::Sweep(format!("planner {p} is named twice")));
+            return Err(SweepError::Invalid(format!("planner {p} is named twice")));
         }
         if let Some(s) = first_repeat(seeds) {
-            return Err(AlError::Sweep(format!("seed {s} is named twice")));
+            return Err(SweepError::Invalid(format!("seed {s} is named twice")));
         }
         Ok(Self {
             planners,
@@ -247,7 +246,7 @@ impl Sweep {
     }
 
     /// The sweep with the cells of `studies` as further jobs.
-    pub fn with_studies(mut self, studies: StudyCells) -> Result<Self, AlError> {
+    pub fn with_studies(mut self, studies: StudyCells) -> Result<Self, SweepError> {
         studies.validate()?;
         self.studies = Some(studies);
         Ok(self)
@@ -275,7 +274,7 @@ impl Sweep {
     }
 
     /// The job with this id or array task index.
-    pub fn job(&self, id_or_index: &str) -> Result<Job, AlError> {
+    pub fn job(&self, id_or_index: &str) -> Result<Job, SweepError> {
         let jobs = self.jobs();
         let count = jobs.len();
         let found = match id_or_index.parse::<usize>() {
@@ -283,7 +282,7 @@ impl Sweep {
             Err(_) => jobs.into_iter().find(|j| j.id() == id_or_index),
         };
         found.ok_or_else(|| {
-            AlError::Sweep(format!(
+            SweepError::Invalid(format!(
                 "no job {id_or_index} in this sweep (`ipp sweep status` lists their ids; indices 0..{count})"
             ))
         })
@@ -291,12 +290,12 @@ impl Sweep {
 
     /// Writes `sweep.json` into `root`. A different job list already there is an
     /// error: its run folders would be mixed with this sweep's.
-    pub fn save(&self, root: &Path) -> Result<(), AlError> {
+    pub fn save(&self, root: &Path) -> Result<(), SweepError> {
         let path = root.join(SWEEP_JSON);
         if path.is_file() {
             let existing = Self::load(root)?;
             if existing != *self {
-                return Err(AlError::Sweep(format!(
+                return Err(SweepError::Invalid(format!(
                     "{} holds another sweep ({} x {} seeds, {} missions{}): choose another folder",
                     path.display(),
                     existing.planners.join(","),
@@ -316,20 +315,20 @@ impl Sweep {
 
     /// Writes `sweep.json` into `root` over any job list there: `ipp compare` may
     /// name other planners and seeds on each call, reusing the runs already there.
-    pub fn replace(&self, root: &Path) -> Result<(), AlError> {
+    pub fn replace(&self, root: &Path) -> Result<(), SweepError> {
         let path = root.join(SWEEP_JSON);
-        let json = serde_json::to_vec_pretty(self).map_err(|e| AlError::Serialise {
+        let json = serde_json::to_vec_pretty(self).map_err(|e| SweepError::Serialise {
             what: "the sweep",
             reason: e.to_string(),
         })?;
-        write_atomic_bytes(&path, &json).map_err(|e| AlError::io(&path, e))
+        write_atomic_bytes(&path, &json).map_err(|e| SweepError::io(&path, e))
     }
 
     /// Reads `sweep.json` from `root`.
-    pub fn load(root: &Path) -> Result<Self, AlError> {
+    pub fn load(root: &Path) -> Result<Self, SweepError> {
         let path = root.join(SWEEP_JSON);
-        let text = std::fs::read_to_string(&path).map_err(|e| AlError::io(&path, e))?;
-        serde_json::from_str(&text).map_err(|e| AlError::Journal {
+        let text = std::fs::read_to_string(&path).map_err(|e| SweepError::io(&path, e))?;
+        serde_json::from_str(&text).map_err(|e| SweepError::Journal {
             path,
             reason: e.to_string(),
         })
@@ -339,15 +338,15 @@ impl Sweep {
     /// before sweeps kept one, the runs found there (`<planner>/seed_<seed>/state.json`),
     /// each expected to train as many missions as the longest of them; planners in
     /// alphabetical order.
-    pub fn load_or_discover(root: &Path) -> Result<Self, AlError> {
+    pub fn load_or_discover(root: &Path) -> Result<Self, SweepError> {
         if root.join(SWEEP_JSON).is_file() {
             return Self::load(root);
         }
         let (mut planners, mut seeds, mut missions) = (Vec::new(), Vec::new(), 0);
-        let entries = |dir: &Path| -> Result<Vec<(String, PathBuf)>, AlError> {
+        let entries = |dir: &Path| -> Result<Vec<(String, PathBuf)>, SweepError> {
             let mut found = Vec::new();
-            for entry in std::fs::read_dir(dir).map_err(|e| AlError::io(dir, e))? {
-                let entry = entry.map_err(|e| AlError::io(dir, e))?;
+            for entry in std::fs::read_dir(dir).map_err(|e| SweepError::io(dir, e))? {
+                let entry = entry.map_err(|e| SweepError::io(dir, e))?;
                 found.push((
                     entry.file_name().to_string_lossy().into_owned(),
                     entry.path(),
@@ -382,7 +381,7 @@ impl Sweep {
             }
         }
         if planners.is_empty() {
-            return Err(AlError::Sweep(format!(
+            return Err(SweepError::Invalid(format!(
                 "{} holds neither {SWEEP_JSON} nor runs in <planner>/seed_<seed>/",
                 root.display()
             )));
@@ -393,7 +392,7 @@ impl Sweep {
 
     /// The status of `job`: a run's from its journal and exit file, a study cell's
     /// from its exit file (its rows are kept once it exits with 0).
-    pub fn status(&self, root: &Path, job: &Job) -> Result<JobStatus, AlError> {
+    pub fn status(&self, root: &Path, job: &Job) -> Result<JobStatus, SweepError> {
         let trained_missions = match job {
             Job::Run(run) => {
                 let state = run.folder(root).join("state.json");
@@ -411,12 +410,16 @@ impl Sweep {
         };
         let exit = job.exit_file(root);
         let exit_code = match std::fs::read_to_string(&exit) {
-            Ok(text) => Some(text.trim().parse::<i32>().map_err(|e| AlError::Journal {
-                path: exit.clone(),
-                reason: e.to_string(),
-            })?),
+            Ok(text) => Some(
+                text.trim()
+                    .parse::<i32>()
+                    .map_err(|e| SweepError::Journal {
+                        path: exit.clone(),
+                        reason: e.to_string(),
+                    })?,
+            ),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(AlError::io(&exit, e)),
+            Err(e) => return Err(SweepError::io(&exit, e)),
         };
         Ok(match (exit_code, trained_missions) {
             (Some(0), None) if !matches!(job, Job::Run(_)) => JobStatus::Done,
@@ -461,8 +464,8 @@ pub fn collect(
     root: &Path,
     sweep: &Sweep,
     options: &CompareOptions,
-    status: impl Fn(&Job) -> Result<JobStatus, AlError>,
-) -> Result<Collected, AlError> {
+    status: impl Fn(&Job) -> Result<JobStatus, SweepError>,
+) -> Result<Collected, SweepError> {
     let mut planners: Vec<PlannerRuns> = Vec::new();
     let mut missing = Vec::new();
     for job in sweep.jobs() {
@@ -499,7 +502,7 @@ pub fn collect(
     if missing.is_empty() {
         match std::fs::remove_file(&path) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(AlError::io(&path, e));
+                return Err(SweepError::io(&path, e));
             }
             _ => {}
         }
@@ -508,7 +511,7 @@ pub fn collect(
             .iter()
             .map(|(job, status)| format!("{}\t{status}\n", job.id()))
             .collect();
-        write_atomic_bytes(&path, text.as_bytes()).map_err(|e| AlError::io(&path, e))?;
+        write_atomic_bytes(&path, text.as_bytes()).map_err(|e| SweepError::io(&path, e))?;
     }
     Ok(Collected { markdown, missing })
 }
@@ -516,6 +519,7 @@ pub fn collect(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ipp_al::{EvalRecord, MissionLog};
 
     fn sweep() -> Sweep {
         Sweep::new(&["coverage".into(), "random".into()], &[3, 1], 2).unwrap()
@@ -626,39 +630,50 @@ mod tests {
         );
     }
 
+    /// Journals a run of `trained` missions in `folder`: the pretrained evaluation, then
+    /// one after each mission with 4 more labelled images.
+    fn journal(folder: &Path, trained: usize) {
+        std::fs::create_dir_all(folder).unwrap();
+        let mut state = RunState::new("seed: 1\n".into());
+        let mut eval = ipp_metrics::Evaluator::new(3).unwrap();
+        let probs = ndarray::Array3::from_elem((3, 1, 2), 0.5f32);
+        eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
+            .unwrap();
+        let report = eval.report(None).unwrap();
+        state.pretrained = Some(EvalRecord::pretrained(report.clone()));
+        for mission in 0..trained {
+            state.missions.push(MissionLog {
+                mission,
+                steps: Vec::new(),
+                flown: true,
+                awaiting_labels: false,
+                unlabelled: Vec::new(),
+                result: Some(EvalRecord {
+                    labelled_images: 4 * (mission + 1),
+                    ..EvalRecord::pretrained(report.clone())
+                }),
+            });
+        }
+        state.commit(&folder.join("state.json")).unwrap();
+    }
+
     #[test]
     fn a_comparison_folder_without_a_job_list_is_discovered() {
         let tmp = tempfile::tempdir().unwrap();
         assert!(Sweep::load_or_discover(tmp.path()).is_err());
-        let journal = |planner: &str, seed: u64, trained: usize| {
-            let folder = tmp.path().join(planner).join(format!("seed_{seed}"));
-            std::fs::create_dir_all(&folder).unwrap();
-            let mut state = RunState::new("seed: 1\n".into());
-            let mut eval = ipp_metrics::Evaluator::new(3).unwrap();
-            let probs = ndarray::Array3::from_elem((3, 1, 2), 0.5f32);
-            eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
-                .unwrap();
-            let report = eval.report(None).unwrap();
-            state.pretrained = Some(crate::EvalRecord::pretrained(report.clone()));
-            for mission in 0..trained {
-                state.missions.push(crate::MissionLog {
-                    mission,
-                    steps: Vec::new(),
-                    flown: true,
-                    awaiting_labels: false,
-                    unlabelled: Vec::new(),
-                    result: Some(crate::EvalRecord::pretrained(report.clone())),
-                });
-            }
-            state.commit(&folder.join("state.json")).unwrap();
+        let run = |planner: &str, seed: u64, trained: usize| {
+            journal(
+                &tmp.path().join(planner).join(format!("seed_{seed}")),
+                trained,
+            );
         };
-        journal("random", 2, 2);
-        journal("lawnmower", 0, 2);
-        journal("mcts+representation", 0, 2);
+        run("random", 2, 2);
+        run("lawnmower", 0, 2);
+        run("mcts+representation", 0, 2);
         // An alias is not a folder this tool writes.
-        journal("coverage", 1, 2);
-        journal("discrete_mcts+representation", 1, 2);
-        journal("random", 0, 1);
+        run("coverage", 1, 2);
+        run("discrete_mcts+representation", 1, 2);
+        run("random", 0, 1);
         std::fs::create_dir_all(tmp.path().join("notes")).unwrap();
         let sweep = Sweep::load_or_discover(tmp.path()).unwrap();
         assert_eq!(
@@ -687,6 +702,47 @@ mod tests {
             }
         );
         assert_eq!(status("run/lawnmower/seed_2"), JobStatus::Pending);
+    }
+
+    #[test]
+    fn collect_compares_the_finished_runs_of_a_sweep_and_names_the_others() {
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path();
+        let sweep = Sweep::new(&["fixed-horizon".into(), "lawnmower".into()], &[5], 2).unwrap();
+        sweep.save(root).unwrap();
+        let (finished, stopped) = (sweep.runs()[0].clone(), sweep.runs()[1].clone());
+        journal(&finished.folder(root), 2);
+        journal(&stopped.folder(root), 1);
+
+        let options = CompareOptions::default();
+        let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
+        assert_eq!(
+            collected.missing,
+            [(
+                Job::Run(stopped.clone()),
+                JobStatus::Started {
+                    trained_missions: 1
+                }
+            )]
+        );
+        let missing = std::fs::read_to_string(root.join("missing.txt")).unwrap();
+        assert_eq!(
+            missing,
+            "run/lawnmower/seed_5\tstarted (1 mission(s) trained)\n"
+        );
+        let csv = std::fs::read_to_string(root.join("compare.csv")).unwrap();
+        assert!(
+            csv.contains("fixed-horizon") && !csv.contains("lawnmower"),
+            "{csv}"
+        );
+        assert!(collected.markdown.unwrap().contains("fixed-horizon"));
+
+        journal(&stopped.folder(root), 2);
+        let collected = collect(root, &sweep, &options, |j| sweep.status(root, j)).unwrap();
+        assert!(collected.missing.is_empty());
+        assert!(!root.join("missing.txt").exists());
+        let csv = std::fs::read_to_string(root.join("compare.csv")).unwrap();
+        assert!(csv.contains("lawnmower,5,8,"), "{csv}");
     }
 
     fn studies() -> StudyCells {
