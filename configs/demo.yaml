@@ -9,10 +9,10 @@
 #   at this scale;
 # - 5 missions of 1200 s instead of 10 of 1800 s: about 33 images each, so a mission
 #   ranges over the whole world and its labelled images show every kind of terrain, the
-#   building sites, storage yards and ponds of clutter included (town seed 9 has all three,
-#   5.6 % clutter pixels; of seeds 1-12 at this size 1, 2, 4, 7, 11 and 12 have under 1 %);
-#   10 missions of 600 s stay within 180 m of the start corner, where clutter IoU swung
-#   between 0 and 31 % from mission to mission;
+#   building sites, storage yards, ponds and garden items of clutter included (every town
+#   holds each kind: `synthetic.clutter: every_kind`; town seed 9 has 7.0 % clutter pixels,
+#   seeds 1-12 at this size 2.5-7.0 %); 10 missions of 600 s stay within 180 m of the
+#   start corner, where clutter IoU swung between 0 and 31 % from mission to mission;
 # - a half-width ERFNet (dropout p = 0.2), T = 10 MC samples, in bf16 autocast where
 #   the CPU computes bf16 natively and in f32 elsewhere (precision: auto);
 # - retraining after every mission from the pretrained checkpoint (as the paper) with a

@@ -436,9 +436,29 @@ impl ExperimentConfig {
     /// `text` (a configuration this or an earlier version wrote with
     /// [`Self::to_yaml`]) as this version writes it: keys added since then appear
     /// with their defaults, so two texts of the same configuration compare equal.
+    /// The one exception is `synthetic.clutter`: a text without it was written by a
+    /// version whose towns are the `by_chance` towns, so it reads as those.
     /// `path` names the text in errors.
     pub fn canonical_yaml(text: &str, path: &Path) -> Result<String, AlError> {
-        Self::parse(text, path)?.to_yaml()
+        let mut doc: Value =
+            serde_yaml_ng::from_str(text).map_err(|e| config_error(path, e.to_string()))?;
+        for section in [
+            &["simulator"][..],
+            &["evaluation", "simulator"],
+            &["pretraining", "simulator"],
+        ] {
+            let mut node = Some(&mut doc);
+            for key in section.iter().chain(&["synthetic"]) {
+                node = node.and_then(|n| n.get_mut(*key));
+            }
+            if let Some(Value::Mapping(synthetic)) = node
+                && !synthetic.contains_key("clutter")
+            {
+                synthetic.insert("clutter".into(), "by_chance".into());
+            }
+        }
+        let text = serde_yaml_ng::to_string(&doc).map_err(|e| config_error(path, e.to_string()))?;
+        Self::parse(&text, path)?.to_yaml()
     }
 
     /// The mission world's rectangle in metres, origin top-left.
@@ -733,6 +753,23 @@ mod tests {
             current
         );
         assert!(ExperimentConfig::canonical_yaml("planner: {no_such_key: 1}", origin).is_err());
+
+        // A text from before `synthetic.clutter` describes the `by_chance` towns.
+        let without_clutter: String = current
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("clutter:"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(current.lines().count() - without_clutter.lines().count(), 3);
+        let read = ExperimentConfig::canonical_yaml(&without_clutter, origin).unwrap();
+        let read = ExperimentConfig::from_yaml(&read, origin).unwrap();
+        for synthetic in [
+            read.simulator.synthetic,
+            read.evaluation.simulator.synthetic,
+            read.pretraining.simulator.synthetic,
+        ] {
+            assert_eq!(synthetic.clutter, ipp_world::ClutterPlacement::ByChance);
+        }
     }
 
     #[test]

@@ -378,6 +378,8 @@ pub struct SyntheticConfig {
     pub seed: u64,
     /// `potsdam` (target domain) or `source` (pretraining domain).
     pub style: Style,
+    /// How the kinds of clutter are placed.
+    pub clutter: ClutterPlacement,
 }
 
 impl Default for SyntheticConfig {
@@ -385,8 +387,26 @@ impl Default for SyntheticConfig {
         Self {
             seed: 1,
             style: Style::Potsdam,
+            clutter: ClutterPlacement::EveryKind,
         }
     }
+}
+
+/// How a synthetic town places its clutter (building sites, storage and container
+/// yards, ponds, garden items).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClutterPlacement {
+    /// Every world holds each kind at least once, and a building site covers at most
+    /// 40 m x 40 m: the clutter shares of towns stay close to one another's (2.5-7 %
+    /// of the pixels of the 288 m towns of seeds 1-12), so what one town teaches as
+    /// clutter is what another calls clutter.
+    #[default]
+    EveryKind,
+    /// Each kind by chance alone, a building site as large as its block (0.2-12.9 %
+    /// of the pixels of those towns, some without a pond or a site): the towns of the
+    /// figures that docs/RESULTS.md marks as measured on `by_chance` towns.
+    ByChance,
 }
 
 /// Image counts per split, keyed by the folder names.

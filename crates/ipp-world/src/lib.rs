@@ -158,8 +158,8 @@ mod world;
 
 pub use camera::SimulatedCamera;
 pub use config::{
-    AnnoFormat, ClassMerge, DatasetConfig, GenericConfig, PotsdamConfig, SimulatorConfig,
-    SplitAxis, SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
+    AnnoFormat, ClassMerge, ClutterPlacement, DatasetConfig, GenericConfig, PotsdamConfig,
+    SimulatorConfig, SplitAxis, SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
 };
 pub use dataset::{
     LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, load_split, split_areas,

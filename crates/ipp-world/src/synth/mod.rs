@@ -25,6 +25,7 @@ pub fn generate_world(cfg: &SyntheticConfig, grid: Grid) -> World {
     let extent = grid.extent();
     let prims = layout::build(
         cfg.seed,
+        cfg.clutter,
         look.clone(),
         lay,
         extent.width() as f32,
@@ -99,11 +100,18 @@ fn most_diverse_crop(world: &World, cw: u32, ch: u32) -> (u32, u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Style;
+    use crate::config::{ClutterPlacement, Style};
 
     fn small(seed: u64, style: Style) -> World {
         let grid = Grid::new(0.6, 400, 300).unwrap();
-        generate_world(&SyntheticConfig { seed, style }, grid)
+        generate_world(
+            &SyntheticConfig {
+                seed,
+                style,
+                ..SyntheticConfig::default()
+            },
+            grid,
+        )
     }
 
     #[test]
@@ -120,7 +128,14 @@ mod tests {
         // 240 m x 180 m is enough for all district kinds around the centre.
         let grid = Grid::new(0.3, 1000, 800).unwrap();
         for style in [Style::Potsdam, Style::Source] {
-            let w = generate_world(&SyntheticConfig { seed: 11, style }, grid);
+            let w = generate_world(
+                &SyntheticConfig {
+                    seed: 11,
+                    style,
+                    ..SyntheticConfig::default()
+                },
+                grid,
+            );
             let f = w.class_fractions();
             assert_eq!(f[0], 0.0, "no boundary class in synthetic labels");
             for (k, share) in f.iter().enumerate().skip(1) {
@@ -133,6 +148,81 @@ mod tests {
         }
     }
 
+    /// Every town of the demo's size (288 m) holds each kind of clutter, so the shares
+    /// of clutter stay close from seed to seed and style to style.
+    #[test]
+    fn every_town_holds_clutter_of_each_kind_at_similar_shares() {
+        let grid = Grid::new(0.4, 720, 720).unwrap();
+        let (size, world) = (288.0, |x: f32, y: f32| {
+            (0.0..=288.0).contains(&x) && (0.0..=288.0).contains(&y)
+        });
+        for style in [Style::Potsdam, Style::Source] {
+            let mut shares = Vec::new();
+            for seed in 1..=6 {
+                let prims = layout::build(
+                    seed,
+                    ClutterPlacement::EveryKind,
+                    style::look(style),
+                    style::layout(style),
+                    size,
+                    size,
+                );
+                let centre = |p: &scene::Prim| {
+                    let [x0, y0, x1, y1] = p.shape.bbox();
+                    (0.5 * (x0 + x1), 0.5 * (y0 + y1))
+                };
+                let clutter_of = |keep: &dyn Fn(&scene::Prim) -> bool| {
+                    prims.iter().any(|p| {
+                        let (x, y) = centre(p);
+                        p.class == scene::class::CLUTTER && world(x, y) && keep(p)
+                    })
+                };
+                let pond = clutter_of(&|p| matches!(p.material, scene::Material::Water { .. }));
+                let site = clutter_of(&|p| {
+                    let [x0, y0, x1, y1] = p.shape.bbox();
+                    matches!(p.material, scene::Material::Soil { .. })
+                        && p.layer == scene::Layer::Paved
+                        && (x1 - x0) * (y1 - y0) > 200.0
+                });
+                assert!(
+                    pond && site,
+                    "{style:?} seed {seed}: pond {pond}, building site {site}"
+                );
+                let cfg = SyntheticConfig {
+                    seed,
+                    style,
+                    clutter: ClutterPlacement::EveryKind,
+                };
+                shares.push(generate_world(&cfg, grid).class_fractions()[6]);
+            }
+            assert!(
+                shares.iter().all(|s| (0.015..0.09).contains(s)),
+                "{style:?}: clutter shares {shares:?}"
+            );
+        }
+    }
+
+    /// `by_chance` towns stay the towns the earlier results were measured on: the
+    /// labels and colours of one, hashed (FNV-1a), against the value those towns give.
+    #[test]
+    fn by_chance_towns_are_unchanged() {
+        let cfg = SyntheticConfig {
+            seed: 5,
+            style: Style::Potsdam,
+            clutter: ClutterPlacement::ByChance,
+        };
+        let w = generate_world(&cfg, Grid::new(0.4, 720, 720).unwrap());
+        let fnv = w
+            .labels()
+            .as_raw()
+            .iter()
+            .chain(w.rgb().as_raw())
+            .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+                (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+            });
+        assert_eq!(fnv, 0xd95c_2f36_c980_f586, "{fnv:#x}");
+    }
+
     #[test]
     fn cars_have_real_size() {
         // At 0.15 m/px a car is about 12-13 px wide and 28-33 px long.
@@ -141,6 +231,7 @@ mod tests {
             &SyntheticConfig {
                 seed: 2,
                 style: Style::Potsdam,
+                ..SyntheticConfig::default()
             },
             grid,
         );

@@ -4,11 +4,46 @@
 use super::{Area, Builder};
 use crate::synth::scene::{Layer, Material, class};
 use crate::synth::shape::Shape;
+use crate::synth::style::District;
 
 impl Builder {
+    /// A building site in the block `r` of district `kind`: at most
+    /// [`SITE_MAX_SIDE`](super::SITE_MAX_SIDE)
+    /// on each side, in the block's corner nearest the world centre (a block at the
+    /// world's edge keeps its site in the world); the strips beside it are built up
+    /// as the district.
+    pub(super) fn construction(&mut self, r: Area, kind: District) {
+        let (cx, cy) = self.world.centre;
+        let side = self.site_max_side();
+        if r.width() > side + 20.0 {
+            let (site, rest) = if 0.5 * (r.x0 + r.x1) > cx {
+                let x = r.x0 + side;
+                (Area { x1: x, ..r }, Area { x0: x + 1.0, ..r })
+            } else {
+                let x = r.x1 - side;
+                (Area { x0: x, ..r }, Area { x1: x - 1.0, ..r })
+            };
+            self.district_block(rest, kind);
+            self.construction(site, kind);
+        } else if r.height() > side + 20.0 {
+            let (site, rest) = if 0.5 * (r.y0 + r.y1) > cy {
+                let y = r.y0 + side;
+                (Area { y1: y, ..r }, Area { y0: y + 1.0, ..r })
+            } else {
+                let y = r.y1 - side;
+                (Area { y0: y, ..r }, Area { y1: y - 1.0, ..r })
+            };
+            self.district_block(rest, kind);
+            self.construction(site, kind);
+        } else {
+            self.site(r);
+        }
+    }
+
     /// Building site: bare soil with heaps, containers, material stacks and a
     /// half-built concrete shell. A dense patch of clutter.
-    pub(super) fn construction(&mut self, r: Area) {
+    fn site(&mut self, r: Area) {
+        self.due.site &= !self.in_world(&r);
         let site = r.shrink(1.0);
         let soil = self.look.soil;
         self.push(

@@ -135,7 +135,10 @@ impl Builder {
                 self.parking(park.shrink(1.0));
             }
             if store.width().min(store.height()) >= 8.0 {
-                if self.chance(0.8) {
+                let drawn = self.chance(0.8);
+                let due = self.due.yard && self.in_world(&store);
+                if drawn || due {
+                    self.due.yard &= !self.in_world(&store);
                     self.storage(store.shrink(1.0));
                 } else {
                     self.lawn(store.shrink(0.5), false, Layer::Low);

@@ -6,6 +6,16 @@
 //!
 //! Every draw comes from one ChaCha8 stream in a fixed order, so the order of the
 //! calls (not the module they sit in) fixes the town a seed gives.
+//!
+//! Clutter comes in four kinds (building sites, storage and container yards, ponds,
+//! garden items). Left to chance ([`ClutterPlacement::ByChance`]), a small world can
+//! miss a kind or be a fifth building site, and a network then learns from one town
+//! what another calls clutter by a look it never saw. So by default
+//! ([`ClutterPlacement::EveryKind`]) a park and an industrial district lie in every
+//! world, each kind is placed at least once ([`ClutterDue`]: the first block of the
+//! right district whose centre lies in the world takes the kind it still lacks), and a
+//! building site covers at most [`SITE_MAX_SIDE`] on each side, the rest of its block
+//! built up as its district.
 
 mod construction;
 mod industrial;
@@ -20,6 +30,7 @@ use roads::Road;
 use super::scene::{Layer, Material, Prim};
 use super::shape::{Obb, Shape};
 use super::style::{DISTRICTS, District, LayoutParams, Look, Rgb};
+use crate::config::ClutterPlacement;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -68,29 +79,85 @@ impl Area {
     }
 }
 
+/// Longest side of a building site, m: a larger block keeps a site of this size in
+/// one corner and is built up as its district around it.
+const SITE_MAX_SIDE: f32 = 40.0;
+
+/// The kinds of clutter the world has not got yet; each is placed at the first
+/// chance inside the world, whatever the draw.
+#[derive(Debug, Clone, Copy)]
+struct ClutterDue {
+    site: bool,
+    pond: bool,
+    yard: bool,
+}
+
+/// Where the world lies in the layout frame: the town is laid out unrotated and
+/// turned by the street grid's angle about the world centre afterwards.
+#[derive(Debug, Clone, Copy)]
+struct WorldFrame {
+    centre: (f32, f32),
+    half: (f32, f32),
+    cos: f32,
+    sin: f32,
+}
+
+impl WorldFrame {
+    /// Whether the layout point `(x, y)` lands in the world once the town is turned.
+    fn contains(&self, x: f32, y: f32) -> bool {
+        let (dx, dy) = (x - self.centre.0, y - self.centre.1);
+        let (rx, ry) = (dx * self.cos - dy * self.sin, dx * self.sin + dy * self.cos);
+        rx.abs() <= self.half.0 && ry.abs() <= self.half.1
+    }
+}
+
 /// Draws the town: the random stream, the style and the primitives so far.
 struct Builder {
     rng: ChaCha8Rng,
     look: Look,
     lay: LayoutParams,
     prims: Vec<Prim>,
+    world: WorldFrame,
+    due: ClutterDue,
+    clutter: ClutterPlacement,
 }
 
 /// Lays out the whole town for a `width x height` metre world and returns its
 /// primitives in drawing order, culled to the world.
-pub fn build(seed: u64, look: Look, lay: LayoutParams, width: f32, height: f32) -> Vec<Prim> {
+pub fn build(
+    seed: u64,
+    clutter: ClutterPlacement,
+    look: Look,
+    lay: LayoutParams,
+    width: f32,
+    height: f32,
+) -> Vec<Prim> {
+    let every_kind = clutter == ClutterPlacement::EveryKind;
+    let (cx, cy) = (0.5 * width, 0.5 * height);
     let mut b = Builder {
         rng: ChaCha8Rng::seed_from_u64(seed),
         look,
         lay,
         prims: Vec::new(),
+        world: WorldFrame {
+            centre: (cx, cy),
+            half: (cx, cy),
+            cos: 1.0,
+            sin: 0.0,
+        },
+        due: ClutterDue {
+            site: every_kind,
+            pond: every_kind,
+            yard: every_kind,
+        },
+        clutter,
     };
     let (lo, hi) = b.lay.rotation;
     let mut angle = b.uniform(lo, hi).to_radians();
     if b.chance(0.5) {
         angle = -angle;
     }
-    let (cx, cy) = (0.5 * width, 0.5 * height);
+    (b.world.cos, b.world.sin) = (angle.cos(), angle.sin());
     let frame = if angle == 0.0 {
         Area {
             x0: -25.0,
@@ -136,6 +203,20 @@ impl Builder {
 
     fn chance(&mut self, p: f32) -> bool {
         self.rng.random::<f32>() < p
+    }
+
+    /// [`SITE_MAX_SIDE`], or no limit under [`ClutterPlacement::ByChance`].
+    fn site_max_side(&self) -> f32 {
+        match self.clutter {
+            ClutterPlacement::EveryKind => SITE_MAX_SIDE,
+            ClutterPlacement::ByChance => f32::INFINITY,
+        }
+    }
+
+    /// Whether the block `r` lies in the world (its centre does).
+    fn in_world(&self, r: &Area) -> bool {
+        self.world
+            .contains(0.5 * (r.x0 + r.x1), 0.5 * (r.y0 + r.y1))
     }
 
     fn count(&mut self, lo: u32, hi: u32) -> u32 {
@@ -263,6 +344,29 @@ impl Builder {
         cells.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
         let mut kinds: Vec<District> = DISTRICTS.to_vec();
         kinds.shuffle(&mut self.rng);
+        // Ponds come with parks and storage yards with industrial districts: each of the
+        // two gets a cell in the world, swapped with a central cell of another kind.
+        let placed = kinds.len().min(cells.len());
+        let carriers = if self.clutter == ClutterPlacement::EveryKind {
+            &[District::Park, District::Industrial][..]
+        } else {
+            &[]
+        };
+        for &carrier in carriers {
+            let Some(k) = kinds.iter().position(|d| *d == carrier) else {
+                continue;
+            };
+            if k < placed && self.in_world(&cells[k]) {
+                continue;
+            }
+            let other = (0..placed).find(|&j| {
+                self.in_world(&cells[j])
+                    && !matches!(kinds[j], District::Park | District::Industrial)
+            });
+            if let Some(j) = other {
+                kinds.swap(j, k);
+            }
+        }
         let weights: Vec<(District, f32)> = DISTRICTS
             .iter()
             .copied()
@@ -292,21 +396,30 @@ impl Builder {
         }
     }
 
+    /// One block built up as its district.
+    fn district_block(&mut self, r: Area, kind: District) {
+        match kind {
+            District::OldTown => self.old_town(r),
+            District::Suburb => self.suburb(r),
+            District::Industrial => self.industrial(r),
+            District::Park => self.park(r),
+        }
+    }
+
     fn blocks(&mut self, r: Area, kind: District, depth: u32) {
         let idx = DISTRICTS.iter().position(|d| *d == kind).unwrap_or(0);
         let max = self.lay.block_max[idx];
         let long = r.width().max(r.height());
         if long <= max || depth > 8 || long < 50.0 {
-            if kind != District::Park && self.chance(0.05) {
-                self.construction(r);
-                return;
+            if kind != District::Park {
+                let drawn = self.chance(0.05);
+                let due = self.due.site && self.in_world(&r);
+                if drawn || due {
+                    self.construction(r, kind);
+                    return;
+                }
             }
-            match kind {
-                District::OldTown => self.old_town(r),
-                District::Suburb => self.suburb(r),
-                District::Industrial => self.industrial(r),
-                District::Park => self.park(r),
-            }
+            self.district_block(r, kind);
             return;
         }
         let (s0, s1) = self.lay.street_width;

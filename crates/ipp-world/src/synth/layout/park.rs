@@ -11,12 +11,23 @@ impl Builder {
         self.lawn(r, stripes, Layer::Ground);
         let area = r.width() * r.height();
         let mut keep_out: Vec<(f32, f32, f32)> = Vec::new();
-        if self.chance(0.5) && r.width().min(r.height()) > 60.0 {
-            let rad = self.uniform(10.0, 22.0);
-            let (x, y) = (
-                self.uniform(r.x0 + rad + 5.0, r.x1 - rad - 5.0),
-                self.uniform(r.y0 + rad + 5.0, r.y1 - rad - 5.0),
+        let drawn = self.chance(0.5) && r.width().min(r.height()) > 60.0;
+        // A due pond shrinks to fit a smaller park (at least 5 m of radius, 5 m of lawn around).
+        let fits = 0.5 * r.width().min(r.height()) - 5.0;
+        let due = self.due.pond && self.in_world(&r) && fits >= 5.0;
+        if drawn || due {
+            let rad = self.uniform(10.0, 22.0).min(fits);
+            let (xs, ys) = (
+                (r.x0 + rad + 5.0, r.x1 - rad - 5.0),
+                (r.y0 + rad + 5.0, r.y1 - rad - 5.0),
             );
+            let (mut x, mut y) = (self.uniform(xs.0, xs.1), self.uniform(ys.0, ys.1));
+            if due && !self.world.contains(x, y) {
+                // The park's point nearest the world centre: in the world if any is.
+                let (cx, cy) = self.world.centre;
+                (x, y) = (cx.clamp(xs.0, xs.1), cy.clamp(ys.0, ys.1));
+            }
+            self.due.pond &= !self.world.contains(x, y);
             let base = self.look.water;
             self.push(
                 Shape::Blob {
