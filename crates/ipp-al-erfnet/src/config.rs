@@ -241,6 +241,83 @@ fn move_keys(doc: &mut Value, origin: &Path) -> Result<(), AlError> {
     Ok(())
 }
 
+/// Replaces `geo: {from_orthomosaic: true, ground_altitude: A}` in the resolved `doc`
+/// (read from `origin`) by the `geo` section the mission world's GeoTIFF orthomosaic
+/// gives: its top-left corner at ground altitude `A` (metres, WGS-84 ellipsoidal; a
+/// GeoTIFF holds no ground height) and its up direction's bearing. The run folder's
+/// configuration then holds the numbers, as if they had been written by hand.
+fn geo_from_orthomosaic(doc: &mut Value, origin: &Path) -> Result<(), AlError> {
+    let Some(Value::Mapping(geo)) = doc.get("geo") else {
+        return Ok(());
+    };
+    let Some(flag) = geo.get("from_orthomosaic") else {
+        return Ok(());
+    };
+    let fail = |reason: String| config_error(origin, format!("geo.from_orthomosaic: {reason}"));
+    if flag != &Value::Bool(true) {
+        return Err(fail("must be true (or set geo.origin instead)".to_owned()));
+    }
+    if let Some(key) = geo
+        .keys()
+        .filter_map(Value::as_str)
+        .find(|k| !["from_orthomosaic", "ground_altitude"].contains(k))
+    {
+        return Err(fail(format!(
+            "geo.{key} cannot be set with it: the orthomosaic gives the origin and heading"
+        )));
+    }
+    let ground = geo
+        .get("ground_altitude")
+        .and_then(Value::as_f64)
+        .filter(|a| a.is_finite())
+        .ok_or_else(|| {
+            fail(
+                "needs geo.ground_altitude, the ground's WGS-84 ellipsoidal height at the \
+                  map's corner in metres (a GeoTIFF holds none)"
+                    .to_owned(),
+            )
+        })?;
+    let sim = doc.get("simulator");
+    let generic = sim.and_then(|s| s.get("name")).and_then(Value::as_str) == Some("generic");
+    let ortho = sim
+        .and_then(|s| s.get("generic"))
+        .and_then(|g| g.get("path_to_orthomosaic"))
+        .and_then(Value::as_str)
+        .filter(|_| generic)
+        .ok_or_else(|| {
+            fail(
+                "the mission world must be `simulator.name: generic` with a GeoTIFF \
+                  `simulator.generic.path_to_orthomosaic`"
+                    .to_owned(),
+            )
+        })?;
+    let ortho = PathBuf::from(ortho);
+    let found = ipp_world::read_geotiff_origin(&ortho)
+        .map_err(|e| fail(e.to_string()))?
+        .ok_or_else(|| fail(format!("{} holds no GeoTIFF tags", ortho.display())))?;
+    let gsd = sim.and_then(|s| s.get("gsd")).and_then(Value::as_f64);
+    if let (Some([sx, sy]), Some(gsd)) = (found.pixel_size_m, gsd)
+        && [sx, sy].iter().any(|s| (s - gsd).abs() > 0.01 * gsd)
+    {
+        return Err(fail(format!(
+            "{} has {sx} x {sy} m pixels but simulator.gsd is {gsd}: the world frame's \
+             metres would not be the Earth's",
+            ortho.display()
+        )));
+    }
+    let [lat, lon] = found.lat_lon;
+    let resolved = GeoReference {
+        origin: [lat, lon, ground],
+        heading_deg: found.heading_deg,
+    };
+    if let Value::Mapping(root) = doc {
+        let value =
+            serde_yaml_ng::to_value(resolved).map_err(|e| config_error(origin, e.to_string()))?;
+        root.insert("geo".into(), value);
+    }
+    Ok(())
+}
+
 /// `doc` (read from `origin`) laid over the serialised [`ExperimentConfig::default`]:
 /// a missing key takes the default of the section it sits in, so a
 /// `pretraining.simulator` without `synthetic` keeps the source-style town of
@@ -381,7 +458,8 @@ impl ExperimentConfig {
 
     /// [`Self::from_yaml`] without the validation.
     pub fn parse(text: &str, path: &Path) -> Result<Self, AlError> {
-        let doc = resolve(text, path, 0)?;
+        let mut doc = resolve(text, path, 0)?;
+        geo_from_orthomosaic(&mut doc, path)?;
         for (section, key, what) in DERIVED_KEYS {
             if doc.get(section).and_then(|s| s.get(key)).is_some() {
                 return Err(config_error(
@@ -808,6 +886,93 @@ mod tests {
             err.contains("simulator.sensor.frequency = -1.0: must be positive and finite"),
             "{err}"
         );
+    }
+
+    /// `geo: {from_orthomosaic: true, ground_altitude}` takes the corner and heading
+    /// of a GeoTIFF mission world; what it cannot use is named.
+    #[test]
+    fn geo_comes_from_a_geotiff_orthomosaic() {
+        use tiff::encoder::{TiffEncoder, colortype};
+        use tiff::tags::Tag;
+        let tmp = tempfile::tempdir().unwrap();
+        let (lat, lon) = (50.72, 7.09);
+        let (northing, easting, _) = utm::to_utm_wgs84(lat, lon, 32);
+        let write = |name: &str, scale: f64| {
+            let file = std::fs::File::create(tmp.path().join(name)).unwrap();
+            let mut encoder = TiffEncoder::new(file).unwrap();
+            let mut image = encoder.new_image::<colortype::RGB8>(192, 192).unwrap();
+            let dir = image.encoder();
+            let tie = [0.0, 0.0, 0.0, easting, northing, 0.0];
+            dir.write_tag(Tag::Unknown(33922), &tie[..]).unwrap();
+            dir.write_tag(Tag::Unknown(33550), &[scale, scale, 0.0][..])
+                .unwrap();
+            let keys: [u16; 12] = [1, 1, 0, 2, 1024, 0, 1, 1, 3072, 0, 1, 32632];
+            dir.write_tag(Tag::Unknown(34735), &keys[..]).unwrap();
+            image.write_data(&vec![90u8; 192 * 192 * 3]).unwrap();
+        };
+        write("ortho.tif", 0.2);
+        write("coarse.tif", 0.5);
+        image::GrayImage::from_pixel(192, 192, image::Luma([1]))
+            .save(tmp.path().join("labels.png"))
+            .unwrap();
+        let config = |ortho: &str, geo: &str| {
+            let path = tmp.path().join("survey.yaml");
+            std::fs::write(
+                &path,
+                format!(
+                    "extends: demo\nsimulator:\n  name: generic\n  gsd: 0.2\n  world_range: [192, 192]\n  \
+                     generic: {{path_to_orthomosaic: {ortho}, path_to_anno: labels.png, anno_format: index}}\n\
+                     mapper: {{map_boundary: [192, 192]}}\ngeo: {geo}\n"
+                ),
+            )
+            .unwrap();
+            ExperimentConfig::read_file(&path)
+        };
+        let cfg = config(
+            "ortho.tif",
+            "{from_orthomosaic: true, ground_altitude: 61.0}",
+        )
+        .unwrap();
+        let geo = cfg.geo.unwrap();
+        assert!(
+            (geo.origin[0] - lat).abs() < 1e-6 && (geo.origin[1] - lon).abs() < 1e-6,
+            "{geo:?}"
+        );
+        assert_eq!(geo.origin[2], 61.0);
+        // West of zone 32's 9 degree meridian grid north lies west of true north.
+        assert!((-1.6..-1.3).contains(&geo.heading_deg), "{geo:?}");
+        // The run folder's text holds the numbers and reads back to the same section.
+        let again = ExperimentConfig::from_yaml(&cfg.to_yaml().unwrap(), Path::new("again"));
+        assert_eq!(again.unwrap().geo, Some(geo));
+
+        for (ortho, geo, needle) in [
+            (
+                "ortho.tif",
+                "{from_orthomosaic: true}",
+                "needs geo.ground_altitude",
+            ),
+            (
+                "ortho.tif",
+                "{from_orthomosaic: true, ground_altitude: 1, heading_deg: 3}",
+                "geo.heading_deg cannot be set",
+            ),
+            (
+                "coarse.tif",
+                "{from_orthomosaic: true, ground_altitude: 1}",
+                "0.5 x 0.5 m pixels but simulator.gsd is 0.2",
+            ),
+            (
+                "labels.png",
+                "{from_orthomosaic: true, ground_altitude: 1}",
+                "labels.png",
+            ),
+        ] {
+            let err = config(ortho, geo).unwrap_err().to_string();
+            assert!(
+                err.contains("geo.from_orthomosaic") && err.contains(needle),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -75,6 +75,15 @@ pub enum WorldError {
         /// The tiff crate's error.
         cause: tiff::TiffError,
     },
+    /// GeoTIFF tags that do not place the raster on the Earth in a way this reader
+    /// follows (another projection, a rotated raster, malformed tags).
+    #[error("GeoTIFF {}: {reason}", path.display())]
+    GeoTiff {
+        /// The GeoTIFF.
+        path: PathBuf,
+        /// What is wrong with its tags.
+        reason: String,
+    },
     /// A pixel layout the band reader does not take (float or 32-bit samples, ...).
     #[error("{}: {reason}", path.display())]
     Samples {

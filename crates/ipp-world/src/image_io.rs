@@ -200,7 +200,9 @@ fn to_8_bit(v: u16) -> u8 {
 
 /// The tiff crate's decoder for `path`, without its 256 MiB buffer cap ([`check_size`]
 /// checks the image against the memory available instead).
-fn tiff_decoder(path: &Path) -> Result<tiff::decoder::Decoder<std::io::BufReader<File>>> {
+pub(crate) fn tiff_decoder(
+    path: &Path,
+) -> Result<tiff::decoder::Decoder<std::io::BufReader<File>>> {
     let file = File::open(path).map_err(WorldError::io(path))?;
     Ok(tiff::decoder::Decoder::new(std::io::BufReader::new(file))
         .map_err(WorldError::tiff(path))?

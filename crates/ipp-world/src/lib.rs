@@ -146,6 +146,7 @@ pub mod config;
 mod dataset;
 mod error;
 mod generic;
+mod geotiff;
 mod image_io;
 mod load;
 mod merge;
@@ -166,6 +167,7 @@ pub use dataset::{
 };
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
+pub use geotiff::{GeoTiffOrigin, read_geotiff_origin};
 pub use image_io::read_label_image;
 pub use merge::{SourceLabel, Unmerged};
 pub use online::{ONLINE_POSE_TOLERANCE_M, OnlineVehicle};
