@@ -15,29 +15,39 @@ impl Builder {
     pub(super) fn construction(&mut self, r: Area, kind: District) {
         let (cx, cy) = self.world.centre;
         let side = self.site_max_side();
-        if r.width() > side + 20.0 {
-            let (site, rest) = if 0.5 * (r.x0 + r.x1) > cx {
-                let x = r.x0 + side;
-                (Area { x1: x, ..r }, Area { x0: x + 1.0, ..r })
-            } else {
-                let x = r.x1 - side;
-                (Area { x0: x, ..r }, Area { x1: x - 1.0, ..r })
-            };
-            self.district_block(rest, kind);
-            self.construction(site, kind);
+        let (site, rest) = if r.width() > side + 20.0 {
+            let (s, t) = cut(r.x0, r.x1, side, cx);
+            (
+                Area {
+                    x0: s.0,
+                    x1: s.1,
+                    ..r
+                },
+                Area {
+                    x0: t.0,
+                    x1: t.1,
+                    ..r
+                },
+            )
         } else if r.height() > side + 20.0 {
-            let (site, rest) = if 0.5 * (r.y0 + r.y1) > cy {
-                let y = r.y0 + side;
-                (Area { y1: y, ..r }, Area { y0: y + 1.0, ..r })
-            } else {
-                let y = r.y1 - side;
-                (Area { y0: y, ..r }, Area { y1: y - 1.0, ..r })
-            };
-            self.district_block(rest, kind);
-            self.construction(site, kind);
+            let (s, t) = cut(r.y0, r.y1, side, cy);
+            (
+                Area {
+                    y0: s.0,
+                    y1: s.1,
+                    ..r
+                },
+                Area {
+                    y0: t.0,
+                    y1: t.1,
+                    ..r
+                },
+            )
         } else {
-            self.site(r);
-        }
+            return self.site(r);
+        };
+        self.district_block(rest, kind);
+        self.construction(site, kind);
     }
 
     /// Building site: bare soil with heaps, containers, material stacks and a
@@ -98,5 +108,15 @@ impl Builder {
             let along_x = self.chance(0.5);
             self.clutter_item(x, y, along_x);
         }
+    }
+}
+
+/// The `side` metres of the span `[lo, hi]` nearest `centre`, and the rest of it beyond a
+/// 1 m gap.
+fn cut(lo: f32, hi: f32, side: f32, centre: f32) -> ((f32, f32), (f32, f32)) {
+    if 0.5 * (lo + hi) > centre {
+        ((lo, lo + side), (lo + side + 1.0, hi))
+    } else {
+        ((hi - side, hi), (lo, hi - side - 1.0))
     }
 }
