@@ -10,6 +10,7 @@
 //! raster (ModelTransformation, 34264) is refused.
 
 use crate::{Result, WorldError};
+use ipp_core::GeoReference;
 use std::path::Path;
 use tiff::tags::Tag;
 
@@ -75,11 +76,10 @@ pub fn read_geotiff_origin(path: &Path) -> Result<Option<GeoTiffOrigin>> {
         reason,
     };
     let mut decoder = crate::image_io::tiff_decoder(path)?;
-    if decoder
+    let Some(tie) = decoder
         .find_tag(Tag::Unknown(TIEPOINT))
         .map_err(WorldError::tiff(path))?
-        .is_none()
-    {
+    else {
         if decoder
             .find_tag(Tag::Unknown(TRANSFORMATION))
             .map_err(WorldError::tiff(path))?
@@ -92,10 +92,8 @@ pub fn read_geotiff_origin(path: &Path) -> Result<Option<GeoTiffOrigin>> {
             ));
         }
         return Ok(None);
-    }
-    let tie = decoder
-        .get_tag_f64_vec(Tag::Unknown(TIEPOINT))
-        .map_err(WorldError::tiff(path))?;
+    };
+    let tie = tie.into_f64_vec().map_err(WorldError::tiff(path))?;
     let scale = decoder
         .get_tag_f64_vec(Tag::Unknown(PIXEL_SCALE))
         .map_err(WorldError::tiff(path))?;
@@ -110,7 +108,7 @@ pub fn read_geotiff_origin(path: &Path) -> Result<Option<GeoTiffOrigin>> {
     };
     let Some(&[sx, sy]) = scale.get(..2) else {
         return Err(bad(format!(
-            "ModelPixelScale has {} values, not 3",
+            "ModelPixelScale has {} values, needs at least 2",
             scale.len()
         )));
     };
@@ -155,11 +153,17 @@ pub fn read_geotiff_origin(path: &Path) -> Result<Option<GeoTiffOrigin>> {
     let corner = (x - (i + half) * sx, y + (j + half) * sy);
     let lat_lon = model.lat_lon(corner.0, corner.1).map_err(bad)?;
     // The raster's up direction is the model's +y: its bearing at the corner, from a
-    // point 100 pixels up the model's y axis.
-    let up = model
+    // point 100 pixels up the model's y axis, placed in the corner's north-up frame
+    // (x east, y south).
+    let [up_lat, up_lon] = model
         .lat_lon(corner.0, corner.1 + 100.0 * sy)
         .map_err(bad)?;
-    let heading_deg = bearing_deg(lat_lon, up);
+    let north_up = GeoReference {
+        origin: [lat_lon[0], lat_lon[1], 0.0],
+        heading_deg: 0.0,
+    };
+    let up = north_up.to_world(up_lat, up_lon, 0.0);
+    let heading_deg = up.x.atan2(-up.y).to_degrees();
     let pixel_size_m = matches!(model, Model::Utm { .. }).then_some([sx, sy]);
     Ok(Some(GeoTiffOrigin {
         lat_lon,
@@ -174,16 +178,6 @@ fn geo_key(keys: &[u16], id: u16) -> Option<u16> {
         .chunks_exact(4)
         .find(|k| k[0] == id && k[1] == 0)
         .map(|k| k[3])
-}
-
-/// Initial great-circle bearing from `from` to `to` (latitude, longitude in degrees),
-/// degrees clockwise from north in (-180, 180].
-fn bearing_deg(from: [f64; 2], to: [f64; 2]) -> f64 {
-    let (p1, p2) = (from[0].to_radians(), to[0].to_radians());
-    let dl = (to[1] - from[1]).to_radians();
-    let y = dl.sin() * p2.cos();
-    let x = p1.cos() * p2.sin() - p1.sin() * p2.cos() * dl.cos();
-    y.atan2(x).to_degrees()
 }
 
 #[cfg(test)]
