@@ -347,6 +347,19 @@ fn merge(base: &mut Value, over: Value) {
     }
 }
 
+/// Key paths of the configuration's three worlds: the mission world, the evaluation
+/// world and the pretraining source world.
+const SIMULATOR_SECTIONS: [&[&str]; 3] = [
+    &["simulator"],
+    &["evaluation", "simulator"],
+    &["pretraining", "simulator"],
+];
+
+/// The node of `doc` at the key path `path`, if every key on it is there.
+fn node_mut<'a>(doc: &'a mut Value, path: &[&str]) -> Option<&'a mut Value> {
+    path.iter().try_fold(doc, |node, key| node.get_mut(*key))
+}
+
 /// Makes the relative data paths in `doc` relative to `dir` (the folder of the file
 /// that names them), so a base file's paths keep meaning what its author meant.
 fn rebase_paths(doc: &mut Value, dir: &Path) {
@@ -358,16 +371,10 @@ fn rebase_paths(doc: &mut Value, dir: &Path) {
             *p = dir.join(&*p).to_string_lossy().into_owned();
         }
     };
-    for section in [
-        &["simulator"][..],
-        &["evaluation", "simulator"],
-        &["pretraining", "simulator"],
-    ] {
-        let mut node = Some(&mut *doc);
-        for key in section {
-            node = node.and_then(|n| n.get_mut(*key));
-        }
-        let Some(sim) = node else { continue };
+    for section in SIMULATOR_SECTIONS {
+        let Some(sim) = node_mut(doc, section) else {
+            continue;
+        };
         for world in ["potsdam", "generic"] {
             for key in ["path_to_orthomosaic", "path_to_anno"] {
                 rebase(sim.get_mut(world).and_then(|w| w.get_mut(key)));
@@ -520,16 +527,9 @@ impl ExperimentConfig {
     pub fn canonical_yaml(text: &str, path: &Path) -> Result<String, AlError> {
         let mut doc: Value =
             serde_yaml_ng::from_str(text).map_err(|e| config_error(path, e.to_string()))?;
-        for section in [
-            &["simulator"][..],
-            &["evaluation", "simulator"],
-            &["pretraining", "simulator"],
-        ] {
-            let mut node = Some(&mut doc);
-            for key in section.iter().chain(&["synthetic"]) {
-                node = node.and_then(|n| n.get_mut(*key));
-            }
-            if let Some(Value::Mapping(synthetic)) = node
+        for section in SIMULATOR_SECTIONS {
+            let synthetic = node_mut(&mut doc, section).and_then(|s| s.get_mut("synthetic"));
+            if let Some(Value::Mapping(synthetic)) = synthetic
                 && !synthetic.contains_key("clutter")
             {
                 synthetic.insert("clutter".into(), "by_chance".into());
