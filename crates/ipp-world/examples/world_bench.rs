@@ -15,14 +15,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grid = Grid::new(0.15, 6000, 6000)?;
     for style in [Style::Potsdam, Style::Source] {
         let start = Instant::now();
-        let world = generate_world(
-            &SyntheticConfig {
-                seed: 1,
-                style,
-                ..SyntheticConfig::default()
-            },
-            grid,
-        );
+        let world = generate_world(&SyntheticConfig::new(1, style), grid);
         let secs = start.elapsed().as_secs_f64();
         let shares: Vec<f64> = world
             .class_fractions()

@@ -13,14 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (Style::Potsdam, "world_preview.png"),
         (Style::Source, "world_preview_source.png"),
     ] {
-        let world = generate_world(
-            &SyntheticConfig {
-                seed: 1,
-                style,
-                ..SyntheticConfig::default()
-            },
-            grid,
-        );
+        let world = generate_world(&SyntheticConfig::new(1, style), grid);
         let path = docs.join(name);
         write_preview(&world, &path)?;
         println!(

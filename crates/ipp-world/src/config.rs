@@ -384,9 +384,17 @@ pub struct SyntheticConfig {
 
 impl Default for SyntheticConfig {
     fn default() -> Self {
+        Self::new(1, Style::Potsdam)
+    }
+}
+
+impl SyntheticConfig {
+    /// Town `seed` in `style`, each kind of clutter in it.
+    #[must_use]
+    pub fn new(seed: u64, style: Style) -> Self {
         Self {
-            seed: 1,
-            style: Style::Potsdam,
+            seed,
+            style,
             clutter: ClutterPlacement::EveryKind,
         }
     }

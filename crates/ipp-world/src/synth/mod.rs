@@ -104,14 +104,7 @@ mod tests {
 
     fn small(seed: u64, style: Style) -> World {
         let grid = Grid::new(0.6, 400, 300).unwrap();
-        generate_world(
-            &SyntheticConfig {
-                seed,
-                style,
-                ..SyntheticConfig::default()
-            },
-            grid,
-        )
+        generate_world(&SyntheticConfig::new(seed, style), grid)
     }
 
     #[test]
@@ -128,14 +121,7 @@ mod tests {
         // 240 m x 180 m is enough for all district kinds around the centre.
         let grid = Grid::new(0.3, 1000, 800).unwrap();
         for style in [Style::Potsdam, Style::Source] {
-            let w = generate_world(
-                &SyntheticConfig {
-                    seed: 11,
-                    style,
-                    ..SyntheticConfig::default()
-                },
-                grid,
-            );
+            let w = generate_world(&SyntheticConfig::new(11, style), grid);
             let f = w.class_fractions();
             assert_eq!(f[0], 0.0, "no boundary class in synthetic labels");
             for (k, share) in f.iter().enumerate().skip(1) {
@@ -188,11 +174,7 @@ mod tests {
                     pond && site,
                     "{style:?} seed {seed}: pond {pond}, building site {site}"
                 );
-                let cfg = SyntheticConfig {
-                    seed,
-                    style,
-                    clutter: ClutterPlacement::EveryKind,
-                };
+                let cfg = SyntheticConfig::new(seed, style);
                 shares.push(generate_world(&cfg, grid).class_fractions()[6]);
             }
             assert!(
@@ -227,14 +209,7 @@ mod tests {
     fn cars_have_real_size() {
         // At 0.15 m/px a car is about 12-13 px wide and 28-33 px long.
         let grid = Grid::new(0.15, 1200, 1200).unwrap();
-        let w = generate_world(
-            &SyntheticConfig {
-                seed: 2,
-                style: Style::Potsdam,
-                ..SyntheticConfig::default()
-            },
-            grid,
-        );
+        let w = generate_world(&SyntheticConfig::new(2, Style::Potsdam), grid);
         let labels = w.labels();
         // Horizontal runs of car pixels: across cars lying along x they span the length.
         let mut runs = Vec::new();

@@ -344,28 +344,8 @@ impl Builder {
         cells.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
         let mut kinds: Vec<District> = DISTRICTS.to_vec();
         kinds.shuffle(&mut self.rng);
-        // Ponds come with parks and storage yards with industrial districts: each of the
-        // two gets a cell in the world, swapped with a central cell of another kind.
-        let placed = kinds.len().min(cells.len());
-        let carriers = if self.clutter == ClutterPlacement::EveryKind {
-            &[District::Park, District::Industrial][..]
-        } else {
-            &[]
-        };
-        for &carrier in carriers {
-            let Some(k) = kinds.iter().position(|d| *d == carrier) else {
-                continue;
-            };
-            if k < placed && self.in_world(&cells[k]) {
-                continue;
-            }
-            let other = (0..placed).find(|&j| {
-                self.in_world(&cells[j])
-                    && !matches!(kinds[j], District::Park | District::Industrial)
-            });
-            if let Some(j) = other {
-                kinds.swap(j, k);
-            }
+        if self.clutter == ClutterPlacement::EveryKind {
+            self.carriers_in_world(&cells, &mut kinds);
         }
         let weights: Vec<(District, f32)> = DISTRICTS
             .iter()
@@ -392,6 +372,25 @@ impl Builder {
             match kind {
                 District::Park => self.park(cell),
                 _ => self.blocks(cell, kind, 0),
+            }
+        }
+    }
+
+    /// Ponds come with parks and storage yards with industrial districts: each of the
+    /// two gets one of the first `kinds.len()` `cells` in the world, swapped with such a
+    /// cell of another kind where the shuffle put it outside.
+    fn carriers_in_world(&self, cells: &[Area], kinds: &mut [District]) {
+        let placed = kinds.len().min(cells.len());
+        let carries = |d: District| matches!(d, District::Park | District::Industrial);
+        for carrier in [District::Park, District::Industrial] {
+            let Some(k) = kinds.iter().position(|d| *d == carrier) else {
+                continue;
+            };
+            if k < placed && self.in_world(&cells[k]) {
+                continue;
+            }
+            if let Some(j) = (0..placed).find(|&j| self.in_world(&cells[j]) && !carries(kinds[j])) {
+                kinds.swap(j, k);
             }
         }
     }
