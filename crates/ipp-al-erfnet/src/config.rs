@@ -93,6 +93,10 @@ pub struct ExperimentConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EvaluationConfig {
+    /// Whether there is held-out data at all. A real survey may have none: then no
+    /// network is scored, and with no validation set each retraining runs
+    /// `training.max_epoch` epochs and keeps its last weights.
+    pub enabled: bool,
     /// The held-out world (default: synthetic town 101 of the `potsdam` style).
     pub simulator: SimulatorConfig,
     /// Its `training_set` count is normally 0: the missions collect the training set.
@@ -164,6 +168,7 @@ impl Default for EvaluationConfig {
     /// 1000 validation and 3500 test images from another town of the target style.
     fn default() -> Self {
         Self {
+            enabled: true,
             simulator: synthetic_world(101, Style::Potsdam),
             dataset: dataset([0, 1000, 3500], [0.0, 0.3, 0.7], 11),
         }
@@ -564,6 +569,20 @@ impl ExperimentConfig {
         }
     }
 
+    /// Refuses a configuration without a test set for `what` (a comparison, a study),
+    /// whose results are test scores.
+    pub fn require_test_set(&self, what: &str) -> Result<(), ConfigError> {
+        if self.evaluation.enabled {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                "evaluation.enabled",
+                false,
+                format!("{what} reports test scores: it needs the evaluation world"),
+            ))
+        }
+    }
+
     /// The mission world's palette names and the training's ignore class.
     pub fn class_labels(&self) -> Result<ClassLabels, AlError> {
         let palette = self
@@ -649,8 +668,12 @@ impl ExperimentConfig {
 }
 
 impl EvaluationConfig {
-    /// Checks the held-out world and its bands; keys are relative to the section.
+    /// Checks the held-out world and its bands (unless there is none); keys are
+    /// relative to the section.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if !self.enabled {
+            return Ok(());
+        }
         self.simulator.validate().within("simulator")?;
         self.dataset.validate().within("dataset")?;
         at_least("dataset.counts.test_set", self.dataset.counts.test_set, 1)

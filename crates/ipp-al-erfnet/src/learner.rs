@@ -40,7 +40,9 @@ pub(crate) fn how_training_ended(reports: &[TrainReport]) -> Retrained {
 
 impl ErfnetLearner {
     /// Starts from the checkpoint at `pretrained`; `validation` picks the best
-    /// epoch of each retraining, `test` scores it.
+    /// epoch of each retraining, `test` scores it. Without a validation set each
+    /// retraining runs its epoch cap and keeps its last weights; without a test set
+    /// [`Learner::evaluate`] scores nothing (a survey, `evaluation.enabled: false`).
     pub fn new(
         network: &NetworkConfig,
         training: &TrainingConfig,
@@ -90,12 +92,14 @@ impl Learner for ErfnetLearner {
         Ok(how_training_ended(&reports))
     }
 
-    fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError> {
+    fn evaluate(&mut self, seed: u64) -> Result<Option<SegmentationReport>, AlError> {
+        if self.test.is_empty() {
+            return Ok(None);
+        }
         self.segmenter.reseed(seed);
         let ignore = Some(self.training.ignore_index);
-        Ok(evaluate(&mut self.segmenter, &self.test, ignore)
-            .map_err(boxed)?
-            .report)
+        let eval = evaluate(&mut self.segmenter, &self.test, ignore).map_err(boxed)?;
+        Ok(Some(eval.report))
     }
 
     fn save(&self, path: &Path) -> Result<(), AlError> {

@@ -25,9 +25,10 @@ pub struct Prepared {
     /// The world the missions fly over (`simulator`).
     pub world: Arc<World>,
     /// Validation images and class-index labels of the evaluation world
-    /// (`evaluation`), in file order.
+    /// (`evaluation`), in file order; none with `evaluation.enabled: false`.
     pub validation: Vec<Pair>,
-    /// Test images and class-index labels of the evaluation world, in file order.
+    /// Test images and class-index labels of the evaluation world, in file order; none
+    /// with `evaluation.enabled: false`.
     pub test: Vec<Pair>,
     /// The checkpoint every retraining starts from.
     pub pretrained: PathBuf,
@@ -191,11 +192,21 @@ pub fn prepare(cfg: &ExperimentConfig, progress: &Progress) -> Result<Prepared, 
     progress.message("mission world");
     let world = Arc::new(obtain_world(&cfg.simulator, cache)?);
 
-    progress.message("validation and test sets");
     let eval = &cfg.evaluation;
-    let eval_dir = obtain_dataset(&eval.simulator, &eval.dataset, cache)?;
-    let validation = load_generated(&eval_dir, "validation_set", &eval.simulator)?;
-    let test = load_generated(&eval_dir, "test_set", &eval.simulator)?;
+    let (validation, test) = if eval.enabled {
+        progress.message("validation and test sets");
+        let eval_dir = obtain_dataset(&eval.simulator, &eval.dataset, cache)?;
+        (
+            load_generated(&eval_dir, "validation_set", &eval.simulator)?,
+            load_generated(&eval_dir, "test_set", &eval.simulator)?,
+        )
+    } else {
+        progress.message(&format!(
+            "no evaluation world (evaluation.enabled: false): each retraining runs training.max_epoch = {} epochs and keeps its last weights, and no network is scored",
+            cfg.training.max_epoch
+        ));
+        (Vec::new(), Vec::new())
+    };
 
     let pretrained = match &cfg.network.path_to_checkpoint {
         Some(path) => path.clone(),

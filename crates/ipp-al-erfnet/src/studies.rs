@@ -667,7 +667,11 @@ pub fn retrain_noise(
                 ));
                 let (train_seed, eval_seed) = retraining_seeds(seed, 0);
                 let retrained = learner.retrain(pairs, train_seed, StartWeights::Pretrained)?;
-                let r = learner.evaluate(eval_seed)?;
+                let r = learner.evaluate(eval_seed)?.ok_or_else(|| {
+                    AlError::Learner(
+                        "the retraining-noise study scores every retraining: it needs a test set (evaluation.enabled: true)".into(),
+                    )
+                })?;
                 Ok(vec![RetrainRow {
                     seed,
                     labelled_images: pairs.len(),
@@ -863,7 +867,7 @@ mod tests {
             })
         }
 
-        fn evaluate(&mut self, _: u64) -> Result<SegmentationReport, AlError> {
+        fn evaluate(&mut self, _: u64) -> Result<Option<SegmentationReport>, AlError> {
             // Pixel 0 (class 1) right when the training seed is even, pixel 1 (class 2)
             // always right: mIoU 1 or 1/4 ((0 + 1/2) / 2).
             let good = self.trained_with.expect("retrained first") & 1 == 0;
@@ -873,7 +877,7 @@ mod tests {
             });
             let mut eval = Evaluator::new(3)?;
             eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())?;
-            Ok(eval.report(None)?)
+            Ok(Some(eval.report(None)?))
         }
 
         fn save(&self, _: &Path) -> Result<(), AlError> {

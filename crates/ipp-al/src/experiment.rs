@@ -323,7 +323,9 @@ pub fn run(
         progress.message("evaluating the pretrained network");
         let started = Instant::now();
         let report = learner.evaluate(derive(cfg.seed, Stream::Evaluation, 0, 0))?;
-        timings.evaluation(None, 0, started)?;
+        if report.is_some() {
+            timings.evaluation(None, 0, started)?;
+        }
         state.pretrained = Some(EvalRecord::pretrained(report));
         state.commit(&dir.state())?;
         write_run_outputs(dir, &state, cfg, &about_learner)?;
@@ -495,8 +497,10 @@ pub fn run(
         record_models(&mut state, dir, mission)?;
         let started = Instant::now();
         let report = learner.evaluate(eval_seed)?;
-        timings.evaluation(Some(mission), labelled, started)?;
-        progress.finish_mission(mission, labelled, &retrained, &report);
+        if report.is_some() {
+            timings.evaluation(Some(mission), labelled, started)?;
+        }
+        progress.finish_mission(mission, labelled, &retrained, report.as_ref());
         log.result = Some(EvalRecord {
             labelled_images: labelled,
             training: retrained.end,

@@ -32,8 +32,9 @@ pub trait Learner {
         start: StartWeights<'_>,
     ) -> Result<Retrained, AlError>;
 
-    /// Scores the current network on the held-out test set.
-    fn evaluate(&mut self, seed: u64) -> Result<SegmentationReport, AlError>;
+    /// Scores the current network on the held-out test set; `None` when there is none
+    /// (a survey without a test set): the run then journals its trainings unevaluated.
+    fn evaluate(&mut self, seed: u64) -> Result<Option<SegmentationReport>, AlError>;
 
     /// Writes the current weights to `path`, the run's `models/mission_NN.safetensors`
     /// (its folder may not exist yet). Files beside it named `mission_NN.*.safetensors`

@@ -65,7 +65,8 @@ pub fn write_path_png(
     write_png(&path, &img).map_err(|e| AlError::io(&path, e))
 }
 
-/// Rewrites the run-level outputs from the journal: metrics, learning curve, summary
+/// Rewrites the run-level outputs from the journal: metrics, learning curve (once a
+/// network is evaluated: a run without a test set has none), summary
 /// (`about_learner` is [`Learner::describe`](crate::Learner::describe)).
 pub fn write_run_outputs(
     dir: &RunDir,
@@ -75,63 +76,78 @@ pub fn write_run_outputs(
 ) -> Result<(), AlError> {
     write_metrics(dir.root(), state)?;
     let curve = learning_curve(state);
-    let series = |f: fn(&crate::CurvePoint) -> f64| Series {
-        name: cfg.planner.kind.name().to_owned(),
-        points: curve
-            .iter()
-            .map(|p| (p.labelled_images as f64, 100.0 * f(p), 0.0))
-            .collect(),
-    };
-    let panels = [
-        Panel {
-            x_label: "labelled images".into(),
-            y_label: "mIoU [%]".into(),
-            series: vec![series(|p| p.miou)],
-        },
-        Panel {
-            x_label: "labelled images".into(),
-            y_label: "accuracy [%]".into(),
-            series: vec![series(|p| p.accuracy)],
-        },
-    ];
-    plot_curves(
-        &dir.file("learning_curve.png"),
-        &format!("{} planner, seed {}", cfg.planner.kind.name(), cfg.seed),
-        &panels,
-    )?;
+    if !curve.is_empty() {
+        let series = |f: fn(&crate::CurvePoint) -> f64| Series {
+            name: cfg.planner.kind.name().to_owned(),
+            points: curve
+                .iter()
+                .map(|p| (p.labelled_images as f64, 100.0 * f(p), 0.0))
+                .collect(),
+        };
+        let panels = [
+            Panel {
+                x_label: "labelled images".into(),
+                y_label: "mIoU [%]".into(),
+                series: vec![series(|p| p.miou)],
+            },
+            Panel {
+                x_label: "labelled images".into(),
+                y_label: "accuracy [%]".into(),
+                series: vec![series(|p| p.accuracy)],
+            },
+        ];
+        plot_curves(
+            &dir.file("learning_curve.png"),
+            &format!("{} planner, seed {}", cfg.planner.kind.name(), cfg.seed),
+            &panels,
+        )?;
+    }
     let summary = dir.file("summary.md");
-    let text = summary_markdown(state, cfg, about_learner);
+    let text = summary_markdown(state, cfg, about_learner, !curve.is_empty());
     write_atomic(&summary, |w| w.write_all(text.as_bytes())).map_err(|e| AlError::io(&summary, e))
 }
 
-/// The results table as Markdown rows (also printed at the end of `ipp run`).
+/// The results table as Markdown rows (also printed at the end of `ipp run`): one row
+/// per training, its test scores where there is a test set.
 #[must_use]
 pub fn results_table(state: &RunState) -> String {
     let mut t = String::from(
         "| after | labelled images | mIoU [%] | accuracy [%] | ECE [%] | macro F1 [%] |\n|---|---|---|---|---|---|\n",
     );
-    for p in learning_curve(state) {
-        let after = p
-            .mission
-            .map_or("pretraining".to_owned(), |m| format!("mission {m}"));
-        let _ = writeln!(
-            t,
-            "| {after} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
-            p.labelled_images,
-            100.0 * p.miou,
-            100.0 * p.accuracy,
-            100.0 * p.ece,
-            100.0 * p.macro_f1
+    for (mission, r) in state.evaluations() {
+        let after = mission.map_or("pretraining".to_owned(), |m| format!("mission {m}"));
+        let scores = r.report.as_ref().map_or_else(
+            || "not evaluated | | | ".to_owned(),
+            |p| {
+                format!(
+                    "{:.2} | {:.2} | {:.2} | {:.2}",
+                    100.0 * p.miou,
+                    100.0 * p.accuracy,
+                    100.0 * p.ece,
+                    100.0 * p.macro_f1
+                )
+            },
         );
+        let _ = writeln!(t, "| {after} | {} | {scores} |", r.labelled_images);
     }
     t
 }
 
-fn summary_markdown(state: &RunState, cfg: &LoopConfig<'_>, about_learner: &str) -> String {
+fn summary_markdown(
+    state: &RunState,
+    cfg: &LoopConfig<'_>,
+    about_learner: &str,
+    evaluated: bool,
+) -> String {
+    let curve = if evaluated {
+        "![learning curve](learning_curve.png)"
+    } else {
+        "No test set (`evaluation.enabled: false`): each retraining ran its epoch cap and kept its last weights, and no network was scored."
+    };
     let mut s = format!(
         "# Active-learning run\n\nPlanner `{}`, seed {}, {} missions of {:.0} s, each followed by a retraining \
          from {}; world {}x{} px at {} m/px; {about_learner}. Full configuration: [config.yaml](config.yaml).\n\n\
-         ![learning curve](learning_curve.png)\n\n{}\n\
+         {curve}\n\n{}\n\
          Metrics per evaluation: [metrics.csv](metrics.csv), [metrics.json](metrics.json).\n\n## Missions\n\n",
         cfg.planner.kind.name(),
         cfg.seed,

@@ -113,21 +113,29 @@ impl Progress {
     }
 
     /// Advances the mission bar and, unless quiet, prints the mission's result: its
-    /// labelled images, the test mIoU, accuracy and ECE in percent, and how the
-    /// retraining ended.
+    /// labelled images, the test mIoU, accuracy and ECE in percent (where there is a test
+    /// set), and how the retraining ended.
     pub fn finish_mission(
         &self,
         mission: usize,
         labelled: usize,
         retrained: &Retrained,
-        report: &SegmentationReport,
+        report: Option<&SegmentationReport>,
     ) {
         self.missions.inc(1);
+        let scores = report.map_or_else(
+            || "not evaluated (no test set)".to_owned(),
+            |r| {
+                format!(
+                    "mIoU {:.2} %, accuracy {:.2} %, ECE {:.2} %",
+                    100.0 * r.miou,
+                    100.0 * r.accuracy,
+                    100.0 * r.ece
+                )
+            },
+        );
         let line = format!(
-            "mission {mission}: {labelled} labelled images -> mIoU {:.2} %, accuracy {:.2} %, ECE {:.2} % (kept epoch {} of {}, {})",
-            100.0 * report.miou,
-            100.0 * report.accuracy,
-            100.0 * report.ece,
+            "mission {mission}: {labelled} labelled images -> {scores} (kept epoch {} of {}, {})",
             retrained.end.best_epoch,
             retrained.end.epochs_run,
             if retrained.end.stopped_on_plateau {

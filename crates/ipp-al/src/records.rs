@@ -32,26 +32,30 @@ pub struct CurvePoint {
     pub retraining: Option<TrainingEnd>,
 }
 
-/// The learning curve of a run, in evaluation order.
+/// The learning curve of a run, in evaluation order; a run without a test set has none.
 #[must_use]
 pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
     state
         .evaluations()
-        .map(|(mission, r)| CurvePoint {
-            mission,
-            labelled_images: r.labelled_images,
-            accuracy: r.report.accuracy,
-            miou: r.report.miou,
-            ece: r.report.ece,
-            macro_f1: r.report.macro_f1,
-            loss: r.report.loss,
-            per_class_iou: r.report.per_class_iou.clone(),
-            retraining: r.training.ran().then_some(r.training),
+        .filter_map(|(mission, r)| {
+            let report = r.report.as_ref()?;
+            Some(CurvePoint {
+                mission,
+                labelled_images: r.labelled_images,
+                accuracy: report.accuracy,
+                miou: report.miou,
+                ece: report.ece,
+                macro_f1: report.macro_f1,
+                loss: report.loss,
+                per_class_iou: report.per_class_iou.clone(),
+                retraining: r.training.ran().then_some(r.training),
+            })
         })
         .collect()
 }
 
-/// Writes `metrics.json` (full reports) and `metrics.csv` (flat rows) into `dir`.
+/// Writes `metrics.json` (every training's end and full report, `null` where there is no
+/// test set) and `metrics.csv` (flat rows of the evaluated ones) into `dir`.
 pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
     let json_path = dir.join("metrics.json");
     let rows: Vec<_> = state

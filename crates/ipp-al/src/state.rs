@@ -88,7 +88,7 @@ pub struct StepRecord {
     pub stream: usize,
 }
 
-/// Test-set evaluation after a training. The journal spells it flat
+/// A training's end and its test-set evaluation. The journal spells it flat
 /// (`labelled_images`, `best_epoch`, `epochs_run`, `stopped_on_plateau`, `report`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "EvalRecordFields", into = "EvalRecordFields")]
@@ -97,14 +97,15 @@ pub struct EvalRecord {
     pub labelled_images: usize,
     /// How the training behind it ended ([`TrainingEnd::default`] for the pretrained net).
     pub training: TrainingEnd,
-    /// The network's metrics on the test set.
-    pub report: SegmentationReport,
+    /// The network's metrics on the test set; `None` in a run without one (a survey
+    /// with `evaluation.enabled: false`, journaled as `null`).
+    pub report: Option<SegmentationReport>,
 }
 
 impl EvalRecord {
     /// The evaluation of the pretrained network, before any labelled image.
     #[must_use]
-    pub fn pretrained(report: SegmentationReport) -> Self {
+    pub fn pretrained(report: Option<SegmentationReport>) -> Self {
         Self {
             labelled_images: 0,
             training: TrainingEnd::default(),
@@ -125,7 +126,7 @@ struct EvalRecordFields {
     epochs_run: usize,
     #[serde(default)]
     stopped_on_plateau: bool,
-    report: SegmentationReport,
+    report: Option<SegmentationReport>,
 }
 
 impl From<EvalRecordFields> for EvalRecord {
@@ -470,7 +471,7 @@ mod tests {
         let report = eval.report(None).unwrap();
         assert!(report.loss.is_some());
         let mut state = RunState::new("seed: 1\n".into());
-        state.pretrained = Some(EvalRecord::pretrained(report));
+        state.pretrained = Some(EvalRecord::pretrained(Some(report)));
         let mut value = serde_json::to_value(&state).unwrap();
         value["pretrained"]["report"]
             .as_object_mut()
@@ -485,7 +486,7 @@ mod tests {
         std::fs::write(&path, value.to_string()).unwrap();
         let back = RunState::load(&path).unwrap();
         let back = back.pretrained.unwrap();
-        assert_eq!(back.report.loss, None);
+        assert_eq!(back.report.unwrap().loss, None);
         assert_eq!(
             (back.training.epochs_run, back.training.stopped_on_plateau),
             (0, false)

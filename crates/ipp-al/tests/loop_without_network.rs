@@ -221,6 +221,8 @@ struct RecordingLearner {
     starts: Vec<Option<PathBuf>>,
     /// Retraining number at which it fails (a crash).
     crash_at: Option<usize>,
+    /// A survey's learner: no test set, so nothing is scored.
+    without_test_set: bool,
 }
 
 impl RecordingLearner {
@@ -267,7 +269,10 @@ impl Learner for RecordingLearner {
         })
     }
 
-    fn evaluate(&mut self, _seed: u64) -> Result<SegmentationReport, AlError> {
+    fn evaluate(&mut self, _seed: u64) -> Result<Option<SegmentationReport>, AlError> {
+        if self.without_test_set {
+            return Ok(None);
+        }
         // 50 pixels of class 1, the first `trained_on` of them predicted right and the
         // others as class 2 (class 0 is the ignore class).
         let probs = Array3::from_shape_fn((3, 1, 50), |(k, _, x)| {
@@ -276,7 +281,7 @@ impl Learner for RecordingLearner {
         });
         let mut eval = Evaluator::new(3)?;
         eval.add(probs.view(), Array2::from_elem((1, 50), 1u8).view())?;
-        Ok(eval.report(None)?)
+        Ok(Some(eval.report(None)?))
     }
 
     fn save(&self, path: &Path) -> Result<(), AlError> {
@@ -349,7 +354,17 @@ fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() 
         .unwrap();
 
     assert_eq!(state.missions.len(), 2);
-    assert_eq!(state.pretrained.as_ref().unwrap().report.accuracy, 0.0);
+    assert_eq!(
+        state
+            .pretrained
+            .as_ref()
+            .unwrap()
+            .report
+            .as_ref()
+            .unwrap()
+            .accuracy,
+        0.0
+    );
     let mut collected = 0;
     for (m, log) in state.missions.iter().enumerate() {
         assert!(log.flown && log.steps.len() >= 2, "mission {m}: {log:?}");
@@ -364,10 +379,10 @@ fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() 
             result.labelled_images, collected,
             "everything collected so far"
         );
+        let accuracy = result.report.as_ref().unwrap().accuracy;
         assert!(
-            (result.report.accuracy - accuracy_after(collected)).abs() < 1e-12,
-            "{} after {collected}",
-            result.report.accuracy
+            (accuracy - accuracy_after(collected)).abs() < 1e-12,
+            "{accuracy} after {collected}"
         );
         assert_eq!(learner.retrainings[m].len(), collected);
         assert!(
@@ -409,6 +424,69 @@ fn a_run_flies_every_mission_retrains_on_everything_collected_and_journals_it() 
         }
     }
     assert!(dir.file("learning_curve.png").is_file());
+}
+
+#[test]
+fn a_run_without_a_test_set_journals_its_trainings_unscored() {
+    let setup = setup();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let mut learner = RecordingLearner {
+        without_test_set: true,
+        ..RecordingLearner::default()
+    };
+    let state = setup
+        .run(
+            &root,
+            OpenMode::New,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut learner,
+        )
+        .unwrap();
+    assert_eq!(state.pretrained.as_ref().unwrap().report, None);
+    let mut collected = 0;
+    for log in &state.missions {
+        collected += log.steps.len();
+        let result = log.result.as_ref().unwrap();
+        assert_eq!((result.labelled_images, &result.report), (collected, &None));
+        assert_eq!(result.training.epochs_run, 3);
+    }
+    assert_eq!(learner.retrainings.len(), 2);
+    let dir = RunDir::open(&root, OpenMode::Resume).unwrap();
+    // Nothing scored: no curve, no evaluation time, and the files say so.
+    assert!(!dir.file("learning_curve.png").exists());
+    assert_eq!(read(&dir.file("metrics.csv")).lines().count(), 1);
+    let json: serde_json::Value = serde_json::from_str(&read(&dir.file("metrics.json"))).unwrap();
+    let rows = json.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert!(rows.iter().all(|r| r["report"].is_null()), "{json}");
+    assert_eq!(rows[2]["labelled_images"], collected);
+    let timings = read(&dir.file("timings.csv"));
+    assert!(!timings.contains("evaluation"), "{timings}");
+    let summary = read(&dir.file("summary.md"));
+    assert!(
+        summary.contains("No test set") && !summary.contains("learning_curve.png"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains(&format!("| mission 1 | {collected} | not evaluated |")),
+        "{summary}"
+    );
+    // The journal of such a run resumes like any other.
+    assert_eq!(RunState::load(&dir.state()).unwrap(), state);
+    drop(dir);
+    let resumed = setup
+        .run(
+            &root,
+            OpenMode::Resume,
+            CONFIG,
+            &mut setup.sensor(None),
+            &mut learner,
+        )
+        .unwrap();
+    assert_eq!(resumed, state);
+    assert_eq!(learner.retrainings.len(), 2, "nothing retrained again");
 }
 
 /// Labels the images that mission `mission` of the run in `root` handed over, as a person

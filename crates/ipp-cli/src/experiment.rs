@@ -300,6 +300,8 @@ pub(crate) fn job_config(
     origin: &Path,
     job: &RunJob,
 ) -> Result<ExperimentConfig> {
+    base.require_test_set("a comparison")
+        .map_err(|e| anyhow::anyhow!("{}: {e}", origin.display()))?;
     if base.annotations.annotator == ipp_al::Annotator::Person {
         bail!(
             "{}: annotations.annotator = person: a comparison or sweep runs its missions unattended; label by hand in `ipp run`",

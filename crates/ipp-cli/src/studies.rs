@@ -198,6 +198,7 @@ fn noise(
         bail!("--seeds names seed {s} twice");
     }
     let cfg = config.load(&runner.overrides())?;
+    cfg.require_test_set("the retraining-noise study")?;
     let split = dataset.join("training_set");
     let loaded = ipp_al_erfnet::prepare::load(dataset, "training_set", &cfg.simulator)
         .with_context(|| format!("loading {}", split.display()))?;

@@ -2211,6 +2211,73 @@ fn a_person_labels_the_missions_between_resumes() {
     assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1 + 1 + 2);
 }
 
+/// A survey without held-out data: nothing of the evaluation world is rendered, each
+/// retraining runs its epochs unscored, the outputs say so, and the commands whose
+/// results are test scores refuse the configuration before any work.
+#[test]
+fn a_run_without_an_evaluation_world_trains_unscored() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The evaluation world named is one that cannot be loaded: it is never read.
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace(
+            "evaluation:\n  simulator:\n    name: synthetic",
+            "evaluation:\n  enabled: false\n  simulator:\n    generic: { path_to_orthomosaic: missing.tif }\n    name: generic",
+        )
+    });
+    let out = tmp.path().join("run");
+    let o = ipp(&["run", "--config", s(&cfg), "--out", s(&out)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no evaluation world"), "{err}");
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        printed.contains("| mission 1 |") && printed.contains("not evaluated"),
+        "{printed}"
+    );
+    assert_eq!(read(&out.join("metrics.csv")).lines().count(), 1);
+    assert!(!out.join("learning_curve.png").exists());
+    assert!(read(&out.join("summary.md")).contains("No test set"));
+    assert!(out.join("models/mission_01.safetensors").is_file());
+    let datasets = std::fs::read_dir(tmp.path().join("cache"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("dataset-")
+        })
+        .count();
+    assert_eq!(datasets, 1, "only the pretraining's dataset is rendered");
+    for args in [
+        vec![
+            "compare",
+            "--config",
+            s(&cfg),
+            "--planners",
+            "random",
+            "--seeds",
+            "0",
+        ],
+        vec![
+            "experiment",
+            "retrain-noise",
+            "--config",
+            s(&cfg),
+            "--dataset",
+            s(&out),
+            "--seeds",
+            "0",
+        ],
+    ] {
+        let mut args = args;
+        let to = tmp.path().join("refused");
+        args.extend(["--out", s(&to)]);
+        fails_with(&args, "evaluation.enabled = false");
+        assert!(!to.exists(), "{args:?} wrote {}", to.display());
+    }
+}
+
 /// A survey as a person runs it, with files the test makes: each mission's plan is
 /// written before its flight (exit 4), the "flight" is the mission world rendered at the
 /// plan's WGS-84 waypoints into `flight/` (mission 0: PNGs and a `poses.csv`; mission 1:

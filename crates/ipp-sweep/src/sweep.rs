@@ -480,10 +480,18 @@ pub fn collect(
             missing.push((Job::Run(job), status));
             continue;
         }
-        let state = RunState::load(&job.folder(root).join("state.json"))?;
+        let journal = job.folder(root).join("state.json");
+        let state = RunState::load(&journal)?;
+        let curve = learning_curve(&state);
+        if curve.is_empty() {
+            return Err(SweepError::Invalid(format!(
+                "{}: the run has no test set (evaluation.enabled: false), so there is nothing to compare",
+                journal.display()
+            )));
+        }
         let run = SeedCurve {
             seed: job.seed,
-            curve: learning_curve(&state),
+            curve,
         };
         match planners.iter_mut().find(|p| p.planner == job.planner) {
             Some(p) => p.runs.push(run),
@@ -640,7 +648,7 @@ mod tests {
         eval.add(probs.view(), ndarray::arr2(&[[1u8, 2]]).view())
             .unwrap();
         let report = eval.report(None).unwrap();
-        state.pretrained = Some(EvalRecord::pretrained(report.clone()));
+        state.pretrained = Some(EvalRecord::pretrained(Some(report.clone())));
         for mission in 0..trained {
             state.missions.push(MissionLog {
                 mission,
@@ -650,7 +658,7 @@ mod tests {
                 unlabelled: Vec::new(),
                 result: Some(EvalRecord {
                     labelled_images: 4 * (mission + 1),
-                    ..EvalRecord::pretrained(report.clone())
+                    ..EvalRecord::pretrained(Some(report.clone()))
                 }),
             });
         }
