@@ -102,6 +102,20 @@ impl Learner for ErfnetLearner {
         Ok(Some(eval.report))
     }
 
+    fn keep_pretrained(&mut self, path: &Path) -> Result<(), AlError> {
+        if !path.exists() {
+            let bytes =
+                std::fs::read(&self.pretrained).map_err(|e| AlError::io(&self.pretrained, e))?;
+            if let Some(folder) = path.parent() {
+                std::fs::create_dir_all(folder).map_err(|e| AlError::io(folder, e))?;
+            }
+            ipp_core::fsutil::write_atomic_bytes(path, &bytes).map_err(|e| AlError::io(path, e))?;
+        }
+        self.segmenter = BayesianSegmenter::load_copies(&self.network, path).map_err(boxed)?;
+        self.pretrained = path.to_path_buf();
+        Ok(())
+    }
+
     fn save(&self, path: &Path) -> Result<(), AlError> {
         self.segmenter.save(path).map_err(boxed)
     }

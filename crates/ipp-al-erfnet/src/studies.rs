@@ -880,6 +880,10 @@ mod tests {
             Ok(Some(eval.report(None)?))
         }
 
+        fn keep_pretrained(&mut self, _: &Path) -> Result<(), AlError> {
+            unreachable!("the study runs no experiment")
+        }
+
         fn save(&self, _: &Path) -> Result<(), AlError> {
             Ok(())
         }

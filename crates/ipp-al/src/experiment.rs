@@ -145,6 +145,33 @@ fn record_file(state: &mut RunState, dir: &RunDir, path: &Path) -> Result<(), Al
     state.record_file(&relative.to_string_lossy(), path)
 }
 
+/// Makes the learner start from the run's own copy of the pretrained network: the
+/// journaled one (checked on resume), or, in a run that has not journaled one yet, a
+/// fresh copy. A journal from before the copy was kept has none, and its run goes on
+/// from the learner's pretrained network as it did.
+fn keep_pretrained(
+    state: &mut RunState,
+    dir: &RunDir,
+    learner: &mut dyn Learner,
+) -> Result<(), AlError> {
+    let path = dir.pretrained_model();
+    let relative = path.strip_prefix(dir.root()).unwrap_or(&path);
+    if state.files.contains_key(&*relative.to_string_lossy()) {
+        return learner.keep_pretrained(&path);
+    }
+    if state.pretrained.is_some() {
+        return Ok(());
+    }
+    // A copy left by a run that crashed before journaling it is made again.
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(AlError::io(&path, e)),
+        _ => {}
+    }
+    learner.keep_pretrained(&path)?;
+    record_file(state, dir, &path)?;
+    state.commit(&dir.state())
+}
+
 /// Records the digests of the checkpoint files of `mission` (an ensemble writes one
 /// per member beside the first).
 fn record_models(state: &mut RunState, dir: &RunDir, mission: usize) -> Result<(), AlError> {
@@ -318,6 +345,7 @@ pub fn run(
         state
     };
 
+    keep_pretrained(&mut state, dir, learner)?;
     let timings = Timings::new(dir, learner.precision());
     if state.pretrained.is_none() {
         progress.message("evaluating the pretrained network");

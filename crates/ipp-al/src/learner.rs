@@ -36,6 +36,12 @@ pub trait Learner {
     /// (a survey without a test set): the run then journals its trainings unevaluated.
     fn evaluate(&mut self, seed: u64) -> Result<Option<SegmentationReport>, AlError>;
 
+    /// Keeps the pretrained network at `path`, the run's `models/pretrained.safetensors`
+    /// (its folder may not exist yet): writes it there unless the file exists (the loop
+    /// removes a copy it has not journaled), then starts the missions before the first
+    /// retraining, and every retraining from the pretrained network, from that file.
+    fn keep_pretrained(&mut self, path: &Path) -> Result<(), AlError>;
+
     /// Writes the current weights to `path`, the run's `models/mission_NN.safetensors`
     /// (its folder may not exist yet). Files beside it named `mission_NN.*.safetensors`
     /// (an ensemble's further members) are journaled with it.

@@ -149,6 +149,13 @@ impl RunDir {
             .join(format!("mission_{mission:02}.safetensors"))
     }
 
+    /// `models/pretrained.safetensors`: the run's own copy of the network it started
+    /// from, so that a resume continues from it whatever the cache holds by then.
+    #[must_use]
+    pub fn pretrained_model(&self) -> PathBuf {
+        self.root.join("models").join("pretrained.safetensors")
+    }
+
     /// The file `name` at the top of the run folder (`metrics.csv`, `summary.md`, ...).
     #[must_use]
     pub fn file(&self, name: &str) -> PathBuf {

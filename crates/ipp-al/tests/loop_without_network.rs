@@ -223,6 +223,9 @@ struct RecordingLearner {
     crash_at: Option<usize>,
     /// A survey's learner: no test set, so nothing is scored.
     without_test_set: bool,
+    /// The copy of the pretrained network it was told to start from, and the
+    /// `trained_on` it read there.
+    kept_pretrained: Option<(PathBuf, usize)>,
 }
 
 impl RecordingLearner {
@@ -282,6 +285,16 @@ impl Learner for RecordingLearner {
         let mut eval = Evaluator::new(3)?;
         eval.add(probs.view(), Array2::from_elem((1, 50), 1u8).view())?;
         Ok(Some(eval.report(None)?))
+    }
+
+    fn keep_pretrained(&mut self, path: &Path) -> Result<(), AlError> {
+        if !path.exists() {
+            self.save(path)?;
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| AlError::io(path, e))?;
+        self.trained_on = text.parse().unwrap();
+        self.kept_pretrained = Some((path.to_path_buf(), self.trained_on));
+        Ok(())
     }
 
     fn save(&self, path: &Path) -> Result<(), AlError> {
@@ -966,7 +979,12 @@ fn a_run_interrupted_anywhere_resumes_to_the_uninterrupted_result() {
             "case {case}: {err}"
         );
 
-        let mut resumed = RecordingLearner::default();
+        // The cache's pretrained network has changed since (a rebuilt cache): the
+        // resume still starts from the run's own copy of the one it began with.
+        let mut resumed = RecordingLearner {
+            trained_on: 77,
+            ..RecordingLearner::default()
+        };
         let state = setup
             .run(
                 &root,
@@ -977,6 +995,11 @@ fn a_run_interrupted_anywhere_resumes_to_the_uninterrupted_result() {
             )
             .unwrap();
         assert_eq!(state, reference, "case {case}");
+        assert_eq!(
+            resumed.kept_pretrained,
+            Some((root.join("models/pretrained.safetensors"), 0)),
+            "case {case}"
+        );
         assert_eq!(collected_images(&root), reference.labelled(), "case {case}");
         assert_eq!(
             resumed.retrainings.last(),

@@ -71,6 +71,22 @@ fn tiny_experiment_writes_every_output_and_repeats_exactly() {
         1 + 1 + 2,
         "header, pretrained, two missions:\n{csv}"
     );
+    // The run keeps its own copy of the network it started from.
+    let cached: Vec<_> = std::fs::read_dir(tmp.path().join("cache"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("pretrained-")
+        })
+        .collect();
+    assert_eq!(cached.len(), 1, "{cached:?}");
+    assert_eq!(
+        std::fs::read(a.join("models/pretrained.safetensors")).unwrap(),
+        std::fs::read(cached[0].join("model.safetensors")).unwrap()
+    );
     let state: serde_json::Value = serde_json::from_str(&read(&a.join("state.json"))).unwrap();
     let steps = state["missions"][0]["steps"].as_array().unwrap().len();
     assert!(steps >= 2, "a mission takes several images");
