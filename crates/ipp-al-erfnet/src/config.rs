@@ -602,6 +602,7 @@ impl ExperimentConfig {
         self.mapper.validate().within("mapper")?;
         self.planner.validate().within("planner")?;
         self.active_learning.validate().within("active_learning")?;
+        self.annotations.validate().within("annotations")?;
         self.network.validate().within("network")?;
         self.training.validate().within("training")?;
         self.evaluation.validate().within("evaluation")?;
@@ -1121,6 +1122,18 @@ mod tests {
             (
                 "evaluation: {dataset: {counts: {test_set: 0}}}",
                 "evaluation.dataset.counts.test_set = 0: must be at least 1",
+            ),
+            (
+                "annotations: {human: {sparse_annotations: true, pixels_per_image: 0}}",
+                "annotations.human.pixels_per_image = 0: must be at least 1",
+            ),
+            (
+                "annotations: {human: {sparse_annotations: true, sampling_method: {name: distribution_alignment}}}",
+                "annotations.human.sampling_method.name = \"distribution_alignment\": aligns pseudo labels over a set of images; a person's pixels need a per-image sampler",
+            ),
+            (
+                "annotations: {human: {sparse_annotations: true, sampling_method: {kernel_size: 4}}}",
+                "annotations.human.sampling_method.kernel_size = 4: must be odd",
             ),
         ] {
             let text = format!("extends: demo\n{yaml}\n");

@@ -50,7 +50,7 @@ pub enum LabelFormat {
 }
 
 /// The `annotations` section of the configuration.
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AnnotationConfig {
     /// Who labels the images: the oracle (default) or a person.
@@ -61,6 +61,75 @@ pub struct AnnotationConfig {
     /// CVAT label name -> class index, for label names that are not the name of a
     /// palette class (names match the palette's case-insensitively otherwise).
     pub label_classes: BTreeMap<String, u8>,
+    /// Which pixels of each image the annotator labels: all of them (the paper), or a
+    /// few chosen ones (the semi-supervised successor, see [`crate::sparse`]).
+    pub human: HumanLabels,
+}
+
+impl AnnotationConfig {
+    /// Checks the human labels' sampler; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
+        use ipp_core::config_error::WithinSection as _;
+        self.human.validate().within("human")
+    }
+}
+
+/// `annotations.human`: whole images, or sparse pixel labels (the reference ipp-ssl's
+/// keys). Only the pixels chosen are trained on; the others are the ignore class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HumanLabels {
+    /// Label only `pixels_per_image` chosen pixels of each image. Off by default (every
+    /// pixel, the paper's loop); ipp-ssl's default is on.
+    pub sparse_annotations: bool,
+    /// Pixels labelled per image (ipp-ssl: 1000 of a 400 x 400 image, 0.625 %).
+    pub pixels_per_image: usize,
+    /// Where the class probabilities and uncertainty the sampler ranks come from.
+    pub uncertainty_source: UncertaintySource,
+    /// The pixel sampler (`name`, `pixel_share`, `kernel_size`); `distribution_alignment`
+    /// works on a set of images and labels pseudo labels only.
+    pub sampling_method: ipp_annotate::SamplingMethodConfig,
+}
+
+impl Default for HumanLabels {
+    fn default() -> Self {
+        Self {
+            sparse_annotations: false,
+            pixels_per_image: 1000,
+            uncertainty_source: UncertaintySource::Prediction,
+            sampling_method: ipp_annotate::SamplingMethodConfig::default(),
+        }
+    }
+}
+
+impl HumanLabels {
+    /// Checks the pixel count and the sampler (when sparse).
+    pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
+        use ipp_core::config_error::WithinSection as _;
+        if !self.sparse_annotations {
+            return Ok(());
+        }
+        ipp_core::config_error::at_least("pixels_per_image", self.pixels_per_image, 1)?;
+        self.sampling_method.validate().within("sampling_method")?;
+        if self.sampling_method.name == ipp_annotate::SamplingMethod::DistributionAlignment {
+            return Err(ipp_core::ConfigError::new(
+                "sampling_method.name",
+                "distribution_alignment",
+                "aligns pseudo labels over a set of images; a person's pixels need a per-image sampler",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The scores a sparse labelling ranks an image's pixels by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UncertaintySource {
+    /// The prediction of the network that flew the mission, with the MC masks the
+    /// image was mapped with (so the very probabilities and uncertainty the mission saw).
+    #[default]
+    Prediction,
 }
 
 /// Where a mission's images wait for labels.
@@ -94,11 +163,29 @@ pub fn hand_over(
     let out = to_label_dir(dir, mission);
     let images = out.join("images");
     std::fs::create_dir_all(&images).map_err(|e| AlError::io(&images, e))?;
+    let pixels = out.join("pixels");
+    if cfg.human.sparse_annotations {
+        std::fs::create_dir_all(&pixels).map_err(|e| AlError::io(&pixels, e))?;
+    }
     let mut tasks = Vec::new();
     for pair in pairs.clone() {
         let (from, _) = dir.pair(pair);
         let to = images.join(image_name(pair));
         std::fs::copy(&from, &to).map_err(|e| AlError::io(&from, e))?;
+        if cfg.human.sparse_annotations {
+            // White where a label is wanted: the only pixels training will read.
+            let mask = crate::sparse::read_mask(dir, pair)?;
+            let (h, w) = mask.dim();
+            let png = GrayImage::from_fn(w as u32, h as u32, |x, y| {
+                image::Luma([if mask[[y as usize, x as usize]] {
+                    255
+                } else {
+                    0
+                }])
+            });
+            let path = pixels.join(image_name(pair));
+            write_png(&path, &png).map_err(|e| AlError::io(&path, e))?;
+        }
         let absolute = std::path::absolute(&to).map_err(|e| AlError::io(&to, e))?;
         tasks.push(serde_json::json!({ "data": { "image": absolute } }));
     }
@@ -155,8 +242,17 @@ fn hand_over_readme(
             labels.display()
         ),
     };
+    let sparse = if cfg.human.sparse_annotations {
+        format!(
+            "\n\nOnly the white pixels of pixels/<image name> ({} per image) are used: label \
+             at least those; every other pixel of a label is ignored.",
+            cfg.human.pixels_per_image
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "Mission {mission}: {count} images in images/ wait for labels.\n\n{layout}\n\n\
+        "Mission {mission}: {count} images in images/ wait for labels.\n\n{layout}{sparse}\n\n\
          Classes:\n{classes}\nlabel_studio_tasks.json lists the images as Label Studio tasks \
          (its brush export is read back only as PNG masks in the layout above).\n\n\
          Then continue the run:  ipp run --resume {}\n",
@@ -436,6 +532,34 @@ mod tests {
     }
 
     #[test]
+    fn a_sparse_hand_over_marks_the_pixels_to_label() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = run_with_images(tmp.path());
+        let mut cfg = AnnotationConfig::default();
+        cfg.human.sparse_annotations = true;
+        cfg.human.pixels_per_image = 2;
+        for pair in 0..2 {
+            let mut mask = ndarray::Array2::from_elem((2, 4), false);
+            mask[[pair, 3 - pair]] = true;
+            mask[[1, 1]] = true;
+            let path = dir.label_mask(pair);
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            ndarray_npy::write_npy(&path, &mask).unwrap();
+        }
+        let handed = hand_over(&dir, 0, 0..2, &Palette::potsdam(), &cfg).unwrap();
+        let marked = image::open(handed.join("pixels/rgb_00001.png"))
+            .unwrap()
+            .to_luma8();
+        let white: Vec<(u32, u32)> = marked
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p.0[0] == 255)
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        assert_eq!(white, [(1, 1), (2, 1)]);
+        assert!(read(&handed.join("README.txt")).contains("Only the white pixels of pixels/"));
+    }
+
+    #[test]
     fn cvat_label_names_map_by_the_palette_or_the_table() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = run_with_images(tmp.path());
@@ -443,7 +567,7 @@ mod tests {
         let mut cfg = AnnotationConfig {
             annotator: Annotator::Person,
             format: LabelFormat::Cvat,
-            label_classes: BTreeMap::new(),
+            ..AnnotationConfig::default()
         };
         let labels = labels_dir(&dir, 0);
         std::fs::create_dir_all(labels.join("SegmentationClass")).unwrap();

@@ -16,6 +16,7 @@ use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
 use crate::seeds::{Stream, derive};
+use crate::sparse;
 use crate::timings::Timings;
 use crate::{AlError, EvalRecord, Learner, MissionLog, OpenMode, RetrainFrom, RunDir, RunState};
 use image::{GrayImage, RgbImage};
@@ -245,11 +246,13 @@ fn load_rgb(path: std::path::PathBuf) -> Result<RgbImage, AlError> {
         .to_rgb8())
 }
 
-/// Loads the stored pairs `0..n` but those in `unlabelled`.
+/// Loads the stored pairs `0..n` but those in `unlabelled`; with `sparse` (the ignore
+/// class) each label only at its labelled-pixel mask.
 fn load_pairs(
     dir: &RunDir,
     n: usize,
     unlabelled: &std::collections::HashSet<usize>,
+    sparse: Option<u8>,
 ) -> Result<Vec<crate::Pair>, AlError> {
     (0..n)
         .filter(|i| !unlabelled.contains(i))
@@ -259,6 +262,12 @@ fn load_pairs(
             let label = image::open(&lp)
                 .map_err(|cause| AlError::Image { path: lp, cause })?
                 .to_luma8();
+            let label = match sparse {
+                Some(ignore) => {
+                    sparse::keep_labelled(label, &sparse::read_mask(dir, i)?, ignore, i)?
+                }
+                None => label,
+            };
             Ok((image, label))
         })
         .collect()
@@ -346,6 +355,17 @@ pub fn run(
     };
 
     keep_pretrained(&mut state, dir, learner)?;
+    // Sparse labels keep a label's other pixels as the class training skips.
+    let sparse_ignore = if cfg.annotations.human.sparse_annotations {
+        Some(learner.ignore_class().ok_or_else(|| {
+            AlError::Learner(
+                "annotations.human.sparse_annotations needs a learner with an ignore class for the unlabelled pixels"
+                    .into(),
+            )
+        })?)
+    } else {
+        None
+    };
     let timings = Timings::new(dir, learner.precision());
     if state.pretrained.is_none() {
         progress.message("evaluating the pretrained network");
@@ -476,6 +496,23 @@ pub fn run(
                 store: &mut store,
             };
             fly(&spec, crew, &mut maps, &mut log)?;
+            if sparse_ignore.is_some() {
+                let images = sparse::MissionImages {
+                    run_seed: cfg.seed,
+                    mission,
+                    first_pair,
+                    count: log.steps.len(),
+                };
+                let masks = sparse::choose_pixels(
+                    dir,
+                    learner.segmenter(),
+                    &images,
+                    &cfg.annotations.human,
+                )?;
+                for path in &masks {
+                    store.record(path)?;
+                }
+            }
             timings.flight(mission, first_pair + log.steps.len(), started)?;
             let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
@@ -500,7 +537,7 @@ pub fn run(
             .flat_map(|m| m.unlabelled.iter().copied())
             .collect();
         let collected = first_pair + log.steps.len();
-        let pairs = load_pairs(dir, collected, &unlabelled)?;
+        let pairs = load_pairs(dir, collected, &unlabelled, sparse_ignore)?;
         let labelled = pairs.len();
         progress.message(&format!(
             "mission {mission}: retraining on {labelled} labelled images"
@@ -529,8 +566,14 @@ pub fn run(
             timings.evaluation(Some(mission), labelled, started)?;
         }
         progress.finish_mission(mission, labelled, &retrained, report.as_ref());
+        let ignore = learner.ignore_class();
+        let pixels = pairs
+            .iter()
+            .map(|(_, label)| sparse::labelled_pixels(label, ignore) as u64)
+            .sum();
         log.result = Some(EvalRecord {
             labelled_images: labelled,
+            labelled_pixels: Some(pixels),
             training: retrained.end,
             report,
         });

@@ -172,10 +172,11 @@ mod records;
 pub mod retraining;
 mod run_dir;
 pub mod seeds;
+pub mod sparse;
 mod state;
 mod timings;
 
-pub use annotation::{AnnotationConfig, Annotator, LabelFormat};
+pub use annotation::{AnnotationConfig, Annotator, HumanLabels, LabelFormat, UncertaintySource};
 pub use error::AlError;
 pub use experiment::{ActiveLearningConfig, LoopConfig};
 pub use flights::{FlightSource, FlightsConfig};

@@ -15,6 +15,8 @@ pub struct CurvePoint {
     pub mission: Option<usize>,
     /// Labelled images the evaluated network was trained on (0 for the pretrained one).
     pub labelled_images: usize,
+    /// Their labelled pixels (`None` in journals that predate the record).
+    pub labelled_pixels: Option<u64>,
     /// Test pixel accuracy, in [0, 1] (the ignore class left out).
     pub accuracy: f64,
     /// Test mean IoU over the classes but the ignore class, in [0, 1].
@@ -42,6 +44,7 @@ pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
             Some(CurvePoint {
                 mission,
                 labelled_images: r.labelled_images,
+                labelled_pixels: r.labelled_pixels,
                 accuracy: report.accuracy,
                 miou: report.miou,
                 ece: report.ece,
@@ -64,6 +67,7 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
             serde_json::json!({
                 "mission": mission,
                 "labelled_images": r.labelled_images,
+                "labelled_pixels": r.labelled_pixels,
                 "best_epoch": r.training.best_epoch,
                 "epochs_run": r.training.epochs_run,
                 "stopped_on_plateau": r.training.stopped_on_plateau,
@@ -83,6 +87,8 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 p.mission
                     .map_or(String::from("pretrained"), |m| m.to_string()),
                 p.labelled_images.to_string(),
+                p.labelled_pixels
+                    .map_or_else(String::new, |n| n.to_string()),
                 p.accuracy.to_string(),
                 p.miou.to_string(),
                 p.ece.to_string(),
@@ -97,6 +103,7 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
         &[
             "mission",
             "labelled_images",
+            "labelled_pixels",
             "accuracy",
             "miou",
             "ece",

@@ -125,6 +125,15 @@ impl RunDir {
         )
     }
 
+    /// `training_set/anno_mask/gt_mask_NNNNN.npy`: the pixels of the `index`-th pair's
+    /// label that were labelled (a boolean `H x W` array), under sparse labels.
+    #[must_use]
+    pub fn label_mask(&self, index: usize) -> PathBuf {
+        self.training_set()
+            .join("anno_mask")
+            .join(format!("gt_mask_{index:05}.npy"))
+    }
+
     /// `missions/mission_NN/`: the maps, path and poses of mission `mission`.
     #[must_use]
     pub fn mission(&self, mission: usize) -> PathBuf {

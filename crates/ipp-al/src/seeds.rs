@@ -41,6 +41,9 @@ pub enum Stream {
     /// MC masks of the labelled images whose features fill a mission's novelty bank
     /// (step: the image's number).
     FeatureBank = 10,
+    /// The draw of the pixels a sparse labelling chooses in each mission step's image
+    /// (step: its number in the mission).
+    Annotation = 11,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing 64-bit hash.

@@ -95,6 +95,9 @@ pub struct StepRecord {
 pub struct EvalRecord {
     /// Labelled pairs the evaluated network was trained on (0: the pretrained one).
     pub labelled_images: usize,
+    /// Labelled pixels of those pairs (the ignore class not counted; under sparse labels
+    /// the chosen pixels); `None` in journals written before it was recorded.
+    pub labelled_pixels: Option<u64>,
     /// How the training behind it ended ([`TrainingEnd::default`] for the pretrained net).
     pub training: TrainingEnd,
     /// The network's metrics on the test set; `None` in a run without one (a survey
@@ -108,6 +111,7 @@ impl EvalRecord {
     pub fn pretrained(report: Option<SegmentationReport>) -> Self {
         Self {
             labelled_images: 0,
+            labelled_pixels: Some(0),
             training: TrainingEnd::default(),
             report,
         }
@@ -120,6 +124,8 @@ impl EvalRecord {
 #[serde(deny_unknown_fields)]
 struct EvalRecordFields {
     labelled_images: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    labelled_pixels: Option<u64>,
     best_epoch: usize,
     /// 0 in journals written before it was recorded.
     #[serde(default)]
@@ -133,6 +139,7 @@ impl From<EvalRecordFields> for EvalRecord {
     fn from(f: EvalRecordFields) -> Self {
         Self {
             labelled_images: f.labelled_images,
+            labelled_pixels: f.labelled_pixels,
             training: TrainingEnd {
                 best_epoch: f.best_epoch,
                 epochs_run: f.epochs_run,
@@ -147,6 +154,7 @@ impl From<EvalRecord> for EvalRecordFields {
     fn from(r: EvalRecord) -> Self {
         Self {
             labelled_images: r.labelled_images,
+            labelled_pixels: r.labelled_pixels,
             best_epoch: r.training.best_epoch,
             epochs_run: r.training.epochs_run,
             stopped_on_plateau: r.training.stopped_on_plateau,

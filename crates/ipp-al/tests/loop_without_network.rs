@@ -502,6 +502,97 @@ fn a_run_without_a_test_set_journals_its_trainings_unscored() {
     assert_eq!(learner.retrainings.len(), 2, "nothing retrained again");
 }
 
+#[test]
+fn sparse_labels_train_only_the_chosen_pixels_and_resume_to_the_same_masks() {
+    let config = format!(
+        "{CONFIG}annotations:\n  human:\n    sparse_annotations: true\n    pixels_per_image: 20\n    sampling_method: {{name: region_impurity_random, pixel_share: 0.1}}\n"
+    );
+    let setup = setup_with(&config);
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let mut learner = RecordingLearner::default();
+    let state = setup
+        .run(
+            &root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut learner,
+        )
+        .unwrap();
+    let dir = RunDir::open(&root, OpenMode::Resume).unwrap();
+    let collected = state.labelled();
+    // Every label is kept whole on disk; training sees it only at its 20 chosen pixels,
+    // which lie among the 10 % most impure (on a class edge: the oracle segmenter's
+    // classes are the image's).
+    let last = learner.retrainings.last().unwrap();
+    assert_eq!(last.len(), collected);
+    for (pair, (_, trained)) in last.iter().enumerate() {
+        let mask = ipp_al::sparse::read_mask(&dir, pair).unwrap();
+        assert_eq!(mask.iter().filter(|&&m| m).count(), 20, "pair {pair}");
+        let (_, label_path) = dir.pair(pair);
+        let whole = image::open(&label_path).unwrap().to_luma8();
+        for (x, y, p) in trained.enumerate_pixels() {
+            let chosen = mask[[y as usize, x as usize]];
+            assert_eq!(
+                p.0[0],
+                if chosen {
+                    whole.get_pixel(x, y).0[0]
+                } else {
+                    0
+                }
+            );
+        }
+        let key = format!("training_set/anno_mask/gt_mask_{pair:05}.npy");
+        assert!(state.files.contains_key(&key), "{key} journaled");
+    }
+    let pixels = state.missions[1].result.as_ref().unwrap().labelled_pixels;
+    let trained_pixels: usize = last
+        .iter()
+        .map(|(_, l)| l.iter().filter(|&&c| c != 0).count())
+        .sum();
+    assert_eq!(pixels, Some(trained_pixels as u64));
+    assert!(trained_pixels <= 20 * collected);
+    let csv = read(&dir.file("metrics.csv"));
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .starts_with("mission,labelled_images,labelled_pixels,")
+    );
+    drop(dir);
+
+    // A crash in the first retraining, then a resume: the same masks, the same run.
+    let crashed_root = tmp.path().join("crashed");
+    setup
+        .run(
+            &crashed_root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::crashing_at(0),
+        )
+        .unwrap_err();
+    let resumed = setup
+        .run(
+            &crashed_root,
+            OpenMode::Resume,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::default(),
+        )
+        .unwrap();
+    assert_eq!(resumed, state);
+    for pair in 0..collected {
+        let name = format!("training_set/anno_mask/gt_mask_{pair:05}.npy");
+        assert_eq!(
+            std::fs::read(root.join(&name)).unwrap(),
+            std::fs::read(crashed_root.join(&name)).unwrap(),
+            "{name}"
+        );
+    }
+}
+
 /// Labels the images that mission `mission` of the run in `root` handed over, as a person
 /// with CVAT would: the world's labels in the palette's colours under
 /// `labels/SegmentationClass/`, with the hand-over's `labelmap.txt`. `skip` images are

@@ -2294,6 +2294,43 @@ fn a_run_without_an_evaluation_world_trains_unscored() {
     }
 }
 
+/// Sparse human labels with the network: each image's mask holds the pixels asked for,
+/// and the journal counts the labelled pixels trained on.
+#[test]
+fn sparse_labels_run_with_the_network() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t + "annotations:\n  human: {sparse_annotations: true, pixels_per_image: 10}\n"
+    });
+    let out = tmp.path().join("run");
+    run_ok(&["run", "-q", "--config", s(&cfg), "--out", s(&out)]);
+    let masks: Vec<_> = std::fs::read_dir(out.join("training_set/anno_mask"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    let images = std::fs::read_dir(out.join("training_set/image"))
+        .unwrap()
+        .count();
+    assert_eq!(masks.len(), images);
+    for path in &masks {
+        let mask: ndarray::Array2<bool> = ndarray_npy::read_npy(path).unwrap();
+        assert_eq!(
+            (mask.dim(), mask.iter().filter(|&&m| m).count()),
+            ((32, 32), 10)
+        );
+    }
+    let rows: Vec<Vec<String>> = read(&out.join("metrics.csv"))
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(rows[0][2], "labelled_pixels");
+    let last: u64 = rows.last().unwrap()[2].parse().unwrap();
+    assert!(
+        last > 0 && last <= 10 * images as u64,
+        "{last} of {images} images"
+    );
+}
+
 /// A survey as a person runs it, with files the test makes: each mission's plan is
 /// written before its flight (exit 4), the "flight" is the mission world rendered at the
 /// plan's WGS-84 waypoints into `flight/` (mission 0: PNGs and a `poses.csv`; mission 1:

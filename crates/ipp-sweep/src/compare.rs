@@ -730,6 +730,7 @@ mod tests {
         CurvePoint {
             mission: None,
             labelled_images: labelled,
+            labelled_pixels: None,
             accuracy: miou,
             miou,
             ece: 0.0,

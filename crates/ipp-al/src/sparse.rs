@@ -1,0 +1,156 @@
+//! Sparse human labels (the semi-supervised successor, RA-L 2024): after a mission, each
+//! of its images gets the mask of the few pixels its annotator labels, chosen by an
+//! [`ipp_annotate`] sampler from the prediction of the network that flew the mission
+//! (with the MC masks the image was mapped with, so the probabilities and uncertainty
+//! the mission saw). The masks are stored beside the labels
+//! (`training_set/anno_mask/gt_mask_NNNNN.npy`, journaled) and the labels are kept
+//! whole; training sees a label only at its mask's pixels, the others read as the
+//! ignore class.
+
+use crate::annotation::HumanLabels;
+use crate::seeds::{self, Stream};
+use crate::{AlError, RunDir};
+use image::GrayImage;
+use ipp_annotate::{ImageScores, Preference, sample};
+use ipp_core::Segmenter;
+use ipp_core::fsutil::write_atomic;
+use ndarray::Array2;
+use ndarray_npy::{ReadNpyExt, WriteNpyExt};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use std::path::PathBuf;
+
+/// The images of one flown mission whose pixels are to be chosen.
+#[derive(Debug, Clone, Copy)]
+pub struct MissionImages {
+    /// The run seed: the MC masks and the pixel draw derive from it.
+    pub run_seed: u64,
+    /// The mission's number.
+    pub mission: usize,
+    /// The pair of its first image; its images are the next `count` pairs.
+    pub first_pair: usize,
+    /// How many images it took.
+    pub count: usize,
+}
+
+/// Chooses and stores the labelled pixels of every image of `images` under `cfg` with
+/// `segmenter` (the network that flew); returns the mask files written, for the
+/// journal. Deterministic: a resume that redoes it writes the same files.
+pub fn choose_pixels(
+    dir: &RunDir,
+    segmenter: &mut dyn Segmenter,
+    images: &MissionImages,
+    cfg: &HumanLabels,
+) -> Result<Vec<PathBuf>, AlError> {
+    let mission = images.mission;
+    let fail = |pair: usize, reason: String| AlError::Mission {
+        mission,
+        reason: format!("choosing the labelled pixels of pair {pair}: {reason}"),
+    };
+    (0..images.count)
+        .map(|step| {
+            let pair = images.first_pair + step;
+            let (image_path, _) = dir.pair(pair);
+            let image = image::open(&image_path)
+                .map_err(|cause| AlError::Image {
+                    path: image_path.clone(),
+                    cause,
+                })?
+                .to_rgb8();
+            // The MC masks the mission mapped this image with (`mission::fly`).
+            segmenter.reseed(seeds::derive(
+                images.run_seed,
+                Stream::Inference,
+                mission,
+                step,
+            ));
+            let prediction = segmenter.segment(&image)?;
+            let everywhere = Array2::from_elem(prediction.uncertainty.dim(), true);
+            let scores = ImageScores::new(
+                prediction.probabilities.view(),
+                prediction.uncertainty.view(),
+                everywhere.view(),
+            )
+            .map_err(|e| fail(pair, e.to_string()))?;
+            let mut rng = ChaCha8Rng::seed_from_u64(seeds::derive(
+                images.run_seed,
+                Stream::Annotation,
+                mission,
+                step,
+            ));
+            let chosen = sample(
+                &cfg.sampling_method,
+                &scores,
+                cfg.pixels_per_image,
+                Preference::MostInformative,
+                &mut rng,
+            )
+            .map_err(|e| fail(pair, e.to_string()))?;
+            let path = dir.label_mask(pair);
+            if let Some(folder) = path.parent() {
+                std::fs::create_dir_all(folder).map_err(|e| AlError::io(folder, e))?;
+            }
+            write_atomic(&path, |w| {
+                chosen.mask.write_npy(w).map_err(std::io::Error::other)
+            })
+            .map_err(|e| AlError::io(&path, e))?;
+            Ok(path)
+        })
+        .collect()
+}
+
+/// The labelled-pixel mask of pair `pair`, as [`choose_pixels`] stored it.
+pub fn read_mask(dir: &RunDir, pair: usize) -> Result<Array2<bool>, AlError> {
+    let path = dir.label_mask(pair);
+    let file = std::fs::File::open(&path).map_err(|e| AlError::io(&path, e))?;
+    Array2::<bool>::read_npy(file).map_err(|e| AlError::io(&path, std::io::Error::other(e)))
+}
+
+/// `label` with every pixel outside `mask` set to `ignore`, the class training skips; a
+/// mask of another size than the label is an error naming the pair.
+pub fn keep_labelled(
+    mut label: GrayImage,
+    mask: &Array2<bool>,
+    ignore: u8,
+    pair: usize,
+) -> Result<GrayImage, AlError> {
+    let (w, h) = label.dimensions();
+    if mask.dim() != (h as usize, w as usize) {
+        return Err(AlError::ResumeMismatch(format!(
+            "pair {pair}: its labelled-pixel mask is {} x {} px, its label {w} x {h} px",
+            mask.ncols(),
+            mask.nrows()
+        )));
+    }
+    for (x, y, pixel) in label.enumerate_pixels_mut() {
+        if !mask[[y as usize, x as usize]] {
+            pixel.0[0] = ignore;
+        }
+    }
+    Ok(label)
+}
+
+/// Labelled pixels of `label`: those not of the ignore class.
+#[must_use]
+pub fn labelled_pixels(label: &GrayImage, ignore: Option<u8>) -> usize {
+    label.iter().filter(|&&c| Some(c) != ignore).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    #[test]
+    fn only_the_masked_pixels_keep_their_label() {
+        let label = GrayImage::from_fn(3, 2, |x, _| Luma([x as u8 + 1]));
+        let mask = ndarray::arr2(&[[true, false, false], [false, false, true]]);
+        let kept = keep_labelled(label, &mask, 0, 4).unwrap();
+        assert_eq!(kept.as_raw(), &[1, 0, 0, 0, 0, 3]);
+        assert_eq!(labelled_pixels(&kept, Some(0)), 2);
+        assert_eq!(labelled_pixels(&kept, None), 6);
+        let wrong = ndarray::Array2::from_elem((3, 2), true);
+        let err = keep_labelled(kept, &wrong, 0, 4).unwrap_err().to_string();
+        assert!(err.contains("pair 4") && err.contains("2 x 3 px"), "{err}");
+    }
+}
