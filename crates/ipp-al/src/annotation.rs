@@ -130,6 +130,9 @@ pub enum UncertaintySource {
     /// image was mapped with (so the very probabilities and uncertainty the mission saw).
     #[default]
     Prediction,
+    /// The mission's map over the image's footprint once the mission is flown (its
+    /// fused probabilities and running-mean uncertainty, [`ipp_map::TerrainMap::render`]).
+    Map,
 }
 
 /// Where a mission's images wait for labels.

@@ -5,7 +5,7 @@
 //! (see `state`), so [`run`] continues an interrupted run where it stopped and
 //! ends with the same result as an uninterrupted one.
 
-use crate::annotation::{self, AnnotationConfig, Annotator};
+use crate::annotation::{self, AnnotationConfig, Annotator, UncertaintySource};
 use crate::flight_plan::write_flight_plans;
 use crate::flights::{self, FlightSource, FlightsConfig};
 use crate::mission::{
@@ -503,12 +503,23 @@ pub fn run(
                     first_pair,
                     count: log.steps.len(),
                 };
-                let masks = sparse::choose_pixels(
-                    dir,
-                    learner.segmenter(),
-                    &images,
-                    &cfg.annotations.human,
-                )?;
+                let human = &cfg.annotations.human;
+                let masks = match human.uncertainty_source {
+                    UncertaintySource::Prediction => {
+                        let segmenter = learner.segmenter();
+                        sparse::choose_pixels(dir, &images, human, |step, image| {
+                            sparse::mission_prediction(segmenter, &images, step, image)
+                        })?
+                    }
+                    UncertaintySource::Map => {
+                        sparse::choose_pixels(dir, &images, human, |step, image| {
+                            let footprint = camera.footprint(&log.steps[step].pose);
+                            let (h, w) = (image.height() as usize, image.width() as usize);
+                            let view = maps.terrain.render(&footprint, h, w)?;
+                            Ok((view.probabilities, view.uncertainty))
+                        })?
+                    }
+                };
                 for path in &masks {
                     store.record(path)?;
                 }

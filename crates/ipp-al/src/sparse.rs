@@ -2,7 +2,8 @@
 //! of its images gets the mask of the few pixels its annotator labels, chosen by an
 //! [`ipp_annotate`] sampler from the prediction of the network that flew the mission
 //! (with the MC masks the image was mapped with, so the probabilities and uncertainty
-//! the mission saw). The masks are stored beside the labels
+//! the mission saw) or from the mission's map over the image's footprint
+//! ([`UncertaintySource`](crate::UncertaintySource)). The masks are stored beside the labels
 //! (`training_set/anno_mask/gt_mask_NNNNN.npy`, journaled) and the labels are kept
 //! whole; training sees a label only at its mask's pixels, the others read as the
 //! ignore class.
@@ -10,11 +11,11 @@
 use crate::annotation::HumanLabels;
 use crate::seeds::{self, Stream};
 use crate::{AlError, RunDir};
-use image::GrayImage;
+use image::{GrayImage, RgbImage};
 use ipp_annotate::{ImageScores, Preference, sample};
 use ipp_core::Segmenter;
 use ipp_core::fsutil::write_atomic;
-use ndarray::Array2;
+use ndarray::{Array2, Array3};
 use ndarray_npy::{ReadNpyExt, WriteNpyExt};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -33,14 +34,16 @@ pub struct MissionImages {
     pub count: usize,
 }
 
-/// Chooses and stores the labelled pixels of every image of `images` under `cfg` with
-/// `segmenter` (the network that flew); returns the mask files written, for the
-/// journal. Deterministic: a resume that redoes it writes the same files.
+/// Chooses and stores the labelled pixels of every image of `images` under `cfg`, each
+/// ranked by the class probabilities (`K x H x W`) and uncertainty (`H x W`) that
+/// `scores` gives for a step and its image; returns the mask files written, for the
+/// journal. Deterministic for deterministic scores: a resume that redoes it writes the
+/// same files.
 pub fn choose_pixels(
     dir: &RunDir,
-    segmenter: &mut dyn Segmenter,
     images: &MissionImages,
     cfg: &HumanLabels,
+    mut scores: impl FnMut(usize, &RgbImage) -> Result<(Array3<f32>, Array2<f32>), AlError>,
 ) -> Result<Vec<PathBuf>, AlError> {
     let mission = images.mission;
     let fail = |pair: usize, reason: String| AlError::Mission {
@@ -57,21 +60,11 @@ pub fn choose_pixels(
                     cause,
                 })?
                 .to_rgb8();
-            // The MC masks the mission mapped this image with (`mission::fly`).
-            segmenter.reseed(seeds::derive(
-                images.run_seed,
-                Stream::Inference,
-                mission,
-                step,
-            ));
-            let prediction = segmenter.segment(&image)?;
-            let everywhere = Array2::from_elem(prediction.uncertainty.dim(), true);
-            let scores = ImageScores::new(
-                prediction.probabilities.view(),
-                prediction.uncertainty.view(),
-                everywhere.view(),
-            )
-            .map_err(|e| fail(pair, e.to_string()))?;
+            let (probabilities, uncertainty) = scores(step, &image)?;
+            let everywhere = Array2::from_elem(uncertainty.dim(), true);
+            let ranked =
+                ImageScores::new(probabilities.view(), uncertainty.view(), everywhere.view())
+                    .map_err(|e| fail(pair, e.to_string()))?;
             let mut rng = ChaCha8Rng::seed_from_u64(seeds::derive(
                 images.run_seed,
                 Stream::Annotation,
@@ -80,7 +73,7 @@ pub fn choose_pixels(
             ));
             let chosen = sample(
                 &cfg.sampling_method,
-                &scores,
+                &ranked,
                 cfg.pixels_per_image,
                 Preference::MostInformative,
                 &mut rng,
@@ -97,6 +90,24 @@ pub fn choose_pixels(
             Ok(path)
         })
         .collect()
+}
+
+/// The prediction of `segmenter` (the network that flew) for step `step` of `images`,
+/// with the MC masks the mission mapped the image with (`mission::fly`).
+pub fn mission_prediction(
+    segmenter: &mut dyn Segmenter,
+    images: &MissionImages,
+    step: usize,
+    image: &RgbImage,
+) -> Result<(Array3<f32>, Array2<f32>), AlError> {
+    segmenter.reseed(seeds::derive(
+        images.run_seed,
+        Stream::Inference,
+        images.mission,
+        step,
+    ));
+    let prediction = segmenter.segment(image)?;
+    Ok((prediction.probabilities, prediction.uncertainty))
 }
 
 /// The labelled-pixel mask of pair `pair`, as [`choose_pixels`] stored it.

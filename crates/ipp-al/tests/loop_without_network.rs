@@ -504,8 +504,19 @@ fn a_run_without_a_test_set_journals_its_trainings_unscored() {
 
 #[test]
 fn sparse_labels_train_only_the_chosen_pixels_and_resume_to_the_same_masks() {
+    sparse_labels_from("prediction");
+}
+
+#[test]
+fn sparse_labels_ranked_by_the_map_train_only_the_chosen_pixels_and_resume() {
+    sparse_labels_from("map");
+}
+
+/// A sparse-label run whose pixels are ranked by `source`, checked against its labels
+/// and against a run crashed in its first retraining and resumed.
+fn sparse_labels_from(source: &str) {
     let config = format!(
-        "{CONFIG}annotations:\n  human:\n    sparse_annotations: true\n    pixels_per_image: 20\n    sampling_method: {{name: region_impurity_random, pixel_share: 0.1}}\n"
+        "{CONFIG}annotations:\n  human:\n    sparse_annotations: true\n    pixels_per_image: 20\n    uncertainty_source: {source}\n    sampling_method: {{name: region_impurity_random, pixel_share: 0.1}}\n"
     );
     let setup = setup_with(&config);
     let tmp = tempfile::tempdir().unwrap();

@@ -162,6 +162,7 @@ mod map;
 mod memory;
 mod prefetch;
 mod projection;
+mod render;
 mod slab;
 mod sums;
 mod value_layer;
@@ -170,6 +171,7 @@ pub use config::{MapperConfig, SemanticFusion};
 pub use error::MapError;
 pub use export::{MapFiles, UNOBSERVED_COLOUR, viridis};
 pub use map::{FootprintStats, MemoryUsage, TerrainMap};
+pub use render::FootprintView;
 pub use sums::TILE;
 pub use value_layer::ValueLayer;
 
