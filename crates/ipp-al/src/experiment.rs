@@ -497,31 +497,10 @@ pub fn run(
             };
             fly(&spec, crew, &mut maps, &mut log)?;
             if sparse_ignore.is_some() {
-                let images = sparse::MissionImages {
-                    run_seed: cfg.seed,
-                    mission,
-                    first_pair,
-                    count: log.steps.len(),
-                };
-                let human = &cfg.annotations.human;
-                let masks = match human.uncertainty_source {
-                    UncertaintySource::Prediction => {
-                        let segmenter = learner.segmenter();
-                        sparse::choose_pixels(dir, &images, human, |step, image| {
-                            sparse::mission_prediction(segmenter, &images, step, image)
-                        })?
-                    }
-                    UncertaintySource::Map => {
-                        sparse::choose_pixels(dir, &images, human, |step, image| {
-                            let footprint = camera.footprint(&log.steps[step].pose);
-                            let (h, w) = (image.height() as usize, image.width() as usize);
-                            let view = maps.terrain.render(&footprint, h, w)?;
-                            Ok((view.probabilities, view.uncertainty))
-                        })?
-                    }
-                };
-                for path in &masks {
-                    store.record(path)?;
+                for path in
+                    choose_labelled_pixels(cfg, dir, learner, &maps, &camera, &log, first_pair)?
+                {
+                    store.record(&path)?;
                 }
             }
             timings.flight(mission, first_pair + log.steps.len(), started)?;
@@ -597,6 +576,41 @@ pub fn run(
     }
     progress.done();
     Ok(state)
+}
+
+/// Chooses the pixels a sparse labelling labels in each image of the flown mission
+/// `log` (the pairs from `first_pair`), ranked by the network that flew or by the
+/// mission's map; returns the mask files written.
+fn choose_labelled_pixels(
+    cfg: &LoopConfig<'_>,
+    dir: &RunDir,
+    learner: &mut dyn Learner,
+    maps: &MissionMaps,
+    camera: &Camera,
+    log: &MissionLog,
+    first_pair: usize,
+) -> Result<Vec<std::path::PathBuf>, AlError> {
+    let images = sparse::MissionImages {
+        run_seed: cfg.seed,
+        mission: log.mission,
+        first_pair,
+        count: log.steps.len(),
+    };
+    let human = &cfg.annotations.human;
+    match human.uncertainty_source {
+        UncertaintySource::Prediction => {
+            let segmenter = learner.segmenter();
+            sparse::choose_pixels(dir, &images, human, |step, image| {
+                sparse::mission_prediction(segmenter, &images, step, image)
+            })
+        }
+        UncertaintySource::Map => sparse::choose_pixels(dir, &images, human, |step, image| {
+            let footprint = camera.footprint(&log.steps[step].pose);
+            let (h, w) = (image.height() as usize, image.width() as usize);
+            let view = maps.terrain.render(&footprint, h, w)?;
+            Ok((view.probabilities, view.uncertainty))
+        }),
+    }
 }
 
 /// The real flight of the mission `spec` from its `flight/` folder, or, while there is
