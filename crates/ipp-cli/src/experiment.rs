@@ -8,7 +8,7 @@ use ipp_al_erfnet::prepare::{Prepared, prepare};
 use ipp_al_erfnet::{ErfnetLearner, ExperimentConfig};
 use ipp_core::Sensor;
 use ipp_sweep::backend::{InProcess, SweepBackend};
-use ipp_sweep::compare::CompareOptions;
+use ipp_sweep::compare::{CompareOptions, CostAxis};
 use ipp_sweep::{Job, JobStatus, RunJob, Sweep, SweepError, collect};
 use ipp_world::{OnlineVehicle, SimulatedCamera};
 use std::path::{Path, PathBuf};
@@ -50,15 +50,21 @@ pub struct RunArgs {
 /// How a comparison reads its runs (`ipp compare`, `ipp sweep collect`).
 #[derive(Debug, Default, clap::Args)]
 pub struct Readout {
+    /// What labels count: images, or pixels (fair under sparse labels, where a run labels
+    /// a few pixels per image); the AUCs, their ranges `--auc-labels` and `--auc-from`,
+    /// and labels to reach are read on it.
+    #[arg(long, default_value_t = CostAxis::Images, value_parser = parse_axis)]
+    axis: CostAxis,
     /// Target mIoU in percent for the "labels to reach" table [default: the lawnmower's final mIoU].
     #[arg(long)]
     target: Option<f64>,
-    /// The AUC's range in labelled images [default: the smallest final count of any
-    /// run]; runs that end before it get no AUC.
+    /// The AUC's range in labelled images (pixels with `--axis pixels`) [default: the
+    /// smallest final count of any run]; runs that end before it get no AUC.
     #[arg(long, value_parser = positive_f64)]
     auc_labels: Option<f64>,
-    /// Start of the second AUC's range, in labelled images [default: the largest
-    /// first-mission count of the compared runs, so every run has measured points there].
+    /// Start of the second AUC's range, in labelled images (pixels with `--axis pixels`)
+    /// [default: the largest first-mission count of the compared runs, so every run has
+    /// measured points there].
     #[arg(long, value_parser = positive_f64)]
     auc_from: Option<f64>,
 }
@@ -66,6 +72,7 @@ pub struct Readout {
 impl Readout {
     pub(crate) fn options(&self, classes: ipp_al::ClassLabels) -> CompareOptions {
         CompareOptions {
+            axis: self.axis,
             target: self.target.map(|t| t / 100.0),
             auc_labels: self.auc_labels,
             auc_from: self.auc_from,
@@ -77,9 +84,20 @@ impl Readout {
 fn positive_f64(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(_) => Err("must be a positive number of labelled images".into()),
+        Ok(_) => Err("must be a positive number of labelled images (or pixels)".into()),
         Err(e) => Err(e.to_string()),
     }
+}
+
+/// `clap` parser for `--axis`, with [`CostAxis::name`]'s names.
+fn parse_axis(text: &str) -> Result<CostAxis, String> {
+    CostAxis::ALL
+        .into_iter()
+        .find(|axis| axis.name() == text)
+        .ok_or_else(|| {
+            let names: Vec<&str> = CostAxis::ALL.iter().map(|a| a.name()).collect();
+            format!("expected {}", names.join(" or "))
+        })
 }
 
 /// The runs of a comparison or a sweep: every planner with every seed.

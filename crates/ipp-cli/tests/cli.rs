@@ -1507,6 +1507,22 @@ fn a_local_sweep_of_separate_jobs_equals_compare_and_collect_names_what_is_missi
         String::from_utf8_lossy(&auc.stderr)
     );
     assert!(read(&sweep.join("compare.md")).contains("L = 3 labelled images, as asked for"));
+    // On labelled pixels, which every run of this version records.
+    run_ok(&["sweep", "collect", s(&sweep), "--axis", "pixels"]);
+    let csv = read(&sweep.join("compare.csv"));
+    assert!(
+        csv.starts_with("planner,seed,final_labelled_pixels,final_miou,auc,auc_from,"),
+        "{csv}"
+    );
+    let md = read(&sweep.join("compare.md"));
+    assert!(
+        md.contains("| final labelled pixels |") && md.contains("| pixels to reach target |"),
+        "{md}"
+    );
+    fails_with(
+        &["sweep", "collect", s(&sweep), "--axis", "bytes"],
+        "expected images or pixels",
+    );
     fails_with(
         &["sweep", "collect", s(&sweep), "--auc-labels", "0"],
         "must be a positive number of labelled images",

@@ -1,6 +1,7 @@
 //! `ipp compare`: the same experiment for several planners and seeds, then one
 //! plot of mIoU and accuracy against labelled images (mean ± std over seeds, one
-//! line per planner), the labels each planner needs to reach a target mIoU (by
+//! line per planner; mIoU against labelled pixels too where every run records them),
+//! the labels each planner needs to reach a target mIoU (by
 //! default the coverage planner's final mIoU, as the paper reads its Fig. 6), the
 //! area under each learning curve, the final per-class IoU, and a paired
 //! comparison of every planner with the lawnmower over the same seeds.
@@ -26,6 +27,12 @@
 //! of each planner at equal label counts in that range (F, the middle, L). Claims
 //! about data efficiency rest on those two; the AUC from 0 adds how early the first
 //! retraining comes.
+//!
+//! **Cost axis.** "Labels" count labelled images by default. Under sparse labels a
+//! run labels a few pixels of each image, so runs are fairly compared by labelled
+//! pixels instead: with [`CostAxis::Pixels`] in [`CompareOptions::axis`] every
+//! quantity above (L, F, the AUCs, labels to reach, the equal label counts) is read
+//! against labelled pixels, and a run whose journal predates their record is an error.
 
 use crate::SweepError;
 use ipp_al::{ClassLabels, CurvePoint, optional_cell, write_class_csv};
@@ -33,8 +40,67 @@ use ipp_core::fsutil::write_atomic;
 use ipp_metrics::curves::{Panel, Series, mean_std, mean_std_columns, percent_pm, plot_curves};
 use ipp_plan::PlannerKind;
 use serde::Serialize;
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 use std::path::Path;
+
+/// The labelling cost a comparison reads its learning curves against.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum CostAxis {
+    /// Labelled images, as the paper counts labels.
+    #[default]
+    Images,
+    /// Labelled pixels: the fair cost under sparse labels, where a run labels only a few
+    /// pixels of each image.
+    Pixels,
+}
+
+impl CostAxis {
+    /// Every axis, in the order a command line lists them.
+    pub const ALL: [Self; 2] = [Self::Images, Self::Pixels];
+
+    /// Its name on a command line and in `compare.json`: `images` or `pixels`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Images => "images",
+            Self::Pixels => "pixels",
+        }
+    }
+
+    /// What it counts, in headings and plot axes: `labelled images` or `labelled pixels`.
+    #[must_use]
+    pub fn caption(self) -> &'static str {
+        match self {
+            Self::Images => "labelled images",
+            Self::Pixels => "labelled pixels",
+        }
+    }
+
+    /// The unit of the tables' headings: `labels` (images, as the paper's tables say) or
+    /// `pixels`.
+    fn unit(self) -> &'static str {
+        match self {
+            Self::Images => "labels",
+            Self::Pixels => "pixels",
+        }
+    }
+
+    /// The labelling cost behind `point` on this axis; `None` for pixels in a journal
+    /// written before they were recorded.
+    #[must_use]
+    pub fn cost(self, point: &CurvePoint) -> Option<f64> {
+        match self {
+            Self::Images => Some(point.labelled_images as f64),
+            Self::Pixels => point.labelled_pixels.map(|n| n as f64),
+        }
+    }
+}
+
+impl fmt::Display for CostAxis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// One seed's learning curve.
 #[derive(Debug, Clone)]
@@ -59,13 +125,15 @@ pub struct PlannerRuns {
 /// What the tables of [`write_comparison`] show besides the runs.
 #[derive(Debug, Clone, Default)]
 pub struct CompareOptions {
+    /// What "labels" count: L, F, the AUCs and "labels to reach" are on this axis.
+    pub axis: CostAxis,
     /// Target mIoU (fraction) for "labels to reach"; `None`: the lawnmower's final mIoU.
     pub target: Option<f64>,
-    /// The AUC's range L in labelled images; `None`: the smallest final count of any
-    /// run. Runs that end before L have no AUC (a planner that collects few images is
-    /// then left out of the AUC columns instead of shortening them for all).
+    /// The AUC's range L on the axis; `None`: the smallest final count of any run. Runs
+    /// that end before L have no AUC (a planner that collects few images is then left
+    /// out of the AUC columns instead of shortening them for all).
     pub auc_labels: Option<f64>,
-    /// Start F of the second AUC's range [F, L] in labelled images; `None`: the largest
+    /// Start F of the second AUC's range [F, L] on the axis; `None`: the largest
     /// first-mission count of any run.
     pub auc_from: Option<f64>,
     /// Columns of the per-class table.
@@ -80,6 +148,9 @@ pub struct AggregatePoint {
     pub evaluation: usize,
     /// Labelled images behind the evaluated network, (mean, std).
     pub labelled_images: (f64, f64),
+    /// Their labelled pixels, (mean, std); `None` unless every seed's evaluation records
+    /// them.
+    pub labelled_pixels: Option<(f64, f64)>,
     /// Test mIoU, a fraction, (mean, std).
     pub miou: (f64, f64),
     /// Test pixel accuracy, a fraction, (mean, std).
@@ -88,22 +159,53 @@ pub struct AggregatePoint {
     pub ece: (f64, f64),
 }
 
+impl AggregatePoint {
+    /// The labelling cost on `axis`, (mean, std); `None` for pixels unless every seed
+    /// records them.
+    #[must_use]
+    pub fn cost(&self, axis: CostAxis) -> Option<(f64, f64)> {
+        match axis {
+            CostAxis::Images => Some(self.labelled_images),
+            CostAxis::Pixels => self.labelled_pixels,
+        }
+    }
+}
+
+/// Every run of the comparison with its planner.
+fn each_run(planners: &[PlannerRuns]) -> impl Iterator<Item = (&PlannerRuns, &SeedCurve)> {
+    planners
+        .iter()
+        .flat_map(|p| p.runs.iter().map(move |r| (p, r)))
+}
+
 /// Every run of a comparison flies the same missions, so a curve shorter than the
 /// longest is an unfinished run: an error naming it rather than a mean silently cut
 /// to the shortest seed. A curve needs at least one evaluation.
 fn check_complete(planners: &[PlannerRuns]) -> Result<(), SweepError> {
-    let runs = || {
-        planners
-            .iter()
-            .flat_map(|p| p.runs.iter().map(move |r| (p, r)))
-    };
-    let expected = runs().map(|(_, r)| r.curve.len()).max().unwrap_or(0).max(1);
-    match runs().find(|(_, r)| r.curve.len() != expected) {
+    let expected = each_run(planners)
+        .map(|(_, r)| r.curve.len())
+        .max()
+        .unwrap_or(0)
+        .max(1);
+    match each_run(planners).find(|(_, r)| r.curve.len() != expected) {
         Some((p, r)) => Err(SweepError::IncompleteRun {
             planner: p.planner.clone(),
             seed: r.seed,
             evaluations: r.curve.len(),
             expected,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Every evaluation needs its cost on `axis`: a run journaled before pixel counts
+/// were recorded is an error naming it, not a curve that silently loses points.
+fn check_costs(planners: &[PlannerRuns], axis: CostAxis) -> Result<(), SweepError> {
+    let lacking = |r: &SeedCurve| r.curve.iter().any(|p| axis.cost(p).is_none());
+    match each_run(planners).find(|(_, r)| lacking(r)) {
+        Some((p, r)) => Err(SweepError::NoPixelCounts {
+            planner: p.planner.clone(),
+            seed: r.seed,
         }),
         None => Ok(()),
     }
@@ -119,9 +221,15 @@ pub fn aggregate(runs: &PlannerRuns) -> Result<Vec<AggregatePoint>, SweepError> 
             let stat = |f: fn(&CurvePoint) -> f64| {
                 mean_std(&runs.runs.iter().map(|r| f(&r.curve[i])).collect::<Vec<_>>())
             };
+            let pixels: Option<Vec<f64>> = runs
+                .runs
+                .iter()
+                .map(|r| CostAxis::Pixels.cost(&r.curve[i]))
+                .collect();
             AggregatePoint {
                 evaluation: i,
                 labelled_images: stat(|p| p.labelled_images as f64),
+                labelled_pixels: pixels.map(|p| mean_std(&p)),
                 miou: stat(|p| p.miou),
                 accuracy: stat(|p| p.accuracy),
                 ece: stat(|p| p.ece),
@@ -130,44 +238,55 @@ pub fn aggregate(runs: &PlannerRuns) -> Result<Vec<AggregatePoint>, SweepError> 
         .collect())
 }
 
-/// Labelled images at which the mean mIoU curve first reaches `target`
-/// (linear interpolation between evaluations); `None` if it never does.
+/// The cost on `axis` at which the mean mIoU curve first reaches `target` (linear
+/// interpolation between evaluations); `None` if it never does, or if the curve lacks
+/// the axis's costs.
 #[must_use]
-pub fn labels_to_reach(curve: &[AggregatePoint], target: f64) -> Option<f64> {
-    let first = curve.first()?;
-    if first.miou.0 >= target {
-        return Some(first.labelled_images.0);
+pub fn labels_to_reach(curve: &[AggregatePoint], axis: CostAxis, target: f64) -> Option<f64> {
+    let xy: Vec<(f64, f64)> = curve
+        .iter()
+        .map(|p| Some((p.cost(axis)?.0, p.miou.0)))
+        .collect::<Option<_>>()?;
+    let &(x_first, y_first) = xy.first()?;
+    if y_first >= target {
+        return Some(x_first);
     }
-    curve.windows(2).find_map(|w| {
-        let (a, b) = (&w[0], &w[1]);
-        (b.miou.0 >= target).then(|| {
-            let t = (target - a.miou.0) / (b.miou.0 - a.miou.0);
-            a.labelled_images.0 + t * (b.labelled_images.0 - a.labelled_images.0)
-        })
+    xy.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        (y1 >= target).then(|| x0 + (target - y0) / (y1 - y0) * (x1 - x0))
     })
 }
 
-/// Mean mIoU over the first `labels` labelled images: [`auc_between`] from 0 to
-/// `labels`. `None` unless the curve starts at 0 labels (the pretrained network),
-/// reaches `labels`, and `labels` is positive.
-#[must_use]
-pub fn auc(curve: &[CurvePoint], labels: f64) -> Option<f64> {
-    auc_between(curve, 0.0, labels)
+/// (cost on `axis`, mIoU) of each evaluation; `None` if one lacks its cost.
+fn polyline(curve: &[CurvePoint], axis: CostAxis) -> Option<Vec<(f64, f64)>> {
+    curve
+        .iter()
+        .map(|p| Some((axis.cost(p)?, p.miou)))
+        .collect()
 }
 
-/// Mean mIoU from `from` to `to` labelled images: the trapezoid-rule area under
-/// (labelled images, mIoU), the curve interpolated linearly at both ends, divided by
-/// `to - from`. `None` unless `from < to` and the curve's evaluations cover the range.
+/// Mean mIoU over the first `labels` of the cost on `axis`: [`auc_between`] from 0 to
+/// `labels`. `None` unless the curve starts at 0 (the pretrained network), reaches
+/// `labels`, and `labels` is positive.
 #[must_use]
-pub fn auc_between(curve: &[CurvePoint], from: f64, to: f64) -> Option<f64> {
-    let (first, last) = (curve.first()?, curve.last()?);
-    if from >= to || first.labelled_images as f64 > from || (last.labelled_images as f64) < to {
+pub fn auc(curve: &[CurvePoint], axis: CostAxis, labels: f64) -> Option<f64> {
+    auc_between(curve, axis, 0.0, labels)
+}
+
+/// Mean mIoU from `from` to `to` of the cost on `axis`: the trapezoid-rule area under
+/// (cost, mIoU), the curve interpolated linearly at both ends, divided by `to - from`.
+/// `None` unless `from < to` and the curve's evaluations, all with their cost, cover the
+/// range.
+#[must_use]
+pub fn auc_between(curve: &[CurvePoint], axis: CostAxis, from: f64, to: f64) -> Option<f64> {
+    let xy = polyline(curve, axis)?;
+    let (&(x_first, _), &(x_last, _)) = (xy.first()?, xy.last()?);
+    if from >= to || x_first > from || x_last < to {
         return None;
     }
     let mut area = 0.0;
-    for w in curve.windows(2) {
-        let (x0, y0) = (w[0].labelled_images as f64, w[0].miou);
-        let (x1, y1) = (w[1].labelled_images as f64, w[1].miou);
+    for w in xy.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
         let (a, b) = (x0.max(from), x1.min(to));
         if b <= a {
             continue;
@@ -179,22 +298,22 @@ pub fn auc_between(curve: &[CurvePoint], from: f64, to: f64) -> Option<f64> {
     Some(area / (to - from))
 }
 
-/// The curve's mIoU at `labels` labelled images, interpolated linearly between
-/// evaluations; `None` outside the evaluated range.
+/// The curve's mIoU at `labels` of the cost on `axis`, interpolated linearly between
+/// evaluations; `None` outside the evaluated range or if the curve lacks the costs.
 #[must_use]
-pub fn miou_at(curve: &[CurvePoint], labels: f64) -> Option<f64> {
-    let (first, last) = (curve.first()?, curve.last()?);
-    if labels < first.labelled_images as f64 || labels > last.labelled_images as f64 {
+pub fn miou_at(curve: &[CurvePoint], axis: CostAxis, labels: f64) -> Option<f64> {
+    let xy = polyline(curve, axis)?;
+    let (&(x_first, y_first), &(x_last, _)) = (xy.first()?, xy.last()?);
+    if labels < x_first || labels > x_last {
         return None;
     }
-    curve
-        .windows(2)
+    xy.windows(2)
         .find_map(|w| {
-            let (x0, x1) = (w[0].labelled_images as f64, w[1].labelled_images as f64);
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
             (labels >= x0 && labels <= x1 && x1 > x0)
-                .then(|| w[0].miou + (w[1].miou - w[0].miou) * (labels - x0) / (x1 - x0))
+                .then(|| y0 + (y1 - y0) * (labels - x0) / (x1 - x0))
         })
-        .or_else(|| (labels == first.labelled_images as f64).then_some(first.miou))
+        .or_else(|| (labels == x_first).then_some(y_first))
 }
 
 /// The end of one run, as a row of `compare.csv`.
@@ -204,6 +323,8 @@ pub struct RunSummary {
     pub seed: u64,
     /// Labelled images behind the run's last evaluation.
     pub final_labelled_images: usize,
+    /// Their labelled pixels; `None` in a journal written before they were recorded.
+    pub final_labelled_pixels: Option<u64>,
     /// Test mIoU (fraction) of the run's last evaluation.
     pub final_miou: f64,
     /// See [`auc`]; `None` where it is undefined.
@@ -212,6 +333,17 @@ pub struct RunSummary {
     pub auc_from: Option<f64>,
     /// Test IoU per class of the run's last evaluation, indexed by class.
     pub per_class_iou: Vec<f64>,
+}
+
+impl RunSummary {
+    /// The labelling cost behind the run's last evaluation on `axis`.
+    #[must_use]
+    pub fn final_cost(&self, axis: CostAxis) -> Option<f64> {
+        match axis {
+            CostAxis::Images => Some(self.final_labelled_images as f64),
+            CostAxis::Pixels => self.final_labelled_pixels.map(|n| n as f64),
+        }
+    }
 }
 
 /// Per seed AUC(planner) - AUC(baseline) over the seeds both have, with their mean,
@@ -348,7 +480,7 @@ impl RetrainingEnds {
     }
 }
 
-fn summarise(runs: &PlannerRuns, ranges: Ranges) -> Vec<RunSummary> {
+fn summarise(runs: &PlannerRuns, axis: CostAxis, ranges: Ranges) -> Vec<RunSummary> {
     runs.runs
         .iter()
         .filter_map(|r| {
@@ -356,12 +488,13 @@ fn summarise(runs: &PlannerRuns, ranges: Ranges) -> Vec<RunSummary> {
             Some(RunSummary {
                 seed: r.seed,
                 final_labelled_images: last.labelled_images,
+                final_labelled_pixels: last.labelled_pixels,
                 final_miou: last.miou,
-                auc: ranges.labels.and_then(|l| auc(&r.curve, l)),
+                auc: ranges.labels.and_then(|l| auc(&r.curve, axis, l)),
                 auc_from: ranges
                     .from
                     .zip(ranges.labels)
-                    .and_then(|(f, l)| auc_between(&r.curve, f, l)),
+                    .and_then(|(f, l)| auc_between(&r.curve, axis, f, l)),
                 per_class_iou: last.per_class_iou.clone(),
             })
         })
@@ -370,36 +503,35 @@ fn summarise(runs: &PlannerRuns, ranges: Ranges) -> Vec<RunSummary> {
 
 /// Writes `compare.png`, `compare.json`, `compare.csv` and `compare.md` into `dir`;
 /// returns the Markdown body. A run with fewer evaluations than the others is an
-/// [`SweepError::IncompleteRun`].
+/// [`SweepError::IncompleteRun`]; one without pixel counts, compared on
+/// [`CostAxis::Pixels`], a [`SweepError::NoPixelCounts`].
 pub fn write_comparison(
     dir: &Path,
     runs: &[PlannerRuns],
     options: &CompareOptions,
 ) -> Result<String, SweepError> {
     check_complete(runs)?;
+    let axis = options.axis;
+    check_costs(runs, axis)?;
     let baseline = PlannerKind::Lawnmower.name();
     let labels = options.auc_labels.or_else(|| {
         runs.iter()
             .flat_map(|p| &p.runs)
-            .filter_map(|r| r.curve.last())
-            .map(|p| p.labelled_images)
-            .min()
-            .map(|l| l as f64)
+            .filter_map(|r| axis.cost(r.curve.last()?))
+            .reduce(f64::min)
     });
     // The first mission's evaluation is each curve's second point.
     let from = options.auc_from.or_else(|| {
         runs.iter()
             .flat_map(|p| &p.runs)
-            .filter_map(|r| r.curve.get(1))
-            .map(|p| p.labelled_images)
-            .max()
-            .map(|l| l as f64)
+            .filter_map(|r| axis.cost(r.curve.get(1)?))
+            .reduce(f64::max)
     });
     let ranges = Ranges { labels, from };
     let equal_labels = ranges.equal_labels();
     let mut summaries = Vec::new();
     for r in runs {
-        let per_run = summarise(r, ranges);
+        let per_run = summarise(r, axis, ranges);
         let aucs: Vec<f64> = per_run.iter().filter_map(|s| s.auc).collect();
         let aucs_from: Vec<f64> = per_run.iter().filter_map(|s| s.auc_from).collect();
         let ious: Vec<&[f64]> = per_run.iter().map(|s| s.per_class_iou.as_slice()).collect();
@@ -409,7 +541,7 @@ pub fn write_comparison(
                 let at: Vec<f64> = r
                     .runs
                     .iter()
-                    .filter_map(|run| miou_at(&run.curve, n))
+                    .filter_map(|run| miou_at(&run.curve, axis, n))
                     .collect();
                 mean_std(&at)
             })
@@ -439,7 +571,7 @@ pub fn write_comparison(
         .find(|s| s.planner == baseline)
         .map(|s| s.runs.clone());
     for s in &mut summaries {
-        s.labels_to_reach_target = target.and_then(|t| labels_to_reach(&s.curve, t));
+        s.labels_to_reach_target = target.and_then(|t| labels_to_reach(&s.curve, axis, t));
         if let Some(base) = base_runs.as_ref().filter(|_| s.planner != baseline) {
             s.paired_vs_lawnmower = paired_auc(baseline, base, &s.runs, |r| r.auc);
             s.paired_vs_lawnmower_from = paired_auc(baseline, base, &s.runs, |r| r.auc_from);
@@ -450,14 +582,16 @@ pub fn write_comparison(
     let all_retrainings =
         RetrainingEnds::of(runs.iter().flat_map(|p| &p.runs).flat_map(|r| &r.curve));
     let md = markdown(&summaries, &all_retrainings, target, ranges, options);
+    let cost = axis.caption();
     let doc = serde_json::json!({
+        "axis": axis.name(),
         "target_miou": target,
         "auc_labels": labels,
         "auc_from": from,
         "equal_labels": equal_labels,
-        "auc_from_definition": "mean mIoU over [auc_from, auc_labels] labelled images (trapezoid rule, interpolated at both ends); auc_from = --auc-from, else the largest first-mission labelled-image count of all runs, so every run has measured points in the range",
+        "auc_from_definition": format!("mean mIoU over [auc_from, auc_labels] {cost} (trapezoid rule, interpolated at both ends); auc_from = --auc-from, else the largest first-mission count of {cost} of all runs, so every run has measured points in the range"),
         "retrainings": all_retrainings,
-        "auc_definition": "mean mIoU over the first auc_labels labelled images: trapezoid-rule area under (labelled images, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = --auc-labels, else the smallest final labelled-image count of all runs; a run that ends before auc_labels has no auc",
+        "auc_definition": format!("mean mIoU over the first auc_labels {cost}: trapezoid-rule area under ({cost}, mIoU) on [0, auc_labels], linearly interpolated at auc_labels, divided by auc_labels; auc_labels = --auc-labels, else the smallest final count of {cost} of all runs; a run that ends before auc_labels has no auc"),
         "planners": summaries,
     });
     let path = dir.join("compare.json");
@@ -472,7 +606,7 @@ pub fn write_comparison(
                 let fixed = vec![
                     s.planner.clone(),
                     r.seed.to_string(),
-                    r.final_labelled_images.to_string(),
+                    optional_cell(r.final_cost(axis)),
                     r.final_miou.to_string(),
                     optional_cell(r.auc),
                     optional_cell(r.auc_from),
@@ -486,7 +620,7 @@ pub fn write_comparison(
         &[
             "planner",
             "seed",
-            "final_labelled_images",
+            &format!("final_{}", cost.replace(' ', "_")),
             "final_miou",
             "auc",
             "auc_from",
@@ -499,36 +633,47 @@ pub fn write_comparison(
     Ok(md)
 }
 
+/// mIoU and accuracy against labelled images, and mIoU against labelled pixels beside
+/// them when every run records its pixels (whatever the comparison's axis: the plot
+/// shows both costs of the same runs).
 fn plot(dir: &Path, summaries: &[PlannerSummary], runs: &[PlannerRuns]) -> Result<(), SweepError> {
-    let series = |f: fn(&AggregatePoint) -> (f64, f64)| -> Vec<Series> {
-        summaries
+    type Metric = fn(&AggregatePoint) -> (f64, f64);
+    // `None` when some point lacks its cost on the axis.
+    let panel = |axis: CostAxis, y_label: &str, f: Metric| -> Option<Panel> {
+        let series = summaries
             .iter()
-            .map(|s| Series {
-                name: s.planner.clone(),
-                points: s
+            .map(|s| {
+                let points = s
                     .curve
                     .iter()
-                    .map(|p| (p.labelled_images.0, 100.0 * f(p).0, 100.0 * f(p).1))
-                    .collect(),
+                    .map(|p| Some((p.cost(axis)?.0, 100.0 * f(p).0, 100.0 * f(p).1)))
+                    .collect::<Option<_>>()?;
+                Some(Series {
+                    name: s.planner.clone(),
+                    points,
+                })
             })
-            .collect()
+            .collect::<Option<_>>()?;
+        Some(Panel {
+            x_label: axis.caption().into(),
+            y_label: y_label.into(),
+            series,
+        })
     };
+    let (miou, accuracy): (Metric, Metric) = (|p| p.miou, |p| p.accuracy);
+    let panels: Vec<Panel> = [
+        (CostAxis::Images, "mIoU [%]", miou),
+        (CostAxis::Pixels, "mIoU [%]", miou),
+        (CostAxis::Images, "accuracy [%]", accuracy),
+    ]
+    .into_iter()
+    .filter_map(|(axis, y_label, f)| panel(axis, y_label, f))
+    .collect();
     let seeds = runs.iter().map(|r| r.runs.len()).max().unwrap_or(0);
     Ok(plot_curves(
         &dir.join("compare.png"),
         &format!("planners, mean ± std over {seeds} seed(s)"),
-        &[
-            Panel {
-                x_label: "labelled images".into(),
-                y_label: "mIoU [%]".into(),
-                series: series(|p| p.miou),
-            },
-            Panel {
-                x_label: "labelled images".into(),
-                y_label: "accuracy [%]".into(),
-                series: series(|p| p.accuracy),
-            },
-        ],
+        &panels,
     )?)
 }
 
@@ -540,13 +685,14 @@ fn markdown(
     options: &CompareOptions,
 ) -> String {
     let labels = ranges.labels;
+    let (cost, unit) = (options.axis.caption(), options.axis.unit());
     let auc_header = labels.map_or("AUC [%]".into(), |l| {
-        format!("AUC, first {l:.0} labels [%]")
+        format!("AUC, first {l:.0} {unit} [%]")
     });
     let count = |n: Option<f64>| n.map_or("-".into(), |n| format!("{n:.0}"));
-    let from_header = format!("AUC, labels {}-{} [%]", count(ranges.from), count(labels));
+    let from_header = format!("AUC, {unit} {}-{} [%]", count(ranges.from), count(labels));
     let mut md = format!(
-        "| planner | seeds | final labelled images | final mIoU [%] | final accuracy [%] | {auc_header} | {from_header} | labels to reach target |\n|---|---|---|---|---|---|---|---|\n"
+        "| planner | seeds | final {cost} | final mIoU [%] | final accuracy [%] | {auc_header} | {from_header} | {unit} to reach target |\n|---|---|---|---|---|---|---|---|\n"
     );
     for s in summaries {
         let last = s.curve.last();
@@ -555,10 +701,8 @@ fn markdown(
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             s.planner,
             s.runs.len(),
-            last.map_or("-".into(), |p| format!(
-                "{:.0} ± {:.0}",
-                p.labelled_images.0, p.labelled_images.1
-            )),
+            last.and_then(|p| p.cost(options.axis))
+                .map_or("-".into(), |(mean, std)| format!("{mean:.0} ± {std:.0}")),
             last.map_or("-".into(), |p| percent_pm(p.miou)),
             last.map_or("-".into(), |p| percent_pm(p.accuracy)),
             percent_pm(s.auc),
@@ -572,30 +716,30 @@ fn markdown(
     }
     let _ = writeln!(
         md,
-        "\nAUC: mean mIoU over the first L = {} labelled images, {}: the trapezoid-rule area \
-         under (labelled images, mIoU) on [0, L], the curve interpolated linearly at L, divided \
+        "\nAUC: mean mIoU over the first L = {} {cost}, {}: the trapezoid-rule area \
+         under ({cost}, mIoU) on [0, L], the curve interpolated linearly at L, divided \
          by L. ± is the population standard deviation over seeds; every run's numbers are in \
          [compare.csv](compare.csv).",
         labels.map_or("-".into(), |l| format!("{l:.0}")),
         if options.auc_labels.is_some() {
-            "as asked for (`--auc-labels`); runs that end before L have none"
+            "as asked for (`--auc-labels`); runs that end before L have none".into()
         } else {
-            "L being the smallest final labelled-image count of all runs"
+            format!("L being the smallest final count of {cost} of all runs")
         }
     );
     let _ = writeln!(
         md,
         "\nThe AUC from 0 also rewards retraining sooner: a planner whose first mission \
          collects many images has no point before them, and its curve there is a straight \
-         line up from the pretrained score. The AUC over labels F-L, F = {} ({}), compares \
+         line up from the pretrained score. The AUC over {unit} F-L, F = {} ({}), compares \
          only where every run has measured points; so does the mIoU at equal label counts \
          below. Claims about which planner learns more from the same number of labels rest \
          on these two.",
         count(ranges.from),
         if options.auc_from.is_some() {
-            "as asked for, `--auc-from`"
+            "as asked for, `--auc-from`".into()
         } else {
-            "the largest first-mission labelled-image count of all runs"
+            format!("the largest first-mission count of {cost} of all runs")
         }
     );
     let equal_labels = ranges.equal_labels();
@@ -605,7 +749,7 @@ fn markdown(
             "\n## mIoU at equal label counts [%]\n\n| planner |{}\n|---|{}",
             equal_labels
                 .iter()
-                .map(|n| format!(" {n:.0} labels |"))
+                .map(|n| format!(" {n:.0} {unit} |"))
                 .collect::<String>(),
             "---|".repeat(equal_labels.len())
         );
@@ -630,7 +774,7 @@ fn markdown(
     } else {
         let _ = writeln!(
             md,
-            "| planner | seeds | AUC - {baseline} AUC [points] | wins | AUC over labels {}-{} - {baseline}'s [points] | wins |\n|---|---|---|---|---|---|",
+            "| planner | seeds | AUC - {baseline} AUC [points] | wins | AUC over {unit} {}-{} - {baseline}'s [points] | wins |\n|---|---|---|---|---|---|",
             count(ranges.from),
             count(labels)
         );
@@ -660,7 +804,7 @@ fn markdown(
     }
     let _ = writeln!(
         md,
-        "\nPer seed, the planner's AUC minus the {baseline}'s (from 0, and over labels F-L); \
+        "\nPer seed, the planner's AUC minus the {baseline}'s (from 0, and over {unit} F-L); \
          mean ± std of these differences and the seeds where the planner's is higher. Read every difference against the \
          retraining noise floor: `ipp experiment retrain-noise` retrains one fixed labelled set \
          with different seeds, and a difference within its mIoU spread is not a planner effect."
@@ -794,9 +938,9 @@ mod tests {
         assert!((a[1].labelled_images.0 - 20.0).abs() < 1e-12);
         assert!((a[1].miou.0 - 0.5).abs() < 1e-12 && (a[1].miou.1 - 0.1).abs() < 1e-12);
         // Between (20, 0.5) and (30, 0.7): 0.6 is reached at 25 images.
-        assert!((labels_to_reach(&a, 0.6).unwrap() - 25.0).abs() < 1e-9);
-        assert_eq!(labels_to_reach(&a, 0.9), None);
-        assert_eq!(labels_to_reach(&a, 0.1), Some(0.0));
+        assert!((labels_to_reach(&a, CostAxis::Images, 0.6).unwrap() - 25.0).abs() < 1e-9);
+        assert_eq!(labels_to_reach(&a, CostAxis::Images, 0.9), None);
+        assert_eq!(labels_to_reach(&a, CostAxis::Images, 0.1), Some(0.0));
     }
 
     #[test]
@@ -833,11 +977,11 @@ mod tests {
         // (0, .2) -> (10, .4) -> (30, .8): on [0, 30] the area is
         // 10 * .3 + 20 * .6 = 15, so the mean mIoU is 15 / 30 = .5.
         let curve = [point(0, 0.2), point(10, 0.4), point(30, 0.8)];
-        assert!((auc(&curve, 30.0).unwrap() - 0.5).abs() < 1e-12);
+        assert!((auc(&curve, CostAxis::Images, 30.0).unwrap() - 0.5).abs() < 1e-12);
         // L = 20 cuts the second segment: mIoU(20) = .6, area 3 + 10 * .5 = 8, / 20 = .4.
-        assert!((auc(&curve, 20.0).unwrap() - 0.4).abs() < 1e-12);
+        assert!((auc(&curve, CostAxis::Images, 20.0).unwrap() - 0.4).abs() < 1e-12);
         // L on the first segment: mIoU(5) = .3, area 5 * .25 = 1.25, / 5 = .25.
-        assert!((auc(&curve, 5.0).unwrap() - 0.25).abs() < 1e-12);
+        assert!((auc(&curve, CostAxis::Images, 5.0).unwrap() - 0.25).abs() < 1e-12);
         // A mission with no new image (zero-width segment) adds nothing.
         let flat = [
             point(0, 0.2),
@@ -845,10 +989,20 @@ mod tests {
             point(10, 0.5),
             point(30, 0.9),
         ];
-        assert!((auc(&flat, 30.0).unwrap() - (3.0 + 20.0 * 0.7) / 30.0).abs() < 1e-12);
-        assert_eq!(auc(&curve, 31.0), None, "beyond the curve");
-        assert_eq!(auc(&curve, 0.0), None);
-        assert_eq!(auc(&curve[1..], 20.0), None, "must start at 0 labels");
+        assert!(
+            (auc(&flat, CostAxis::Images, 30.0).unwrap() - (3.0 + 20.0 * 0.7) / 30.0).abs() < 1e-12
+        );
+        assert_eq!(
+            auc(&curve, CostAxis::Images, 31.0),
+            None,
+            "beyond the curve"
+        );
+        assert_eq!(auc(&curve, CostAxis::Images, 0.0), None);
+        assert_eq!(
+            auc(&curve[1..], CostAxis::Images, 20.0),
+            None,
+            "must start at 0 labels"
+        );
     }
 
     #[test]
@@ -856,6 +1010,7 @@ mod tests {
         let run = |seed, auc| RunSummary {
             seed,
             final_labelled_images: 10,
+            final_labelled_pixels: None,
             final_miou: 0.0,
             auc: Some(auc),
             auc_from: None,
@@ -888,14 +1043,22 @@ mod tests {
     fn the_second_auc_starts_where_every_run_has_points() {
         let lawnmower = vec![point(0, 0.1), point(4, 0.3), point(8, 0.5)];
         let fixed_horizon = vec![point(0, 0.1), point(6, 0.5), point(12, 0.6)];
-        assert!((auc_between(&lawnmower, 6.0, 8.0).unwrap() - 0.45).abs() < 1e-12);
+        assert!(
+            (auc_between(&lawnmower, CostAxis::Images, 6.0, 8.0).unwrap() - 0.45).abs() < 1e-12
+        );
         let fh = (0.5 + 0.5 + 0.1 * 2.0 / 6.0) / 2.0;
-        assert!((auc_between(&fixed_horizon, 6.0, 8.0).unwrap() - fh).abs() < 1e-12);
-        assert_eq!(auc_between(&lawnmower, 6.0, 9.0), None, "beyond the curve");
-        assert_eq!(auc_between(&lawnmower, 8.0, 6.0), None);
-        assert_eq!(miou_at(&lawnmower, 6.0), Some(0.4));
-        assert_eq!(miou_at(&lawnmower, 0.0), Some(0.1));
-        assert_eq!(miou_at(&lawnmower, 9.0), None);
+        assert!(
+            (auc_between(&fixed_horizon, CostAxis::Images, 6.0, 8.0).unwrap() - fh).abs() < 1e-12
+        );
+        assert_eq!(
+            auc_between(&lawnmower, CostAxis::Images, 6.0, 9.0),
+            None,
+            "beyond the curve"
+        );
+        assert_eq!(auc_between(&lawnmower, CostAxis::Images, 8.0, 6.0), None);
+        assert_eq!(miou_at(&lawnmower, CostAxis::Images, 6.0), Some(0.4));
+        assert_eq!(miou_at(&lawnmower, CostAxis::Images, 0.0), Some(0.1));
+        assert_eq!(miou_at(&lawnmower, CostAxis::Images, 9.0), None);
 
         let tmp = tempfile::tempdir().unwrap();
         let runs = [
@@ -932,6 +1095,220 @@ mod tests {
         assert!(md.contains("F = 7 (as asked for, `--auc-from`)"), "{md}");
     }
 
+    /// A point that also records its labelled pixels.
+    fn pixelled(labelled: usize, pixels: u64, miou: f64) -> CurvePoint {
+        CurvePoint {
+            labelled_pixels: Some(pixels),
+            ..point(labelled, miou)
+        }
+    }
+
+    /// The width of a PNG (its IHDR's first field): `plot_curves` draws 560 px per panel.
+    fn png_width(path: &Path) -> u32 {
+        let bytes = std::fs::read(path).unwrap();
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap())
+    }
+
+    #[test]
+    fn auc_labels_to_reach_and_the_aggregate_on_the_pixel_axis() {
+        // Images (0, 10, 30) but pixels (0, 1000, 1500): on [0, 1500] pixels the area is
+        // 1000 * .3 + 500 * .6 = 600, the mean mIoU 600 / 1500 = .4 (.5 over images).
+        let curve = [
+            pixelled(0, 0, 0.2),
+            pixelled(10, 1000, 0.4),
+            pixelled(30, 1500, 0.8),
+        ];
+        assert!((auc(&curve, CostAxis::Pixels, 1500.0).unwrap() - 0.4).abs() < 1e-12);
+        assert!((auc(&curve, CostAxis::Images, 30.0).unwrap() - 0.5).abs() < 1e-12);
+        // L = 500 cuts the first segment: mIoU(500) = .3, area 500 * .25, / 500 = .25.
+        assert!((auc(&curve, CostAxis::Pixels, 500.0).unwrap() - 0.25).abs() < 1e-12);
+        let between = auc_between(&curve, CostAxis::Pixels, 1000.0, 1500.0).unwrap();
+        assert!((between - 0.6).abs() < 1e-12);
+        assert!((miou_at(&curve, CostAxis::Pixels, 1250.0).unwrap() - 0.6).abs() < 1e-12);
+        assert_eq!(
+            auc(&curve, CostAxis::Pixels, 1501.0),
+            None,
+            "beyond the curve"
+        );
+        // A curve journaled before pixel counts has none on that axis.
+        let unrecorded = [point(0, 0.2), point(10, 0.4)];
+        assert_eq!(auc(&unrecorded, CostAxis::Pixels, 5.0), None);
+        assert_eq!(miou_at(&unrecorded, CostAxis::Pixels, 0.0), None);
+
+        let runs = planner(
+            "x",
+            vec![
+                vec![
+                    pixelled(0, 0, 0.2),
+                    pixelled(10, 1000, 0.4),
+                    pixelled(20, 1500, 0.6),
+                ],
+                vec![
+                    pixelled(0, 0, 0.2),
+                    pixelled(30, 3000, 0.6),
+                    pixelled(40, 4500, 0.8),
+                ],
+            ],
+        );
+        let a = aggregate(&runs).unwrap();
+        assert_eq!(a[1].labelled_pixels, Some((2000.0, 1000.0)));
+        assert_eq!(a[2].cost(CostAxis::Pixels), Some((3000.0, 1500.0)));
+        assert_eq!(a[2].cost(CostAxis::Images), Some((30.0, 10.0)));
+        // Between (2000, .5) and (3000, .7): .6 is reached at 2500 pixels (25 images).
+        let reach = labels_to_reach(&a, CostAxis::Pixels, 0.6).unwrap();
+        assert!((reach - 2500.0).abs() < 1e-9);
+        let reach = labels_to_reach(&a, CostAxis::Images, 0.6).unwrap();
+        assert!((reach - 25.0).abs() < 1e-9);
+        assert_eq!(labels_to_reach(&a, CostAxis::Pixels, 0.1), Some(0.0));
+        // One seed without pixel counts: the mean has none.
+        let mut mixed = runs.clone();
+        mixed.runs[1].curve[2].labelled_pixels = None;
+        let a = aggregate(&mixed).unwrap();
+        assert_eq!(a[2].labelled_pixels, None);
+        assert_eq!(a[1].labelled_pixels, Some((2000.0, 1000.0)));
+        assert_eq!(labels_to_reach(&a, CostAxis::Pixels, 0.6), None);
+    }
+
+    #[test]
+    fn a_run_without_pixel_counts_is_an_error_on_the_pixel_axis() {
+        let tmp = tempfile::tempdir().unwrap();
+        let runs = [
+            planner(
+                "lawnmower",
+                vec![vec![pixelled(0, 0, 0.2), pixelled(10, 900, 0.3)]],
+            ),
+            planner(
+                "random",
+                vec![
+                    vec![pixelled(0, 0, 0.2), pixelled(10, 800, 0.4)],
+                    vec![pixelled(0, 0, 0.2), point(10, 0.4)],
+                ],
+            ),
+        ];
+        let pixels = CompareOptions {
+            axis: CostAxis::Pixels,
+            ..CompareOptions::default()
+        };
+        let err = write_comparison(tmp.path(), &runs, &pixels).unwrap_err();
+        assert!(
+            matches!(&err, SweepError::NoPixelCounts { planner, seed: 1 } if planner == "random"),
+            "{err}"
+        );
+        let text = err.to_string();
+        assert!(
+            text.contains("planner random, seed 1")
+                && text.contains("written before pixel counts were recorded"),
+            "{text}"
+        );
+        assert!(!tmp.path().join("compare.md").exists(), "nothing written");
+        // On images the same runs compare, plotted without the pixel panel.
+        write_comparison(tmp.path(), &runs, &CompareOptions::default()).unwrap();
+        assert_eq!(png_width(&tmp.path().join("compare.png")), 2 * 560);
+    }
+
+    /// The lawnmower labels (0, 400, 1200) pixels, fixed-horizon (0, 600, 1000): on the
+    /// pixel axis L = 1000, F = 600 and every table reads pixels.
+    #[test]
+    fn writes_the_outputs_on_the_pixel_axis() {
+        let tmp = tempfile::tempdir().unwrap();
+        let runs = [
+            planner(
+                "lawnmower",
+                vec![vec![
+                    pixelled(0, 0, 0.2),
+                    pixelled(4, 400, 0.4),
+                    pixelled(8, 1200, 0.6),
+                ]],
+            ),
+            planner(
+                "fixed-horizon",
+                vec![vec![
+                    pixelled(0, 0, 0.2),
+                    pixelled(6, 600, 0.5),
+                    pixelled(12, 1000, 0.7),
+                ]],
+            ),
+        ];
+        let options = CompareOptions {
+            axis: CostAxis::Pixels,
+            ..CompareOptions::default()
+        };
+        let md = write_comparison(tmp.path(), &runs, &options).unwrap();
+        for heading in [
+            "| planner | seeds | final labelled pixels | final mIoU [%] |",
+            "| AUC, first 1000 pixels [%] | AUC, pixels 600-1000 [%] | pixels to reach target |",
+            "| planner | 600 pixels | 800 pixels | 1000 pixels |",
+            "AUC over pixels 600-1000 - lawnmower's [points]",
+            "L = 1000 labelled pixels, L being the smallest final count of labelled pixels",
+            "F = 600 (the largest first-mission count of labelled pixels",
+        ] {
+            assert!(md.contains(heading), "{heading}: {md}");
+        }
+        // The target is the lawnmower's final .6: fixed-horizon reaches it between
+        // (600, .5) and (1000, .7), at 800 pixels.
+        assert!(md.contains("| lawnmower | 1 | 1200 ± 0 |"), "{md}");
+        let fh_row = md.lines().find(|l| l.starts_with("| fixed-horizon | 1 |"));
+        assert!(fh_row.unwrap().ends_with("| 800 |"), "{md}");
+
+        let csv = std::fs::read_to_string(tmp.path().join("compare.csv")).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "planner,seed,final_labelled_pixels,final_miou,auc,auc_from,iou_0,iou_1,iou_2"
+        );
+        let cells: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!(cells[..4], ["fixed-horizon", "0", "1000", "0.7"]);
+        // Fixed-horizon over [0, 1000]: (600 * .35 + 400 * .6) / 1000 = .45; over [600, 1000]: .6.
+        assert!((cells[4].parse::<f64>().unwrap() - 0.45).abs() < 1e-12);
+        assert!((cells[5].parse::<f64>().unwrap() - 0.6).abs() < 1e-12);
+
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("compare.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["axis"], "pixels");
+        assert_eq!(json["auc_labels"], 1000.0);
+        assert_eq!(json["auc_from"], 600.0);
+        assert_eq!(
+            json["equal_labels"],
+            serde_json::json!([600.0, 800.0, 1000.0])
+        );
+        let (lm, fh) = (&json["planners"][0], &json["planners"][1]);
+        assert_eq!(
+            lm["curve"][2]["labelled_pixels"],
+            serde_json::json!([1200.0, 0.0])
+        );
+        assert_eq!(lm["runs"][0]["final_labelled_pixels"], 1200);
+        // Lawnmower over [0, 1000]: mIoU(1000) = .55, (400 * .3 + 600 * .475) / 1000 = .405;
+        // at 800 pixels .5, fixed-horizon's .6.
+        let lm_auc = lm["runs"][0]["auc"].as_f64().unwrap();
+        assert!((lm_auc - 0.405).abs() < 1e-12);
+        let diff = fh["paired_vs_lawnmower"]["differences"][0]
+            .as_f64()
+            .unwrap();
+        assert!((diff - (0.45 - 0.405)).abs() < 1e-12);
+        let at = |s: &serde_json::Value| s["miou_at_equal_labels"][1][0].as_f64().unwrap();
+        assert!((at(lm) - 0.5).abs() < 1e-12 && (at(fh) - 0.6).abs() < 1e-12);
+        assert!((fh["labels_to_reach_target"].as_f64().unwrap() - 800.0).abs() < 1e-9);
+        // Every run records its pixels: mIoU against them is a third panel.
+        assert_eq!(png_width(&tmp.path().join("compare.png")), 3 * 560);
+
+        // `--auc-labels` counts pixels too: lawnmower over [0, 500], mIoU(500) = .425,
+        // (400 * .3 + 100 * .4125) / 500 = .3225.
+        let asked = CompareOptions {
+            auc_labels: Some(500.0),
+            ..options
+        };
+        let md = write_comparison(tmp.path(), &runs, &asked).unwrap();
+        assert!(md.contains("L = 500 labelled pixels, as asked for"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("compare.json")).unwrap(),
+        )
+        .unwrap();
+        let lm_auc = json["planners"][0]["runs"][0]["auc"].as_f64().unwrap();
+        assert!((lm_auc - 0.3225).abs() < 1e-12);
+    }
+
     #[test]
     fn writes_all_outputs() {
         let tmp = tempfile::tempdir().unwrap();
@@ -952,6 +1329,7 @@ mod tests {
             ),
         ];
         let options = CompareOptions {
+            axis: CostAxis::Images,
             target: None,
             auc_labels: None,
             auc_from: None,

@@ -39,6 +39,17 @@ pub enum SweepError {
         /// Evaluations of the longest run of the comparison.
         expected: usize,
     },
+    /// A run compared on labelled pixels whose curve lacks them: its journal predates
+    /// their record, so only its labelled images can be compared.
+    #[error(
+        "planner {planner}, seed {seed}: the run has no labelled-pixel counts: it was written before pixel counts were recorded (compare it on labelled images, or run it again)"
+    )]
+    NoPixelCounts {
+        /// The run's planner.
+        planner: String,
+        /// The run's seed.
+        seed: u64,
+    },
     /// A run's journal that cannot be read, or a study cell's rows that cannot be
     /// checked.
     #[error(transparent)]
