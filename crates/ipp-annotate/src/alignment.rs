@@ -163,14 +163,8 @@ fn checked_frequencies(
 mod tests {
     use super::*;
     use crate::impurity::tests::one_hot;
-    use ndarray::{Array3, array};
-
-    /// Owned arrays of one test image.
-    struct Image {
-        probs: Array3<f32>,
-        uncertainty: Array2<f32>,
-        mask: Array2<bool>,
-    }
+    use crate::input::tests::Image;
+    use ndarray::array;
 
     impl Image {
         fn new(labels: Array2<usize>, uncertainty: Array2<f32>) -> Self {
@@ -180,10 +174,6 @@ mod tests {
                 uncertainty,
                 mask,
             }
-        }
-
-        fn scores(&self) -> ImageScores<'_> {
-            ImageScores::new(self.probs.view(), self.uncertainty.view(), self.mask.view()).unwrap()
         }
     }
 

@@ -122,9 +122,22 @@ fn check_finite<D: Dimension>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use ndarray::{Array2, Array3};
+
+    /// Owned arrays of one test image; each test module adds its own constructors.
+    pub(crate) struct Image {
+        pub(crate) probs: Array3<f32>,
+        pub(crate) uncertainty: Array2<f32>,
+        pub(crate) mask: Array2<bool>,
+    }
+
+    impl Image {
+        pub(crate) fn scores(&self) -> ImageScores<'_> {
+            ImageScores::new(self.probs.view(), self.uncertainty.view(), self.mask.view()).unwrap()
+        }
+    }
 
     #[test]
     fn bad_shapes_and_values_are_errors() {

@@ -213,6 +213,7 @@ fn selection(
 mod tests {
     use super::*;
     use crate::impurity::tests::one_hot;
+    use crate::input::tests::Image;
     use crate::{box_sum, region_impurity as impurity_map};
     use ndarray::{Array3, array};
     use proptest::prelude::*;
@@ -220,18 +221,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
     use std::collections::BTreeSet;
 
-    /// Owned arrays of one test image.
-    struct Image {
-        probs: Array3<f32>,
-        uncertainty: Array2<f32>,
-        mask: Array2<bool>,
-    }
-
     impl Image {
-        fn scores(&self) -> ImageScores<'_> {
-            ImageScores::new(self.probs.view(), self.uncertainty.view(), self.mask.view()).unwrap()
-        }
-
         /// A `height x width` image of `classes` random labels, uncertainties on a
         /// grid of 4 values (so ties occur) and a mask of density about `density`.
         fn random(height: usize, width: usize, classes: usize, density: f64, seed: u64) -> Self {
