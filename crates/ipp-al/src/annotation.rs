@@ -177,7 +177,12 @@ pub fn hand_over(
         std::fs::copy(&from, &to).map_err(|e| AlError::io(&from, e))?;
         if cfg.human.sparse_annotations {
             // White where a label is wanted: the only pixels training will read.
-            let mask = crate::sparse::read_mask(dir, pair)?;
+            let (width, height) =
+                image::image_dimensions(&from).map_err(|cause| AlError::Image {
+                    path: from.clone(),
+                    cause,
+                })?;
+            let mask = crate::sparse::read_mask(dir, pair, height, width)?;
             let (h, w) = mask.dim();
             let png = GrayImage::from_fn(w as u32, h as u32, |x, y| {
                 image::Luma([if mask[[y as usize, x as usize]] {

@@ -264,7 +264,8 @@ fn load_pairs(
                 .to_luma8();
             let label = match sparse {
                 Some(ignore) => {
-                    sparse::keep_labelled(label, &sparse::read_mask(dir, i)?, ignore, i)?
+                    let mask = sparse::read_mask(dir, i, label.height(), label.width())?;
+                    sparse::keep_labelled(label, &mask, ignore)
                 }
                 None => label,
             };

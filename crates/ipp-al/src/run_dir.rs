@@ -129,9 +129,7 @@ impl RunDir {
     /// label that were labelled (a boolean `H x W` array), under sparse labels.
     #[must_use]
     pub fn label_mask(&self, index: usize) -> PathBuf {
-        self.training_set()
-            .join("anno_mask")
-            .join(format!("gt_mask_{index:05}.npy"))
+        ipp_world::label_mask_path(&self.training_set(), &format!("{index:05}"))
     }
 
     /// `missions/mission_NN/`: the maps, path and poses of mission `mission`.

@@ -16,7 +16,7 @@ use ipp_annotate::{ImageScores, Preference, sample};
 use ipp_core::Segmenter;
 use ipp_core::fsutil::write_atomic;
 use ndarray::{Array2, Array3};
-use ndarray_npy::{ReadNpyExt, WriteNpyExt};
+use ndarray_npy::WriteNpyExt;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use std::path::PathBuf;
@@ -110,35 +110,28 @@ pub fn mission_prediction(
     Ok((prediction.probabilities, prediction.uncertainty))
 }
 
-/// The labelled-pixel mask of pair `pair`, as [`choose_pixels`] stored it.
-pub fn read_mask(dir: &RunDir, pair: usize) -> Result<Array2<bool>, AlError> {
-    let path = dir.label_mask(pair);
-    let file = std::fs::File::open(&path).map_err(|e| AlError::io(&path, e))?;
-    Array2::<bool>::read_npy(file).map_err(|e| AlError::io(&path, std::io::Error::other(e)))
+/// The labelled-pixel mask of pair `pair`, as [`choose_pixels`] stored it, checked to be
+/// `height x width`.
+pub fn read_mask(
+    dir: &RunDir,
+    pair: usize,
+    height: u32,
+    width: u32,
+) -> Result<Array2<bool>, AlError> {
+    ipp_world::read_label_mask(&dir.label_mask(pair), height as usize, width as usize)
+        .map_err(|e| AlError::World(Box::new(e)))
 }
 
-/// `label` with every pixel outside `mask` set to `ignore`, the class training skips; a
-/// mask of another size than the label is an error naming the pair.
-pub fn keep_labelled(
-    mut label: GrayImage,
-    mask: &Array2<bool>,
-    ignore: u8,
-    pair: usize,
-) -> Result<GrayImage, AlError> {
-    let (w, h) = label.dimensions();
-    if mask.dim() != (h as usize, w as usize) {
-        return Err(AlError::ResumeMismatch(format!(
-            "pair {pair}: its labelled-pixel mask is {} x {} px, its label {w} x {h} px",
-            mask.ncols(),
-            mask.nrows()
-        )));
-    }
+/// `label` with every pixel outside `mask` (of the label's size, [`read_mask`]) set to
+/// `ignore`, the class training skips.
+#[must_use]
+pub fn keep_labelled(mut label: GrayImage, mask: &Array2<bool>, ignore: u8) -> GrayImage {
     for (x, y, pixel) in label.enumerate_pixels_mut() {
         if !mask[[y as usize, x as usize]] {
             pixel.0[0] = ignore;
         }
     }
-    Ok(label)
+    label
 }
 
 /// Labelled pixels of `label`: those not of the ignore class.
@@ -156,12 +149,9 @@ mod tests {
     fn only_the_masked_pixels_keep_their_label() {
         let label = GrayImage::from_fn(3, 2, |x, _| Luma([x as u8 + 1]));
         let mask = ndarray::arr2(&[[true, false, false], [false, false, true]]);
-        let kept = keep_labelled(label, &mask, 0, 4).unwrap();
+        let kept = keep_labelled(label, &mask, 0);
         assert_eq!(kept.as_raw(), &[1, 0, 0, 0, 0, 3]);
         assert_eq!(labelled_pixels(&kept, Some(0)), 2);
         assert_eq!(labelled_pixels(&kept, None), 6);
-        let wrong = ndarray::Array2::from_elem((3, 2), true);
-        let err = keep_labelled(kept, &wrong, 0, 4).unwrap_err().to_string();
-        assert!(err.contains("pair 4") && err.contains("2 x 3 px"), "{err}");
     }
 }

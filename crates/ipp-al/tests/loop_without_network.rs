@@ -539,7 +539,7 @@ fn sparse_labels_from(source: &str) {
     let last = learner.retrainings.last().unwrap();
     assert_eq!(last.len(), collected);
     for (pair, (_, trained)) in last.iter().enumerate() {
-        let mask = ipp_al::sparse::read_mask(&dir, pair).unwrap();
+        let mask = ipp_al::sparse::read_mask(&dir, pair, 32, 32).unwrap();
         assert_eq!(mask.iter().filter(|&&m| m).count(), 20, "pair {pair}");
         let (_, label_path) = dir.pair(pair);
         let whole = image::open(&label_path).unwrap().to_luma8();

@@ -15,6 +15,8 @@ use ipp_core::fsutil::{
 };
 use ipp_core::memory::check_fits_in_memory;
 use ipp_core::{ConfigError, Palette, Pose, Rect, WithinSection};
+use ndarray::Array2;
+use ndarray_npy::ReadNpyExt;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -268,10 +270,39 @@ pub struct LabelledSplit {
     pub off_palette_pixels: u64,
 }
 
+/// The mask of labelled pixels of the sparse label `anno/gt_<stem>.png` of a split: a
+/// boolean `H x W` array in `anno_mask/gt_mask_<stem>.npy` (ipp-ssl's layout).
+#[must_use]
+pub fn label_mask_path(split: &Path, stem: &str) -> PathBuf {
+    split.join("anno_mask").join(format!("gt_mask_{stem}.npy"))
+}
+
+/// Reads a labelled-pixel mask ([`label_mask_path`]) and checks it is `height x width`.
+pub fn read_label_mask(path: &Path, height: usize, width: usize) -> Result<Array2<bool>> {
+    let bad = |reason: String| WorldError::LabelMask {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(WorldError::io(path))?;
+    let mask = Array2::<bool>::read_npy(file)
+        .map_err(|e| bad(format!("not a boolean 2-D .npy array ({e})")))?;
+    if mask.dim() != (height, width) {
+        return Err(bad(format!(
+            "{} x {} px, but its label is {width} x {height} px",
+            mask.ncols(),
+            mask.nrows()
+        )));
+    }
+    Ok(mask)
+}
+
 /// Loads one split folder (e.g. `dataset/training_set`); labels are colour PNGs
 /// decoded with `palette` (each may have up to `max_off_palette_fraction` pixels of
 /// other colours, which become class 0), or single-channel PNGs of class indices
-/// (what a run's `training_set/` holds). An unreadable folder entry is an error.
+/// (what a run's `training_set/` holds). Where the split has `anno_mask/` (sparse
+/// labels), each label keeps only the pixels its mask marks; the others become class 0
+/// (ignore), and a label without its mask is an error. An unreadable folder entry is
+/// an error.
 pub fn load_split(
     dir: &Path,
     palette: &Palette,
@@ -296,13 +327,14 @@ pub fn load_split(
         }
     }
     names.sort();
+    let sparse = dir.join("anno_mask").is_dir();
     let table = palette.colour_table();
     let loaded: Vec<((RgbImage, GrayImage), u64)> = names
         .par_iter()
         .map(|name| {
             let image = read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let (label, off) = read_label_image(&gt, &table, max_off_palette_fraction)?;
+            let (mut label, off) = read_label_image(&gt, &table, max_off_palette_fraction)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,
@@ -310,6 +342,23 @@ pub fn load_split(
                     expected: image.dimensions().into(),
                     expected_from: name.clone(),
                 });
+            }
+            if sparse {
+                let stem = name.trim_start_matches("rgb_").trim_end_matches(".png");
+                let path = label_mask_path(dir, stem);
+                if !path.is_file() {
+                    return Err(WorldError::MissingFile {
+                        what: "labelled-pixel mask of a sparse label",
+                        path,
+                    });
+                }
+                let (w, h) = label.dimensions();
+                let mask = read_label_mask(&path, h as usize, w as usize)?;
+                for (x, y, pixel) in label.enumerate_pixels_mut() {
+                    if !mask[[y as usize, x as usize]] {
+                        pixel.0[0] = 0;
+                    }
+                }
             }
             Ok(((image, label), off))
         })
@@ -385,6 +434,62 @@ mod tests {
             assert_eq!(image::open(&path).unwrap().color(), image::ColorType::L8);
         }
         assert_eq!(load_split(&split, palette, 0.0).unwrap(), colour);
+    }
+
+    #[test]
+    fn sparse_labels_keep_only_their_masked_pixels() {
+        let cam = camera();
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("ds");
+        generate_dataset(&cam, &cfg(), &out, false).unwrap();
+        let split = out.join("test_set");
+        let palette = cam.world().palette();
+        let dense = load_split(&split, palette, 0.0).unwrap();
+        let (w, h) = dense.pairs[0].1.dimensions();
+        let mut names: Vec<String> = std::fs::read_dir(split.join("anno"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        std::fs::create_dir_all(split.join("anno_mask")).unwrap();
+        // Each mask marks the first row's first `i + 1` pixels.
+        let stem = |name: &str| {
+            name.trim_start_matches("gt_")
+                .trim_end_matches(".png")
+                .to_owned()
+        };
+        for (i, name) in names.iter().enumerate() {
+            let mask = Array2::from_shape_fn((h as usize, w as usize), |(r, c)| r == 0 && c <= i);
+            ndarray_npy::write_npy(label_mask_path(&split, &stem(name)), &mask).unwrap();
+        }
+        let sparse = load_split(&split, palette, 0.0).unwrap();
+        for (i, ((_, whole), (_, kept))) in dense.pairs.iter().zip(&sparse.pairs).enumerate() {
+            for (x, y, p) in kept.enumerate_pixels() {
+                let marked = y == 0 && x as usize <= i;
+                assert_eq!(
+                    p.0[0],
+                    if marked {
+                        whole.get_pixel(x, y).0[0]
+                    } else {
+                        0
+                    }
+                );
+            }
+        }
+        // A mask of another size, and a label without a mask, are errors naming the file.
+        let last = label_mask_path(&split, &stem(names.last().unwrap()));
+        ndarray_npy::write_npy(&last, &Array2::from_elem((2, 3), true)).unwrap();
+        let err = load_split(&split, palette, 0.0).unwrap_err().to_string();
+        assert!(
+            err.contains("gt_mask_") && err.contains("3 x 2 px"),
+            "{err}"
+        );
+        std::fs::remove_file(&last).unwrap();
+        let err = load_split(&split, palette, 0.0).unwrap_err().to_string();
+        assert!(
+            err.contains("labelled-pixel mask of a sparse label not found"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -18,6 +18,15 @@ pub enum WorldError {
         /// The path looked for (for a Potsdam tile, its public-release name).
         path: PathBuf,
     },
+    /// A sparse label's mask of labelled pixels that cannot be read or does not fit
+    /// its label.
+    #[error("labelled-pixel mask {}: {reason}", path.display())]
+    LabelMask {
+        /// The mask (`anno_mask/gt_mask_NNNNN.npy`).
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// An image refused before decoding: a side over
     /// [`MAX_IMAGE_SIDE`](crate::config::MAX_IMAGE_SIDE) px, or more bytes than the
     /// memory available now holds.
