@@ -185,11 +185,7 @@ pub fn hand_over(
             let mask = crate::sparse::read_mask(dir, pair, height, width)?;
             let (h, w) = mask.dim();
             let png = GrayImage::from_fn(w as u32, h as u32, |x, y| {
-                image::Luma([if mask[[y as usize, x as usize]] {
-                    255
-                } else {
-                    0
-                }])
+                image::Luma([255 * u8::from(mask[[y as usize, x as usize]])])
             });
             let path = pixels.join(image_name(pair));
             write_png(&path, &png).map_err(|e| AlError::io(&path, e))?;

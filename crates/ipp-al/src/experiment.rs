@@ -265,7 +265,7 @@ fn load_pairs(
             let label = match sparse {
                 Some(ignore) => {
                     let mask = sparse::read_mask(dir, i, label.height(), label.width())?;
-                    sparse::keep_labelled(label, &mask, ignore)
+                    ipp_world::keep_labelled(label, &mask, ignore)
                 }
                 None => label,
             };
@@ -601,13 +601,14 @@ fn choose_labelled_pixels(
     match human.uncertainty_source {
         UncertaintySource::Prediction => {
             let segmenter = learner.segmenter();
-            sparse::choose_pixels(dir, &images, human, |step, image| {
-                sparse::mission_prediction(segmenter, &images, step, image)
+            sparse::choose_pixels(dir, &images, human, |step| {
+                let image = load_rgb(dir.pair(first_pair + step).0)?;
+                sparse::mission_prediction(segmenter, &images, step, &image)
             })
         }
-        UncertaintySource::Map => sparse::choose_pixels(dir, &images, human, |step, image| {
+        UncertaintySource::Map => sparse::choose_pixels(dir, &images, human, |step| {
             let footprint = camera.footprint(&log.steps[step].pose);
-            let (h, w) = (image.height() as usize, image.width() as usize);
+            let [w, h] = camera.resolution();
             let view = maps.terrain.render(&footprint, h, w)?;
             Ok((view.probabilities, view.uncertainty))
         }),

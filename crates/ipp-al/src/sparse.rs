@@ -36,14 +36,13 @@ pub struct MissionImages {
 
 /// Chooses and stores the labelled pixels of every image of `images` under `cfg`, each
 /// ranked by the class probabilities (`K x H x W`) and uncertainty (`H x W`) that
-/// `scores` gives for a step and its image; returns the mask files written, for the
-/// journal. Deterministic for deterministic scores: a resume that redoes it writes the
-/// same files.
+/// `scores` gives for a step; returns the mask files written, for the journal.
+/// Deterministic for deterministic scores: a resume that redoes it writes the same files.
 pub fn choose_pixels(
     dir: &RunDir,
     images: &MissionImages,
     cfg: &HumanLabels,
-    mut scores: impl FnMut(usize, &RgbImage) -> Result<(Array3<f32>, Array2<f32>), AlError>,
+    mut scores: impl FnMut(usize) -> Result<(Array3<f32>, Array2<f32>), AlError>,
 ) -> Result<Vec<PathBuf>, AlError> {
     let mission = images.mission;
     let fail = |pair: usize, reason: String| AlError::Mission {
@@ -53,14 +52,7 @@ pub fn choose_pixels(
     (0..images.count)
         .map(|step| {
             let pair = images.first_pair + step;
-            let (image_path, _) = dir.pair(pair);
-            let image = image::open(&image_path)
-                .map_err(|cause| AlError::Image {
-                    path: image_path.clone(),
-                    cause,
-                })?
-                .to_rgb8();
-            let (probabilities, uncertainty) = scores(step, &image)?;
+            let (probabilities, uncertainty) = scores(step)?;
             let everywhere = Array2::from_elem(uncertainty.dim(), true);
             let ranked =
                 ImageScores::new(probabilities.view(), uncertainty.view(), everywhere.view())
@@ -122,18 +114,6 @@ pub fn read_mask(
         .map_err(|e| AlError::World(Box::new(e)))
 }
 
-/// `label` with every pixel outside `mask` (of the label's size, [`read_mask`]) set to
-/// `ignore`, the class training skips.
-#[must_use]
-pub fn keep_labelled(mut label: GrayImage, mask: &Array2<bool>, ignore: u8) -> GrayImage {
-    for (x, y, pixel) in label.enumerate_pixels_mut() {
-        if !mask[[y as usize, x as usize]] {
-            pixel.0[0] = ignore;
-        }
-    }
-    label
-}
-
 /// Labelled pixels of `label`: those not of the ignore class.
 #[must_use]
 pub fn labelled_pixels(label: &GrayImage, ignore: Option<u8>) -> usize {
@@ -144,6 +124,7 @@ pub fn labelled_pixels(label: &GrayImage, ignore: Option<u8>) -> usize {
 mod tests {
     use super::*;
     use image::Luma;
+    use ipp_world::keep_labelled;
 
     #[test]
     fn only_the_masked_pixels_keep_their_label() {

@@ -296,6 +296,18 @@ pub fn read_label_mask(path: &Path, height: usize, width: usize) -> Result<Array
     Ok(mask)
 }
 
+/// `label` with every pixel outside `mask` (of the label's size, [`read_label_mask`])
+/// set to `ignore`, the class training skips: a sparse label as training reads it.
+#[must_use]
+pub fn keep_labelled(mut label: GrayImage, mask: &Array2<bool>, ignore: u8) -> GrayImage {
+    for (x, y, pixel) in label.enumerate_pixels_mut() {
+        if !mask[[y as usize, x as usize]] {
+            pixel.0[0] = ignore;
+        }
+    }
+    label
+}
+
 /// Loads one split folder (e.g. `dataset/training_set`); labels are colour PNGs
 /// decoded with `palette` (each may have up to `max_off_palette_fraction` pixels of
 /// other colours, which become class 0), or single-channel PNGs of class indices
@@ -334,7 +346,7 @@ pub fn load_split(
         .map(|name| {
             let image = read_rgb(&image_dir.join(name), "dataset image")?;
             let gt = dir.join("anno").join(name.replacen("rgb_", "gt_", 1));
-            let (mut label, off) = read_label_image(&gt, &table, max_off_palette_fraction)?;
+            let (label, off) = read_label_image(&gt, &table, max_off_palette_fraction)?;
             if label.dimensions() != image.dimensions() {
                 return Err(WorldError::SizeMismatch {
                     path: gt,
@@ -354,11 +366,7 @@ pub fn load_split(
                 }
                 let (w, h) = label.dimensions();
                 let mask = read_label_mask(&path, h as usize, w as usize)?;
-                for (x, y, pixel) in label.enumerate_pixels_mut() {
-                    if !mask[[y as usize, x as usize]] {
-                        pixel.0[0] = 0;
-                    }
-                }
+                return Ok(((image, keep_labelled(label, &mask, 0)), off));
             }
             Ok(((image, label), off))
         })
@@ -416,13 +424,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn index_labels_load_like_colour_labels() {
+    /// The camera of [`world`], and the `test_set` split of a dataset of [`cfg`] in a
+    /// temporary folder (kept while the returned guard lives).
+    fn generated_test_split() -> (SimulatedCamera, tempfile::TempDir, PathBuf) {
         let cam = camera();
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("ds");
         generate_dataset(&cam, &cfg(), &out, false).unwrap();
         let split = out.join("test_set");
+        (cam, tmp, split)
+    }
+
+    #[test]
+    fn index_labels_load_like_colour_labels() {
+        let (cam, _tmp, split) = generated_test_split();
         let palette = cam.world().palette();
         let colour = load_split(&split, palette, 0.0).unwrap();
         assert_eq!(colour.off_palette_pixels, 0);
@@ -438,11 +453,7 @@ mod tests {
 
     #[test]
     fn sparse_labels_keep_only_their_masked_pixels() {
-        let cam = camera();
-        let tmp = tempfile::tempdir().unwrap();
-        let out = tmp.path().join("ds");
-        generate_dataset(&cam, &cfg(), &out, false).unwrap();
-        let split = out.join("test_set");
+        let (cam, _tmp, split) = generated_test_split();
         let palette = cam.world().palette();
         let dense = load_split(&split, palette, 0.0).unwrap();
         let (w, h) = dense.pairs[0].1.dimensions();

@@ -163,8 +163,8 @@ pub use config::{
     SimulatorConfig, SplitAxis, SplitCounts, SplitFractions, Style, SyntheticConfig, WorldKind,
 };
 pub use dataset::{
-    LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, label_mask_path, load_split,
-    read_label_mask, split_areas,
+    LabelledSplit, SPLITS, SplitArea, SplitSummary, generate_dataset, keep_labelled,
+    label_mask_path, load_split, read_label_mask, split_areas,
 };
 pub use error::{Result, WorldError};
 pub use generic::load_generic;
