@@ -12,7 +12,7 @@
 
 use ipp_al::{
     ActiveLearningConfig, AlError, AnnotationConfig, Annotator, ClassLabels, FlightSource,
-    FlightsConfig, LoopConfig,
+    FlightsConfig, LoopConfig, PseudoImageSource,
 };
 use ipp_core::config_error::{at_least, ensure};
 use ipp_core::{ConfigError, GeoReference, Palette, WithinSection};
@@ -604,7 +604,11 @@ impl ExperimentConfig {
         self.active_learning.validate().within("active_learning")?;
         self.annotations.validate().within("annotations")?;
         self.network.validate().within("network")?;
-        self.training.validate().within("training")?;
+        if self.annotations.pseudo.use_pseudo_labels {
+            self.training.validate_mixed().within("training")?;
+        } else {
+            self.training.validate().within("training")?;
+        }
         self.evaluation.validate().within("evaluation")?;
         self.pretraining.validate().within("pretraining")?;
         if let Some(geo) = &self.geo {
@@ -615,6 +619,17 @@ impl ExperimentConfig {
                 "annotations.annotator",
                 "oracle",
                 "a real flight has no oracle: set `annotations.annotator: person`",
+            ));
+        }
+        let pseudo = &self.annotations.pseudo;
+        if pseudo.use_pseudo_labels
+            && pseudo.image_source == PseudoImageSource::InBetween
+            && !self.mapper.map_continuous_sensor_stream
+        {
+            return Err(ConfigError::new(
+                "annotations.pseudo.image_source",
+                "in_between",
+                "pseudo-labels the sensor stream's images, which only `mapper.map_continuous_sensor_stream: true` takes (or set `image_source: waypoint`)",
             ));
         }
         if self.flights.source == FlightSource::Replay && self.geo.is_none() {
@@ -1134,6 +1149,30 @@ mod tests {
             (
                 "annotations: {human: {sparse_annotations: true, sampling_method: {kernel_size: 4}}}",
                 "annotations.human.sampling_method.kernel_size = 4: must be odd",
+            ),
+            (
+                "annotations: {human: {use_human_labels: false}}",
+                "annotations.human.use_human_labels = false: training on pseudo labels alone is not supported: every retraining trains on the annotator's labels, with or without pseudo labels",
+            ),
+            (
+                "annotations: {pseudo: {use_pseudo_labels: true}}",
+                "annotations.pseudo.image_source = \"in_between\": pseudo-labels the sensor stream's images, which only `mapper.map_continuous_sensor_stream: true` takes (or set `image_source: waypoint`)",
+            ),
+            (
+                "annotations: {pseudo: {use_pseudo_labels: true, map_replay: true}}",
+                "annotations.pseudo.map_replay = true: is not supported: pseudo labels are rendered from the mission's own map and trained on together with the human labels in one retraining",
+            ),
+            (
+                "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint, min_pixels_per_image: 9, max_pixels_per_image: 8}}",
+                "annotations.pseudo.min_pixels_per_image = 9: must be at most max_pixels_per_image (8)",
+            ),
+            (
+                "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint}}\ntraining: {pseudo_batch_size: 16}",
+                "training.pseudo_batch_size = 16: must be below batch_size 16 with pseudo labels: every batch keeps a human-labelled image",
+            ),
+            (
+                "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint, uncertainty_threshold: 0}}",
+                "annotations.pseudo.uncertainty_threshold = 0.0: must be positive and finite",
             ),
         ] {
             let text = format!("extends: demo\n{yaml}\n");

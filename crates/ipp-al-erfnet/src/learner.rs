@@ -2,7 +2,7 @@
 //! reference's active-learning weight decay, test-set evaluation with MC dropout or the
 //! ensemble, safetensors checkpoints (an ensemble's members beside each other).
 
-use ipp_al::{AlError, Learner, Pair, Retrained, StartWeights};
+use ipp_al::{AlError, Learner, Pair, Retrained, StartWeights, TrainingSet};
 use ipp_core::{Segmenter, TrainingEnd};
 use ipp_metrics::SegmentationReport;
 use ipp_seg::{
@@ -74,20 +74,32 @@ impl Learner for ErfnetLearner {
 
     fn retrain(
         &mut self,
-        pairs: &[Pair],
+        data: TrainingSet<'_>,
         seed: u64,
         start: StartWeights<'_>,
     ) -> Result<Retrained, AlError> {
-        let mut cfg = self
-            .training
-            .for_active_learning(self.network.dropout_prob, pairs.len());
+        // The weight decay's N counts every image trained on, pseudo-labelled ones too
+        // (as ipp-ssl's).
+        let mut cfg = self.training.for_active_learning(
+            self.network.dropout_prob,
+            data.labelled.len() + data.pseudo.len(),
+        );
         cfg.seed = seed;
         let from = match start {
             StartWeights::Pretrained => FinetuneFrom::Checkpoint(&self.pretrained),
             StartWeights::Saved(path) => FinetuneFrom::Saved(path),
         };
-        let (segmenter, reports) =
-            finetune_network(&self.network, from, pairs, &self.validation, &cfg).map_err(boxed)?;
+        let (segmenter, reports) = finetune_network(
+            &self.network,
+            from,
+            &ipp_seg::TrainingSet {
+                human: data.labelled,
+                pseudo: data.pseudo,
+            },
+            &self.validation,
+            &cfg,
+        )
+        .map_err(boxed)?;
         self.segmenter = segmenter;
         Ok(how_training_ended(&reports))
     }

@@ -19,8 +19,8 @@ use crate::prepare::{digest, load, obtain_dataset, short_hex};
 use ipp_al::experiment::retraining_seeds;
 use ipp_al::seeds::{Stream, derive};
 use ipp_al::{
-    AlError, ClassLabels, Learner, Pair, Progress, Retrained, StartWeights, optional_cell,
-    write_class_csv,
+    AlError, ClassLabels, Learner, Pair, Progress, Retrained, StartWeights, TrainingSet,
+    optional_cell, write_class_csv,
 };
 use ipp_core::TrainingEnd;
 use ipp_core::fsutil::write_atomic;
@@ -666,7 +666,8 @@ pub fn retrain_noise(
                     pairs.len()
                 ));
                 let (train_seed, eval_seed) = retraining_seeds(seed, 0);
-                let retrained = learner.retrain(pairs, train_seed, StartWeights::Pretrained)?;
+                let retrained =
+                    learner.retrain(TrainingSet::labelled(pairs), train_seed, StartWeights::Pretrained)?;
                 let r = learner.evaluate(eval_seed)?.ok_or_else(|| {
                     AlError::Learner(
                         "the retraining-noise study scores every retraining: it needs a test set (evaluation.enabled: true)".into(),
@@ -851,7 +852,7 @@ mod tests {
 
         fn retrain(
             &mut self,
-            _: &[Pair],
+            _: TrainingSet<'_>,
             seed: u64,
             _: StartWeights<'_>,
         ) -> Result<Retrained, AlError> {

@@ -64,13 +64,17 @@ pub struct AnnotationConfig {
     /// Which pixels of each image the annotator labels: all of them (the paper), or a
     /// few chosen ones (the semi-supervised successor, see [`crate::sparse`]).
     pub human: HumanLabels,
+    /// Labels the network gives itself from the map after each mission (the
+    /// semi-supervised successor, see [`crate::pseudo`]); off by default.
+    pub pseudo: PseudoLabels,
 }
 
 impl AnnotationConfig {
-    /// Checks the human labels' sampler; keys are relative to the section.
+    /// Checks the human and pseudo labels' settings; keys are relative to the section.
     pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
         use ipp_core::config_error::WithinSection as _;
-        self.human.validate().within("human")
+        self.human.validate().within("human")?;
+        self.pseudo.validate().within("pseudo")
     }
 }
 
@@ -79,6 +83,11 @@ impl AnnotationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HumanLabels {
+    /// Train on the annotator's labels (always: the reference's `false`, training on
+    /// pseudo labels alone, is refused). Written only when set, so configurations that
+    /// predate the key read and resume as they were.
+    #[serde(skip_serializing_if = "is_true")]
+    pub use_human_labels: bool,
     /// Label only `pixels_per_image` chosen pixels of each image. Off by default (every
     /// pixel, the paper's loop); ipp-ssl's default is on.
     pub sparse_annotations: bool,
@@ -94,6 +103,7 @@ pub struct HumanLabels {
 impl Default for HumanLabels {
     fn default() -> Self {
         Self {
+            use_human_labels: true,
             sparse_annotations: false,
             pixels_per_image: 1000,
             uncertainty_source: UncertaintySource::Prediction,
@@ -106,6 +116,13 @@ impl HumanLabels {
     /// Checks the pixel count and the sampler (when sparse).
     pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
         use ipp_core::config_error::WithinSection as _;
+        if !self.use_human_labels {
+            return Err(ipp_core::ConfigError::new(
+                "use_human_labels",
+                false,
+                "training on pseudo labels alone is not supported: every retraining trains on the annotator's labels, with or without pseudo labels",
+            ));
+        }
         if !self.sparse_annotations {
             return Ok(());
         }
@@ -133,6 +150,131 @@ pub enum UncertaintySource {
     /// The mission's map over the image's footprint once the mission is flown (its
     /// fused probabilities and running-mean uncertainty, [`ipp_map::TerrainMap::render`]).
     Map,
+}
+
+/// `annotations.pseudo` (the reference ipp-ssl's keys): after each mission, labels
+/// rendered from its map (or the network's prediction) for images nobody labelled, at
+/// the pixels the map is most certain of, rebuilt for every retraining and trained in
+/// mixed batches with the human labels ([`crate::pseudo`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PseudoLabels {
+    /// Render and train on pseudo labels. Off by default (the paper has none); ipp-ssl's
+    /// default is on.
+    pub use_pseudo_labels: bool,
+    /// The reference's first training on human labels only, meant to start the combined
+    /// one (its checkpoint is never loaded there); only `false` is accepted.
+    pub fine_tuning: bool,
+    /// The reference's re-inference of every image into the map before pseudo
+    /// labelling (needs `fine_tuning`); only `false` is accepted.
+    pub map_replay: bool,
+    /// Pixels whose uncertainty is at least this get no pseudo label. The reference's
+    /// 10.0 exceeds the BALD maximum `ln K` (1.95 for 7 classes), so it filters nothing.
+    pub uncertainty_threshold: f64,
+    /// Where the class probabilities and uncertainty come from: the map after the
+    /// mission (default) or a fresh prediction of the network that flew it.
+    pub uncertainty_source: UncertaintySource,
+    /// Which images get pseudo labels: every mission's stream images (default) or
+    /// every mission's labelled waypoint images.
+    pub image_source: PseudoImageSource,
+    /// Label only a few chosen pixels per image (default); `false` labels every pixel
+    /// that passes the threshold.
+    pub sparse_annotations: bool,
+    /// Pixels per image after the first mission; mission `m` of `M` labels
+    /// `floor(min + (max - min) m / (M - 1))`, the reference's `linspace` schedule.
+    pub min_pixels_per_image: usize,
+    /// Pixels per image after the last mission.
+    pub max_pixels_per_image: usize,
+    /// The pixel sampler: a per-image one, ranked from the least uncertain end, or
+    /// `distribution_alignment` over all of a retraining's pseudo-labelled images.
+    pub sampling_method: ipp_annotate::SamplingMethodConfig,
+}
+
+impl Default for PseudoLabels {
+    /// The reference's section with `use_pseudo_labels` off.
+    fn default() -> Self {
+        Self {
+            use_pseudo_labels: false,
+            fine_tuning: false,
+            map_replay: false,
+            uncertainty_threshold: 10.0,
+            uncertainty_source: UncertaintySource::Map,
+            image_source: PseudoImageSource::InBetween,
+            sparse_annotations: true,
+            min_pixels_per_image: 1000,
+            max_pixels_per_image: 1000,
+            sampling_method: ipp_annotate::SamplingMethodConfig::pseudo_labels(),
+        }
+    }
+}
+
+impl PseudoLabels {
+    /// Checks every value (when pseudo labels are on); keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ipp_core::ConfigError> {
+        use ipp_core::ConfigError;
+        use ipp_core::config_error::WithinSection as _;
+        if !self.use_pseudo_labels {
+            return Ok(());
+        }
+        for (key, on) in [
+            ("fine_tuning", self.fine_tuning),
+            ("map_replay", self.map_replay),
+        ] {
+            if on {
+                return Err(ConfigError::new(
+                    key,
+                    true,
+                    "is not supported: pseudo labels are rendered from the mission's own map and trained on together with the human labels in one retraining",
+                ));
+            }
+        }
+        ipp_core::config_error::positive("uncertainty_threshold", self.uncertainty_threshold)?;
+        if self.sparse_annotations {
+            ipp_core::config_error::at_least("max_pixels_per_image", self.max_pixels_per_image, 1)?;
+            if self.min_pixels_per_image > self.max_pixels_per_image {
+                return Err(ConfigError::new(
+                    "min_pixels_per_image",
+                    self.min_pixels_per_image,
+                    format!(
+                        "must be at most max_pixels_per_image ({})",
+                        self.max_pixels_per_image
+                    ),
+                ));
+            }
+            self.sampling_method.validate().within("sampling_method")?;
+        }
+        Ok(())
+    }
+
+    /// Pixels per pseudo-labelled image after mission `mission` of `missions`: the
+    /// reference's `int(linspace(min, max, missions)[mission])`.
+    #[must_use]
+    pub fn pixels_after(&self, mission: usize, missions: usize) -> usize {
+        let (min, max) = (self.min_pixels_per_image, self.max_pixels_per_image);
+        if missions < 2 {
+            return min;
+        }
+        let t = mission.min(missions - 1) as f64 / (missions - 1) as f64;
+        (min as f64 + (max as f64 - min as f64) * t).floor() as usize
+    }
+}
+
+/// Which images get pseudo labels (`annotations.pseudo.image_source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PseudoImageSource {
+    /// The continuous sensor stream's images of every mission so far, taken in between
+    /// the waypoints (needs `mapper.map_continuous_sensor_stream`).
+    #[default]
+    InBetween,
+    /// The labelled waypoint images of every mission so far, which then train with both
+    /// their human and their pseudo labels.
+    Waypoint,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+const fn is_true(value: &bool) -> bool {
+    *value
 }
 
 /// Where a mission's images wait for labels.

@@ -10,11 +10,12 @@ use crate::flight_plan::write_flight_plans;
 use crate::flights::{self, FlightSource, FlightsConfig};
 use crate::mission::{
     Crew, MissionMaps, MissionSpec, MissionStore, Route, fly, plan_open_loop, replay_prior,
-    write_poses,
+    stored_images, write_poses,
 };
 use crate::novelty::{NoveltyMap, feature_bank};
 use crate::outputs::{write_path_png, write_run_outputs};
 use crate::progress::Progress;
+use crate::pseudo::{self, PseudoContext, PseudoRecord};
 use crate::seeds::{Stream, derive};
 use crate::sparse;
 use crate::timings::Timings;
@@ -412,6 +413,7 @@ pub fn run(
             flown: false,
             awaiting_labels: false,
             unlabelled: Vec::new(),
+            pseudo_labels: Vec::new(),
             result: None,
         });
         if !log.flown {
@@ -504,6 +506,20 @@ pub fn run(
                     store.record(&path)?;
                 }
             }
+            if cfg.annotations.pseudo.use_pseudo_labels {
+                let mut logs = earlier.clone();
+                logs.push(log.clone());
+                log.pseudo_labels =
+                    pseudo_label(cfg, dir, learner, &maps, &spec, &logs, sparse_ignore)?;
+                for record in &log.pseudo_labels {
+                    store.record(&dir.root().join(&record.label))?;
+                }
+                progress.message(&format!(
+                    "mission {mission}: pseudo labels for {} images ({} pixels)",
+                    log.pseudo_labels.len(),
+                    log.pseudo_labels.iter().map(|r| r.pixels).sum::<u64>()
+                ));
+            }
             timings.flight(mission, first_pair + log.steps.len(), started)?;
             let files = export_maps(&maps, &out, cfg.palette, "")?;
             write_poses(&out, &log)?;
@@ -547,7 +563,12 @@ pub fn run(
         // checked.
         let previous = mission.checked_sub(1).map(|m| dir.model(m));
         let start = cfg.active_learning.retrain_from.start(previous.as_deref());
-        let retrained = learner.retrain(&pairs, train_seed, start)?;
+        let pseudo = load_pseudo_pairs(dir, &log)?;
+        let data = crate::TrainingSet {
+            labelled: &pairs,
+            pseudo: &pseudo,
+        };
+        let retrained = learner.retrain(data, train_seed, start)?;
         timings.retraining(mission, labelled, &retrained)?;
         learner.save(&dir.model(mission))?;
         record_models(&mut state, dir, mission)?;
@@ -565,6 +586,8 @@ pub fn run(
         log.result = Some(EvalRecord {
             labelled_images: labelled,
             labelled_pixels: Some(pixels),
+            pseudo_images: pseudo.len(),
+            pseudo_pixels: log.pseudo_labels.iter().map(|r| r.pixels).sum(),
             training: retrained.end,
             report,
         });
@@ -613,6 +636,120 @@ fn choose_labelled_pixels(
             Ok((view.probabilities, view.uncertainty))
         }),
     }
+}
+
+/// Renders the pseudo labels of the images `annotations.pseudo` names among the flown
+/// missions `logs` (the last one just flown under `spec`) from its map `maps`, or from
+/// the prediction of the network that flew it; returns them for the journal.
+fn pseudo_label(
+    cfg: &LoopConfig<'_>,
+    dir: &RunDir,
+    learner: &mut dyn Learner,
+    maps: &MissionMaps,
+    spec: &MissionSpec<'_>,
+    logs: &[MissionLog],
+    sparse_ignore: Option<u8>,
+) -> Result<Vec<PseudoRecord>, AlError> {
+    let pseudo_cfg = &cfg.annotations.pseudo;
+    let ignore = learner.ignore_class().ok_or_else(|| {
+        AlError::Learner(
+            "annotations.pseudo needs a learner with an ignore class for the pixels without a pseudo label"
+                .into(),
+        )
+    })?;
+    let aligned = pseudo_cfg.sparse_annotations
+        && pseudo_cfg.sampling_method.name == ipp_annotate::SamplingMethod::DistributionAlignment;
+    let class_frequencies = if aligned {
+        human_class_frequencies(dir, logs, sparse_ignore, cfg.palette.len(), spec.mission)?
+    } else {
+        Vec::new()
+    };
+    let ctx = PseudoContext {
+        run_seed: cfg.seed,
+        mission: spec.mission,
+        missions: cfg.active_learning.num_missions,
+        ignore,
+        class_frequencies,
+    };
+    let images = pseudo::pseudo_images(pseudo_cfg, stored_images(spec, logs)?);
+    let camera = spec.camera;
+    let [width, height] = camera.resolution();
+    match pseudo_cfg.uncertainty_source {
+        UncertaintySource::Map => {
+            pseudo::render_pseudo_labels(dir, pseudo_cfg, &ctx, &images, |_, image| {
+                let view = maps
+                    .terrain
+                    .render(&camera.footprint(&image.pose()), height, width)?;
+                Ok((view.probabilities, view.uncertainty, view.known))
+            })
+        }
+        UncertaintySource::Prediction => {
+            let segmenter = learner.segmenter();
+            pseudo::render_pseudo_labels(dir, pseudo_cfg, &ctx, &images, |i, image| {
+                let rgb = load_rgb(pseudo::image_path(dir, image))?;
+                segmenter.reseed(derive(cfg.seed, Stream::PseudoInference, spec.mission, i));
+                let prediction = segmenter.segment(&rgb)?;
+                let everywhere = ndarray::Array2::from_elem(prediction.uncertainty.dim(), true);
+                Ok((prediction.probabilities, prediction.uncertainty, everywhere))
+            })
+        }
+    }
+}
+
+/// Class frequencies of the human labels stored for the missions `logs` (their labelled
+/// pixels only, under sparse labels): the prior a distribution alignment of pseudo
+/// labels follows. An error while no label is stored (a person labels after the
+/// mission, so mission 0 of a person's run has none).
+fn human_class_frequencies(
+    dir: &RunDir,
+    logs: &[MissionLog],
+    sparse_ignore: Option<u8>,
+    classes: usize,
+    mission: usize,
+) -> Result<Vec<f64>, AlError> {
+    let mut labels = Vec::new();
+    for log in logs {
+        for step in &log.steps {
+            let (_, path) = dir.pair(step.pair);
+            if log.unlabelled.contains(&step.pair) || !path.is_file() {
+                continue;
+            }
+            let label = image::open(&path)
+                .map_err(|cause| AlError::Image { path, cause })?
+                .to_luma8();
+            labels.push(match sparse_ignore {
+                Some(ignore) => {
+                    let mask = sparse::read_mask(dir, step.pair, label.height(), label.width())?;
+                    ipp_world::keep_labelled(label, &mask, ignore)
+                }
+                None => label,
+            });
+        }
+    }
+    let frequencies = pseudo::class_frequencies(&labels, classes);
+    let labelled = |c: usize| Some(c as u8) != sparse_ignore && frequencies[c] > 0.0;
+    if !(0..classes).any(labelled) {
+        return Err(AlError::Mission {
+            mission,
+            reason: "annotations.pseudo.sampling_method distribution_alignment takes its class frequencies from the human labels, and none is stored yet (a person labels a mission's images after it)".into(),
+        });
+    }
+    Ok(frequencies)
+}
+
+/// The pseudo-labelled pairs journaled with `log`, for its retraining.
+fn load_pseudo_pairs(dir: &RunDir, log: &MissionLog) -> Result<Vec<crate::Pair>, AlError> {
+    log.pseudo_labels
+        .iter()
+        .map(|record| {
+            let image = load_rgb(dir.root().join(&record.image))?;
+            let path = dir.root().join(&record.label);
+            let label = image::open(&path)
+                .map_err(|cause| AlError::Image { path, cause })?
+                .to_luma8();
+            Ok((image, label))
+        })
+        .collect()
 }
 
 /// The real flight of the mission `spec` from its `flight/` folder, or, while there is

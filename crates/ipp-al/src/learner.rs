@@ -14,6 +14,28 @@ use std::path::Path;
 /// An `(image, class-index label)` pair.
 pub type Pair = (RgbImage, GrayImage);
 
+/// What one retraining trains on: the annotator's labelled pairs (everything labelled
+/// so far) and the pseudo-labelled pairs of the last mission's map, which the learner
+/// mixes into its batches (`annotations.pseudo`; empty without pseudo labels).
+#[derive(Debug, Clone, Copy)]
+pub struct TrainingSet<'a> {
+    /// The annotator's labels; unlabelled pixels are the ignore class.
+    pub labelled: &'a [Pair],
+    /// Pseudo labels; pixels without one are the ignore class.
+    pub pseudo: &'a [Pair],
+}
+
+impl<'a> TrainingSet<'a> {
+    /// The annotator's labels alone.
+    #[must_use]
+    pub const fn labelled(pairs: &'a [Pair]) -> Self {
+        Self {
+            labelled: pairs,
+            pseudo: &[],
+        }
+    }
+}
+
 /// The network as the experiment trains, scores and keeps it ([`experiment::run`]); a
 /// mission sees only its [`Learner::segmenter`]. `ipp-al-erfnet` implements it for the
 /// Bayesian ERFNet; tests implement it with stand-ins that need no framework.
@@ -23,11 +45,11 @@ pub trait Learner {
     /// The current network, as missions use it.
     fn segmenter(&mut self) -> &mut dyn Segmenter;
 
-    /// Retrains from `start` on `pairs` (everything labelled so far); afterwards
-    /// [`Learner::segmenter`] uses the new weights.
+    /// Retrains from `start` on `data` (everything labelled so far, and any pseudo
+    /// labels); afterwards [`Learner::segmenter`] uses the new weights.
     fn retrain(
         &mut self,
-        pairs: &[Pair],
+        data: TrainingSet<'_>,
         seed: u64,
         start: StartWeights<'_>,
     ) -> Result<Retrained, AlError>;

@@ -123,6 +123,7 @@
 //!     flown: false,
 //!     awaiting_labels: false,
 //!     unlabelled: Vec::new(),
+//!     pseudo_labels: Vec::new(),
 //!     result: None,
 //! };
 //! let crew = Crew {
@@ -168,6 +169,7 @@ pub mod mission;
 pub mod novelty;
 mod outputs;
 mod progress;
+pub mod pseudo;
 mod records;
 pub mod retraining;
 mod run_dir;
@@ -176,11 +178,14 @@ pub mod sparse;
 mod state;
 mod timings;
 
-pub use annotation::{AnnotationConfig, Annotator, HumanLabels, LabelFormat, UncertaintySource};
+pub use annotation::{
+    AnnotationConfig, Annotator, HumanLabels, LabelFormat, PseudoImageSource, PseudoLabels,
+    UncertaintySource,
+};
 pub use error::AlError;
 pub use experiment::{ActiveLearningConfig, LoopConfig};
 pub use flights::{FlightSource, FlightsConfig};
-pub use learner::{Learner, Pair, Retrained};
+pub use learner::{Learner, Pair, Retrained, TrainingSet};
 pub use outputs::{results_table, write_path_png};
 pub use progress::Progress;
 pub use records::{

@@ -502,29 +502,39 @@ pub fn replay_prior(
 /// decoding hides the decoding; more would only hold memory.
 const PRIOR_LOAD_AHEAD: usize = 2;
 
-/// One stored earlier measurement of the informed prior.
+/// A measurement stored in the run: a stream image or a collected pair, with its pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum StoredImage {
+pub enum StoredImage {
+    /// Stream image `index` of mission `mission`.
     Stream {
+        /// The mission that took it.
         mission: usize,
+        /// Its number in the mission's stream.
         index: usize,
+        /// Where it was taken.
         pose: Pose,
     },
+    /// Collected (labelled) pair `pair`.
     Labelled {
+        /// The pair's index.
         pair: usize,
+        /// Where it was taken.
         pose: Pose,
     },
 }
 
 impl StoredImage {
-    fn load(&self, store: &dyn MissionStore) -> Result<RgbImage, AlError> {
+    /// The image, from `store`.
+    pub fn load(&self, store: &dyn MissionStore) -> Result<RgbImage, AlError> {
         match *self {
             Self::Stream { mission, index, .. } => store.load_stream(mission, index),
             Self::Labelled { pair, .. } => store.load_image(pair),
         }
     }
 
-    const fn pose(&self) -> Pose {
+    /// Where it was taken.
+    #[must_use]
+    pub const fn pose(&self) -> Pose {
         match *self {
             Self::Stream { pose, .. } | Self::Labelled { pose, .. } => pose,
         }
@@ -535,19 +545,20 @@ impl StoredImage {
     }
 }
 
-/// The replay order of [`replay_prior`]; the stream poses are recomputed from the
+/// The stored images of the missions `logs` flown under `spec`: every stream image in
+/// flight order, then every collected pair. The stream poses are recomputed from the
 /// journaled ones (see [`journaled_hop`]).
-fn prior_order(
+pub fn stored_images(
     spec: &MissionSpec<'_>,
-    earlier: &[MissionLog],
-) -> Result<Vec<StoredImage>, AlError> {
-    let mut order = Vec::new();
-    for log in earlier {
+    logs: &[MissionLog],
+) -> Result<(Vec<StoredImage>, Vec<StoredImage>), AlError> {
+    let mut stream = Vec::new();
+    for log in logs {
         let mut index = 0;
         let mut previous = None;
         for (step, logged) in log.steps.iter().enumerate() {
             for pose in journaled_hop(spec, log.mission, step, previous.as_ref(), logged)? {
-                order.push(StoredImage::Stream {
+                stream.push(StoredImage::Stream {
                     mission: log.mission,
                     index,
                     pose,
@@ -557,15 +568,24 @@ fn prior_order(
             previous = Some(logged.pose);
         }
     }
-    order.extend(
-        earlier
-            .iter()
-            .flat_map(|log| &log.steps)
-            .map(|logged| StoredImage::Labelled {
-                pair: logged.pair,
-                pose: logged.pose,
-            }),
-    );
+    let labelled = logs
+        .iter()
+        .flat_map(|log| &log.steps)
+        .map(|logged| StoredImage::Labelled {
+            pair: logged.pair,
+            pose: logged.pose,
+        })
+        .collect();
+    Ok((stream, labelled))
+}
+
+/// The replay order of [`replay_prior`]: the stream images, then the pairs.
+fn prior_order(
+    spec: &MissionSpec<'_>,
+    earlier: &[MissionLog],
+) -> Result<Vec<StoredImage>, AlError> {
+    let (mut order, labelled) = stored_images(spec, earlier)?;
+    order.extend(labelled);
     Ok(order)
 }
 

@@ -1,5 +1,6 @@
 //! Metrics keyed by number of labelled images, as `metrics.json` and `metrics.csv`
-//! (one row per evaluation: the pretrained network, then one per mission).
+//! (one row per evaluation: the pretrained network, then one per mission), with the
+//! human-labelled and pseudo-labelled images and pixels behind each.
 
 use crate::AlError;
 use crate::state::RunState;
@@ -17,6 +18,10 @@ pub struct CurvePoint {
     pub labelled_images: usize,
     /// Their labelled pixels (`None` in journals that predate the record).
     pub labelled_pixels: Option<u64>,
+    /// Pseudo-labelled images it was trained on besides (`annotations.pseudo`).
+    pub pseudo_images: usize,
+    /// Their pseudo-labelled pixels.
+    pub pseudo_pixels: u64,
     /// Test pixel accuracy, in [0, 1] (the ignore class left out).
     pub accuracy: f64,
     /// Test mean IoU over the classes but the ignore class, in [0, 1].
@@ -45,6 +50,8 @@ pub fn learning_curve(state: &RunState) -> Vec<CurvePoint> {
                 mission,
                 labelled_images: r.labelled_images,
                 labelled_pixels: r.labelled_pixels,
+                pseudo_images: r.pseudo_images,
+                pseudo_pixels: r.pseudo_pixels,
                 accuracy: report.accuracy,
                 miou: report.miou,
                 ece: report.ece,
@@ -68,6 +75,8 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 "mission": mission,
                 "labelled_images": r.labelled_images,
                 "labelled_pixels": r.labelled_pixels,
+                "pseudo_images": r.pseudo_images,
+                "pseudo_pixels": r.pseudo_pixels,
                 "best_epoch": r.training.best_epoch,
                 "epochs_run": r.training.epochs_run,
                 "stopped_on_plateau": r.training.stopped_on_plateau,
@@ -94,6 +103,8 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
                 p.ece.to_string(),
                 p.macro_f1.to_string(),
                 optional_cell(p.loss),
+                p.pseudo_images.to_string(),
+                p.pseudo_pixels.to_string(),
             ];
             (fixed, p.per_class_iou)
         })
@@ -109,6 +120,8 @@ pub fn write_metrics(dir: &Path, state: &RunState) -> Result<(), AlError> {
             "ece",
             "macro_f1",
             "loss",
+            "pseudo_images",
+            "pseudo_pixels",
         ],
         &rows,
     )

@@ -3,7 +3,7 @@
 //! ([`Stream::Inference`]), each retraining's shuffling, augmentation and dropout
 //! ([`Stream::Training`]), each evaluation's masks ([`Stream::Evaluation`]), and the masks
 //! of the sensor stream's images ([`Stream::SensorStream`]) and of the informed prior's
-//! replay ([`Stream::Prior`]), and of the novelty bank's images ([`Stream::FeatureBank`]). Each
+//! replay ([`Stream::Prior`]), and of the novelty bank's images ([`Stream::FeatureBank`]), and the sparse and pseudo labels' pixel draws. Each
 //! consumer draws from its own stream, derived from (run seed, stream, mission, step) by
 //! SplitMix64 mixing, so adding a consumer or resuming a run never shifts another
 //! consumer's numbers.
@@ -44,6 +44,12 @@ pub enum Stream {
     /// The draw of the pixels a sparse labelling chooses in each mission step's image
     /// (step: its number in the mission).
     Annotation = 11,
+    /// The draw of the pseudo-labelled pixels of each image after a mission (step: the
+    /// image's place among the mission's pseudo-labelled images).
+    PseudoLabels = 12,
+    /// MC masks of the prediction each pseudo-labelled image is scored by, under
+    /// `annotations.pseudo.uncertainty_source: prediction` (step as above).
+    PseudoInference = 13,
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing 64-bit hash.

@@ -65,6 +65,10 @@ pub struct MissionLog {
     /// `--partial-labels`: training skips them. Left out of the journal while empty.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub unlabelled: Vec<usize>,
+    /// The pseudo labels rendered from this mission's map for its retraining
+    /// (`annotations.pseudo`); left out of the journal while empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pseudo_labels: Vec<crate::pseudo::PseudoRecord>,
     /// Set after retraining on everything collected up to this mission.
     pub result: Option<EvalRecord>,
 }
@@ -98,6 +102,10 @@ pub struct EvalRecord {
     /// Labelled pixels of those pairs (the ignore class not counted; under sparse labels
     /// the chosen pixels); `None` in journals written before it was recorded.
     pub labelled_pixels: Option<u64>,
+    /// Pseudo-labelled images it was trained on besides (`annotations.pseudo`).
+    pub pseudo_images: usize,
+    /// Their pseudo-labelled pixels.
+    pub pseudo_pixels: u64,
     /// How the training behind it ended ([`TrainingEnd::default`] for the pretrained net).
     pub training: TrainingEnd,
     /// The network's metrics on the test set; `None` in a run without one (a survey
@@ -112,6 +120,8 @@ impl EvalRecord {
         Self {
             labelled_images: 0,
             labelled_pixels: Some(0),
+            pseudo_images: 0,
+            pseudo_pixels: 0,
             training: TrainingEnd::default(),
             report,
         }
@@ -126,6 +136,10 @@ struct EvalRecordFields {
     labelled_images: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     labelled_pixels: Option<u64>,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pseudo_images: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pseudo_pixels: u64,
     best_epoch: usize,
     /// 0 in journals written before it was recorded.
     #[serde(default)]
@@ -140,6 +154,8 @@ impl From<EvalRecordFields> for EvalRecord {
         Self {
             labelled_images: f.labelled_images,
             labelled_pixels: f.labelled_pixels,
+            pseudo_images: f.pseudo_images,
+            pseudo_pixels: f.pseudo_pixels,
             training: TrainingEnd {
                 best_epoch: f.best_epoch,
                 epochs_run: f.epochs_run,
@@ -155,12 +171,19 @@ impl From<EvalRecord> for EvalRecordFields {
         Self {
             labelled_images: r.labelled_images,
             labelled_pixels: r.labelled_pixels,
+            pseudo_images: r.pseudo_images,
+            pseudo_pixels: r.pseudo_pixels,
             best_epoch: r.training.best_epoch,
             epochs_run: r.training.epochs_run,
             stopped_on_plateau: r.training.stopped_on_plateau,
             report: r.report,
         }
     }
+}
+
+/// Left out of the journal while 0, so journals without pseudo labels read as before.
+fn is_zero<T: Default + PartialEq>(n: &T) -> bool {
+    *n == T::default()
 }
 
 impl MissionLog {
@@ -381,6 +404,7 @@ mod tests {
             flown: false,
             awaiting_labels: false,
             unlabelled: Vec::new(),
+            pseudo_labels: Vec::new(),
             result: None,
         });
         state.commit(&path).unwrap();
@@ -434,6 +458,7 @@ mod tests {
             flown: true,
             awaiting_labels: false,
             unlabelled: Vec::new(),
+            pseudo_labels: Vec::new(),
             result: None,
         });
         state.commit(&path).unwrap();

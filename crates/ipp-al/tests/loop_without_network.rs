@@ -7,7 +7,7 @@ use image::{GrayImage, Luma, Rgb, RgbImage};
 use ipp_al::mission::{Crew, MissionMaps, MissionSpec, MissionStore, Route, fly};
 use ipp_al::{
     ActiveLearningConfig, AlError, AnnotationConfig, Annotator, Learner, LoopConfig, MissionLog,
-    OpenMode, Pair, Progress, Retrained, RunDir, RunState, StartWeights, experiment,
+    OpenMode, Pair, Progress, Retrained, RunDir, RunState, StartWeights, TrainingSet, experiment,
 };
 use ipp_core::{
     Camera, Capture, Palette, Pose, Prediction, SegmentError, Segmenter, Sensor, SensorError,
@@ -213,6 +213,8 @@ impl Segmenter for OracleSegmenter {
 struct RecordingLearner {
     segmenter: OracleSegmenter,
     retrainings: Vec<Vec<Pair>>,
+    /// The pseudo-labelled pairs of every retraining.
+    pseudo: Vec<Vec<Pair>>,
     /// Labelled images behind the current weights (0: the pretrained ones).
     trained_on: usize,
     /// `trained_on` of every checkpoint loaded.
@@ -249,7 +251,7 @@ impl Learner for RecordingLearner {
 
     fn retrain(
         &mut self,
-        pairs: &[Pair],
+        data: TrainingSet<'_>,
         _seed: u64,
         start: StartWeights<'_>,
     ) -> Result<Retrained, AlError> {
@@ -260,6 +262,8 @@ impl Learner for RecordingLearner {
             StartWeights::Pretrained => None,
             StartWeights::Saved(path) => Some(path.to_path_buf()),
         });
+        let pairs = data.labelled;
+        self.pseudo.push(data.pseudo.to_vec());
         self.retrainings.push(pairs.to_vec());
         self.trained_on = pairs.len();
         Ok(Retrained {
@@ -602,6 +606,107 @@ fn sparse_labels_from(source: &str) {
             "{name}"
         );
     }
+}
+
+/// Pseudo labels from the map: after each mission, every mission's stream images so far
+/// get the map's most probable class at the pixels drawn from their least uncertain half,
+/// rebuilt for each retraining, trained on beside the human labels and counted in the
+/// records; a crash in the first retraining resumes to the same labels and journal.
+#[test]
+fn pseudo_labels_from_the_map_cover_every_missions_stream_and_resume() {
+    let config = format!(
+        "{}annotations:\n  pseudo:\n    use_pseudo_labels: true\n    min_pixels_per_image: 10\n    max_pixels_per_image: 30\n    sampling_method: {{name: uncertainty_random, pixel_share: 0.5}}\n",
+        tro_config()
+    );
+    let setup = setup_with(&config);
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("run");
+    let mut learner = RecordingLearner::default();
+    let state = setup
+        .run(
+            &root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut learner,
+        )
+        .unwrap();
+    let stream: Vec<usize> = state
+        .missions
+        .iter()
+        .map(|m| m.steps.iter().map(|s| s.stream).sum())
+        .collect();
+    assert!(stream.iter().all(|&n| n > 0), "{stream:?}");
+    // Retraining m trains on the stream images of missions 0..=m (the informed prior
+    // put mission 0's into mission 1's map), 10 pixels each after mission 0 and 30
+    // after mission 1 (the schedule's two ends).
+    assert_eq!(learner.pseudo.len(), 2);
+    for (mission, pseudo) in learner.pseudo.iter().enumerate() {
+        let images: usize = stream[..=mission].iter().sum();
+        assert_eq!(pseudo.len(), images, "retraining {mission}");
+        let per_image = [10, 30][mission];
+        let mut agree = 0;
+        let mut labelled = 0;
+        for (image, label) in pseudo {
+            let pixels: Vec<_> = label
+                .enumerate_pixels()
+                .filter(|(_, _, p)| p.0[0] != 0)
+                .collect();
+            assert_eq!(pixels.len(), per_image);
+            labelled += pixels.len();
+            // The map fused the oracle's classes, so its argmax is the painted class
+            // but at class edges that a stream pose's fractional offset shifts by a cell.
+            agree += pixels
+                .iter()
+                .filter(|(x, y, p)| usize::from(p.0[0]) == class_of(image.get_pixel(*x, *y)))
+                .count();
+        }
+        assert!(agree * 10 >= labelled * 9, "{agree} of {labelled}");
+        let record = &state.missions[mission];
+        let result = record.result.as_ref().unwrap();
+        assert_eq!(result.pseudo_images, images);
+        assert_eq!(result.pseudo_pixels, (images * per_image) as u64);
+        assert_eq!(record.pseudo_labels.len(), images);
+        for r in &record.pseudo_labels {
+            assert!(r.label.starts_with(&format!(
+                "missions/mission_{mission:02}/pseudo_labels/stream_"
+            )));
+            assert!(state.files.contains_key(&r.label), "{} journaled", r.label);
+        }
+    }
+    // Human labels are whole images, as without pseudo labels.
+    assert_eq!(learner.retrainings.last().unwrap().len(), state.labelled());
+    let csv = read(&root.join("metrics.csv"));
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains(",loss,pseudo_images,pseudo_pixels"),
+        "{csv}"
+    );
+
+    let crashed_root = tmp.path().join("crashed");
+    setup
+        .run(
+            &crashed_root,
+            OpenMode::New,
+            &config,
+            &mut setup.sensor(None),
+            &mut RecordingLearner::crashing_at(0),
+        )
+        .unwrap_err();
+    let mut resumed_learner = RecordingLearner::default();
+    let resumed = setup
+        .run(
+            &crashed_root,
+            OpenMode::Resume,
+            &config,
+            &mut setup.sensor(None),
+            &mut resumed_learner,
+        )
+        .unwrap();
+    assert_eq!(resumed, state);
+    assert_eq!(resumed_learner.pseudo, learner.pseudo);
 }
 
 /// Labels the images that mission `mission` of the run in `root` handed over, as a person
@@ -1389,6 +1494,7 @@ fn empty_log() -> MissionLog {
         flown: false,
         awaiting_labels: false,
         unlabelled: Vec::new(),
+        pseudo_labels: Vec::new(),
         result: None,
     }
 }

@@ -161,6 +161,7 @@ pub fn bench_prior_replay(
         flown: true,
         awaiting_labels: false,
         unlabelled: Vec::new(),
+        pseudo_labels: Vec::new(),
         result: None,
     }];
     let spec = MissionSpec {

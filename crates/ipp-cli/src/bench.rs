@@ -327,6 +327,7 @@ fn write_flight(out: &Path, camera: &Camera, mission: &FlownMission<'_>) -> Resu
         flown: mission.finished,
         awaiting_labels: false,
         unlabelled: Vec::new(),
+        pseudo_labels: Vec::new(),
         result: None,
     };
     let files = mission.map.export(&dir, &Palette::potsdam())?;

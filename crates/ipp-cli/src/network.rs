@@ -6,7 +6,9 @@ use image::{GrayImage, Rgb, RgbImage};
 use ipp_al_erfnet::ExperimentConfig;
 use ipp_core::fsutil::{claim_output_dir, claim_output_file, open_output_dir, write_png};
 use ipp_core::{Palette, Segmenter};
-use ipp_seg::{BayesianSegmenter, FinetuneFrom, evaluate, finetune_network, save_checkpoint};
+use ipp_seg::{
+    BayesianSegmenter, FinetuneFrom, TrainingSet, evaluate, finetune_network, save_checkpoint,
+};
 use ipp_world::SimulatorConfig;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -153,7 +155,7 @@ pub fn train(args: &TrainArgs) -> Result<()> {
     let (segmenter, reports) = finetune_network(
         &cfg.network,
         FinetuneFrom::Checkpoint(&args.from),
-        &train,
+        &TrainingSet::labelled(&train),
         &val,
         // `training` is the retraining of active learning, weight decay included.
         &args

@@ -2347,6 +2347,46 @@ fn sparse_labels_run_with_the_network() {
     );
 }
 
+/// Sparse human labels and pseudo labels of the waypoint images with the network: every
+/// retraining trains on pseudo labels rebuilt from its mission's map, in mixed batches,
+/// and the records count them.
+#[test]
+fn pseudo_labels_run_with_the_network() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), |t| {
+        t.replace(
+            "batch_size: 4, max_epoch: 1",
+            "batch_size: 4, pseudo_batch_size: 1, pseudo_label_smoothing: 0.1, max_epoch: 1",
+        ) + "annotations:\n  human: {sparse_annotations: true, pixels_per_image: 10}\n  pseudo: {use_pseudo_labels: true, image_source: waypoint, min_pixels_per_image: 20, max_pixels_per_image: 40}\n"
+    });
+    let out = tmp.path().join("run");
+    run_ok(&["run", "-q", "--config", s(&cfg), "--out", s(&out)]);
+    let rows: Vec<Vec<String>> = read(&out.join("metrics.csv"))
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    let column = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    let (images, pixels) = (column("pseudo_images"), column("pseudo_pixels"));
+    assert_eq!(
+        rows[1][images], "0",
+        "the pretrained network: {:?}",
+        rows[1]
+    );
+    for (mission, row) in rows[2..].iter().enumerate() {
+        let labels =
+            std::fs::read_dir(out.join(format!("missions/mission_{mission:02}/pseudo_labels")))
+                .unwrap()
+                .count();
+        let n: usize = row[images].parse().unwrap();
+        let p: usize = row[pixels].parse().unwrap();
+        let labelled: usize = row[1].parse().unwrap();
+        // Every waypoint image so far, 20 pseudo pixels each after mission 0 and 40 after
+        // mission 1, where the map saw a non-ignore class.
+        assert!(n > 0 && n == labels && n <= labelled, "{row:?}");
+        assert!(p <= n * [20, 40][mission] && p > 0, "{row:?}");
+    }
+}
+
 /// A survey as a person runs it, with files the test makes: each mission's plan is
 /// written before its flight (exit 4), the "flight" is the mission world rendered at the
 /// plan's WGS-84 waypoints into `flight/` (mission 0: PNGs and a `poses.csv`; mission 1:

@@ -309,6 +309,18 @@ impl NetworkConfig {
     }
 }
 
+/// `pseudo_batch_size` of the semi-supervised reference: 2 of its 8 images per batch.
+const DEFAULT_PSEUDO_BATCH_SIZE: usize = 2;
+
+// serde's `skip_serializing_if` passes a reference.
+fn is_default_pseudo_batch_size(n: &usize) -> bool {
+    *n == DEFAULT_PSEUDO_BATCH_SIZE
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// Training hyper-parameters (YAML section `train`; reference key names).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -356,6 +368,27 @@ pub struct TrainingConfig {
     pub min_epoch_images: usize,
     /// Shuffle the training set every epoch.
     pub train_shuffle: bool,
+    /// Pseudo-labelled images in each batch of `batch_size` when the training set has
+    /// pseudo labels ([`crate::TrainingSet::pseudo`]); the other `batch_size -
+    /// pseudo_batch_size` are human-labelled. The semi-supervised reference draws 2 of 8
+    /// (its two loaders), so the scarce human labels keep most of every step however
+    /// many pseudo labels a mission adds. Ignored without pseudo labels, where every
+    /// image of a batch is human-labelled; with them it must lie in `1..batch_size`,
+    /// which [`TrainingConfig::validate_mixed`] and the training check. Serialized only
+    /// when not 2, so configurations and cache keys written before the key existed stay
+    /// byte-identical.
+    #[serde(skip_serializing_if = "is_default_pseudo_batch_size")]
+    pub pseudo_batch_size: usize,
+    /// Label smoothing `e` of the pseudo-labelled pixels only (the reference's
+    /// `uniform_label_smoothing`): their target is `(1 - e) onehot + e / K` over the K
+    /// classes, so a wrong pseudo label pulls the network less than a human one. The
+    /// reference adds `e` to every class, `(1 - e) onehot + e`, whose targets sum to
+    /// `1 + (K - 1) e`; we use standard label smoothing, whose targets sum to 1: the same
+    /// `e` therefore gives a different loss than the reference's. Human pixels keep their
+    /// one-hot target. In `[0, 1)`; 0 (the default) turns it off and is not serialized,
+    /// so older configurations and cache keys stay byte-identical.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pseudo_label_smoothing: f64,
     /// Label ignored by the loss and the validation mIoU (Potsdam's boundary class).
     pub ignore_index: u8,
     /// Seeds weight init, shuffling and dropout masks.
@@ -380,6 +413,8 @@ impl Default for TrainingConfig {
             augmentation: Augmentation::None,
             min_epoch_images: 0,
             train_shuffle: true,
+            pseudo_batch_size: DEFAULT_PSEUDO_BATCH_SIZE,
+            pseudo_label_smoothing: 0.0,
             ignore_index: 0,
             seed: 0,
             progress: true,
@@ -457,7 +492,34 @@ impl TrainingConfig {
             "plateau_lr_patience_steps",
             0,
             "must be at least 1 when plateau_lr_factor < 1",
+        )?;
+        at_least("pseudo_batch_size", self.pseudo_batch_size, 1)?;
+        ensure(
+            (0.0..1.0).contains(&self.pseudo_label_smoothing),
+            "pseudo_label_smoothing",
+            self.pseudo_label_smoothing,
+            "must lie in [0, 1) (0 = one-hot pseudo labels)",
         )
+    }
+
+    /// [`Self::validate`], and the split of every batch between human and pseudo labels
+    /// that a training set with pseudo labels needs: `pseudo_batch_size` below
+    /// `batch_size`, leaving at least one human-labelled image per batch. `validate`
+    /// cannot ask this, as the default split (2 pseudo) does not fit the small batches
+    /// that trainings without pseudo labels may use.
+    pub fn validate_mixed(&self) -> Result<(), ConfigError> {
+        self.validate()?;
+        if self.pseudo_batch_size < self.batch_size {
+            return Ok(());
+        }
+        Err(ConfigError::new(
+            "pseudo_batch_size",
+            self.pseudo_batch_size,
+            format!(
+                "must be below batch_size {} with pseudo labels: every batch keeps a human-labelled image",
+                self.batch_size
+            ),
+        ))
     }
 }
 
@@ -572,6 +634,80 @@ mod tests {
         }
         NetworkConfig::default().validate().unwrap();
         TrainingConfig::default().validate().unwrap();
+    }
+
+    /// The serialized schedule is hashed into cache keys and compared on resumes: the
+    /// pseudo-label keys appear only when set, so older serializations are unchanged.
+    #[test]
+    fn pseudo_label_keys_serialize_only_when_set() {
+        let default = TrainingConfig::default();
+        for text in [
+            serde_yaml_ng::to_string(&default).unwrap(),
+            serde_json::to_string(&default).unwrap(),
+        ] {
+            assert!(!text.contains("pseudo"), "{text}");
+        }
+        let set = TrainingConfig {
+            pseudo_batch_size: 3,
+            pseudo_label_smoothing: 0.1,
+            ..TrainingConfig::default()
+        };
+        let text = serde_yaml_ng::to_string(&set).unwrap();
+        assert!(
+            text.contains("pseudo_batch_size: 3") && text.contains("pseudo_label_smoothing: 0.1"),
+            "{text}"
+        );
+        assert_eq!(
+            serde_yaml_ng::from_str::<TrainingConfig>(&text).unwrap(),
+            set
+        );
+        let back: TrainingConfig =
+            serde_json::from_str(&serde_json::to_string(&default).unwrap()).unwrap();
+        assert_eq!(back, default);
+    }
+
+    #[test]
+    fn pseudo_label_settings_are_validated() {
+        for (pseudo_batch_size, pseudo_label_smoothing, says) in [
+            (0, 0.0, "pseudo_batch_size = 0"),
+            (2, 1.0, "pseudo_label_smoothing = 1"),
+            (2, -0.1, "pseudo_label_smoothing = -0.1"),
+            (2, f64::NAN, "pseudo_label_smoothing = NaN"),
+        ] {
+            let cfg = TrainingConfig {
+                pseudo_batch_size,
+                pseudo_label_smoothing,
+                ..TrainingConfig::default()
+            };
+            let err = cfg.validate().unwrap_err().to_string();
+            assert!(err.contains(says), "{err}");
+            assert!(cfg.validate_mixed().is_err());
+        }
+        // The split only matters with pseudo labels: a batch of 2 is fine without them.
+        let small = TrainingConfig {
+            batch_size: 2,
+            ..TrainingConfig::default()
+        };
+        small.validate().unwrap();
+        for batch_size in [1, 2] {
+            let cfg = TrainingConfig {
+                batch_size,
+                ..TrainingConfig::default()
+            };
+            let err = cfg.validate_mixed().unwrap_err().to_string();
+            assert!(
+                err.contains("pseudo_batch_size = 2")
+                    && err.contains(&format!("below batch_size {batch_size}")),
+                "{err}"
+            );
+        }
+        let cfg = TrainingConfig {
+            batch_size: 3,
+            pseudo_label_smoothing: 0.5,
+            ..TrainingConfig::default()
+        };
+        cfg.validate_mixed().unwrap();
+        TrainingConfig::default().validate_mixed().unwrap();
     }
 
     #[test]

@@ -15,7 +15,10 @@
 //!   output layer when the class count differs), both with a [`TrainingConfig`] and
 //!   keeping the weights of the best validation mIoU; [`finetune_network`] retrains the
 //!   configured network or every ensemble member; [`evaluate`] scores a test set
-//!   through `ipp-metrics`.
+//!   through `ipp-metrics`. A [`TrainingSet`] may add pseudo-labelled images to the
+//!   human-labelled ones: every batch then takes a fixed share of each
+//!   ([`TrainingConfig::pseudo_batch_size`], the semi-supervised successor's 2 of 8) and
+//!   the loss pools all their labelled pixels alike.
 //! - [`save_checkpoint`] / [`load_checkpoint`] read and write safetensors files that
 //!   `tools/erfnet_roundtrip.py` loads into a PyTorch ERFNet.
 //! - [`import_lightning_checkpoint`] converts the reference's released PyTorch
@@ -121,7 +124,7 @@ pub use segmenter::{BayesianSegmenter, Evaluation, evaluate};
 /// libtorch's device type, re-exported so callers need no `tch` dependency.
 pub use tch::Device;
 pub use train::{
-    EpochStats, FinetuneFrom, TrainReport, finetune, finetune_network, pretrain, train,
+    EpochStats, FinetuneFrom, TrainReport, TrainingSet, finetune, finetune_network, pretrain, train,
 };
 pub use uncertainty::{LOG_EPS, McAccumulator, McStatistics};
 

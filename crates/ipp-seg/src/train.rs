@@ -2,12 +2,14 @@
 //! mini-batches, best weights by validation mIoU (the reference's recipe), plus what a short
 //! CPU schedule needs to converge: early stopping on a validation plateau counted in optimiser
 //! steps, learning-rate warm-up and cuts on a plateau, and flip/rotation augmentation.
+//! With pseudo labels every batch mixes human- and pseudo-labelled images in a fixed split,
+//! as the semi-supervised successor (RA-L 2024) draws from its two loaders.
 
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
 use crate::{
     AdamW, Architecture, Augmentation, Backend, BayesianSegmenter, ErfNet, NetworkConfig,
-    OutputLayer, Result, TrainingConfig, checkpoint, member_path,
+    OutputLayer, Result, SegError, TrainingConfig, checkpoint, member_path,
 };
 use image::{GrayImage, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -61,6 +63,33 @@ pub struct TrainReport {
     pub best_step: usize,
 }
 
+/// The labelled images a training draws its batches from, kept apart by who labelled
+/// them: the semi-supervised reference fills a fixed share of every batch from each
+/// (`TrainingConfig::pseudo_batch_size`), so that the many pseudo labels a mission can
+/// add do not crowd out the few human ones, and smooths only the pseudo targets
+/// (`TrainingConfig::pseudo_label_smoothing`), which may be wrong.
+#[derive(Debug, Clone, Copy)]
+pub struct TrainingSet<'a> {
+    /// Images with human (or ground-truth) labels: every batch draws from them, and a
+    /// training needs at least one.
+    pub human: &'a [(RgbImage, GrayImage)],
+    /// Images labelled by the network's own confident predictions (unlabelled pixels at
+    /// the ignore class), of the human images' size; may be empty, and then the training
+    /// is the supervised one, batch for batch.
+    pub pseudo: &'a [(RgbImage, GrayImage)],
+}
+
+impl<'a> TrainingSet<'a> {
+    /// Human labels only: the supervised training of the IROS and T-RO systems.
+    #[must_use]
+    pub fn labelled(pairs: &'a [(RgbImage, GrayImage)]) -> Self {
+        Self {
+            human: pairs,
+            pseudo: &[],
+        }
+    }
+}
+
 /// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`.
 struct Stacked {
     images: Tensor,
@@ -103,17 +132,39 @@ impl Stacked {
     }
 }
 
-/// Trains `net` in place on `train` pairs, validating on `val` after every epoch, and leaves
-/// it with the best weights by validation mIoU (ignore class excluded).
+/// Trains `net` in place on the human and pseudo labels of `train`, validating on `val`
+/// after every epoch, and leaves it with the best weights by validation mIoU (ignore class
+/// excluded).
+///
+/// Without pseudo labels an epoch is one pass over the human labels in batches of
+/// `batch_size` (repeated up to `min_epoch_images`). With them, every step takes
+/// `batch_size - pseudo_batch_size` human and `pseudo_batch_size` pseudo-labelled images,
+/// and an epoch lasts until the longer of the two sets (or `min_epoch_images`) is used
+/// up, the shorter one starting over (Lightning's `max_size_cycle`, as the reference).
+/// The loss pools the labelled pixels of both: each weighs the same, whoever labelled it.
 pub fn train(
     net: &mut ErfNet,
-    train: &[(RgbImage, GrayImage)],
+    train: &TrainingSet<'_>,
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<TrainReport> {
     cfg.validate()?;
-    check_pairs(train, "training set")?;
-    check_augmentation(cfg.augmentation, train)?;
+    let dims = check_pairs(train.human, "training set")?;
+    check_augmentation(cfg.augmentation, train.human)?;
+    let mixed = !train.pseudo.is_empty();
+    if mixed {
+        cfg.validate_mixed()?;
+        let what = "pseudo-labelled training set";
+        let pseudo_dims = check_pairs(train.pseudo, what)?;
+        if pseudo_dims != dims {
+            return Err(SegError::Shape {
+                what: format!("{what} image #0 (width, height), against the human-labelled set"),
+                expected: vec![i64::from(dims.0), i64::from(dims.1)],
+                actual: vec![i64::from(pseudo_dims.0), i64::from(pseudo_dims.1)],
+            });
+        }
+        check_augmentation(cfg.augmentation, train.pseudo)?;
+    }
     if !val.is_empty() {
         check_pairs(val, "validation set")?;
     }
@@ -127,7 +178,12 @@ pub fn train(
         .into());
     }
     tch::manual_seed(cfg.seed as i64);
-    let train_set = Stacked::new(train, k)?;
+    let human_set = Stacked::new(train.human, k)?;
+    let pseudo_set = if mixed {
+        Some(Stacked::new(train.pseudo, k)?)
+    } else {
+        None
+    };
     let val_set = if val.is_empty() {
         None
     } else {
@@ -136,10 +192,7 @@ pub fn train(
     let device = net.device();
     let mut opt = AdamW::new(net.var_store(), cfg.lr, cfg.weight_decay)?;
 
-    let n = train_set.len();
-    let epoch_len = n.max(cfg.min_epoch_images as i64);
-    let bs = cfg.batch_size as i64;
-    let batches = (epoch_len + bs - 1) / bs;
+    let (batches, human, pseudo) = loaders(&human_set, pseudo_set.as_ref(), cfg);
     let bar = progress_bar(cfg, batches as u64);
     let mut report = TrainReport {
         epochs: Vec::new(),
@@ -153,25 +206,41 @@ pub fn train(
     let mut best: Option<HashMap<String, Tensor>> = None;
     for epoch in 1..=cfg.max_epoch {
         bar.reset();
-        let order = epoch_order(n, epoch_len, cfg.train_shuffle)?;
+        // Human order first, then pseudo: without pseudo labels the generator is drawn
+        // exactly as before they existed.
+        let human_order = human.order(cfg)?;
+        let pseudo_order = pseudo.as_ref().map(|p| p.order(cfg)).transpose()?;
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
         let epoch_start = Instant::now();
         for b in 0..batches {
-            let idx = order.f_narrow(0, b * bs, bs.min(epoch_len - b * bs))?;
-            let (x, y) = train_set.batch(&idx, device)?;
+            let (mut x, mut y) = human.batch(&human_order, b, device)?;
+            if let (Some(p), Some(order)) = (&pseudo, &pseudo_order) {
+                let (xp, yp) = p.batch(order, b, device)?;
+                (x, y) = (Tensor::f_cat(&[x, xp], 0)?, Tensor::f_cat(&[y, yp], 0)?);
+            }
             let (x, y) = augment(&x, &y, cfg.augmentation)?;
             bar.inc(1);
             if !bool::try_from(y.f_ne(i64::from(cfg.ignore_index))?.f_any()?)? {
                 continue; // every pixel ignored: no gradient, and the mean would be NaN
             }
             let logits = net.forward(&x, Mode::Train)?;
-            let loss = logits.f_cross_entropy_loss::<Tensor>(
-                &y,
-                None,
-                Reduction::Mean,
-                i64::from(cfg.ignore_index),
-                0.0,
-            )?;
+            let loss = if let Some(p) = &pseudo {
+                pooled_loss(
+                    &logits,
+                    &y,
+                    p.rows,
+                    cfg.pseudo_label_smoothing,
+                    i64::from(cfg.ignore_index),
+                )?
+            } else {
+                logits.f_cross_entropy_loss::<Tensor>(
+                    &y,
+                    None,
+                    Reduction::Mean,
+                    i64::from(cfg.ignore_index),
+                    0.0,
+                )?
+            };
             opt.set_lr(lr.at(report.steps));
             opt.zero_grad()?;
             loss.f_backward()?;
@@ -243,6 +312,103 @@ pub fn train(
         restore(net, &best)?;
     }
     Ok(report)
+}
+
+/// One source of every batch's rows: `rows` of each step from `set`, `len` rows an epoch.
+struct Loader<'s> {
+    set: &'s Stacked,
+    rows: i64,
+    len: i64,
+}
+
+impl Loader<'_> {
+    /// The epoch's row order ([`epoch_order`]).
+    fn order(&self, cfg: &TrainingConfig) -> Result<Tensor> {
+        epoch_order(self.set.len(), self.len, cfg.train_shuffle)
+    }
+
+    /// Step `step`'s images and labels on `device`, from the epoch's `order`.
+    fn batch(&self, order: &Tensor, step: i64, device: Device) -> Result<(Tensor, Tensor)> {
+        let start = step * self.rows;
+        let idx = order.f_narrow(0, start, self.rows.min(self.len - start))?;
+        self.set.batch(&idx, device)
+    }
+}
+
+/// Optimiser steps per epoch and the human and pseudo loaders they draw from. Without
+/// pseudo labels: one loader of `batch_size` rows over at least `min_epoch_images` rows,
+/// its last batch possibly short. With them: `batch_size - pseudo_batch_size` human and
+/// `pseudo_batch_size` pseudo rows a step, enough steps for the longer set (or
+/// `min_epoch_images`), every batch full because the shorter set repeats.
+fn loaders<'s>(
+    human: &'s Stacked,
+    pseudo: Option<&'s Stacked>,
+    cfg: &TrainingConfig,
+) -> (i64, Loader<'s>, Option<Loader<'s>>) {
+    let bs = cfg.batch_size as i64;
+    let min_images = cfg.min_epoch_images as i64;
+    let Some(pseudo) = pseudo else {
+        let len = human.len().max(min_images);
+        let loader = Loader {
+            set: human,
+            rows: bs,
+            len,
+        };
+        return (div_ceil(len, bs), loader, None);
+    };
+    let pb = cfg.pseudo_batch_size as i64;
+    let hb = bs - pb;
+    let steps = div_ceil(human.len(), hb)
+        .max(div_ceil(pseudo.len(), pb))
+        .max(div_ceil(min_images, bs));
+    let loader = |set, rows| Loader {
+        set,
+        rows,
+        len: steps * rows,
+    };
+    (steps, loader(human, hb), Some(loader(pseudo, pb)))
+}
+
+fn div_ceil(a: i64, b: i64) -> i64 {
+    (a + b - 1) / b
+}
+
+/// The mean cross-entropy over the labelled pixels of a mixed batch (logits `B x K x H x W`,
+/// labels `B x H x W`), whose last `pseudo_rows` images carry pseudo labels: every pixel not
+/// at `ignore` weighs the same, the reference's `sum(loss * mask) / sum(mask)` over the
+/// concatenated batch. A pseudo pixel's target is smoothed, `(1 - e) onehot + e / K`, so its
+/// loss is `(1 - e) nll + e mean_k(-log p_k)`.
+fn pooled_loss(
+    logits: &Tensor,
+    labels: &Tensor,
+    pseudo_rows: i64,
+    smoothing: f64,
+    ignore: i64,
+) -> Result<Tensor> {
+    let log_p = logits.f_log_softmax(1, Kind::Float)?;
+    let nll = log_p
+        .f_gather(1, &labels.f_unsqueeze(1)?, false)?
+        .f_squeeze_dim(1)?
+        .f_neg()?;
+    let per_pixel = if pseudo_rows > 0 && smoothing > 0.0 {
+        let human_rows = labels.size()[0] - pseudo_rows;
+        let uniform = log_p
+            .f_narrow(0, human_rows, pseudo_rows)?
+            .f_mean_dim(1, false, Kind::Float)?
+            .f_neg()?;
+        let pseudo = nll
+            .f_narrow(0, human_rows, pseudo_rows)?
+            .f_mul_scalar(1.0 - smoothing)?
+            .f_add(&uniform.f_mul_scalar(smoothing)?)?;
+        Tensor::f_cat(&[nll.f_narrow(0, 0, human_rows)?, pseudo], 0)?
+    } else {
+        nll
+    };
+    // Selecting, not multiplying by the mask: an ignored pixel's loss never enters, even
+    // where it is infinite.
+    Ok(per_pixel
+        .f_masked_select(&labels.f_ne(ignore)?)?
+        .f_mean(Kind::Float)?)
 }
 
 /// How far the run is into the plateau that stops it, in the rule's own unit.
@@ -382,7 +548,8 @@ fn epoch_order(n: i64, len: i64, shuffle: bool) -> Result<Tensor> {
     Ok(Tensor::f_cat(&order, 0)?.f_narrow(0, 0, len)?)
 }
 
-/// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on `device`.
+/// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on
+/// `device`, trained on human labels only (the source world's ground truth).
 pub fn pretrain(
     arch: Architecture,
     backend: &Backend,
@@ -392,7 +559,7 @@ pub fn pretrain(
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
     let mut net = ErfNet::new(arch, backend)?;
-    let report = train(&mut net, train_pairs, val, cfg)?;
+    let report = train(&mut net, &TrainingSet::labelled(train_pairs), val, cfg)?;
     Ok((net, report))
 }
 
@@ -403,13 +570,13 @@ pub fn finetune(
     arch: Architecture,
     backend: &Backend,
     output: OutputLayer,
-    train_pairs: &[(RgbImage, GrayImage)],
+    train_set: &TrainingSet<'_>,
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(ErfNet, TrainReport)> {
     tch::manual_seed(cfg.seed as i64);
     let mut net = checkpoint::load_for_finetuning(checkpoint_path, arch, backend, output)?;
-    let report = train(&mut net, train_pairs, val, cfg)?;
+    let report = train(&mut net, train_set, val, cfg)?;
     Ok((net, report))
 }
 
@@ -431,7 +598,7 @@ pub enum FinetuneFrom<'a> {
 pub fn finetune_network(
     network: &NetworkConfig,
     from: FinetuneFrom<'_>,
-    train_pairs: &[(RgbImage, GrayImage)],
+    train_set: &TrainingSet<'_>,
     val: &[(RgbImage, GrayImage)],
     cfg: &TrainingConfig,
 ) -> Result<(BayesianSegmenter, Vec<TrainReport>)> {
@@ -443,7 +610,7 @@ pub fn finetune_network(
             network.architecture(),
             &backend,
             OutputLayer::FromCheckpoint,
-            train_pairs,
+            train_set,
             val,
             cfg,
         )?;
@@ -469,7 +636,7 @@ pub fn finetune_network(
             network.architecture(),
             &backend,
             output,
-            train_pairs,
+            train_set,
             val,
             &member_cfg,
         )?;
@@ -734,7 +901,7 @@ mod tests {
         let (mut seg, reports) = finetune_network(
             &network,
             FinetuneFrom::Checkpoint(&pre),
-            &pairs,
+            &TrainingSet::labelled(&pairs),
             &pairs,
             &cfg,
         )
@@ -768,7 +935,7 @@ mod tests {
         let (continued, _) = finetune_network(
             &network,
             FinetuneFrom::Saved(&saved),
-            &pairs,
+            &TrainingSet::labelled(&pairs),
             &pairs,
             &still,
         )
@@ -783,7 +950,14 @@ mod tests {
         let lost = dir.path().join("lost.safetensors");
         std::fs::copy(&saved, &lost).unwrap();
         assert!(
-            finetune_network(&network, FinetuneFrom::Saved(&lost), &pairs, &pairs, &still).is_err(),
+            finetune_network(
+                &network,
+                FinetuneFrom::Saved(&lost),
+                &TrainingSet::labelled(&pairs),
+                &pairs,
+                &still
+            )
+            .is_err(),
             "member 1 of a saved ensemble has no file beside `lost`"
         );
         let single = NetworkConfig {
@@ -793,7 +967,7 @@ mod tests {
         let (seg, reports) = finetune_network(
             &single,
             FinetuneFrom::Checkpoint(&pre),
-            &pairs,
+            &TrainingSet::labelled(&pairs),
             &pairs,
             &cfg,
         )
@@ -949,14 +1123,216 @@ mod tests {
         };
         let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
         assert!(matches!(
-            train(&mut net, &[], &[], &cfg),
+            train(&mut net, &TrainingSet::labelled(&[]), &[], &cfg),
             Err(SegError::EmptyDataset(_))
         ));
         let mut pairs = toy_pairs(1);
         pairs[0].1.put_pixel(3, 3, image::Luma([9]));
         assert!(matches!(
-            train(&mut net, &pairs, &[], &cfg),
+            train(&mut net, &TrainingSet::labelled(&pairs), &[], &cfg),
             Err(SegError::Label { value: 9, .. })
+        ));
+    }
+
+    /// `n` toy pairs whose labels keep only every third pixel, the rest at the ignore
+    /// class: the sparse labels a network's confident pixels give.
+    fn pseudo_pairs(n: usize) -> Vec<(RgbImage, GrayImage)> {
+        toy_pairs(n)
+            .into_iter()
+            .map(|(image, mut label)| {
+                for (i, p) in label.pixels_mut().enumerate() {
+                    if i % 3 != 0 {
+                        p.0 = [0];
+                    }
+                }
+                (image, label)
+            })
+            .collect()
+    }
+
+    /// Logits `B x K x H x W` and labels `B x H x W` in `0..K`, ignored pixels included.
+    fn random_batch(b: i64, k: i64, h: i64, w: i64) -> (Tensor, Tensor) {
+        let logits = Tensor::randn([b, k, h, w], (Kind::Float, Device::Cpu)) * 3.0;
+        let labels = Tensor::randint(k, [b, h, w], (Kind::Int64, Device::Cpu));
+        (logits, labels)
+    }
+
+    #[test]
+    fn pooled_loss_without_smoothing_is_cross_entropy_over_the_batch() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(11);
+        let (logits, labels) = random_batch(5, 4, 3, 6);
+        assert!(bool::try_from(labels.eq(0).any()).unwrap(), "some ignored");
+        let expected = logits.cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, 0.0);
+        for pseudo_rows in [0, 2, 5] {
+            let pooled = pooled_loss(&logits, &labels, pseudo_rows, 0.0, 0).unwrap();
+            assert!(
+                pooled.allclose(&expected, 1e-6, 1e-6, false),
+                "{pseudo_rows} pseudo rows: {pooled:?} vs {expected:?}"
+            );
+        }
+        // Smoothing touches only the pseudo rows: none, none changed.
+        let smoothed = pooled_loss(&logits, &labels, 0, 0.3, 0).unwrap();
+        assert!(smoothed.allclose(&expected, 1e-6, 1e-6, false));
+    }
+
+    #[test]
+    fn pseudo_pixels_are_smoothed_to_a_target_that_sums_to_one() {
+        let _torch = crate::torch_test_lock();
+        // Two 1 x 2 images, K = 3: image 0 human, image 1 pseudo; pixel (0, 1) ignored.
+        let raw: [[[f64; 2]; 3]; 2] = [
+            [[0.5, 9.0], [2.0, -1.0], [-1.0, 0.0]],
+            [[1.0, 0.2], [-0.5, 1.5], [3.0, 0.1]],
+        ];
+        let labels_raw = [[1_i64, 0], [2, 1]];
+        let flat: Vec<f32> = raw.iter().flatten().flatten().map(|&v| v as f32).collect();
+        let logits = Tensor::from_slice(&flat).view([2, 3, 1, 2]);
+        let labels = Tensor::from_slice(&labels_raw.concat()).view([2, 1, 2]);
+        let e = 0.2;
+        // -sum_k t_k log p_k with t = (1 - e) onehot + e / K (one-hot for human pixels).
+        let pixel_loss = |image: usize, x: usize, smoothing: f64| {
+            let z: Vec<f64> = (0..3).map(|c| raw[image][c][x]).collect();
+            let log_sum = z.iter().map(|v| v.exp()).sum::<f64>().ln();
+            let label = labels_raw[image][x] as usize;
+            (0..3)
+                .map(|c| {
+                    let onehot = if c == label { 1.0 } else { 0.0 };
+                    let t = (1.0 - smoothing) * onehot + smoothing / 3.0;
+                    -t * (z[c] - log_sum)
+                })
+                .sum::<f64>()
+        };
+        let expected = (pixel_loss(0, 0, 0.0) + pixel_loss(1, 0, e) + pixel_loss(1, 1, e)) / 3.0;
+        let got = pooled_loss(&logits, &labels, 1, e, 0)
+            .unwrap()
+            .double_value(&[]);
+        assert!((got - expected).abs() < 1e-6, "{got} vs {expected}");
+        let unsmoothed =
+            (pixel_loss(0, 0, 0.0) + pixel_loss(1, 0, 0.0) + pixel_loss(1, 1, 0.0)) / 3.0;
+        assert!((got - unsmoothed).abs() > 1e-3, "the smoothing counts");
+        // All rows pseudo: libtorch's own label smoothing, which also spreads e over K.
+        tch::manual_seed(5);
+        let (logits, labels) = random_batch(3, 4, 2, 5);
+        let torch = logits.cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, e);
+        let pooled = pooled_loss(&logits, &labels, 3, e, 0).unwrap();
+        assert!(
+            pooled.allclose(&torch, 1e-6, 1e-6, false),
+            "{pooled:?} vs {torch:?}"
+        );
+    }
+
+    #[test]
+    fn pseudo_labels_fill_their_share_of_every_batch_for_the_longer_set() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            lr: 1e-3,
+            batch_size: 4,
+            pseudo_batch_size: 1,
+            pseudo_label_smoothing: 0.1,
+            max_epoch: 2,
+            patience: 2,
+            progress: false,
+            seed: 4,
+            ..TrainingConfig::default()
+        };
+        let (human, pseudo) = (toy_pairs(5), pseudo_pairs(3));
+        let set = TrainingSet {
+            human: &human,
+            pseudo: &pseudo,
+        };
+        let run = |set: &TrainingSet<'_>, cfg: &TrainingConfig| {
+            tch::manual_seed(1); // the initial weights
+            let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
+            let mut r = train(&mut net, set, &human[..2], cfg).unwrap();
+            for e in &mut r.epochs {
+                assert!(e.train_loss.is_finite(), "{e:?}");
+                (e.train_s, e.validation_s) = (0.0, 0.0);
+            }
+            r
+        };
+        let r = run(&set, &cfg);
+        // 3 human + 1 pseudo a step: 5 human images take 2 steps, 3 pseudo ones 3.
+        assert_eq!(r.steps, 2 * 3, "{r:?}");
+        assert_eq!(run(&set, &cfg), r, "same seed, same run");
+        // 2 human + 2 pseudo: ceil(5 / 2) = 3 steps; a minimum of 20 images makes 5.
+        let even = TrainingConfig {
+            pseudo_batch_size: 2,
+            ..cfg.clone()
+        };
+        assert_eq!(run(&set, &even).steps, 2 * 3);
+        let long = TrainingConfig {
+            min_epoch_images: 20,
+            ..even
+        };
+        assert_eq!(run(&set, &long).steps, 2 * 5);
+        // Without pseudo labels the pseudo settings change nothing.
+        let labelled = TrainingSet::labelled(&human);
+        let plain = TrainingConfig {
+            pseudo_batch_size: 2,
+            pseudo_label_smoothing: 0.0,
+            ..cfg.clone()
+        };
+        let supervised = run(&labelled, &plain);
+        assert_eq!(supervised.steps, 2 * 2, "5 images in batches of 4");
+        assert_eq!(run(&labelled, &cfg), supervised);
+    }
+
+    #[test]
+    fn bad_pseudo_labelled_sets_are_typed_errors() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            batch_size: 4,
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
+        let (human, pseudo) = (toy_pairs(2), pseudo_pairs(2));
+        let no_human = TrainingSet {
+            human: &[],
+            pseudo: &pseudo,
+        };
+        assert!(matches!(
+            train(&mut net, &no_human, &[], &cfg),
+            Err(SegError::EmptyDataset("training set"))
+        ));
+        let set = TrainingSet {
+            human: &human,
+            pseudo: &pseudo,
+        };
+        for batch_size in [1, 2] {
+            let small = TrainingConfig {
+                batch_size,
+                ..cfg.clone()
+            };
+            let err = train(&mut net, &set, &[], &small).unwrap_err();
+            assert!(matches!(err, SegError::Config(_)), "{err}");
+            assert!(err.to_string().contains("pseudo_batch_size = 2"), "{err}");
+            // The same batch trains without pseudo labels.
+            let one_epoch = TrainingConfig {
+                max_epoch: 1,
+                ..small
+            };
+            train(&mut net, &TrainingSet::labelled(&human), &[], &one_epoch).unwrap();
+        }
+        let wide = vec![(RgbImage::new(16, 8), GrayImage::new(16, 8))];
+        let other_size = TrainingSet {
+            human: &human,
+            pseudo: &wide,
+        };
+        let err = train(&mut net, &other_size, &[], &cfg).unwrap_err();
+        assert!(
+            matches!(&err, SegError::Shape { what, .. } if what.contains("pseudo-labelled")),
+            "{err}"
+        );
+        let mut bad = pseudo_pairs(1);
+        bad[0].1.put_pixel(0, 0, image::Luma([7]));
+        let bad_label = TrainingSet {
+            human: &human,
+            pseudo: &bad,
+        };
+        assert!(matches!(
+            train(&mut net, &bad_label, &[], &cfg),
+            Err(SegError::Label { value: 7, .. })
         ));
     }
 }

@@ -875,6 +875,8 @@ mod tests {
             mission: None,
             labelled_images: labelled,
             labelled_pixels: None,
+            pseudo_images: 0,
+            pseudo_pixels: 0,
             accuracy: miou,
             miou,
             ece: 0.0,

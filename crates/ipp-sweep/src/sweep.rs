@@ -656,6 +656,7 @@ mod tests {
                 flown: true,
                 awaiting_labels: false,
                 unlabelled: Vec::new(),
+                pseudo_labels: Vec::new(),
                 result: Some(EvalRecord {
                     labelled_images: 4 * (mission + 1),
                     ..EvalRecord::pretrained(Some(report.clone()))
