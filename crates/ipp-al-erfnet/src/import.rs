@@ -55,6 +55,9 @@ pub enum Layout {
     /// dmar-bonn/ipp-al-framework: one `planner` group per type, `ortho_tile_list`,
     /// `resize_factor`, and switches of the T-RO features.
     Tro,
+    /// dmar-bonn/ipp-ssl (RA-L 2024): the T-RO layout with an `annotations` section
+    /// (sparse human and pseudo labels).
+    Ssl,
 }
 
 impl fmt::Display for Layout {
@@ -62,6 +65,7 @@ impl fmt::Display for Layout {
         f.write_str(match self {
             Self::Iros => "IROS (dmar-bonn/ipp-al)",
             Self::Tro => "T-RO (dmar-bonn/ipp-al-framework)",
+            Self::Ssl => "RA-L 2024 (dmar-bonn/ipp-ssl)",
         })
     }
 }
@@ -219,6 +223,7 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
     let network_file = im
         .network()
         .map_err(|(path, reason)| ImportError::NetworkConfig { path, reason })?;
+    im.annotations();
     im.ignore(&["notifications"], "Telegram/Slack notifications");
     for key in im.src.leftover() {
         im.unmapped.push(Dropped {
@@ -268,8 +273,12 @@ pub fn import_str(text: &str, origin: &Path, base: &Path) -> Result<Imported, Im
     })
 }
 
-/// The T-RO layout has keys the IROS one lacks; anything else reads as IROS.
+/// The successor's `annotations` section marks its layout; the T-RO layout has keys the
+/// IROS one lacks; anything else reads as IROS.
 fn detect(doc: &Value) -> Layout {
+    if doc.get("annotations").is_some_and(Value::is_mapping) {
+        return Layout::Ssl;
+    }
     let planner = doc.get("planner");
     let in_planner = |key: &str| planner.and_then(|p| p.get(key));
     let tro_planner = ["objective_fn", "score_fn", "informed_map_prior"]
@@ -321,9 +330,18 @@ fn key_name(k: &Value) -> String {
 
 /// A value as one line for messages.
 fn show(v: &Value) -> String {
-    serde_yaml_ng::to_string(v)
-        .map(|s| s.trim().replace('\n', " "))
-        .unwrap_or_default()
+    match v {
+        // A list as written in flow style, `[200, 200]`, not `- 200 - 200`.
+        Value::Sequence(items) => {
+            format!(
+                "[{}]",
+                items.iter().map(show).collect::<Vec<_>>().join(", ")
+            )
+        }
+        _ => serde_yaml_ng::to_string(v)
+            .map(|s| s.trim().replace('\n', " "))
+            .unwrap_or_default(),
+    }
 }
 
 /// `prefix` followed by `rest`, as a key path.
@@ -552,7 +570,7 @@ impl<'a> Importer<'a> {
         }
         let tiles = match self.layout {
             Layout::Iros => "orth_tile_list",
-            Layout::Tro => "ortho_tile_list",
+            Layout::Tro | Layout::Ssl => "ortho_tile_list",
         };
         self.copy(
             &at(&group, &[tiles]),
@@ -569,7 +587,7 @@ impl<'a> Importer<'a> {
                     &["simulator", "potsdam", "resize"],
                 );
             }
-            Layout::Tro => self.resize_factor(&at(&group, &["resize_factor"])),
+            Layout::Tro | Layout::Ssl => self.resize_factor(&at(&group, &["resize_factor"])),
         }
     }
 
@@ -696,7 +714,7 @@ impl<'a> Importer<'a> {
                 }
                 self.ignore(&["planner", "frontier_step_size"], FRONTIER_STEP_WHY);
             }
-            Layout::Tro => {
+            Layout::Tro | Layout::Ssl => {
                 self.tro_features();
                 for group in TRO_PLANNER_GROUPS {
                     match &kind {
@@ -743,8 +761,103 @@ impl<'a> Importer<'a> {
 
     /// The T-RO planner switches: objective, score function, informed prior.
     fn tro_features(&mut self) {
-        for key in ["objective_fn", "score_fn", "informed_map_prior"] {
+        let objective = ["planner", "objective_fn"];
+        match self.src.take(&objective) {
+            // The successor's name of the T-RO `uncertainty` objective.
+            Some(Value::String(name)) if name == "epistemic_uncertainty" => {
+                self.imported(&objective, &objective, "uncertainty".into());
+            }
+            Some(v) => self.imported(&objective, &objective, v),
+            None => {}
+        }
+        for key in ["score_fn", "informed_map_prior"] {
             self.copy(&["planner", key], &["planner", key]);
+        }
+    }
+
+    /// The successor's `annotations` (`human` and `pseudo`: the same keys here), its
+    /// logging switch and the sensor keys its code does not read.
+    fn annotations(&mut self) {
+        if self.layout != Layout::Ssl {
+            return;
+        }
+        let leaves = |v: &Value| {
+            let mut out = Vec::new();
+            let mut stack = vec![(Vec::<String>::new(), v.clone())];
+            while let Some((path, v)) = stack.pop() {
+                match v {
+                    Value::Mapping(m) => {
+                        for (k, v) in m {
+                            let mut p = path.clone();
+                            p.push(key_name(&k));
+                            stack.push((p, v));
+                        }
+                    }
+                    _ => out.push(path),
+                }
+            }
+            out.sort();
+            out
+        };
+        let section = self.src.doc.get("annotations").cloned().unwrap_or_default();
+        for path in leaves(&section) {
+            let full: Vec<&str> = std::iter::once("annotations")
+                .chain(path.iter().map(String::as_str))
+                .collect();
+            self.copy(&full, &full);
+        }
+        self.ignore(
+            &["logging", "verbose"],
+            "the reference's switch for writing the maps and paths, which every run here writes",
+        );
+        for group in SIMULATORS {
+            for key in ["orientation", "vertical_displacement"] {
+                self.ignore(
+                    &["simulator", group, "sensor", key],
+                    "read nowhere in the reference code: the camera looks straight down",
+                );
+            }
+        }
+        // The successor's frontier planner scores with a camera of its own; ours with
+        // the mission camera, so equal values carry over and others cannot.
+        for (key, camera) in [
+            ("sensor_angle", "angle"),
+            ("sensor_resolution", "resolution"),
+        ] {
+            let path = ["planner", "frontier", key];
+            let Some(theirs) = self.src.take(&path) else {
+                continue;
+            };
+            let ours = self
+                .out
+                .get("simulator")
+                .and_then(|s| s.get("sensor"))
+                .and_then(|s| s.get(camera));
+            if ours == Some(&theirs) {
+                self.ignored.push(Dropped {
+                    key: path.join("."),
+                    why: format!("equal to simulator.sensor.{camera}, the camera the frontier planner scores with"),
+                });
+            } else {
+                self.unmappable(
+                    &path,
+                    format!(
+                        "= {}: the frontier planner scores with the mission camera (simulator.sensor.{camera}), which differs",
+                        show(&theirs)
+                    ),
+                );
+            }
+        }
+        if self
+            .out
+            .get("planner")
+            .and_then(|p| p.get("type"))
+            .and_then(Value::as_str)
+            == Some("frontier")
+        {
+            self.notes.push(
+                "planner.type frontier runs this project's frontier planner (the paper's), not the successor's variant (candidates on every map contour, valued without a distance term)".into(),
+            );
         }
     }
 
@@ -859,7 +972,7 @@ impl<'a> Importer<'a> {
         };
         let doc: Value =
             serde_yaml_ng::from_str(&text).map_err(|e| (path.to_owned(), e.to_string()))?;
-        let keys: [(&[&str], &[&str]); 7] = [
+        let keys: [(&[&str], &[&str]); 10] = [
             (&["model", "num_classes"], &["network", "num_classes"]),
             (
                 &["model", "epistemic_version"],
@@ -870,6 +983,19 @@ impl<'a> Importer<'a> {
             (&["train", "batch_size"], &["training", "batch_size"]),
             (&["train", "max_epoch"], &["training", "max_epoch"]),
             (&["train", "patience"], &["training", "patience"]),
+            // The successor's split of every batch between human and pseudo labels.
+            (
+                &["data", "batch_size", "total"],
+                &["training", "batch_size"],
+            ),
+            (
+                &["data", "batch_size", "pseudo"],
+                &["training", "pseudo_batch_size"],
+            ),
+            (
+                &["loss", "uniform_label_smoothing"],
+                &["training", "pseudo_label_smoothing"],
+            ),
         ];
         let name = path.display().to_string();
         let mut taken = Vec::new();
@@ -893,6 +1019,14 @@ impl<'a> Importer<'a> {
             self.origins
                 .push((ours.clone(), format!("{theirs} of {name}")));
             taken.push(format!("{theirs} -> {ours}"));
+        }
+        let aware = ["loss", "uncertainty_aware_label_smoothing"]
+            .iter()
+            .try_fold(&doc, |node, key| node.as_mapping()?.get(*key));
+        if aware.and_then(Value::as_bool) == Some(true) {
+            self.notes.push(format!(
+                "loss.uncertainty_aware_label_smoothing of {name} is on: not offered here, pseudo labels train with training.pseudo_label_smoothing only"
+            ));
         }
         Ok(NetworkFile::Read {
             path: path.to_owned(),
@@ -1028,6 +1162,174 @@ transformations: {resize: [344, 344]}
 
     fn base() -> PathBuf {
         PathBuf::from("/ref")
+    }
+
+    /// dmar-bonn/ipp-ssl's `config/config.yaml` as published.
+    const SSL_CONFIG: &str = r#"mapper:
+  map_name: 'potsdam'
+  map_boundary: [6000, 6000] # [w, h] pixel
+  ground_resolution: [0.15, 0.15] # [0.15, 0.15]
+  class_number: 7
+  map_continuous_sensor_stream: true
+
+simulator:
+  name: 'potsdam'
+  task: 'classification' # classification
+
+  ###------ potsdam simulator ------###
+  potsdam:
+    path_to_orthomosaic: worlds/potsdam/RGB
+    path_to_anno: worlds/potsdam/Labels/semantic_segmentation
+    # -----------------------
+    # please refer to https://www2.isprs.org/commissions/comm2/wg4/benchmark/2d-sem-label-potsdam/
+    # -----------------------  
+    ortho_tile_list: [['2_10', '2_11', '2_12'],
+                     ['3_10', '3_11', '3_12'],
+                     ['4_10', '4_11', '4_12']]
+    resize_flag: true
+    resize_factor: 3 # ratio to original tile
+    gsd: 0.15 # original tile has 6000 x 6000 with 0.05 meter/pixel gsd
+    world_range: [6000, 6000] # [w, h] pixel
+    sensor:
+      orientation: 'downward'
+      vertical_displacement: 0.0
+      resolution: [400, 400] # [w, h] pixel
+      angle: [45, 45] # [w, h] degree
+      frequency: 0.1 # [Hz]
+
+network:
+  path_to_config: bayesian_erfnet/agri_semantics/config/potsdam.yaml
+  path_to_checkpoint: bayesian_erfnet/agri_semantics/models/pretrained/erfnet_all_05_cityscapes.ckpt
+
+notifications:
+  telegram:
+    is_used: false
+    verbose: true
+  slack:
+    is_used: true
+    verbose: true
+    icon: ":robot_face:"
+
+logging:
+  verbose: true
+
+annotations:
+  human:
+    use_human_labels: true
+    uncertainty_source: "prediction" # map, prediction
+    sparse_annotations: true
+    pixels_per_image: 1000
+    sampling_method:
+      name: "region_impurity_random" # random, uncertainty_random, region_uncertainty_random, random_uncertainty, region_impurity, region_impurity_random
+      pixel_share: 0.05 # [0, 1]
+      kernel_size: 3
+  pseudo:
+    use_pseudo_labels: true
+    fine_tuning: false
+    map_replay: false
+    uncertainty_threshold: 10.0
+    uncertainty_source: "map" # map, prediction
+    image_source: "in_between" # waypoint, in_between
+    sparse_annotations: true
+    min_pixels_per_image: 1000
+    max_pixels_per_image: 1000
+    sampling_method:
+      name: "uncertainty_random" # random, uncertainty_random, random_uncertainty, distribution_alignment
+      pixel_share: 0.05 # [0, 1]
+
+planner:
+  objective_fn: "epistemic_uncertainty" # epistemic_uncertainty
+  uav_specifications:
+    max_v: 2.0
+    max_a: 2.0
+  informed_map_prior: true
+  num_missions: 10
+  budget: 1800.0
+  altitude: 30.0
+  starting_position: "top_left" # top_left
+  type: "frontier" # coverage, frontier
+  coverage:
+    step_sizes: [30.0, 50.0, 70.0]
+  frontier:
+    step_size: 100
+    sensor_angle: [45, 45]
+    sensor_resolution: [400, 400]
+"#;
+
+    /// The successor's model YAML keys that carry over.
+    const SSL_NETWORK_YAML: &str = "data: {name: potsdam, batch_size: {total: 8, human: 6, pseudo: 2}}\nmodel: {num_classes: 7, dropout_prob: 0.5}\ntrain: {max_epoch: 100, patience: 100}\nloss: {fn_name: xentropy, uniform_label_smoothing: 0.1, uncertainty_aware_label_smoothing: true}\n";
+
+    #[test]
+    fn the_successors_config_imports_with_its_annotations_and_batch_split() {
+        let dir = tempfile::tempdir().unwrap();
+        let network = dir
+            .path()
+            .join("bayesian_erfnet/agri_semantics/config/potsdam.yaml");
+        std::fs::create_dir_all(network.parent().unwrap()).unwrap();
+        std::fs::write(&network, SSL_NETWORK_YAML).unwrap();
+        let im = import_str(SSL_CONFIG, Path::new("config.yaml"), dir.path()).unwrap();
+        assert_eq!(im.layout, Layout::Ssl);
+        let c = &im.config;
+        let (human, pseudo) = (&c.annotations.human, &c.annotations.pseudo);
+        assert!(human.sparse_annotations && human.use_human_labels);
+        assert_eq!(human.pixels_per_image, 1000);
+        assert_eq!(
+            human.sampling_method.name,
+            ipp_annotate::SamplingMethod::RegionImpurityRandom
+        );
+        assert!(pseudo.use_pseudo_labels && pseudo.sparse_annotations);
+        assert_eq!(pseudo.image_source, ipp_al::PseudoImageSource::InBetween);
+        assert_eq!(pseudo.uncertainty_source, ipp_al::UncertaintySource::Map);
+        assert_eq!(
+            pseudo.sampling_method.name,
+            ipp_annotate::SamplingMethod::UncertaintyRandom
+        );
+        assert!(c.mapper.map_continuous_sensor_stream && c.planner.informed_map_prior);
+        assert_eq!(c.simulator.sensor.frequency, 0.1);
+        assert_eq!(c.planner.objective_fn, ipp_plan::Objective::Uncertainty);
+        assert_eq!(c.planner.kind, PlannerKind::Frontier);
+        assert_eq!(
+            (
+                c.training.batch_size,
+                c.training.pseudo_batch_size,
+                c.training.pseudo_label_smoothing
+            ),
+            (8, 2, 0.1)
+        );
+        let ignored: Vec<&str> = im.ignored.iter().map(|d| d.key.as_str()).collect();
+        for key in [
+            "logging.verbose",
+            "simulator.potsdam.sensor.orientation",
+            "planner.frontier.sensor_angle",
+            "planner.frontier.sensor_resolution",
+        ] {
+            assert!(ignored.contains(&key), "{key} not in {ignored:?}");
+        }
+        for note in [
+            "not the successor's variant",
+            "uncertainty_aware_label_smoothing",
+        ] {
+            assert!(
+                im.notes.iter().any(|n| n.contains(note)),
+                "{note}: {:?}",
+                im.notes
+            );
+        }
+        let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
+        assert_eq!(&again, c);
+
+        // A frontier camera other than the mission's cannot be carried over.
+        let other = SSL_CONFIG.replace(
+            "sensor_resolution: [400, 400]",
+            "sensor_resolution: [200, 200]",
+        );
+        let err = import_str(&other, Path::new("config.yaml"), dir.path())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("planner.frontier.sensor_resolution (= [200, 200]: the frontier planner scores with the mission camera"),
+            "{err}"
+        );
     }
 
     #[test]
