@@ -806,6 +806,11 @@ impl<'a> Importer<'a> {
                 .collect();
             self.copy(&full, &full);
         }
+        // The successor's stream is spaced by distance, the T-RO one by sensor periods.
+        self.set(&["mapper", "stream_spacing"], "distance".into());
+        self.notes.push(
+            "mapper.stream_spacing: distance, the successor's sensor stream (an image every max_v / frequency metres of a hop)".into(),
+        );
         self.ignore(
             &["logging", "verbose"],
             "the reference's switch for writing the maps and paths, which every run here writes",
@@ -1285,6 +1290,7 @@ planner:
             ipp_annotate::SamplingMethod::UncertaintyRandom
         );
         assert!(c.mapper.map_continuous_sensor_stream && c.planner.informed_map_prior);
+        assert_eq!(c.mapper.stream_spacing, ipp_map::StreamSpacing::Distance);
         assert_eq!(c.simulator.sensor.frequency, 0.1);
         assert_eq!(c.planner.objective_fn, ipp_plan::Objective::Uncertainty);
         assert_eq!(c.planner.kind, PlannerKind::Frontier);

@@ -431,10 +431,12 @@ pub fn run(
                 run_seed: cfg.seed,
                 first_pair,
                 annotator: cfg.annotations.annotator,
-                stream_frequency: cfg
-                    .mapper
-                    .map_continuous_sensor_stream
-                    .then_some(cfg.simulator.sensor.frequency),
+                stream: cfg.mapper.map_continuous_sensor_stream.then_some(
+                    crate::mission::SensorStream {
+                        frequency: cfg.simulator.sensor.frequency,
+                        spacing: cfg.mapper.stream_spacing,
+                    },
+                ),
             };
             let out = dir.mission(mission);
             let earlier = state.missions[..mission].to_vec();

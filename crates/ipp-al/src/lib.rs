@@ -113,7 +113,7 @@
 //!     run_seed: 0,
 //!     first_pair: 0,
 //!     annotator: Annotator::Oracle,
-//!     stream_frequency: None,
+//!     stream: None,
 //! };
 //! let mut maps = MissionMaps { terrain: TerrainMap::new(&mapper)?, novelty: None };
 //! let mut store = Memory::default();

@@ -5,7 +5,7 @@
 //! segment -> map -> replan) and each replanned pose is checked against the one
 //! the journal recorded, then flying goes on live.
 //!
-//! With the continuous sensor stream on ([`MissionSpec::stream_frequency`]) every hop
+//! With the continuous sensor stream on ([`MissionSpec::stream`]) every hop
 //! also maps unlabelled images at [`stream_poses`]; they are stored in the run folder
 //! before the journal counts them ([`StepRecord::stream`]), so a resume replays them
 //! from disk and the informed prior ([`replay_prior`]) of later missions can too.
@@ -18,7 +18,7 @@ use crate::{AlError, Annotator, MissionLog, StepRecord};
 use image::{GrayImage, RgbImage};
 use ipp_core::fsutil::write_atomic;
 use ipp_core::{Camera, Pose, Prediction, Rect, Segmenter, Sensor, UavSpec};
-use ipp_map::TerrainMap;
+use ipp_map::{StreamSpacing, TerrainMap};
 use ipp_plan::{FootprintSums, PlanContext, Planner, RepresentationView};
 use ndarray::{Array2, ArrayView2};
 use std::path::Path;
@@ -52,9 +52,18 @@ pub struct MissionSpec<'a> {
     /// Who labels the mission's images: the sensor's oracle as they are taken, or a
     /// person after the mission.
     pub annotator: Annotator,
-    /// Images per second of the continuous sensor stream (`simulator.sensor.frequency`);
-    /// `None` while `mapper.map_continuous_sensor_stream` is off.
-    pub stream_frequency: Option<f64>,
+    /// The continuous sensor stream; `None` while `mapper.map_continuous_sensor_stream`
+    /// is off.
+    pub stream: Option<SensorStream>,
+}
+
+/// The continuous sensor stream of a mission.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorStream {
+    /// Images per second (`simulator.sensor.frequency`).
+    pub frequency: f64,
+    /// Where along a hop the images are taken (`mapper.stream_spacing`).
+    pub spacing: StreamSpacing,
 }
 
 impl MissionSpec<'_> {
@@ -211,37 +220,65 @@ pub fn map_image(
     })
 }
 
-/// The continuous sensor stream's poses on the hop `from -> to` (T-RO): the hop takes
-/// `n = floor(|to - from| frequency / max_v)` sensor periods, and an image is taken at
-/// the end of each period but the last, which ends at `to` (the waypoint's own image):
-/// `from + (to - from) i / n` for `i = 1..n`, both ends excluded. A 50 m hop at 2 m/s and
-/// 0.2 Hz (5 periods) gives 4 images, every 10 m; a hop shorter than two periods, and a
-/// zero-length one, none.
+/// The continuous sensor stream's poses on the hop `from -> to`, both ends excluded (the
+/// waypoints take their own images).
+///
+/// - [`StreamSpacing::Periods`] (T-RO): the hop takes `n = floor(|to - from| frequency /
+///   max_v)` sensor periods, and an image is taken at the end of each period but the last,
+///   which ends at `to`: `from + (to - from) i / n` for `i = 1..n`. A 50 m hop at 2 m/s and
+///   0.2 Hz (5 periods) gives 4 images, every 10 m; a hop shorter than two periods none.
+/// - [`StreamSpacing::Distance`] (ipp-ssl): the reference walks the hop in 0.03 m samples
+///   and takes an image at the first sample where the summed length reaches `max_v /
+///   frequency`, then starts summing anew; in closed form, an image every `q = ceil(max_v
+///   / frequency / 0.03) 0.03` m from `from`, while short of `to`. At 2 m/s and 0.1 Hz, `q`
+///   = 20.01 m: a 100 m hop gives 4 images.
+///
+/// A zero-length hop takes none.
 #[must_use]
-pub fn stream_poses(from: &Pose, to: &Pose, frequency: f64, max_v: f64) -> Vec<Pose> {
-    let periods = (from.distance(to) * frequency / max_v).floor();
-    // Validated configs give a finite, non-negative count; anything else takes no images.
-    let n = if periods.is_finite() && periods >= 2.0 {
-        periods as usize
-    } else {
-        0
-    };
-    let at = |i: usize| {
-        let t = i as f64 / n as f64;
+pub fn stream_poses(from: &Pose, to: &Pose, stream: &SensorStream, max_v: f64) -> Vec<Pose> {
+    let d = from.distance(to);
+    let at = |t: f64| {
         Pose::new(
             from.x + (to.x - from.x) * t,
             from.y + (to.y - from.y) * t,
             from.z + (to.z - from.z) * t,
         )
     };
-    (1..n).map(at).collect()
+    // Validated configs give finite, positive spacings; anything else takes no images.
+    match stream.spacing {
+        StreamSpacing::Periods => {
+            let periods = (d * stream.frequency / max_v).floor();
+            let n = if periods.is_finite() && periods >= 2.0 {
+                periods as usize
+            } else {
+                0
+            };
+            (1..n).map(|i| at(i as f64 / n as f64)).collect()
+        }
+        StreamSpacing::Distance => {
+            const SAMPLE_M: f64 = 0.03;
+            // A spacing that is a whole number of samples is reached at that sample, not
+            // one later by rounding.
+            let samples = (max_v / stream.frequency / SAMPLE_M - 1e-9).ceil();
+            let q = samples * SAMPLE_M;
+            if !(q.is_finite() && q > 0.0 && d.is_finite()) {
+                return Vec::new();
+            }
+            // Within a nanometre of `to` is `to`, whose image the waypoint takes.
+            (1..)
+                .map(|i| f64::from(i) * q)
+                .take_while(|&s| s < d - 1e-9)
+                .map(|s| at(s / d))
+                .collect()
+        }
+    }
 }
 
 /// The stream poses of the hop to `to` of a mission flown under `spec` (none for the
 /// first pose or with the stream off).
 fn hop(spec: &MissionSpec<'_>, from: Option<&Pose>, to: &Pose) -> Vec<Pose> {
-    match (from, spec.stream_frequency) {
-        (Some(from), Some(f)) => stream_poses(from, to, f, spec.uav.max_v),
+    match (from, &spec.stream) {
+        (Some(from), Some(stream)) => stream_poses(from, to, stream, spec.uav.max_v),
         _ => Vec::new(),
     }
 }
@@ -630,11 +667,16 @@ mod tests {
         a.distance(b) < 1e-9
     }
 
+    const TRO: SensorStream = SensorStream {
+        frequency: 0.2,
+        spacing: StreamSpacing::Periods,
+    };
+
     /// The T-RO example: 50 m at 2 m/s and 0.2 Hz is 4 images, every 10 m, ends excluded.
     #[test]
     fn stream_poses_of_a_hop_are_hand_computed() {
         let a = Pose::new(10.0, 20.0, 30.0);
-        let poses = stream_poses(&a, &Pose::new(60.0, 20.0, 30.0), 0.2, 2.0);
+        let poses = stream_poses(&a, &Pose::new(60.0, 20.0, 30.0), &TRO, 2.0);
         let expected = [20.0, 30.0, 40.0, 50.0].map(|x| Pose::new(x, 20.0, 30.0));
         assert_eq!(poses.len(), 4);
         assert!(
@@ -642,19 +684,52 @@ mod tests {
             "{poses:?}"
         );
         // 49.9 m: floor(4.99) = 4 periods, 3 images spaced 49.9 / 4.
-        let poses = stream_poses(&a, &Pose::new(10.0, 69.9, 30.0), 0.2, 2.0);
+        let poses = stream_poses(&a, &Pose::new(10.0, 69.9, 30.0), &TRO, 2.0);
         assert_eq!(poses.len(), 3);
         assert!(near(&poses[0], &Pose::new(10.0, 20.0 + 49.9 / 4.0, 30.0)));
         // A climbing hop of 50 m (30 across, 40 up) interpolates the altitude too.
-        let poses = stream_poses(&a, &Pose::new(40.0, 20.0, 70.0), 0.2, 2.0);
+        let poses = stream_poses(&a, &Pose::new(40.0, 20.0, 70.0), &TRO, 2.0);
         assert_eq!(poses.len(), 4);
         assert!(near(&poses[0], &Pose::new(16.0, 20.0, 38.0)), "{poses:?}");
         // Under two periods of flight, and a zero-length hop: none.
-        assert!(stream_poses(&a, &Pose::new(29.9, 20.0, 30.0), 0.2, 2.0).is_empty());
+        assert!(stream_poses(&a, &Pose::new(29.9, 20.0, 30.0), &TRO, 2.0).is_empty());
         assert_eq!(
-            stream_poses(&a, &Pose::new(30.0, 20.0, 30.0), 0.2, 2.0).len(),
+            stream_poses(&a, &Pose::new(30.0, 20.0, 30.0), &TRO, 2.0).len(),
             1
         );
-        assert!(stream_poses(&a, &a, 0.2, 2.0).is_empty());
+        assert!(stream_poses(&a, &a, &TRO, 2.0).is_empty());
+    }
+
+    /// The successor's example: at 2 m/s and 0.1 Hz an image every 20.01 m (667 path
+    /// samples of 0.03 m), counted from the hop's start, the end excluded.
+    #[test]
+    fn distance_spaced_stream_poses_are_hand_computed() {
+        let ssl = SensorStream {
+            frequency: 0.1,
+            spacing: StreamSpacing::Distance,
+        };
+        let a = Pose::new(0.0, 0.0, 30.0);
+        let poses = stream_poses(&a, &Pose::new(100.0, 0.0, 30.0), &ssl, 2.0);
+        let expected = [20.01, 40.02, 60.03, 80.04].map(|x| Pose::new(x, 0.0, 30.0));
+        assert_eq!(poses.len(), 4);
+        assert!(
+            poses.iter().zip(&expected).all(|(p, e)| near(p, e)),
+            "{poses:?}"
+        );
+        // Exactly 20.01 m: the end is the waypoint's image, not the stream's.
+        assert!(stream_poses(&a, &Pose::new(20.01, 0.0, 30.0), &ssl, 2.0).is_empty());
+        assert_eq!(
+            stream_poses(&a, &Pose::new(20.02, 0.0, 30.0), &ssl, 2.0).len(),
+            1
+        );
+        // A spacing of a whole number of samples (3 m = 100 x 0.03 m) is not rounded up.
+        let whole = SensorStream {
+            frequency: 1.0,
+            spacing: StreamSpacing::Distance,
+        };
+        let poses = stream_poses(&a, &Pose::new(10.0, 0.0, 30.0), &whole, 3.0);
+        assert_eq!(poses.len(), 3);
+        assert!(near(&poses[0], &Pose::new(3.0, 0.0, 30.0)), "{poses:?}");
+        assert!(stream_poses(&a, &a, &ssl, 2.0).is_empty());
     }
 }

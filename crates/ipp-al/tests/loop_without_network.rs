@@ -1440,11 +1440,12 @@ fn with_spec<T>(
         run_seed: 5,
         first_pair,
         annotator: Annotator::Oracle,
-        stream_frequency: setup
-            .cfg
-            .mapper
-            .map_continuous_sensor_stream
-            .then_some(setup.cfg.simulator.sensor.frequency),
+        stream: setup.cfg.mapper.map_continuous_sensor_stream.then_some(
+            ipp_al::mission::SensorStream {
+                frequency: setup.cfg.simulator.sensor.frequency,
+                spacing: setup.cfg.mapper.stream_spacing,
+            },
+        ),
     };
     f(&spec, &planner_cfg)
 }

@@ -7,7 +7,9 @@
 
 use crate::map::{Timing, synthetic_prediction};
 use image::RgbImage;
-use ipp_al::mission::{MissionMaps, MissionSpec, MissionStore, replay_prior, stream_poses};
+use ipp_al::mission::{
+    MissionMaps, MissionSpec, MissionStore, SensorStream, replay_prior, stream_poses,
+};
 use ipp_al::{AlError, MissionLog, StepRecord};
 use ipp_core::{Camera, CameraConfig, Pose, Prediction, SegmentError, Segmenter, UavSpec};
 use ipp_map::{MapperConfig, TerrainMap};
@@ -141,7 +143,7 @@ pub fn bench_prior_replay(
     for (i, at) in sweep.iter().enumerate() {
         let pose = Pose::new(at.x0, at.y0, altitude);
         let stream = steps.last().map_or(0, |s: &StepRecord| {
-            stream_poses(&s.pose, &pose, frequency, uav.max_v).len()
+            stream_poses(&s.pose, &pose, &stream_of(frequency), uav.max_v).len()
         });
         for k in streamed..streamed + stream {
             store.store_stream(0, k, &image)?;
@@ -174,7 +176,7 @@ pub fn bench_prior_replay(
         run_seed: 0,
         first_pair: 0,
         annotator: ipp_al::Annotator::Oracle,
-        stream_frequency: Some(frequency),
+        stream: Some(stream_of(frequency)),
     };
     let mut segmenter = TimedSegmenter {
         prediction: synthetic_prediction(config.class_number, h, w, 0),
@@ -206,6 +208,14 @@ pub fn bench_prior_replay(
         beyond_segmenter: Timing::of(&per_image),
         decode: Timing::of(&decode_ms),
     })
+}
+
+/// The T-RO sensor stream at `frequency`, as the benchmark's missions fly it.
+fn stream_of(frequency: f64) -> SensorStream {
+    SensorStream {
+        frequency,
+        spacing: ipp_map::StreamSpacing::Periods,
+    }
 }
 
 #[cfg(test)]

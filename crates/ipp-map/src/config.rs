@@ -14,6 +14,21 @@ pub enum SemanticFusion {
     LogOdds,
 }
 
+/// Where the continuous sensor stream takes its images along a hop
+/// (`mapper.stream_spacing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StreamSpacing {
+    /// The T-RO rule: the hop's `floor(d frequency / max_v)` sensor periods, an image at
+    /// the end of each but the last, evenly spaced.
+    #[default]
+    Periods,
+    /// The semi-supervised successor's rule (ipp-ssl): an image every `max_v /
+    /// frequency` metres of the hop (as its 0.03 m path samples add up), counted from the
+    /// hop's start, the end excluded.
+    Distance,
+}
+
 /// Mapper settings (reference section `mapper`). Defaults are the paper-scale values:
 /// a 6000 x 6000 cell map at 0.15 m/cell (900 m x 900 m) with the 7 Potsdam classes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,6 +49,15 @@ pub struct MapperConfig {
     /// `simulator.sensor.frequency` (the T-RO continuous sensor stream). The mission
     /// loop reads it; the map itself fuses every image alike.
     pub map_continuous_sensor_stream: bool,
+    /// Where the stream takes its images along a hop; written only when not the T-RO
+    /// rule, so configurations that predate the key read and resume as they were.
+    #[serde(skip_serializing_if = "is_periods")]
+    pub stream_spacing: StreamSpacing,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_periods(spacing: &StreamSpacing) -> bool {
+    *spacing == StreamSpacing::Periods
 }
 
 impl Default for MapperConfig {
@@ -45,6 +69,7 @@ impl Default for MapperConfig {
             prior_variance: 0.1,
             fusion: SemanticFusion::Kalman,
             map_continuous_sensor_stream: false,
+            stream_spacing: StreamSpacing::Periods,
         }
     }
 }

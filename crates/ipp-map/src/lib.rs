@@ -167,7 +167,7 @@ mod slab;
 mod sums;
 mod value_layer;
 
-pub use config::{MapperConfig, SemanticFusion};
+pub use config::{MapperConfig, SemanticFusion, StreamSpacing};
 pub use error::MapError;
 pub use export::{MapFiles, UNOBSERVED_COLOUR, viridis};
 pub use map::{FootprintStats, MemoryUsage, TerrainMap};
