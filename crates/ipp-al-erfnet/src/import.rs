@@ -740,6 +740,15 @@ impl<'a> Importer<'a> {
                 let lower = name.trim().to_ascii_lowercase();
                 match PlannerKind::parse(&name) {
                     Ok(kind) => {
+                        // The successor flies its own frontier rule and coverage points.
+                        let kind = match (self.layout, kind) {
+                            (Layout::Ssl, PlannerKind::Frontier) => PlannerKind::SslFrontier,
+                            (Layout::Ssl, PlannerKind::Lawnmower) => {
+                                self.set(&["planner", "coverage_variant"], "ssl".into());
+                                kind
+                            }
+                            _ => kind,
+                        };
                         self.imported(&path, &path, kind.name().into());
                         Some((lower, Some(kind)))
                     }
@@ -853,17 +862,11 @@ impl<'a> Importer<'a> {
                 );
             }
         }
-        if self
-            .out
-            .get("planner")
-            .and_then(|p| p.get("type"))
-            .and_then(Value::as_str)
-            == Some("frontier")
-        {
-            self.notes.push(
-                "planner.type frontier runs this project's frontier planner (the paper's), not the successor's variant (candidates on every map contour, valued without a distance term)".into(),
-            );
-        }
+        // The successor's planning prior of never-observed cells (T-RO: 0.1).
+        self.set(&["planner", "unknown_uncertainty"], 0.2.into());
+        self.notes.push(
+            "planner.unknown_uncertainty: 0.2, the successor's value of a never-observed cell; planner.type frontier is its frontier planner (ssl-frontier) and coverage its lawnmower (coverage_variant: ssl)".into(),
+        );
     }
 
     /// The keys of the selected T-RO planner type's group.
@@ -902,8 +905,16 @@ impl<'a> Importer<'a> {
         for (key, to) in mapped {
             self.copy(&at(&g, &[key]), &to);
         }
-        if group == "frontier" {
-            self.ignore(&at(&g, &["step_size"]), FRONTIER_STEP_WHY);
+        match (group, self.layout) {
+            // The successor's planner counts contour points too.
+            ("frontier", Layout::Ssl) => {
+                self.copy(
+                    &at(&g, &["step_size"]),
+                    &["planner", "ssl_frontier", "step_size"],
+                );
+            }
+            ("frontier", _) => self.ignore(&at(&g, &["step_size"]), FRONTIER_STEP_WHY),
+            _ => {}
         }
     }
 
@@ -1293,7 +1304,9 @@ planner:
         assert_eq!(c.mapper.stream_spacing, ipp_map::StreamSpacing::Distance);
         assert_eq!(c.simulator.sensor.frequency, 0.1);
         assert_eq!(c.planner.objective_fn, ipp_plan::Objective::Uncertainty);
-        assert_eq!(c.planner.kind, PlannerKind::Frontier);
+        assert_eq!(c.planner.kind, PlannerKind::SslFrontier);
+        assert_eq!(c.planner.ssl_frontier.step_size, 100);
+        assert_eq!(c.planner.unknown_uncertainty, 0.2);
         assert_eq!(
             (
                 c.training.batch_size,
@@ -1311,10 +1324,7 @@ planner:
         ] {
             assert!(ignored.contains(&key), "{key} not in {ignored:?}");
         }
-        for note in [
-            "not the successor's variant",
-            "uncertainty_aware_label_smoothing",
-        ] {
+        for note in ["(ssl-frontier)", "uncertainty_aware_label_smoothing"] {
             assert!(
                 im.notes.iter().any(|n| n.contains(note)),
                 "{note}: {:?}",
@@ -1324,6 +1334,15 @@ planner:
         let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
         assert_eq!(&again, c);
 
+        // Its coverage planner is the lawnmower with its point count.
+        let coverage = SSL_CONFIG.replace("type: \"frontier\"", "type: \"coverage\"");
+        let c = import_str(&coverage, Path::new("config.yaml"), dir.path())
+            .unwrap()
+            .config;
+        assert_eq!(
+            (c.planner.kind, c.planner.coverage_variant),
+            (PlannerKind::Lawnmower, ipp_plan::CoverageVariant::Ssl)
+        );
         // A frontier camera other than the mission's cannot be carried over.
         let other = SSL_CONFIG.replace(
             "sensor_resolution: [400, 400]",

@@ -522,20 +522,9 @@ fn sparse_labels_from(source: &str) {
     let config = format!(
         "{CONFIG}annotations:\n  human:\n    sparse_annotations: true\n    pixels_per_image: 20\n    uncertainty_source: {source}\n    sampling_method: {{name: region_impurity_random, pixel_share: 0.1}}\n"
     );
-    let setup = setup_with(&config);
-    let tmp = tempfile::tempdir().unwrap();
-    let root = tmp.path().join("run");
-    let mut learner = RecordingLearner::default();
-    let state = setup
-        .run(
-            &root,
-            OpenMode::New,
-            &config,
-            &mut setup.sensor(None),
-            &mut learner,
-        )
-        .unwrap();
-    let dir = RunDir::open(&root, OpenMode::Resume).unwrap();
+    let twins = run_and_resume_after_a_crash(&config);
+    let (root, state, learner) = (&twins.root, &twins.state, &twins.learner);
+    let dir = RunDir::open(root, OpenMode::Resume).unwrap();
     let collected = state.labelled();
     // Every label is kept whole on disk; training sees it only at its 20 chosen pixels,
     // which lie among the 10 % most impure (on a class edge: the oracle segmenter's
@@ -577,34 +566,56 @@ fn sparse_labels_from(source: &str) {
     );
     drop(dir);
 
-    // A crash in the first retraining, then a resume: the same masks, the same run.
-    let crashed_root = tmp.path().join("crashed");
-    setup
-        .run(
-            &crashed_root,
-            OpenMode::New,
-            &config,
-            &mut setup.sensor(None),
-            &mut RecordingLearner::crashing_at(0),
-        )
-        .unwrap_err();
-    let resumed = setup
-        .run(
-            &crashed_root,
-            OpenMode::Resume,
-            &config,
-            &mut setup.sensor(None),
-            &mut RecordingLearner::default(),
-        )
-        .unwrap();
-    assert_eq!(resumed, state);
+    // The run crashed in its first retraining and resumed: the same masks, the same run.
+    assert_eq!(&twins.resumed, state);
     for pair in 0..collected {
         let name = format!("training_set/anno_mask/gt_mask_{pair:05}.npy");
         assert_eq!(
             std::fs::read(root.join(&name)).unwrap(),
-            std::fs::read(crashed_root.join(&name)).unwrap(),
+            std::fs::read(twins.crashed_root.join(&name)).unwrap(),
             "{name}"
         );
+    }
+}
+
+/// A run of `config` from scratch, and the same run crashed in its first retraining and
+/// resumed.
+struct Twins {
+    _tmp: tempfile::TempDir,
+    root: PathBuf,
+    state: RunState,
+    learner: RecordingLearner,
+    crashed_root: PathBuf,
+    resumed: RunState,
+    resumed_learner: RecordingLearner,
+}
+
+fn run_and_resume_after_a_crash(config: &str) -> Twins {
+    let setup = setup_with(config);
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |root: &Path, mode, learner: &mut RecordingLearner| {
+        setup.run(root, mode, config, &mut setup.sensor(None), learner)
+    };
+    let root = tmp.path().join("run");
+    let mut learner = RecordingLearner::default();
+    let state = run(&root, OpenMode::New, &mut learner).unwrap();
+    let crashed_root = tmp.path().join("crashed");
+    run(
+        &crashed_root,
+        OpenMode::New,
+        &mut RecordingLearner::crashing_at(0),
+    )
+    .unwrap_err();
+    let mut resumed_learner = RecordingLearner::default();
+    let resumed = run(&crashed_root, OpenMode::Resume, &mut resumed_learner).unwrap();
+    Twins {
+        _tmp: tmp,
+        root,
+        state,
+        learner,
+        crashed_root,
+        resumed,
+        resumed_learner,
     }
 }
 
@@ -618,19 +629,8 @@ fn pseudo_labels_from_the_map_cover_every_missions_stream_and_resume() {
         "{}annotations:\n  pseudo:\n    use_pseudo_labels: true\n    min_pixels_per_image: 10\n    max_pixels_per_image: 30\n    sampling_method: {{name: uncertainty_random, pixel_share: 0.5}}\n",
         tro_config()
     );
-    let setup = setup_with(&config);
-    let tmp = tempfile::tempdir().unwrap();
-    let root = tmp.path().join("run");
-    let mut learner = RecordingLearner::default();
-    let state = setup
-        .run(
-            &root,
-            OpenMode::New,
-            &config,
-            &mut setup.sensor(None),
-            &mut learner,
-        )
-        .unwrap();
+    let twins = run_and_resume_after_a_crash(&config);
+    let (state, learner) = (&twins.state, &twins.learner);
     let stream: Vec<usize> = state
         .missions
         .iter()
@@ -676,7 +676,7 @@ fn pseudo_labels_from_the_map_cover_every_missions_stream_and_resume() {
     }
     // Human labels are whole images, as without pseudo labels.
     assert_eq!(learner.retrainings.last().unwrap().len(), state.labelled());
-    let csv = read(&root.join("metrics.csv"));
+    let csv = read(&twins.root.join("metrics.csv"));
     assert!(
         csv.lines()
             .next()
@@ -684,29 +684,9 @@ fn pseudo_labels_from_the_map_cover_every_missions_stream_and_resume() {
             .contains(",loss,pseudo_images,pseudo_pixels"),
         "{csv}"
     );
-
-    let crashed_root = tmp.path().join("crashed");
-    setup
-        .run(
-            &crashed_root,
-            OpenMode::New,
-            &config,
-            &mut setup.sensor(None),
-            &mut RecordingLearner::crashing_at(0),
-        )
-        .unwrap_err();
-    let mut resumed_learner = RecordingLearner::default();
-    let resumed = setup
-        .run(
-            &crashed_root,
-            OpenMode::Resume,
-            &config,
-            &mut setup.sensor(None),
-            &mut resumed_learner,
-        )
-        .unwrap();
-    assert_eq!(resumed, state);
-    assert_eq!(resumed_learner.pseudo, learner.pseudo);
+    // Crashed in its first retraining and resumed: the same labels, the same run.
+    assert_eq!(&twins.resumed, state);
+    assert_eq!(twins.resumed_learner.pseudo, learner.pseudo);
 }
 
 /// Labels the images that mission `mission` of the run in `root` handed over, as a person

@@ -43,13 +43,19 @@ pub enum BenchError {
 }
 
 /// The planners a preset flies: every planner but the T-RO random baselines
-/// (`global-random`, `local-random`), so the default set and its figures stay those of
-/// earlier runs; `ipp bench plan --planners` names any planner.
+/// (`global-random`, `local-random`) and the semi-supervised successor's `ssl-frontier`,
+/// so the default set and its figures stay those of earlier runs; `ipp bench plan
+/// --planners` names any planner.
 #[must_use]
 pub fn preset_planners() -> Vec<PlannerKind> {
     PlannerKind::ALL
         .into_iter()
-        .filter(|k| !matches!(k, PlannerKind::GlobalRandom | PlannerKind::LocalRandom))
+        .filter(|k| {
+            !matches!(
+                k,
+                PlannerKind::GlobalRandom | PlannerKind::LocalRandom | PlannerKind::SslFrontier
+            )
+        })
         .collect()
 }
 

@@ -30,7 +30,7 @@ pub struct RunArgs {
     /// tool created: one holding its `.ipp-output` marker).
     #[arg(long)]
     force: bool,
-    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts, global-random, local-random; `NAME+representation` or `NAME+uncertainty` also sets planner.objective_fn.
+    /// Planner (overrides planner.type): lawnmower, random, image, image-gradient, frontier, fixed-horizon, mcts, global-random, local-random, ssl-frontier; `NAME+representation` or `NAME+uncertainty` also sets planner.objective_fn.
     #[arg(long)]
     planner: Option<String>,
     /// Run seed (overrides `seed`).

@@ -28,6 +28,11 @@ pub enum PlannerKind {
     GlobalRandom,
     /// One of the 4 axis moves of `local_random.step_size`, in random order (`local-random`, T-RO).
     LocalRandom,
+    /// The semi-supervised successor's frontier planner (`ssl-frontier`, also `ssl_frontier`;
+    /// ipp-ssl, RA-L 2024): every `ssl_frontier.step_size`-th point of every contour of the
+    /// observed region (holes included), valued by the footprint's uncertainty over train
+    /// counts per cell ([`SslFrontierPlanner`](crate::SslFrontierPlanner)).
+    SslFrontier,
 }
 
 /// `(name, kind)`, canonical names first; the order is the one error messages list.
@@ -41,6 +46,7 @@ const NAMES: &[(&str, PlannerKind)] = &[
     ("mcts", PlannerKind::Mcts),
     ("global-random", PlannerKind::GlobalRandom),
     ("local-random", PlannerKind::LocalRandom),
+    ("ssl-frontier", PlannerKind::SslFrontier),
     ("coverage", PlannerKind::Lawnmower),
     ("local_image", PlannerKind::Image),
     ("epistemic_image", PlannerKind::Image),
@@ -52,7 +58,7 @@ const NAMES: &[(&str, PlannerKind)] = &[
 
 impl PlannerKind {
     /// Every planner, in canonical order.
-    pub const ALL: [PlannerKind; 9] = [
+    pub const ALL: [PlannerKind; 10] = [
         Self::Lawnmower,
         Self::Random,
         Self::Image,
@@ -62,6 +68,7 @@ impl PlannerKind {
         Self::Mcts,
         Self::GlobalRandom,
         Self::LocalRandom,
+        Self::SslFrontier,
     ];
 
     /// The canonical configuration name.
@@ -262,6 +269,63 @@ impl LocalRandomConfig {
     }
 }
 
+/// The semi-supervised successor's frontier planner (ipp-ssl `planner.frontier` keys;
+/// its `sensor_angle` and `sensor_resolution` are the mission camera's here).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SslFrontierConfig {
+    /// Take every `step_size`-th point of each contour of the observed region, counted
+    /// along the contour (contour points, not metres).
+    pub step_size: usize,
+}
+
+impl Default for SslFrontierConfig {
+    fn default() -> Self {
+        Self { step_size: 100 }
+    }
+}
+
+impl SslFrontierConfig {
+    /// Checks every value; keys are relative to the section.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("step_size", self.step_size, 1)
+    }
+
+    /// True for the defaults (the group is then left out of a written configuration).
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// Which code base's coverage (lawnmower) pattern (`planner.coverage_variant`; our key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CoverageVariant {
+    /// The IROS and T-RO pattern: `floor(L / step) + 1` positions per line.
+    #[default]
+    Tro,
+    /// The semi-supervised successor's (ipp-ssl `planner/baselines.py`): `floor(L / step) + 2`
+    /// positions per line. Its smaller margin (`z tan(angle) + 0.1`) is not taken: every
+    /// planner's answers keep the 1 m margin ([`PlanContext::admissible`](crate::PlanContext::admissible)).
+    Ssl,
+}
+
+impl CoverageVariant {
+    /// Positions on a line of length `len` at spacing `step`.
+    #[must_use]
+    pub fn points_per_line(self, len: f64, step: f64) -> usize {
+        let extra = match self {
+            Self::Tro => 1,
+            Self::Ssl => 2,
+        };
+        (len / step).floor() as usize + extra
+    }
+
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// What the planners maximise (T-RO `planner.objective_fn`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -391,6 +455,14 @@ pub struct PlannerConfig {
     pub global_random: GlobalRandomConfig,
     /// Local random planner parameters.
     pub local_random: LocalRandomConfig,
+    /// The successor's frontier planner (`type: ssl-frontier`); left out of a written
+    /// configuration while it holds the defaults.
+    #[serde(skip_serializing_if = "SslFrontierConfig::is_default")]
+    pub ssl_frontier: SslFrontierConfig,
+    /// Coverage pattern of the lawnmower planner (`tro` or `ssl`); left out of a written
+    /// configuration while `tro`.
+    #[serde(skip_serializing_if = "CoverageVariant::is_default")]
+    pub coverage_variant: CoverageVariant,
     /// Value rule of the frontier and MCTS planners (`iros` or `tro`); the other
     /// planners have one rule each and ignore it.
     pub value_rule: ValueRule,
@@ -424,6 +496,8 @@ impl Default for PlannerConfig {
             mcts: MctsConfig::default(),
             global_random: GlobalRandomConfig::default(),
             local_random: LocalRandomConfig::default(),
+            ssl_frontier: SslFrontierConfig::default(),
+            coverage_variant: CoverageVariant::Tro,
             value_rule: ValueRule::Iros,
             informed_map_prior: false,
         }
@@ -490,7 +564,8 @@ impl PlannerConfig {
         self.score_fn.validate().within("score_fn")?;
         self.mcts.validate().within("mcts")?;
         self.global_random.validate().within("global_random")?;
-        self.local_random.validate().within("local_random")
+        self.local_random.validate().within("local_random")?;
+        self.ssl_frontier.validate().within("ssl_frontier")
     }
 
     /// The checks that need the camera and the world (flight area at `altitude`, the
@@ -678,6 +753,51 @@ mod tests {
         }
         .validate()
         .unwrap();
+    }
+
+    /// `type: ssl_frontier` and its group; the new keys stay out of a written default
+    /// configuration, so existing configurations serialize as before.
+    #[test]
+    fn ssl_frontier_and_coverage_variant_keys() {
+        assert_eq!(
+            PlannerKind::parse("ssl_frontier").unwrap(),
+            PlannerKind::SslFrontier
+        );
+        assert_eq!(PlannerKind::SslFrontier.name(), "ssl-frontier");
+        let c = PlannerConfig::default();
+        assert_eq!(c.ssl_frontier.step_size, 100);
+        assert_eq!(c.coverage_variant, CoverageVariant::Tro);
+        let yaml = serde_yaml_ng::to_string(&c).unwrap();
+        assert!(
+            !yaml.contains("ssl_frontier") && !yaml.contains("coverage_variant"),
+            "{yaml}"
+        );
+        let c: PlannerConfig = serde_yaml_ng::from_str(
+            "type: ssl_frontier\nssl_frontier: {step_size: 7}\ncoverage_variant: ssl\n",
+        )
+        .unwrap();
+        c.validate().unwrap();
+        assert_eq!(c.kind, PlannerKind::SslFrontier);
+        assert_eq!(c.ssl_frontier.step_size, 7);
+        assert_eq!(c.coverage_variant, CoverageVariant::Ssl);
+        let yaml = serde_yaml_ng::to_string(&c).unwrap();
+        assert!(
+            yaml.contains("ssl_frontier:\n  step_size: 7")
+                && yaml.contains("coverage_variant: ssl"),
+            "{yaml}"
+        );
+        assert_eq!(serde_yaml_ng::from_str::<PlannerConfig>(&yaml).unwrap(), c);
+        let zero = PlannerConfig {
+            ssl_frontier: SslFrontierConfig { step_size: 0 },
+            ..PlannerConfig::default()
+        };
+        assert_eq!(zero.validate().unwrap_err().key, "ssl_frontier.step_size");
+        for bad in ["ssl_frontier: {step: 3}", "coverage_variant: iros"] {
+            assert!(
+                serde_yaml_ng::from_str::<PlannerConfig>(bad).is_err(),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

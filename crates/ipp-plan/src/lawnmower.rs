@@ -1,4 +1,4 @@
-use crate::{PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
+use crate::{CoverageVariant, PlanContext, PlanError, Planner, PlannerConfig, PlannerKind};
 use ipp_core::{Pose, Rect};
 
 /// `n` evenly spaced values from `lo` to `hi` inclusive (numpy's `linspace`; `[lo]` for `n = 1`).
@@ -19,10 +19,25 @@ fn linspace(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
 
 /// The reference coverage pattern over `area` at altitude `z`: rows `floor(len/step) + 1`
 /// evenly spaced positions per axis, boustrophedon (odd rows mirrored within the area); rows run
-/// along x, or along y when `flip` (the reference's odd missions).
+/// along x, or along y when `flip` (the reference's odd missions). The IROS and T-RO
+/// pattern: [`coverage_waypoints`] with [`CoverageVariant::Tro`].
 #[must_use]
 pub fn lawnmower_waypoints(area: &Rect, step: f64, z: f64, flip: bool) -> Vec<Pose> {
-    let count = |lo: f64, hi: f64| ((hi - lo) / step).floor() as usize + 1;
+    coverage_waypoints(area, step, z, flip, CoverageVariant::Tro)
+}
+
+/// [`lawnmower_waypoints`] with the positions per axis of `variant`
+/// ([`CoverageVariant::points_per_line`]: `floor(len/step) + 1`, or `+ 2` for the
+/// semi-supervised successor's pattern).
+#[must_use]
+pub fn coverage_waypoints(
+    area: &Rect,
+    step: f64,
+    z: f64,
+    flip: bool,
+    variant: CoverageVariant,
+) -> Vec<Pose> {
+    let count = |lo: f64, hi: f64| variant.points_per_line(hi - lo, step);
     let (outer, inner) = if flip {
         ((area.x0, area.x1), (area.y0, area.y1))
     } else {
@@ -47,23 +62,26 @@ pub fn lawnmower_waypoints(area: &Rect, step: f64, z: f64, flip: bool) -> Vec<Po
 }
 
 /// Coverage baseline: row spacing `step_sizes[mission % len]`, orientation flipped on odd
-/// missions; stops when the pattern or the budget runs out.
+/// missions, positions per line by `coverage_variant`; stops when the pattern or the
+/// budget runs out.
 #[derive(Debug, Clone)]
 pub struct LawnmowerPlanner {
     step_sizes: Vec<f64>,
     altitude: f64,
+    variant: CoverageVariant,
     mission: Option<usize>,
     waypoints: Vec<Pose>,
     next: usize,
 }
 
 impl LawnmowerPlanner {
-    /// The planner of `cfg`'s `step_sizes` and `altitude`.
+    /// The planner of `cfg`'s `step_sizes`, `altitude` and `coverage_variant`.
     #[must_use]
     pub fn new(cfg: &PlannerConfig) -> Self {
         Self {
             step_sizes: cfg.step_sizes.clone(),
             altitude: cfg.altitude,
+            variant: cfg.coverage_variant,
             mission: None,
             waypoints: Vec::new(),
             next: 0,
@@ -80,7 +98,13 @@ impl Planner for LawnmowerPlanner {
         if self.mission != Some(ctx.mission) {
             let step = self.step_sizes[ctx.mission % self.step_sizes.len()];
             let area = ctx.valid_area(self.altitude)?;
-            self.waypoints = lawnmower_waypoints(&area, step, self.altitude, ctx.mission % 2 == 1);
+            self.waypoints = coverage_waypoints(
+                &area,
+                step,
+                self.altitude,
+                ctx.mission % 2 == 1,
+                self.variant,
+            );
             self.next = 0;
             self.mission = Some(ctx.mission);
         }
@@ -118,6 +142,39 @@ mod tests {
             (flipped[12].x - (31.0 + 838.0 / 11.0)).abs() < 1e-9
                 && (flipped[12].y - 869.0).abs() < 1e-9
         );
+    }
+
+    /// The successor's pattern (ipp-ssl `planner/baselines.py`): `int(L / step) + 2`
+    /// positions per line over the same (1 m margin) area, still from edge to edge.
+    #[test]
+    fn ssl_pattern_has_one_more_position_per_line() {
+        let area = Rect::new(31.0, 31.0, 869.0, 869.0);
+        let w = coverage_waypoints(&area, 30.0, 30.0, false, CoverageVariant::Ssl);
+        // int(838 / 30) + 2 = 29 positions per axis.
+        assert_eq!(w.len(), 29 * 29);
+        assert_eq!(w[0], Pose::new(31.0, 31.0, 30.0));
+        assert_eq!(w[28], Pose::new(869.0, 31.0, 30.0));
+        assert!((w[1].x - (31.0 + 838.0 / 28.0)).abs() < 1e-9);
+        // Row 1 mirrored, at y = 31 + 838 / 28.
+        assert!((w[29].x - 869.0).abs() < 1e-9 && (w[29].y - (31.0 + 838.0 / 28.0)).abs() < 1e-9);
+        let flipped = coverage_waypoints(&area, 70.0, 30.0, true, CoverageVariant::Ssl);
+        // int(838 / 70) + 2 = 13.
+        assert_eq!(flipped.len(), 169);
+        assert_eq!(
+            lawnmower_waypoints(&area, 70.0, 30.0, true),
+            coverage_waypoints(&area, 70.0, 30.0, true, CoverageVariant::Tro)
+        );
+        // An area of one position: both ends of each line coincide.
+        let point = coverage_waypoints(
+            &Rect::new(5.0, 5.0, 5.0, 5.0),
+            30.0,
+            30.0,
+            false,
+            CoverageVariant::Ssl,
+        );
+        assert_eq!(point, vec![Pose::new(5.0, 5.0, 30.0); 4]);
+        assert_eq!(CoverageVariant::Ssl.points_per_line(60.0, 30.0), 4);
+        assert_eq!(CoverageVariant::Tro.points_per_line(60.0, 30.0), 3);
     }
 
     #[test]

@@ -67,6 +67,21 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! # Planners
+//! `type` names (aliases in [`PlannerKind`]; `_` and `-` are interchangeable):
+//! - `lawnmower` ([`LawnmowerPlanner`]): boustrophedon coverage; `coverage_variant: ssl`
+//!   gives the semi-supervised successor's positions per line ([`CoverageVariant`]).
+//! - `random` ([`RandomPlanner`]): uniform poses in the flight area (IROS).
+//! - `image`, `image-gradient` ([`ImagePlanner`]): towards the most valuable image edge.
+//! - `frontier` ([`FrontierPlanner`]): the IROS/T-RO frontier, candidates every
+//!   `frontier_step_size` m along the observed region's boundary.
+//! - `fixed-horizon` ([`FixedHorizonPlanner`]): greedy lattice seed refined by CMA-ES (default).
+//! - `mcts` ([`MctsPlanner`]): discrete Monte-Carlo tree search (T-RO).
+//! - `global-random`, `local-random` ([`GlobalRandomPlanner`], [`LocalRandomPlanner`]): T-RO.
+//! - `ssl-frontier` ([`SslFrontierPlanner`]): the semi-supervised successor's frontier
+//!   (ipp-ssl, RA-L 2024): every `ssl_frontier.step_size`-th point of every contour of the
+//!   observed region, valued per cell by uncertainty over train counts ([`ssl_value`]).
+//!
 //! The planners read the map only through [`FootprintSums`]: O(1) block sums of uncertainty,
 //! hits and never-hit cells. Under `objective_fn: representation` the same planners read
 //! [`RepresentationView`], whose value sums come from the novelty map, and never-observed
@@ -74,7 +89,8 @@
 //! handled exactly by rectangle algebra on those sums ([`reward`]), never with a map-sized
 //! temporary.
 //!
-//! Randomness (the three random planners, CMA-ES, MCTS) comes from ChaCha8 stream `mission`
+//! Randomness (the three random planners, CMA-ES, MCTS, the draw among `ssl-frontier`'s
+//! tied candidates) comes from ChaCha8 stream `mission`
 //! of the generator seeded with `seed`: the same config replays the same missions.
 //!
 //! Speed: `ipp bench plan` (crate `ipp-bench`) flies one network-free mission per planner.
@@ -108,6 +124,20 @@
 //!   (it calls a 2-argument method with 3 arguments); ours runs.
 //! - `local_random` ([`LocalRandomPlanner`]) ends the mission when none of its 4 moves is
 //!   in the valid area and the budget; the T-RO code raises an error there.
+//! - `ssl-frontier` ([`SslFrontierPlanner`], ipp-ssl `planner/frontier.py`): contours by
+//!   imageproc's Suzuki-Abe border following on the known cells, padded like OpenCV's
+//!   input (OpenCV's `findContours` implements the same algorithm but lists contours in
+//!   its hierarchy's order, and its traced points were not compared here); candidates at
+//!   cell centres (the
+//!   reference's `index x resolution` is the cell corner); the value sums map cells, not
+//!   the footprint resampled to the planner sensor's resolution (`cv2.resize`); never-hit
+//!   cells are worth `unknown_uncertainty` (0.15 by default; the reference's prior is 0.2,
+//!   so set `unknown_uncertainty: 0.2` to match it), or `representation_prior_const` with
+//!   the novelty map under `objective_fn: representation`; exact ties drawn from the
+//!   mission's stream. The labelled cells' part of the value is summed cell by cell
+//!   ([`FootprintSums::uncertainty_over_train_sum`]), not from an O(1) table.
+//! - `coverage_variant: ssl` takes the successor's `int(L / step) + 2` positions per line
+//!   but not its `z tan(angle) + 0.1` margin: every planner's answers keep the 1 m margin.
 
 pub mod cmaes;
 mod config;
@@ -120,6 +150,7 @@ mod mcts;
 mod planner;
 mod random;
 pub mod reward;
+mod ssl_frontier;
 mod terrain;
 #[cfg(test)]
 mod tests;
@@ -127,15 +158,16 @@ mod tests;
 mod testutil;
 
 pub use config::{
-    Corner, GlobalRandomConfig, LocalRandomConfig, MctsConfig, Objective, PlannerArm,
-    PlannerConfig, PlannerKind, StartPosition, ValueRule,
+    Corner, CoverageVariant, GlobalRandomConfig, LocalRandomConfig, MctsConfig, Objective,
+    PlannerArm, PlannerConfig, PlannerKind, SslFrontierConfig, StartPosition, ValueRule,
 };
 pub use error::PlanError;
 pub use frontier::FrontierPlanner;
 pub use horizon::{FixedHorizonPlanner, HorizonPlan};
 pub use image::ImagePlanner;
-pub use lawnmower::{LawnmowerPlanner, lawnmower_waypoints};
+pub use lawnmower::{LawnmowerPlanner, coverage_waypoints, lawnmower_waypoints};
 pub use mcts::MctsPlanner;
 pub use planner::{FootprintSums, PlanContext, Planner, build_planner};
 pub use random::{GlobalRandomPlanner, LocalRandomPlanner, RandomPlanner};
+pub use ssl_frontier::{SslFrontierPlanner, ssl_value};
 pub use terrain::RepresentationView;

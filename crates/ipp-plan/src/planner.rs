@@ -1,6 +1,7 @@
 use crate::{
     FixedHorizonPlanner, FrontierPlanner, GlobalRandomPlanner, ImagePlanner, LawnmowerPlanner,
     LocalRandomPlanner, MctsPlanner, PlanError, PlannerConfig, PlannerKind, RandomPlanner,
+    SslFrontierPlanner,
 };
 use ipp_core::{Camera, CellRect, Grid, Pose, Rect, UavSpec};
 use ndarray::ArrayView2;
@@ -21,6 +22,63 @@ pub trait FootprintSums {
     /// Sum of train counts (labelled images per cell) over `cells`: the T-RO values'
     /// denominator ([`ValueRule::Tro`](crate::ValueRule::Tro)).
     fn train_count_sum(&self, cells: &CellRect) -> f64;
+
+    /// Sum over `cells` of each cell's uncertainty divided by its train count where that
+    /// is positive (`MI / max(T, 1)`; never-hit cells add their 0): the known cells' part
+    /// of the semi-supervised successor's frontier value
+    /// ([`SslFrontierPlanner`]).
+    ///
+    /// Provided from the four sums above, exactly (up to rounding), without an O(1) table
+    /// of its own: a block without train counts is one [`Self::uncertainty_sum`], a block
+    /// never hit adds 0, and other blocks are halved down to blocks of at most 64 cells,
+    /// which are summed cell by cell through 1-cell queries. So
+    /// its cost grows with the labelled cells in `cells`, up to three 1-cell queries per
+    /// cell where every cell is labelled (a 60 m footprint at paper scale is 160 000
+    /// cells). A map keeping a summed-area table of `MI / max(T, 1)` may answer in O(1).
+    fn uncertainty_over_train_sum(&self, cells: &CellRect) -> f64 {
+        let n = cells.len();
+        if n == 0 || self.unknown_count(cells) >= n as f64 {
+            return 0.0;
+        }
+        if self.train_count_sum(cells) <= 0.0 {
+            return self.uncertainty_sum(cells);
+        }
+        if n <= PER_CELL_BLOCK {
+            let mut sum = 0.0;
+            for r in cells.r0..cells.r1 {
+                for c in cells.c0..cells.c1 {
+                    let cell = CellRect {
+                        r0: r,
+                        c0: c,
+                        r1: r + 1,
+                        c1: c + 1,
+                    };
+                    if self.unknown_count(&cell) > 0.0 {
+                        continue;
+                    }
+                    sum += self.uncertainty_sum(&cell) / self.train_count_sum(&cell).max(1.0);
+                }
+            }
+            return sum;
+        }
+        let (a, b) = halves(cells);
+        self.uncertainty_over_train_sum(&a) + self.uncertainty_over_train_sum(&b)
+    }
+}
+
+/// Blocks of at most this many cells are summed cell by cell in
+/// [`FootprintSums::uncertainty_over_train_sum`].
+const PER_CELL_BLOCK: usize = 64;
+
+/// A block of at least two cells cut across its longer side into two halves.
+pub(crate) fn halves(b: &CellRect) -> (CellRect, CellRect) {
+    if b.rows() >= b.cols() {
+        let mid = b.r0 + b.rows() / 2;
+        (CellRect { r1: mid, ..*b }, CellRect { r0: mid, ..*b })
+    } else {
+        let mid = b.c0 + b.cols() / 2;
+        (CellRect { c1: mid, ..*b }, CellRect { c0: mid, ..*b })
+    }
 }
 
 /// Everything a planner may look at when it replans.
@@ -127,6 +185,7 @@ pub fn build_planner(cfg: &PlannerConfig) -> Result<Box<dyn Planner>, PlanError>
         PlannerKind::Mcts => Box::new(MctsPlanner::new(cfg)),
         PlannerKind::GlobalRandom => Box::new(GlobalRandomPlanner::new(cfg)),
         PlannerKind::LocalRandom => Box::new(LocalRandomPlanner::new(cfg)),
+        PlannerKind::SslFrontier => Box::new(SslFrontierPlanner::new(cfg)),
     })
 }
 

@@ -275,6 +275,7 @@ fn tiny_world_is_a_typed_error() {
         PlannerKind::Random,
         PlannerKind::GlobalRandom,
         PlannerKind::LocalRandom,
+        PlannerKind::SslFrontier,
     ] {
         let err = build_planner(&small_config(kind, 0))
             .unwrap()
@@ -585,4 +586,232 @@ fn tro_mcts_picks_the_move_of_the_highest_hand_computed_value() {
     };
     let next = build_planner(&cfg).unwrap().replan(&ctx).unwrap().unwrap();
     assert!(near(next, best), "{next} instead of {best}: {values:?}");
+}
+
+fn ssl_config(step_size: usize, seed: u64) -> PlannerConfig {
+    PlannerConfig {
+        ssl_frontier: SslFrontierConfig { step_size },
+        ..small_config(PlannerKind::SslFrontier, seed)
+    }
+}
+
+/// Under 5 s of budget the mission ends, even with a candidate 2.5 s away; from 5 s on
+/// that candidate (the first contour cell of the observed footprint, 3 m away) is flown.
+#[test]
+fn ssl_frontier_stops_under_5_s() {
+    let s = scene(0, &[(150.0, 150.0)]);
+    // Footprint cells 80..120 on both axes: the contour starts at cell (80, 80).
+    let candidate = Pose::new(120.75, 120.75, 30.0);
+    let pose = Pose::new(123.75, 120.75, 30.0);
+    let mut planner = build_planner(&ssl_config(100, 0)).unwrap();
+    assert!((s.ctx(pose, 10.0, 0).flight_time(&candidate) - 2.5).abs() < 1e-12);
+    assert_eq!(planner.replan(&s.ctx(pose, 4.999, 0)).unwrap(), None);
+    let next = planner.replan(&s.ctx(pose, 5.0, 0)).unwrap().unwrap();
+    assert!(near(next, candidate), "{next}");
+}
+
+/// The answer is the best candidate within the remaining budget: with the budget for
+/// everything, the uncertain region far away; with 40 s, the best of the near ones.
+#[test]
+fn ssl_frontier_skips_candidates_beyond_the_budget() {
+    let grid = ipp_core::Grid::new(1.5, 200, 200).unwrap();
+    let mut s = scene(0, &[]);
+    let blocks = [(60.0, 150.0), (240.0, 150.0)]
+        .map(|(x, y)| grid.cells_of(&s.camera.footprint(&Pose::new(x, y, 30.0))));
+    s.map = DenseMap::observed(
+        200,
+        200,
+        1.5,
+        &blocks,
+        |_, c| if c > 100 { 0.9 } else { 0.1 },
+    );
+    let start = Pose::new(60.0, 150.0, 30.0);
+    let cfg = ssl_config(20, 0);
+    let planner = SslFrontierPlanner::new(&cfg);
+    // The best affordable candidate, by hand.
+    let best_within = |budget: f64| {
+        let ctx = s.ctx(start, budget, 0);
+        planner
+            .candidate_cells(&s.map)
+            .into_iter()
+            .map(|(r, c)| {
+                let (x, y) = grid.cell_centre(r, c);
+                Pose::new(x, y, 30.0)
+            })
+            .filter(|p| ctx.admissible(p) && !near(*p, start))
+            .map(|p| (ssl_value(&s.map, &ctx.cells(&p), 0.15), p))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap()
+    };
+    for (budget, right) in [(1000.0, true), (40.0, false)] {
+        let ctx = s.ctx(start, budget, 0);
+        let next = build_planner(&cfg).unwrap().replan(&ctx).unwrap().unwrap();
+        assert!(ctx.admissible(&next));
+        assert_eq!(next.x > 150.0, right, "{budget} s: {next}");
+        let (value, best) = best_within(budget);
+        assert!(near(next, best), "{budget} s: {next} instead of {best}");
+        assert_eq!(ssl_value(&s.map, &ctx.cells(&next), 0.15), value);
+    }
+    // The far region's best is beyond 40 s.
+    assert!(s.ctx(start, 0.0, 0).flight_time(&best_within(1000.0).1) > 40.0);
+}
+
+/// Four exactly tied candidates (the corners of a certain square, symmetric footprints):
+/// a draw from the mission's seeded stream picks one, the same for the same seed and
+/// mission, and the seeds reach several of them.
+#[test]
+fn ssl_frontier_draws_exact_ties_from_the_seeded_stream() {
+    let mut s = scene(0, &[]);
+    let square = CellRect {
+        r0: 100,
+        c0: 100,
+        r1: 200,
+        c1: 200,
+    };
+    s.map = DenseMap::observed(300, 300, 1.0, &[square], |_, _| 0.0);
+    // 30.2 m: the footprints' edges fall off cell boundaries, so the corners see alike.
+    let cfg = |seed| PlannerConfig {
+        altitude: 30.2,
+        ..ssl_config(99, seed)
+    };
+    let corners = [
+        (100.5, 100.5),
+        (100.5, 199.5),
+        (199.5, 199.5),
+        (199.5, 100.5),
+    ]
+    .map(|(x, y)| Pose::new(x, y, 30.2));
+    let start = Pose::new(150.0, 150.0, 30.2);
+    let ctx = s.ctx(start, 1000.0, 0);
+    let planner = SslFrontierPlanner::new(&cfg(0));
+    assert_eq!(planner.candidate_cells(&s.map).len(), 4);
+    let values = corners.map(|p| ssl_value(&s.map, &ctx.cells(&p), 0.15));
+    assert!(
+        values.iter().all(|v| *v == values[0] && *v > 0.0),
+        "{values:?}"
+    );
+    let mut picked = std::collections::BTreeSet::new();
+    for seed in 0..32 {
+        let a = build_planner(&cfg(seed))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap()
+            .unwrap();
+        let b = build_planner(&cfg(seed))
+            .unwrap()
+            .replan(&ctx)
+            .unwrap()
+            .unwrap();
+        assert_eq!(a, b, "seed {seed}");
+        let i = corners.iter().position(|c| near(*c, a)).expect("a corner");
+        picked.insert(i);
+        // Mission 1 after mission 0 on one planner: mission 1 as drawn alone.
+        let mut planner = build_planner(&cfg(seed)).unwrap();
+        planner.replan(&ctx).unwrap();
+        let again = planner.replan(&s.ctx(start, 1000.0, 1)).unwrap();
+        let alone = build_planner(&cfg(seed))
+            .unwrap()
+            .replan(&s.ctx(start, 1000.0, 1))
+            .unwrap();
+        assert_eq!(again, alone, "seed {seed}");
+    }
+    assert!(picked.len() >= 2, "{picked:?}");
+}
+
+/// A mission over a real terrain map (every image fused and labelled, so most known
+/// cells carry train counts): every answer is admissible, its value is the brute-force
+/// per-cell sum over the map's cells, and the mission ends within its budget.
+#[test]
+fn ssl_frontier_flies_an_admissible_mission_over_a_terrain_map() {
+    use ipp_map::{MapperConfig, TerrainMap};
+    let s = scene(0, &[]);
+    let mut map = TerrainMap::new(&MapperConfig {
+        map_boundary: [200, 200],
+        ground_resolution: [1.5, 1.5],
+        class_number: 3,
+        ..MapperConfig::default()
+    })
+    .unwrap();
+    let cfg = PlannerConfig {
+        unknown_uncertainty: 0.2,
+        ..ssl_config(25, 3)
+    };
+    let mut planner = build_planner(&cfg).unwrap();
+    let (mut pose, mut budget) = (Pose::new(31.0, 31.0, 30.0), 600.0);
+    let mut flown = 0;
+    for step in 0..30 {
+        // Uncertainty varies over the image and from image to image.
+        let u = Array2::from_shape_fn((40, 40), |(r, c)| {
+            ((r + 2 * c + 7 * step) % 13) as f32 / 13.0
+        });
+        let probs = ndarray::Array3::from_elem((3, 40, 40), 1.0 / 3.0);
+        let footprint = s.camera.footprint(&pose);
+        map.update(&ipp_core::Prediction::new(probs, u).unwrap(), &footprint)
+            .unwrap();
+        if step % 3 != 2 {
+            map.add_train_count(&footprint).unwrap();
+        }
+        let ctx = PlanContext {
+            map: &map,
+            pose,
+            remaining_budget: budget,
+            mission_budget: 600.0,
+            mission: 0,
+            image_values: None,
+            uav: &s.uav,
+            camera: &s.camera,
+            world: s.world,
+        };
+        let Some(next) = planner.replan(&ctx).unwrap() else {
+            break;
+        };
+        assert!(ctx.admissible(&next), "step {step}: {next} from {pose}");
+        assert!(!near(next, pose));
+        let cells = ctx.cells(&next);
+        let mut hand = 0.0;
+        for r in cells.r0..cells.r1 {
+            for c in cells.c0..cells.c1 {
+                let train = f64::from(map.train_count(r, c).unwrap());
+                let mi = f64::from(map.uncertainty(r, c).unwrap());
+                hand += match map.hits(r, c).unwrap() {
+                    0 => 0.2,
+                    _ if train > 0.0 => mi / train,
+                    _ => mi,
+                };
+            }
+        }
+        let value = ssl_value(&map, &cells, 0.2);
+        assert!(
+            (value - hand).abs() < 1e-6 * hand.max(1.0),
+            "step {step}: {value} vs {hand}"
+        );
+        budget -= ctx.flight_time(&next);
+        pose = next;
+        flown += 1;
+    }
+    assert!(
+        flown >= 5 && budget >= 0.0,
+        "{flown} steps, {budget} s left"
+    );
+}
+
+/// `coverage_variant: ssl`: int(238 / 30) + 2 = 9 positions per line instead of 8.
+#[test]
+fn lawnmower_ssl_variant_flies_one_more_position_per_line() {
+    let s = scene(0, &[(30.0, 30.0)]);
+    let cfg = PlannerConfig {
+        coverage_variant: CoverageVariant::Ssl,
+        ..small_config(PlannerKind::Lawnmower, 0)
+    };
+    let mut planner = build_planner(&cfg).unwrap();
+    let mut ctx = s.ctx(Pose::new(30.0, 30.0, 30.0), 1e6, 0);
+    let mut flown = Vec::new();
+    while let Some(p) = planner.replan(&ctx).unwrap() {
+        assert!(ctx.admissible(&p));
+        ctx.pose = p;
+        flown.push(p);
+    }
+    assert_eq!(flown.len(), 81);
+    assert!(near(flown[8], Pose::new(269.0, 31.0, 30.0)));
+    assert!((flown[1].x - (31.0 + 238.0 / 8.0)).abs() < 1e-9);
 }
