@@ -806,6 +806,21 @@ mod tests {
             );
             assert_eq!(tro.network, base.network, "{file}");
         }
+        // The successor's demo: sparse human and pseudo labels, its stream and planner.
+        let ssl = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/ssl-demo.yaml"),
+        )
+        .unwrap();
+        let (human, pseudo) = (&ssl.annotations.human, &ssl.annotations.pseudo);
+        assert!(human.sparse_annotations && pseudo.use_pseudo_labels);
+        assert_eq!(
+            (human.pixels_per_image, pseudo.max_pixels_per_image),
+            (58, 58)
+        );
+        assert_eq!(ssl.planner.kind, ipp_plan::PlannerKind::SslFrontier);
+        assert_eq!(ssl.mapper.stream_spacing, ipp_map::StreamSpacing::Distance);
+        assert_eq!(ssl.network, demo.network);
+        assert_eq!(ssl.training.pseudo_batch_size, 4);
         // The paper-scale timing run: the paper's network and images, shorter everywhere.
         let timing = ExperimentConfig::from_file(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper-timing.yaml"),

@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
 pub enum ConfigCommand {
-    /// Convert a reference config.yaml (IROS dmar-bonn/ipp-al or T-RO
-    /// dmar-bonn/ipp-al-framework) into our experiment YAML; relative paths in it are
-    /// taken relative to the working directory, as the reference's scripts open them.
+    /// Convert a reference config.yaml (IROS dmar-bonn/ipp-al, T-RO
+    /// dmar-bonn/ipp-al-framework or RA-L 2024 dmar-bonn/ipp-ssl) into our experiment
+    /// YAML; relative paths in it are taken relative to the working directory, as the
+    /// reference's scripts open them.
     Import {
         /// The reference's config/config.yaml.
         file: PathBuf,
