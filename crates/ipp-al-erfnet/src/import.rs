@@ -988,7 +988,7 @@ impl<'a> Importer<'a> {
         };
         let doc: Value =
             serde_yaml_ng::from_str(&text).map_err(|e| (path.to_owned(), e.to_string()))?;
-        let keys: [(&[&str], &[&str]); 10] = [
+        let keys: [(&[&str], &[&str]); 11] = [
             (&["model", "num_classes"], &["network", "num_classes"]),
             (
                 &["model", "epistemic_version"],
@@ -1011,6 +1011,10 @@ impl<'a> Importer<'a> {
             (
                 &["loss", "uniform_label_smoothing"],
                 &["training", "pseudo_label_smoothing"],
+            ),
+            (
+                &["loss", "uncertainty_aware_label_smoothing"],
+                &["training", "pseudo_uncertainty_smoothing"],
             ),
         ];
         let name = path.display().to_string();
@@ -1035,14 +1039,6 @@ impl<'a> Importer<'a> {
             self.origins
                 .push((ours.clone(), format!("{theirs} of {name}")));
             taken.push(format!("{theirs} -> {ours}"));
-        }
-        let aware = ["loss", "uncertainty_aware_label_smoothing"]
-            .iter()
-            .try_fold(&doc, |node, key| node.as_mapping()?.get(*key));
-        if aware.and_then(Value::as_bool) == Some(true) {
-            self.notes.push(format!(
-                "loss.uncertainty_aware_label_smoothing of {name} is on: not offered here, pseudo labels train with training.pseudo_label_smoothing only"
-            ));
         }
         Ok(NetworkFile::Read {
             path: path.to_owned(),
@@ -1324,13 +1320,12 @@ planner:
         ] {
             assert!(ignored.contains(&key), "{key} not in {ignored:?}");
         }
-        for note in ["(ssl-frontier)", "uncertainty_aware_label_smoothing"] {
-            assert!(
-                im.notes.iter().any(|n| n.contains(note)),
-                "{note}: {:?}",
-                im.notes
-            );
-        }
+        assert!(c.training.pseudo_uncertainty_smoothing);
+        assert!(
+            im.notes.iter().any(|n| n.contains("(ssl-frontier)")),
+            "{:?}",
+            im.notes
+        );
         let again = ExperimentConfig::from_yaml(&im.yaml, Path::new("out.yaml")).unwrap();
         assert_eq!(&again, c);
 

@@ -95,6 +95,7 @@ impl Learner for ErfnetLearner {
             &ipp_seg::TrainingSet {
                 human: data.labelled,
                 pseudo: data.pseudo,
+                pseudo_uncertainty: data.pseudo_uncertainty,
             },
             &self.validation,
             &cfg,

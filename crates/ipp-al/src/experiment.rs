@@ -515,6 +515,7 @@ pub fn run(
                     pseudo_label(cfg, dir, learner, &maps, &spec, &logs, sparse_ignore)?;
                 for record in &log.pseudo_labels {
                     store.record(&dir.root().join(&record.label))?;
+                    store.record(&dir.root().join(&record.uncertainty))?;
                 }
                 progress.message(&format!(
                     "mission {mission}: pseudo labels for {} images ({} pixels)",
@@ -565,10 +566,11 @@ pub fn run(
         // checked.
         let previous = mission.checked_sub(1).map(|m| dir.model(m));
         let start = cfg.active_learning.retrain_from.start(previous.as_deref());
-        let pseudo = load_pseudo_pairs(dir, &log)?;
+        let (pseudo, pseudo_uncertainty) = load_pseudo_pairs(dir, &log)?;
         let data = crate::TrainingSet {
             labelled: &pairs,
             pseudo: &pseudo,
+            pseudo_uncertainty: &pseudo_uncertainty,
         };
         let retrained = learner.retrain(data, train_seed, start)?;
         timings.retraining(mission, labelled, &retrained)?;
@@ -739,8 +741,12 @@ fn human_class_frequencies(
     Ok(frequencies)
 }
 
-/// The pseudo-labelled pairs journaled with `log`, for its retraining.
-fn load_pseudo_pairs(dir: &RunDir, log: &MissionLog) -> Result<Vec<crate::Pair>, AlError> {
+/// The pseudo-labelled pairs journaled with `log` and the uncertainty each was rendered
+/// with, for its retraining.
+fn load_pseudo_pairs(
+    dir: &RunDir,
+    log: &MissionLog,
+) -> Result<(Vec<crate::Pair>, Vec<ndarray::Array2<f32>>), AlError> {
     log.pseudo_labels
         .iter()
         .map(|record| {
@@ -749,9 +755,13 @@ fn load_pseudo_pairs(dir: &RunDir, log: &MissionLog) -> Result<Vec<crate::Pair>,
             let label = image::open(&path)
                 .map_err(|cause| AlError::Image { path, cause })?
                 .to_luma8();
-            Ok((image, label))
+            let path = dir.root().join(&record.uncertainty);
+            let uncertainty: ndarray::Array2<f32> = ndarray_npy::read_npy(&path)
+                .map_err(|e| AlError::io(&path, std::io::Error::other(e)))?;
+            Ok(((image, label), uncertainty))
         })
-        .collect()
+        .collect::<Result<Vec<_>, AlError>>()
+        .map(|loaded| loaded.into_iter().unzip())
 }
 
 /// The real flight of the mission `spec` from its `flight/` folder, or, while there is

@@ -23,6 +23,9 @@ pub struct TrainingSet<'a> {
     pub labelled: &'a [Pair],
     /// Pseudo labels; pixels without one are the ignore class.
     pub pseudo: &'a [Pair],
+    /// Per pseudo-labelled pair (same order), the `H x W` uncertainty its labels were
+    /// rendered with, for uncertainty-aware label smoothing; empty without pseudo labels.
+    pub pseudo_uncertainty: &'a [ndarray::Array2<f32>],
 }
 
 impl<'a> TrainingSet<'a> {
@@ -32,6 +35,7 @@ impl<'a> TrainingSet<'a> {
         Self {
             labelled: pairs,
             pseudo: &[],
+            pseudo_uncertainty: &[],
         }
     }
 }

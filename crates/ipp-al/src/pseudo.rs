@@ -15,7 +15,8 @@
 //!
 //! The labels are written as class-index PNGs to
 //! `missions/mission_NN/pseudo_labels/` (`stream_MM_IIII.png` for stream image `IIII` of
-//! mission `MM`, `pair_PPPPP.png` for a waypoint pair) and journaled with the mission
+//! mission `MM`, `pair_PPPPP.png` for a waypoint pair), each with the uncertainty it was
+//! rendered with (`<name>_uncertainty.npy`), and journaled with the mission
 //! ([`PseudoRecord`]), so a resume trains on the very labels the map gave.
 
 use crate::annotation::{PseudoImageSource, PseudoLabels};
@@ -24,8 +25,9 @@ use crate::seeds::{self, Stream};
 use crate::{AlError, RunDir};
 use image::{GrayImage, Luma};
 use ipp_annotate::{ImageScores, Preference, align_distribution, sample};
-use ipp_core::fsutil::write_png;
+use ipp_core::fsutil::{write_atomic, write_png};
 use ndarray::{Array2, Array3, Axis};
+use ndarray_npy::WriteNpyExt;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -56,6 +58,9 @@ pub struct PseudoRecord {
     pub image: String,
     /// Its class-index pseudo label, relative to the run folder.
     pub label: String,
+    /// The uncertainty its labels were rendered with (`H x W` f32 `.npy`, relative to the
+    /// run folder), which uncertainty-aware label smoothing weighs each pixel by.
+    pub uncertainty: String,
     /// Pixels with a pseudo label (the rest is the ignore class).
     pub pixels: u64,
 }
@@ -125,8 +130,8 @@ pub fn render_pseudo_labels(
     let aligned = cfg.sparse_annotations
         && cfg.sampling_method.name == ipp_annotate::SamplingMethod::DistributionAlignment;
     // The alignment ranks all images at once; the per-image rules need one at a time.
-    let mut kept: Vec<(Array3<f32>, Array2<f32>, Array2<bool>)> = Vec::new();
-    let mut chosen: Vec<(Array2<u8>, Array2<bool>)> = Vec::new();
+    let mut kept: Vec<(Array3<f32>, Array2<bool>)> = Vec::new();
+    let mut chosen: Vec<(Array2<u8>, Array2<f32>, Array2<bool>)> = Vec::new();
     for (i, image) in images.iter().enumerate() {
         let (probabilities, uncertainty, known) = scores(i, image)?;
         let classes = argmax(&probabilities);
@@ -135,8 +140,8 @@ pub fn render_pseudo_labels(
             .and(&uncertainty)
             .map_collect(|&k, &c, &u| k && c != ctx.ignore && u < cfg.uncertainty_threshold as f32);
         if aligned {
-            kept.push((probabilities, uncertainty, candidates));
-            chosen.push((classes, Array2::default((0, 0))));
+            kept.push((probabilities, candidates));
+            chosen.push((classes, uncertainty, Array2::default((0, 0))));
             continue;
         }
         let mask = if cfg.sparse_annotations {
@@ -161,13 +166,14 @@ pub fn render_pseudo_labels(
         } else {
             candidates
         };
-        chosen.push((classes, mask));
+        chosen.push((classes, uncertainty, mask));
     }
     if aligned && !kept.is_empty() {
         let scored = kept
             .iter()
+            .zip(&chosen)
             .zip(images)
-            .map(|((p, u, m), image)| {
+            .map(|(((p, m), (_, u, _)), image)| {
                 ImageScores::new(p.view(), u.view(), m.view())
                     .map_err(|e| fail(image, e.to_string()))
             })
@@ -182,12 +188,12 @@ pub fn render_pseudo_labels(
             mission: ctx.mission,
             reason: format!("aligning the pseudo labels' class distribution: {e}"),
         })?;
-        for ((_, mask), aligned) in chosen.iter_mut().zip(alignment.masks) {
+        for ((_, _, mask), aligned) in chosen.iter_mut().zip(alignment.masks) {
             *mask = aligned;
         }
     }
     let mut records = Vec::new();
-    for (image, (classes, mask)) in images.iter().zip(chosen) {
+    for (image, (classes, uncertainty, mask)) in images.iter().zip(chosen) {
         let pixels = mask.iter().filter(|&&m| m).count();
         if pixels == 0 {
             continue;
@@ -197,11 +203,18 @@ pub fn render_pseudo_labels(
             let at = [y as usize, x as usize];
             Luma([if mask[at] { classes[at] } else { ctx.ignore }])
         });
-        let path = folder.join(format!("{}.png", label_name(image)));
+        let name = label_name(image);
+        let path = folder.join(format!("{name}.png"));
         write_png(&path, &label).map_err(|e| AlError::io(&path, e))?;
+        let weights = folder.join(format!("{name}_uncertainty.npy"));
+        write_atomic(&weights, |w| {
+            uncertainty.write_npy(w).map_err(std::io::Error::other)
+        })
+        .map_err(|e| AlError::io(&weights, e))?;
         records.push(PseudoRecord {
             image: relative(dir, &image_path(dir, image)),
             label: relative(dir, &path),
+            uncertainty: relative(dir, &weights),
             pixels: pixels as u64,
         });
     }
@@ -351,6 +364,9 @@ mod tests {
         );
         // Rows 0 and 1 (uncertainty < 0.5) but the unobserved corner.
         assert_eq!(records[0].pixels, 7);
+        let weights: Array2<f32> =
+            ndarray_npy::read_npy(dir.root().join(&records[0].uncertainty)).unwrap();
+        assert_eq!(weights, scores().1);
         let label = read_label(&dir, &records[0]);
         assert_eq!(
             label.as_raw(),
@@ -410,7 +426,11 @@ mod tests {
         let records =
             render_pseudo_labels(&dir, &cfg, &context(0), &[image(0)], never_seen).unwrap();
         assert!(records.is_empty());
-        assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 0);
+        assert_eq!(
+            std::fs::read_dir(&folder).unwrap().count(),
+            0,
+            "no label, no weights"
+        );
     }
 
     #[test]

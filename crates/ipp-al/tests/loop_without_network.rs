@@ -263,6 +263,7 @@ impl Learner for RecordingLearner {
             StartWeights::Saved(path) => Some(path.to_path_buf()),
         });
         let pairs = data.labelled;
+        assert_eq!(data.pseudo_uncertainty.len(), data.pseudo.len());
         self.pseudo.push(data.pseudo.to_vec());
         self.retrainings.push(pairs.to_vec());
         self.trained_on = pairs.len();
@@ -672,6 +673,11 @@ fn pseudo_labels_from_the_map_cover_every_missions_stream_and_resume() {
                 "missions/mission_{mission:02}/pseudo_labels/stream_"
             )));
             assert!(state.files.contains_key(&r.label), "{} journaled", r.label);
+            assert!(
+                state.files.contains_key(&r.uncertainty),
+                "{} journaled",
+                r.uncertainty
+            );
         }
     }
     // Human labels are whole images, as without pseudo labels.

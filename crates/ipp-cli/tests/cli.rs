@@ -2356,7 +2356,7 @@ fn pseudo_labels_run_with_the_network() {
     let cfg = tiny_config(tmp.path(), |t| {
         t.replace(
             "batch_size: 4, max_epoch: 1",
-            "batch_size: 4, pseudo_batch_size: 1, pseudo_label_smoothing: 0.1, max_epoch: 1",
+            "batch_size: 4, pseudo_batch_size: 1, pseudo_label_smoothing: 0.1, pseudo_uncertainty_smoothing: true, max_epoch: 1",
         ) + "annotations:\n  human: {sparse_annotations: true, pixels_per_image: 10}\n  pseudo: {use_pseudo_labels: true, image_source: waypoint, min_pixels_per_image: 20, max_pixels_per_image: 40}\n"
     });
     let out = tmp.path().join("run");
@@ -2376,6 +2376,7 @@ fn pseudo_labels_run_with_the_network() {
         let labels =
             std::fs::read_dir(out.join(format!("missions/mission_{mission:02}/pseudo_labels")))
                 .unwrap()
+                .filter(|e| e.as_ref().unwrap().path().extension() == Some("png".as_ref()))
                 .count();
         let n: usize = row[images].parse().unwrap();
         let p: usize = row[pixels].parse().unwrap();

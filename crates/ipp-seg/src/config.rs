@@ -321,6 +321,10 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 /// Training hyper-parameters (YAML section `train`; reference key names).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -389,6 +393,24 @@ pub struct TrainingConfig {
     /// so older configurations and cache keys stay byte-identical.
     #[serde(skip_serializing_if = "is_zero")]
     pub pseudo_label_smoothing: f64,
+    /// Smooth each pseudo-labelled pixel further by its own pseudo-label uncertainty `u`
+    /// ([`crate::TrainingSet::pseudo_uncertainty`], the MI of the map that gave the
+    /// label), the reference's `uncertainty_aware_label_smoothing`: the more uncertain the
+    /// pseudo label, the closer its target is to uniform. With `w = clamp(u, 0, 1)` and
+    /// `t1 = (1 - e) onehot + e / K` the target of `pseudo_label_smoothing`, the target is
+    /// `t2 = (1 - w) t1 + w / K`, so the pixel's loss is `(1 - w) [(1 - e) nll + e
+    /// mean_k(-log p_k)] + w mean_k(-log p_k)`. The reference computes `(1 - u) t1 + u`,
+    /// which we fix twice: it adds `u` to every class, so its targets no longer sum to 1
+    /// (we spread `w` over the K classes, `w / K` each, and targets sum to 1); and it
+    /// takes the MI unclamped, which reaches `ln K` (1.95 for 7 classes), so `1 - u` turns
+    /// negative for `u > 1` and pushes the network away from the pseudo label (we clamp
+    /// `u` to `[0, 1]`: from `u = 1` on the target is uniform). Human pixels are never
+    /// touched. Read only when the training set has pseudo labels, which then need one
+    /// uncertainty map each; off (the default) leaves the maps unread and the training
+    /// exactly as without this key, which is then not serialized, so older configurations
+    /// and cache keys stay byte-identical.
+    #[serde(skip_serializing_if = "is_false")]
+    pub pseudo_uncertainty_smoothing: bool,
     /// Label ignored by the loss and the validation mIoU (Potsdam's boundary class).
     pub ignore_index: u8,
     /// Seeds weight init, shuffling and dropout masks.
@@ -415,6 +437,7 @@ impl Default for TrainingConfig {
             train_shuffle: true,
             pseudo_batch_size: DEFAULT_PSEUDO_BATCH_SIZE,
             pseudo_label_smoothing: 0.0,
+            pseudo_uncertainty_smoothing: false,
             ignore_index: 0,
             seed: 0,
             progress: true,
@@ -650,17 +673,33 @@ mod tests {
         let set = TrainingConfig {
             pseudo_batch_size: 3,
             pseudo_label_smoothing: 0.1,
+            pseudo_uncertainty_smoothing: true,
             ..TrainingConfig::default()
         };
         let text = serde_yaml_ng::to_string(&set).unwrap();
         assert!(
-            text.contains("pseudo_batch_size: 3") && text.contains("pseudo_label_smoothing: 0.1"),
+            text.contains("pseudo_batch_size: 3")
+                && text.contains("pseudo_label_smoothing: 0.1")
+                && text.contains("pseudo_uncertainty_smoothing: true"),
             "{text}"
         );
         assert_eq!(
             serde_yaml_ng::from_str::<TrainingConfig>(&text).unwrap(),
             set
         );
+        let json = serde_json::to_string(&set).unwrap();
+        assert!(
+            json.contains(r#""pseudo_uncertainty_smoothing":true"#),
+            "{json}"
+        );
+        assert_eq!(serde_json::from_str::<TrainingConfig>(&json).unwrap(), set);
+        // Each key alone: the others stay out.
+        let only_uncertainty = TrainingConfig {
+            pseudo_uncertainty_smoothing: true,
+            ..TrainingConfig::default()
+        };
+        let text = serde_yaml_ng::to_string(&only_uncertainty).unwrap();
+        assert_eq!(text.matches("pseudo").count(), 1, "{text}");
         let back: TrainingConfig =
             serde_json::from_str(&serde_json::to_string(&default).unwrap()).unwrap();
         assert_eq!(back, default);

@@ -18,7 +18,10 @@
 //!   through `ipp-metrics`. A [`TrainingSet`] may add pseudo-labelled images to the
 //!   human-labelled ones: every batch then takes a fixed share of each
 //!   ([`TrainingConfig::pseudo_batch_size`], the semi-supervised successor's 2 of 8) and
-//!   the loss pools all their labelled pixels alike.
+//!   the loss pools all their labelled pixels alike; the pseudo targets may be smoothed
+//!   uniformly ([`TrainingConfig::pseudo_label_smoothing`]) and, pixel by pixel, by the
+//!   uncertainty of each pseudo label ([`TrainingConfig::pseudo_uncertainty_smoothing`]
+//!   with [`TrainingSet::pseudo_uncertainty`]).
 //! - [`save_checkpoint`] / [`load_checkpoint`] read and write safetensors files that
 //!   `tools/erfnet_roundtrip.py` loads into a PyTorch ERFNet.
 //! - [`import_lightning_checkpoint`] converts the reference's released PyTorch
@@ -80,6 +83,10 @@
 //! - Active-learning retraining uses the paper's weight decay `(1 - p) / (2 N)`
 //!   ([`TrainingConfig::for_active_learning`]); the IROS code restores `N = 1` from the
 //!   pretraining checkpoint and so uses 0.25 in every retraining.
+//! - The pseudo labels' uncertainty-aware label smoothing clamps the uncertainty to
+//!   `[0, 1]` and spreads it over the K classes, so every target sums to 1
+//!   ([`TrainingConfig::pseudo_uncertainty_smoothing`]); the reference adds the unclamped
+//!   MI to every class.
 //! - MI is clamped at 0 (rounding can make it slightly negative); it is not normalised.
 //! - Validation mIoU during training uses one deterministic pass (dropout off), not T samples.
 //! - `num_batches_tracked` is counted per training forward, as PyTorch does; it is stored

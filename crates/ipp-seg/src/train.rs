@@ -3,7 +3,8 @@
 //! CPU schedule needs to converge: early stopping on a validation plateau counted in optimiser
 //! steps, learning-rate warm-up and cuts on a plateau, and flip/rotation augmentation.
 //! With pseudo labels every batch mixes human- and pseudo-labelled images in a fixed split,
-//! as the semi-supervised successor (RA-L 2024) draws from its two loaders.
+//! as the semi-supervised successor (RA-L 2024) draws from its two loaders, and their
+//! targets may be smoothed, uniformly and by each pixel's pseudo-label uncertainty.
 
 use crate::data::{check_pairs, image_u8, label_tensor, to_unit_float};
 use crate::net::Mode;
@@ -67,7 +68,8 @@ pub struct TrainReport {
 /// them: the semi-supervised reference fills a fixed share of every batch from each
 /// (`TrainingConfig::pseudo_batch_size`), so that the many pseudo labels a mission can
 /// add do not crowd out the few human ones, and smooths only the pseudo targets
-/// (`TrainingConfig::pseudo_label_smoothing`), which may be wrong.
+/// (`TrainingConfig::pseudo_label_smoothing`, and per pixel by `pseudo_uncertainty` with
+/// `TrainingConfig::pseudo_uncertainty_smoothing`), which may be wrong.
 #[derive(Debug, Clone, Copy)]
 pub struct TrainingSet<'a> {
     /// Images with human (or ground-truth) labels: every batch draws from them, and a
@@ -77,6 +79,16 @@ pub struct TrainingSet<'a> {
     /// the ignore class), of the human images' size; may be empty, and then the training
     /// is the supervised one, batch for batch.
     pub pseudo: &'a [(RgbImage, GrayImage)],
+    /// Each pseudo-labelled pixel's uncertainty, one `H x W` map (rows, columns) per
+    /// image of `pseudo` in the same order: the uncertainty (MI) of the prediction the
+    /// pseudo label was taken from. The pseudo labels are the network's own and may be
+    /// wrong, more likely where it was uncertain, so with
+    /// `TrainingConfig::pseudo_uncertainty_smoothing` each pseudo pixel's target is
+    /// smoothed towards uniform by its value clamped to `[0, 1]`: an uncertain pseudo
+    /// label pulls the network less. Read only with that option and pseudo labels (then
+    /// one map per pseudo image, of the images' size, or the training refuses);
+    /// otherwise ignored, and may be empty.
+    pub pseudo_uncertainty: &'a [Array2<f32>],
 }
 
 impl<'a> TrainingSet<'a> {
@@ -86,14 +98,17 @@ impl<'a> TrainingSet<'a> {
         Self {
             human: pairs,
             pseudo: &[],
+            pseudo_uncertainty: &[],
         }
     }
 }
 
-/// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`.
+/// A dataset stacked once: uint8 images `N x 3 x H x W` and labels `N x H x W`, and for
+/// pseudo labels under `pseudo_uncertainty_smoothing` their f32 uncertainties `N x H x W`.
 struct Stacked {
     images: Tensor,
     labels: Tensor,
+    uncertainty: Option<Tensor>,
 }
 
 impl Stacked {
@@ -113,7 +128,38 @@ impl Stacked {
         Ok(Self {
             images: Tensor::f_stack(&images, 0)?,
             labels: Tensor::f_stack(&labels, 0)?,
+            uncertainty: None,
         })
+    }
+
+    /// This set with the uncertainty maps `maps` of its images, checked to be one per
+    /// image, each of the images' size (`what` names the set in the errors).
+    fn with_uncertainty(mut self, maps: &[Array2<f32>], what: &str) -> Result<Self> {
+        let size = self.labels.size();
+        let (n, h, w) = (size[0], size[1], size[2]);
+        if maps.len() as i64 != n {
+            return Err(SegError::Shape {
+                what: format!("pseudo-label uncertainty maps of the {what} (one per image)"),
+                expected: vec![n],
+                actual: vec![maps.len() as i64],
+            });
+        }
+        let mut flat = Vec::with_capacity(maps.len() * (h * w) as usize);
+        for (i, map) in maps.iter().enumerate() {
+            let (rows, cols) = map.dim();
+            if (rows as i64, cols as i64) != (h, w) {
+                return Err(SegError::Shape {
+                    what: format!(
+                        "pseudo-label uncertainty map #{i} of the {what} (height, width)"
+                    ),
+                    expected: vec![h, w],
+                    actual: vec![rows as i64, cols as i64],
+                });
+            }
+            flat.extend(map.iter().copied());
+        }
+        self.uncertainty = Some(Tensor::f_from_slice(&flat)?.f_reshape([n, h, w])?);
+        Ok(self)
     }
 
     fn len(&self) -> i64 {
@@ -130,6 +176,14 @@ impl Stacked {
             .f_to_device(device)?;
         Ok((x, y))
     }
+
+    /// The uncertainties of the rows `idx` on `device`, where the set has them.
+    fn uncertainty(&self, idx: &Tensor, device: Device) -> Result<Option<Tensor>> {
+        self.uncertainty
+            .as_ref()
+            .map(|u| Ok(u.f_index_select(0, idx)?.f_to_device(device)?))
+            .transpose()
+    }
 }
 
 /// Trains `net` in place on the human and pseudo labels of `train`, validating on `val`
@@ -142,6 +196,9 @@ impl Stacked {
 /// and an epoch lasts until the longer of the two sets (or `min_epoch_images`) is used
 /// up, the shorter one starting over (Lightning's `max_size_cycle`, as the reference).
 /// The loss pools the labelled pixels of both: each weighs the same, whoever labelled it.
+/// With `pseudo_uncertainty_smoothing`, `train.pseudo_uncertainty` must hold one map per
+/// pseudo-labelled image, of the images' size ([`SegError::Shape`] otherwise); each map
+/// follows its image through the batches and their augmentation pixel for pixel.
 pub fn train(
     net: &mut ErfNet,
     train: &TrainingSet<'_>,
@@ -165,6 +222,7 @@ pub fn train(
         }
         check_augmentation(cfg.augmentation, train.pseudo)?;
     }
+    let smooth_by_uncertainty = mixed && cfg.pseudo_uncertainty_smoothing;
     if !val.is_empty() {
         check_pairs(val, "validation set")?;
     }
@@ -180,7 +238,12 @@ pub fn train(
     tch::manual_seed(cfg.seed as i64);
     let human_set = Stacked::new(train.human, k)?;
     let pseudo_set = if mixed {
-        Some(Stacked::new(train.pseudo, k)?)
+        let set = Stacked::new(train.pseudo, k)?;
+        Some(if smooth_by_uncertainty {
+            set.with_uncertainty(train.pseudo_uncertainty, "pseudo-labelled training set")?
+        } else {
+            set
+        })
     } else {
         None
     };
@@ -213,12 +276,14 @@ pub fn train(
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
         let epoch_start = Instant::now();
         for b in 0..batches {
-            let (mut x, mut y) = human.batch(&human_order, b, device)?;
-            if let (Some(p), Some(order)) = (&pseudo, &pseudo_order) {
-                let (xp, yp) = p.batch(order, b, device)?;
-                (x, y) = (Tensor::f_cat(&[x, xp], 0)?, Tensor::f_cat(&[y, yp], 0)?);
-            }
-            let (x, y) = augment(&x, &y, cfg.augmentation)?;
+            let pseudo_step = pseudo.as_ref().zip(pseudo_order.as_ref());
+            let (x, y, u) = step_batch(
+                (&human, &human_order),
+                pseudo_step,
+                b,
+                device,
+                cfg.augmentation,
+            )?;
             bar.inc(1);
             if !bool::try_from(y.f_ne(i64::from(cfg.ignore_index))?.f_any()?)? {
                 continue; // every pixel ignored: no gradient, and the mean would be NaN
@@ -230,6 +295,7 @@ pub fn train(
                     &y,
                     p.rows,
                     cfg.pseudo_label_smoothing,
+                    u.as_ref(),
                     i64::from(cfg.ignore_index),
                 )?
             } else {
@@ -327,12 +393,54 @@ impl Loader<'_> {
         epoch_order(self.set.len(), self.len, cfg.train_shuffle)
     }
 
-    /// Step `step`'s images and labels on `device`, from the epoch's `order`.
-    fn batch(&self, order: &Tensor, step: i64, device: Device) -> Result<(Tensor, Tensor)> {
+    /// Step `step`'s images, labels and (where the set has them) uncertainties on
+    /// `device`, from the epoch's `order`.
+    fn batch(
+        &self,
+        order: &Tensor,
+        step: i64,
+        device: Device,
+    ) -> Result<(Tensor, Tensor, Option<Tensor>)> {
         let start = step * self.rows;
         let idx = order.f_narrow(0, start, self.rows.min(self.len - start))?;
-        self.set.batch(&idx, device)
+        let (x, y) = self.set.batch(&idx, device)?;
+        Ok((x, y, self.set.uncertainty(&idx, device)?))
     }
+}
+
+/// Step `step`'s batch from the loaders and their epoch orders: the human rows, then the
+/// pseudo rows, augmented together. Where the pseudo set has uncertainties, also those
+/// of the pseudo rows (`pseudo rows x H x W`): they ride through the augmentation as a
+/// map of the whole batch, zero on the human rows, flipped and transposed with the labels
+/// (exact, and drawing nothing more from the generator), and are cut back to the pseudo
+/// rows after it.
+fn step_batch(
+    (human, human_order): (&Loader<'_>, &Tensor),
+    pseudo: Option<(&Loader<'_>, &Tensor)>,
+    step: i64,
+    device: Device,
+    kind: Augmentation,
+) -> Result<(Tensor, Tensor, Option<Tensor>)> {
+    let (mut x, mut y, _) = human.batch(human_order, step, device)?;
+    let mut uncertainty = None;
+    if let Some((p, order)) = pseudo {
+        let (xp, yp, up) = p.batch(order, step, device)?;
+        if let Some(up) = up {
+            let size = y.size();
+            let zeros = Tensor::f_zeros(&size, (Kind::Float, device))?;
+            uncertainty = Some((size[0], Tensor::f_cat(&[zeros, up], 0)?));
+        }
+        (x, y) = (Tensor::f_cat(&[x, xp], 0)?, Tensor::f_cat(&[y, yp], 0)?);
+    }
+    let (x, y, u) = augment(&x, &y, uncertainty.as_ref().map(|(_, u)| u), kind)?;
+    let u = match (u, uncertainty) {
+        (Some(u), Some((human_rows, _))) => {
+            let rows = u.size()[0];
+            Some(u.f_narrow(0, human_rows, rows - human_rows)?)
+        }
+        _ => None,
+    };
+    Ok((x, y, u))
 }
 
 /// Optimiser steps per epoch and the human and pseudo loaders they draw from. Without
@@ -377,12 +485,16 @@ fn div_ceil(a: i64, b: i64) -> i64 {
 /// labels `B x H x W`), whose last `pseudo_rows` images carry pseudo labels: every pixel not
 /// at `ignore` weighs the same, the reference's `sum(loss * mask) / sum(mask)` over the
 /// concatenated batch. A pseudo pixel's target is smoothed, `(1 - e) onehot + e / K`, so its
-/// loss is `(1 - e) nll + e mean_k(-log p_k)`.
+/// loss is `(1 - e) nll + e mean_k(-log p_k)`. With the pseudo rows' uncertainties
+/// `uncertainty` (`pseudo_rows x H x W`), each pseudo pixel's target is smoothed further by
+/// `w = clamp(u, 0, 1)` to `(1 - w) t + w / K`, so its loss is `(1 - w) [(1 - e) nll + e
+/// mean_k(-log p_k)] + w mean_k(-log p_k)`.
 fn pooled_loss(
     logits: &Tensor,
     labels: &Tensor,
     pseudo_rows: i64,
     smoothing: f64,
+    uncertainty: Option<&Tensor>,
     ignore: i64,
 ) -> Result<Tensor> {
     let log_p = logits.f_log_softmax(1, Kind::Float)?;
@@ -390,16 +502,24 @@ fn pooled_loss(
         .f_gather(1, &labels.f_unsqueeze(1)?, false)?
         .f_squeeze_dim(1)?
         .f_neg()?;
-    let per_pixel = if pseudo_rows > 0 && smoothing > 0.0 {
+    let per_pixel = if pseudo_rows > 0 && (smoothing > 0.0 || uncertainty.is_some()) {
         let human_rows = labels.size()[0] - pseudo_rows;
         let uniform = log_p
             .f_narrow(0, human_rows, pseudo_rows)?
             .f_mean_dim(1, false, Kind::Float)?
             .f_neg()?;
-        let pseudo = nll
-            .f_narrow(0, human_rows, pseudo_rows)?
-            .f_mul_scalar(1.0 - smoothing)?
-            .f_add(&uniform.f_mul_scalar(smoothing)?)?;
+        let mut pseudo = nll.f_narrow(0, human_rows, pseudo_rows)?;
+        if smoothing > 0.0 {
+            pseudo = pseudo
+                .f_mul_scalar(1.0 - smoothing)?
+                .f_add(&uniform.f_mul_scalar(smoothing)?)?;
+        }
+        if let Some(u) = uncertainty {
+            let w = u.f_clamp(0.0, 1.0)?;
+            pseudo = pseudo
+                .f_mul(&w.f_neg()?.f_add_scalar(1.0)?)?
+                .f_add(&uniform.f_mul(&w)?)?;
+        }
         Tensor::f_cat(&[nll.f_narrow(0, 0, human_rows)?, pseudo], 0)?
     } else {
         nll
@@ -498,12 +618,24 @@ fn check_augmentation(kind: Augmentation, train: &[(RgbImage, GrayImage)]) -> Re
     }
 }
 
-/// One random symmetry per image, applied to the image `B x 3 x H x W` and its label
-/// `B x H x W` alike: bit 0 flips the columns, bit 1 the rows, bit 2 transposes (the three
-/// generate the eight symmetries of a square; `Flips` draws from the first four).
-fn augment(x: &Tensor, y: &Tensor, kind: Augmentation) -> Result<(Tensor, Tensor)> {
+/// One random symmetry per image, applied to the image `B x 3 x H x W`, its label
+/// `B x H x W` and, where given, its per-pixel map `u` (`B x H x W`) alike: bit 0 flips the
+/// columns, bit 1 the rows, bit 2 transposes (the three generate the eight symmetries of a
+/// square; `Flips` draws from the first four). The draws do not depend on `u`.
+fn augment(
+    x: &Tensor,
+    y: &Tensor,
+    u: Option<&Tensor>,
+    kind: Augmentation,
+) -> Result<(Tensor, Tensor, Option<Tensor>)> {
     let choices = match kind {
-        Augmentation::None => return Ok((x.shallow_clone(), y.shallow_clone())),
+        Augmentation::None => {
+            return Ok((
+                x.shallow_clone(),
+                y.shallow_clone(),
+                u.map(Tensor::shallow_clone),
+            ));
+        }
         Augmentation::Flips => 4,
         Augmentation::Dihedral => 8,
     };
@@ -513,22 +645,32 @@ fn augment(x: &Tensor, y: &Tensor, kind: Augmentation) -> Result<(Tensor, Tensor
         [size[0]],
         (Kind::Int64, Device::Cpu),
     )?)?;
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    let (mut xs, mut ys, mut us) = (Vec::new(), Vec::new(), Vec::new());
     for (i, code) in codes.into_iter().enumerate() {
         let (mut xi, mut yi) = (x.f_select(0, i as i64)?, y.f_select(0, i as i64)?);
+        let mut ui = u.map(|u| u.f_select(0, i as i64)).transpose()?;
         if code & 1 != 0 {
             (xi, yi) = (xi.f_flip([-1])?, yi.f_flip([-1])?);
+            ui = ui.map(|u| u.f_flip([-1])).transpose()?;
         }
         if code & 2 != 0 {
             (xi, yi) = (xi.f_flip([-2])?, yi.f_flip([-2])?);
+            ui = ui.map(|u| u.f_flip([-2])).transpose()?;
         }
         if code & 4 != 0 {
             (xi, yi) = (xi.f_transpose(-1, -2)?, yi.f_transpose(-1, -2)?);
+            ui = ui.map(|u| u.f_transpose(-1, -2)).transpose()?;
         }
         xs.push(xi);
         ys.push(yi);
+        us.extend(ui);
     }
-    Ok((Tensor::f_stack(&xs, 0)?, Tensor::f_stack(&ys, 0)?))
+    let u = if u.is_some() {
+        Some(Tensor::f_stack(&us, 0)?)
+    } else {
+        None
+    };
+    Ok((Tensor::f_stack(&xs, 0)?, Tensor::f_stack(&ys, 0)?, u))
 }
 
 /// The `len` row indices of one epoch over `n` rows: whole passes (each its own
@@ -1098,7 +1240,8 @@ mod tests {
             1,
         );
         for (kind, expected) in [(Augmentation::Flips, 4), (Augmentation::Dihedral, 8)] {
-            let (xa, ya) = augment(&x, &y, kind).unwrap();
+            let (xa, ya, none) = augment(&x, &y, None, kind).unwrap();
+            assert!(none.is_none());
             assert_eq!(ya.size(), [b, s, s]);
             assert!(xa.select(1, 0).equal(&ya.to_kind(Kind::Float)));
             let distinct: std::collections::HashSet<Vec<i64>> = (0..b)
@@ -1106,7 +1249,7 @@ mod tests {
                 .collect();
             assert_eq!(distinct.len(), expected, "{kind:?}: every symmetry drawn");
         }
-        let (xn, yn) = augment(&x, &y, Augmentation::None).unwrap();
+        let (xn, yn, _) = augment(&x, &y, None, Augmentation::None).unwrap();
         assert!(xn.equal(&x) && yn.equal(&y));
         let wide = vec![(RgbImage::new(16, 8), GrayImage::new(16, 8))];
         assert!(check_augmentation(Augmentation::Flips, &wide).is_ok());
@@ -1165,14 +1308,14 @@ mod tests {
         assert!(bool::try_from(labels.eq(0).any()).unwrap(), "some ignored");
         let expected = logits.cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, 0.0);
         for pseudo_rows in [0, 2, 5] {
-            let pooled = pooled_loss(&logits, &labels, pseudo_rows, 0.0, 0).unwrap();
+            let pooled = pooled_loss(&logits, &labels, pseudo_rows, 0.0, None, 0).unwrap();
             assert!(
                 pooled.allclose(&expected, 1e-6, 1e-6, false),
                 "{pseudo_rows} pseudo rows: {pooled:?} vs {expected:?}"
             );
         }
         // Smoothing touches only the pseudo rows: none, none changed.
-        let smoothed = pooled_loss(&logits, &labels, 0, 0.3, 0).unwrap();
+        let smoothed = pooled_loss(&logits, &labels, 0, 0.3, None, 0).unwrap();
         assert!(smoothed.allclose(&expected, 1e-6, 1e-6, false));
     }
 
@@ -1203,7 +1346,7 @@ mod tests {
                 .sum::<f64>()
         };
         let expected = (pixel_loss(0, 0, 0.0) + pixel_loss(1, 0, e) + pixel_loss(1, 1, e)) / 3.0;
-        let got = pooled_loss(&logits, &labels, 1, e, 0)
+        let got = pooled_loss(&logits, &labels, 1, e, None, 0)
             .unwrap()
             .double_value(&[]);
         assert!((got - expected).abs() < 1e-6, "{got} vs {expected}");
@@ -1214,7 +1357,7 @@ mod tests {
         tch::manual_seed(5);
         let (logits, labels) = random_batch(3, 4, 2, 5);
         let torch = logits.cross_entropy_loss::<Tensor>(&labels, None, Reduction::Mean, 0, e);
-        let pooled = pooled_loss(&logits, &labels, 3, e, 0).unwrap();
+        let pooled = pooled_loss(&logits, &labels, 3, e, None, 0).unwrap();
         assert!(
             pooled.allclose(&torch, 1e-6, 1e-6, false),
             "{pooled:?} vs {torch:?}"
@@ -1239,6 +1382,7 @@ mod tests {
         let set = TrainingSet {
             human: &human,
             pseudo: &pseudo,
+            pseudo_uncertainty: &[],
         };
         let run = |set: &TrainingSet<'_>, cfg: &TrainingConfig| {
             tch::manual_seed(1); // the initial weights
@@ -1290,6 +1434,7 @@ mod tests {
         let no_human = TrainingSet {
             human: &[],
             pseudo: &pseudo,
+            pseudo_uncertainty: &[],
         };
         assert!(matches!(
             train(&mut net, &no_human, &[], &cfg),
@@ -1298,6 +1443,7 @@ mod tests {
         let set = TrainingSet {
             human: &human,
             pseudo: &pseudo,
+            pseudo_uncertainty: &[],
         };
         for batch_size in [1, 2] {
             let small = TrainingConfig {
@@ -1318,6 +1464,7 @@ mod tests {
         let other_size = TrainingSet {
             human: &human,
             pseudo: &wide,
+            pseudo_uncertainty: &[],
         };
         let err = train(&mut net, &other_size, &[], &cfg).unwrap_err();
         assert!(
@@ -1329,10 +1476,297 @@ mod tests {
         let bad_label = TrainingSet {
             human: &human,
             pseudo: &bad,
+            pseudo_uncertainty: &[],
         };
         assert!(matches!(
             train(&mut net, &bad_label, &[], &cfg),
             Err(SegError::Label { value: 7, .. })
         ));
+    }
+
+    #[test]
+    fn uncertain_pseudo_pixels_are_smoothed_towards_uniform() {
+        let _torch = crate::torch_test_lock();
+        // Two 1 x 4 images, K = 3: image 0 human, image 1 pseudo; pixel 3 of both ignored.
+        let raw: [[[f64; 4]; 3]; 2] = [
+            [
+                [0.5, 9.0, 1.0, 0.3],
+                [2.0, -1.0, 0.0, 2.0],
+                [-1.0, 0.0, 0.5, 1.0],
+            ],
+            [
+                [1.0, 0.2, -2.0, 5.0],
+                [-0.5, 1.5, 2.5, 0.0],
+                [3.0, 0.1, 0.0, -1.0],
+            ],
+        ];
+        let labels_raw = [[1_i64, 2, 1, 0], [2, 1, 1, 0]];
+        // u > 1 counts as 1, u < 0 as 0; the ignored pixel's value never enters.
+        let u_raw = [0.4_f32, 1.7, -0.3, 0.9];
+        let flat: Vec<f32> = raw.iter().flatten().flatten().map(|&v| v as f32).collect();
+        let logits = Tensor::from_slice(&flat).view([2, 3, 1, 4]);
+        let labels = Tensor::from_slice(&labels_raw.concat()).view([2, 1, 4]);
+        let u = Tensor::from_slice(&u_raw).view([1, 1, 4]);
+        // -sum_k t2_k log p_k, t2 = (1 - w) t1 + w / K, t1 = (1 - e) onehot + e / K.
+        let pixel_loss = |image: usize, x: usize, e: f64, w: f64| {
+            let z: Vec<f64> = (0..3).map(|c| raw[image][c][x]).collect();
+            let log_sum = z.iter().map(|v| v.exp()).sum::<f64>().ln();
+            let label = labels_raw[image][x] as usize;
+            (0..3)
+                .map(|c| {
+                    let onehot = if c == label { 1.0 } else { 0.0 };
+                    let t1 = (1.0 - e) * onehot + e / 3.0;
+                    let t2 = (1.0 - w) * t1 + w / 3.0;
+                    -t2 * (z[c] - log_sum)
+                })
+                .sum::<f64>()
+        };
+        let loss = |e: f64, u: Option<&Tensor>| {
+            pooled_loss(&logits, &labels, 1, e, u, 0)
+                .unwrap()
+                .double_value(&[])
+        };
+        for e in [0.0, 0.2] {
+            let human: f64 = (0..3).map(|x| pixel_loss(0, x, 0.0, 0.0)).sum();
+            let pseudo: f64 = (0..3)
+                .map(|x| pixel_loss(1, x, e, f64::from(u_raw[x]).clamp(0.0, 1.0)))
+                .sum();
+            let expected = (human + pseudo) / 6.0;
+            let got = loss(e, Some(&u));
+            assert!(
+                (got - expected).abs() < 1e-6,
+                "e = {e}: {got} vs {expected}"
+            );
+            // The same as the loss's own formula, `(1 - w) [(1 - e) nll + e U] + w U`.
+            let formula: f64 = (0..3)
+                .map(|x| {
+                    let w = f64::from(u_raw[x]).clamp(0.0, 1.0);
+                    let nll = pixel_loss(1, x, 0.0, 0.0);
+                    let uniform = pixel_loss(1, x, 1.0, 0.0);
+                    (1.0 - w) * ((1.0 - e) * nll + e * uniform) + w * uniform
+                })
+                .sum();
+            assert!((pseudo - formula).abs() < 1e-9);
+            // Clamped: 1.7 weighs as 1 and -0.3 as 0.
+            let clamped = Tensor::from_slice(&[0.4_f32, 1.0, 0.0, 0.0]).view([1, 1, 4]);
+            assert!((loss(e, Some(&clamped)) - got).abs() < 1e-7);
+            assert!((got - loss(e, None)).abs() > 1e-3, "the weights count");
+            // w = 0 everywhere: the uniform smoothing alone.
+            let zero = Tensor::zeros([1, 1, 4], (Kind::Float, Device::Cpu));
+            assert!(
+                (loss(e, Some(&zero)) - loss(e, None)).abs() < 1e-7,
+                "e = {e}"
+            );
+            // w = 1 everywhere: a uniform target whatever e.
+            let one = Tensor::ones([1, 1, 4], (Kind::Float, Device::Cpu));
+            let uniform: f64 = (0..3).map(|x| pixel_loss(1, x, 1.0, 0.0)).sum();
+            assert!((loss(e, Some(&one)) - (human + uniform) / 6.0).abs() < 1e-6);
+        }
+    }
+
+    /// `n` 8 x 8 pairs whose every label is its own: image `i`'s pixel (x, y) is labelled
+    /// `64 i + 8 y + x` (a 256-class set), so a pixel found anywhere else says so.
+    fn numbered_pairs(n: usize, first: usize) -> Vec<(RgbImage, GrayImage)> {
+        (first..first + n)
+            .map(|i| {
+                let label = GrayImage::from_fn(8, 8, |x, y| {
+                    image::Luma([(64 * i as u32 + 8 * y + x) as u8])
+                });
+                let image = RgbImage::from_fn(8, 8, |x, y| {
+                    let v = label.get_pixel(x, y).0[0];
+                    image::Rgb([v, v, v])
+                });
+                (image, label)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn uncertainty_maps_follow_their_pseudo_images_through_batches_and_augmentation() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            batch_size: 4,
+            pseudo_batch_size: 2,
+            augmentation: Augmentation::Dihedral,
+            ..TrainingConfig::default()
+        };
+        let (human, pseudo) = (numbered_pairs(1, 0), numbered_pairs(3, 1));
+        // Each map is its image's label / 10.
+        let maps: Vec<Array2<f32>> = pseudo
+            .iter()
+            .map(|(_, label)| {
+                Array2::from_shape_fn((8, 8), |(r, c)| {
+                    f32::from(label.get_pixel(c as u32, r as u32).0[0]) / 10.0
+                })
+            })
+            .collect();
+        let human_set = Stacked::new(&human, 256).unwrap();
+        let plain = Stacked::new(&pseudo, 256).unwrap();
+        let with_maps = Stacked::new(&pseudo, 256)
+            .unwrap()
+            .with_uncertainty(&maps, "pseudo-labelled training set")
+            .unwrap();
+        let (steps, human_loader, pseudo_loader) = loaders(&human_set, Some(&with_maps), &cfg);
+        let pseudo_loader = pseudo_loader.unwrap();
+        let (_, _, plain_loader) = loaders(&human_set, Some(&plain), &cfg);
+        let plain_loader = plain_loader.unwrap();
+        assert_eq!(steps, 2, "3 pseudo images, 2 a step");
+        let mut moved = 0;
+        for epoch in 0..8 {
+            tch::manual_seed(epoch);
+            let human_order = human_loader.order(&cfg).unwrap();
+            let order = pseudo_loader.order(&cfg).unwrap();
+            for step in 0..steps {
+                let seed = tch::Tensor::randint(1 << 30, [1], (Kind::Int64, Device::Cpu))
+                    .int64_value(&[0]);
+                tch::manual_seed(seed);
+                let (x, y, u) = step_batch(
+                    (&human_loader, &human_order),
+                    Some((&pseudo_loader, &order)),
+                    step,
+                    Device::Cpu,
+                    cfg.augmentation,
+                )
+                .unwrap();
+                let u = u.unwrap();
+                assert_eq!(u.size(), [2, 8, 8]);
+                let pseudo_labels = y.narrow(0, 2, 2).to_kind(Kind::Float);
+                assert!(
+                    u.allclose(&(&pseudo_labels / 10.0), 0.0, 1e-5, false),
+                    "epoch {epoch} step {step}: {u:?} vs {pseudo_labels:?}"
+                );
+                // The maps draw nothing: without them the same batch comes out.
+                tch::manual_seed(seed);
+                let (xp, yp, none) = step_batch(
+                    (&human_loader, &human_order),
+                    Some((&plain_loader, &order)),
+                    step,
+                    Device::Cpu,
+                    cfg.augmentation,
+                )
+                .unwrap();
+                assert!(none.is_none() && xp.equal(&x) && yp.equal(&y));
+                // Pixel (0, 0) of image i is labelled 64 i: a row where it is not was moved.
+                moved += (0..4)
+                    .filter(|&r| y.int64_value(&[r, 0, 0]) % 64 != 0)
+                    .count();
+            }
+        }
+        assert!(moved > 0, "the augmentation moved pixels");
+    }
+
+    /// `n` maps of 16 x 16 px with values from 0 to 2.2, some above 1, image by image
+    /// different.
+    fn uncertainty_maps(n: usize) -> Vec<Array2<f32>> {
+        (0..n)
+            .map(|i| {
+                Array2::from_shape_fn((16, 16), |(r, c)| ((r * 16 + c + 7 * i) % 23) as f32 / 10.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn uncertainty_smoothing_trains_reproducibly_and_is_ignored_when_off() {
+        let _torch = crate::torch_test_lock();
+        let off = TrainingConfig {
+            lr: 1e-3,
+            batch_size: 4,
+            pseudo_batch_size: 2,
+            pseudo_label_smoothing: 0.1,
+            augmentation: Augmentation::Dihedral,
+            max_epoch: 2,
+            patience: 2,
+            progress: false,
+            seed: 4,
+            ..TrainingConfig::default()
+        };
+        let on = TrainingConfig {
+            pseudo_uncertainty_smoothing: true,
+            ..off.clone()
+        };
+        let (human, pseudo) = (toy_pairs(3), pseudo_pairs(5));
+        let maps = uncertainty_maps(5);
+        let set = |pseudo_uncertainty| TrainingSet {
+            human: &human,
+            pseudo: &pseudo,
+            pseudo_uncertainty,
+        };
+        let run = |set: &TrainingSet<'_>, cfg: &TrainingConfig| {
+            tch::manual_seed(1); // the initial weights
+            let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
+            let mut r = train(&mut net, set, &human[..2], cfg).unwrap();
+            for e in &mut r.epochs {
+                assert!(e.train_loss.is_finite(), "{e:?}");
+                (e.train_s, e.validation_s) = (0.0, 0.0);
+            }
+            let out = net.var_store().variables()["decoder.output_conv.weight"].copy();
+            (r, out)
+        };
+        let (r, weights) = run(&set(&maps), &on);
+        assert_eq!(r.steps, 2 * 3, "5 pseudo images, 2 a step");
+        let (again, again_weights) = run(&set(&maps), &on);
+        assert_eq!(again, r, "same seed, same run");
+        assert!(again_weights.equal(&weights));
+        // Off: the maps are not read, whatever they hold.
+        let (plain, plain_weights) = run(&set(&[]), &off);
+        let odd = [Array2::zeros((3, 5))];
+        for ignored in [&maps[..], &odd[..], &maps[..2]] {
+            let (r, w) = run(&set(ignored), &off);
+            assert_eq!(r, plain);
+            assert!(w.equal(&plain_weights), "bit-identical");
+        }
+        assert_ne!(
+            r.epochs[0].train_loss, plain.epochs[0].train_loss,
+            "the uncertainty smooths the targets"
+        );
+        // Without pseudo labels there is nothing to smooth: the option changes nothing.
+        let labelled = TrainingSet::labelled(&human);
+        assert_eq!(run(&labelled, &on).0, run(&labelled, &off).0);
+    }
+
+    #[test]
+    fn bad_uncertainty_maps_are_typed_errors() {
+        let _torch = crate::torch_test_lock();
+        let cfg = TrainingConfig {
+            batch_size: 4,
+            max_epoch: 1,
+            pseudo_uncertainty_smoothing: true,
+            progress: false,
+            ..TrainingConfig::default()
+        };
+        let mut net = ErfNet::new(arch(), &Backend::nchw_cpu()).unwrap();
+        let (human, pseudo) = (toy_pairs(2), pseudo_pairs(2));
+        let maps = uncertainty_maps(2);
+        let wide = [maps[0].clone(), Array2::zeros((16, 8))];
+        for (given, expected, actual, says) in [
+            (&maps[..1], vec![2], vec![1], "one per image"),
+            (&[][..], vec![2], vec![0], "one per image"),
+            (&wide[..], vec![16, 16], vec![16, 8], "map #1"),
+        ] {
+            let set = TrainingSet {
+                human: &human,
+                pseudo: &pseudo,
+                pseudo_uncertainty: given,
+            };
+            let err = train(&mut net, &set, &[], &cfg).unwrap_err();
+            match &err {
+                SegError::Shape {
+                    what,
+                    expected: e,
+                    actual: a,
+                } => {
+                    assert!(what.contains("pseudo-labelled training set"), "{err}");
+                    assert!(what.contains(says), "{err}");
+                    assert_eq!((e, a), (&expected, &actual), "{err}");
+                }
+                other => panic!("{other}"),
+            }
+        }
+        let set = TrainingSet {
+            human: &human,
+            pseudo: &pseudo,
+            pseudo_uncertainty: &maps,
+        };
+        train(&mut net, &set, &[], &cfg).unwrap();
     }
 }
