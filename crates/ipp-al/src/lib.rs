@@ -19,7 +19,9 @@
 //! The T-RO successor's continuous sensor stream (`mapper.map_continuous_sensor_stream`)
 //! and informed map prior (`planner.informed_map_prior`) are part of the mission
 //! ([`mission::fly`], [`mission::replay_prior`]); every image enters a map through
-//! [`mission::map_image`].
+//! [`mission::map_image`]. The semi-supervised successor's labels are options of the
+//! same loop: sparse human labels ([`sparse`]) and pseudo labels from each mission's map
+//! ([`pseudo`]), which reach the learner together as a [`TrainingSet`].
 //!
 //! # Example
 //! One mission flown without a network: the simulated camera over a small world (its

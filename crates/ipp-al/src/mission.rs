@@ -584,7 +584,7 @@ impl StoredImage {
 
 /// The stored images of the missions `logs` flown under `spec`: every stream image in
 /// flight order, then every collected pair. The stream poses are recomputed from the
-/// journaled ones (see [`journaled_hop`]).
+/// journaled ones, which a resume checks against the stream's count of each hop.
 pub fn stored_images(
     spec: &MissionSpec<'_>,
     logs: &[MissionLog],
