@@ -247,6 +247,25 @@ fn load_rgb(path: std::path::PathBuf) -> Result<RgbImage, AlError> {
         .to_rgb8())
 }
 
+fn load_gray(path: std::path::PathBuf) -> Result<GrayImage, AlError> {
+    Ok(image::open(&path)
+        .map_err(|cause| AlError::Image { path, cause })?
+        .to_luma8())
+}
+
+/// The stored label of pair `pair`; with `sparse` (the ignore class) only at its
+/// labelled-pixel mask.
+fn load_label(dir: &RunDir, pair: usize, sparse: Option<u8>) -> Result<GrayImage, AlError> {
+    let label = load_gray(dir.pair(pair).1)?;
+    Ok(match sparse {
+        Some(ignore) => {
+            let mask = sparse::read_mask(dir, pair, label.height(), label.width())?;
+            ipp_world::keep_labelled(label, &mask, ignore)
+        }
+        None => label,
+    })
+}
+
 /// Loads the stored pairs `0..n` but those in `unlabelled`; with `sparse` (the ignore
 /// class) each label only at its labelled-pixel mask.
 fn load_pairs(
@@ -257,21 +276,7 @@ fn load_pairs(
 ) -> Result<Vec<crate::Pair>, AlError> {
     (0..n)
         .filter(|i| !unlabelled.contains(i))
-        .map(|i| {
-            let (ip, lp) = dir.pair(i);
-            let image = load_rgb(ip)?;
-            let label = image::open(&lp)
-                .map_err(|cause| AlError::Image { path: lp, cause })?
-                .to_luma8();
-            let label = match sparse {
-                Some(ignore) => {
-                    let mask = sparse::read_mask(dir, i, label.height(), label.width())?;
-                    ipp_world::keep_labelled(label, &mask, ignore)
-                }
-                None => label,
-            };
-            Ok((image, label))
-        })
+        .map(|i| Ok((load_rgb(dir.pair(i).0)?, load_label(dir, i, sparse)?)))
         .collect()
 }
 
@@ -714,20 +719,10 @@ fn human_class_frequencies(
     let mut labels = Vec::new();
     for log in logs {
         for step in &log.steps {
-            let (_, path) = dir.pair(step.pair);
-            if log.unlabelled.contains(&step.pair) || !path.is_file() {
+            if log.unlabelled.contains(&step.pair) || !dir.pair(step.pair).1.is_file() {
                 continue;
             }
-            let label = image::open(&path)
-                .map_err(|cause| AlError::Image { path, cause })?
-                .to_luma8();
-            labels.push(match sparse_ignore {
-                Some(ignore) => {
-                    let mask = sparse::read_mask(dir, step.pair, label.height(), label.width())?;
-                    ipp_world::keep_labelled(label, &mask, ignore)
-                }
-                None => label,
-            });
+            labels.push(load_label(dir, step.pair, sparse_ignore)?);
         }
     }
     let frequencies = pseudo::class_frequencies(&labels, classes);
@@ -751,10 +746,7 @@ fn load_pseudo_pairs(
         .iter()
         .map(|record| {
             let image = load_rgb(dir.root().join(&record.image))?;
-            let path = dir.root().join(&record.label);
-            let label = image::open(&path)
-                .map_err(|cause| AlError::Image { path, cause })?
-                .to_luma8();
+            let label = load_gray(dir.root().join(&record.label))?;
             let path = dir.root().join(&record.uncertainty);
             let uncertainty: ndarray::Array2<f32> = ndarray_npy::read_npy(&path)
                 .map_err(|e| AlError::io(&path, std::io::Error::other(e)))?;

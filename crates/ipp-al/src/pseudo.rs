@@ -26,7 +26,7 @@ use crate::{AlError, RunDir};
 use image::{GrayImage, Luma};
 use ipp_annotate::{ImageScores, Preference, align_distribution, sample};
 use ipp_core::fsutil::{write_atomic, write_png};
-use ndarray::{Array2, Array3, Axis};
+use ndarray::{Array2, Array3};
 use ndarray_npy::WriteNpyExt;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -134,7 +134,7 @@ pub fn render_pseudo_labels(
     let mut chosen: Vec<(Array2<u8>, Array2<f32>, Array2<bool>)> = Vec::new();
     for (i, image) in images.iter().enumerate() {
         let (probabilities, uncertainty, known) = scores(i, image)?;
-        let classes = argmax(&probabilities);
+        let classes = ipp_core::most_probable_class(&probabilities);
         let candidates = ndarray::Zip::from(&known)
             .and(&classes)
             .and(&uncertainty)
@@ -227,26 +227,6 @@ fn relative(dir: &RunDir, path: &std::path::Path) -> String {
         .unwrap_or(path)
         .to_string_lossy()
         .into_owned()
-}
-
-/// The most probable class of each pixel of `K x H x W` probabilities; a tie goes to
-/// the lower class.
-fn argmax(probabilities: &Array3<f32>) -> Array2<u8> {
-    let (_, h, w) = probabilities.dim();
-    let mut best = Array2::<u8>::zeros((h, w));
-    let mut top = probabilities.index_axis(Axis(0), 0).to_owned();
-    for (c, layer) in probabilities.axis_iter(Axis(0)).enumerate().skip(1) {
-        ndarray::Zip::from(&mut best)
-            .and(&mut top)
-            .and(&layer)
-            .for_each(|b, t, &p| {
-                if p > *t {
-                    *t = p;
-                    *b = c as u8;
-                }
-            });
-    }
-    best
 }
 
 /// Class frequencies of the labelled pixels of `labels` (`K` classes; the ignore class

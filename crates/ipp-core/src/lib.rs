@@ -54,5 +54,7 @@ pub use geometry::{Pose, Rect};
 pub use grid::{CellRect, Grid};
 pub use palette::{OffPalette, Palette, PaletteEntry, UnknownClass};
 pub use sat::SummedAreaTable;
-pub use sensing::{Capture, Prediction, SegmentError, Segmenter, Sensor, SensorError};
+pub use sensing::{
+    Capture, Prediction, SegmentError, Segmenter, Sensor, SensorError, most_probable_class,
+};
 pub use training::TrainingEnd;

@@ -119,19 +119,26 @@ impl Prediction {
         self.uncertainty.dim()
     }
 
-    /// Most probable class per pixel.
+    /// Most probable class per pixel ([`most_probable_class`]).
     #[must_use]
     pub fn argmax(&self) -> Array2<u8> {
-        self.probabilities.map_axis(Axis(0), |p| {
-            let mut best = 0;
-            for (k, &v) in p.iter().enumerate() {
-                if v > p[best] {
-                    best = k;
-                }
-            }
-            best as u8
-        })
+        most_probable_class(&self.probabilities)
     }
+}
+
+/// The most probable class of each pixel of `K x H x W` probabilities; a tie goes to the
+/// lower class.
+#[must_use]
+pub fn most_probable_class(probabilities: &Array3<f32>) -> Array2<u8> {
+    probabilities.map_axis(Axis(0), |p| {
+        let mut best = 0;
+        for (k, &v) in p.iter().enumerate() {
+            if v > p[best] {
+                best = k;
+            }
+        }
+        best as u8
+    })
 }
 
 /// Any network that segments an image and says how unsure it is. The mapper,
