@@ -1,13 +1,14 @@
-//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp`, the CPU autocast switch and the
-//! fused AdamW kernel that tch does not wrap, against the libtorch that torch-sys links (its
+//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp` (as one unit, `csrc/shim.cpp`), the
+//! CPU autocast switch and the fused AdamW kernel that tch does not wrap, against the libtorch that torch-sys links (its
 //! `links = "tch"` metadata gives the lib folder; the headers sit beside it), with torch-sys's own compiler flags, and records those headers'
 //! version for reports (`IPP_LIBTORCH_VERSION`).
 
 use std::path::{Path, PathBuf};
 
 fn main() {
-    println!("cargo:rerun-if-changed=csrc/autocast.cpp");
-    println!("cargo:rerun-if-changed=csrc/fused_adamw.cpp");
+    for file in ["shim.cpp", "autocast.cpp", "fused_adamw.cpp"] {
+        println!("cargo:rerun-if-changed=csrc/{file}");
+    }
     let lib = PathBuf::from(
         std::env::var("DEP_TCH_LIBTORCH_LIB")
             .expect("torch-sys reports its libtorch lib folder (links = \"tch\")"),
@@ -25,8 +26,7 @@ fn main() {
         .include(root.join("include/torch/csrc/api/include"))
         .flag("-std=c++17")
         .flag(format!("-D_GLIBCXX_USE_CXX11_ABI={abi}"))
-        .file("csrc/autocast.cpp")
-        .file("csrc/fused_adamw.cpp")
+        .file("csrc/shim.cpp")
         .compile("ipp_torch_shim");
 }
 

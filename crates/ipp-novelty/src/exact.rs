@@ -209,8 +209,10 @@ pub(crate) fn stream_serial<S: Sink>(
             // d x m (row stride 1, column stride d), and the product rows x m is stored
             // bank-major (row stride 1, column stride rows) in rows * m <= product.len()
             // elements (rows <= min(n, QUERY_CHUNK), m <= min(bank rows, BANK_CHUNK)).
+            // The kernel is called as `gemm::gemm` calls it for these strides: all positive,
+            // the destination column-major, so that facade neither flips nor transposes.
             unsafe {
-                gemm::gemm(
+                gemm_f32::gemm::f32::get_gemm_fn()(
                     rows,
                     m,
                     d,
@@ -229,7 +231,7 @@ pub(crate) fn stream_serial<S: Sink>(
                     false,
                     false,
                     false,
-                    gemm::Parallelism::None,
+                    gemm_common::Parallelism::None,
                 );
             }
             S::consume(s, &product[..rows * m], bias, first + c * BANK_CHUNK);
