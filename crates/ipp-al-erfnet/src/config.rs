@@ -821,6 +821,23 @@ mod tests {
         assert_eq!(ssl.mapper.stream_spacing, ipp_map::StreamSpacing::Distance);
         assert_eq!(ssl.network, demo.network);
         assert_eq!(ssl.training.pseudo_batch_size, 4);
+        // The study's other two arms differ from it in the labels alone.
+        for (file, sparse) in [
+            ("ssl-demo-sparse.yaml", true),
+            ("ssl-demo-full.yaml", false),
+        ] {
+            let arm = ExperimentConfig::from_file(
+                &Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../../configs")
+                    .join(file),
+            )
+            .unwrap();
+            assert_eq!(arm.annotations.human.sparse_annotations, sparse, "{file}");
+            assert!(!arm.annotations.pseudo.use_pseudo_labels, "{file}");
+            let mut same = arm.clone();
+            same.annotations = ssl.annotations.clone();
+            assert_eq!(same, ssl, "{file}: only `annotations` differs");
+        }
         // The paper-scale timing run: the paper's network and images, shorter everywhere.
         let timing = ExperimentConfig::from_file(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper-timing.yaml"),

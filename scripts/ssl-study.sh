@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The semi-supervised study of docs/RESULTS.md section 8: full-image labels
+# (configs/ssl-demo-full.yaml), sparse human labels (configs/ssl-demo-sparse.yaml) and
+# sparse plus map pseudo labels (configs/ssl-demo.yaml), each under the fixed-horizon and
+# the SSL frontier planner, seeds 0-2: 18 demo runs, about half an hour each on a 2-core CPU.
+#   scripts/ssl-study.sh [out-folder]      (default runs/ssl-study)
+# Runs go to OUT/<arm>/<planner>/seed_<seed>, one seed of every cell before the next seed,
+# so that a partial study already compares every cell. Every step resumes: rerun the same
+# command after an interruption. SEEDS (default 0,1,2), THREADS (default 2); IPP names a
+# prebuilt binary (default: build and use target/release/ipp). The tables at the end come
+# from tools/ssl_study_table.py, the curves against human-labelled pixels from
+# `ipp sweep collect OUT/<arm> --axis pixels`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-runs/ssl-study}
+threads=${THREADS:-2}
+seeds=${SEEDS:-0,1,2}
+if [[ -z ${IPP:-} ]]; then
+  cargo build --release -q -p ipp-cli
+  IPP=target/release/ipp
+fi
+declare -A configs=([full]=configs/ssl-demo-full.yaml [sparse]=configs/ssl-demo-sparse.yaml
+  [pseudo]=configs/ssl-demo.yaml)
+for seed in ${seeds//,/ }; do
+  for planner in fixed-horizon ssl-frontier; do
+    for arm in full sparse pseudo; do
+      run=$out/$arm/$planner/seed_$seed
+      if [[ -f $run/state.json ]]; then
+        "$IPP" run --resume "$run" -q
+      else
+        mkdir -p "$(dirname "$run")"
+        "$IPP" run --config "${configs[$arm]}" --planner "$planner" --seed "$seed" \
+          --threads "$threads" --out "$run" --force -q
+      fi
+      echo "done: $run"
+    done
+  done
+done
+for arm in full sparse pseudo; do
+  "$IPP" sweep collect "$out/$arm" --axis pixels > /dev/null
+done
+python3 tools/ssl_study_table.py "$out" | tee "$out/study.md"
