@@ -1,7 +1,7 @@
 //! One lever of a demo retraining at a time: the median wall time of a training step of the
 //! demo's network (width 0.5, p = 0.2, 96 px) and of the optimiser's update alone, with the
 //! fused AdamW that training uses (`fused`) or tch's per-tensor C++ AdamW (`tch`):
-//! `cargo run --release -p ipp-bench --features net --example train_step -- [threads] [f32|bf16] [batch] [reps] [fused|tch]`.
+//! `cargo run --release -p ipp-bench --features net --example train_step -- [threads] [f32|bf16] [batch] [reps] [fused|tch] [nhwc|nchw]`.
 //! It does not tune glibc's allocator as the `ipp` binary does, so the allocator's share shows
 //! by running it again with the same thresholds as glibc tunables:
 //! `GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=1073741824`.
@@ -45,6 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let batch: i64 = args.next().map_or(Ok(16), |a| a.parse())?;
     let reps: usize = args.next().map_or(Ok(40), |a| a.parse())?;
     let fused = args.next().as_deref() != Some("tch");
+    let channels_last = args.next().as_deref() != Some("nchw");
     tch::set_num_threads(threads);
     tch::manual_seed(0);
     let arch = Architecture {
@@ -55,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let backend = Backend {
         device: Device::Cpu,
-        channels_last: true,
+        channels_last,
         bf16,
     };
     let net = ErfNet::new(arch, &backend)?;
