@@ -192,9 +192,13 @@ impl Stacked {
 ///
 /// Without pseudo labels an epoch is one pass over the human labels in batches of
 /// `batch_size` (repeated up to `min_epoch_images`). With them, every step takes
-/// `batch_size - pseudo_batch_size` human and `pseudo_batch_size` pseudo-labelled images,
-/// and an epoch lasts until the longer of the two sets (or `min_epoch_images`) is used
-/// up, the shorter one starting over (Lightning's `max_size_cycle`, as the reference).
+/// `batch_size - pseudo_batch_size` human and `pseudo_batch_size` pseudo-labelled images;
+/// an epoch lasts until the human labels (or `min_epoch_images`) are used up, as without
+/// pseudo labels, and the pseudo-labelled images run through shuffled passes of their own
+/// that carry over from epoch to epoch. So validation comes every `min_epoch_images`
+/// images and the plateau rule counts the same validations whatever the size of the
+/// pseudo set (the reference, Lightning's `max_size_cycle`, stretches each epoch to the
+/// longer set: at demo scale 5 times by the last mission, with 5 times fewer validations).
 /// The loss pools the labelled pixels of both: each weighs the same, whoever labelled it.
 /// With `pseudo_uncertainty_smoothing`, `train.pseudo_uncertainty` must hold one map per
 /// pseudo-labelled image, of the images' size ([`SegError::Shape`] otherwise); each map
@@ -256,6 +260,10 @@ pub fn train(
     let mut opt = AdamW::new(net.var_store(), cfg.lr, cfg.weight_decay)?;
 
     let (batches, human, pseudo) = loaders(&human_set, pseudo_set.as_ref(), cfg);
+    let mut pseudo = pseudo.map(|p| {
+        let cycle = Cycle::new(p.set.len(), cfg.train_shuffle);
+        (p, cycle)
+    });
     let bar = progress_bar(cfg, batches as u64);
     let mut report = TrainReport {
         epochs: Vec::new(),
@@ -272,11 +280,14 @@ pub fn train(
         // Human order first, then pseudo: without pseudo labels the generator is drawn
         // exactly as before they existed.
         let human_order = human.order(cfg)?;
-        let pseudo_order = pseudo.as_ref().map(|p| p.order(cfg)).transpose()?;
+        let pseudo_order = pseudo
+            .as_mut()
+            .map(|(p, cycle)| cycle.take(p.len))
+            .transpose()?;
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
         let epoch_start = Instant::now();
         for b in 0..batches {
-            let pseudo_step = pseudo.as_ref().zip(pseudo_order.as_ref());
+            let pseudo_step = pseudo.as_ref().map(|(p, _)| p).zip(pseudo_order.as_ref());
             let (x, y, u) = step_batch(
                 (&human, &human_order),
                 pseudo_step,
@@ -289,7 +300,7 @@ pub fn train(
                 continue; // every pixel ignored: no gradient, and the mean would be NaN
             }
             let logits = net.forward(&x, Mode::Train)?;
-            let loss = if let Some(p) = &pseudo {
+            let loss = if let Some((p, _)) = &pseudo {
                 pooled_loss(
                     &logits,
                     &y,
@@ -446,8 +457,9 @@ fn step_batch(
 /// Optimiser steps per epoch and the human and pseudo loaders they draw from. Without
 /// pseudo labels: one loader of `batch_size` rows over at least `min_epoch_images` rows,
 /// its last batch possibly short. With them: `batch_size - pseudo_batch_size` human and
-/// `pseudo_batch_size` pseudo rows a step, enough steps for the longer set (or
-/// `min_epoch_images`), every batch full because the shorter set repeats.
+/// `pseudo_batch_size` pseudo rows a step, enough steps for the human set (or
+/// `min_epoch_images`), every batch full because a short human set repeats and the pseudo
+/// rows come from a [`Cycle`].
 fn loaders<'s>(
     human: &'s Stacked,
     pseudo: Option<&'s Stacked>,
@@ -466,9 +478,7 @@ fn loaders<'s>(
     };
     let pb = cfg.pseudo_batch_size as i64;
     let hb = bs - pb;
-    let steps = div_ceil(human.len(), hb)
-        .max(div_ceil(pseudo.len(), pb))
-        .max(div_ceil(min_images, bs));
+    let steps = div_ceil(human.len(), hb).max(div_ceil(min_images, bs));
     let loader = |set, rows| Loader {
         set,
         rows,
@@ -688,6 +698,43 @@ fn epoch_order(n: i64, len: i64, shuffle: bool) -> Result<Tensor> {
         .map(|_| pass())
         .collect::<std::result::Result<Vec<_>, _>>()?;
     Ok(Tensor::f_cat(&order, 0)?.f_narrow(0, 0, len)?)
+}
+
+/// Row indices of a set in passes that run on across epochs: each pass a fresh
+/// permutation when shuffling (in order otherwise), the next begun only when one is used up,
+/// so every row comes once per pass however the draws are cut.
+struct Cycle {
+    n: i64,
+    shuffle: bool,
+    /// The rest of the current pass, next row last.
+    pending: Vec<i64>,
+}
+
+impl Cycle {
+    fn new(n: i64, shuffle: bool) -> Self {
+        Self {
+            n,
+            shuffle,
+            pending: Vec::new(),
+        }
+    }
+
+    /// The next `len` indices.
+    fn take(&mut self, len: i64) -> Result<Tensor> {
+        if self.n <= 0 {
+            return Ok(Tensor::f_from_slice::<i64>(&[])?);
+        }
+        let mut rows = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+        while (rows.len() as i64) < len {
+            if self.pending.is_empty() {
+                let mut pass = Vec::<i64>::try_from(epoch_order(self.n, self.n, self.shuffle)?)?;
+                pass.reverse();
+                self.pending = pass;
+            }
+            rows.extend(self.pending.pop());
+        }
+        Ok(Tensor::f_from_slice(&rows)?)
+    }
 }
 
 /// Pretraining from scratch: a freshly initialised network (seeded by `cfg.seed`) on
@@ -1365,7 +1412,7 @@ mod tests {
     }
 
     #[test]
-    fn pseudo_labels_fill_their_share_of_every_batch_for_the_longer_set() {
+    fn pseudo_labels_fill_their_share_of_every_batch_of_the_human_epoch() {
         let _torch = crate::torch_test_lock();
         let cfg = TrainingConfig {
             lr: 1e-3,
@@ -1395,9 +1442,16 @@ mod tests {
             r
         };
         let r = run(&set, &cfg);
-        // 3 human + 1 pseudo a step: 5 human images take 2 steps, 3 pseudo ones 3.
-        assert_eq!(r.steps, 2 * 3, "{r:?}");
+        // 3 human + 1 pseudo a step: 5 human images take 2 steps, however many pseudo
+        // images there are.
+        assert_eq!(r.steps, 2 * 2, "{r:?}");
         assert_eq!(run(&set, &cfg), r, "same seed, same run");
+        let many = pseudo_pairs(9);
+        let more = TrainingSet {
+            pseudo: &many,
+            ..set
+        };
+        assert_eq!(run(&more, &cfg).steps, 2 * 2);
         // 2 human + 2 pseudo: ceil(5 / 2) = 3 steps; a minimum of 20 images makes 5.
         let even = TrainingConfig {
             pseudo_batch_size: 2,
@@ -1419,6 +1473,31 @@ mod tests {
         let supervised = run(&labelled, &plain);
         assert_eq!(supervised.steps, 2 * 2, "5 images in batches of 4");
         assert_eq!(run(&labelled, &cfg), supervised);
+    }
+
+    #[test]
+    fn a_cycle_draws_every_row_once_per_pass_across_cuts() {
+        let _torch = crate::torch_test_lock();
+        tch::manual_seed(3);
+        let mut cycle = Cycle::new(5, true);
+        let mut rows = Vec::new();
+        for len in [2, 4, 1, 6, 2] {
+            let taken = Vec::<i64>::try_from(cycle.take(len).unwrap()).unwrap();
+            assert_eq!(taken.len(), len as usize);
+            rows.extend(taken);
+        }
+        // 15 rows: three whole passes, each a permutation of 0..5, the second and third
+        // shuffled apart from the first.
+        let passes: Vec<Vec<i64>> = rows.chunks(5).map(<[i64]>::to_vec).collect();
+        for pass in &passes {
+            let mut sorted = pass.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, vec![0, 1, 2, 3, 4], "{rows:?}");
+        }
+        assert!(passes[1] != passes[0] || passes[2] != passes[0], "{rows:?}");
+        let mut ordered = Cycle::new(3, false);
+        let taken = Vec::<i64>::try_from(ordered.take(7).unwrap()).unwrap();
+        assert_eq!(taken, vec![0, 1, 2, 0, 1, 2, 0]);
     }
 
     #[test]
@@ -1588,6 +1667,7 @@ mod tests {
             batch_size: 4,
             pseudo_batch_size: 2,
             augmentation: Augmentation::Dihedral,
+            min_epoch_images: 8,
             ..TrainingConfig::default()
         };
         let (human, pseudo) = (numbered_pairs(1, 0), numbered_pairs(3, 1));
@@ -1610,7 +1690,7 @@ mod tests {
         let pseudo_loader = pseudo_loader.unwrap();
         let (_, _, plain_loader) = loaders(&human_set, Some(&plain), &cfg);
         let plain_loader = plain_loader.unwrap();
-        assert_eq!(steps, 2, "3 pseudo images, 2 a step");
+        assert_eq!(steps, 2, "8 images an epoch, 4 a step");
         let mut moved = 0;
         for epoch in 0..8 {
             tch::manual_seed(epoch);
@@ -1703,7 +1783,7 @@ mod tests {
             (r, out)
         };
         let (r, weights) = run(&set(&maps), &on);
-        assert_eq!(r.steps, 2 * 3, "5 pseudo images, 2 a step");
+        assert_eq!(r.steps, 2 * 2, "3 human images, 2 a step");
         let (again, again_weights) = run(&set(&maps), &on);
         assert_eq!(again, r, "same seed, same run");
         assert!(again_weights.equal(&weights));
