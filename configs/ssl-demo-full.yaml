@@ -1,4 +1,4 @@
-# The semi-supervised study's reference arm (docs/RESULTS.md section 8): configs/ssl-demo.yaml
+# The semi-supervised study's reference arm (scripts/ssl-study.sh): configs/ssl-demo.yaml
 # with every pixel of every collected image labelled, as the IROS and T-RO systems label them,
 # and no pseudo labels. Map, stream and planners are the other arms'.
 #   ipp sweep run --config configs/ssl-demo-full.yaml --planners fixed-horizon,ssl-frontier --out DIR

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The semi-supervised study of docs/RESULTS.md section 8: full-image labels
+# The semi-supervised study (RA-L 2024 at demo scale): full-image labels
 # (configs/ssl-demo-full.yaml), sparse human labels (configs/ssl-demo-sparse.yaml) and
 # sparse plus map pseudo labels (configs/ssl-demo.yaml), each under the fixed-horizon and
 # the SSL frontier planner, seeds 0-2: 18 demo runs, about half an hour each on a 2-core CPU.

@@ -1,5 +1,6 @@
-"""The semi-supervised study's tables (docs/RESULTS.md section 8) from the run folders that
-scripts/ssl-study.sh writes: OUT/<arm>/<planner>/seed_<seed>/metrics.csv.
+"""The semi-supervised study's tables, from the run folders of scripts/ssl-study.sh.
+
+The folders are OUT/<arm>/<planner>/seed_<seed>/, each with the run's metrics.csv.
 
 Per arm and planner, over the finished seeds: the final test mIoU (mean ± std), its share of
 the full-label arm's under the same planner, the human-labelled images and pixels and the
