@@ -1,6 +1,7 @@
-//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp` (as one unit, `csrc/shim.cpp`), the
-//! CPU autocast switch and the fused AdamW kernel that tch does not wrap, against the libtorch that torch-sys links (its
-//! `links = "tch"` metadata gives the lib folder; the headers sit beside it), with torch-sys's own compiler flags, and records those headers'
+//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp` (as one unit, `csrc/shim.cpp`),
+//! the CPU autocast switch and the fused AdamW kernel that tch does not wrap, against the
+//! libtorch that torch-sys links (its `links = "tch"` metadata gives the lib folder; the
+//! headers sit beside it), with torch-sys's own compiler flags, and records those headers'
 //! version for reports (`IPP_LIBTORCH_VERSION`).
 
 use std::path::{Path, PathBuf};
