@@ -2,8 +2,9 @@
 //! semi-supervised study's tables, on hand-made `metrics.csv` files with known answers.
 #![cfg(test)]
 
+use std::ffi::OsStr;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
 
 const HEADER: &str = "mission,labelled_images,labelled_pixels,accuracy,miou,ece,macro_f1,loss,\
 pseudo_images,pseudo_pixels,iou_0,iou_1,iou_2,iou_3,iou_4,iou_5,iou_6";
@@ -27,6 +28,16 @@ fn run(root: &Path, arm: &str, seed: u32, missions: usize, miou: f64, pixels: u6
     std::fs::write(dir.join("metrics.csv"), csv).unwrap();
 }
 
+/// The tool's output for `args`, run by the venv's Python.
+fn study_table(args: &[&OsStr]) -> Output {
+    let python = ipp_seg::venv_python();
+    Command::new(&python)
+        .arg(ipp_seg::tools_dir().join("ssl_study_table.py"))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()))
+}
+
 #[test]
 fn study_table_compares_every_arm_with_full_labels_and_names_unfinished_runs() {
     let tmp = tempfile::tempdir().unwrap();
@@ -36,13 +47,7 @@ fn study_table_compares_every_arm_with_full_labels_and_names_unfinished_runs() {
     run(root, "sparse", 0, 2, 0.60, 3480, 0);
     run(root, "pseudo", 0, 2, 0.675, 3480, 5800);
     run(root, "pseudo", 1, 1, 0.10, 1740, 2900); // one mission of two: unfinished
-    let python = ipp_seg::venv_python();
-    let out = Command::new(&python)
-        .arg(ipp_seg::tools_dir().join("ssl_study_table.py"))
-        .arg(root)
-        .args(["--missions", "2"])
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
+    let out = study_table(&[root.as_os_str(), "--missions".as_ref(), "2".as_ref()]);
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert!(
         out.status.success(),
@@ -68,12 +73,7 @@ fn study_table_compares_every_arm_with_full_labels_and_names_unfinished_runs() {
 
 #[test]
 fn study_table_refuses_a_missing_folder() {
-    let python = ipp_seg::venv_python();
-    let out = Command::new(&python)
-        .arg(ipp_seg::tools_dir().join("ssl_study_table.py"))
-        .arg("/nonexistent/study")
-        .output()
-        .unwrap();
+    let out = study_table(&["/nonexistent/study".as_ref()]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -260,10 +260,9 @@ pub fn train(
     let mut opt = AdamW::new(net.var_store(), cfg.lr, cfg.weight_decay)?;
 
     let (batches, human, pseudo) = loaders(&human_set, pseudo_set.as_ref(), cfg);
-    let mut pseudo = pseudo.map(|p| {
-        let cycle = Cycle::new(p.set.len(), cfg.train_shuffle);
-        (p, cycle)
-    });
+    let mut pseudo_cycle = pseudo
+        .as_ref()
+        .map(|p| Cycle::new(p.set.len(), cfg.train_shuffle));
     let bar = progress_bar(cfg, batches as u64);
     let mut report = TrainReport {
         epochs: Vec::new(),
@@ -281,13 +280,14 @@ pub fn train(
         // exactly as before they existed.
         let human_order = human.order(cfg)?;
         let pseudo_order = pseudo
-            .as_mut()
+            .as_ref()
+            .zip(pseudo_cycle.as_mut())
             .map(|(p, cycle)| cycle.take(p.len))
             .transpose()?;
         let (mut loss_sum, mut loss_batches) = (0.0, 0);
         let epoch_start = Instant::now();
         for b in 0..batches {
-            let pseudo_step = pseudo.as_ref().map(|(p, _)| p).zip(pseudo_order.as_ref());
+            let pseudo_step = pseudo.as_ref().zip(pseudo_order.as_ref());
             let (x, y, u) = step_batch(
                 (&human, &human_order),
                 pseudo_step,
@@ -300,7 +300,7 @@ pub fn train(
                 continue; // every pixel ignored: no gradient, and the mean would be NaN
             }
             let logits = net.forward(&x, Mode::Train)?;
-            let loss = if let Some((p, _)) = &pseudo {
+            let loss = if let Some(p) = &pseudo {
                 pooled_loss(
                     &logits,
                     &y,
@@ -706,8 +706,9 @@ fn epoch_order(n: i64, len: i64, shuffle: bool) -> Result<Tensor> {
 struct Cycle {
     n: i64,
     shuffle: bool,
-    /// The rest of the current pass, next row last.
-    pending: Vec<i64>,
+    pass: Vec<i64>,
+    /// Where the current pass goes on.
+    next: usize,
 }
 
 impl Cycle {
@@ -715,23 +716,23 @@ impl Cycle {
         Self {
             n,
             shuffle,
-            pending: Vec::new(),
+            pass: Vec::new(),
+            next: 0,
         }
     }
 
-    /// The next `len` indices.
+    /// The next `len` indices (none of an empty set).
     fn take(&mut self, len: i64) -> Result<Tensor> {
-        if self.n <= 0 {
-            return Ok(Tensor::f_from_slice::<i64>(&[])?);
-        }
-        let mut rows = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
-        while (rows.len() as i64) < len {
-            if self.pending.is_empty() {
-                let mut pass = Vec::<i64>::try_from(epoch_order(self.n, self.n, self.shuffle)?)?;
-                pass.reverse();
-                self.pending = pass;
+        let len = usize::try_from(len).unwrap_or(0);
+        let mut rows = Vec::with_capacity(len);
+        while rows.len() < len && self.n > 0 {
+            if self.next == self.pass.len() {
+                self.pass = Vec::try_from(epoch_order(self.n, self.n, self.shuffle)?)?;
+                self.next = 0;
             }
-            rows.extend(self.pending.pop());
+            let end = self.pass.len().min(self.next + len - rows.len());
+            rows.extend_from_slice(&self.pass[self.next..end]);
+            self.next = end;
         }
         Ok(Tensor::f_from_slice(&rows)?)
     }
