@@ -198,7 +198,8 @@ impl Stacked {
 /// that carry over from epoch to epoch. So validation comes every `min_epoch_images`
 /// images and the plateau rule counts the same validations whatever the size of the
 /// pseudo set (the reference, Lightning's `max_size_cycle`, stretches each epoch to the
-/// longer set: at demo scale 5 times by the last mission, with 5 times fewer validations).
+/// longer set, at demo scale about 5 times by the last mission, with as many times fewer
+/// validations).
 /// The loss pools the labelled pixels of both: each weighs the same, whoever labelled it.
 /// With `pseudo_uncertainty_smoothing`, `train.pseudo_uncertainty` must hold one map per
 /// pseudo-labelled image, of the images' size ([`SegError::Shape`] otherwise); each map
