@@ -1,13 +1,19 @@
-//! Compiles `csrc/autocast.cpp` and `csrc/fused_adamw.cpp` (as one unit, `csrc/shim.cpp`),
-//! the CPU autocast switch and the fused AdamW kernel that tch does not wrap, against the
-//! libtorch that torch-sys links (its `links = "tch"` metadata gives the lib folder; the
-//! headers sit beside it), with torch-sys's own compiler flags, and records those headers'
-//! version for reports (`IPP_LIBTORCH_VERSION`).
+//! Compiles `csrc/autocast.cpp`, `csrc/fused_adamw.cpp` and `csrc/gelu.cpp` (as one unit,
+//! `csrc/shim.cpp`), the CPU autocast switch, the fused AdamW kernel that tch does not wrap
+//! and the GELU kernels, against the libtorch that torch-sys links (its `links = "tch"`
+//! metadata gives the lib folder; the headers sit beside it), with torch-sys's own compiler
+//! flags, and records those headers' version for reports (`IPP_LIBTORCH_VERSION`).
 
 use std::path::{Path, PathBuf};
 
 fn main() {
-    for file in ["shim.cpp", "autocast.cpp", "fused_adamw.cpp"] {
+    for file in [
+        "shim.cpp",
+        "guard.h",
+        "autocast.cpp",
+        "fused_adamw.cpp",
+        "gelu.cpp",
+    ] {
         println!("cargo:rerun-if-changed=csrc/{file}");
     }
     let lib = PathBuf::from(
@@ -26,6 +32,11 @@ fn main() {
         .include(root.join("include"))
         .include(root.join("include/torch/csrc/api/include"))
         .flag("-std=c++17")
+        // The GELU loops vectorise only when float compares may not trap (nothing here reads
+        // the floating-point exception flags), and only at -O3, which every profile gets:
+        // the unit's build time is libtorch's headers, not optimisation.
+        .flag("-fno-trapping-math")
+        .opt_level(3)
         .flag(format!("-D_GLIBCXX_USE_CXX11_ABI={abi}"))
         .file("csrc/shim.cpp")
         .compile("ipp_torch_shim");

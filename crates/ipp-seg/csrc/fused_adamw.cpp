@@ -7,33 +7,19 @@
 #include <c10/core/GradMode.h>
 #include <ATen/ops/_fused_adamw.h>
 
-#include <string>
 #include <vector>
 
+#include "guard.h"
+
 namespace {
+using ipp_shim::guarded;
+
 // tch's tensor handles are `at::Tensor*` (torch-sys's `typedef torch::Tensor *tensor`).
 std::vector<at::Tensor> list(void* const* handles, int n) {
   std::vector<at::Tensor> out;
   out.reserve(n);
   for (int i = 0; i < n; ++i) out.push_back(*static_cast<at::Tensor*>(handles[i]));
   return out;
-}
-
-thread_local std::string last_error;
-
-// Runs `body`, turning any C++ exception into -1 and its message into `last_error`.
-template <typename Body>
-int guarded(Body&& body) {
-  try {
-    body();
-    return 0;
-  } catch (const std::exception& e) {
-    last_error = e.what();
-    return -1;
-  } catch (...) {
-    last_error = "unknown C++ exception";
-    return -1;
-  }
 }
 }  // namespace
 
@@ -42,7 +28,7 @@ extern "C" {
 // Updates `n` parameters in place from their gradients, first and second moments and step
 // counts (float scalars, already incremented for this step), as AdamW without amsgrad.
 // Returns 0, or -1 when libtorch refuses (mismatched lists, devices or dtypes), leaving the
-// message for `ipp_fused_adamw_error`.
+// message for `ipp_shim_error`.
 int ipp_fused_adamw(void* const* params, void* const* grads, void* const* exp_avgs,
                     void* const* exp_avg_sqs, void* const* steps, int n, double lr, double beta1,
                     double beta2, double weight_decay, double eps) {
@@ -61,8 +47,5 @@ int ipp_clear_grads(void* const* tensors, int n) {
     for (int i = 0; i < n; ++i) static_cast<at::Tensor*>(tensors[i])->mutable_grad().reset();
   });
 }
-
-// The message of this thread's last failed call.
-const char* ipp_fused_adamw_error() { return last_error.c_str(); }
 
 }  // extern "C"

@@ -3,3 +3,9 @@
 // build (2-core AMD EPYC, Zen 2), and the compiler's optimisation level changes neither.
 #include "autocast.cpp"
 #include "fused_adamw.cpp"
+#include "gelu.cpp"
+
+extern "C" {
+// The message of this thread's last failed call of the shim.
+const char* ipp_shim_error() { return ipp_shim::last_error.c_str(); }
+}

@@ -97,6 +97,7 @@
 //!   ([`ipp_core::Segmenter::set_features`]) are the mean over the MC samples or members,
 //!   as the T-RO code averages them.
 
+mod activation;
 pub mod allocator;
 mod checkpoint;
 mod config;
@@ -108,6 +109,7 @@ mod optim;
 mod precision;
 mod pytorch;
 mod segmenter;
+mod shim;
 mod train;
 mod uncertainty;
 

@@ -2,6 +2,7 @@
 //! the reference's PyTorch module tree, so the
 //! variable names of the [`VarStore`] are the PyTorch `state_dict` keys.
 
+use crate::activation::gelu;
 use crate::precision::maybe_bf16;
 use crate::{Architecture, Backend, Result, SegError};
 use tch::nn::{Init, Path, VarStore};
@@ -187,10 +188,6 @@ impl BatchNorm {
             false,
         )?)
     }
-}
-
-fn gelu(x: &Tensor) -> Result<Tensor> {
-    Ok(x.f_gelu("none")?)
 }
 
 /// Channel-wise dropout (Dropout2d) that samples whenever `mode` says so, independently of

@@ -9,7 +9,7 @@
 )]
 
 use crate::{Result, SegError};
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::{c_int, c_void};
 use tch::nn::VarStore;
 use tch::{Kind, Tensor};
 
@@ -28,15 +28,11 @@ unsafe extern "C" {
         eps: f64,
     ) -> c_int;
     fn ipp_clear_grads(tensors: *const *mut c_void, n: c_int) -> c_int;
-    fn ipp_fused_adamw_error() -> *const c_char;
 }
 
 /// The shim's message after a failed call, as an error.
 fn shim_error() -> SegError {
-    // SAFETY: the shim returns a NUL-terminated thread-local string that lives until its
-    // next failing call on this thread.
-    let message = unsafe { CStr::from_ptr(ipp_fused_adamw_error()) };
-    SegError::Optimizer(message.to_string_lossy().into_owned())
+    SegError::Optimizer(crate::shim::last_error())
 }
 
 /// The C handles of `tensors`, picked by `indices`.

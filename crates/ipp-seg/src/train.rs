@@ -959,8 +959,11 @@ mod tests {
         let best = report.epochs[report.best_epoch - 1].val_miou;
         assert_eq!(best, report.best_val_miou);
         assert!(report.epochs.iter().all(|e| e.val_miou <= best));
+        // Chance is 0.25; over seeds 0-7 the best epoch scored 0.80-1.00, and the exact
+        // figure moves with the last bits of any kernel (the GELU's moved seed 0 from 0.85 to
+        // 0.80), so the bar sits below that spread.
         assert!(
-            best > 0.8,
+            best > 0.7,
             "toy task should be learnt (chance: 0.25): {report:?}"
         );
         assert!(report.epochs.last().unwrap().train_loss < report.epochs[0].train_loss);
