@@ -179,6 +179,16 @@ mod tests {
     }
 
     #[test]
+    fn a_saved_input_changed_in_place_is_an_error_not_a_wrong_gradient() {
+        let x = inputs(Kind::Float).set_requires_grad(true);
+        let mut hidden = &x * 1.0;
+        let y = ours(&hidden).sum(Kind::Float);
+        let _ = tch::no_grad(|| hidden.f_add_scalar_(1.0)).unwrap();
+        let err = Tensor::f_run_backward(&[&y], &[&x], false, false).unwrap_err();
+        assert!(err.to_string().contains("inplace"), "{err}");
+    }
+
+    #[test]
     fn inference_records_no_graph() {
         let x = inputs(Kind::Float).set_requires_grad(true);
         let y = tch::no_grad(|| ours(&x));
