@@ -1,6 +1,7 @@
 // The one translation unit of ipp-seg's C++ shim. Each file below includes a large part of
-// libtorch's headers; parsing them once instead of twice takes 15 s instead of 24 s of a
-// build (2-core AMD EPYC, Zen 2), and the compiler's optimisation level changes neither.
+// libtorch's headers; parsing them once instead of once per file took 15 s instead of 24 s
+// for the first two (2-core AMD EPYC, Zen 2), and the compiler's optimisation level changes
+// neither.
 #include "autocast.cpp"
 #include "fused_adamw.cpp"
 #include "gelu.cpp"
