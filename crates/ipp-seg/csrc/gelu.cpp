@@ -21,10 +21,12 @@ namespace {
 using ipp_shim::guarded;
 
 // exp(u) for u <= 0 (Cephes' expf: Cody-Waite reduction by ln 2, degree-5 polynomial, the
-// power of two set in the exponent bits). Below -87 the result is clamped near FLT_MIN,
-// where every caller only needs "negligible".
+// power of two set in the exponent bits). Below -80 the result stays at exp(-80) = 1.8e-35,
+// where every caller only needs "negligible": for inputs up to about 1,600 in magnitude that
+// keeps this and the products the callers form with it normal floats (arithmetic on
+// subnormals is many times slower on x86).
 inline float exp_nonpositive(float u) {
-  u = u > -87.0f ? u : -87.0f;
+  u = u > -80.0f ? u : -80.0f;
   // Adding and removing 1.5 * 2^23 rounds to the nearest integer without a branch.
   const float round_shift = 12582912.0f;
   const float n = (u * 1.44269504088896341f + round_shift) - round_shift;
@@ -223,6 +225,7 @@ at::Tensor gelu_backward_cpu(const at::Tensor& grad, const at::Tensor& x) {
 struct GeluBackward : torch::autograd::Node {
   torch::autograd::SavedVariable input;
   torch::autograd::variable_list apply(torch::autograd::variable_list&& grads) override {
+    if (!grads[0].defined()) return {at::Tensor()};  // nothing downstream used the output
     return {gelu_backward_cpu(grads[0], input.unpack())};
   }
   void release_variables() override { input.reset_data(); }
