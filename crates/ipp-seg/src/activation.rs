@@ -24,8 +24,8 @@ unsafe extern "C" {
     ) -> c_int;
 }
 
-/// `x * Phi(x)`, differentiable. Non-f32/bf16 dtypes and non-dense layouts fall back to
-/// libtorch's kernel inside the shim.
+/// `x * Phi(x)`, differentiable, in any layout; dtypes other than f32 and bf16 go to
+/// libtorch's kernel inside the same autograd node.
 pub(crate) fn gelu(x: &Tensor) -> Result<Tensor> {
     if x.device() != Device::Cpu {
         return Ok(x.f_gelu("none")?);
@@ -117,7 +117,7 @@ mod tests {
         agrees(&x, None, 1e-6);
         let channels_last = x.permute([0, 2, 3, 1]).contiguous().permute([0, 3, 1, 2]);
         agrees(&channels_last, None, 1e-6);
-        // Not dense: libtorch's kernel inside the same autograd function.
+        // A strided view: the kernels run over the runs TensorIterator finds in it.
         agrees(&x.transpose(2, 3).narrow(3, 1, 20), None, 1e-6);
         // An upstream gradient whose strides differ from the input's.
         let upstream = x.rand_like().contiguous();
