@@ -1,14 +1,13 @@
 // The exact (erf) GELU and its gradient for CPU tensors in f32 and bf16, as one autograd
-// node. libtorch's kernel evaluates erf as Abramowitz-Stegun 7.1.26 around a Sleef exp, and
-// its backward pass evaluates that exp twice; here one cheaper exp serves both the erf and
-// the Gaussian density, with the same erf formula (so the same 1.5e-7 bound). The GELU was
-// about a fifth of a training step's time; with these kernels the demo's training step took
-// 0.90-0.93 of its time with libtorch's (2-core AMD EPYC, Zen 2, AVX2; docs/PERFORMANCE.md).
+// function. libtorch's kernel evaluates erf as Abramowitz-Stegun 7.1.26 around a Sleef exp,
+// and its backward pass evaluates that exp twice; here one cheaper exp serves both the erf
+// and the Gaussian density, with the same erf formula (so the same 1.5e-7 bound). The GELU
+// was about a fifth of a training step's time; with these kernels the demo's training step
+// took 0.90-0.93 of its time with libtorch's (2-core AMD EPYC, Zen 2, AVX2;
+// docs/PERFORMANCE.md).
 #include <ATen/ATen.h>
 #include <ATen/TensorIterator.h>
-#include <torch/csrc/autograd/function.h>
-#include <torch/csrc/autograd/functions/utils.h>
-#include <torch/csrc/autograd/saved_variable.h>
+#include <torch/csrc/autograd/custom_function.h>
 
 #include <algorithm>
 #include <cmath>
@@ -219,33 +218,20 @@ at::Tensor gelu_backward_cpu(const at::Tensor& grad, const at::Tensor& x) {
   return iter.output();
 }
 
-// The backward node of one GELU call, built as libtorch's generated autograd code builds its
-// own (`torch::autograd::Function` does the same through templates that took 8 s more of
-// the shim's compile on a 2-core AMD EPYC, Zen 2).
-struct GeluBackward : torch::autograd::Node {
-  torch::autograd::SavedVariable input;
-  torch::autograd::variable_list apply(torch::autograd::variable_list&& grads) override {
+// libtorch's public C++ autograd API. A hand-written `torch::autograd::Node` compiles in 8 s
+// less, but how libtorch holds nodes changed between releases (std::shared_ptr in 2.11,
+// c10::intrusive_ptr in 2.13), and the GPU machines run another release than the CPU build.
+struct Gelu : torch::autograd::Function<Gelu> {
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& x) {
+    ctx->save_for_backward({x});
+    return gelu_cpu(x);
+  }
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
     if (!grads[0].defined()) return {at::Tensor()};  // nothing downstream used the output
-    return {gelu_backward_cpu(grads[0], input.unpack())};
+    return {gelu_backward_cpu(grads[0], ctx->get_saved_variables()[0])};
   }
-  void release_variables() override { input.reset_data(); }
 };
-
-at::Tensor gelu_autograd(const at::Tensor& x) {
-  at::Tensor y;
-  {
-    // Below autograd, so that libtorch's fallback kernel records no node of its own.
-    at::AutoDispatchBelowADInplaceOrView below_autograd;
-    y = gelu_cpu(x);
-  }
-  if (torch::autograd::compute_requires_grad(x)) {
-    auto node = c10::make_intrusive<GeluBackward>();
-    node->set_next_edges(torch::autograd::collect_next_edges(x));
-    node->input = torch::autograd::SavedVariable(x, /*is_output=*/false);
-    torch::autograd::set_history(y, node);
-  }
-  return y;
-}
 }  // namespace
 
 extern "C" {
@@ -254,7 +240,7 @@ extern "C" {
 // autograd when `x` requires a gradient. Returns 0, or -1 with the message for
 // `ipp_shim_error`.
 int ipp_gelu(void* x, void** out) {
-  return guarded([&] { *out = new at::Tensor(gelu_autograd(*static_cast<at::Tensor*>(x))); });
+  return guarded([&] { *out = new at::Tensor(Gelu::apply(*static_cast<at::Tensor*>(x))); });
 }
 
 // Runs every variant this CPU supports (the one `ipp_gelu` picks and the slower ones, which

@@ -25,7 +25,7 @@ unsafe extern "C" {
 }
 
 /// `x * Phi(x)`, differentiable, in any layout; dtypes other than f32 and bf16 go to
-/// libtorch's kernel inside the same autograd node.
+/// libtorch's kernel inside the same autograd function.
 pub(crate) fn gelu(x: &Tensor) -> Result<Tensor> {
     if x.device() != Device::Cpu {
         return Ok(x.f_gelu("none")?);
