@@ -176,21 +176,28 @@ void run(at::TensorIterator& iter, const Kernel& kernel) {
   });
 }
 
+// One pass of a forward (output, input) or backward (output, upstream gradient, input)
+// kernel over `iter`, its storage type taken from the kernel.
+template <typename T>
+void pass(at::TensorIterator& iter, void (*forward)(const T*, T*, int64_t)) {
+  run<T>(iter, [&](char** d, int64_t n) {
+    forward(reinterpret_cast<const T*>(d[1]), reinterpret_cast<T*>(d[0]), n);
+  });
+}
+template <typename T>
+void pass(at::TensorIterator& iter, void (*backward)(const T*, const T*, T*, int64_t)) {
+  run<T>(iter, [&](char** d, int64_t n) {
+    backward(reinterpret_cast<const T*>(d[1]), reinterpret_cast<const T*>(d[2]),
+             reinterpret_cast<T*>(d[0]), n);
+  });
+}
+
 at::Tensor gelu_cpu(const at::Tensor& x) {
   if (!ours(x)) return at::gelu(x);
   at::Tensor y;  // allocated by the iterator
   at::TensorIterator iter = at::TensorIteratorConfig().add_output(y).add_const_input(x).build();
   const Kernels& k = kernels();
-  if (x.scalar_type() == at::kFloat) {
-    run<float>(iter, [&](char** d, int64_t n) {
-      k.forward_f32(reinterpret_cast<const float*>(d[1]), reinterpret_cast<float*>(d[0]), n);
-    });
-  } else {
-    run<uint16_t>(iter, [&](char** d, int64_t n) {
-      k.forward_bf16(reinterpret_cast<const uint16_t*>(d[1]), reinterpret_cast<uint16_t*>(d[0]),
-                     n);
-    });
-  }
+  x.scalar_type() == at::kFloat ? pass(iter, k.forward_f32) : pass(iter, k.forward_bf16);
   return iter.output();
 }
 
@@ -203,18 +210,7 @@ at::Tensor gelu_backward_cpu(const at::Tensor& grad, const at::Tensor& x) {
                                 .add_const_input(x)
                                 .build();
   const Kernels& k = kernels();
-  if (x.scalar_type() == at::kFloat) {
-    run<float>(iter, [&](char** d, int64_t n) {
-      k.backward_f32(reinterpret_cast<const float*>(d[1]), reinterpret_cast<const float*>(d[2]),
-                     reinterpret_cast<float*>(d[0]), n);
-    });
-  } else {
-    run<uint16_t>(iter, [&](char** d, int64_t n) {
-      k.backward_bf16(reinterpret_cast<const uint16_t*>(d[1]),
-                      reinterpret_cast<const uint16_t*>(d[2]), reinterpret_cast<uint16_t*>(d[0]),
-                      n);
-    });
-  }
+  x.scalar_type() == at::kFloat ? pass(iter, k.backward_f32) : pass(iter, k.backward_bf16);
   return iter.output();
 }
 
