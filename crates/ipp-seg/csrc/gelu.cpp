@@ -214,9 +214,10 @@ at::Tensor gelu_backward_cpu(const at::Tensor& grad, const at::Tensor& x) {
   return iter.output();
 }
 
-// libtorch's public C++ autograd API. A hand-written `torch::autograd::Node` compiles in 8 s
-// less, but how libtorch holds nodes changed between releases (std::shared_ptr in 2.11,
-// c10::intrusive_ptr in 2.13), and the GPU machines run another release than the CPU build.
+// libtorch's public C++ autograd API. A hand-written `torch::autograd::Node` compiles in
+// 7-8 s less, but how libtorch holds nodes changed between releases (std::shared_ptr in
+// 2.11, c10::intrusive_ptr in 2.13), and the GPU machines run another release than the CPU
+// build.
 struct Gelu : torch::autograd::Function<Gelu> {
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& x) {
     ctx->save_for_backward({x});
