@@ -75,21 +75,23 @@ network:
   precision: auto          # bf16 where the CPU has AVX512-BF16 or AMX, else f32 (docs/PERFORMANCE.md)
 
 # Retraining after every mission, from the pretrained checkpoint.
-# Batches of 16 at sqrt(2) x the learning rate of batch 8, an epoch (and its validation)
-# every 400 drawn images and the fused optimiser make a retraining cost 0.68 of the time
-# per image of batches of 8 validated every 200; the gain pays for a plateau twice as long
-# in images (3,200 after the best validation mIoU, 8 validations), which stops fewer
-# retrainings at a local plateau (docs/PERFORMANCE.md, docs/RESULTS.md section 4).
+# Batches of 32 at sqrt(2) x the learning rate of batch 16 (sqrt(2) x that of batch 8),
+# an epoch (and its validation) every 400 drawn images (13 steps, 416 images) and the fused
+# optimiser; the plateau is 3,200 images after the best validation mIoU (100 steps, about 8
+# validations), which stops few retrainings at a local plateau. Over six retrainings of one
+# labelled set batches of 32 reached the mIoU of batches of 16 within its spread, with a
+# quarter of the spread, in fewer epochs at 0.9 of the time per image (docs/RESULTS.md
+# section 4, docs/PERFORMANCE.md).
 training:
-  lr: 0.0014
-  batch_size: 16
+  lr: 0.00198
+  batch_size: 32
   max_epoch: 100           # a cap that rarely binds: the plateau rule stops the run
-  patience_steps: 200      # stop 200 optimiser steps (3,200 images) after the best validation mIoU
-  warmup_steps: 13
-  plateau_lr_factor: 0.5   # halve the learning rate after 100 steps without improvement
-  plateau_lr_patience_steps: 100
+  patience_steps: 100      # stop 100 optimiser steps (3,200 images) after the best validation mIoU
+  warmup_steps: 7
+  plateau_lr_factor: 0.5   # halve the learning rate after 50 steps (1,600 images) without improvement
+  plateau_lr_patience_steps: 50
   augmentation: dihedral   # the 8 flips and rotations of a square, image and label alike
-  min_epoch_images: 400    # an epoch (and its validation) every 400 drawn images, >= 25 steps
+  min_epoch_images: 400    # an epoch (and its validation) every 400 drawn images or more: 13 steps
   progress: true
 
 # Validation and test images: another town of the same style (disjoint from the

@@ -3,7 +3,7 @@ JSON (BenchReport) so `ipp bench net` can time both engines in one run and print
 
 Cases: fwd_mc_8x3x128x128 (BN eval, dropout sampling, no_grad), fwd_eval_1x3x400x400
 (eval, no_grad), train_step_8x3x128x128 (train mode, cross-entropy ignoring class 0,
-fused AdamW lr 1e-4 wd 1e-3, as ipp_seg::AdamW), then the demo's demo_fwd_mc_10x3x96x96 and demo_train_step_16x3x96x96
+fused AdamW lr 1e-4 wd 1e-3, as ipp_seg::AdamW), then the demo's demo_fwd_mc_10x3x96x96 and demo_train_step_32x3x96x96
 at the demo's width (DEMO_WIDTH); --paper-scale adds fwd_mc_50x3x400x400 (T = 50 samples of one
 400 px image) and train_step_8x3x400x400.
 
@@ -29,7 +29,7 @@ from erfnet_torch import ERFNet  # noqa: E402
 
 # (work, batch, pixels, demo width), in ipp-bench's order (net::CASES, DEMO_CASES, PAPER_CASES).
 CASES = [("fwd_mc", 8, 128, False), ("fwd_eval", 1, 400, False), ("train_step", 8, 128, False)]
-DEMO_CASES = [("fwd_mc", 10, 96, True), ("train_step", 16, 96, True)]
+DEMO_CASES = [("fwd_mc", 10, 96, True), ("train_step", 32, 96, True)]
 PAPER_CASES = [("fwd_mc", 50, 400, False), ("train_step", 8, 400, False)]
 DEMO_WIDTH = 0.5  # ipp_bench::net::DEMO_WIDTH, configs/demo.yaml's network.width_multiplier
 

@@ -763,7 +763,11 @@ mod tests {
         assert_eq!(demo.evaluation.simulator.gsd, 0.2);
         assert_eq!(demo.mapper.ground_resolution, [0.2, 0.2]);
         assert_eq!(demo.network.width_multiplier, 0.5);
-        assert_eq!(demo.training.patience_steps, Some(200));
+        // A plateau of 3,200 images: 100 steps of 32.
+        assert_eq!(
+            (demo.training.patience_steps, demo.training.batch_size),
+            (Some(100), 32)
+        );
         assert_eq!(demo.training.augmentation, ipp_seg::Augmentation::Dihedral);
         let coarse = ExperimentConfig::from_file(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-coarse.yaml"),
@@ -820,7 +824,11 @@ mod tests {
         assert_eq!(ssl.planner.kind, ipp_plan::PlannerKind::SslFrontier);
         assert_eq!(ssl.mapper.stream_spacing, ipp_map::StreamSpacing::Distance);
         assert_eq!(ssl.network, demo.network);
-        assert_eq!(ssl.training.pseudo_batch_size, 4);
+        // The batch-16 schedule its study ran with, 12 human + 4 pseudo rows a batch.
+        assert_eq!(
+            (ssl.training.batch_size, ssl.training.pseudo_batch_size),
+            (16, 4)
+        );
         // The study's other two arms differ from it in the labels alone.
         for (file, sparse) in [
             ("ssl-demo-sparse.yaml", true),
@@ -1199,8 +1207,8 @@ mod tests {
                 "annotations.pseudo.min_pixels_per_image = 9: must be at most max_pixels_per_image (8)",
             ),
             (
-                "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint}}\ntraining: {pseudo_batch_size: 16}",
-                "training.pseudo_batch_size = 16: must be below batch_size 16 with pseudo labels: every batch keeps a human-labelled image",
+                "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint}}\ntraining: {pseudo_batch_size: 32}",
+                "training.pseudo_batch_size = 32: must be below batch_size 32 with pseudo labels: every batch keeps a human-labelled image",
             ),
             (
                 "annotations: {pseudo: {use_pseudo_labels: true, image_source: waypoint, uncertainty_threshold: 0}}",

@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let threads: i32 = args.next().map_or(Ok(2), |a| a.parse())?;
     let bf16 = args.next().as_deref() == Some("bf16");
-    let batch: i64 = args.next().map_or(Ok(16), |a| a.parse())?;
+    let batch: i64 = args.next().map_or(Ok(32), |a| a.parse())?; // the demo's batch
     let reps: usize = args.next().map_or(Ok(40), |a| a.parse())?;
     let fused = args.next().as_deref() != Some("tch");
     let channels_last = args.next().as_deref() != Some("nchw");

@@ -260,7 +260,7 @@ pub const CASES: [Case; 3] = [
 ];
 
 /// The demo's workloads at its width: the MC inference of one 96² image (T = 10 samples in
-/// one batch of `mc_batch_size` 10) and a training step of its batch of 16 at 96².
+/// one batch of `mc_batch_size` 10) and a training step of its batch of 32 at 96².
 pub const DEMO_CASES: [Case; 2] = [
     Case {
         work: Work::McForward,
@@ -270,7 +270,7 @@ pub const DEMO_CASES: [Case; 2] = [
     },
     Case {
         work: Work::TrainStep,
-        batch: 16,
+        batch: 32,
         px: 96,
         demo: true,
     },
@@ -646,7 +646,7 @@ mod tests {
                     "fwd_eval_1x3x400x400",
                     "train_step_8x3x128x128",
                     "demo_fwd_mc_10x3x96x96",
-                    "demo_train_step_16x3x96x96"
+                    "demo_train_step_32x3x96x96"
                 ]
             );
             assert!(
