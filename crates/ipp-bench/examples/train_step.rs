@@ -6,7 +6,7 @@
 //! by running it again with the same thresholds as glibc tunables:
 //! `GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=1073741824`.
 
-use ipp_bench::net::DEMO_WIDTH;
+use ipp_bench::net::{DEMO_TRAIN_BATCH, DEMO_WIDTH};
 use ipp_core::CpuInfo;
 use ipp_core::measure::median;
 use ipp_seg::{AdamW, Architecture, Backend, ErfNet, Mode};
@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let threads: i32 = args.next().map_or(Ok(2), |a| a.parse())?;
     let bf16 = args.next().as_deref() == Some("bf16");
-    let batch: i64 = args.next().map_or(Ok(32), |a| a.parse())?; // the demo's batch
+    let batch: i64 = args.next().map_or(Ok(DEMO_TRAIN_BATCH), |a| a.parse())?;
     let reps: usize = args.next().map_or(Ok(40), |a| a.parse())?;
     let fused = args.next().as_deref() != Some("tch");
     let channels_last = args.next().as_deref() != Some("nchw");

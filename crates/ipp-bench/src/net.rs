@@ -259,8 +259,12 @@ pub const CASES: [Case; 3] = [
     },
 ];
 
+/// `training.batch_size` of configs/demo.yaml (a CLI test checks they agree).
+pub const DEMO_TRAIN_BATCH: i64 = 32;
+
 /// The demo's workloads at its width: the MC inference of one 96² image (T = 10 samples in
-/// one batch of `mc_batch_size` 10) and a training step of its batch of 32 at 96².
+/// one batch of `mc_batch_size` 10) and a training step of its batch ([`DEMO_TRAIN_BATCH`])
+/// at 96².
 pub const DEMO_CASES: [Case; 2] = [
     Case {
         work: Work::McForward,
@@ -270,7 +274,7 @@ pub const DEMO_CASES: [Case; 2] = [
     },
     Case {
         work: Work::TrainStep,
-        batch: 32,
+        batch: DEMO_TRAIN_BATCH,
         px: 96,
         demo: true,
     },
