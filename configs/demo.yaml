@@ -79,8 +79,8 @@ network:
 # an epoch (and its validation) every 400 drawn images (13 steps, 416 images) and the fused
 # optimiser; the plateau is 3,200 images after the best validation mIoU (100 steps, about 8
 # validations), which stops few retrainings at a local plateau. Over six retrainings of one
-# labelled set batches of 32 reached the mIoU of batches of 16 within its spread, with a
-# quarter of the spread, in fewer epochs at 0.9 of the time per image (docs/RESULTS.md
+# labelled set batches of 32 reached the mIoU of batches of 16 within its spread, with
+# under a third of the spread, in fewer epochs at 0.9 of the time per image (docs/RESULTS.md
 # section 4, docs/PERFORMANCE.md).
 training:
   lr: 0.00198

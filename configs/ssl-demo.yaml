@@ -2,10 +2,10 @@
 # dmar-bonn/ipp-ssl): a person labels 58 chosen pixels of each image (the reference's
 # 1000 of 160,000, 0.625 %, of the demo's 9,216), every mission's stream images get
 # pseudo labels from that mission's map, and the successor's frontier planner flies.
-# Sizes and network are the demo's, the schedule its batch-16 one (below); lengths are
-# the reference's times 0.32.
+# Sizes and network are the demo's, the schedule its batch-16 one (configs/demo-batch16.yaml,
+# which the study in scripts/ssl-study.sh runs with); lengths are the reference's times 0.32.
 #   ipp run --config configs/ssl-demo.yaml
-extends: demo
+extends: demo-batch16.yaml
 
 simulator:
   sensor:
@@ -38,12 +38,5 @@ annotations:
     max_pixels_per_image: 58
     sampling_method: { name: uncertainty_random, pixel_share: 0.05 }
 
-# The demo's batch-16 schedule (docs/RESULTS.md section 4), the one the semi-supervised
-# study (scripts/ssl-study.sh) runs with; the demo itself retrains in batches of 32.
 training:
-  lr: 0.0014
-  batch_size: 16
-  patience_steps: 200
-  warmup_steps: 13
-  plateau_lr_patience_steps: 100
   pseudo_batch_size: 4        # 12 human + 4 pseudo images per batch of 16 (ipp-ssl: 6 + 2 of 8)

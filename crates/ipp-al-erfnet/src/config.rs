@@ -829,6 +829,22 @@ mod tests {
             (ssl.training.batch_size, ssl.training.pseudo_batch_size),
             (16, 4)
         );
+        let batch16 = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-batch16.yaml"),
+        )
+        .unwrap();
+        assert_eq!(
+            (&batch16.network, &batch16.planner, &batch16.active_learning),
+            (&demo.network, &demo.planner, &demo.active_learning)
+        );
+        assert_eq!(batch16.pretraining.training, demo.pretraining.training);
+        assert_eq!(
+            ssl.training,
+            TrainingConfig {
+                pseudo_batch_size: 4,
+                ..batch16.training.clone()
+            }
+        );
         // The study's other two arms differ from it in the labels alone.
         for (file, sparse) in [
             ("ssl-demo-sparse.yaml", true),
