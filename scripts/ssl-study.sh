@@ -7,14 +7,22 @@
 # Runs go to OUT/<arm>/<planner>/seed_<seed>, one seed of every cell before the next seed,
 # so that a partial study already compares every cell. Every step resumes: rerun the same
 # command after an interruption. SEEDS (default 0,1,2), THREADS (default 2); IPP names a
-# prebuilt binary (default: build and use target/release/ipp). The tables at the end come
-# from tools/ssl_study_table.py, the curves against human-labelled pixels from
-# `ipp sweep collect OUT/<arm> --axis pixels`.
+# prebuilt binary (default: build and use target/release/ipp).
+# A finished run's small files (metrics, timings, summary, configuration) are copied to
+# KEEP/<arm>/<planner>/seed_<seed> (default docs/results/ssl-study, committed), and a cell
+# already finished there is not run again: the study adds up over sessions and machines,
+# while the run folders (images, checkpoints) stay in OUT. The tables at the end come from
+# tools/ssl_study_table.py KEEP, the curves against human-labelled pixels from
+# `ipp sweep collect OUT/<arm> --axis pixels` over this machine's run folders.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/ssl-study}
 threads=${THREADS:-2}
 seeds=${SEEDS:-0,1,2}
+keep=${KEEP:-docs/results/ssl-study}
+missions=5
+# A run is finished once its metrics.csv holds the pretrained row and every mission's.
+finished() { [[ -f $1/metrics.csv ]] && (($(wc -l < "$1/metrics.csv") >= missions + 2)); }
 if [[ -z ${IPP:-} ]]; then
   cargo build --release -q -p ipp-cli
   IPP=target/release/ipp
@@ -25,18 +33,26 @@ for seed in ${seeds//,/ }; do
   for planner in fixed-horizon ssl-frontier; do
     for arm in full sparse pseudo; do
       run=$out/$arm/$planner/seed_$seed
-      if [[ -f $run/state.json ]]; then
+      kept=$keep/$arm/$planner/seed_$seed
+      if finished "$kept"; then
+        echo "kept: $kept"
+        continue
+      elif [[ -f $run/state.json ]]; then
         "$IPP" run --resume "$run" -q
       else
         mkdir -p "$(dirname "$run")"
         "$IPP" run --config "${configs[$arm]}" --planner "$planner" --seed "$seed" \
           --threads "$threads" --out "$run" --force -q
       fi
-      echo "done: $run"
+      mkdir -p "$kept"
+      cp "$run"/{metrics.csv,metrics.json,timings.csv,summary.md,config.yaml} "$kept"/
+      echo "done: $run (kept in $kept)"
     done
   done
 done
 for arm in full sparse pseudo; do
-  "$IPP" sweep collect "$out/$arm" --axis pixels > /dev/null
+  if [[ -d $out/$arm ]]; then
+    "$IPP" sweep collect "$out/$arm" --axis pixels > /dev/null
+  fi
 done
-python3 tools/ssl_study_table.py "$out" | tee "$out/study.md"
+python3 tools/ssl_study_table.py --missions "$missions" "$keep" | tee "$keep/study.md"
