@@ -755,6 +755,27 @@ mod tests {
         assert_eq!(lawnmower.planner.kind, ipp_plan::PlannerKind::Lawnmower);
         assert_eq!(lawnmower.active_learning.num_missions, 3);
         assert_eq!(lawnmower.simulator.world_range, demo.simulator.world_range);
+        // The demo retrains from the pretrained network as the paper does; its quick twin
+        // differs in that alone.
+        assert_eq!(
+            demo.active_learning.retrain_from,
+            ipp_al::RetrainFrom::Pretrained
+        );
+        let warm = ExperimentConfig::from_file(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/demo-warm.yaml"),
+        )
+        .unwrap();
+        assert_eq!(
+            warm.active_learning,
+            ipp_al::ActiveLearningConfig {
+                retrain_from: ipp_al::RetrainFrom::PreviousMission,
+                ..demo.active_learning.clone()
+            }
+        );
+        assert_eq!(
+            (&warm.training, &warm.network, &warm.planner),
+            (&demo.training, &demo.network, &demo.planner)
+        );
         // Every class is learnable in the demo: a car spans several cells of the
         // encoder's 8x grid, the network is wide enough to learn it, and retraining
         // stops on a plateau in optimiser steps.
