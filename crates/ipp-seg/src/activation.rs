@@ -140,20 +140,23 @@ mod tests {
         agrees(&x, None, 0.0);
     }
 
+    /// The same values on every CPU: +inf stays +inf (GELU's limit), NaN stays NaN, and -inf
+    /// becomes NaN (-inf times a CDF of 0), so a diverging network is never masked by finite
+    /// activations. libtorch's kernel is not a fixed reference here: on AVX2 it gives the
+    /// same, but its AVX-512 kernel (an AMD EPYC of the Zen 5 kind) turns +inf into NaN.
     #[test]
-    fn non_finite_inputs_behave_as_libtorch() {
+    fn non_finite_inputs_give_the_same_values_on_every_cpu() {
         let x = Tensor::from_slice(&[f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 3.0]);
-        let (y, y_ref) = (ours(&x), libtorch(&x));
-        let (y, y_ref) = (
-            Vec::<f32>::try_from(y).unwrap(),
-            Vec::<f32>::try_from(y_ref).unwrap(),
+        let y = Vec::<f32>::try_from(ours(&x)).unwrap();
+        assert_eq!(y[0], f32::INFINITY);
+        assert!(y[1].is_nan() && y[2].is_nan(), "{y:?}");
+        let finite = Vec::<f32>::try_from(libtorch(&x.narrow(0, 3, 1))).unwrap();
+        assert!(
+            (y[3] - finite[0]).abs() <= 1e-6 * finite[0],
+            "{} vs {}",
+            y[3],
+            finite[0]
         );
-        for (a, b) in y.iter().zip(&y_ref) {
-            assert!(
-                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                "{a} vs {b}"
-            );
-        }
     }
 
     #[test]
