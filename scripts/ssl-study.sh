@@ -10,19 +10,17 @@
 # prebuilt binary (default: build and use target/release/ipp).
 # A finished run's small files (metrics, timings, summary, configuration) are copied to
 # KEEP/<arm>/<planner>/seed_<seed> (default docs/results/ssl-study, committed), and a cell
-# already finished there is not run again: the study adds up over sessions and machines,
-# while the run folders (images, checkpoints) stay in OUT. The tables at the end come from
-# tools/ssl_study_table.py KEEP, the curves against human-labelled pixels from
-# `ipp sweep collect OUT/<arm> --axis pixels` over this machine's run folders.
+# kept there is not run again: the study adds up over sessions and machines, while the run
+# folders (images, checkpoints) stay in OUT. The kept cells ran with THREADS=1; a thread
+# count (or precision) of its own pretrains another network, so keep to one. The tables at
+# the end come from tools/ssl_study_table.py KEEP, the curves against human-labelled pixels
+# from `ipp sweep collect OUT/<arm> --axis pixels` over this machine's run folders.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/ssl-study}
 threads=${THREADS:-2}
 seeds=${SEEDS:-0,1,2}
 keep=${KEEP:-docs/results/ssl-study}
-missions=5
-# A run is finished once its metrics.csv holds the pretrained row and every mission's.
-finished() { [[ -f $1/metrics.csv ]] && (($(wc -l < "$1/metrics.csv") >= missions + 2)); }
 if [[ -z ${IPP:-} ]]; then
   cargo build --release -q -p ipp-cli
   IPP=target/release/ipp
@@ -34,7 +32,9 @@ for seed in ${seeds//,/ }; do
     for arm in full sparse pseudo; do
       run=$out/$arm/$planner/seed_$seed
       kept=$keep/$arm/$planner/seed_$seed
-      if finished "$kept"; then
+      partial=$keep/$arm/$planner/.seed_$seed.partial   # outside the table's seed_* glob
+      # A cell is kept only whole (copied aside, then renamed), after its run finished.
+      if [[ -d $kept ]]; then
         echo "kept: $kept"
         continue
       elif [[ -f $run/state.json ]]; then
@@ -44,8 +44,9 @@ for seed in ${seeds//,/ }; do
         "$IPP" run --config "${configs[$arm]}" --planner "$planner" --seed "$seed" \
           --threads "$threads" --out "$run" --force -q
       fi
-      mkdir -p "$kept"
-      cp "$run"/{metrics.csv,metrics.json,timings.csv,summary.md,config.yaml} "$kept"/
+      rm -rf "$partial" && mkdir -p "$partial"
+      cp "$run"/{metrics.csv,metrics.json,timings.csv,summary.md,config.yaml} "$partial"/
+      mv "$partial" "$kept"
       echo "done: $run (kept in $kept)"
     done
   done
@@ -55,4 +56,4 @@ for arm in full sparse pseudo; do
     "$IPP" sweep collect "$out/$arm" --axis pixels > /dev/null
   fi
 done
-python3 tools/ssl_study_table.py --missions "$missions" "$keep" | tee "$keep/study.md"
+python3 tools/ssl_study_table.py "$keep" | tee "$keep/study.md"
