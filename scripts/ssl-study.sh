@@ -6,19 +6,20 @@
 #   scripts/ssl-study.sh [out-folder]      (default runs/ssl-study)
 # Runs go to OUT/<arm>/<planner>/seed_<seed>, one seed of every cell before the next seed,
 # so that a partial study already compares every cell. Every step resumes: rerun the same
-# command after an interruption. SEEDS (default 0,1,2), THREADS (default 2); IPP names a
-# prebuilt binary (default: build and use target/release/ipp).
+# command after an interruption. SEEDS (default 0,1,2), THREADS (network threads per run,
+# default 1); IPP names a prebuilt binary (default: build and use target/release/ipp).
 # A finished run's small files (metrics, timings, summary, configuration) are copied to
 # KEEP/<arm>/<planner>/seed_<seed> (default docs/results/ssl-study, committed), and a cell
 # kept there is not run again: the study adds up over sessions and machines, while the run
-# folders (images, checkpoints) stay in OUT. The kept cells ran with THREADS=1; a thread
-# count (or precision) of its own pretrains another network, so keep to one. The tables at
-# the end come from tools/ssl_study_table.py KEEP, the curves against human-labelled pixels
-# from `ipp sweep collect OUT/<arm> --axis pixels` over this machine's run folders.
+# folders (images, checkpoints) stay in OUT. The kept cells ran with one network thread,
+# two runs side by side (SEEDS=0 and SEEDS=1 at once); another thread count (or precision)
+# pretrains another network, so keep to the default. The tables at the end come from
+# tools/ssl_study_table.py KEEP, the curves against human-labelled pixels from
+# `ipp sweep collect OUT/<arm> --axis pixels` over this machine's run folders.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/ssl-study}
-threads=${THREADS:-2}
+threads=${THREADS:-1}
 seeds=${SEEDS:-0,1,2}
 keep=${KEEP:-docs/results/ssl-study}
 if [[ -z ${IPP:-} ]]; then
