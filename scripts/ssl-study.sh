@@ -7,7 +7,9 @@
 # Runs go to OUT/<arm>/<planner>/seed_<seed>, one seed of every cell before the next seed,
 # so that a partial study already compares every cell. Every step resumes: rerun the same
 # command after an interruption. SEEDS (default 0,1,2), THREADS (network threads per run,
-# default 1); IPP names a prebuilt binary (default: build and use target/release/ipp).
+# default 1); PLANNERS (default fixed-horizon,ssl-frontier) and ARMS (default
+# full,sparse,pseudo) pick cells, so that two runners can share the cells of one seed; IPP
+# names a prebuilt binary (default: build and use target/release/ipp).
 # A finished run's small files (metrics, timings, summary, configuration) are copied to
 # KEEP/<arm>/<planner>/seed_<seed> (default docs/results/ssl-study, committed), and a cell
 # kept there is not run again: the study adds up over sessions and machines, while the run
@@ -21,6 +23,8 @@ cd "$(dirname "$0")/.."
 out=${1:-runs/ssl-study}
 threads=${THREADS:-1}
 seeds=${SEEDS:-0,1,2}
+planners=${PLANNERS:-fixed-horizon,ssl-frontier}
+arms=${ARMS:-full,sparse,pseudo}
 keep=${KEEP:-docs/results/ssl-study}
 if [[ -z ${IPP:-} ]]; then
   cargo build --release -q -p ipp-cli
@@ -29,8 +33,12 @@ fi
 declare -A configs=([full]=configs/ssl-demo-full.yaml [sparse]=configs/ssl-demo-sparse.yaml
   [pseudo]=configs/ssl-demo.yaml)
 for seed in ${seeds//,/ }; do
-  for planner in fixed-horizon ssl-frontier; do
-    for arm in full sparse pseudo; do
+  for planner in ${planners//,/ }; do
+    for arm in ${arms//,/ }; do
+      if [[ -z ${configs[$arm]:-} ]]; then
+        echo "ssl-study: unknown arm '$arm' in ARMS (full, sparse, pseudo)" >&2
+        exit 2
+      fi
       run=$out/$arm/$planner/seed_$seed
       kept=$keep/$arm/$planner/seed_$seed
       partial=$keep/$arm/$planner/.seed_$seed.partial   # outside the table's seed_* glob
