@@ -29,7 +29,9 @@ CUPTI="nvidia-cuda-cupti==13.0.85.*"
 PY_DEPS=("setuptools>=77.0.3" typing-extensions filelock "sympy>=1.13.3" "networkx>=2.5.1" jinja2 "fsspec>=0.8.5"
          "numpy>=1.26,<3" "safetensors>=0.4,<1"
          # MAVLink's own waypoint-file parser, which the flight-plan test reads our files with.
-         "pymavlink>=2.4,<3")
+         "pymavlink>=2.4,<3"
+         # PNG and YAML readers for the tools that read run folders (tools/ssl_pseudo_labels.py).
+         "pillow>=10,<14" "pyyaml>=6,<7")
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
@@ -63,7 +65,7 @@ verify() {
     [[ -x "$venv/bin/python" && -f "$stamp" && "$(cat "$stamp")" == "$mode $TORCH_VERSION" ]] || return 1
     [[ -e "$venv/libtorch/include" && -e "$venv/libtorch/lib/libtorch_cpu.so" ]] || return 1
     "$venv/bin/python" - <<EOF >/dev/null 2>&1
-import torch, safetensors, numpy, pymavlink
+import torch, safetensors, numpy, pymavlink, PIL, yaml
 assert torch.__version__.split("+")[0] == "$TORCH_VERSION", torch.__version__
 y = torch.nn.functional.conv2d(torch.ones(1, 3, 8, 8), torch.ones(2, 3, 3, 3), padding=1)
 assert float(y[0, 0, 4, 4]) == 27.0

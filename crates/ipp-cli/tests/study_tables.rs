@@ -1,5 +1,6 @@
-//! `tools/ssl_study_table.py`, which turns the run folders of `scripts/ssl-study.sh` into the
-//! semi-supervised study's tables, on hand-made `metrics.csv` files with known answers.
+//! The semi-supervised study's table tools on hand-made run folders with known answers:
+//! `tools/ssl_study_table.py` (the study's tables from `metrics.csv` files) and
+//! `tools/ssl_pseudo_labels.py` (what the pseudo labels and their map hold).
 #![cfg(test)]
 
 use std::ffi::OsStr;
@@ -28,14 +29,18 @@ fn run(root: &Path, arm: &str, seed: u32, missions: usize, miou: f64, pixels: u6
     std::fs::write(dir.join("metrics.csv"), csv).unwrap();
 }
 
-/// The tool's output for `args`, run by the venv's Python.
-fn study_table(args: &[&OsStr]) -> Output {
+/// The output of `tools/<tool>` for `args`, run by the venv's Python.
+fn tool(tool: &str, args: &[&OsStr]) -> Output {
     let python = ipp_seg::venv_python();
     Command::new(&python)
-        .arg(ipp_seg::tools_dir().join("ssl_study_table.py"))
+        .arg(ipp_seg::tools_dir().join(tool))
         .args(args)
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()))
+}
+
+fn study_table(args: &[&OsStr]) -> Output {
+    tool("ssl_study_table.py", args)
 }
 
 #[test]
@@ -80,4 +85,103 @@ fn study_table_refuses_a_missing_folder() {
         stderr.contains("error: /nonexistent/study is not a folder"),
         "{stderr}"
     );
+}
+
+/// A 20 x 20 mission town (impervious above, building below), a validation town a quarter
+/// car, and a run with one labelled 2 x 2 image and one pseudo-labelled stream image, whose
+/// first map calls every cell a building, most certain where it is wrong, and whose second
+/// map is right everywhere.
+const PSEUDO_RUN: &str = r#"
+import os, sys, json
+import numpy as np
+from PIL import Image
+root = sys.argv[1]
+palette = [[0, 0, 0], [255, 255, 255], [0, 0, 255], [0, 255, 255], [0, 255, 0], [255, 255, 0], [255, 0, 0]]
+def world(name, seed, labels):
+    d = os.path.join(root, "cache", name); os.makedirs(d)
+    Image.fromarray(np.array(palette, np.uint8)[labels]).save(os.path.join(d, "labels.png"))
+    entries = [{"name": f"c{k}", "colour": c} for k, c in enumerate(palette)]
+    json.dump({"name": "generic", "gsd": 0.2, "world_range": [20, 20],
+               "generic": {"path_to_anno": "labels.png", "palette": entries},
+               "synthetic": {"seed": seed, "style": "potsdam"}}, open(os.path.join(d, "world.yaml"), "w"))
+town = np.ones((20, 20), np.int64); town[10:] = 2
+validation = np.ones((20, 20), np.int64); validation[15:] = 5
+world("world-a", 9, town); world("world-b", 101, validation)
+sim = lambda seed: {"gsd": 0.2, "world_range": [20, 20], "synthetic": {"seed": seed, "style": "potsdam"}}
+run = os.path.join(root, "run"); os.makedirs(os.path.join(run, "training_set", "anno"))
+os.makedirs(os.path.join(run, "training_set", "anno_mask"))
+json.dump({"cache_dir": os.path.join(root, "cache"), "simulator": sim(9),
+           "evaluation": {"simulator": sim(101)}}, open(os.path.join(run, "config.yaml"), "w"))
+Image.fromarray(np.array([[1, 1], [2, 3]], np.uint8)).save(os.path.join(run, "training_set", "anno", "gt_00000.png"))
+np.save(os.path.join(run, "training_set", "anno_mask", "gt_mask_00000.npy"), np.array([[True, False], [False, True]]))
+m = os.path.join(run, "missions", "mission_00"); os.makedirs(os.path.join(m, "pseudo_labels"))
+Image.fromarray(np.array([[0, 2], [2, 2]], np.uint8)).save(os.path.join(m, "pseudo_labels", "stream_00_0000.png"))
+mean = np.zeros((7, 20, 20), np.float32); mean[2] = 0.9
+np.save(os.path.join(m, "semantic_mean.npy"), mean)
+uncertainty = np.full((20, 20), 0.9, np.float32); uncertainty[:10] = 0.1
+np.save(os.path.join(m, "uncertainty.npy"), uncertainty)
+np.save(os.path.join(m, "hits.npy"), np.ones((20, 20), np.uint32))
+m = os.path.join(run, "missions", "mission_01"); os.makedirs(m)
+mean = np.zeros((7, 20, 20), np.float32); mean[1, :10] = 0.9; mean[2, 10:] = 0.9
+np.save(os.path.join(m, "semantic_mean.npy"), mean)
+np.save(os.path.join(m, "uncertainty.npy"), np.full((20, 20), 0.5, np.float32))
+np.save(os.path.join(m, "hits.npy"), np.ones((20, 20), np.uint32))
+"#;
+
+#[test]
+fn pseudo_label_tool_scores_the_map_where_it_is_most_certain() {
+    let tmp = tempfile::tempdir().unwrap();
+    let python = ipp_seg::venv_python();
+    let made = Command::new(&python)
+        .args(["-c", PSEUDO_RUN])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let out = tool(
+        "ssl_pseudo_labels.py",
+        &[tmp.path().join("run").as_os_str()],
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for row in [
+        // The labelled image's classes 1, 1, 2, 3; its mask keeps one 1 and the 3.
+        "| ground truth of the labelled images | 50.0 | 25.0 | 25.0 | 0.0 | 0.0 | 0.0 | 4 |",
+        "| human sparse labels | 50.0 | 0.0 | 50.0 | 0.0 | 0.0 | 0.0 | 2 |",
+        "| pseudo labels after mission_00 | 0.0 | 100.0 | 0.0 | 0.0 | 0.0 | 0.0 | 3 |",
+        // Every cell called a building: right below, wrong above, where it is most certain.
+        "| mission_00, observed | 400 | 50.0 | 0.0 / - | 100.0 / 50 |",
+        "| mission_00, 5 % least uncertain | 200 | 0.0 | 0.0 / - | 100.0 / 0 |",
+        "| mission_01, observed | 400 | 100.0 | 50.0 / 100 | 50.0 / 100 |",
+        // Quotas of 75 % impervious and 25 % car: the first map has neither class, the
+        // second fills the impervious quota (15 of 20 cells) and has no car.
+        "| mission_00 | - | 0.0 / - | 0.0 / - |",
+        "| mission_01 | 100.0 | 75.0 / 100 | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - |",
+    ] {
+        assert!(stdout.contains(row), "missing {row:?} in\n{stdout}");
+    }
+}
+
+#[test]
+fn pseudo_label_tool_names_a_run_without_its_world() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    let config = format!(
+        "cache_dir: {}\nsimulator: {{gsd: 0.2, world_range: [20, 20], synthetic: {{seed: 9}}}}\n",
+        tmp.path().join("cache").display()
+    );
+    std::fs::write(run.join("config.yaml"), config).unwrap();
+    let out = tool("ssl_pseudo_labels.py", &[run.as_os_str()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no world in"), "{stderr}");
 }
