@@ -43,6 +43,20 @@ fn study_table(args: &[&OsStr]) -> Output {
     tool("ssl_study_table.py", args)
 }
 
+/// Asserts that a tool succeeded and printed each of `rows`; returns its output.
+fn printed_rows(out: Output, rows: &[&str]) -> String {
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for row in rows {
+        assert!(stdout.contains(row), "missing {row:?} in\n{stdout}");
+    }
+    stdout
+}
+
 #[test]
 fn study_table_compares_every_arm_with_full_labels_and_names_unfinished_runs() {
     let tmp = tempfile::tempdir().unwrap();
@@ -53,21 +67,16 @@ fn study_table_compares_every_arm_with_full_labels_and_names_unfinished_runs() {
     run(root, "pseudo", 0, 2, 0.675, 3480, 5800);
     run(root, "pseudo", 1, 1, 0.10, 1740, 2900); // one mission of two: unfinished
     let out = study_table(&[root.as_os_str(), "--missions".as_ref(), "2".as_ref()]);
-    let stdout = String::from_utf8(out.stdout).unwrap();
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     // Means over the finished seeds, each arm's share of full labels' 75 %.
-    for row in [
-        "| full | fixed-horizon | 0,1 | 75.00 ± 7.07 | 100.0% | 60 | 552,960 | 0 | 0 |",
-        "| sparse | fixed-horizon | 0 | 60.00 ± 0.00 | 80.0% | 60 | 3,480 | 0 | 0 |",
-        "| pseudo | fixed-horizon | 0 | 67.50 ± 0.00 | 90.0% | 60 | 3,480 | 100 | 5,800 |",
-        "| pseudo | fixed-horizon | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 |",
-    ] {
-        assert!(stdout.contains(row), "missing {row:?} in\n{stdout}");
-    }
+    let stdout = printed_rows(
+        out,
+        &[
+            "| full | fixed-horizon | 0,1 | 75.00 ± 7.07 | 100.0% | 60 | 552,960 | 0 | 0 |",
+            "| sparse | fixed-horizon | 0 | 60.00 ± 0.00 | 80.0% | 60 | 3,480 | 0 | 0 |",
+            "| pseudo | fixed-horizon | 0 | 67.50 ± 0.00 | 90.0% | 60 | 3,480 | 100 | 5,800 |",
+            "| pseudo | fixed-horizon | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 | 67.5 ± 0.0 |",
+        ],
+    );
     assert!(stdout.contains("unfinished: "), "{stdout}");
     assert!(stdout.contains("pseudo/fixed-horizon/seed_1"), "{stdout}");
     assert!(
@@ -146,28 +155,23 @@ fn pseudo_label_tool_scores_the_map_where_it_is_most_certain() {
         "ssl_pseudo_labels.py",
         &[tmp.path().join("run").as_os_str()],
     );
-    let stdout = String::from_utf8(out.stdout).unwrap();
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
+    printed_rows(
+        out,
+        &[
+            // The labelled image's classes 1, 1, 2, 3; its mask keeps one 1 and the 3.
+            "| ground truth of the labelled images | 50.0 | 25.0 | 25.0 | 0.0 | 0.0 | 0.0 | 4 |",
+            "| human sparse labels | 50.0 | 0.0 | 50.0 | 0.0 | 0.0 | 0.0 | 2 |",
+            "| pseudo labels after mission_00 | 0.0 | 100.0 | 0.0 | 0.0 | 0.0 | 0.0 | 3 |",
+            // Every cell called a building: right below, wrong above, where it is most certain.
+            "| mission_00, observed | 400 | 50.0 | 0.0 / - | 100.0 / 50 |",
+            "| mission_00, 5 % least uncertain | 200 | 0.0 | 0.0 / - | 100.0 / 0 |",
+            "| mission_01, observed | 400 | 100.0 | 50.0 / 100 | 50.0 / 100 |",
+            // Quotas of 75 % impervious and 25 % car: the first map has neither class, the
+            // second fills the impervious quota (15 of 20 cells) and has no car.
+            "| mission_00 | - | 0.0 / - | 0.0 / - |",
+            "| mission_01 | 100.0 | 75.0 / 100 | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - |",
+        ],
     );
-    for row in [
-        // The labelled image's classes 1, 1, 2, 3; its mask keeps one 1 and the 3.
-        "| ground truth of the labelled images | 50.0 | 25.0 | 25.0 | 0.0 | 0.0 | 0.0 | 4 |",
-        "| human sparse labels | 50.0 | 0.0 | 50.0 | 0.0 | 0.0 | 0.0 | 2 |",
-        "| pseudo labels after mission_00 | 0.0 | 100.0 | 0.0 | 0.0 | 0.0 | 0.0 | 3 |",
-        // Every cell called a building: right below, wrong above, where it is most certain.
-        "| mission_00, observed | 400 | 50.0 | 0.0 / - | 100.0 / 50 |",
-        "| mission_00, 5 % least uncertain | 200 | 0.0 | 0.0 / - | 100.0 / 0 |",
-        "| mission_01, observed | 400 | 100.0 | 50.0 / 100 | 50.0 / 100 |",
-        // Quotas of 75 % impervious and 25 % car: the first map has neither class, the
-        // second fills the impervious quota (15 of 20 cells) and has no car.
-        "| mission_00 | - | 0.0 / - | 0.0 / - |",
-        "| mission_01 | 100.0 | 75.0 / 100 | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - | 0.0 / - |",
-    ] {
-        assert!(stdout.contains(row), "missing {row:?} in\n{stdout}");
-    }
 }
 
 #[test]
