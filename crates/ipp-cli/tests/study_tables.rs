@@ -29,14 +29,19 @@ fn run(root: &Path, arm: &str, seed: u32, missions: usize, miou: f64, pixels: u6
     std::fs::write(dir.join("metrics.csv"), csv).unwrap();
 }
 
-/// The output of `tools/<tool>` for `args`, run by the venv's Python.
-fn tool(tool: &str, args: &[&OsStr]) -> Output {
+/// The venv's Python run with `args`.
+fn python(args: &[&OsStr]) -> Output {
     let python = ipp_seg::venv_python();
     Command::new(&python)
-        .arg(ipp_seg::tools_dir().join(tool))
         .args(args)
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()))
+}
+
+/// The output of `tools/<tool>` for `args`.
+fn tool(tool: &str, args: &[&OsStr]) -> Output {
+    let script = ipp_seg::tools_dir().join(tool);
+    python(&[&[script.as_os_str()], args].concat())
 }
 
 fn study_table(args: &[&OsStr]) -> Output {
@@ -140,16 +145,9 @@ np.save(os.path.join(m, "hits.npy"), np.ones((20, 20), np.uint32))
 #[test]
 fn pseudo_label_tool_scores_the_map_where_it_is_most_certain() {
     let tmp = tempfile::tempdir().unwrap();
-    let python = ipp_seg::venv_python();
-    let made = Command::new(&python)
-        .args(["-c", PSEUDO_RUN])
-        .arg(tmp.path())
-        .output()
-        .unwrap();
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
+    printed_rows(
+        python(&["-c".as_ref(), PSEUDO_RUN.as_ref(), tmp.path().as_os_str()]),
+        &[],
     );
     let out = tool(
         "ssl_pseudo_labels.py",
