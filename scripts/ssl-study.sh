@@ -32,13 +32,15 @@ if [[ -z ${IPP:-} ]]; then
 fi
 declare -A configs=([full]=configs/ssl-demo-full.yaml [sparse]=configs/ssl-demo-sparse.yaml
   [pseudo]=configs/ssl-demo.yaml)
+for arm in ${arms//,/ }; do
+  if [[ -z ${configs[$arm]:-} ]]; then
+    echo "ssl-study: unknown arm '$arm' in ARMS (full, sparse, pseudo)" >&2
+    exit 2
+  fi
+done
 for seed in ${seeds//,/ }; do
   for planner in ${planners//,/ }; do
     for arm in ${arms//,/ }; do
-      if [[ -z ${configs[$arm]:-} ]]; then
-        echo "ssl-study: unknown arm '$arm' in ARMS (full, sparse, pseudo)" >&2
-        exit 2
-      fi
       run=$out/$arm/$planner/seed_$seed
       kept=$keep/$arm/$planner/seed_$seed
       partial=$keep/$arm/$planner/.seed_$seed.partial   # outside the table's seed_* glob

@@ -76,7 +76,9 @@ def label_shares(run, classes, names):
     annos = sorted(glob.glob(os.path.join(run, "training_set", "anno", "*.png")))
     truth = [np.asarray(Image.open(p)) for p in annos]
     print(share_row("ground truth of the labelled images", class_counts(truth, classes)))
-    masks = [p.replace(f"{os.sep}anno{os.sep}gt_", f"{os.sep}anno_mask{os.sep}gt_mask_")[:-4] + ".npy" for p in annos]
+    # gt_NNNNN.png's mask is anno_mask/gt_mask_NNNNN.npy.
+    mask_dir = os.path.join(run, "training_set", "anno_mask")
+    masks = [os.path.join(mask_dir, "gt_mask_" + os.path.basename(p)[3:-4] + ".npy") for p in annos]
     if annos and all(os.path.exists(m) for m in masks):
         sparse = [np.where(np.load(m), t, 0) for t, m in zip(truth, masks)]
         print(share_row("human sparse labels", class_counts(sparse, classes)))
@@ -103,11 +105,12 @@ def map_tables(run, truth, val_shares, names):
         predicted = mean.argmax(0)
         seen = (hits > 0) & (predicted != 0)
         name = os.path.basename(mission)
+        of_class = [seen & (predicted == k) for k in range(1, classes)]
         threshold = np.quantile(uncertainty[seen], LEAST_UNCERTAIN)
         for label, sel in (("observed", seen), ("5 % least uncertain", seen & (uncertainty <= threshold))):
             cells = []
             for k in range(1, classes):
-                chosen = sel & (predicted == k)
+                chosen = sel & of_class[k - 1]
                 precision = 100 * np.mean(truth[chosen] == k) if chosen.any() else math.nan
                 cells.append(cell(100 * chosen.sum() / sel.sum(), precision))
             accuracy = 100 * np.mean(truth[sel] == predicted[sel])
@@ -115,10 +118,9 @@ def map_tables(run, truth, val_shares, names):
         budget = LEAST_UNCERTAIN * seen.sum()
         cells, right, taken = [], 0, 0
         for k in range(1, classes):
-            of_class = seen & (predicted == k)
             wanted = int(val_shares[k - 1] * budget)
-            order = np.argsort(uncertainty[of_class], kind="stable")[:wanted]
-            hit = truth[of_class][order] == k
+            order = np.argsort(uncertainty[of_class[k - 1]], kind="stable")[:wanted]
+            hit = truth[of_class[k - 1]][order] == k
             right, taken = right + hit.sum(), taken + len(order)
             precision = 100 * hit.mean() if len(order) else math.nan
             cells.append(cell(100 * len(order) / budget, precision))
